@@ -1,0 +1,72 @@
+cmake_minimum_required(VERSION 3.25)
+project(msp VERSION 0.1.0 LANGUAGES CXX)
+
+# Note [floating point]: environments must stay bit-exact with their Python
+# originals (see ../shared/specs/classic-control.md), so FMA contraction is off
+# and fast-math is never used, in every build type.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(MSP_WERROR "Treat warnings as errors" OFF)
+option(MSP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MSP_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(MSP_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
+set(MSP_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
+    "The shared/ folder with specs and golden reference data")
+
+add_compile_options(-Wall -Wextra -ffp-contract=off)
+if(MSP_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(MSP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SuiteSparse REQUIRED COMPONENTS CHOLMOD UMFPACK)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(tomlplusplus 3 REQUIRED)
+
+# msp_layer(NAME DEPS...): one library target per layer folder, sources
+# globbed from that folder (CONFIGURE_DEPENDS re-globs when files appear).
+function(msp_layer name)
+  file(GLOB _src CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp"
+       "${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp")
+  if(_src)
+    add_library(msp_${name} STATIC ${_src})
+    target_include_directories(msp_${name} PUBLIC "${PROJECT_SOURCE_DIR}")
+    target_link_libraries(msp_${name} PUBLIC ${ARGN})
+  else()  # a layer with headers only (or none yet)
+    add_library(msp_${name} INTERFACE)
+    target_include_directories(msp_${name} INTERFACE "${PROJECT_SOURCE_DIR}")
+    target_link_libraries(msp_${name} INTERFACE ${ARGN})
+  endif()
+  add_library(msp::${name} ALIAS msp_${name})
+endfunction()
+
+# Layers: autograd <- nn <- selfplay -> envs; bin on top of everything.
+add_subdirectory(autograd)
+add_subdirectory(nn)
+add_subdirectory(envs)
+add_subdirectory(selfplay)
+add_subdirectory(bin)
+
+if(MSP_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(test)
+endif()

@@ -1,0 +1,1 @@
+msp_layer(autograd Eigen3::Eigen SuiteSparse::CHOLMOD SuiteSparse::UMFPACK)

@@ -1,0 +1,33 @@
+#pragma once
+/// The msp command line's subcommands. Each add_* function registers one
+/// command group on the CLI11 app; its callbacks throw on errors, and main()
+/// turns exceptions into one line on stderr and an exit code.
+
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace msp_cli {
+
+/// Exit codes (documented in docs/cli.md).
+enum ExitCode : int {
+  kOk = 0,
+  kMismatch = 1,   ///< a check ran and found a difference (e.g. env replay)
+  kBadInput = 2,   ///< malformed arguments, config, checkpoint or trace file
+  kNonFinite = 3,  ///< training stopped on a non-finite loss/gradient/parameter
+};
+
+/// Thrown by a command to exit with a specific code after printing `what()`.
+struct Exit {
+  int code;
+  std::string message;
+};
+
+/// `msp env list | play | replay`.
+void add_env_commands(CLI::App& app);
+/// `msp train`: one run into a folder (bin/train_command.cpp).
+void add_train_command(CLI::App& app);
+/// `msp selftest`: the autograd gradient-check self-test.
+void add_selftest_command(CLI::App& app);
+
+}  // namespace msp_cli

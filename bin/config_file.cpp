@@ -1,0 +1,160 @@
+#include "bin/config_file.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <fmt/core.h>
+
+namespace msp_cli {
+
+namespace {
+
+std::string where(const std::string& source, const toml::source_region& r) {
+  if (r.begin.line == 0) return source;
+  return fmt::format("{}:{}", source, r.begin.line);
+}
+
+std::string type_name(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a decimal number";
+    case toml::node_type::boolean: return "a boolean";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::table: return "a table";
+    default: return "a date or time";
+  }
+}
+
+std::string number_text(double v) {
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof(buf), v);
+  return std::string(buf, r.ptr);
+}
+
+// The text Config::set expects for one TOML value of the right kind.
+std::string value_text(const toml::node& n, selfplay::FieldKind kind, const std::string& key,
+                       const std::string& at) {
+  using selfplay::FieldKind;
+  const char* expected = kind == FieldKind::Integer ? "an integer" : kind == FieldKind::Number ? "a number" : "a string";
+  if (kind == FieldKind::String && n.is_string()) return *n.value<std::string>();
+  if (kind == FieldKind::Integer && n.is_integer()) return std::to_string(*n.value<std::int64_t>());
+  if (kind == FieldKind::Number && n.is_integer()) return std::to_string(*n.value<std::int64_t>());
+  if (kind == FieldKind::Number && n.is_floating_point()) {
+    const double v = *n.value<double>();
+    if (!std::isfinite(v)) throw ConfigFileError(at + ": key '" + key + "' must be a finite number");
+    return number_text(v);
+  }
+  throw ConfigFileError(at + ": key '" + key + "' must be " + expected + ", not " + type_name(n));
+}
+
+void flatten(const toml::table& t, const std::string& prefix, const std::string& source, selfplay::Config& config,
+             const std::vector<std::string>& skip) {
+  for (const auto& [k, node] : t) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (std::find(skip.begin(), skip.end(), key) != skip.end()) continue;
+    const std::string at = where(source, node.source());
+    if (const toml::table* sub = node.as_table()) {
+      flatten(*sub, key, source, config, skip);
+      continue;
+    }
+    selfplay::FieldKind kind;
+    try {
+      kind = selfplay::Config::field_kind(key);
+    } catch (const selfplay::ConfigError&) {
+      throw ConfigFileError(at + ": unknown key '" + key + "' (see `msp train --list-keys`)");
+    }
+    try {
+      config.set(key, value_text(node, kind, key, at));
+    } catch (const selfplay::ConfigError& e) {
+      throw ConfigFileError(at + ": " + e.what());
+    }
+  }
+}
+
+}  // namespace
+
+void apply_toml(const toml::table& table, const std::string& source, selfplay::Config& config,
+                const std::vector<std::string>& skip) {
+  flatten(table, "", source, config, skip);
+}
+
+toml::table parse_toml_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigFileError(path.string() + ": cannot be read");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  try {
+    return toml::parse(ss.str(), path.string());
+  } catch (const toml::parse_error& e) {
+    throw ConfigFileError(fmt::format("{}:{}:{}: {}", path.string(), e.source().begin.line,
+                                      e.source().begin.column, e.description()));
+  }
+}
+
+selfplay::Config load_config_file(const std::filesystem::path& path) {
+  selfplay::Config c;
+  apply_toml(parse_toml_file(path), path.string(), c);
+  try {
+    c.validate();
+  } catch (const selfplay::ConfigError& e) {
+    throw ConfigFileError(path.string() + ": " + e.what());
+  }
+  return c;
+}
+
+void apply_override(const std::string& assignment, selfplay::Config& config) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ConfigFileError("--set " + assignment + ": expected key=value");
+  }
+  const std::string key = assignment.substr(0, eq);
+  std::string value = assignment.substr(eq + 1);
+  if (value.size() >= 2 && value.front() == '"' && value.back() == '"') value = value.substr(1, value.size() - 2);
+  try {
+    config.set(key, value);
+  } catch (const selfplay::ConfigError& e) {
+    throw ConfigFileError(std::string("--set: ") + e.what());
+  }
+}
+
+std::string to_toml(const selfplay::Config& config) {
+  // Group the dotted keys into tables, top-level keys first.
+  std::vector<std::pair<std::string, std::string>> top;
+  std::map<std::string, std::vector<std::pair<std::string, std::string>>> tables;
+  std::vector<std::string> order;
+  for (const auto& [key, value] : config.to_key_values()) {
+    const auto dot = key.rfind('.');
+    const selfplay::FieldKind kind = selfplay::Config::field_kind(key);
+    std::string v = value;
+    if (kind == selfplay::FieldKind::String) {
+      std::ostringstream q;
+      q << toml::value<std::string>(value);
+      v = q.str();
+    } else if (kind == selfplay::FieldKind::Number && v.find_first_of(".eE") == std::string::npos &&
+               v.find("inf") == std::string::npos) {
+      v += ".0";  // keep it a TOML float
+    }
+    if (dot == std::string::npos) {
+      top.emplace_back(key, v);
+    } else {
+      const std::string table = key.substr(0, dot);
+      if (!tables.count(table)) order.push_back(table);
+      tables[table].emplace_back(key.substr(dot + 1), v);
+    }
+  }
+  std::ostringstream out;
+  out << "# msp resolved configuration: every field, defaults included.\n";
+  for (const auto& [k, v] : top) out << k << " = " << v << "\n";
+  for (const auto& t : order) {
+    out << "\n[" << t << "]\n";
+    for (const auto& [k, v] : tables[t]) out << k << " = " << v << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace msp_cli

@@ -1,0 +1,34 @@
+// msp: memory-augmented self-play, the command line.
+#include <cstdio>
+#include <exception>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "bin/commands.h"
+#include "selfplay/config.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"msp: memory-augmented self-play (Sodhani & Pahuja, 2018), rebuilt in C++"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "msp 0.1.0");
+  msp_cli::add_train_command(app);
+  msp_cli::add_env_commands(app);
+  msp_cli::add_selftest_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : msp_cli::kBadInput;
+  } catch (const msp_cli::Exit& e) {
+    if (!e.message.empty()) std::cerr << "msp: " << e.message << "\n";
+    return e.code;
+  } catch (const selfplay::NonFiniteError& e) {
+    std::cerr << "msp: training stopped: " << e.what() << "\n";
+    return msp_cli::kNonFinite;
+  } catch (const std::exception& e) {
+    std::cerr << "msp: error: " << e.what() << "\n";
+    return msp_cli::kBadInput;
+  }
+  return 0;
+}

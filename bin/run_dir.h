@@ -1,0 +1,65 @@
+#pragma once
+/// One training run in a folder: the resolved config, the JSON Lines log,
+/// checkpoints, a timing file and a summary. Shared by `msp train` and
+/// `msp experiment`.
+///
+///   DIR/config.toml          resolved configuration (every field)
+///   DIR/log.jsonl            every record, one JSON object per line
+///   DIR/timing.jsonl         wall-clock figures (kept out of the log so logs
+///                            of equal seeds compare byte for byte)
+///   DIR/checkpoints/ckpt-<batch>.safetensors
+///   DIR/summary.json         written when the run finished
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include "selfplay/config.h"
+#include "selfplay/records.h"
+
+namespace msp_cli {
+
+/// Live progress of one run, for progress displays.
+struct RunProgress {
+  std::string label;
+  std::int64_t target_episodes = 0;
+  std::int64_t total_episodes = 0;
+  std::int64_t env_steps = 0;
+  double recent_reward = 0.0;  ///< mean target reward of the last (up to) 1000 episodes
+  double elapsed_s = 0.0;      ///< this session's wall time
+  std::int64_t episodes_this_session = 0;
+};
+
+struct RunOptions {
+  /// Shown in progress lines.
+  std::string label;
+  /// Called after every batch with the current progress (throttling is the
+  /// callee's business); may be empty.
+  std::function<void(const RunProgress&)> on_progress;
+  /// Keep this many newest checkpoints (older ones are deleted).
+  int keep_checkpoints = 2;
+  /// Checkpoint every this many Bob updates when the config says 0.
+  int default_checkpoint_every = 50;
+};
+
+/// How a run ended.
+enum class RunStatus { Finished, AlreadyFinished };
+
+/// Runs (or resumes) the run in `dir` with `config`: a fresh folder starts
+/// from scratch; a folder with checkpoints continues from the newest valid
+/// one (a damaged newest checkpoint is skipped with a warning), truncating
+/// the log to what that checkpoint had seen, so the finished log is
+/// byte-identical to an uninterrupted run's. A folder whose config.toml
+/// differs from `config` is refused. Throws selfplay::NonFiniteError (exit
+/// 3), ConfigFileError / selfplay::ConfigError (exit 2), or a filesystem
+/// error naming the path.
+RunStatus run_in_dir(const std::filesystem::path& dir, const selfplay::Config& config, const RunOptions& options);
+
+/// Whether `dir` holds a finished run (its summary.json exists).
+bool run_finished(const std::filesystem::path& dir);
+
+/// The resolved config stored in a run folder.
+selfplay::Config read_run_config(const std::filesystem::path& dir);
+
+}  // namespace msp_cli

@@ -1,0 +1,94 @@
+// `msp train`: one run into a folder, resumable.
+#include <iostream>
+#include <memory>
+
+#include <fmt/core.h>
+
+#include "bin/commands.h"
+#include "bin/config_file.h"
+#include "bin/progress.h"
+#include "bin/run_dir.h"
+#include "envs/registry.h"
+#include "selfplay/config.h"
+
+namespace msp_cli {
+
+namespace {
+
+struct TrainArgs {
+  std::string config;
+  std::vector<std::string> sets;
+  std::string out = "runs/train";
+  std::string resume;
+  bool quiet = false;
+  bool list_keys = false;
+  bool print_config = false;
+};
+
+void run_train(const TrainArgs& a) {
+  if (a.list_keys) {
+    selfplay::Config defaults;
+    for (const auto& [k, v] : defaults.to_key_values()) fmt::print("{} = {}\n", k, v);
+    return;
+  }
+  std::filesystem::path dir;
+  selfplay::Config config;
+  if (!a.resume.empty()) {
+    if (!a.config.empty() || !a.sets.empty()) {
+      throw Exit{kBadInput, "train: --resume takes its configuration from the run folder; drop --config/--set"};
+    }
+    dir = a.resume;
+    if (!std::filesystem::exists(dir / "config.toml")) {
+      throw Exit{kBadInput, "train: " + dir.string() + " is not a run folder (no config.toml)"};
+    }
+    config = read_run_config(dir);
+  } else {
+    if (!a.config.empty()) config = load_config_file(a.config);
+    for (const auto& s : a.sets) apply_override(s, config);
+    try {
+      config.validate();
+    } catch (const selfplay::ConfigError& e) {
+      throw ConfigFileError(e.what());
+    }
+    dir = a.out;
+  }
+  if (a.print_config) {
+    std::cout << to_toml(config);
+    return;
+  }
+  ProgressPrinter printer(a.quiet);
+  RunOptions opts;
+  opts.label = config.env + " " + selfplay::to_string(config.setting) + " seed " + std::to_string(config.seed);
+  opts.on_progress = [&](const RunProgress& p) { printer.update(p); };
+  const RunStatus st = run_in_dir(dir, config, opts);
+  printer.finish();
+  if (st == RunStatus::AlreadyFinished) {
+    std::cerr << "msp: " << dir.string() << " is already finished (summary.json exists)\n";
+  } else if (!a.quiet) {
+    std::cerr << "msp: run finished in " << dir.string() << "\n";
+  }
+}
+
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  auto args = std::make_shared<TrainArgs>();
+  auto* cmd = app.add_subcommand("train", "Train one run (one setting, one seed) into a folder");
+  cmd->add_option("--config,-c", args->config, "TOML configuration file (keys: --list-keys)")->check(CLI::ExistingFile);
+  cmd->add_option("--set,-s", args->sets, "Override one key, e.g. --set loss.gamma=0.95 (repeatable)");
+  cmd->add_option("--out,-o", args->out, "Run folder")->capture_default_str();
+  cmd->add_option("--resume", args->resume, "Continue the run in this folder from its newest valid checkpoint");
+  cmd->add_flag("--quiet,-q", args->quiet, "No progress display");
+  cmd->add_flag("--list-keys", args->list_keys, "Print every configuration key with its default, then exit");
+  cmd->add_flag("--print-config", args->print_config, "Print the resolved configuration as TOML, then exit");
+  cmd->footer(
+      "Examples:\n"
+      "  msp train --config configs/demo-train.toml --out runs/demo\n"
+      "  msp train --set env=acrobot --set network.features=10 --set target_max_steps=1000 --out runs/a\n"
+      "  msp train --resume runs/demo        # after an interruption: continues exactly\n"
+      "The folder gets config.toml (resolved), log.jsonl, timing.jsonl, checkpoints/, summary.json.\n"
+      "Exit codes: 0 done, 2 bad input, 3 non-finite loss/gradient/parameter.");
+  cmd->callback([args] { run_train(*args); });
+}
+
+}  // namespace msp_cli

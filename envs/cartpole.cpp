@@ -1,0 +1,88 @@
+#include "envs/cartpole.h"
+
+#include <limits>
+
+#include "envs/classic_control.h"
+
+namespace envs {
+
+CartPole::CartPole(const EnvOptions& options)
+    : max_steps_(classic_detail::parse_max_steps("cartpole", options, kDefaultMaxSteps)) {
+  info_.name = "cartpole";
+  info_.obs_kind = ObsKind::Dense;
+  info_.obs_dim = kObsDim;
+  info_.num_actions = kNumActions;
+  info_.action_names = {"push left", "push right"};
+  info_.max_steps = max_steps_;
+  // Upstream's observation space bounds the velocities by float max only.
+  info_.obs_low = std::numeric_limits<double>::lowest();
+  info_.obs_high = std::numeric_limits<double>::max();
+}
+
+void CartPole::set_state(const State& s) {
+  classic_detail::check_finite("cartpole", "x", s.x);
+  classic_detail::check_finite("cartpole", "x_dot", s.x_dot);
+  classic_detail::check_finite("cartpole", "theta", s.theta);
+  classic_detail::check_finite("cartpole", "theta_dot", s.theta_dot);
+  if (s.steps < 0) throw Error("cartpole: set_state: steps is negative");
+  state_ = s;
+}
+
+void CartPole::reset(Rng& rng) {
+  State s;
+  s.x = rng.uniform(-0.05, 0.05);
+  s.x_dot = rng.uniform(-0.05, 0.05);
+  s.theta = rng.uniform(-0.05, 0.05);
+  s.theta_dot = rng.uniform(-0.05, 0.05);
+  state_ = s;
+}
+
+void CartPole::observe(Observation& out) const {
+  classic_detail::check_dense_buffer(info_, out);
+  observe_fast(out.values().data());
+}
+
+void CartPole::throw_invalid_action(int action) const {
+  classic_detail::throw_invalid_action(info_, action);
+}
+
+std::string CartPole::render() const {
+  // Track from -2.4 to 2.4 at 10 columns per unit; the pole (length 1) rises
+  // over kPoleRows rows, each about two columns tall.
+  constexpr int kHalfCols = 24;
+  constexpr int kCols = 2 * kHalfCols + 1;
+  constexpr int kPoleRows = 5;
+  constexpr double kColsPerUnit = kHalfCols / cartpole_detail::kXThreshold;
+  auto col_of = [](double x) {
+    return static_cast<int>(std::lround(x * kColsPerUnit)) + kHalfCols;
+  };
+  classic_detail::Canvas canvas(kCols + 2, kPoleRows + 3);
+  const double lean = std::sin(state_.theta);
+  const char pole = state_.theta > 0.05 ? '/' : (state_.theta < -0.05 ? '\\' : '|');
+  for (int k = 1; k <= kPoleRows; ++k) {
+    const double f = static_cast<double>(k) / kPoleRows;
+    canvas.put(col_of(state_.x + f * lean) + 1, kPoleRows - k, pole);
+  }
+  const int cart = col_of(state_.x) + 1;
+  canvas.put(cart - 2, kPoleRows, '[');
+  canvas.put(cart - 1, kPoleRows, '=');
+  canvas.put(cart, kPoleRows, 'o');
+  canvas.put(cart + 1, kPoleRows, '=');
+  canvas.put(cart + 2, kPoleRows, ']');
+  for (int c = 1; c <= kCols; ++c) canvas.put(c, kPoleRows + 1, '_');
+  canvas.put(0, kPoleRows + 1, '|');
+  canvas.put(kCols + 1, kPoleRows + 1, '|');
+  canvas.put(col_of(0.0) + 1, kPoleRows + 2, '^');
+  std::string out = canvas.str();
+  out += classic_detail::format(
+      "x %+.4f (limit +-2.4)  x_dot %+.4f  theta %+.4f (limit +-%.4f)  theta_dot %+.4f\nstep %lld",
+      state_.x, state_.x_dot, state_.theta, cartpole_detail::kThetaThreshold, state_.theta_dot,
+      static_cast<long long>(state_.steps));
+  if (max_steps_ > 0) out += classic_detail::format("/%d", max_steps_);
+  if (state_.terminal) out += "  [fallen]";
+  if (state_.truncated) out += "  [step cap]";
+  out += '\n';
+  return out;
+}
+
+}  // namespace envs

@@ -1,0 +1,77 @@
+#include "envs/mountaincar.h"
+
+#include "envs/classic_control.h"
+
+namespace envs {
+
+MountainCar::MountainCar(const EnvOptions& options)
+    : max_steps_(classic_detail::parse_max_steps("mountaincar", options, kDefaultMaxSteps)) {
+  info_.name = "mountaincar";
+  info_.obs_kind = ObsKind::Dense;
+  info_.obs_dim = kObsDim;
+  info_.num_actions = kNumActions;
+  info_.action_names = {"push left", "no push", "push right"};
+  info_.max_steps = max_steps_;
+  // After any step the position lies in [-1.2, 0.6] and the velocity in
+  // [-0.07, 0.07]; one bound covers both.
+  info_.obs_low = mountaincar_detail::kMinPosition;
+  info_.obs_high = mountaincar_detail::kMaxPosition;
+}
+
+void MountainCar::set_state(const State& s) {
+  classic_detail::check_finite("mountaincar", "position", s.position);
+  classic_detail::check_finite("mountaincar", "velocity", s.velocity);
+  if (s.steps < 0) throw Error("mountaincar: set_state: steps is negative");
+  state_ = s;
+}
+
+void MountainCar::reset(Rng& rng) {
+  State s;
+  s.position = rng.uniform(-0.6, -0.4);
+  s.velocity = 0.0;
+  state_ = s;
+}
+
+void MountainCar::observe(Observation& out) const {
+  classic_detail::check_dense_buffer(info_, out);
+  observe_fast(out.values().data());
+}
+
+void MountainCar::throw_invalid_action(int action) const {
+  classic_detail::throw_invalid_action(info_, action);
+}
+
+std::string MountainCar::render() const {
+  // Upstream's hill: height = sin(3 p) * 0.45 + 0.55, over p in [-1.2, 0.6]
+  // (heights 0.1 .. 1.0).
+  using namespace mountaincar_detail;
+  constexpr int kCols = 61;
+  constexpr int kRows = 10;
+  auto height = [](double p) { return std::sin(3 * p) * 0.45 + 0.55; };
+  auto col_of = [](double p) {
+    return static_cast<int>(std::lround((p - kMinPosition) / (kMaxPosition - kMinPosition) * (kCols - 1)));
+  };
+  auto row_of = [](double h) {
+    return static_cast<int>(std::lround((1.0 - h) / 0.9 * (kRows - 1))) + 1;
+  };
+  classic_detail::Canvas canvas(kCols, kRows + 1);
+  for (int c = 0; c < kCols; ++c) {
+    const double p = kMinPosition + (kMaxPosition - kMinPosition) * c / (kCols - 1);
+    canvas.put(c, row_of(height(p)), '.');
+  }
+  const int flag_col = col_of(kGoalPosition);
+  canvas.put(flag_col, row_of(height(kGoalPosition)) - 1, 'F');
+  const double p = clip(state_.position, kMinPosition, kMaxPosition);
+  canvas.put(col_of(p), row_of(height(p)), 'C');
+  std::string out = canvas.str();
+  out += classic_detail::format("position %+.4f (goal >= 0.5)  velocity %+.5f  step %lld",
+                                state_.position, state_.velocity,
+                                static_cast<long long>(state_.steps));
+  if (max_steps_ > 0) out += classic_detail::format("/%d", max_steps_);
+  if (state_.terminal) out += "  [goal reached]";
+  if (state_.truncated) out += "  [step cap]";
+  out += '\n';
+  return out;
+}
+
+}  // namespace envs

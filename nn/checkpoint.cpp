@@ -1,0 +1,496 @@
+#include "nn/checkpoint.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cstring>
+#include <filesystem>
+#include <optional>
+#include <set>
+#include <system_error>
+#include <type_traits>
+
+#include <zlib.h>
+
+namespace nn {
+namespace {
+
+// Note [checksum placement]
+// The CRC-32 (zlib's, the one of gzip and PNG) covers every byte of the file.
+// It has to live in the file it covers, so the writer puts it at a fixed
+// place — the first `__metadata__` entry, which serialize() writes first in
+// the header — computes the CRC with the 8 hex digits set to "00000000",
+// then writes the digits. The reader checks that the header starts with
+// kCrcPrefix, reads the digits, and recomputes the CRC with them replaced by
+// zeros. A CRC-32 detects every error burst of up to 32 bits, so any change
+// confined to one byte (or four adjacent ones) anywhere is caught; a change
+// inside the digits themselves no longer matches the recomputed value.
+constexpr std::string_view kCrcPrefix = R"({"__metadata__":{"msp.crc32":")";
+constexpr std::size_t kCrcAt = 8 + kCrcPrefix.size();  // file offset of the digits
+constexpr std::string_view kCrcZero = "00000000";
+
+std::string in_quotes(const std::string& s) { return "'" + s + "'"; }
+
+std::string join(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out.empty() ? "none" : out;
+}
+
+template <class Map>
+std::vector<std::string> keys_of(const Map& m) {
+  std::vector<std::string> out;
+  for (const auto& [k, v] : m) out.push_back(k);
+  return out;
+}
+
+std::uint32_t crc_with_zeroed_digits(std::span<const unsigned char> bytes) {
+  uLong crc = crc32_z(0L, Z_NULL, 0);
+  crc = crc32_z(crc, bytes.data(), kCrcAt);
+  crc = crc32_z(crc, reinterpret_cast<const unsigned char*>(kCrcZero.data()), kCrcZero.size());
+  const std::size_t rest = kCrcAt + kCrcZero.size();
+  crc = crc32_z(crc, bytes.data() + rest, bytes.size() - rest);
+  return static_cast<std::uint32_t>(crc);
+}
+
+std::string hex8(std::uint32_t v) {
+  static const char digits[] = "0123456789abcdef";
+  std::string s(8, '0');
+  for (int i = 7; i >= 0; --i, v >>= 4) s[static_cast<std::size_t>(i)] = digits[v & 0xF];
+  return s;
+}
+
+int hex_digit(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  return -1;  // upper case is rejected: the writer emits lower case only
+}
+
+std::string hex_encode(const std::string& bytes) {
+  static const char digits[] = "0123456789abcdef";
+  std::string out;
+  out.reserve(bytes.size() * 2);
+  for (const char c : bytes) {
+    const auto b = static_cast<unsigned char>(c);
+    out.push_back(digits[b >> 4]);
+    out.push_back(digits[b & 0xF]);
+  }
+  return out;
+}
+
+std::optional<std::string> hex_decode(const std::string& hex) {
+  if (hex.size() % 2 != 0) return std::nullopt;
+  std::string out;
+  out.reserve(hex.size() / 2);
+  for (std::size_t i = 0; i < hex.size(); i += 2) {
+    const int hi = hex_digit(hex[i]), lo = hex_digit(hex[i + 1]);
+    if (hi < 0 || lo < 0) return std::nullopt;
+    out.push_back(static_cast<char>(hi * 16 + lo));
+  }
+  return out;
+}
+
+template <typename V>
+std::string number_text(V v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip form for double
+  return std::string(buf, r.ptr);
+}
+
+// The whole of `text` as a V, or nothing.
+template <typename V>
+std::optional<V> parse_number(const std::string& text) {
+  V v{};
+  const char* end = text.data() + text.size();
+  const auto r = std::from_chars(text.data(), end, v);
+  if (text.empty() || r.ec != std::errc() || r.ptr != end) return std::nullopt;
+  return v;
+}
+
+template <typename T>
+constexpr safetensors::Dtype dtype_of() {
+  return std::is_same_v<T, float> ? safetensors::Dtype::F32 : safetensors::Dtype::F64;
+}
+
+// A SafetensorsError message without its "safetensors: '<path>': " start
+// when the path is the one a checkpoint message already names.
+std::string inner(const SafetensorsError& e, const std::string& path) {
+  const std::string what = e.what();
+  const std::string start = "safetensors: " + in_quotes(path) + ": ";
+  if (what.starts_with(start)) return what.substr(start.size());
+  return what.starts_with("safetensors: ") ? what.substr(13) : what;
+}
+
+void check_part_name(const std::string& kind, const std::string& name) {
+  if (name.empty()) throw CheckpointError("checkpoint: add_" + kind + ": the name must not be empty");
+  if (name.find('/') != std::string::npos) {
+    throw CheckpointError("checkpoint: add_" + kind + ": name " + in_quotes(name) +
+                          " contains '/', which separates tensor name parts");
+  }
+}
+
+void check_key_name(const std::string& setter, const std::string& name) {
+  if (name.empty()) throw CheckpointError("checkpoint: " + setter + ": the name must not be empty");
+}
+
+}  // namespace
+
+void Checkpoint::fail(const std::string& what) const {
+  throw CheckpointError("checkpoint " + in_quotes(source_) + ": " + what);
+}
+
+template <typename T>
+void Checkpoint::add_module(const std::string& name, const BasicModule<T>& module) {
+  check_part_name("module", name);
+  if (modules_.count(name) != 0) fail("add_module: a module named " + in_quotes(name) + " was already added");
+  modules_[name] = safetensors::module_tensors(module);
+}
+
+template <typename T>
+void Checkpoint::add_optimizer(const std::string& name, const optim::Optimizer<T>& optimizer) {
+  check_part_name("optimizer", name);
+  if (optimizers_.count(name) != 0) {
+    fail("add_optimizer: an optimizer named " + in_quotes(name) + " was already added");
+  }
+  OptimizerState s;
+  for (auto& [key, m] : optimizer.state()) s.state.emplace_back(key, safetensors::Tensor::matrix<T>(std::move(m)));
+  s.lr = optimizer.lr();
+  optimizers_[name] = std::move(s);
+}
+
+void Checkpoint::set_counter(const std::string& name, std::int64_t value) {
+  check_key_name("set_counter", name);
+  counters_[name] = value;
+}
+
+void Checkpoint::set_blob(const std::string& name, std::string bytes) {
+  check_key_name("set_blob", name);
+  blobs_[name] = std::move(bytes);
+}
+
+void Checkpoint::set_meta(const std::string& name, std::string text) {
+  check_key_name("set_meta", name);
+  meta_[name] = std::move(text);
+}
+
+std::vector<unsigned char> Checkpoint::to_bytes() const { return serialize_for(source_); }
+
+std::vector<unsigned char> Checkpoint::serialize_for(const std::string& target) const {
+  auto fail = [&](const std::string& what) {
+    throw CheckpointError("checkpoint " + in_quotes(target) + ": " + what);
+  };
+  safetensors::Metadata md;
+  md.emplace_back("msp.crc32", std::string(kCrcZero));  // must stay first: Note [checksum placement]
+  md.emplace_back("msp.format", kFormat);
+  md.emplace_back("msp.version", std::to_string(kVersion));
+  for (const auto& [name, tensors] : modules_) md.emplace_back("module." + name, std::to_string(tensors.size()));
+  for (const auto& [name, o] : optimizers_) {
+    md.emplace_back("optimizer." + name, std::to_string(o.state.size()));
+    md.emplace_back("lr." + name, number_text(o.lr));
+  }
+  for (const auto& [name, v] : counters_) md.emplace_back("counter." + name, number_text(v));
+  for (const auto& [name, b] : blobs_) md.emplace_back("blob." + name, hex_encode(b));
+  for (const auto& [name, t] : meta_) md.emplace_back("meta." + name, t);
+
+  safetensors::NamedTensors tensors;
+  for (const auto& [name, section] : modules_) {
+    for (const auto& [p, t] : section) tensors.emplace_back("module/" + name + "/" + p, t);
+  }
+  for (const auto& [name, o] : optimizers_) {
+    for (const auto& [k, t] : o.state) tensors.emplace_back("optim/" + name + "/" + k, t);
+  }
+
+  std::vector<unsigned char> bytes;
+  try {
+    bytes = safetensors::serialize(tensors, md);
+  } catch (const SafetensorsError& e) {
+    fail(inner(e, target));
+  }
+  if (bytes.size() < kCrcAt + kCrcZero.size() ||
+      std::memcmp(bytes.data() + 8, kCrcPrefix.data(), kCrcPrefix.size()) != 0) {
+    fail("internal error: the header does not start with the checksum entry");  // serialize() broke its contract
+  }
+  const std::string digits = hex8(crc_with_zeroed_digits(bytes));
+  std::copy(digits.begin(), digits.end(), bytes.begin() + static_cast<std::ptrdiff_t>(kCrcAt));
+  return bytes;
+}
+
+void Checkpoint::save(const std::string& path) const {
+  const std::vector<unsigned char> bytes = serialize_for(path);
+  try {
+    safetensors::write_file_atomically(path, bytes);
+  } catch (const SafetensorsError& e) {
+    throw CheckpointError("checkpoint " + in_quotes(path) + ": save failed: " + inner(e, path));
+  }
+}
+
+Checkpoint Checkpoint::load(const std::string& path) {
+  std::vector<unsigned char> bytes;
+  try {
+    bytes = safetensors::read_file(path);
+  } catch (const SafetensorsError& e) {
+    throw CheckpointError("checkpoint " + in_quotes(path) + ": " + inner(e, path));
+  }
+  return from_bytes(bytes, path);
+}
+
+Checkpoint Checkpoint::from_bytes(std::span<const unsigned char> bytes, const std::string& source) {
+  Checkpoint ck;
+  ck.source_ = source;
+
+  safetensors::File file;
+  try {
+    file = safetensors::parse(bytes, source);
+  } catch (const SafetensorsError& e) {
+    ck.fail("not a valid safetensors file (truncated or corrupted?): " + inner(e, source));
+  }
+  std::map<std::string, std::string> md;
+  for (auto& [k, v] : file.metadata) md.emplace(k, v);  // keys are unique: parse() rejects duplicates
+
+  // 1. Checksum first, so that a corrupted file is reported as such.
+  // parse() succeeded, so the header is a complete JSON text; a header that
+  // starts with kCrcPrefix holds the digits' closing quote inside it.
+  const std::uint64_t header_end = 8 + (bytes[0] | std::uint64_t{bytes[1]} << 8 | std::uint64_t{bytes[2]} << 16 |
+                                        std::uint64_t{bytes[3]} << 24 | std::uint64_t{bytes[4]} << 32 |
+                                        std::uint64_t{bytes[5]} << 40 | std::uint64_t{bytes[6]} << 48 |
+                                        std::uint64_t{bytes[7]} << 56);
+  const bool has_crc = header_end >= kCrcAt + kCrcZero.size() + 1 &&
+                       std::memcmp(bytes.data() + 8, kCrcPrefix.data(), kCrcPrefix.size()) == 0 &&
+                       bytes[kCrcAt + kCrcZero.size()] == '"';
+  if (!has_crc) {
+    const auto f = md.find("msp.format");
+    if (f == md.end() || f->second != kFormat) {
+      ck.fail(std::string("not an msp checkpoint: __metadata__ has no msp.format = '") + kFormat + "'");
+    }
+    const auto v = md.find("msp.version");
+    if (v != md.end() && v->second != std::to_string(kVersion)) {
+      ck.fail("format version " + in_quotes(v->second) + " is not supported (this build reads version " +
+              std::to_string(kVersion) + ")");
+    }
+    ck.fail("msp.crc32 is not the first __metadata__ entry (file corrupted or not written by msp)");
+  }
+  const std::string stored(reinterpret_cast<const char*>(bytes.data() + kCrcAt), kCrcZero.size());
+  std::uint32_t stored_crc = 0;
+  for (const char c : stored) {
+    const int d = hex_digit(c);
+    if (d < 0) ck.fail("msp.crc32 " + in_quotes(stored) + " is not 8 lower-case hex digits (file corrupted)");
+    stored_crc = stored_crc << 4 | static_cast<std::uint32_t>(d);
+  }
+  const std::uint32_t computed = crc_with_zeroed_digits(bytes);
+  if (computed != stored_crc) {
+    ck.fail("checksum mismatch: msp.crc32 is " + stored + " but the file's CRC-32 is " + hex8(computed) +
+            "; the file is corrupted");
+  }
+
+  // 2. Format and version.
+  if (md["msp.format"] != kFormat) {
+    ck.fail(std::string("not an msp checkpoint: __metadata__ has no msp.format = '") + kFormat + "'");
+  }
+  if (md["msp.version"] != std::to_string(kVersion)) {
+    ck.fail("format version " + in_quotes(md["msp.version"]) + " is not supported (this build reads version " +
+            std::to_string(kVersion) + ")");
+  }
+
+  // 3. The metadata entries.
+  std::map<std::string, std::uint64_t> module_counts, optimizer_counts;
+  std::map<std::string, double> lrs;
+  for (const auto& [key, value] : file.metadata) {
+    if (key == "msp.crc32" || key == "msp.format" || key == "msp.version") continue;
+    const auto dot = key.find('.');
+    const std::string kind = key.substr(0, dot == std::string::npos ? key.size() : dot);
+    const std::string name = dot == std::string::npos ? std::string() : key.substr(dot + 1);
+    const std::string what = "__metadata__ " + in_quotes(key) + ": ";
+    static const std::set<std::string> kinds = {"module", "optimizer", "lr", "counter", "blob", "meta"};
+    if (dot == std::string::npos || kinds.count(kind) == 0) ck.fail(what + "unknown key");
+    if (name.empty()) ck.fail(what + "empty name");
+    const bool part = kind == "module" || kind == "optimizer" || kind == "lr";
+    if (part && name.find('/') != std::string::npos) ck.fail(what + "the name contains '/'");
+    if (kind == "module" || kind == "optimizer") {
+      const auto count = parse_number<std::uint64_t>(value);
+      if (!count) ck.fail(what + "value " + in_quotes(value) + " is not a tensor count");
+      (kind == "module" ? module_counts : optimizer_counts)[name] = *count;
+    } else if (kind == "lr") {
+      const auto lr = parse_number<double>(value);
+      if (!lr) ck.fail(what + "value " + in_quotes(value) + " is not a number");
+      lrs[name] = *lr;
+    } else if (kind == "counter") {
+      const auto v = parse_number<std::int64_t>(value);
+      if (!v) ck.fail(what + "value " + in_quotes(value) + " is not a 64-bit integer");
+      ck.counters_[name] = *v;
+    } else if (kind == "blob") {
+      auto b = hex_decode(value);
+      if (!b) ck.fail(what + "value is not lower-case hex");
+      ck.blobs_[name] = std::move(*b);
+    } else {  // meta
+      ck.meta_[name] = value;
+    }
+  }
+  for (const auto& [name, n] : module_counts) ck.modules_[name];
+  for (const auto& [name, n] : optimizer_counts) {
+    const auto lr = lrs.find(name);
+    if (lr == lrs.end()) ck.fail("optimizer " + in_quotes(name) + " has no lr." + name + " entry");
+    ck.optimizers_[name].lr = lr->second;
+  }
+  for (const auto& [name, lr] : lrs) {
+    if (optimizer_counts.count(name) == 0) ck.fail("lr." + name + " has no optimizer." + name + " entry");
+  }
+
+  // 4. The tensors.
+  for (auto& [tname, t] : file.tensors) {
+    const auto slash = tname.find('/');
+    const auto second = slash == std::string::npos ? std::string::npos : tname.find('/', slash + 1);
+    const std::string kind = tname.substr(0, slash == std::string::npos ? 0 : slash);
+    if (second == std::string::npos || (kind != "module" && kind != "optim") || second + 1 == tname.size()) {
+      ck.fail("unexpected tensor " + in_quotes(tname) +
+              " (tensors are named module/<module>/<parameter> or optim/<optimizer>/<state>)");
+    }
+    const std::string part = tname.substr(slash + 1, second - slash - 1);
+    std::string rest = tname.substr(second + 1);
+    if (kind == "module") {
+      const auto m = ck.modules_.find(part);
+      if (m == ck.modules_.end()) ck.fail("tensor " + in_quotes(tname) + " belongs to no module in __metadata__");
+      m->second.emplace_back(std::move(rest), std::move(t));
+    } else {
+      const auto o = ck.optimizers_.find(part);
+      if (o == ck.optimizers_.end()) {
+        ck.fail("tensor " + in_quotes(tname) + " belongs to no optimizer in __metadata__");
+      }
+      o->second.state.emplace_back(std::move(rest), std::move(t));
+    }
+  }
+  for (const auto& [name, n] : module_counts) {
+    if (ck.modules_[name].size() != n) {
+      ck.fail("module " + in_quotes(name) + " should have " + std::to_string(n) + " tensors but the file holds " +
+              std::to_string(ck.modules_[name].size()));
+    }
+  }
+  for (const auto& [name, n] : optimizer_counts) {
+    if (ck.optimizers_[name].state.size() != n) {
+      ck.fail("optimizer " + in_quotes(name) + " should have " + std::to_string(n) +
+              " tensors but the file holds " + std::to_string(ck.optimizers_[name].state.size()));
+    }
+  }
+  return ck;
+}
+
+template <typename T>
+void Checkpoint::restore_module(const std::string& name, BasicModule<T>& module) const {
+  const auto m = modules_.find(name);
+  if (m == modules_.end()) fail("no module named " + in_quotes(name) + " (modules: " + join(module_names()) + ")");
+  try {
+    safetensors::assign_parameters(module, m->second, /*allow_cast=*/false,
+                                   "checkpoint " + in_quotes(source_) + ": module " + in_quotes(name) + ": ");
+  } catch (const SafetensorsError& e) {
+    throw CheckpointError(e.what());
+  }
+}
+
+template <typename T>
+void Checkpoint::restore_optimizer(const std::string& name, optim::Optimizer<T>& optimizer) const {
+  const auto o = optimizers_.find(name);
+  if (o == optimizers_.end()) {
+    fail("no optimizer named " + in_quotes(name) + " (optimizers: " + join(optimizer_names()) + ")");
+  }
+  optim::NamedMatrices<T> state;
+  for (const auto& [key, t] : o->second.state) {
+    if (t.dtype() != dtype_of<T>()) {
+      fail("optimizer " + in_quotes(name) + ": state " + in_quotes(key) + " is " +
+           std::string(safetensors::dtype_name(t.dtype())) + " but the optimizer holds " +
+           std::string(safetensors::dtype_name(dtype_of<T>())));
+    }
+    state.emplace_back(key, t.template value<T>());
+  }
+  try {
+    optimizer.load_state(state);
+  } catch (const Error& e) {
+    fail("optimizer " + in_quotes(name) + ": " + e.what());
+  }
+  optimizer.set_lr(o->second.lr);
+}
+
+std::int64_t Checkpoint::counter(const std::string& name) const {
+  const auto c = counters_.find(name);
+  if (c == counters_.end()) fail("no counter named " + in_quotes(name) + " (counters: " + join(keys_of(counters_)) + ")");
+  return c->second;
+}
+
+const std::string& Checkpoint::blob(const std::string& name) const {
+  const auto b = blobs_.find(name);
+  if (b == blobs_.end()) fail("no blob named " + in_quotes(name) + " (blobs: " + join(keys_of(blobs_)) + ")");
+  return b->second;
+}
+
+const std::string& Checkpoint::meta(const std::string& name) const {
+  const auto m = meta_.find(name);
+  if (m == meta_.end()) fail("no meta entry named " + in_quotes(name) + " (meta: " + join(keys_of(meta_)) + ")");
+  return m->second;
+}
+
+std::vector<std::string> Checkpoint::module_names() const { return keys_of(modules_); }
+std::vector<std::string> Checkpoint::optimizer_names() const { return keys_of(optimizers_); }
+
+template void Checkpoint::add_module<float>(const std::string&, const BasicModule<float>&);
+template void Checkpoint::add_module<double>(const std::string&, const BasicModule<double>&);
+template void Checkpoint::add_optimizer<float>(const std::string&, const optim::Optimizer<float>&);
+template void Checkpoint::add_optimizer<double>(const std::string&, const optim::Optimizer<double>&);
+template void Checkpoint::restore_module<float>(const std::string&, BasicModule<float>&) const;
+template void Checkpoint::restore_module<double>(const std::string&, BasicModule<double>&) const;
+template void Checkpoint::restore_optimizer<float>(const std::string&, optim::Optimizer<float>&) const;
+template void Checkpoint::restore_optimizer<double>(const std::string&, optim::Optimizer<double>&) const;
+
+// --- finding the newest checkpoint ------------------------------------------------
+
+bool natural_less(const std::string& a, const std::string& b) {
+  auto is_digit = [](char c) { return c >= '0' && c <= '9'; };
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    if (is_digit(a[i]) && is_digit(b[j])) {
+      std::size_t ie = i, je = j;
+      while (ie < a.size() && is_digit(a[ie])) ++ie;
+      while (je < b.size() && is_digit(b[je])) ++je;
+      std::size_t is = i, js = j;  // skip leading zeros
+      while (is + 1 < ie && a[is] == '0') ++is;
+      while (js + 1 < je && b[js] == '0') ++js;
+      if (ie - is != je - js) return ie - is < je - js;
+      const int c = a.compare(is, ie - is, b, js, je - js);
+      if (c != 0) return c < 0;
+      i = ie;
+      j = je;
+    } else {
+      if (a[i] != b[j]) return static_cast<unsigned char>(a[i]) < static_cast<unsigned char>(b[j]);
+      ++i;
+      ++j;
+    }
+  }
+  if (i == a.size() && j == b.size()) return a < b;  // equal as numbers ("ck-01", "ck-1"): stay a strict order
+  return i == a.size();                               // a proper prefix sorts first
+}
+
+LatestCheckpoint find_latest_checkpoint(const std::string& dir, const std::string& suffix) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> names;
+  std::error_code ec;
+  fs::directory_iterator it(dir, ec);
+  if (ec) throw CheckpointError("find_latest_checkpoint: cannot list " + in_quotes(dir) + ": " + ec.message());
+  for (; it != fs::directory_iterator(); it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    std::error_code type_ec;
+    if (name.empty() || name[0] == '.' || !name.ends_with(suffix) || !it->is_regular_file(type_ec)) continue;
+    names.push_back(name);
+  }
+  if (ec) throw CheckpointError("find_latest_checkpoint: cannot list " + in_quotes(dir) + ": " + ec.message());
+  std::sort(names.begin(), names.end(), [](const std::string& a, const std::string& b) { return natural_less(b, a); });
+
+  LatestCheckpoint out;
+  for (const auto& name : names) {
+    const std::string path = (fs::path(dir) / name).string();
+    try {
+      out.checkpoint = Checkpoint::load(path);
+      return out;
+    } catch (const CheckpointError& e) {
+      out.skipped.push_back({path, e.what()});
+    }
+  }
+  return out;
+}
+
+}  // namespace nn

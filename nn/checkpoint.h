@@ -1,0 +1,167 @@
+#pragma once
+/// nn::Checkpoint: one file holding everything a training run needs to resume
+/// — module weights, optimizer state, RNG states, progress counters and
+/// free-form metadata — written atomically and protected by a CRC-32.
+///
+/// The file is a safetensors file (nn/safetensors.h), so any safetensors
+/// reader opens it; the layout and the `__metadata__` keys are pinned in
+/// docs/checkpoints.md:
+///   tensors   module/<module>/<parameter path>    module weights (biases 1-D)
+///             optim/<optimizer>/<state name>      Optimizer::state(), 2-D
+///   metadata  msp.crc32 (first key), msp.format, msp.version,
+///             module.<m>, optimizer.<o>, lr.<o>, counter.<c>, blob.<b>, meta.<k>
+///
+/// ```
+/// Checkpoint ck;
+/// ck.add_module("bob", bob);
+/// ck.add_optimizer("bob", adam);
+/// ck.set_counter("episode", 1234);
+/// ck.set_blob("rng.env", rng_bytes);
+/// ck.set_meta("config", toml_text);
+/// ck.save("run/ckpt-000001234.safetensors");
+///
+/// Checkpoint back = Checkpoint::load("run/ckpt-000001234.safetensors");
+/// back.restore_module("bob", bob);
+/// back.restore_optimizer("bob", adam);
+/// std::int64_t episode = back.counter("episode");
+/// ```
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "nn/module.h"
+#include "nn/optim/optimizer.h"
+#include "nn/safetensors.h"
+
+namespace nn {
+
+/// A checkpoint that cannot be written, read, or applied: truncated or
+/// corrupted files, unsupported format versions, names, shapes or dtypes that
+/// do not match the module or optimizer. The message names the file (or
+/// "<memory>" for a checkpoint not loaded from one) and what is wrong.
+class CheckpointError : public Error {
+ public:
+  using Error::Error;
+};
+
+class Checkpoint {
+ public:
+  /// The format version this build writes and reads.
+  static constexpr int kVersion = 1;
+  /// The value of the `msp.format` metadata key.
+  static constexpr const char* kFormat = "msp-checkpoint";
+
+  /// An empty checkpoint.
+  Checkpoint() = default;
+
+  /// Copies the module's current parameter values under `name` (non-empty,
+  /// no '/'). CheckpointError for a bad or already added name.
+  template <typename T>
+  void add_module(const std::string& name, const BasicModule<T>& module);
+  /// Copies the optimizer's state() and lr() under `name` (same rules).
+  template <typename T>
+  void add_optimizer(const std::string& name, const optim::Optimizer<T>& optimizer);
+  /// Sets (or replaces) a progress counter; `name` must be non-empty.
+  void set_counter(const std::string& name, std::int64_t value);
+  /// Sets (or replaces) an opaque byte string, e.g. an RNG state written with
+  /// `operator<<` or its raw words; any bytes, NUL included.
+  void set_blob(const std::string& name, std::string bytes);
+  /// Sets (or replaces) a free-form text (e.g. the resolved config); must be
+  /// valid UTF-8 (checked on save).
+  void set_meta(const std::string& name, std::string text);
+
+  /// Writes the checkpoint atomically (nn::safetensors::write_file_atomically):
+  /// `path` holds either its old content or the complete new file.
+  void save(const std::string& path) const;
+  /// The file's bytes (what save() writes).
+  std::vector<unsigned char> to_bytes() const;
+
+  /// Reads and fully verifies a checkpoint: safetensors structure, format
+  /// name and version, CRC-32 over the whole file, and every key and tensor
+  /// name. CheckpointError naming the file otherwise.
+  static Checkpoint load(const std::string& path);
+  /// load() on bytes in memory; `source` names them in errors.
+  static Checkpoint from_bytes(std::span<const unsigned char> bytes, const std::string& source);
+
+  /// Copies the weights saved under `name` into `module`. Parameter names and
+  /// shapes must match exactly and the dtype must be T's (no casting: a run
+  /// resumes in the precision it was saved in). Checked before anything is
+  /// written, so on error the module is unchanged.
+  template <typename T>
+  void restore_module(const std::string& name, BasicModule<T>& module) const;
+  /// Restores the optimizer state and learning rate saved under `name` via
+  /// Optimizer::load_state and set_lr; its errors (missing, unexpected or
+  /// mis-shaped state entries) come back as CheckpointError naming the file.
+  template <typename T>
+  void restore_optimizer(const std::string& name, optim::Optimizer<T>& optimizer) const;
+
+  /// A counter, blob or meta entry; CheckpointError listing the known names
+  /// if absent.
+  std::int64_t counter(const std::string& name) const;
+  const std::string& blob(const std::string& name) const;
+  const std::string& meta(const std::string& name) const;
+
+  /// Whether a part or entry of that name is present.
+  bool has_module(const std::string& name) const { return modules_.count(name) != 0; }
+  bool has_optimizer(const std::string& name) const { return optimizers_.count(name) != 0; }
+  bool has_counter(const std::string& name) const { return counters_.count(name) != 0; }
+  bool has_blob(const std::string& name) const { return blobs_.count(name) != 0; }
+  bool has_meta(const std::string& name) const { return meta_.count(name) != 0; }
+  /// The module / optimizer names, sorted.
+  std::vector<std::string> module_names() const;
+  std::vector<std::string> optimizer_names() const;
+
+  /// The file this checkpoint was loaded from, or "<memory>".
+  const std::string& source() const { return source_; }
+
+ private:
+  struct OptimizerState {
+    safetensors::NamedTensors state;
+    double lr = 0;
+  };
+
+  [[noreturn]] void fail(const std::string& what) const;
+  // to_bytes(), naming `target` in errors.
+  std::vector<unsigned char> serialize_for(const std::string& target) const;
+
+  std::string source_ = "<memory>";
+  std::map<std::string, safetensors::NamedTensors> modules_;
+  std::map<std::string, OptimizerState> optimizers_;
+  std::map<std::string, std::int64_t> counters_;
+  std::map<std::string, std::string> blobs_;
+  std::map<std::string, std::string> meta_;
+};
+
+/// A file find_latest_checkpoint() passed over, and why.
+struct SkippedCheckpoint {
+  std::string path;
+  std::string reason;  ///< the CheckpointError message
+};
+
+/// The result of find_latest_checkpoint().
+struct LatestCheckpoint {
+  /// The newest checkpoint that loaded and verified; empty if none did.
+  std::optional<Checkpoint> checkpoint;
+  /// Newer candidates that failed to load, newest first.
+  std::vector<SkippedCheckpoint> skipped;
+};
+
+/// Finds the newest valid checkpoint among the regular files in `dir` whose
+/// names end in `suffix` (hidden files, such as the temporaries of
+/// interrupted writes, are ignored). "Newest" is the greatest file name in
+/// natural order — digit runs compare as numbers, so `ckpt-10` follows
+/// `ckpt-9` — so name checkpoints by step or episode. Candidates are tried
+/// newest first; one that fails Checkpoint::load (truncated by a power cut,
+/// corrupted) is reported in `skipped` and the next older one is tried.
+/// CheckpointError if `dir` cannot be listed.
+LatestCheckpoint find_latest_checkpoint(const std::string& dir, const std::string& suffix = ".safetensors");
+
+/// The ordering find_latest_checkpoint() uses: true if `a` sorts before `b`
+/// in natural order.
+bool natural_less(const std::string& a, const std::string& b);
+
+}  // namespace nn

@@ -1,0 +1,91 @@
+#include "nn/module.h"
+
+namespace nn {
+
+template <typename T>
+void BasicModule<T>::check_new_name(const std::string& name) const {
+  if (name.empty()) throw Error("register: a parameter or module name must not be empty");
+  if (name.find('.') != std::string::npos) {
+    throw Error("register: name '" + name + "' contains '.', which separates path components");
+  }
+  for (const auto& [n, p] : params_) {
+    if (n == name) throw Error("register: name '" + name + "' is already a parameter of this module");
+  }
+  for (const auto& [n, m] : children_) {
+    if (n == name) throw Error("register: name '" + name + "' is already a submodule of this module");
+  }
+}
+
+template <typename T>
+typename BasicModule<T>::Tensor& BasicModule<T>::register_parameter(const std::string& name, Tensor tensor,
+                                                                    bool requires_grad) {
+  check_new_name(name);
+  if (!tensor.defined()) throw Error("register_parameter: '" + name + "' is an undefined tensor");
+  if (!tensor.is_leaf()) {
+    throw Error("register_parameter: '" + name + "' must be a leaf tensor, not the result of " +
+                std::string(tensor.op_name()));
+  }
+  tensor.set_requires_grad(requires_grad);
+  params_.emplace_back(name, std::move(tensor));
+  return params_.back().second;
+}
+
+template <typename T>
+void BasicModule<T>::collect(const std::string& prefix, std::vector<std::pair<std::string, Tensor>>& out) const {
+  for (const auto& [n, p] : params_) out.emplace_back(prefix + n, p);
+  for (const auto& [n, m] : children_) m->collect(prefix + n + ".", out);
+}
+
+template <typename T>
+std::vector<std::pair<std::string, typename BasicModule<T>::Tensor>> BasicModule<T>::named_parameters() const {
+  std::vector<std::pair<std::string, Tensor>> out;
+  collect("", out);
+  return out;
+}
+
+template <typename T>
+std::vector<typename BasicModule<T>::Tensor> BasicModule<T>::parameters() const {
+  std::vector<Tensor> out;
+  for (auto& [n, p] : named_parameters()) out.push_back(p);
+  return out;
+}
+
+template <typename T>
+typename BasicModule<T>::Tensor& BasicModule<T>::parameter(const std::string& path) {
+  return const_cast<Tensor&>(static_cast<const BasicModule&>(*this).parameter(path));
+}
+
+template <typename T>
+const typename BasicModule<T>::Tensor& BasicModule<T>::parameter(const std::string& path) const {
+  const auto dot = path.find('.');
+  if (dot == std::string::npos) {
+    for (const auto& [n, p] : params_) {
+      if (n == path) return p;
+    }
+  } else {
+    const std::string head = path.substr(0, dot);
+    for (const auto& [n, m] : children_) {
+      if (n == head) return m->parameter(path.substr(dot + 1));
+    }
+  }
+  std::string known;
+  for (const auto& [n, p] : named_parameters()) known += (known.empty() ? "" : ", ") + n;
+  throw Error("parameter: no parameter named '" + path + "' (known: " + known + ")");
+}
+
+template <typename T>
+void BasicModule<T>::zero_grad() {
+  for (auto& [n, p] : params_) p.zero_grad();
+  for (auto& [n, m] : children_) m->zero_grad();
+}
+
+template <typename T>
+void BasicModule<T>::train(bool on) {
+  training_ = on;
+  for (auto& [n, m] : children_) m->train(on);
+}
+
+template class BasicModule<float>;
+template class BasicModule<double>;
+
+}  // namespace nn

@@ -1,0 +1,19 @@
+#pragma once
+/// The nn layer in one include: modules, initialisation, functional ops and
+/// losses, distributions, optimizers.
+
+#include "nn/activation.h"
+#include "nn/distributions.h"
+#include "nn/functional.h"
+#include "nn/init.h"
+#include "nn/linear.h"
+#include "nn/lstm.h"
+#include "nn/module.h"
+#include "nn/optim/adam.h"
+#include "nn/optim/optimizer.h"
+#include "nn/optim/rmsprop.h"
+#include "nn/optim/sgd.h"
+#include "nn/sequential.h"
+
+// Serialization (nn/safetensors.h, nn/checkpoint.h): their owner adds the
+// includes here.

@@ -1,0 +1,1 @@
+msp_layer(selfplay msp::nn msp::envs)

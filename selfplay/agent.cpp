@@ -1,0 +1,140 @@
+#include "selfplay/agent.h"
+
+#include <string>
+
+#include "autograd/ops.h"
+#include "nn/init.h"
+#include "selfplay/kernels.h"
+
+namespace selfplay {
+
+namespace {
+
+const AgentSpec& checked(const AgentSpec& s) {
+  if (s.obs_dim < 1) throw Error("Agent: obs_dim must be positive, got " + std::to_string(s.obs_dim));
+  if (s.num_actions < 1 || s.num_actions > kernels::kMaxActions) {
+    throw Error("Agent: num_actions must be in [1, " + std::to_string(kernels::kMaxActions) + "], got " +
+                std::to_string(s.num_actions));
+  }
+  if (s.features < 1) throw Error("Agent: features must be positive, got " + std::to_string(s.features));
+  return s;
+}
+
+}  // namespace
+
+template <typename T>
+Agent<T>::Agent(const AgentSpec& spec, std::mt19937_64& rng)
+    : features(nn::LinearOptions(2 * checked(spec).obs_dim, spec.features), rng),
+      actor(nn::LinearOptions(spec.with_memory ? 2 * spec.features : spec.features, spec.num_actions), rng),
+      critic(nn::LinearOptions(spec.with_memory ? 2 * spec.features : spec.features, 1), rng),
+      spec_(spec) {
+  this->register_module("features", features);
+  this->register_module("actor", actor);
+  this->register_module("critic", critic);
+  // Spec §2: Xavier-uniform weights; biases keep PyTorch's Linear default.
+  nn::init::xavier_uniform_(features.weight(), rng);
+  nn::init::xavier_uniform_(actor.weight(), rng);
+  nn::init::xavier_uniform_(critic.weight(), rng);
+  z_.assign(static_cast<std::size_t>(spec.with_memory ? 2 * spec.features : spec.features), T(0));
+  logits_.assign(static_cast<std::size_t>(spec.num_actions), T(0));
+  refresh();
+}
+
+template <typename T>
+void Agent<T>::refresh() {
+  if (spec_.obs_kind == envs::ObsKind::SparseBinary) w1_t_ = features.weight().value().transpose();
+}
+
+template <typename T>
+int Agent<T>::act(const envs::Observation& s, const envs::Observation* g, const T* memory, std::mt19937_64& rng) {
+  const Mat& b1 = features.bias().value();
+  const Eigen::Index F = spec_.features;
+  if (spec_.obs_kind == envs::ObsKind::SparseBinary) {
+    std::span<const std::int32_t> none;
+    kernels::sparse_features(w1_t_, b1.data(), s.indices(), g != nullptr ? g->indices() : none, spec_.obs_dim,
+                             spec_.activation, z_.data());
+  } else {
+    kernels::dense_features(features.weight().value(), b1.data(), s.values().data(), spec_.obs_dim,
+                            g != nullptr ? g->values().data() : nullptr, spec_.obs_dim, spec_.activation,
+                            z_.data());
+  }
+  if (spec_.with_memory) {
+    for (Eigen::Index f = 0; f < F; ++f) z_[static_cast<std::size_t>(F + f)] = memory[f];
+  }
+  kernels::linear(actor.weight().value(), actor.bias().value().data(), z_.data(), logits_.data());
+  return kernels::sample_softmax(logits_.data(), spec_.num_actions, rng);
+}
+
+template <typename T>
+void Agent<T>::encode(const envs::Observation& a, const envs::Observation& b, T* out) const {
+  const Mat& b1 = features.bias().value();
+  if (spec_.obs_kind == envs::ObsKind::SparseBinary) {
+    kernels::sparse_features(w1_t_, b1.data(), a.indices(), b.indices(), spec_.obs_dim, spec_.activation, out);
+  } else {
+    kernels::dense_features(features.weight().value(), b1.data(), a.values().data(), spec_.obs_dim,
+                            b.values().data(), spec_.obs_dim, spec_.activation, out);
+  }
+}
+
+template <typename T>
+typename Agent<T>::Tensor Agent<T>::activate(const Tensor& x) const {
+  return spec_.activation == Activation::Relu ? autograd::relu(x) : autograd::tanh(x);
+}
+
+template <typename T>
+typename Agent<T>::Tensor Agent<T>::features_batch(const StepBuffer& steps) const {
+  if (steps.obs_dim() != spec_.obs_dim || steps.sparse() != (spec_.obs_kind == envs::ObsKind::SparseBinary)) {
+    throw Error("Agent::features_batch: the buffer's observations (" + std::to_string(steps.obs_dim()) +
+                (steps.sparse() ? " sparse" : " dense") + ") do not match the network (" +
+                std::to_string(spec_.obs_dim) + ")");
+  }
+  if (steps.sparse()) return activate(features.forward(sparse_inputs<T>(steps)));
+  return activate(features.forward(Tensor::constant(dense_inputs<T>(steps))));
+}
+
+template <typename T>
+typename Agent<T>::Output Agent<T>::forward_batch(const StepBuffer& steps, const Tensor& memory_rows) const {
+  Tensor z = features_batch(steps);
+  if (spec_.with_memory) {
+    if (!memory_rows.defined() || memory_rows.rows() != z.rows() || memory_rows.cols() != spec_.features) {
+      throw Error("Agent::forward_batch: the memory rows must be [" + std::to_string(z.rows()) + " x " +
+                  std::to_string(spec_.features) + "]");
+    }
+    z = autograd::concat_cols(std::vector<Tensor>{z, memory_rows});
+  }
+  return Output{actor.forward(z), critic.forward(z)};
+}
+
+template <typename T>
+autograd::SparseMatrix<T> sparse_inputs(const StepBuffer& steps) {
+  const auto& rp = steps.row_ptr();
+  const auto& idx = steps.indices();
+  autograd::SparseMatrix<T> x(steps.steps(), steps.input_dim());
+  x.resizeNonZeros(static_cast<Eigen::Index>(idx.size()));
+  for (std::size_t i = 0; i < rp.size(); ++i) x.outerIndexPtr()[i] = static_cast<int>(rp[i]);
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    x.innerIndexPtr()[k] = idx[k];
+    x.valuePtr()[k] = T(1);
+  }
+  return x;
+}
+
+template <typename T>
+autograd::Matrix<T> dense_inputs(const StepBuffer& steps) {
+  const Eigen::Index n = steps.steps(), w = steps.input_dim();
+  autograd::Matrix<T> x(n, w);
+  const std::vector<double>& d = steps.dense();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < w; ++j) x(i, j) = static_cast<T>(d[static_cast<std::size_t>(i * w + j)]);
+  }
+  return x;
+}
+
+template class Agent<float>;
+template class Agent<double>;
+template autograd::SparseMatrix<float> sparse_inputs(const StepBuffer&);
+template autograd::SparseMatrix<double> sparse_inputs(const StepBuffer&);
+template autograd::Matrix<float> dense_inputs(const StepBuffer&);
+template autograd::Matrix<double> dense_inputs(const StepBuffer&);
+
+}  // namespace selfplay

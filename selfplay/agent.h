@@ -1,0 +1,95 @@
+#pragma once
+/// selfplay::Agent: the actor-critic network of spec §2.
+///
+///   x = [s ; g]            two observations side by side (2D wide)
+///   h = act(W1 x + b1)     "features", width F (sparse input for MazeBase)
+///   z = [h ; m]            with Alice's memory summary m (width F), else h
+///   logits = Wa z + ba     "actor"; Alice has one extra action, STOP, last
+///   V = Wc z + bc          "critic"
+///
+/// Two evaluation paths compute this same function: `act()` for the rollout
+/// (raw kernels on the parameter values, no graph, no allocation; see
+/// kernels.h Note [rollout without a tape]) and `forward_batch()` for the
+/// update (the whole batch at once on the tape).
+
+#include <random>
+#include <vector>
+
+#include "autograd/sparse.h"
+#include "autograd/tensor.h"
+#include "envs/env.h"
+#include "nn/linear.h"
+#include "nn/module.h"
+#include "selfplay/buffer.h"
+#include "selfplay/config.h"
+
+namespace selfplay {
+
+/// The shape of an agent's network.
+struct AgentSpec {
+  envs::ObsKind obs_kind = envs::ObsKind::Dense;
+  int obs_dim = 0;       ///< D; the input is 2D wide
+  int num_actions = 0;   ///< including STOP for Alice
+  int features = 50;     ///< F
+  bool with_memory = false;  ///< heads see [h ; m] (2F) instead of h (F)
+  Activation activation = Activation::Relu;
+};
+
+template <typename T>
+class Agent : public nn::BasicModule<T> {
+ public:
+  using Tensor = autograd::BasicTensor<T>;
+  using Mat = autograd::Matrix<T>;
+
+  /// Builds and initialises the network from `rng`: every weight
+  /// Xavier-uniform, every bias U(+-1/sqrt(fan_in)) (spec §2), in the order
+  /// features, actor, critic. Error on an invalid spec.
+  Agent(const AgentSpec& spec, std::mt19937_64& rng);
+
+  const AgentSpec& spec() const { return spec_; }
+
+  /// Must be called after the parameters change (optimizer step, load): the
+  /// rollout kernels read a transposed copy of the first-layer weight.
+  void refresh();
+
+  /// Samples an action for input [s ; g] (g null: zeros) with memory summary
+  /// `memory` (F values; required iff the spec has memory). No allocation.
+  int act(const envs::Observation& s, const envs::Observation* g, const T* memory, std::mt19937_64& rng);
+  /// The memory encoding e = act(W1 [a ; b] + b1) (spec §4), into F values.
+  void encode(const envs::Observation& a, const envs::Observation& b, T* out) const;
+
+  /// Logits [N x A] and values [N x 1] of every step in `steps`, on the tape.
+  /// `memory_rows` [N x F] (constant or on the tape) is required iff the spec
+  /// has memory.
+  struct Output {
+    Tensor logits;
+    Tensor values;
+  };
+  Output forward_batch(const StepBuffer& steps, const Tensor& memory_rows) const;
+  /// Features h = act(W1 x + b1) [N x F] of a batch of inputs on the tape.
+  Tensor features_batch(const StepBuffer& steps) const;
+
+  nn::BasicLinear<T> features;
+  nn::BasicLinear<T> actor;
+  nn::BasicLinear<T> critic;
+
+ private:
+  Tensor activate(const Tensor& x) const;
+
+  AgentSpec spec_;
+  Mat w1_t_;  // features.weight transposed [2D x F], for sparse rollouts
+  // Rollout scratch (sized once).
+  std::vector<T> z_, logits_;
+};
+
+extern template class Agent<float>;
+extern template class Agent<double>;
+
+/// Builds the constant sparse input matrix [N x 2D] of a sparse StepBuffer.
+template <typename T>
+autograd::SparseMatrix<T> sparse_inputs(const StepBuffer& steps);
+/// Builds the dense input matrix [N x 2D] of a dense StepBuffer.
+template <typename T>
+autograd::Matrix<T> dense_inputs(const StepBuffer& steps);
+
+}  // namespace selfplay

@@ -1,0 +1,252 @@
+#include "selfplay/config.h"
+
+#include <array>
+#include <charconv>
+#include <functional>
+#include <cmath>
+#include <utility>
+
+namespace selfplay {
+
+namespace {
+
+template <class E, std::size_t N>
+std::string name_of(E v, const std::array<std::pair<E, const char*>, N>& table) {
+  for (const auto& [e, n] : table) {
+    if (e == v) return n;
+  }
+  return "?";
+}
+
+template <class E, std::size_t N>
+E parse_of(const std::string& s, const std::string& field, const std::array<std::pair<E, const char*>, N>& table) {
+  std::string allowed;
+  for (const auto& [e, n] : table) {
+    if (s == n) return e;
+    allowed += (allowed.empty() ? "" : ", ") + std::string(n);
+  }
+  throw ConfigError(field + ": '" + s + "' is not one of " + allowed);
+}
+
+constexpr std::array<std::pair<Setting, const char*>, 3> kSetting{
+    {{Setting::NoSelfPlay, "no-selfplay"}, {Setting::SelfPlay, "selfplay"}, {Setting::Memory, "memory"}}};
+constexpr std::array<std::pair<MemoryKind, const char*>, 4> kMemory{{{MemoryKind::None, "none"},
+                                                                     {MemoryKind::Last, "last"},
+                                                                     {MemoryKind::LastK, "last-k"},
+                                                                     {MemoryKind::Lstm, "lstm"}}};
+constexpr std::array<std::pair<MemoryGrad, const char*>, 2> kMemoryGrad{
+    {{MemoryGrad::Detach, "detach"}, {MemoryGrad::Bptt, "bptt"}}};
+constexpr std::array<std::pair<SelfPlayMode, const char*>, 2> kMode{
+    {{SelfPlayMode::Repeat, "repeat"}, {SelfPlayMode::Reverse, "reverse"}}};
+constexpr std::array<std::pair<Schedule, const char*>, 2> kSchedule{
+    {{Schedule::Alternate, "alternate"}, {Schedule::Mixed, "mixed"}}};
+constexpr std::array<std::pair<Activation, const char*>, 2> kActivation{
+    {{Activation::Relu, "relu"}, {Activation::Tanh, "tanh"}}};
+constexpr std::array<std::pair<CriticLoss, const char*>, 2> kCritic{
+    {{CriticLoss::SmoothL1, "smooth-l1"}, {CriticLoss::Mse, "mse"}}};
+constexpr std::array<std::pair<AdvantageNorm, const char*>, 2> kNorm{
+    {{AdvantageNorm::None, "none"}, {AdvantageNorm::Batch, "batch"}}};
+constexpr std::array<std::pair<OptimizerKind, const char*>, 2> kOptim{
+    {{OptimizerKind::Adam, "adam"}, {OptimizerKind::RMSprop, "rmsprop"}}};
+
+void require(bool ok, const std::string& field, const std::string& what) {
+  if (!ok) throw ConfigError(field + ": " + what);
+}
+
+void validate_optim(const OptimConfig& o, const std::string& prefix) {
+  require(std::isfinite(o.lr) && o.lr > 0, prefix + ".lr", "must be a positive number");
+  require(o.beta1 >= 0 && o.beta1 < 1, prefix + ".beta1", "must be in [0, 1)");
+  require(o.beta2 >= 0 && o.beta2 < 1, prefix + ".beta2", "must be in [0, 1)");
+  require(o.eps > 0, prefix + ".eps", "must be positive");
+  require(o.alpha >= 0 && o.alpha < 1, prefix + ".alpha", "must be in [0, 1)");
+  require(o.rms_eps > 0, prefix + ".rms_eps", "must be positive");
+  require(o.weight_decay >= 0, prefix + ".weight_decay", "must be non-negative");
+  require(o.clip_grad_norm >= 0, prefix + ".clip_grad_norm", "must be non-negative (0 = off)");
+}
+
+}  // namespace
+
+std::string to_string(Setting v) { return name_of(v, kSetting); }
+std::string to_string(MemoryKind v) { return name_of(v, kMemory); }
+std::string to_string(MemoryGrad v) { return name_of(v, kMemoryGrad); }
+std::string to_string(SelfPlayMode v) { return name_of(v, kMode); }
+std::string to_string(Schedule v) { return name_of(v, kSchedule); }
+std::string to_string(Activation v) { return name_of(v, kActivation); }
+std::string to_string(CriticLoss v) { return name_of(v, kCritic); }
+std::string to_string(AdvantageNorm v) { return name_of(v, kNorm); }
+std::string to_string(OptimizerKind v) { return name_of(v, kOptim); }
+
+Setting parse_setting(const std::string& s, const std::string& f) { return parse_of(s, f, kSetting); }
+MemoryKind parse_memory_kind(const std::string& s, const std::string& f) { return parse_of(s, f, kMemory); }
+MemoryGrad parse_memory_grad(const std::string& s, const std::string& f) { return parse_of(s, f, kMemoryGrad); }
+SelfPlayMode parse_selfplay_mode(const std::string& s, const std::string& f) { return parse_of(s, f, kMode); }
+Schedule parse_schedule(const std::string& s, const std::string& f) { return parse_of(s, f, kSchedule); }
+Activation parse_activation(const std::string& s, const std::string& f) { return parse_of(s, f, kActivation); }
+CriticLoss parse_critic_loss(const std::string& s, const std::string& f) { return parse_of(s, f, kCritic); }
+AdvantageNorm parse_advantage_norm(const std::string& s, const std::string& f) { return parse_of(s, f, kNorm); }
+OptimizerKind parse_optimizer(const std::string& s, const std::string& f) { return parse_of(s, f, kOptim); }
+
+void Config::validate() const {
+  require(target_episodes >= 0, "target_episodes", "must be non-negative");
+  require(!env.empty(), "env", "must name a registered environment");
+  require(target_max_steps >= 1, "target_max_steps", "must be at least 1");
+  require(features >= 1 && features <= 100000, "network.features", "must be in [1, 100000]");
+  require(t_max >= 1, "selfplay.t_max", "must be at least 1");
+  require(std::isfinite(reward_scale) && reward_scale >= 0, "selfplay.reward_scale", "must be non-negative");
+  require(std::isfinite(success_threshold) && success_threshold > 0, "selfplay.success_threshold",
+          "must be positive");
+  require(memory_k >= 1, "memory.k", "must be at least 1");
+  require(setting != Setting::Memory || memory != MemoryKind::None, "memory.kind",
+          "the memory setting needs a memory kind (last, last-k or lstm)");
+  require(std::isfinite(gamma) && gamma >= 0 && gamma <= 1, "loss.gamma", "must be in [0, 1]");
+  require(std::isfinite(entropy_beta) && entropy_beta >= 0, "loss.entropy_beta", "must be non-negative");
+  require(std::isfinite(critic_lambda) && critic_lambda >= 0, "loss.critic_lambda", "must be non-negative");
+  require(batch_size >= 1, "batch_size", "must be at least 1");
+  validate_optim(alice_optim, "alice.optim");
+  validate_optim(bob_optim, "bob.optim");
+  require(target_ratio >= 0, "schedule.target_ratio", "must be non-negative");
+  require(setting == Setting::NoSelfPlay || schedule != Schedule::Alternate || target_ratio >= 1,
+          "schedule.target_ratio", "must be at least 1 with the alternate schedule, or no target episode is ever run");
+  require(mixed_target_prob > 0 && mixed_target_prob <= 1, "schedule.mixed_target_prob", "must be in (0, 1]");
+  require(reservoir_size >= 0, "log.reservoir_size", "must be non-negative");
+  require(checkpoint_every >= 0, "checkpoint_every", "must be non-negative");
+}
+
+namespace {
+
+std::string num(double v) {
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof(buf), v);
+  return std::string(buf, r.ptr);
+}
+
+template <class I>
+I parse_int(const std::string& key, const std::string& text) {
+  I v{};
+  auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || p != text.data() + text.size()) {
+    throw ConfigError(key + ": '" + text + "' is not an integer in range");
+  }
+  return v;
+}
+
+double parse_double(const std::string& key, const std::string& text) {
+  double v = 0;
+  auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || p != text.data() + text.size() || !std::isfinite(v)) {
+    throw ConfigError(key + ": '" + text + "' is not a finite number");
+  }
+  return v;
+}
+
+// One row per configuration field: its key, its kind, and how to read and
+// write it as text. to_key_values(), set() and field_kind() all use this one
+// table, so a field cannot be printed but not settable, or the reverse.
+struct Field {
+  std::string key;
+  FieldKind kind;
+  std::function<std::string(const Config&)> get;
+  std::function<void(Config&, const std::string&)> set;
+};
+
+template <class M>
+Field int_field(const char* key, M Config::*m) {
+  return {key, FieldKind::Integer, [m](const Config& c) { return std::to_string(c.*m); },
+          [m, key](Config& c, const std::string& v) { c.*m = parse_int<M>(key, v); }};
+}
+Field double_field(const char* key, double Config::*m) {
+  return {key, FieldKind::Number, [m](const Config& c) { return num(c.*m); },
+          [m, key](Config& c, const std::string& v) { c.*m = parse_double(key, v); }};
+}
+Field string_field(const char* key, std::string Config::*m) {
+  return {key, FieldKind::String, [m](const Config& c) { return c.*m; },
+          [m](Config& c, const std::string& v) { c.*m = v; }};
+}
+template <class E>
+Field enum_field(const char* key, E Config::*m, E (*parse)(const std::string&, const std::string&)) {
+  return {key, FieldKind::String, [m](const Config& c) { return to_string(c.*m); },
+          [m, key, parse](Config& c, const std::string& v) { c.*m = parse(v, key); }};
+}
+
+void add_optim_fields(std::vector<Field>& f, const std::string& prefix, OptimConfig Config::*o) {
+  auto key = [&](const char* leaf) { return prefix + "." + leaf; };
+  const std::string k = key("kind");
+  f.push_back({k, FieldKind::String, [o](const Config& c) { return to_string((c.*o).kind); },
+               [o, k](Config& c, const std::string& v) { (c.*o).kind = parse_optimizer(v, k); }});
+  auto dbl = [&](const char* leaf, double OptimConfig::*m) {
+    const std::string kk = key(leaf);
+    f.push_back({kk, FieldKind::Number, [o, m](const Config& c) { return num((c.*o).*m); },
+                 [o, m, kk](Config& c, const std::string& v) { (c.*o).*m = parse_double(kk, v); }});
+  };
+  dbl("lr", &OptimConfig::lr);
+  dbl("beta1", &OptimConfig::beta1);
+  dbl("beta2", &OptimConfig::beta2);
+  dbl("eps", &OptimConfig::eps);
+  dbl("alpha", &OptimConfig::alpha);
+  dbl("rms_eps", &OptimConfig::rms_eps);
+  dbl("weight_decay", &OptimConfig::weight_decay);
+  dbl("clip_grad_norm", &OptimConfig::clip_grad_norm);
+}
+
+const std::vector<Field>& fields() {
+  static const std::vector<Field> table = [] {
+    std::vector<Field> f;
+    f.push_back(enum_field("setting", &Config::setting, &parse_setting));
+    f.push_back(int_field("seed", &Config::seed));
+    f.push_back(int_field("target_episodes", &Config::target_episodes));
+    f.push_back(string_field("env", &Config::env));
+    f.push_back(string_field("env_options", &Config::env_options));
+    f.push_back(int_field("target_max_steps", &Config::target_max_steps));
+    f.push_back(int_field("network.features", &Config::features));
+    f.push_back(enum_field("network.activation", &Config::activation, &parse_activation));
+    f.push_back(int_field("selfplay.t_max", &Config::t_max));
+    f.push_back(double_field("selfplay.reward_scale", &Config::reward_scale));
+    f.push_back(enum_field("selfplay.mode", &Config::mode, &parse_selfplay_mode));
+    f.push_back(double_field("selfplay.success_threshold", &Config::success_threshold));
+    f.push_back(enum_field("memory.kind", &Config::memory, &parse_memory_kind));
+    f.push_back(int_field("memory.k", &Config::memory_k));
+    f.push_back(enum_field("memory.grad", &Config::memory_grad, &parse_memory_grad));
+    f.push_back(double_field("loss.gamma", &Config::gamma));
+    f.push_back(enum_field("loss.normalize_advantage", &Config::normalize_advantage, &parse_advantage_norm));
+    f.push_back(double_field("loss.entropy_beta", &Config::entropy_beta));
+    f.push_back(enum_field("loss.critic", &Config::critic_loss, &parse_critic_loss));
+    f.push_back(double_field("loss.critic_lambda", &Config::critic_lambda));
+    f.push_back(int_field("batch_size", &Config::batch_size));
+    add_optim_fields(f, "alice.optim", &Config::alice_optim);
+    add_optim_fields(f, "bob.optim", &Config::bob_optim);
+    f.push_back(enum_field("schedule.kind", &Config::schedule, &parse_schedule));
+    f.push_back(int_field("schedule.target_ratio", &Config::target_ratio));
+    f.push_back(double_field("schedule.mixed_target_prob", &Config::mixed_target_prob));
+    f.push_back(int_field("log.reservoir_size", &Config::reservoir_size));
+    f.push_back(int_field("checkpoint_every", &Config::checkpoint_every));
+    return f;
+  }();
+  return table;
+}
+
+const Field& find_field(const std::string& key) {
+  for (const Field& f : fields()) {
+    if (key == f.key) return f;
+  }
+  throw ConfigError("unknown configuration key '" + key + "'");
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::string>> Config::to_key_values() const {
+  std::vector<std::pair<std::string, std::string>> kv;
+  for (const Field& f : fields()) kv.emplace_back(f.key, f.get(*this));
+  return kv;
+}
+
+void Config::set(const std::string& key, const std::string& value) { find_field(key).set(*this, value); }
+
+std::vector<std::string> Config::keys() {
+  std::vector<std::string> k;
+  for (const Field& f : fields()) k.emplace_back(f.key);
+  return k;
+}
+
+FieldKind Config::field_kind(const std::string& key) { return find_field(key).kind; }
+
+}  // namespace selfplay

@@ -1,0 +1,168 @@
+#pragma once
+/// selfplay::Config: every knob of a training run, as a plain struct.
+///
+/// Defaults are the `paper` preset of ../shared/specs/selfplay-algorithm.md
+/// (the algorithm spec decides where the paper is vague); the section of that
+/// spec each field comes from is given in its comment. The command line and
+/// the TOML configs fill this struct; `validate()` rejects out-of-range
+/// values with a message naming the field.
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace selfplay {
+
+/// Root of the selfplay exception hierarchy.
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A configuration value out of range or inconsistent with another.
+class ConfigError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// A non-finite loss, gradient or parameter stopped training (see Trainer).
+class NonFiniteError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// The three experimental settings (spec §1).
+enum class Setting { NoSelfPlay, SelfPlay, Memory };
+/// Alice's episodic memory (spec §4).
+enum class MemoryKind { None, Last, LastK, Lstm };
+/// How gradients treat the memory summary (spec §4).
+enum class MemoryGrad { Detach, Bptt };
+/// Bob's task in self-play (spec §3).
+enum class SelfPlayMode { Repeat, Reverse };
+/// Interleaving of self-play and target episodes (spec §6).
+enum class Schedule { Alternate, Mixed };
+/// Feature-layer activation (spec §2).
+enum class Activation { Relu, Tanh };
+/// Critic loss (spec §5).
+enum class CriticLoss { SmoothL1, Mse };
+/// Advantage normalisation (spec §5).
+enum class AdvantageNorm { None, Batch };
+/// Optimizer per agent (spec §5).
+enum class OptimizerKind { Adam, RMSprop };
+
+std::string to_string(Setting v);
+std::string to_string(MemoryKind v);
+std::string to_string(MemoryGrad v);
+std::string to_string(SelfPlayMode v);
+std::string to_string(Schedule v);
+std::string to_string(Activation v);
+std::string to_string(CriticLoss v);
+std::string to_string(AdvantageNorm v);
+std::string to_string(OptimizerKind v);
+
+/// Parse the names printed by to_string; ConfigError listing the allowed
+/// names otherwise. `field` names the config key in the message.
+Setting parse_setting(const std::string& s, const std::string& field = "setting");
+MemoryKind parse_memory_kind(const std::string& s, const std::string& field = "memory.kind");
+MemoryGrad parse_memory_grad(const std::string& s, const std::string& field = "memory.grad");
+SelfPlayMode parse_selfplay_mode(const std::string& s, const std::string& field = "selfplay.mode");
+Schedule parse_schedule(const std::string& s, const std::string& field = "schedule.kind");
+Activation parse_activation(const std::string& s, const std::string& field = "network.activation");
+CriticLoss parse_critic_loss(const std::string& s, const std::string& field = "loss.critic");
+AdvantageNorm parse_advantage_norm(const std::string& s, const std::string& field = "loss.normalize_advantage");
+OptimizerKind parse_optimizer(const std::string& s, const std::string& field = "optim.kind");
+
+/// How a configuration value is written in a file: an integer, a number
+/// (integer or decimal), or a string (names of enum values included).
+enum class FieldKind { Integer, Number, String };
+
+/// Per-agent optimizer settings (PyTorch defaults; spec §5: Adam, lr 1e-3).
+struct OptimConfig {
+  OptimizerKind kind = OptimizerKind::Adam;
+  double lr = 1e-3;
+  double beta1 = 0.9, beta2 = 0.999, eps = 1e-8;  ///< Adam
+  double alpha = 0.99;                            ///< RMSprop smoothing (PyTorch default)
+  double rms_eps = 1e-8;                          ///< RMSprop eps (PyTorch default)
+  double weight_decay = 0.0;
+  double clip_grad_norm = 0.0;  ///< 0 = no clipping (spec §5: off)
+};
+
+struct Config {
+  // --- run -----------------------------------------------------------------
+  Setting setting = Setting::Memory;
+  std::uint64_t seed = 1;
+  /// The run ends after this many target episodes (spec §6: the x-axis).
+  std::int64_t target_episodes = 10000;
+
+  // --- environment ----------------------------------------------------------
+  /// Registered name (`envs::names()`), e.g. "mazebase-lightkey", "acrobot".
+  std::string env = "mazebase-lightkey";
+  /// Options passed to envs::make, as "key=value;key=value" (e.g. "width=8;height=8").
+  std::string env_options;
+  /// Target-task step cap (spec §6: Mazebase 50, Acrobot 1000).
+  int target_max_steps = 50;
+
+  // --- network (spec §2) -----------------------------------------------------
+  int features = 50;  ///< F: Mazebase 50, Acrobot 10
+  Activation activation = Activation::Relu;
+
+  // --- self-play (spec §3) ----------------------------------------------------
+  int t_max = 80;  ///< Alice + Bob step budget: Mazebase 80, Acrobot 2000
+  double reward_scale = 0.1;
+  SelfPlayMode mode = SelfPlayMode::Repeat;
+  /// Continuous envs: Bob succeeds when ||obs - target|| < threshold.
+  double success_threshold = 0.1;
+
+  // --- memory (spec §4) ---------------------------------------------------------
+  MemoryKind memory = MemoryKind::Lstm;
+  int memory_k = 10;  ///< last-k window
+  MemoryGrad memory_grad = MemoryGrad::Detach;
+
+  // --- returns and losses (spec §5) ---------------------------------------------
+  double gamma = 0.99;
+  AdvantageNorm normalize_advantage = AdvantageNorm::None;
+  double entropy_beta = 0.0;
+  CriticLoss critic_loss = CriticLoss::SmoothL1;
+  double critic_lambda = 0.1;
+  /// Episodes per optimizer step (spec §6: Mazebase 256, Acrobot 1).
+  int batch_size = 256;
+  OptimConfig alice_optim;
+  OptimConfig bob_optim;
+
+  // --- schedule (spec §6) -----------------------------------------------------------
+  Schedule schedule = Schedule::Alternate;
+  /// alternate: target batches per self-play batch (Mazebase 4, Acrobot 100).
+  int target_ratio = 4;
+  /// mixed: probability that an episode is a target episode.
+  double mixed_target_prob = 0.2;
+
+  // --- logging (spec §7) ---------------------------------------------------------------
+  /// Reservoir of Alice's (s0, sT) pairs for the exploration analysis.
+  int reservoir_size = 2000;
+  /// Checkpoint every this many updates of Bob (0 = only at the end).
+  int checkpoint_every = 0;
+
+  /// Throws ConfigError naming the first invalid field.
+  void validate() const;
+
+  /// Every field as (dotted key, value text) in a fixed order, numbers in
+  /// their shortest exact form: the resolved configuration of a run, and what
+  /// a checkpoint compares to refuse a resume under another configuration.
+  std::vector<std::pair<std::string, std::string>> to_key_values() const;
+  /// Sets the field `key` (as printed by to_key_values) from text; ConfigError
+  /// naming the key for an unknown key or a value that does not parse.
+  void set(const std::string& key, const std::string& value);
+  /// Every key, in to_key_values order.
+  static std::vector<std::string> keys();
+  /// The kind of value `key` takes; ConfigError for an unknown key.
+  static FieldKind field_kind(const std::string& key);
+
+  /// Whether this run plays self-play episodes at all.
+  bool selfplay_enabled() const { return setting != Setting::NoSelfPlay; }
+  /// The memory kind actually in use (None unless setting == Memory).
+  MemoryKind effective_memory() const { return setting == Setting::Memory ? memory : MemoryKind::None; }
+};
+
+}  // namespace selfplay

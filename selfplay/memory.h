@@ -1,0 +1,83 @@
+#pragma once
+/// Alice's episodic memory (spec §4).
+///
+/// After each self-play episode the episode is encoded with Alice's own
+/// feature layer, e = act(W1 [s0 ; sT] + b1), and written to the memory. The
+/// summary m (width F) enters Alice's heads as z = [h ; m]:
+///   last    the last e (zeros before the first episode);
+///   last-k  the mean of the last k encodings (zeros when empty);
+///   lstm    the hidden state of one LSTMCell(F, F) stepped once per episode.
+///
+/// The rollout reads `summary()` and writes with `write()` (no graph). For
+/// `bptt` the update recomputes the summaries of a batch's episodes on the
+/// tape from the state the memory had when the batch began
+/// (`batch_summaries`), so Alice's loss reaches the LSTM's weights and the
+/// batch's encodings; the carried-in state is a constant (truncated BPTT at
+/// batch boundaries).
+
+#include <random>
+#include <vector>
+
+#include "autograd/tensor.h"
+#include "nn/lstm.h"
+#include "nn/module.h"
+#include "selfplay/config.h"
+
+namespace selfplay {
+
+template <typename T>
+class EpisodicMemory : public nn::BasicModule<T> {
+ public:
+  using Tensor = autograd::BasicTensor<T>;
+  using Mat = autograd::Matrix<T>;
+
+  /// The memory's values at one moment (all plain numbers; checkpointable).
+  struct State {
+    Mat entries;          ///< last-k: ring buffer [k x F]
+    int count = 0;        ///< last-k: entries in use
+    int head = 0;         ///< last-k: next slot to write
+    Mat h, c;             ///< lstm: [1 x F] each
+  };
+
+  /// `kind` None gives an empty memory (width 0). The LSTM's parameters are
+  /// drawn from `rng` (PyTorch's LSTMCell default).
+  EpisodicMemory(MemoryKind kind, int features, int k, std::mt19937_64& rng);
+
+  MemoryKind kind() const { return kind_; }
+  int features() const { return features_; }
+  bool enabled() const { return kind_ != MemoryKind::None; }
+
+  /// The current summary, F values (null when disabled).
+  const T* summary() const { return summary_.data(); }
+  /// Writes one episode encoding (F values) and updates the summary.
+  void write(const T* encoding);
+  /// Forgets everything (zeros; LSTM state zero).
+  void clear();
+
+  const State& state() const { return state_; }
+  void set_state(const State& s);
+
+  /// The summaries before each of E episodes [E x F], on the tape: row 0 is
+  /// the summary of `start`, row e the summary after writing encodings rows
+  /// 0..e-1 of `encodings` [E x F] (which may be on the tape).
+  Tensor batch_summaries(const State& start, const Tensor& encodings) const;
+
+  /// The LSTM cell (parameters "lstm.weight_ih" ... ); only for kind lstm.
+  nn::BasicLSTMCell<T>& lstm() { return *lstm_; }
+
+ private:
+  void recompute_summary();
+
+  MemoryKind kind_;
+  int features_;
+  int k_;
+  std::unique_ptr<nn::BasicLSTMCell<T>> lstm_;
+  State state_;
+  std::vector<T> summary_;
+  std::vector<T> gates_;  // LSTM scratch
+};
+
+extern template class EpisodicMemory<float>;
+extern template class EpisodicMemory<double>;
+
+}  // namespace selfplay

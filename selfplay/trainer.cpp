@@ -1,0 +1,698 @@
+#include "selfplay/trainer.h"
+
+#include <cmath>
+#include <cstring>
+#include <type_traits>
+#include <sstream>
+#include <string>
+
+#include "autograd/ops.h"
+#include "autograd/sparse.h"
+#include "envs/registry.h"
+#include "nn/checkpoint.h"
+#include "nn/init.h"
+#include "nn/optim/adam.h"
+#include "nn/optim/rmsprop.h"
+#include "selfplay/loss.h"
+#include "selfplay/streams.h"
+
+namespace selfplay {
+
+namespace {
+
+envs::EnvOptions parse_env_options(const std::string& text) {
+  envs::EnvOptions o;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ';')) {
+    if (item.empty()) continue;
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      throw ConfigError("env_options: '" + item + "' is not key=value");
+    }
+    o.set(item.substr(0, eq), item.substr(eq + 1));
+  }
+  return o;
+}
+
+std::unique_ptr<envs::Env> make_env(const Config& c) {
+  envs::EnvOptions o = parse_env_options(c.env_options);
+  // The trainer enforces t_max and target_max_steps itself; the
+  // environment's own cap (gym's TimeLimit) would cut self-play short.
+  if (!o.has("max_steps")) o.set("max_steps", "0");
+  return envs::make(c.env, o);
+}
+
+std::unique_ptr<nn::optim::Optimizer<float>> make_optimizer(
+    const OptimConfig& oc, std::vector<std::pair<std::string, autograd::Tensor>> params) {
+  if (oc.kind == OptimizerKind::Adam) {
+    return std::make_unique<nn::optim::Adam>(std::move(params), nn::optim::AdamOptions()
+                                                                    .lr(oc.lr)
+                                                                    .betas(oc.beta1, oc.beta2)
+                                                                    .eps(oc.eps)
+                                                                    .weight_decay(oc.weight_decay));
+  }
+  return std::make_unique<nn::optim::RMSprop>(
+      std::move(params),
+      nn::optim::RMSpropOptions().lr(oc.lr).alpha(oc.alpha).eps(oc.rms_eps).weight_decay(oc.weight_decay));
+}
+
+LossOptions loss_options(const Config& c) {
+  LossOptions o;
+  o.critic = c.critic_loss;
+  o.critic_lambda = c.critic_lambda;
+  o.entropy_beta = c.entropy_beta;
+  o.normalize_advantage = c.normalize_advantage;
+  o.batch_size = c.batch_size;
+  return o;
+}
+
+double grad_norm_and_clip(const std::vector<autograd::Tensor>& params, double max_norm) {
+  if (max_norm > 0) return nn::optim::clip_grad_norm_(params, max_norm);
+  double s = 0.0;
+  for (const auto& p : params) {
+    if (p.has_grad()) s += p.grad().template cast<double>().squaredNorm();
+  }
+  return std::sqrt(s);
+}
+
+void check_finite_params(const std::vector<std::pair<std::string, autograd::Tensor>>& params, const char* agent,
+                         std::int64_t update) {
+  for (const auto& [name, p] : params) {
+    if (!p.value().allFinite()) {
+      throw NonFiniteError(std::string(agent) + " update " + std::to_string(update) + ": parameter " + name +
+                           " is not finite");
+    }
+  }
+}
+
+// Little-endian byte blobs for checkpoint sections (bounds-checked reads).
+class ByteWriter {
+ public:
+  template <class V>
+  void put(V v) {
+    static_assert(std::is_trivially_copyable_v<V>);
+    const auto* p = reinterpret_cast<const char*>(&v);
+    bytes_.append(p, sizeof(V));
+  }
+  template <class V>
+  void put_span(const V* data, std::size_t n) {
+    put<std::uint64_t>(n);
+    bytes_.append(reinterpret_cast<const char*>(data), n * sizeof(V));
+  }
+  std::string take() { return std::move(bytes_); }
+
+ private:
+  std::string bytes_;
+};
+
+class ByteReader {
+ public:
+  ByteReader(const std::string& bytes, std::string what) : bytes_(bytes), what_(std::move(what)) {}
+  template <class V>
+  V get() {
+    need(sizeof(V));
+    V v;
+    std::memcpy(&v, bytes_.data() + pos_, sizeof(V));
+    pos_ += sizeof(V);
+    return v;
+  }
+  template <class V>
+  void get_vector(std::vector<V>& out) {
+    const std::uint64_t n = get<std::uint64_t>();
+    if (n > (bytes_.size() - pos_) / sizeof(V)) fail("a length runs past the end");
+    out.resize(static_cast<std::size_t>(n));
+    std::memcpy(out.data(), bytes_.data() + pos_, static_cast<std::size_t>(n) * sizeof(V));
+    pos_ += static_cast<std::size_t>(n) * sizeof(V);
+  }
+  void finish() const {
+    if (pos_ != bytes_.size()) fail("unexpected trailing bytes");
+  }
+  [[noreturn]] void fail(const std::string& why) const {
+    throw Error("checkpoint: section " + what_ + " is malformed: " + why);
+  }
+
+ private:
+  void need(std::size_t n) const {
+    if (bytes_.size() - pos_ < n) fail("truncated");
+  }
+  const std::string& bytes_;
+  std::string what_;
+  std::size_t pos_ = 0;
+};
+
+std::string mt_state(const std::mt19937_64& rng) {
+  std::ostringstream os;
+  os << rng;
+  return os.str();
+}
+
+void set_mt_state(std::mt19937_64& rng, const std::string& text, const char* what) {
+  std::istringstream is(text);
+  is >> rng;
+  if (!is) throw Error(std::string("checkpoint: the ") + what + " random state is malformed");
+}
+
+std::string py_state(const envs::Rng& rng) {
+  ByteWriter w;
+  const envs::Rng::State s = rng.state();
+  w.put_span(s.mt.data(), s.mt.size());
+  w.put<std::uint32_t>(s.index);
+  return w.take();
+}
+
+void set_py_state(envs::Rng& rng, const std::string& bytes, const char* what) {
+  ByteReader r(bytes, what);
+  std::vector<std::uint32_t> mt;
+  r.get_vector(mt);
+  envs::Rng::State s;
+  if (mt.size() != s.mt.size()) r.fail("expected 624 state words");
+  std::copy(mt.begin(), mt.end(), s.mt.begin());
+  s.index = r.get<std::uint32_t>();
+  if (s.index > 624) r.fail("state index out of range");
+  r.finish();
+  rng.set_state(s);
+}
+
+// The config fields that must agree for a resume (the budget may grow).
+std::string resume_fingerprint(const Config& c) {
+  std::string out;
+  for (const auto& [k, v] : c.to_key_values()) {
+    if (k == "target_episodes" || k == "checkpoint_every") continue;
+    out += k + "=" + v + "\n";
+  }
+  return out;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// Reservoir
+
+void Reservoir::offer(std::int64_t episode, const envs::Observation& s0, const envs::Observation& sT) {
+  if (capacity_ <= 0) return;
+  ++seen_;
+  std::size_t slot;
+  if (static_cast<int>(pairs_.size()) < capacity_) {
+    pairs_.emplace_back();
+    slot = pairs_.size() - 1;
+  } else {
+    const std::uint64_t j = rng_() % static_cast<std::uint64_t>(seen_);
+    if (j >= static_cast<std::uint64_t>(capacity_)) return;
+    slot = static_cast<std::size_t>(j);
+  }
+  Pair& p = pairs_[slot];
+  p.episode = episode;
+  if (s0.kind() == envs::ObsKind::Dense) {
+    p.start.assign(s0.values().begin(), s0.values().end());
+    p.end.assign(sT.values().begin(), sT.values().end());
+  } else {
+    p.start_idx.assign(s0.indices().begin(), s0.indices().end());
+    p.end_idx.assign(sT.indices().begin(), sT.indices().end());
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Trainer
+
+Trainer::Trainer(const Config& config)
+    : config_(config),
+      sp_env_rng_(stream_seed(config.seed, Stream::SelfPlayEnv)),
+      target_env_rng_(stream_seed(config.seed, Stream::TargetEnv)),
+      alice_rng_(stream_seed(config.seed, Stream::SampleAlice)),
+      bob_rng_(stream_seed(config.seed, Stream::SampleBob)),
+      schedule_rng_(stream_seed(config.seed, Stream::Schedule)),
+      reservoir_(config.reservoir_size, stream_seed(config.seed, Stream::Reservoir)) {
+  config_.validate();
+  sp_env_ = make_env(config_);
+  target_env_ = make_env(config_);
+  const envs::EnvInfo& info = target_env_->info();
+
+  AgentSpec bob_spec;
+  bob_spec.obs_kind = info.obs_kind;
+  bob_spec.obs_dim = info.obs_dim;
+  bob_spec.num_actions = info.num_actions;
+  bob_spec.features = config_.features;
+  bob_spec.activation = config_.activation;
+  AgentSpec alice_spec = bob_spec;
+  alice_spec.num_actions = info.num_actions + 1;  // STOP, last
+  alice_spec.with_memory = config_.effective_memory() != MemoryKind::None;
+
+  std::mt19937_64 init_bob(stream_seed(config_.seed, Stream::InitBob));
+  bob_ = std::make_unique<Agent<float>>(bob_spec, init_bob);
+  std::mt19937_64 init_alice(stream_seed(config_.seed, Stream::InitAlice));
+  alice_ = std::make_unique<Agent<float>>(alice_spec, init_alice);
+  std::mt19937_64 init_memory(stream_seed(config_.seed, Stream::InitMemory));
+  memory_ = std::make_unique<EpisodicMemory<float>>(config_.effective_memory(), config_.features, config_.memory_k,
+                                                    init_memory);
+
+  alice_params_ = alice_->named_parameters();
+  if (config_.memory_grad == MemoryGrad::Bptt && memory_->kind() == MemoryKind::Lstm) {
+    for (auto& [n, p] : memory_->named_parameters()) alice_params_.emplace_back("memory." + n, p);
+  }
+  alice_opt_ = make_optimizer(config_.alice_optim, alice_params_);
+  bob_opt_ = make_optimizer(config_.bob_optim, bob_->named_parameters());
+
+  obs_ = target_env_->make_observation();
+  s0_ = target_env_->make_observation();
+  sT_ = target_env_->make_observation();
+  target_obs_ = target_env_->make_observation();
+  alice_buf_ = StepBuffer(info.obs_kind, info.obs_dim);
+  bob_buf_ = StepBuffer(info.obs_kind, info.obs_dim);
+  encode_buf_ = StepBuffer(info.obs_kind, info.obs_dim);
+  encoding_.assign(static_cast<std::size_t>(config_.features), 0.0f);
+  memory_at_batch_start_ = memory_->state();
+}
+
+Trainer::~Trainer() = default;
+
+void Trainer::run(Observer& observer, const std::function<bool(Trainer&)>& after_batch) {
+  while (run_batch(observer)) {
+    if (after_batch && !after_batch(*this)) return;
+  }
+}
+
+bool Trainer::run_batch(Observer& observer) {
+  if (finished()) return false;
+  const int B = config_.batch_size;
+  memory_at_batch_start_ = memory_->state();
+  episodes_in_batch_ = 0;
+  if (config_.schedule == Schedule::Mixed && config_.selfplay_enabled()) {
+    // Spec §6 (mixed): each episode is a target episode with probability p;
+    // both kinds share one update batch.
+    for (int i = 0; i < B && !finished(); ++i) {
+      if (nn::init::uniform01(schedule_rng_) < config_.mixed_target_prob) {
+        target_episode(observer);
+      } else {
+        selfplay_episode(observer);
+      }
+    }
+    update_alice(observer);
+    update_bob(observer);
+  } else if (config_.selfplay_enabled() && progress_.phase == 0) {
+    for (int i = 0; i < B; ++i) selfplay_episode(observer);
+    update_alice(observer);
+    update_bob(observer);
+  } else {
+    for (int i = 0; i < B && !finished(); ++i) target_episode(observer);
+    update_bob(observer);
+  }
+  if (config_.selfplay_enabled() && config_.schedule == Schedule::Alternate) {
+    progress_.phase = (progress_.phase + 1) % (config_.target_ratio + 1);
+  }
+  ++progress_.batches;
+  return !finished();
+}
+
+// Spec §3.
+void Trainer::selfplay_episode(Observer& observer) {
+  envs::Env& env = *sp_env_;
+  const int t_max = config_.t_max;
+  const bool dense = env.info().obs_kind == envs::ObsKind::Dense;
+  auto reached = [&](const envs::Observation& a, const envs::Observation& b) {
+    return dense ? envs::distance(a, b) < config_.success_threshold : envs::equal(a, b);
+  };
+
+  env.reset(sp_env_rng_);
+  env.observe(s0_);
+  const envs::Snapshot start = env.snapshot();
+  const float* summary = memory_->enabled() ? memory_->summary() : nullptr;
+  const int stop = alice_->spec().num_actions - 1;
+
+  // Alice: act until STOP or t_max; the environment's reward and termination
+  // are ignored (an environment that reached a terminal state stays as its
+  // rules say).
+  int tA = 0;
+  bool stopped = false;
+  env.observe(obs_);
+  while (tA < t_max) {
+    const int a = alice_->act(obs_, &s0_, summary, alice_rng_);
+    alice_buf_.add_step(obs_, &s0_, a);
+    ++tA;
+    if (a == stop) {
+      stopped = true;
+      break;
+    }
+    env.step(a);
+    ++progress_.env_steps;
+    env.observe(obs_);
+  }
+  sT_ = obs_;
+
+  // Bob: repeat restarts from s0 with target sT; reverse continues with target s0.
+  const envs::Observation* target;
+  if (config_.mode == SelfPlayMode::Repeat) {
+    env.restore(start);
+    target = &sT_;
+  } else {
+    target = &s0_;
+  }
+  int tB = 0;
+  bool success = false;
+  env.observe(obs_);
+  while (true) {
+    if (reached(obs_, *target)) {
+      success = true;
+      break;
+    }
+    if (tA + tB >= t_max) break;
+    const int a = bob_->act(obs_, target, nullptr, bob_rng_);
+    bob_buf_.add_step(obs_, target, a);
+    ++tB;
+    env.step(a);
+    ++progress_.env_steps;
+    env.observe(obs_);
+  }
+
+  // Spec §3.4: rewards on each agent's last real action.
+  const double rA = config_.reward_scale * std::max(0, tB - tA);
+  const double rB = tB > 0 ? -config_.reward_scale * tB : 0.0;  // never -0
+  alice_buf_.add_reward(rA);  // tA >= 1 always
+  alice_buf_.end_episode();
+  if (tB > 0) {
+    bob_buf_.add_reward(rB);
+    bob_buf_.end_episode();
+  }
+  if (memory_->enabled()) {
+    alice_summaries_.insert(alice_summaries_.end(), summary, summary + memory_->features());
+    // Spec §4: write after the episode, with Alice's feature layer now.
+    alice_->encode(s0_, sT_, encoding_.data());
+    memory_->write(encoding_.data());
+    if (config_.memory_grad == MemoryGrad::Bptt) encode_buf_.add_step(s0_, &sT_, 0);
+  }
+  ++progress_.selfplay_episodes;
+  reservoir_.offer(progress_.selfplay_episodes, s0_, sT_);
+
+  SelfPlayRecord r;
+  r.episode = progress_.selfplay_episodes;
+  r.tA = tA;
+  r.tB = tB;
+  r.rA = rA;
+  r.rB = rB;
+  r.success = success;
+  r.alice_stopped = stopped;
+  r.env_steps = progress_.env_steps;
+  observer.on_selfplay(r);
+}
+
+// Spec §6: Bob on the environment's own reward, target half zero.
+void Trainer::target_episode(Observer& observer) {
+  envs::Env& env = *target_env_;
+  env.reset(target_env_rng_);
+  double total = 0.0;
+  int steps = 0;
+  bool solved = false;
+  env.observe(obs_);
+  while (steps < config_.target_max_steps && !env.done()) {
+    const int a = bob_->act(obs_, nullptr, nullptr, bob_rng_);
+    bob_buf_.add_step(obs_, nullptr, a);
+    const envs::StepResult res = env.step(a);
+    bob_buf_.add_reward(res.reward);
+    total += res.reward;
+    ++steps;
+    ++progress_.env_steps;
+    ++progress_.target_steps;
+    env.observe(obs_);
+    if (res.terminal) solved = true;
+    if (res.done()) break;
+  }
+  bob_buf_.end_episode();
+  ++progress_.target_episodes;
+
+  TargetRecord r;
+  r.episode = progress_.target_episodes;
+  r.reward = total;
+  r.steps = steps;
+  r.solved = solved;
+  r.env_steps = progress_.env_steps;
+  observer.on_target(r);
+}
+
+void Trainer::update_alice(Observer& observer) {
+  if (alice_buf_.steps() == 0) {
+    alice_buf_.clear();
+    encode_buf_.clear();
+    alice_summaries_.clear();
+    return;
+  }
+  const std::int64_t update = progress_.alice_updates + 1;
+  autograd::Tensor memory_rows;
+  if (memory_->enabled()) {
+    const int F = memory_->features();
+    const int E = alice_buf_.episodes();
+    const auto& starts = alice_buf_.episode_start();
+    if (config_.memory_grad == MemoryGrad::Detach) {
+      autograd::Matrix<float> m(alice_buf_.steps(), F);
+      for (int e = 0; e < E; ++e) {
+        for (int t = starts[e]; t < starts[e + 1]; ++t) {
+          for (int f = 0; f < F; ++f) m(t, f) = alice_summaries_[static_cast<std::size_t>(e * F + f)];
+        }
+      }
+      memory_rows = autograd::Tensor::constant(std::move(m));
+    } else {
+      // Spec §4 bptt: recompute the batch's encodings and summaries on the
+      // tape from the state at the start of the batch, then spread each
+      // episode's summary over its steps with a 0/1 selection matrix.
+      const autograd::Tensor enc = alice_->features_batch(encode_buf_);
+      const autograd::Tensor per_episode = memory_->batch_summaries(memory_at_batch_start_, enc);
+      autograd::SparseMatrix<float> select(alice_buf_.steps(), E);
+      select.reserve(Eigen::VectorXi::Constant(alice_buf_.steps(), 1));
+      for (int e = 0; e < E; ++e) {
+        for (int t = starts[e]; t < starts[e + 1]; ++t) select.insert(t, e) = 1.0f;
+      }
+      select.makeCompressed();
+      memory_rows = autograd::sparse_matmul(select, per_episode);
+    }
+  }
+  const auto out = alice_->forward_batch(alice_buf_, memory_rows);
+  const auto returns = discounted_returns(alice_buf_.rewards(), alice_buf_.episode_start(), config_.gamma);
+  const LossTerms<float> loss = actor_critic_loss(out.logits, out.values, alice_buf_.actions(), returns,
+                                                  loss_options(config_));
+  if (!std::isfinite(loss.total.item())) {
+    throw NonFiniteError("alice update " + std::to_string(update) + ": the loss is not finite");
+  }
+  alice_opt_->zero_grad();
+  loss.total.backward();
+  std::vector<autograd::Tensor> params;
+  for (auto& [n, p] : alice_params_) params.push_back(p);
+  const double norm = grad_norm_and_clip(params, config_.alice_optim.clip_grad_norm);
+  if (!std::isfinite(norm)) {
+    throw NonFiniteError("alice update " + std::to_string(update) + ": the gradient norm is not finite");
+  }
+  alice_opt_->step();
+  check_finite_params(alice_params_, "alice", update);
+  alice_->refresh();
+  progress_.alice_updates = update;
+
+  UpdateRecord r;
+  r.agent = "alice";
+  r.update = update;
+  r.target_episodes = progress_.target_episodes;
+  r.episodes = alice_buf_.episodes();
+  r.steps = alice_buf_.steps();
+  r.loss = loss.total.item();
+  r.actor_loss = loss.actor;
+  r.critic_loss = loss.critic;
+  r.entropy = loss.entropy;
+  r.grad_norm = norm;
+  observer.on_update(r);
+  alice_buf_.clear();
+  encode_buf_.clear();
+  alice_summaries_.clear();
+}
+
+void Trainer::update_bob(Observer& observer) {
+  if (bob_buf_.steps() == 0) {
+    bob_buf_.clear();
+    return;
+  }
+  const std::int64_t update = progress_.bob_updates + 1;
+  const auto out = bob_->forward_batch(bob_buf_, autograd::Tensor());
+  const auto returns = discounted_returns(bob_buf_.rewards(), bob_buf_.episode_start(), config_.gamma);
+  const LossTerms<float> loss = actor_critic_loss(out.logits, out.values, bob_buf_.actions(), returns,
+                                                  loss_options(config_));
+  if (!std::isfinite(loss.total.item())) {
+    throw NonFiniteError("bob update " + std::to_string(update) + ": the loss is not finite");
+  }
+  bob_opt_->zero_grad();
+  loss.total.backward();
+  const auto named = bob_->named_parameters();
+  const double norm = grad_norm_and_clip(bob_->parameters(), config_.bob_optim.clip_grad_norm);
+  if (!std::isfinite(norm)) {
+    throw NonFiniteError("bob update " + std::to_string(update) + ": the gradient norm is not finite");
+  }
+  bob_opt_->step();
+  check_finite_params(named, "bob", update);
+  bob_->refresh();
+  progress_.bob_updates = update;
+
+  UpdateRecord r;
+  r.agent = "bob";
+  r.update = update;
+  r.target_episodes = progress_.target_episodes;
+  r.episodes = bob_buf_.episodes();
+  r.steps = bob_buf_.steps();
+  r.loss = loss.total.item();
+  r.actor_loss = loss.actor;
+  r.critic_loss = loss.critic;
+  r.entropy = loss.entropy;
+  r.grad_norm = norm;
+  observer.on_update(r);
+  bob_buf_.clear();
+}
+
+// ---------------------------------------------------------------------------
+// Checkpoints
+
+// Note [checkpoint contents]
+// A checkpoint is taken between batches, when every rollout buffer is empty,
+// so the run's whole state is: both agents and optimizers, the memory (its
+// LSTM weights and its state), every random stream, the progress counters,
+// and the reservoir. The config is stored as text and compared on load.
+void Trainer::save_checkpoint(const std::filesystem::path& path,
+                              const std::map<std::string, std::int64_t>& extra) const {
+  nn::Checkpoint ck;
+  {
+    ByteWriter w;
+    w.put<std::uint64_t>(extra.size());
+    for (const auto& [k, v] : extra) {
+      w.put_span(k.data(), k.size());
+      w.put<std::int64_t>(v);
+    }
+    ck.set_blob("extra", w.take());
+  }
+  ck.add_module("alice", *alice_);
+  ck.add_module("bob", *bob_);
+  if (memory_->kind() == MemoryKind::Lstm) ck.add_module("memory", *memory_);
+  ck.add_optimizer("alice", *alice_opt_);
+  ck.add_optimizer("bob", *bob_opt_);
+  ck.set_counter("target_episodes", progress_.target_episodes);
+  ck.set_counter("selfplay_episodes", progress_.selfplay_episodes);
+  ck.set_counter("env_steps", progress_.env_steps);
+  ck.set_counter("target_steps", progress_.target_steps);
+  ck.set_counter("alice_updates", progress_.alice_updates);
+  ck.set_counter("bob_updates", progress_.bob_updates);
+  ck.set_counter("batches", progress_.batches);
+  ck.set_counter("phase", progress_.phase);
+  ck.set_blob("rng.selfplay_env", py_state(sp_env_rng_));
+  ck.set_blob("rng.target_env", py_state(target_env_rng_));
+  ck.set_blob("rng.alice", mt_state(alice_rng_));
+  ck.set_blob("rng.bob", mt_state(bob_rng_));
+  ck.set_blob("rng.schedule", mt_state(schedule_rng_));
+  ck.set_blob("rng.reservoir", mt_state(reservoir_.rng()));
+  {
+    const auto& st = memory_->state();
+    ByteWriter w;
+    w.put_span(st.entries.data(), static_cast<std::size_t>(st.entries.size()));
+    w.put<std::int32_t>(st.count);
+    w.put<std::int32_t>(st.head);
+    w.put_span(st.h.data(), static_cast<std::size_t>(st.h.size()));
+    w.put_span(st.c.data(), static_cast<std::size_t>(st.c.size()));
+    ck.set_blob("memory.state", w.take());
+  }
+  {
+    ByteWriter w;
+    w.put<std::int64_t>(reservoir_.seen());
+    w.put<std::uint64_t>(reservoir_.pairs().size());
+    for (const auto& p : reservoir_.pairs()) {
+      w.put<std::int64_t>(p.episode);
+      w.put_span(p.start.data(), p.start.size());
+      w.put_span(p.end.data(), p.end.size());
+      w.put_span(p.start_idx.data(), p.start_idx.size());
+      w.put_span(p.end_idx.data(), p.end_idx.size());
+    }
+    ck.set_blob("reservoir", w.take());
+  }
+  ck.set_meta("config", resume_fingerprint(config_));
+  ck.save(path.string());
+}
+
+std::map<std::string, std::int64_t> Trainer::load_checkpoint(const std::filesystem::path& path) {
+  return load_checkpoint(nn::Checkpoint::load(path.string()));
+}
+
+std::map<std::string, std::int64_t> Trainer::load_checkpoint(const nn::Checkpoint& ck) {
+  const std::string path = ck.source();
+  std::map<std::string, std::int64_t> extra;
+  {
+    ByteReader r(ck.blob("extra"), "extra");
+    const std::uint64_t n = r.get<std::uint64_t>();
+    for (std::uint64_t i = 0; i < n; ++i) {
+      std::vector<char> key;
+      r.get_vector(key);
+      extra[std::string(key.begin(), key.end())] = r.get<std::int64_t>();
+    }
+    r.finish();
+  }
+  if (ck.meta("config") != resume_fingerprint(config_)) {
+    throw Error("checkpoint " + path +
+                " was written by a run with a different configuration; resume it with the configuration it "
+                "was written with");
+  }
+  ck.restore_module("alice", *alice_);
+  ck.restore_module("bob", *bob_);
+  if (memory_->kind() == MemoryKind::Lstm) ck.restore_module("memory", *memory_);
+  ck.restore_optimizer("alice", *alice_opt_);
+  ck.restore_optimizer("bob", *bob_opt_);
+  Progress p;
+  p.target_episodes = ck.counter("target_episodes");
+  p.selfplay_episodes = ck.counter("selfplay_episodes");
+  p.env_steps = ck.counter("env_steps");
+  p.target_steps = ck.counter("target_steps");
+  p.alice_updates = ck.counter("alice_updates");
+  p.bob_updates = ck.counter("bob_updates");
+  p.batches = ck.counter("batches");
+  p.phase = static_cast<int>(ck.counter("phase"));
+  if (p.phase < 0 || p.phase > config_.target_ratio) throw Error("checkpoint " + path + ": phase out of range");
+  set_py_state(sp_env_rng_, ck.blob("rng.selfplay_env"), "rng.selfplay_env");
+  set_py_state(target_env_rng_, ck.blob("rng.target_env"), "rng.target_env");
+  set_mt_state(alice_rng_, ck.blob("rng.alice"), "alice");
+  set_mt_state(bob_rng_, ck.blob("rng.bob"), "bob");
+  set_mt_state(schedule_rng_, ck.blob("rng.schedule"), "schedule");
+  set_mt_state(reservoir_.rng(), ck.blob("rng.reservoir"), "reservoir");
+  {
+    ByteReader r(ck.blob("memory.state"), "memory.state");
+    EpisodicMemory<float>::State st = memory_->state();
+    std::vector<float> entries, h, c;
+    r.get_vector(entries);
+    st.count = r.get<std::int32_t>();
+    st.head = r.get<std::int32_t>();
+    r.get_vector(h);
+    r.get_vector(c);
+    r.finish();
+    if (entries.size() != static_cast<std::size_t>(st.entries.size()) ||
+        h.size() != static_cast<std::size_t>(st.h.size()) || c.size() != static_cast<std::size_t>(st.c.size())) {
+      r.fail("sizes do not match the configured memory");
+    }
+    std::copy(entries.begin(), entries.end(), st.entries.data());
+    std::copy(h.begin(), h.end(), st.h.data());
+    std::copy(c.begin(), c.end(), st.c.data());
+    memory_->set_state(st);
+  }
+  {
+    ByteReader r(ck.blob("reservoir"), "reservoir");
+    const std::int64_t seen = r.get<std::int64_t>();
+    const std::uint64_t n = r.get<std::uint64_t>();
+    if (n > static_cast<std::uint64_t>(reservoir_.capacity())) r.fail("more pairs than the reservoir holds");
+    std::vector<Reservoir::Pair> pairs(static_cast<std::size_t>(n));
+    for (auto& pr : pairs) {
+      pr.episode = r.get<std::int64_t>();
+      r.get_vector(pr.start);
+      r.get_vector(pr.end);
+      r.get_vector(pr.start_idx);
+      r.get_vector(pr.end_idx);
+    }
+    r.finish();
+    reservoir_.restore(std::move(pairs), seen);
+  }
+  progress_ = p;
+  alice_->refresh();
+  bob_->refresh();
+  alice_buf_.clear();
+  bob_buf_.clear();
+  encode_buf_.clear();
+  alice_summaries_.clear();
+  return extra;
+}
+
+}  // namespace selfplay

@@ -1,0 +1,147 @@
+#pragma once
+/// selfplay::Trainer: memory-augmented asymmetric self-play (spec §1-§7).
+///
+///   selfplay::Config config;             // defaults: the paper preset
+///   config.env = "mazebase-lightkey";
+///   selfplay::Trainer trainer(config);
+///   selfplay::JsonlWriter log(std::cout);
+///   trainer.run(log);                    // until config.target_episodes
+///
+/// A seed fixes everything: weights, environment starts, sampling. The run
+/// advances one *batch* at a time (a batch of episodes followed by the
+/// updates it feeds); between batches every buffer is empty, which is where
+/// checkpoints are taken, so a resumed run continues exactly as the
+/// uninterrupted one would.
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "envs/env.h"
+#include "nn/checkpoint.h"
+#include "nn/optim/optimizer.h"
+#include "selfplay/agent.h"
+#include "selfplay/buffer.h"
+#include "selfplay/config.h"
+#include "selfplay/memory.h"
+#include "selfplay/records.h"
+
+namespace selfplay {
+
+/// Alice's (s0, sT) observation pairs, a uniform reservoir sample over all
+/// self-play episodes (Vitter's algorithm R) for the exploration analysis.
+class Reservoir {
+ public:
+  struct Pair {
+    std::int64_t episode = 0;
+    std::vector<double> start, end;  ///< dense observations
+    std::vector<std::int32_t> start_idx, end_idx;  ///< sparse observations
+  };
+  explicit Reservoir(int capacity = 0, std::uint64_t seed = 0) : capacity_(capacity), rng_(seed) {}
+  void offer(std::int64_t episode, const envs::Observation& s0, const envs::Observation& sT);
+  const std::vector<Pair>& pairs() const { return pairs_; }
+  int capacity() const { return capacity_; }
+  std::int64_t seen() const { return seen_; }
+
+  // For checkpoints.
+  std::mt19937_64& rng() { return rng_; }
+  const std::mt19937_64& rng() const { return rng_; }
+  void restore(std::vector<Pair> pairs, std::int64_t seen) {
+    pairs_ = std::move(pairs);
+    seen_ = seen;
+  }
+
+ private:
+  int capacity_;
+  std::int64_t seen_ = 0;
+  std::mt19937_64 rng_;
+  std::vector<Pair> pairs_;
+};
+
+/// Progress counters of a run.
+struct Progress {
+  std::int64_t target_episodes = 0;
+  std::int64_t selfplay_episodes = 0;
+  std::int64_t env_steps = 0;       ///< every environment step, self-play included
+  std::int64_t target_steps = 0;
+  std::int64_t alice_updates = 0;
+  std::int64_t bob_updates = 0;
+  std::int64_t batches = 0;         ///< batches completed
+  int phase = 0;                    ///< alternate: 0 = self-play batch next, 1..n = target batch
+};
+
+class Trainer {
+ public:
+  /// Validates the config, builds both environments (with their own step
+  /// caps off: the trainer enforces t_max and target_max_steps), both agents,
+  /// Alice's memory and both optimizers, all from `config.seed`.
+  explicit Trainer(const Config& config);
+  ~Trainer();
+  Trainer(const Trainer&) = delete;
+  Trainer& operator=(const Trainer&) = delete;
+
+  /// Runs batches until `config.target_episodes` target episodes are done,
+  /// or `after_batch` returns false. Every record goes to `observer`.
+  /// NonFiniteError stops the run at the offending update, naming the agent,
+  /// the update and the quantity (loss, gradient norm or a parameter); the
+  /// trainer is then unusable, resume from the last checkpoint.
+  void run(Observer& observer, const std::function<bool(Trainer&)>& after_batch = {});
+  /// Runs exactly one batch (no-op when finished). Returns false when finished.
+  bool run_batch(Observer& observer);
+  bool finished() const { return progress_.target_episodes >= config_.target_episodes; }
+
+  const Config& config() const { return config_; }
+  const Progress& progress() const { return progress_; }
+  const Reservoir& reservoir() const { return reservoir_; }
+  Agent<float>& alice() { return *alice_; }
+  Agent<float>& bob() { return *bob_; }
+  EpisodicMemory<float>& memory() { return *memory_; }
+
+  /// Writes a checkpoint (both agents, both optimizers, memory, every RNG
+  /// stream, counters, the reservoir and the config) atomically to `path`.
+  /// `extra` counters (e.g. the command line's log offset) are stored too.
+  void save_checkpoint(const std::filesystem::path& path,
+                       const std::map<std::string, std::int64_t>& extra = {}) const;
+  /// Restores a checkpoint written by a trainer with the same config;
+  /// nn::CheckpointError (or selfplay::Error for a config mismatch) naming
+  /// the file otherwise.
+  /// Returns the `extra` counters saved with it.
+  std::map<std::string, std::int64_t> load_checkpoint(const std::filesystem::path& path);
+  /// The same from a checkpoint already loaded (and verified).
+  std::map<std::string, std::int64_t> load_checkpoint(const nn::Checkpoint& ck);
+
+ private:
+  void selfplay_episode(Observer& observer);
+  void target_episode(Observer& observer);
+  void update_alice(Observer& observer);
+  void update_bob(Observer& observer);
+
+  Config config_;
+  Progress progress_;
+  std::unique_ptr<envs::Env> sp_env_, target_env_;
+  std::unique_ptr<Agent<float>> alice_, bob_;
+  std::unique_ptr<EpisodicMemory<float>> memory_;
+  std::unique_ptr<nn::optim::Optimizer<float>> alice_opt_, bob_opt_;
+  std::vector<std::pair<std::string, autograd::Tensor>> alice_params_;
+
+  // Random streams, each derived from config.seed.
+  envs::Rng sp_env_rng_, target_env_rng_;
+  std::mt19937_64 alice_rng_, bob_rng_, schedule_rng_;
+  Reservoir reservoir_;
+
+  // Rollout state, sized once.
+  envs::Observation obs_, s0_, sT_, target_obs_;
+  StepBuffer alice_buf_, bob_buf_;
+  StepBuffer encode_buf_;                 // [s0 ; sT] of the batch's episodes (bptt)
+  std::vector<float> alice_summaries_;    // per Alice step: the memory summary used
+  EpisodicMemory<float>::State memory_at_batch_start_;
+  std::vector<float> encoding_;
+  int episodes_in_batch_ = 0;
+};
+
+}  // namespace selfplay

@@ -1,0 +1,34 @@
+# One GoogleTest binary per layer, discovered by CTest. Golden data is read at
+# run time from MSP_SHARED_DIR (../shared beside the repository), or from the
+# MSP_SHARED environment variable when set.
+
+# msp_test(NAME LIBS...): a test binary from every *.cpp in test/NAME/.
+function(msp_test name)
+  file(GLOB _src CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp")
+  if(NOT _src)
+    return()
+  endif()
+  add_executable(${name}_test ${_src} "${CMAKE_CURRENT_SOURCE_DIR}/support/shared_dir.cpp")
+  target_include_directories(${name}_test PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_link_libraries(${name}_test PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name}_test PRIVATE MSP_SHARED_DIR="${MSP_SHARED_DIR}")
+  gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS ${name} ENVIRONMENT "MSP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()
+
+msp_test(autograd msp::autograd nlohmann_json::nlohmann_json)
+msp_test(nn msp::nn nlohmann_json::nlohmann_json)
+msp_test(envs msp::envs nlohmann_json::nlohmann_json)
+msp_test(selfplay msp::selfplay nlohmann_json::nlohmann_json)
+
+# The public-surface contract of the autograd + nn layers (issue: nn).
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/api_example_test.cpp")
+  add_executable(api_example_test api_example_test.cpp)
+  target_link_libraries(api_example_test PRIVATE msp::nn)
+  add_test(NAME api_example COMMAND api_example_test)
+  set_tests_properties(api_example PROPERTIES LABELS nn)
+endif()
+
+if(MSP_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,147 @@
+// Values and gradients against PyTorch 1.13 (float64), from
+// ../shared/reference/torch_golden.json: the `elementwise`, `softmax` and
+// `linear` cases. Double must match to 1e-12, float to 1e-5.
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+#include "autograd_test_util.h"
+#include "support/shared_dir.h"
+
+namespace {
+
+using namespace agt;
+namespace ag = autograd;
+using nlohmann::json;
+
+const json& golden() {
+  static const json cases = json::parse(msp_test::read_file(msp_test::shared_dir() / "reference/torch_golden.json"))
+                                .at("cases");
+  return cases;
+}
+
+/// A nested list [rows][cols], or a 1-D list as a row vector.
+MatD matrix(const json& j) {
+  if (!j.is_array() || j.empty()) throw std::runtime_error("golden: expected a non-empty list, got " + j.dump());
+  if (!j[0].is_array()) {
+    MatD m(1, static_cast<Eigen::Index>(j.size()));
+    for (std::size_t c = 0; c < j.size(); ++c) m(0, static_cast<Eigen::Index>(c)) = j[c].get<double>();
+    return m;
+  }
+  MatD m(static_cast<Eigen::Index>(j.size()), static_cast<Eigen::Index>(j[0].size()));
+  for (std::size_t r = 0; r < j.size(); ++r) {
+    if (j[r].size() != j[0].size()) throw std::runtime_error("golden: ragged matrix");
+    for (std::size_t c = 0; c < j[r].size(); ++c) {
+      m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = j[r][c].get<double>();
+    }
+  }
+  return m;
+}
+
+/// |a - ref| <= tol (1 + |ref|) everywhere, with the worst entry on failure.
+template <typename M>
+::testing::AssertionResult close(const M& a, const MatD& ref, double tol) {
+  if (a.rows() != ref.rows() || a.cols() != ref.cols()) {
+    return ::testing::AssertionFailure() << "shape " << ag::shape_str(a.rows(), a.cols()) << " vs reference "
+                                         << ag::shape_str(ref.rows(), ref.cols());
+  }
+  const MatD ad = a.template cast<double>();
+  const MatD err = ((ad - ref).array().abs() / (1.0 + ref.array().abs())).matrix();
+  Eigen::Index r = 0, c = 0;
+  const double worst = err.size() > 0 ? err.maxCoeff(&r, &c) : 0.0;
+  if (worst <= tol) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "entry (" << r << ", " << c << "): " << ad(r, c) << " vs reference "
+                                       << ref(r, c) << " (scaled error " << worst << " > " << tol << ")";
+}
+
+template <typename T>
+struct Golden {
+  using Tn = ag::BasicTensor<T>;
+  /// y = op(x) and d(sum(y * upstream))/dx.
+  static std::pair<ag::Matrix<T>, ag::Matrix<T>> run(Tn (*op)(const Tn&), const MatD& x, const MatD& upstream) {
+    const Tn t = Tn::leaf(x.cast<T>(), true);
+    const Tn y = op(t);
+    y.backward(upstream.cast<T>());
+    return {y.value(), t.grad()};
+  }
+};
+
+template <typename T>
+void check_unary_case(const json& c, const std::vector<std::pair<std::string, ag::BasicTensor<T> (*)(
+                                                                               const ag::BasicTensor<T>&)>>& ops,
+                      double tol) {
+  const MatD up = matrix(c.at("upstream"));
+  for (const auto& [name, op] : ops) {
+    SCOPED_TRACE(name);
+    const json& r = c.at("results").at(name);
+    // A result may bring its own input (log: positive x).
+    const MatD x = matrix(r.contains("x") ? r.at("x") : c.at("x"));
+    const auto [y, g] = Golden<T>::run(op, x, up);
+    EXPECT_TRUE(close(y, matrix(r.at("y")), tol));
+    EXPECT_TRUE(close(g, matrix(r.at("grad_x")), tol));
+  }
+}
+
+template <typename T>
+std::vector<std::pair<std::string, ag::BasicTensor<T> (*)(const ag::BasicTensor<T>&)>> elementwise_ops() {
+  return {{"relu", &ag::relu<T>}, {"tanh", &ag::tanh<T>}, {"sigmoid", &ag::sigmoid<T>}, {"exp", &ag::exp<T>},
+          {"log", &ag::log<T>}};
+}
+
+template <typename T>
+std::vector<std::pair<std::string, ag::BasicTensor<T> (*)(const ag::BasicTensor<T>&)>> softmax_ops() {
+  return {{"softmax", &ag::softmax<T>}, {"log_softmax", &ag::log_softmax<T>}};
+}
+
+TEST(TorchGolden, ElementwiseDouble) {
+  const json& c = golden().at("elementwise");
+  ASSERT_EQ(c.at("results").size(), 5u) << "the golden file has ops this test does not know";
+  check_unary_case<double>(c, elementwise_ops<double>(), 1e-12);
+}
+
+TEST(TorchGolden, ElementwiseFloat) { check_unary_case<float>(golden().at("elementwise"), elementwise_ops<float>(), 1e-5); }
+
+TEST(TorchGolden, SoftmaxDouble) {
+  const json& c = golden().at("softmax");
+  ASSERT_EQ(c.at("results").size(), 2u);
+  check_unary_case<double>(c, softmax_ops<double>(), 1e-12);
+}
+
+TEST(TorchGolden, SoftmaxFloat) { check_unary_case<float>(golden().at("softmax"), softmax_ops<float>(), 1e-5); }
+
+// torch.nn.Linear through sparse_linear (the input made sparse) and through
+// matmul + bias broadcast (which also gives grad_x).
+template <typename T>
+void check_linear(double tol) {
+  using Tn = ag::BasicTensor<T>;
+  const json& c = golden().at("linear");
+  const MatD x = matrix(c.at("x")), w = matrix(c.at("weight")), b = matrix(c.at("bias")),
+             up = matrix(c.at("upstream"));
+  {
+    const ag::SparseMatrix<T> xs = x.cast<T>().sparseView();
+    const Tn W = Tn::leaf(w.cast<T>(), true), B = Tn::leaf(b.cast<T>(), true);
+    const Tn y = ag::sparse_linear(xs, W, B);
+    y.backward(up.cast<T>());
+    EXPECT_TRUE(close(y.value(), matrix(c.at("y")), tol));
+    EXPECT_TRUE(close(W.grad(), matrix(c.at("grad_weight")), tol));
+    EXPECT_TRUE(close(B.grad(), matrix(c.at("grad_bias")), tol));
+  }
+  {
+    const Tn X = Tn::leaf(x.cast<T>(), true), W = Tn::leaf(w.cast<T>(), true), B = Tn::leaf(b.cast<T>(), true);
+    const Tn y = ag::matmul(X, ag::transpose(W)) + B;
+    y.backward(up.cast<T>());
+    EXPECT_TRUE(close(y.value(), matrix(c.at("y")), tol));
+    EXPECT_TRUE(close(X.grad(), matrix(c.at("grad_x")), tol));
+    EXPECT_TRUE(close(W.grad(), matrix(c.at("grad_weight")), tol));
+    EXPECT_TRUE(close(B.grad(), matrix(c.at("grad_bias")), tol));
+  }
+}
+
+TEST(TorchGolden, LinearDouble) { check_linear<double>(1e-12); }
+TEST(TorchGolden, LinearFloat) { check_linear<float>(1e-5); }
+
+}  // namespace

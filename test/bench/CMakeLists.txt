@@ -1,0 +1,22 @@
+find_package(benchmark REQUIRED)
+# msp_bench(NAME LIBS...): a Google Benchmark binary from test/bench/NAME_bench.cpp.
+function(msp_bench name)
+  add_executable(${name}_bench ${name}_bench.cpp)
+  target_link_libraries(${name}_bench PRIVATE ${ARGN} benchmark::benchmark benchmark::benchmark_main)
+  # Smoke mode in CI: each benchmark runs briefly; no timing is asserted.
+  add_test(NAME bench_smoke_${name} COMMAND ${name}_bench --benchmark_min_time=0.01)
+  set_tests_properties(bench_smoke_${name} PROPERTIES LABELS bench)
+endfunction()
+
+file(GLOB _benches CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp")
+foreach(_b IN LISTS _benches)
+  get_filename_component(_n "${_b}" NAME_WE)
+  string(REGEX REPLACE "_bench$" "" _n "${_n}")
+  if(_n STREQUAL "autograd")
+    msp_bench(${_n} msp::autograd)
+  elseif(_n STREQUAL "envs")
+    msp_bench(${_n} msp::envs)
+  else()
+    msp_bench(${_n} msp::selfplay msp::nn msp::envs)
+  endif()
+endforeach()
