@@ -172,7 +172,15 @@ const typename BasicTensor<T>::Mat& BasicTensor<T>::grad() const {
 
 template <typename T>
 typename BasicTensor<T>::Mat& BasicTensor<T>::mutable_grad() {
-  return checked().grad;
+  // A gradient written by hand must count: size it (zeros) and mark it, so
+  // that a later backward accumulates into it instead of replacing it.
+  TensorImpl<T>& i = checked();
+  const Mat& v = i.storage->value;
+  if (!i.has_grad || i.grad.rows() != v.rows() || i.grad.cols() != v.cols()) {
+    i.grad.setZero(v.rows(), v.cols());
+    i.has_grad = true;
+  }
+  return i.grad;
 }
 
 template <typename T>

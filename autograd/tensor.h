@@ -153,7 +153,9 @@ class BasicTensor {
   /// Accumulated gradient of a leaf; an empty (0 x 0) matrix before any
   /// backward reached it or for tensors that are not leaves.
   const Mat& grad() const;
-  /// Mutable gradient (optimizers, clipping); empty until backward ran.
+  /// Mutable gradient (optimizers, clipping, hand-written gradients). If
+  /// there is none yet it becomes zeros of the value's shape and counts as a
+  /// gradient from then on (backward accumulates into it).
   Mat& mutable_grad();
   bool has_grad() const;
   /// Sets the gradient to zero (keeping its shape), or leaves it empty.

@@ -27,6 +27,8 @@ inline double (*volatile libm_pow)(double, double) = ::pow;
 /// `x ** 2` as upstream computes it: glibc's pow(x, 2.0), never x*x.
 inline double square(double x) { return libm_pow(x, 2.0); }
 
+/// Upstream's constants (AcrobotEnv class attributes): pi as Python's math.pi,
+/// time step, link lengths, masses, centres of mass, moments of inertia.
 inline constexpr double kPi = 3.141592653589793;
 inline constexpr double kDt = 0.2;
 inline constexpr double kLinkLength1 = 1.0;
@@ -36,8 +38,10 @@ inline constexpr double kLinkCom1 = 0.5;
 inline constexpr double kLinkCom2 = 0.5;
 inline constexpr double kLinkMoi = 1.0;
 inline constexpr double kGravity = 9.8;
+/// Velocity limits MAX_VEL_1 = 4 pi and MAX_VEL_2 = 9 pi.
 inline constexpr double kMaxVel1 = 4 * kPi;
 inline constexpr double kMaxVel2 = 9 * kPi;
+/// AVAIL_TORQUE: the torque of each action.
 inline constexpr double kTorque[3] = {-1.0, 0.0, +1.0};
 
 // Constant sub-products, grouped exactly as upstream's left-to-right Python

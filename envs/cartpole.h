@@ -15,6 +15,9 @@ namespace envs {
 
 namespace cartpole_detail {
 
+/// Upstream's constants (CartPoleEnv attributes), computed in double as
+/// upstream writes them: total_mass = 1.1, polemass_length = 0.05,
+/// theta_threshold = 12 degrees in radians.
 inline constexpr double kPi = 3.141592653589793;
 inline constexpr double kGravity = 9.8;
 inline constexpr double kMassCart = 1.0;

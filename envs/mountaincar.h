@@ -14,6 +14,7 @@ namespace envs {
 
 namespace mountaincar_detail {
 
+/// Upstream's constants (MountainCarEnv attributes).
 inline constexpr double kMinPosition = -1.2;
 inline constexpr double kMaxPosition = 0.6;
 inline constexpr double kMaxSpeed = 0.07;

@@ -56,18 +56,24 @@ typename BasicModule<T>::Tensor& BasicModule<T>::parameter(const std::string& pa
 }
 
 template <typename T>
-const typename BasicModule<T>::Tensor& BasicModule<T>::parameter(const std::string& path) const {
+const typename BasicModule<T>::Tensor* BasicModule<T>::find(const std::string& path) const {
   const auto dot = path.find('.');
   if (dot == std::string::npos) {
     for (const auto& [n, p] : params_) {
-      if (n == path) return p;
+      if (n == path) return &p;
     }
-  } else {
-    const std::string head = path.substr(0, dot);
-    for (const auto& [n, m] : children_) {
-      if (n == head) return m->parameter(path.substr(dot + 1));
-    }
+    return nullptr;
   }
+  const std::string head = path.substr(0, dot);
+  for (const auto& [n, m] : children_) {
+    if (n == head) return m->find(path.substr(dot + 1));
+  }
+  return nullptr;
+}
+
+template <typename T>
+const typename BasicModule<T>::Tensor& BasicModule<T>::parameter(const std::string& path) const {
+  if (const Tensor* p = find(path)) return *p;
   std::string known;
   for (const auto& [n, p] : named_parameters()) known += (known.empty() ? "" : ", ") + n;
   throw Error("parameter: no parameter named '" + path + "' (known: " + known + ")");

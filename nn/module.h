@@ -70,6 +70,8 @@ class BasicModule {
 
  private:
   void check_new_name(const std::string& name) const;
+  // The parameter at `path` below this module, or null.
+  const Tensor* find(const std::string& path) const;
   void collect(const std::string& prefix, std::vector<std::pair<std::string, Tensor>>& out) const;
 
   std::vector<std::pair<std::string, Tensor>> params_;

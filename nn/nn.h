@@ -3,6 +3,7 @@
 /// losses, distributions, optimizers.
 
 #include "nn/activation.h"
+#include "nn/checkpoint.h"
 #include "nn/distributions.h"
 #include "nn/functional.h"
 #include "nn/init.h"
@@ -13,7 +14,5 @@
 #include "nn/optim/optimizer.h"
 #include "nn/optim/rmsprop.h"
 #include "nn/optim/sgd.h"
+#include "nn/safetensors.h"
 #include "nn/sequential.h"
-
-// Serialization (nn/safetensors.h, nn/checkpoint.h): their owner adds the
-// includes here.

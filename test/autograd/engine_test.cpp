@@ -56,6 +56,20 @@ TEST(Engine, GradientsAccumulateAcrossBackwardCallsUntilZeroGrad) {
   EXPECT_EQ(x.grad(), MatD::Ones(1, 3));
 }
 
+TEST(Engine, SparseGradientsAccumulateAcrossBackwardCalls) {
+  // pick and slice write through BackwardContext::buffer: it must add to
+  // the leaf's gradient from the previous call.
+  const TensorD x = param(MatD::Zero(2, 3));
+  ag::sum(ag::pick(x, {1, 2})).backward();
+  ag::sum(ag::pick(x, {1, 0})).backward();
+  MatD expected(2, 3);
+  expected << 0, 2, 0, 1, 0, 1;
+  EXPECT_EQ(x.grad(), expected);
+  ag::sum(ag::slice_cols(x, 1, 2)).backward();
+  expected << 0, 3, 1, 1, 1, 2;
+  EXPECT_EQ(x.grad(), expected);
+}
+
 TEST(Engine, BackwardFromNonScalarNeedsAnUpstream) {
   const TensorD x = param(MatD::Ones(2, 3));
   const TensorD y = x * 2.0;

@@ -246,6 +246,14 @@ TEST(OpsGradcheck, SliceColsAndRows) {
   const MatD x = random(rng, 4, 5);
   EXPECT_TRUE(gradcheck_ok([](const std::vector<TensorD>& in) { return ag::slice_cols(in[0], 1, 3); }, {param(x)}));
   EXPECT_TRUE(gradcheck_ok([](const std::vector<TensorD>& in) { return ag::slice_rows(in[0], 2, 2); }, {param(x)}));
+  // A slice created before another use of x (whose backward runs first).
+  EXPECT_TRUE(gradcheck_ok(
+      [](const std::vector<TensorD>& in) {
+        const TensorD sliced = ag::slice_rows(in[0], 1, 2);
+        const TensorD later = ag::slice_rows(ag::tanh(in[0]), 0, 2);
+        return sliced * later;
+      },
+      {param(x)}));
   // Overlapping slices of one tensor accumulate into the same buffer.
   EXPECT_TRUE(gradcheck_ok(
       [](const std::vector<TensorD>& in) {
@@ -258,6 +266,15 @@ TEST(OpsGradcheck, Pick) {
   Rng rng(12);
   const MatD x = random(rng, 4, 3);
   EXPECT_TRUE(gradcheck_ok([](const std::vector<TensorD>& in) { return ag::pick(in[0], {2, 0, 0, 1}); }, {param(x)}));
+  // x also feeds an op created after pick, whose backward runs first: pick
+  // must add to the gradient already there.
+  EXPECT_TRUE(gradcheck_ok(
+      [](const std::vector<TensorD>& in) {
+        const TensorD picked = ag::pick(in[0], {0, 1, 2, 1});
+        const TensorD later = ag::sum(ag::square(in[0]), 1);
+        return picked + later;
+      },
+      {param(x)}));
   // pick after log_softmax, the policy-gradient pattern.
   EXPECT_TRUE(gradcheck_ok(
       [](const std::vector<TensorD>& in) { return ag::sum(ag::pick(ag::log_softmax(in[0]), {1, 1, 2, 0})); },
