@@ -23,6 +23,11 @@ set(MSP_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
     "The shared/ folder with specs and golden reference data")
 
 add_compile_options(-Wall -Wextra -ffp-contract=off)
+# GCC 12 reports -Wrestrict false positives inside libstdc++ for ordinary
+# std::string concatenation at -O2 (GCC bug 105651, fixed in GCC 13).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 if(MSP_WERROR)
   add_compile_options(-Werror)
 endif()

@@ -27,6 +27,9 @@ struct Exit {
 void add_env_commands(CLI::App& app);
 /// `msp train`: one run into a folder (bin/train_command.cpp).
 void add_train_command(CLI::App& app);
+/// `msp experiment`: a grid of settings x seeds (bin/experiment_command.cpp).
+void add_experiment_command(CLI::App& app);
+/// `msp report`: an experiment's tables and figures (bin/report_command.cpp).
 /// `msp selftest`: the autograd gradient-check self-test.
 void add_selftest_command(CLI::App& app);
 

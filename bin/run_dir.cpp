@@ -213,6 +213,24 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
   checkpoint(trainer);
   report(trainer);
 
+  // Alice's (s0, sT) reservoir for the exploration analysis (spec §8).
+  {
+    std::string lines;
+    for (const auto& pr : trainer.reservoir().pairs()) {
+      nlohmann::ordered_json j;
+      j["episode"] = pr.episode;
+      if (!pr.start.empty()) {
+        j["start"] = pr.start;
+        j["end"] = pr.end;
+      } else {
+        j["start_indices"] = pr.start_idx;
+        j["end_indices"] = pr.end_idx;
+      }
+      lines += j.dump() + "\n";
+    }
+    write_text_atomically(dir / "exploration.jsonl", lines);
+  }
+
   nlohmann::ordered_json summary;
   summary["target_episodes"] = trainer.progress().target_episodes;
   summary["selfplay_episodes"] = trainer.progress().selfplay_episodes;

@@ -8,7 +8,10 @@
 ///   DIR/timing.jsonl         wall-clock figures (kept out of the log so logs
 ///                            of equal seeds compare byte for byte)
 ///   DIR/checkpoints/ckpt-<batch>.safetensors
-///   DIR/summary.json         written when the run finished
+///   DIR/exploration.jsonl    Alice's (s0, sT) reservoir, one pair a line
+///                            ({"episode", "start", "end"}; sparse envs give
+///                            "start_indices"/"end_indices"), at the end
+///   DIR/summary.json         written when the run finished (last)
 
 #include <cstdint>
 #include <filesystem>

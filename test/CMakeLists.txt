@@ -21,6 +21,18 @@ msp_test(nn msp::nn nlohmann_json::nlohmann_json)
 msp_test(envs msp::envs nlohmann_json::nlohmann_json)
 msp_test(selfplay msp::selfplay nlohmann_json::nlohmann_json)
 
+# Command-line tests: run the built `msp` binary (MSP_BINARY) in scratch folders.
+file(GLOB _cli_src CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp")
+if(_cli_src)
+  add_executable(cli_test ${_cli_src} "${CMAKE_CURRENT_SOURCE_DIR}/support/shared_dir.cpp")
+  target_include_directories(cli_test PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_link_libraries(cli_test PRIVATE GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+  target_compile_definitions(cli_test PRIVATE MSP_SHARED_DIR="${MSP_SHARED_DIR}"
+                             MSP_BINARY="$<TARGET_FILE:msp>" MSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(cli_test msp)
+  gtest_discover_tests(cli_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
+endif()
+
 # The public-surface contract of the autograd + nn layers (issue: nn).
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/api_example_test.cpp")
   add_executable(api_example_test api_example_test.cpp)

@@ -74,4 +74,15 @@ double max_abs_diff(const A& a, const B& b) {
   return (a.template cast<double>() - b.template cast<double>()).cwiseAbs().maxCoeff();
 }
 
+/// Exact equality of two matrices, shapes first (Eigen's == on mismatched
+/// shapes is undefined behaviour in a Release build).
+template <typename A, typename B>
+::testing::AssertionResult mat_eq(const A& a, const B& b) {
+  const MatD da = a.template cast<double>(), db = b.template cast<double>();
+  if (da.rows() == db.rows() && da.cols() == db.cols() && da == db) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << autograd::shape_str(da.rows(), da.cols()) << "\n"
+                                       << da << "\nis not " << autograd::shape_str(db.rows(), db.cols()) << "\n"
+                                       << db;
+}
+
 }  // namespace agt

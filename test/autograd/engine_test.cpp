@@ -45,15 +45,15 @@ TEST(Engine, GradientsAccumulateAcrossBackwardCallsUntilZeroGrad) {
   EXPECT_FALSE(x.has_grad());
   EXPECT_EQ(x.grad().size(), 0);
   ag::sum(ag::square(x)).backward();
-  EXPECT_EQ(x.grad(), MatD(2.0 * x0));
+  EXPECT_TRUE(mat_eq(x.grad(), MatD(2.0 * x0)));
   ag::sum(x * 3.0).backward();  // a second graph over the same leaf
-  EXPECT_EQ(x.grad(), MatD(2.0 * x0.array() + 3.0));
+  EXPECT_TRUE(mat_eq(x.grad(), MatD(2.0 * x0.array() + 3.0)));
   TensorD y = x;
   y.zero_grad();
   EXPECT_TRUE(x.has_grad());
-  EXPECT_EQ(x.grad(), MatD::Zero(1, 3));
+  EXPECT_TRUE(mat_eq(x.grad(), MatD::Zero(1, 3)));
   ag::sum(x).backward();
-  EXPECT_EQ(x.grad(), MatD::Ones(1, 3));
+  EXPECT_TRUE(mat_eq(x.grad(), MatD::Ones(1, 3)));
 }
 
 TEST(Engine, SparseGradientsAccumulateAcrossBackwardCalls) {
@@ -64,10 +64,10 @@ TEST(Engine, SparseGradientsAccumulateAcrossBackwardCalls) {
   ag::sum(ag::pick(x, {1, 0})).backward();
   MatD expected(2, 3);
   expected << 0, 2, 0, 1, 0, 1;
-  EXPECT_EQ(x.grad(), expected);
+  EXPECT_TRUE(mat_eq(x.grad(), expected));
   ag::sum(ag::slice_cols(x, 1, 2)).backward();
   expected << 0, 3, 1, 1, 1, 2;
-  EXPECT_EQ(x.grad(), expected);
+  EXPECT_TRUE(mat_eq(x.grad(), expected));
 }
 
 TEST(Engine, BackwardFromNonScalarNeedsAnUpstream) {
@@ -93,7 +93,7 @@ TEST(Engine, ExplicitUpstream) {
   // Backward from a leaf: its gradient is the upstream.
   const TensorD leaf = param(x0);
   leaf.backward(up);
-  EXPECT_EQ(leaf.grad(), up);
+  EXPECT_TRUE(mat_eq(leaf.grad(), up));
 }
 
 TEST(Engine, ReleasedGraphThrowsAndRetainGraphKeepsIt) {
@@ -104,7 +104,7 @@ TEST(Engine, ReleasedGraphThrowsAndRetainGraphKeepsIt) {
   const std::string what = message_of<ag::GraphError>([&] { f.backward(); });
   EXPECT_NE(what.find("second time"), std::string::npos) << what;
   EXPECT_NE(what.find("retain_graph"), std::string::npos) << what;
-  EXPECT_EQ(x.grad(), once);  // the failed call changed nothing
+  EXPECT_TRUE(mat_eq(x.grad(), once));  // the failed call changed nothing
 
   const TensorD g = ag::sum(ag::tanh(x) * 2.0);
   x.mutable_grad().setZero();
@@ -137,7 +137,7 @@ TEST(Engine, DetachSharesTheValueAndRecordsNothing) {
   EXPECT_TRUE(e.is_leaf());
   // Gradient flows around the detached path only: d/dx sum(x * detach(x^2)) = x^2.
   ag::sum(x * d).backward();
-  EXPECT_EQ(x.grad(), MatD::Constant(2, 2, 2.25));
+  EXPECT_TRUE(mat_eq(x.grad(), MatD::Constant(2, 2, 2.25)));
   EXPECT_THROW(d.backward(MatD::Ones(2, 2)), ag::GraphError);
 }
 
@@ -202,7 +202,7 @@ TEST(Engine, RequiresGradPropagation) {
   // A constant operand gets no gradient.
   ag::sum(c * p).backward();
   EXPECT_FALSE(c.has_grad());
-  EXPECT_EQ(p.grad(), MatD::Ones(2, 2));
+  EXPECT_TRUE(mat_eq(p.grad(), MatD::Ones(2, 2)));
 }
 
 TEST(Engine, UndefinedTensorIsAGraphError) {

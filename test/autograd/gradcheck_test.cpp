@@ -62,7 +62,7 @@ TEST(Gradcheck, ConvertsToBoolAndLeavesInputsUntouched) {
   bool ok = ag::gradcheck([](const std::vector<TensorD>& in) { return ag::tanh(in[0]) * in[1]; }, inputs);
   EXPECT_TRUE(ok);
   EXPECT_FALSE(x.has_grad());
-  EXPECT_EQ(x.value(), MatD::Constant(1, 2, 0.3));
+  EXPECT_TRUE(mat_eq(x.value(), MatD::Constant(1, 2, 0.3)));
   bool bad = ag::gradcheck([](const std::vector<TensorD>& in) { return custom_square(in[0], true); }, inputs);
   EXPECT_FALSE(bad);
 }

@@ -194,7 +194,7 @@ TEST(OpsGradcheck, ClampInsideAndOnBothSides) {
   ag::sum(y).backward();
   MatD expected(2, 4);
   expected << 0, 0, 1, 1, 1, 0, 0, 1;
-  EXPECT_EQ(t.grad(), expected);
+  EXPECT_TRUE(mat_eq(t.grad(), expected));
   EXPECT_THROW(ag::clamp(t, 1.0, -1.0), ag::ValueError);
 }
 

@@ -75,9 +75,9 @@ TEST(SparseLinear, MatchesDenseAndPassesGradcheckWithBias) {
   ASSERT_EQ(W.grad().cols(), 10);
   for (int j : {0, 1, 3, 5, 6, 8}) EXPECT_TRUE(W.grad().col(j).isZero(0.0)) << "column " << j;
   // d sum(y) / dW(o, j) = sum_i x(i, j): column 2 is used by all three rows.
-  EXPECT_EQ(W.grad().col(2), MatD::Constant(4, 1, 1.0 - 2.0 + 1.5));
-  EXPECT_EQ(W.grad().col(7), MatD::Constant(4, 1, 0.5 + 3.0));
-  EXPECT_EQ(B.grad(), MatD::Constant(1, 4, 3.0));
+  EXPECT_TRUE(mat_eq(W.grad().col(2), MatD::Constant(4, 1, 1.0 - 2.0 + 1.5)));
+  EXPECT_TRUE(mat_eq(W.grad().col(7), MatD::Constant(4, 1, 0.5 + 3.0)));
+  EXPECT_TRUE(mat_eq(B.grad(), MatD::Constant(1, 4, 3.0)));
 }
 
 TEST(SparseLinear, WithoutBias) {

@@ -1,0 +1,68 @@
+#pragma once
+/// Experiments: a grid of settings x seeds over one base configuration.
+///
+/// An experiment file is a TOML config (the keys of `msp train`) plus:
+///
+///   [experiment]
+///   name = "demo"
+///   settings = ["no-selfplay", "selfplay", "memory"]
+///   seeds = [1, 2, 3]
+///   [experiment.set.memory]        # optional: keys set for one setting only
+///   "memory.kind" = "lstm"
+///
+///   [report]                       # read by `msp report`
+///   window = 1000                  # running-mean window (target episodes)
+///   checkpoints = [2000, 4000]     # table columns (target episodes)
+///   threshold = -4.5               # reward for "episodes to threshold"
+///   paper = "mazebase"             # which paper table to print beside ours
+///
+/// The folder it runs in:
+///
+///   DIR/experiment.toml            a copy of the experiment file
+///   DIR/experiment.json            the runs: setting, seed, folder
+///   DIR/runs/<setting>/seed-<n>/   one run folder each (see run_dir.h)
+///   DIR/.lock                      held while `msp experiment` runs
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "selfplay/config.h"
+
+namespace msp_cli {
+
+struct ExperimentRun {
+  std::string name;       ///< "<setting>/seed-<n>"
+  std::string setting;    ///< the setting's label (a Setting name, or a custom label)
+  std::uint64_t seed = 0;
+  std::filesystem::path dir;  ///< relative to the experiment folder
+  selfplay::Config config;
+};
+
+struct ReportSpec {
+  std::int64_t window = 1000;
+  std::vector<std::int64_t> checkpoints;
+  double threshold = 0.0;
+  bool has_threshold = false;
+  std::string paper;  ///< "mazebase", "acrobot" or empty
+};
+
+struct Experiment {
+  std::string name;
+  std::filesystem::path source;  ///< the experiment file
+  std::string text;              ///< its contents
+  std::vector<ExperimentRun> runs;
+  ReportSpec report;
+};
+
+/// Reads and validates an experiment file; ConfigFileError naming the file,
+/// the key and what is allowed otherwise. Every run's config is validated.
+Experiment load_experiment(const std::filesystem::path& path);
+
+/// Reads the experiment stored in a folder by `msp experiment`.
+Experiment load_experiment_dir(const std::filesystem::path& dir);
+
+}  // namespace msp_cli

@@ -1,0 +1,34 @@
+#pragma once
+/// Helpers for command-line tests: run the msp binary, capture its output.
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+namespace msp_cli_test {
+
+struct Result {
+  int code = -1;       ///< exit code (or 128 + signal)
+  std::string out;     ///< stdout
+  std::string err;     ///< stderr
+};
+
+/// Runs `msp ARGS` (a shell-quoted argument string) with stdin from `input`
+/// (empty: /dev/null) in the current directory.
+Result run_msp(const std::string& args, const std::string& input = "");
+
+/// A fresh scratch folder under the system temp directory, removed on destruction.
+class ScratchDir {
+ public:
+  explicit ScratchDir(const std::string& tag);
+  ~ScratchDir();
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// The repository root (for configs/).
+std::filesystem::path source_dir();
+
+}  // namespace msp_cli_test

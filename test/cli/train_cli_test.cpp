@@ -1,0 +1,181 @@
+// `msp train` and `msp experiment`: configuration errors, run folders,
+// kill -9 and resume, the experiment lock.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include "cli/cli_util.h"
+#include "support/shared_dir.h"
+
+namespace {
+
+using msp_cli_test::run_msp;
+using msp_cli_test::ScratchDir;
+namespace fs = std::filesystem;
+
+std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+fs::path write(const fs::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+  return p;
+}
+
+TEST(TrainCli, ConfigErrorsNameFileKeyAndExitTwo) {
+  ScratchDir d("cfg");
+  struct Case {
+    std::string toml, expect;
+  };
+  const std::vector<Case> cases = {
+      {"[loss]\ngammma = 0.9\n", "loss.gammma"},
+      {"batch_size = \"big\"\n", "batch_size"},
+      {"[loss]\ngamma = 2.0\n", "loss.gamma"},
+      {"[memory]\nkind = \"gru\"\n", "last-k"},
+      {"env = 3\n", "env"},
+      {"[network\nfeatures = 3\n", "bad.toml:1"},
+  };
+  for (const auto& c : cases) {
+    const auto f = write(d.path() / "bad.toml", c.toml);
+    const auto r = run_msp("train -q --config " + q(f) + " --out " + q(d.path() / "run"));
+    EXPECT_EQ(r.code, 2) << c.toml;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.toml << " -> " << r.err;
+    EXPECT_NE(r.err.find("bad.toml"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line: " << r.err;
+  }
+  EXPECT_EQ(run_msp("train -q --set batch_size=0").code, 2);
+  EXPECT_EQ(run_msp("train -q --set nosuchkey=1").code, 2);
+  EXPECT_EQ(run_msp("train --bogus-flag").code, 2);
+}
+
+TEST(TrainCli, ResolvedConfigRoundTrips) {
+  ScratchDir d("resolved");
+  const auto r = run_msp("train --print-config --set loss.gamma=0.95 --set env=acrobot");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("gamma = 0.95"), std::string::npos) << r.out;
+  const auto f = write(d.path() / "resolved.toml", r.out);
+  const auto again = run_msp("train --print-config --config " + q(f));
+  EXPECT_EQ(again.out, r.out);
+}
+
+const char* kTiny =
+    "env = \"mazebase-lightkey\"\n"
+    "target_episodes = 1200\n"
+    "batch_size = 16\n"
+    "checkpoint_every = 3\n"
+    "[network]\nfeatures = 8\n";
+
+TEST(TrainCli, RunFolderHasEverything) {
+  ScratchDir d("run");
+  const auto cfg = write(d.path() / "tiny.toml", kTiny);
+  const auto r = run_msp("train -q --config " + q(cfg) + " --out " + q(d.path() / "run"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"config.toml", "log.jsonl", "timing.jsonl", "summary.json", "exploration.jsonl"}) {
+    EXPECT_TRUE(fs::exists(d.path() / "run" / f)) << f;
+  }
+  EXPECT_FALSE(fs::is_empty(d.path() / "run" / "checkpoints"));
+  // A second train into the same finished folder does nothing and says so.
+  const auto again = run_msp("train -q --config " + q(cfg) + " --out " + q(d.path() / "run"));
+  EXPECT_EQ(again.code, 0);
+  EXPECT_NE(again.err.find("already finished"), std::string::npos);
+  // Another configuration into the same folder is refused.
+  const auto other = run_msp("train -q --config " + q(cfg) + " --set seed=5 --out " + q(d.path() / "run"));
+  EXPECT_EQ(other.code, 2);
+}
+
+// Starts msp in the background, kills it with SIGKILL after `ms`.
+void run_and_kill(const std::string& args, int ms) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::execl("/bin/sh", "sh", "-c", (std::string("exec '") + MSP_BINARY + "' " + args + " >/dev/null 2>&1").c_str(),
+            static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+}
+
+TEST(TrainCli, KilledAndResumedRunsWriteIdenticalLogs) {
+  ScratchDir d("kill");
+  const auto cfg = write(d.path() / "tiny.toml", kTiny);
+  ASSERT_EQ(run_msp("train -q --config " + q(cfg) + " --out " + q(d.path() / "whole")).code, 0);
+  const std::string whole = msp_test::read_file(d.path() / "whole" / "log.jsonl");
+  std::mt19937 rng(5);
+  const std::string args = "train -q --config " + q(cfg) + " --out " + q(d.path() / "killed");
+  for (int k = 0; k < 5; ++k) run_and_kill(args, 50 + static_cast<int>(rng() % 300));
+  const auto r = run_msp("train -q --resume " + q(d.path() / "killed"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(msp_test::read_file(d.path() / "killed" / "log.jsonl"), whole);
+}
+
+const char* kTinyExperiment =
+    "env = \"mazebase-lightkey\"\n"
+    "target_episodes = 600\n"
+    "batch_size = 16\n"
+    "checkpoint_every = 2\n"
+    "[network]\nfeatures = 8\n"
+    "[experiment]\nname = \"tiny\"\nsettings = [\"no-selfplay\", \"memory\"]\nseeds = [1, 2]\n";
+
+TEST(ExperimentCli, RunsTheGridAndResumesAfterAKill) {
+  ScratchDir d("exp");
+  const auto cfg = write(d.path() / "exp.toml", kTinyExperiment);
+  ASSERT_EQ(run_msp("experiment -q " + q(cfg) + " --out " + q(d.path() / "a")).code, 0);
+  run_and_kill("experiment -q " + q(cfg) + " --out " + q(d.path() / "b") + " -j 2", 400);
+  const auto r = run_msp("experiment -q " + q(cfg) + " --out " + q(d.path() / "b"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* run : {"no-selfplay/seed-1", "no-selfplay/seed-2", "memory/seed-1", "memory/seed-2"}) {
+    const auto la = msp_test::read_file(d.path() / "a" / "runs" / run / "log.jsonl");
+    const auto lb = msp_test::read_file(d.path() / "b" / "runs" / run / "log.jsonl");
+    EXPECT_FALSE(la.empty());
+    EXPECT_EQ(la, lb) << run;
+  }
+  // Everything finished: a third start skips every run.
+  const auto again = run_msp("experiment " + q(cfg) + " --out " + q(d.path() / "b"));
+  EXPECT_EQ(again.code, 0);
+  EXPECT_NE(again.err.find("4 already done"), std::string::npos) << again.err;
+}
+
+TEST(ExperimentCli, SecondProcessOnTheSameFolderIsRefused) {
+  ScratchDir d("lock");
+  std::string slow = kTinyExperiment;
+  slow.replace(slow.find("600"), 3, "200000");
+  const auto cfg = write(d.path() / "exp.toml", slow);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::execl(MSP_BINARY, MSP_BINARY, "experiment", "-q", cfg.c_str(), "--out", (d.path() / "x").c_str(),
+            static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // Wait until the first process holds the lock.
+  for (int i = 0; i < 100 && !fs::exists(d.path() / "x" / "experiment.json"); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const auto r = run_msp("experiment -q " + q(cfg) + " --out " + q(d.path() / "x"));
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, nullptr, 0);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("in use"), std::string::npos) << r.err;
+}
+
+TEST(ExperimentCli, BadExperimentFilesExitTwo) {
+  ScratchDir d("badexp");
+  for (const std::string& t : {std::string("env = \"acrobot\"\n"),
+                               std::string("[experiment]\nsettings = []\nseeds = [1]\n"),
+                               std::string("[experiment]\nsettings = [\"magic\"]\nseeds = [1]\n"),
+                               std::string("[experiment]\nsettings = [\"memory\"]\nseeds = [1, 1]\n"),
+                               std::string("[experiment]\nsettings = [\"memory\"]\nseeds = [1]\ncolour = 2\n")}) {
+    const auto f = write(d.path() / "e.toml", t);
+    const auto r = run_msp("experiment -q " + q(f) + " --out " + q(d.path() / "o"));
+    EXPECT_EQ(r.code, 2) << t << r.err;
+    EXPECT_NE(r.err.find("e.toml"), std::string::npos) << r.err;
+  }
+}
+
+}  // namespace
