@@ -428,6 +428,41 @@ void Trainer::target_episode(Observer& observer) {
   observer.on_target(r);
 }
 
+// Spec §5: the loss of one agent's batch, one backward, optional clipping,
+// one optimizer step, and its record. Non-finite values stop the run.
+void Trainer::apply_update(const char* agent, const StepBuffer& steps, const Agent<float>::Output& out,
+                           const std::vector<std::pair<std::string, autograd::Tensor>>& params,
+                           nn::optim::Optimizer<float>& optimizer, const OptimConfig& oc, std::int64_t update,
+                           Observer& observer) {
+  const auto returns = discounted_returns(steps.rewards(), steps.episode_start(), config_.gamma);
+  const LossTerms<float> loss =
+      actor_critic_loss(out.logits, out.values, steps.actions(), returns, loss_options(config_));
+  const std::string where = std::string(agent) + " update " + std::to_string(update);
+  if (!std::isfinite(loss.total.item())) throw NonFiniteError(where + ": the loss is not finite");
+  optimizer.zero_grad();
+  loss.total.backward();
+  std::vector<autograd::Tensor> tensors;
+  tensors.reserve(params.size());
+  for (const auto& [n, p] : params) tensors.push_back(p);
+  const double norm = grad_norm_and_clip(tensors, oc.clip_grad_norm);
+  if (!std::isfinite(norm)) throw NonFiniteError(where + ": the gradient norm is not finite");
+  optimizer.step();
+  check_finite_params(params, agent, update);
+
+  UpdateRecord r;
+  r.agent = agent;
+  r.update = update;
+  r.target_episodes = progress_.target_episodes;
+  r.episodes = steps.episodes();
+  r.steps = steps.steps();
+  r.loss = loss.total.item();
+  r.actor_loss = loss.actor;
+  r.critic_loss = loss.critic;
+  r.entropy = loss.entropy;
+  r.grad_norm = norm;
+  observer.on_update(r);
+}
+
 void Trainer::update_alice(Observer& observer) {
   if (alice_buf_.steps() == 0) {
     alice_buf_.clear();
@@ -465,37 +500,9 @@ void Trainer::update_alice(Observer& observer) {
     }
   }
   const auto out = alice_->forward_batch(alice_buf_, memory_rows);
-  const auto returns = discounted_returns(alice_buf_.rewards(), alice_buf_.episode_start(), config_.gamma);
-  const LossTerms<float> loss = actor_critic_loss(out.logits, out.values, alice_buf_.actions(), returns,
-                                                  loss_options(config_));
-  if (!std::isfinite(loss.total.item())) {
-    throw NonFiniteError("alice update " + std::to_string(update) + ": the loss is not finite");
-  }
-  alice_opt_->zero_grad();
-  loss.total.backward();
-  std::vector<autograd::Tensor> params;
-  for (auto& [n, p] : alice_params_) params.push_back(p);
-  const double norm = grad_norm_and_clip(params, config_.alice_optim.clip_grad_norm);
-  if (!std::isfinite(norm)) {
-    throw NonFiniteError("alice update " + std::to_string(update) + ": the gradient norm is not finite");
-  }
-  alice_opt_->step();
-  check_finite_params(alice_params_, "alice", update);
+  apply_update("alice", alice_buf_, out, alice_params_, *alice_opt_, config_.alice_optim, update, observer);
   alice_->refresh();
   progress_.alice_updates = update;
-
-  UpdateRecord r;
-  r.agent = "alice";
-  r.update = update;
-  r.target_episodes = progress_.target_episodes;
-  r.episodes = alice_buf_.episodes();
-  r.steps = alice_buf_.steps();
-  r.loss = loss.total.item();
-  r.actor_loss = loss.actor;
-  r.critic_loss = loss.critic;
-  r.entropy = loss.entropy;
-  r.grad_norm = norm;
-  observer.on_update(r);
   alice_buf_.clear();
   encode_buf_.clear();
   alice_summaries_.clear();
@@ -508,36 +515,9 @@ void Trainer::update_bob(Observer& observer) {
   }
   const std::int64_t update = progress_.bob_updates + 1;
   const auto out = bob_->forward_batch(bob_buf_, autograd::Tensor());
-  const auto returns = discounted_returns(bob_buf_.rewards(), bob_buf_.episode_start(), config_.gamma);
-  const LossTerms<float> loss = actor_critic_loss(out.logits, out.values, bob_buf_.actions(), returns,
-                                                  loss_options(config_));
-  if (!std::isfinite(loss.total.item())) {
-    throw NonFiniteError("bob update " + std::to_string(update) + ": the loss is not finite");
-  }
-  bob_opt_->zero_grad();
-  loss.total.backward();
-  const auto named = bob_->named_parameters();
-  const double norm = grad_norm_and_clip(bob_->parameters(), config_.bob_optim.clip_grad_norm);
-  if (!std::isfinite(norm)) {
-    throw NonFiniteError("bob update " + std::to_string(update) + ": the gradient norm is not finite");
-  }
-  bob_opt_->step();
-  check_finite_params(named, "bob", update);
+  apply_update("bob", bob_buf_, out, bob_->named_parameters(), *bob_opt_, config_.bob_optim, update, observer);
   bob_->refresh();
   progress_.bob_updates = update;
-
-  UpdateRecord r;
-  r.agent = "bob";
-  r.update = update;
-  r.target_episodes = progress_.target_episodes;
-  r.episodes = bob_buf_.episodes();
-  r.steps = bob_buf_.steps();
-  r.loss = loss.total.item();
-  r.actor_loss = loss.actor;
-  r.critic_loss = loss.critic;
-  r.entropy = loss.entropy;
-  r.grad_norm = norm;
-  observer.on_update(r);
   bob_buf_.clear();
 }
 

@@ -120,6 +120,10 @@ class Trainer {
   void target_episode(Observer& observer);
   void update_alice(Observer& observer);
   void update_bob(Observer& observer);
+  void apply_update(const char* agent, const StepBuffer& steps, const Agent<float>::Output& out,
+                    const std::vector<std::pair<std::string, autograd::Tensor>>& params,
+                    nn::optim::Optimizer<float>& optimizer, const OptimConfig& oc, std::int64_t update,
+                    Observer& observer);
 
   Config config_;
   Progress progress_;
