@@ -30,6 +30,7 @@ void add_train_command(CLI::App& app);
 /// `msp experiment`: a grid of settings x seeds (bin/experiment_command.cpp).
 void add_experiment_command(CLI::App& app);
 /// `msp report`: an experiment's tables and figures (bin/report_command.cpp).
+void add_report_command(CLI::App& app);
 /// `msp selftest`: the autograd gradient-check self-test.
 void add_selftest_command(CLI::App& app);
 

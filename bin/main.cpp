@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "msp 0.1.0");
   msp_cli::add_train_command(app);
   msp_cli::add_experiment_command(app);
+  msp_cli::add_report_command(app);
   msp_cli::add_env_commands(app);
   msp_cli::add_selftest_command(app);
   try {

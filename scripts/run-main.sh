@@ -1,16 +1,14 @@
 #!/usr/bin/env bash
-# The README's main job: installs dependencies, builds (Release) and runs
-# msp's real work. Idempotent; incremental when built.
+# The README's main job: installs dependencies, builds (Release), runs the
+# demo experiment (MazeBase: no-selfplay / selfplay / memory x 3 seeds,
+# configs/demo.toml) on all cores and writes its report to runs/demo/report.md.
+# Idempotent: a finished experiment is not run again (delete runs/demo to
+# start over); an interrupted one resumes exactly where it stopped.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 bash scripts/install-deps.sh
 bash scripts/build.sh "$root/build"
-# Until the self-play experiment runner lands, the main job is the autograd's
-# gradient-check self-test followed by a replay of the golden environment
-# traces: both do real work and fail loudly on any mismatch.
-"$root/build/bin/msp" selftest
-shared="${MSP_SHARED:-$root/../shared}"
-for trace in "$shared"/reference/classic_control_traces.json "$shared"/reference/mazebase_lightkey_traces.json; do
-  [ -f "$trace" ] && "$root/build/bin/msp" env replay "$trace"
-done
+"$root/build/bin/msp" experiment configs/demo.toml --out runs/demo
+"$root/build/bin/msp" report runs/demo
+echo "report: $root/runs/demo/report.md"

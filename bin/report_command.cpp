@@ -1,0 +1,75 @@
+// `msp report DIR`: the paper's tables and figures for an experiment folder.
+#include <iostream>
+#include <memory>
+
+#include <fmt/core.h>
+
+#include "bin/commands.h"
+#include "bin/config_file.h"
+#include "bin/plot.h"
+#include "bin/report.h"
+#include "bin/report_data.h"
+
+namespace msp_cli {
+
+namespace {
+
+struct ReportArgs {
+  std::string dir;
+  bool no_figures = false;
+  std::string gnuplot = "gnuplot";
+  int resamples = 10000;
+  std::uint64_t seed = 20180611;
+  bool quiet = false;
+};
+
+void run_report(const ReportArgs& a) {
+  ReportOptions o;
+  o.dir = a.dir;
+  o.figures = !a.no_figures;
+  o.gnuplot = a.gnuplot;
+  o.resamples = a.resamples;
+  o.seed = a.seed;
+  ReportSummary s;
+  try {
+    s = write_report(o);
+  } catch (const ConfigFileError& e) {
+    throw Exit{kBadInput, std::string("report: ") + e.what()};
+  } catch (const ReportInputError& e) {
+    throw Exit{kBadInput, std::string("report: ") + e.what()};
+  } catch (const PlotError& e) {
+    throw Exit{kBadInput, std::string("report: ") + e.what() + "\nmsp: report: the tables were written to " +
+                              (o.dir / "report.md").string() + " without figures"};
+  }
+  if (!a.quiet) {
+    std::cerr << fmt::format("msp: wrote {} ({} figure files{})\n", s.report.string(), s.figures.size(),
+                             s.unfinished_runs > 0 ? fmt::format("; {} of {} runs unfinished", s.unfinished_runs, s.runs)
+                                                   : std::string());
+  }
+}
+
+}  // namespace
+
+void add_report_command(CLI::App& app) {
+  auto args = std::make_shared<ReportArgs>();
+  auto* cmd = app.add_subcommand("report", "Write the paper's tables and figures for an experiment folder");
+  cmd->add_option("dir", args->dir, "Experiment folder written by `msp experiment`")->required();
+  cmd->add_flag("--no-figures", args->no_figures, "Write the figure data and gnuplot scripts but do not run gnuplot");
+  cmd->add_option("--gnuplot", args->gnuplot, "The gnuplot program (a name on PATH or a path)")->capture_default_str();
+  cmd->add_option("--resamples", args->resamples, "Bootstrap resamples")
+      ->capture_default_str()
+      ->check(CLI::Range(100, 10000000));
+  cmd->add_option("--seed", args->seed, "Seed of the bootstrap and permutation tests")->capture_default_str();
+  cmd->add_flag("--quiet,-q", args->quiet, "Print nothing on success");
+  cmd->footer(
+      "Examples:\n"
+      "  msp experiment configs/demo.toml --out runs/demo && msp report runs/demo\n"
+      "  msp report runs/demo --no-figures      # tables only; figures/ gets the .dat and .gp files\n"
+      "Writes DIR/report.md and DIR/figures/*.{png,svg,dat,gp}. The experiment file's [report] table sets\n"
+      "window, checkpoints, threshold and paper (see docs/report.md). Works on an unfinished experiment.\n"
+      "Exit codes: 0 done, 2 bad input (not an experiment folder, a malformed log line, no target episodes,\n"
+      "gnuplot missing or failing).");
+  cmd->callback([args] { run_report(*args); });
+}
+
+}  // namespace msp_cli

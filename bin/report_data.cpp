@@ -1,0 +1,150 @@
+#include "bin/report_data.h"
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+
+namespace msp_cli {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string at(const fs::path& path, std::int64_t line) { return path.string() + ":" + std::to_string(line); }
+
+std::int64_t require_int(const json& j, const char* key, const fs::path& path, std::int64_t line, const char* kind) {
+  const auto it = j.find(key);
+  if (it == j.end() || !it->is_number_integer()) {
+    throw ReportInputError(at(path, line) + ": " + kind + " line has no integer \"" + key + "\"");
+  }
+  return it->get<std::int64_t>();
+}
+
+}  // namespace
+
+RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
+  RunLog log;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return log;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ReportInputError("cannot read " + path.string());
+  log.exists = true;
+  std::string text;
+  std::int64_t line = 0;
+  while (std::getline(in, text)) {
+    ++line;
+    const bool terminated = !in.eof();
+    json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (j.is_discarded() || !j.is_object()) {
+      if (!terminated && allow_partial_tail) {
+        log.partial_tail = true;
+        break;
+      }
+      throw ReportInputError(at(path, line) + (j.is_discarded() ? ": not valid JSON" : ": not a JSON object") +
+                             (terminated ? "" : " (an unterminated last line of a finished run)"));
+    }
+    const auto kind = j.find("kind");
+    if (kind == j.end() || !kind->is_string()) {
+      throw ReportInputError(at(path, line) + ": the line has no string \"kind\"");
+    }
+    const auto steps = j.find("env_steps");
+    if (steps != j.end() && steps->is_number_integer()) {
+      log.last_env_steps = std::max(log.last_env_steps, steps->get<std::int64_t>());
+    }
+    const std::string k = kind->get<std::string>();
+    if (k == "selfplay") {
+      ++log.selfplay_episodes;
+    } else if (k == "target") {
+      const std::int64_t episode = require_int(j, "episode", path, line, "a target");
+      const auto expected = static_cast<std::int64_t>(log.reward.size()) + 1;
+      if (episode != expected) {
+        throw ReportInputError(at(path, line) + ": target episode " + std::to_string(episode) + " where episode " +
+                               std::to_string(expected) + " was expected (target episodes must be consecutive from 1)");
+      }
+      const auto reward = j.find("reward");
+      if (reward == j.end() || !reward->is_number() || !std::isfinite(reward->get<double>())) {
+        throw ReportInputError(at(path, line) + ": a target line has no finite numeric \"reward\"");
+      }
+      const std::int64_t es = require_int(j, "env_steps", path, line, "a target");
+      if (!log.env_steps.empty() && es < log.env_steps.back()) {
+        throw ReportInputError(at(path, line) + ": env_steps " + std::to_string(es) + " is below the previous target line's " +
+                               std::to_string(log.env_steps.back()));
+      }
+      log.reward.push_back(reward->get<double>());
+      log.env_steps.push_back(es);
+    }
+  }
+  return log;
+}
+
+Exploration read_exploration(const fs::path& path) {
+  Exploration ex;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return ex;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ReportInputError("cannot read " + path.string());
+  ex.exists = true;
+  std::string text;
+  std::int64_t line = 0;
+  std::size_t dense_dim = 0;
+  bool kind_known = false;
+  while (std::getline(in, text)) {
+    ++line;
+    const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (j.is_discarded()) throw ReportInputError(at(path, line) + ": not valid JSON");
+    if (!j.is_object()) throw ReportInputError(at(path, line) + ": not a JSON object");
+    ExplorationPair p;
+    p.episode = require_int(j, "episode", path, line, "an exploration");
+    const bool sparse = j.contains("start_indices");
+    if (kind_known && sparse != ex.sparse) {
+      throw ReportInputError(at(path, line) + ": mixes dense (\"start\") and sparse (\"start_indices\") observations");
+    }
+    ex.sparse = sparse;
+    kind_known = true;
+    if (sparse) {
+      for (const char* key : {"start_indices", "end_indices"}) {
+        const auto it = j.find(key);
+        if (it == j.end() || !it->is_array()) throw ReportInputError(at(path, line) + ": no array \"" + key + "\"");
+        auto& dst = key[0] == 's' ? p.start_ones : p.end_ones;
+        for (const auto& v : *it) {
+          if (!v.is_number_integer() || v.get<std::int64_t>() < 0 ||
+              v.get<std::int64_t>() > std::numeric_limits<std::int32_t>::max()) {
+            throw ReportInputError(at(path, line) + ": \"" + key + "\" must hold non-negative integers");
+          }
+          const auto i = static_cast<std::int32_t>(v.get<std::int64_t>());
+          if (!dst.empty() && i <= dst.back()) {
+            throw ReportInputError(at(path, line) + ": \"" + key + "\" must be sorted without repeats");
+          }
+          dst.push_back(i);
+        }
+      }
+    } else {
+      for (const char* key : {"start", "end"}) {
+        const auto it = j.find(key);
+        if (it == j.end() || !it->is_array() || it->empty()) {
+          throw ReportInputError(at(path, line) + ": no non-empty array \"" + key + "\"");
+        }
+        auto& dst = key[0] == 's' ? p.start : p.end;
+        for (const auto& v : *it) {
+          if (!v.is_number() || !std::isfinite(v.get<double>())) {
+            throw ReportInputError(at(path, line) + ": \"" + key + "\" must hold finite numbers");
+          }
+          dst.push_back(v.get<double>());
+        }
+      }
+      if (dense_dim == 0) dense_dim = p.start.size();
+      if (p.start.size() != dense_dim || p.end.size() != dense_dim) {
+        throw ReportInputError(at(path, line) + ": observations of " + std::to_string(p.start.size()) + " and " +
+                               std::to_string(p.end.size()) + " values where earlier lines had " +
+                               std::to_string(dense_dim));
+      }
+    }
+    ex.pairs.push_back(std::move(p));
+  }
+  return ex;
+}
+
+}  // namespace msp_cli

@@ -1,0 +1,394 @@
+// `msp report`: a hand-made experiment folder whose tables are computed by
+// hand, the figures it links to, an unfinished experiment, and the errors.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli/cli_util.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using msp_cli_test::run_msp;
+using msp_cli_test::ScratchDir;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write(const fs::path& p, const std::string& text) {
+  fs::create_directories(p.parent_path());
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
+  out << text;
+  ASSERT_TRUE(out.good()) << p;
+}
+
+std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+// Note [the hand-made experiment]
+// Two settings x two seeds, 6 target episodes each, window k = 2. Rewards:
+//   no-selfplay/seed-1  -3 -2 -2 -1 -1  0    windows ending at 2/4/6: -2.5 -1.5 -0.5
+//   no-selfplay/seed-2  -4 -3 -3 -2 -2 -2                             -3.5 -2.5 -2.0
+//   selfplay/seed-1     -2 -2 -1 -1  0  0                             -2.0 -1.0  0.0
+//   selfplay/seed-2     -3 -2 -2 -1 -1 -1                             -2.5 -1.5 -1.0
+// Threshold -1.6: the first full window >= -1.6 ends at episode 4 (ns-1),
+// never (ns-2, censored at 6), 3 (sp-1), 4 (sp-2).
+// Exploration (acrobot-shaped 6-D observations that differ only in the first
+// entry, so the joint PCA's first axis is that entry): selfplay/seed-1 moves
+// 1 and 3 (mean 2), selfplay/seed-2 moves 2 and 0 (mean 1).
+struct HandRun {
+  std::string setting;
+  int seed;
+  std::vector<double> rewards;
+  int steps_per_episode;  // env_steps grows by this per target episode
+  std::vector<std::pair<double, double>> moves;  // (start x0, end x0)
+};
+
+const std::vector<HandRun> kRuns{
+    {"no-selfplay", 1, {-3, -2, -2, -1, -1, 0}, 10, {}},
+    {"no-selfplay", 2, {-4, -3, -3, -2, -2, -2}, 10, {}},
+    {"selfplay", 1, {-2, -2, -1, -1, 0, 0}, 12, {{0, 1}, {0, 3}}},
+    {"selfplay", 2, {-3, -2, -2, -1, -1, -1}, 12, {{0, 2}, {1, 1}}},
+};
+
+std::string number(double v) {
+  std::ostringstream ss;
+  ss << v;
+  return ss.str();
+}
+
+fs::path run_dir(const fs::path& exp, const std::string& setting, int seed) {
+  return exp / "runs" / setting / ("seed-" + std::to_string(seed));
+}
+
+/// Writes the experiment folder as `msp experiment` lays it out.
+void make_experiment(const fs::path& dir) {
+  write(dir / "experiment.toml",
+        "env = \"acrobot\"\n"
+        "target_episodes = 6\n"
+        "target_max_steps = 20\n"
+        "batch_size = 2\n"
+        "\n[experiment]\n"
+        "name = \"handmade\"\n"
+        "settings = [\"no-selfplay\", \"selfplay\"]\n"
+        "seeds = [1, 2]\n"
+        "\n[report]\n"
+        "window = 2\n"
+        "checkpoints = [2, 4, 6, 8]\n"
+        "threshold = -1.6\n"
+        "paper = \"acrobot\"\n");
+  std::string manifest = "{\n  \"name\": \"handmade\",\n  \"runs\": [\n";
+  for (std::size_t i = 0; i < kRuns.size(); ++i) {
+    const HandRun& r = kRuns[i];
+    const std::string name = r.setting + "/seed-" + std::to_string(r.seed);
+    manifest += "    {\"name\": \"" + name + "\", \"setting\": \"" + r.setting + "\", \"seed\": " +
+                std::to_string(r.seed) + ", \"dir\": \"runs/" + name + "\"}" + (i + 1 < kRuns.size() ? ",\n" : "\n");
+  }
+  manifest += "  ]\n}\n";
+  write(dir / "experiment.json", manifest);
+
+  for (const HandRun& r : kRuns) {
+    const fs::path rd = run_dir(dir, r.setting, r.seed);
+    // config.toml exactly as msp writes it.
+    const auto cfg = run_msp("train --print-config --set env=acrobot --set setting=" + r.setting +
+                             " --set seed=" + std::to_string(r.seed) +
+                             " --set target_episodes=6 --set target_max_steps=20 --set batch_size=2");
+    ASSERT_EQ(cfg.code, 0) << cfg.err;
+    write(rd / "config.toml", cfg.out);
+    std::string log;
+    std::int64_t steps = 0;
+    int sp = 0;
+    for (std::size_t e = 0; e < r.rewards.size(); ++e) {
+      if (r.setting == "selfplay" && e % 3 == 0) {
+        ++sp;
+        log += "{\"kind\":\"selfplay\",\"episode\":" + std::to_string(sp) +
+               ",\"tA\":1,\"tB\":1,\"rA\":0.0,\"rB\":-0.1,\"success\":true,\"alice_stopped\":true,\"env_steps\":" +
+               std::to_string(steps) + "}\n";
+      }
+      steps += r.steps_per_episode;
+      log += "{\"kind\":\"target\",\"episode\":" + std::to_string(e + 1) + ",\"reward\":" + number(r.rewards[e]) +
+             ",\"steps\":" + std::to_string(r.steps_per_episode) + ",\"solved\":false,\"env_steps\":" +
+             std::to_string(steps) + "}\n";
+      if (e % 2 == 1) {
+        log += "{\"kind\":\"update\",\"agent\":\"bob\",\"update\":" + std::to_string(e / 2 + 1) +
+               ",\"target_episodes\":" + std::to_string(e + 1) +
+               ",\"episodes\":2,\"steps\":20,\"loss\":0.5,\"actor_loss\":0.4,\"critic_loss\":1.0,\"entropy\":1.0,"
+               "\"grad_norm\":0.3}\n";
+      }
+    }
+    write(rd / "log.jsonl", log);
+    write(rd / "timing.jsonl", "{\"kind\":\"finished\",\"elapsed_s\":0.01}\n");
+    std::string ex;
+    for (std::size_t k = 0; k < r.moves.size(); ++k) {
+      ex += "{\"episode\":" + std::to_string(k + 1) + ",\"start\":[" + number(r.moves[k].first) +
+            ",0.0,1.0,0.0,0.0,0.0],\"end\":[" + number(r.moves[k].second) + ",0.0,1.0,0.0,0.0,0.0]}\n";
+    }
+    write(rd / "exploration.jsonl", ex);
+    write(rd / "summary.json", "{\n  \"target_episodes\": 6,\n  \"selfplay_episodes\": " + std::to_string(sp) +
+                                   ",\n  \"env_steps\": " + std::to_string(steps) +
+                                   ",\n  \"alice_updates\": 1,\n  \"bob_updates\": 3,\n  \"final_recent_reward\": -1.0\n}\n");
+  }
+}
+
+bool valid_png(const std::string& b) {
+  static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (b.size() < 33 || b.compare(0, 8, std::string(reinterpret_cast<const char*>(sig), 8)) != 0) return false;
+  if (b.compare(12, 4, "IHDR") != 0) return false;
+  const auto be32 = [&](std::size_t at) {
+    return (static_cast<std::uint32_t>(static_cast<unsigned char>(b[at])) << 24) |
+           (static_cast<std::uint32_t>(static_cast<unsigned char>(b[at + 1])) << 16) |
+           (static_cast<std::uint32_t>(static_cast<unsigned char>(b[at + 2])) << 8) |
+           static_cast<std::uint32_t>(static_cast<unsigned char>(b[at + 3]));
+  };
+  return be32(8) == 13 && be32(16) > 0 && be32(20) > 0;
+}
+
+// The root element is <svg>: only an XML declaration, a doctype, comments and
+// whitespace may come before it, and the document closes it.
+bool valid_svg(const std::string& t) {
+  std::size_t i = 0;
+  for (;;) {
+    while (i < t.size() && std::isspace(static_cast<unsigned char>(t[i]))) ++i;
+    std::size_t end = std::string::npos;
+    if (t.compare(i, 2, "<?") == 0) {
+      end = t.find("?>", i);
+      if (end != std::string::npos) end += 2;
+    } else if (t.compare(i, 4, "<!--") == 0) {
+      end = t.find("-->", i);
+      if (end != std::string::npos) end += 3;
+    } else if (t.compare(i, 2, "<!") == 0) {
+      end = t.find('>', i);
+      if (end != std::string::npos) end += 1;
+    } else {
+      break;
+    }
+    if (end == std::string::npos) return false;
+    i = end;
+  }
+  return t.compare(i, 4, "<svg") == 0 && t.find("</svg>") != std::string::npos;
+}
+
+/// Every `(figures/...)` link of report.md.
+std::vector<std::string> figure_links(const std::string& md) {
+  std::vector<std::string> out;
+  const std::regex link(R"(\]\((figures/[^)]+)\))");
+  for (auto it = std::sregex_iterator(md.begin(), md.end(), link); it != std::sregex_iterator(); ++it) {
+    out.push_back((*it)[1].str());
+  }
+  return out;
+}
+
+void expect_contains(const std::string& text, const std::string& needle) {
+  EXPECT_NE(text.find(needle), std::string::npos) << "missing: " << needle;
+}
+
+TEST(ReportCli, HandMadeExperimentGivesTheHandComputedTables) {
+  ScratchDir scratch("report");
+  const fs::path exp = scratch.path() / "exp";
+  make_experiment(exp);
+  const auto r = run_msp("report " + q(exp));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string md = slurp(exp / "report.md");
+  ASSERT_FALSE(md.empty());
+
+  expect_contains(md, "# Report: handmade");
+  expect_contains(md, "| no-selfplay/seed-1 | finished | 6 / 6 | 0 | 60 | -0.500 |");
+  expect_contains(md, "| selfplay/seed-2 | finished | 6 / 6 | 2 | 72 | -1.000 |");
+  expect_contains(md, "All 4 runs finished.");
+
+  // 1. Checkpoints (mean ± sample std over the two seeds; 8 is beyond the runs).
+  expect_contains(md, "| setting | 2 | 4 | 6 | 8 |");
+  expect_contains(md, "| no-selfplay (2 seeds) | -3.000 ± 0.707 | -2.000 ± 0.707 | -1.250 ± 1.061 | n/a |");
+  expect_contains(md, "| selfplay (2 seeds) | -2.250 ± 0.354 | -1.250 ± 0.354 | -0.500 ± 0.707 | n/a |");
+  // The paper's own table, with its own checkpoints.
+  expect_contains(md, "| setting | 5K | 10K | 20K | 30K |");
+  expect_contains(md, "| memory | -920.9 | -997.5 | -897.1 | -970.0 |");
+  expect_contains(md, "| no-selfplay | -998.6 | -995.3 | -1000.0 | -994.5 |");
+
+  // 3. Episodes to threshold: ns {4, censored 6}, sp {3, 4}; env steps at the
+  // crossing 40 (ns-1) and 36, 48 (sp). Bootstrap intervals of two values are
+  // their range; the difference's interval runs from 3 - 6 to 4 - 4.
+  expect_contains(md, "| no-selfplay | 1 / 2 | 1 | 5.0 ± 1.4 | [4.0, 6.0] | 4, >6 | 40 |");
+  expect_contains(md, "| selfplay | 2 / 2 | 0 | 3.5 ± 0.7 | [3.0, 4.0] | 3, 4 | 42 |");
+  // Welch: t = -1.5 / sqrt(0.25 + 1) = -1.34, df = 1.25^2 / (0.0625 + 1) = 1.47;
+  // permutation over {3, 4, 4, 6}: 4 of 6 splits reach |1.5|.
+  expect_contains(md, "| selfplay − no-selfplay | -1.5 | [-3.0, 0.0] | -1.34 | 1.5 |");
+  expect_contains(md, "0.667 (min 0.667) |");
+
+  // 4. Final performance: the window of episodes 5..6.
+  expect_contains(md, "| no-selfplay | 2 | -1.250 ± 1.061 | [-2.000, -0.500] | -1.250 | -0.500, -2.000 |");
+  expect_contains(md, "| selfplay | 2 | -0.500 ± 0.707 | [-1.000, 0.000] | -0.500 | 0.000, -1.000 |");
+  // t = 0.75 / sqrt(0.25 + 0.5625) = 0.83, df = 0.8125^2 / (0.0625 + 0.31640625) = 1.74.
+  expect_contains(md, "| selfplay − no-selfplay | 0.750 | [-0.500, 2.000] | 0.83 | 1.7 |");
+  expect_contains(md, "0.667 (min 0.333) |");
+
+  // 5. Exploration: per-run mean distances 2 and 1, the paper's 0.0192 beside.
+  expect_contains(md, "| selfplay | 2 | 4 | 1.500 ± 0.707 | [1.000, 2.000] | 1.500 ± 0.707 | 0.0192 |");
+  expect_contains(md, "explain 100.0% and 0.0%");
+
+  // Every linked figure file exists and is what its extension says.
+  const auto links = figure_links(md);
+  std::set<std::string> kinds;
+  int png = 0, svg = 0;
+  for (const auto& l : links) {
+    const fs::path p = exp / l;
+    ASSERT_TRUE(fs::exists(p)) << l;
+    const std::string bytes = slurp(p);
+    ASSERT_FALSE(bytes.empty()) << l;
+    if (p.extension() == ".png") {
+      EXPECT_TRUE(valid_png(bytes)) << l;
+      ++png;
+    } else if (p.extension() == ".svg") {
+      EXPECT_TRUE(valid_svg(bytes)) << l;
+      ++svg;
+    }
+    kinds.insert(p.stem().string());
+  }
+  EXPECT_EQ(png, 3);
+  EXPECT_EQ(svg, 3);
+  EXPECT_EQ(kinds, (std::set<std::string>{"reward_episodes", "reward_env_steps", "exploration_pca"}));
+
+  // The same folder gives the same report, byte for byte.
+  ASSERT_EQ(run_msp("report -q " + q(exp)).code, 0);
+  EXPECT_EQ(slurp(exp / "report.md"), md);
+}
+
+TEST(ReportCli, SvgAndPngChecksRejectOtherFiles) {
+  EXPECT_FALSE(valid_png("not a png at all, just some text that is long enough"));
+  EXPECT_FALSE(valid_svg("<html><svg></svg></html>"));
+  EXPECT_TRUE(valid_svg("<?xml version=\"1.0\"?>\n<!DOCTYPE svg>\n<!-- c -->\n<svg width=\"1\"></svg>\n"));
+}
+
+TEST(ReportCli, UnfinishedExperimentSaysHowFarRunsGot) {
+  ScratchDir scratch("report");
+  const fs::path exp = scratch.path() / "exp";
+  make_experiment(exp);
+  // no-selfplay/seed-2 never started; selfplay/seed-2 stopped after 3 target
+  // episodes while writing a line.
+  fs::remove_all(run_dir(exp, "no-selfplay", 2));
+  const fs::path sp2 = run_dir(exp, "selfplay", 2);
+  fs::remove(sp2 / "summary.json");
+  fs::remove(sp2 / "exploration.jsonl");
+  std::string log = slurp(sp2 / "log.jsonl");
+  std::size_t pos = 0;
+  for (int seen = 0; seen < 3; ++seen) pos = log.find("\"kind\":\"target\"", pos) + 1;
+  log = log.substr(0, log.find('\n', pos) + 1) + "{\"kind\":\"target\",\"epis";
+  write(sp2 / "log.jsonl", log);
+
+  const auto r = run_msp("report " + q(exp));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string md = slurp(exp / "report.md");
+  expect_contains(md, "| selfplay/seed-2 | incomplete (50%) | 3 / 6 |");
+  expect_contains(md, "| no-selfplay/seed-2 | not started | 0 / 6 |");
+  expect_contains(md, "**Incomplete experiment: 2 of 4 runs have not finished:**");
+  expect_contains(md, "selfplay/seed-2 (3 of 6 target episodes)");
+  expect_contains(md, "selfplay/seed-2: the last line of log.jsonl is still being written and was skipped.");
+  // Checkpoints from the seeds that reached them, marked as such.
+  expect_contains(md, "| no-selfplay (2 seeds) | -2.500 (1/2 seeds) | -1.500 (1/2 seeds) | -0.500 (1/2 seeds) | n/a |");
+  expect_contains(md, "| selfplay (2 seeds) | -2.250 ± 0.354 | -1.000 (1/2 seeds) | 0.000 (1/2 seeds) | n/a |");
+  // Comparisons use the common horizon H = 3: final window = episodes 2..3.
+  expect_contains(md, "horizon H = 3 target episodes");
+  expect_contains(md, "| selfplay | 2 | -1.750 ± 0.354 |");
+  expect_contains(md, "Not included: selfplay/seed-2 (no exploration.jsonl");
+  EXPECT_NE(r.err.find("2 of 4 runs unfinished"), std::string::npos) << r.err;
+}
+
+TEST(ReportCli, NoFiguresWritesScriptsOnly) {
+  ScratchDir scratch("report");
+  const fs::path exp = scratch.path() / "exp";
+  make_experiment(exp);
+  const auto r = run_msp("report --no-figures " + q(exp));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(exp / "figures" / "reward_episodes.gp"));
+  EXPECT_TRUE(fs::exists(exp / "figures" / "reward_episodes.dat"));
+  EXPECT_FALSE(fs::exists(exp / "figures" / "reward_episodes.png"));
+  for (const auto& l : figure_links(slurp(exp / "report.md"))) EXPECT_TRUE(fs::exists(exp / l)) << l;
+}
+
+TEST(ReportCli, NotAnExperimentFolder) {
+  ScratchDir scratch("report");
+  const auto r = run_msp("report " + q(scratch.path()));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("not an experiment folder"), std::string::npos) << r.err;
+}
+
+TEST(ReportCli, MalformedLogLineNamesFileAndLine) {
+  ScratchDir scratch("report");
+  const fs::path exp = scratch.path() / "exp";
+  make_experiment(exp);
+  const fs::path log = run_dir(exp, "selfplay", 1) / "log.jsonl";
+  std::istringstream in(slurp(log));
+  std::string out, line;
+  for (int n = 1; std::getline(in, line); ++n) out += (n == 3 ? std::string("{\"kind\":\"target\",\"episode\":") : line) + "\n";
+  write(log, out);
+  const auto r = run_msp("report " + q(exp));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find((fs::path("runs") / "selfplay" / "seed-1" / "log.jsonl").string() + ":3:"), std::string::npos)
+      << r.err;
+
+  // A finished run's unterminated, broken last line is an error too.
+  make_experiment(exp);
+  const std::string good = slurp(log);
+  write(log, good + "{\"kind\":\"tar");
+  const auto t = run_msp("report " + q(exp));
+  EXPECT_EQ(t.code, 2);
+  EXPECT_NE(t.err.find("log.jsonl:"), std::string::npos) << t.err;
+
+  // A target episode out of order.
+  write(log, good + "{\"kind\":\"target\",\"episode\":9,\"reward\":0,\"steps\":1,\"solved\":false,\"env_steps\":99}\n");
+  const auto o = run_msp("report " + q(exp));
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("target episode 9 where episode 7 was expected"), std::string::npos) << o.err;
+}
+
+TEST(ReportCli, NoTargetEpisodesAtAll) {
+  ScratchDir scratch("report");
+  const fs::path exp = scratch.path() / "exp";
+  make_experiment(exp);
+  for (const HandRun& h : kRuns) {
+    const fs::path d = run_dir(exp, h.setting, h.seed);
+    fs::remove(d / "summary.json");
+    write(d / "log.jsonl", "");
+  }
+  const auto r = run_msp("report " + q(exp));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("has finished a target episode yet"), std::string::npos) << r.err;
+}
+
+TEST(ReportCli, MissingGnuplotIsAClearError) {
+  ScratchDir scratch("report");
+  const fs::path exp = scratch.path() / "exp";
+  make_experiment(exp);
+  const auto r = run_msp("report --gnuplot /nonexistent/gnuplot " + q(exp));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("/nonexistent/gnuplot"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--no-figures"), std::string::npos) << r.err;
+  // The tables are still written, pointing at the scripts instead of images.
+  const std::string md = slurp(exp / "report.md");
+  expect_contains(md, "**Figures were not drawn:**");
+  expect_contains(md, "| selfplay (2 seeds) | -2.250 ± 0.354 |");
+  for (const auto& l : figure_links(md)) EXPECT_TRUE(fs::exists(exp / l)) << l;
+
+  // A gnuplot that runs but fails: its exit status is checked.
+  const auto f = run_msp("report --gnuplot /bin/false " + q(exp));
+  EXPECT_EQ(f.code, 2);
+  EXPECT_NE(f.err.find("gnuplot failed"), std::string::npos) << f.err;
+}
+
+TEST(ReportCli, HelpHasAnExample) {
+  const auto r = run_msp("report --help");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("msp report runs/demo"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--no-figures"), std::string::npos);
+}
+
+}  // namespace
