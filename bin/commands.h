@@ -33,5 +33,7 @@ void add_experiment_command(CLI::App& app);
 void add_report_command(CLI::App& app);
 /// `msp selftest`: the autograd gradient-check self-test.
 void add_selftest_command(CLI::App& app);
+/// `msp bench`: steps per second of a workload (bin/bench_command.cpp).
+void add_bench_command(CLI::App& app);
 
 }  // namespace msp_cli

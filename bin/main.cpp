@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   msp_cli::add_report_command(app);
   msp_cli::add_env_commands(app);
   msp_cli::add_selftest_command(app);
+  msp_cli::add_bench_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
