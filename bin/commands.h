@@ -9,7 +9,7 @@
 
 namespace msp_cli {
 
-/// Exit codes (documented in docs/cli.md).
+/// Exit codes (documented in README.md and each command's --help).
 enum ExitCode : int {
   kOk = 0,
   kMismatch = 1,   ///< a check ran and found a difference (e.g. env replay)
