@@ -83,9 +83,9 @@ void add_train_command(CLI::App& app) {
   cmd->add_flag("--print-config", args->print_config, "Print the resolved configuration as TOML, then exit");
   cmd->footer(
       "Examples:\n"
-      "  msp train --config configs/demo-train.toml --out runs/demo\n"
+      "  msp train --set env=mazebase-lightkey --set target_episodes=20000 --out runs/one\n"
       "  msp train --set env=acrobot --set network.features=10 --set target_max_steps=1000 --out runs/a\n"
-      "  msp train --resume runs/demo        # after an interruption: continues exactly\n"
+      "  msp train --resume runs/one         # after an interruption: continues exactly\n"
       "The folder gets config.toml (resolved), log.jsonl, timing.jsonl, checkpoints/, summary.json.\n"
       "Exit codes: 0 done, 2 bad input, 3 non-finite loss/gradient/parameter.");
   cmd->callback([args] { run_train(*args); });
