@@ -30,8 +30,16 @@ BasicTensor<T> sparse_linear(const SparseMatrix<T>& x, const BasicTensor<T>& W, 
     throw ShapeError("sparse_linear: bias is " + shape_str(b.rows(), b.cols()) + " but weight is " +
                      shape_str(W.rows(), W.cols()) + "; bias must be [1 x out_features]");
   }
-  const Matrix<T>& w = W.value();
-  const Eigen::Index out = w.rows();
+  // Note [input-major accumulation]: Matrix is row-major, so a column
+  // W(:, j) of PyTorch's [out x in] layout strides by `in` (15 600 floats on
+  // MazeBase): every nonzero would touch `out` cache lines. One dense
+  // transpose per call makes it the contiguous row Wt(j, :) instead, and the
+  // backward accumulates into a contiguous [in x out] buffer that it adds,
+  // transposed, to W's gradient once. The per-element summation order is
+  // unchanged (over the nonzeros of a row, in storage order), so results are
+  // identical to the direct loops.
+  const Eigen::Index out = W.rows();
+  const Matrix<T> wt = W.value().transpose();
   Matrix<T> y(x.rows(), out);
   if (has_bias) {
     y.rowwise() = b.value().row(0);
@@ -39,19 +47,22 @@ BasicTensor<T> sparse_linear(const SparseMatrix<T>& x, const BasicTensor<T>& W, 
     y.setZero();
   }
   for (Eigen::Index i = 0; i < x.outerSize(); ++i) {
+    auto yi = y.row(i);
     for (typename SparseMatrix<T>::InnerIterator it(x, i); it; ++it) {
-      y.row(i) += it.value() * w.col(it.col()).transpose();
+      yi += it.value() * wt.row(it.col());
     }
   }
   auto xs = std::make_shared<const SparseMatrix<T>>(x);
   auto backward = [xs, has_bias](const Matrix<T>& g, BackwardContext<T>& ctx) {
     if (ctx.wants(0)) {
-      Matrix<T>& gw = ctx.buffer(0);
+      Matrix<T> gwt = Matrix<T>::Zero(xs->cols(), g.cols());  // see Note [input-major accumulation]
       for (Eigen::Index i = 0; i < xs->outerSize(); ++i) {
+        const auto gi = g.row(i);
         for (typename SparseMatrix<T>::InnerIterator it(*xs, i); it; ++it) {
-          gw.col(it.col()) += it.value() * g.row(i).transpose();
+          gwt.row(it.col()) += it.value() * gi;
         }
       }
+      ctx.buffer(0) += gwt.transpose();
     }
     if (has_bias && ctx.wants(1)) ctx.accumulate(1, Matrix<T>(g.colwise().sum()));
   };
