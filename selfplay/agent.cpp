@@ -17,6 +17,9 @@ const AgentSpec& checked(const AgentSpec& s) {
                 std::to_string(s.num_actions));
   }
   if (s.features < 1) throw Error("Agent: features must be positive, got " + std::to_string(s.features));
+  if (s.duplicate_obs && s.obs_kind != envs::ObsKind::SparseBinary) {
+    throw Error("Agent: duplicate_obs needs sparse (MazeBase grid) observations");
+  }
   return s;
 }
 
@@ -24,7 +27,7 @@ const AgentSpec& checked(const AgentSpec& s) {
 
 template <typename T>
 Agent<T>::Agent(const AgentSpec& spec, std::mt19937_64& rng)
-    : features(nn::LinearOptions(2 * checked(spec).obs_dim, spec.features), rng),
+    : features(nn::LinearOptions((checked(spec).duplicate_obs ? 4 : 2) * spec.obs_dim, spec.features), rng),
       actor(nn::LinearOptions(spec.with_memory ? 2 * spec.features : spec.features, spec.num_actions), rng),
       critic(nn::LinearOptions(spec.with_memory ? 2 * spec.features : spec.features, 1), rng),
       spec_(spec) {
@@ -42,7 +45,16 @@ Agent<T>::Agent(const AgentSpec& spec, std::mt19937_64& rng)
 
 template <typename T>
 void Agent<T>::refresh() {
-  if (spec_.obs_kind == envs::ObsKind::SparseBinary) w1_t_ = features.weight().value().transpose();
+  if (spec_.obs_kind != envs::ObsKind::SparseBinary) return;
+  if (!spec_.duplicate_obs) {
+    w1_t_ = features.weight().value().transpose();
+    return;
+  }
+  const Eigen::Index D = spec_.obs_dim;
+  const Mat& w = features.weight().value();  // [F x 4D]: s, s, g, g
+  w1_t_.resize(2 * D, w.rows());
+  w1_t_.topRows(D) = (w.middleCols(0, D) + w.middleCols(D, D)).transpose();
+  w1_t_.bottomRows(D) = (w.middleCols(2 * D, D) + w.middleCols(3 * D, D)).transpose();
 }
 
 template <typename T>
@@ -68,28 +80,48 @@ int Agent<T>::act(const envs::Observation& s, const envs::Observation* g, const 
 template <typename T>
 void Agent<T>::encode(const envs::Observation& a, const envs::Observation& b, T* out) const {
   const Mat& b1 = features.bias().value();
+  const Activation act = kernels::encoding_activation(spec_.activation);
   if (spec_.obs_kind == envs::ObsKind::SparseBinary) {
-    kernels::sparse_features(w1_t_, b1.data(), a.indices(), b.indices(), spec_.obs_dim, spec_.activation, out);
+    kernels::sparse_features(w1_t_, b1.data(), a.indices(), b.indices(), spec_.obs_dim, act, out);
   } else {
     kernels::dense_features(features.weight().value(), b1.data(), a.values().data(), spec_.obs_dim,
-                            b.values().data(), spec_.obs_dim, spec_.activation, out);
+                            b.values().data(), spec_.obs_dim, act, out);
   }
 }
 
-template <typename T>
-typename Agent<T>::Tensor Agent<T>::activate(const Tensor& x) const {
-  return spec_.activation == Activation::Relu ? autograd::relu(x) : autograd::tanh(x);
-}
+namespace {
 
 template <typename T>
-typename Agent<T>::Tensor Agent<T>::features_batch(const StepBuffer& steps) const {
+autograd::BasicTensor<T> activate(const autograd::BasicTensor<T>& x, Activation act) {
+  switch (act) {
+    case Activation::Relu: return autograd::relu(x);
+    case Activation::Tanh: return autograd::tanh(x);
+    case Activation::ReluTanh: return autograd::relu(autograd::tanh(x));
+  }
+  return x;
+}
+
+}  // namespace
+
+template <typename T>
+typename Agent<T>::Tensor Agent<T>::first_layer(const StepBuffer& steps) const {
   if (steps.obs_dim() != spec_.obs_dim || steps.sparse() != (spec_.obs_kind == envs::ObsKind::SparseBinary)) {
     throw Error("Agent::features_batch: the buffer's observations (" + std::to_string(steps.obs_dim()) +
                 (steps.sparse() ? " sparse" : " dense") + ") do not match the network (" +
                 std::to_string(spec_.obs_dim) + ")");
   }
-  if (steps.sparse()) return activate(features.forward(sparse_inputs<T>(steps)));
-  return activate(features.forward(Tensor::constant(dense_inputs<T>(steps))));
+  if (steps.sparse()) return features.forward(sparse_inputs<T>(steps, spec_.duplicate_obs));
+  return features.forward(Tensor::constant(dense_inputs<T>(steps)));
+}
+
+template <typename T>
+typename Agent<T>::Tensor Agent<T>::features_batch(const StepBuffer& steps) const {
+  return activate(first_layer(steps), spec_.activation);
+}
+
+template <typename T>
+typename Agent<T>::Tensor Agent<T>::encodings_batch(const StepBuffer& steps) const {
+  return activate(first_layer(steps), kernels::encoding_activation(spec_.activation));
 }
 
 template <typename T>
@@ -106,16 +138,39 @@ typename Agent<T>::Output Agent<T>::forward_batch(const StepBuffer& steps, const
 }
 
 template <typename T>
-autograd::SparseMatrix<T> sparse_inputs(const StepBuffer& steps) {
+autograd::SparseMatrix<T> sparse_inputs(const StepBuffer& steps, bool duplicate) {
   const auto& rp = steps.row_ptr();
   const auto& idx = steps.indices();
-  autograd::SparseMatrix<T> x(steps.steps(), steps.input_dim());
-  x.resizeNonZeros(static_cast<Eigen::Index>(idx.size()));
-  for (std::size_t i = 0; i < rp.size(); ++i) x.outerIndexPtr()[i] = static_cast<int>(rp[i]);
-  for (std::size_t k = 0; k < idx.size(); ++k) {
-    x.innerIndexPtr()[k] = idx[k];
-    x.valuePtr()[k] = T(1);
+  if (!duplicate) {
+    autograd::SparseMatrix<T> x(steps.steps(), steps.input_dim());
+    x.resizeNonZeros(static_cast<Eigen::Index>(idx.size()));
+    for (std::size_t i = 0; i < rp.size(); ++i) x.outerIndexPtr()[i] = static_cast<int>(rp[i]);
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      x.innerIndexPtr()[k] = idx[k];
+      x.valuePtr()[k] = T(1);
+    }
+    return x;
   }
+  // A row's stored indices are s's (< D, sorted) then g's + D (sorted); the
+  // duplicated row [s ; s ; g ; g] keeps its columns sorted: s, s + D, then
+  // g + 2D, g + 3D.
+  const std::int32_t D = steps.obs_dim();
+  autograd::SparseMatrix<T> x(steps.steps(), 2 * steps.input_dim());
+  x.resizeNonZeros(static_cast<Eigen::Index>(2 * idx.size()));
+  int* inner = x.innerIndexPtr();
+  std::size_t k = 0;
+  x.outerIndexPtr()[0] = 0;
+  for (std::size_t i = 0; i + 1 < rp.size(); ++i) {
+    const auto b = static_cast<std::size_t>(rp[i]), e = static_cast<std::size_t>(rp[i + 1]);
+    std::size_t mid = b;
+    while (mid < e && idx[mid] < D) ++mid;
+    for (std::size_t j = b; j < mid; ++j) inner[k++] = idx[j];
+    for (std::size_t j = b; j < mid; ++j) inner[k++] = idx[j] + D;
+    for (std::size_t j = mid; j < e; ++j) inner[k++] = idx[j] + D;
+    for (std::size_t j = mid; j < e; ++j) inner[k++] = idx[j] + 2 * D;
+    x.outerIndexPtr()[i + 1] = static_cast<int>(k);
+  }
+  for (std::size_t j = 0; j < k; ++j) x.valuePtr()[j] = T(1);
   return x;
 }
 
@@ -132,8 +187,8 @@ autograd::Matrix<T> dense_inputs(const StepBuffer& steps) {
 
 template class Agent<float>;
 template class Agent<double>;
-template autograd::SparseMatrix<float> sparse_inputs(const StepBuffer&);
-template autograd::SparseMatrix<double> sparse_inputs(const StepBuffer&);
+template autograd::SparseMatrix<float> sparse_inputs(const StepBuffer&, bool);
+template autograd::SparseMatrix<double> sparse_inputs(const StepBuffer&, bool);
 template autograd::Matrix<float> dense_inputs(const StepBuffer&);
 template autograd::Matrix<double> dense_inputs(const StepBuffer&);
 

@@ -33,6 +33,9 @@ struct AgentSpec {
   int features = 50;     ///< F
   bool with_memory = false;  ///< heads see [h ; m] (2F) instead of h (F)
   Activation activation = Activation::Relu;
+  /// B9: each observation enters twice, x = [s ; s ; g ; g] (4D wide);
+  /// sparse observations only.
+  bool duplicate_obs = false;
 };
 
 template <typename T>
@@ -55,7 +58,8 @@ class Agent : public nn::BasicModule<T> {
   /// Samples an action for input [s ; g] (g null: zeros) with memory summary
   /// `memory` (F values; required iff the spec has memory). No allocation.
   int act(const envs::Observation& s, const envs::Observation* g, const T* memory, std::mt19937_64& rng);
-  /// The memory encoding e = act(W1 [a ; b] + b1) (spec §4), into F values.
+  /// The memory encoding e = act(W1 [a ; b] + b1) (spec §4), into F values
+  /// (tanh for a relu-tanh network: kernels::encoding_activation).
   void encode(const envs::Observation& a, const envs::Observation& b, T* out) const;
 
   /// Logits [N x A] and values [N x 1] of every step in `steps`, on the tape.
@@ -68,16 +72,22 @@ class Agent : public nn::BasicModule<T> {
   Output forward_batch(const StepBuffer& steps, const Tensor& memory_rows) const;
   /// Features h = act(W1 x + b1) [N x F] of a batch of inputs on the tape.
   Tensor features_batch(const StepBuffer& steps) const;
+  /// The memory encodings of a batch of [s0 ; sT] inputs on the tape: as
+  /// features_batch, with the encoding activation (see encode).
+  Tensor encodings_batch(const StepBuffer& steps) const;
 
   nn::BasicLinear<T> features;
   nn::BasicLinear<T> actor;
   nn::BasicLinear<T> critic;
 
  private:
-  Tensor activate(const Tensor& x) const;
+  Tensor first_layer(const StepBuffer& steps) const;
 
   AgentSpec spec_;
-  Mat w1_t_;  // features.weight transposed [2D x F], for sparse rollouts
+  // features.weight transposed [2D x F], for sparse rollouts; with
+  // duplicate_obs the two copies of each column are summed (row j = columns
+  // j + (j >= D ? D : 0) and that + D), so the rollout reads one row per one.
+  Mat w1_t_;
   // Rollout scratch (sized once).
   std::vector<T> z_, logits_;
 };
@@ -85,9 +95,10 @@ class Agent : public nn::BasicModule<T> {
 extern template class Agent<float>;
 extern template class Agent<double>;
 
-/// Builds the constant sparse input matrix [N x 2D] of a sparse StepBuffer.
+/// Builds the constant sparse input matrix [N x 2D] of a sparse StepBuffer;
+/// with `duplicate` [N x 4D], each row [s ; s ; g ; g].
 template <typename T>
-autograd::SparseMatrix<T> sparse_inputs(const StepBuffer& steps);
+autograd::SparseMatrix<T> sparse_inputs(const StepBuffer& steps, bool duplicate = false);
 /// Builds the dense input matrix [N x 2D] of a dense StepBuffer.
 template <typename T>
 autograd::Matrix<T> dense_inputs(const StepBuffer& steps);

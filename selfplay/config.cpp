@@ -40,14 +40,20 @@ constexpr std::array<std::pair<SelfPlayMode, const char*>, 2> kMode{
     {{SelfPlayMode::Repeat, "repeat"}, {SelfPlayMode::Reverse, "reverse"}}};
 constexpr std::array<std::pair<Schedule, const char*>, 2> kSchedule{
     {{Schedule::Alternate, "alternate"}, {Schedule::Mixed, "mixed"}}};
-constexpr std::array<std::pair<Activation, const char*>, 2> kActivation{
-    {{Activation::Relu, "relu"}, {Activation::Tanh, "tanh"}}};
+constexpr std::array<std::pair<Activation, const char*>, 3> kActivation{
+    {{Activation::Relu, "relu"}, {Activation::Tanh, "tanh"}, {Activation::ReluTanh, "relu-tanh"}}};
 constexpr std::array<std::pair<CriticLoss, const char*>, 2> kCritic{
     {{CriticLoss::SmoothL1, "smooth-l1"}, {CriticLoss::Mse, "mse"}}};
 constexpr std::array<std::pair<AdvantageNorm, const char*>, 2> kNorm{
     {{AdvantageNorm::None, "none"}, {AdvantageNorm::Batch, "batch"}}};
 constexpr std::array<std::pair<OptimizerKind, const char*>, 2> kOptim{
     {{OptimizerKind::Adam, "adam"}, {OptimizerKind::RMSprop, "rmsprop"}}};
+constexpr std::array<std::pair<ReturnNorm, const char*>, 2> kReturnNorm{
+    {{ReturnNorm::None, "none"}, {ReturnNorm::Episode, "episode"}}};
+constexpr std::array<std::pair<RewardAlignment, const char*>, 2> kAlignment{
+    {{RewardAlignment::Aligned, "aligned"}, {RewardAlignment::Reference, "reference"}}};
+constexpr std::array<std::pair<Preset, const char*>, 2> kPreset{
+    {{Preset::Paper, "paper"}, {Preset::ReferenceCode, "reference-code"}}};
 
 void require(bool ok, const std::string& field, const std::string& what) {
   if (!ok) throw ConfigError(field + ": " + what);
@@ -75,6 +81,9 @@ std::string to_string(Activation v) { return name_of(v, kActivation); }
 std::string to_string(CriticLoss v) { return name_of(v, kCritic); }
 std::string to_string(AdvantageNorm v) { return name_of(v, kNorm); }
 std::string to_string(OptimizerKind v) { return name_of(v, kOptim); }
+std::string to_string(ReturnNorm v) { return name_of(v, kReturnNorm); }
+std::string to_string(RewardAlignment v) { return name_of(v, kAlignment); }
+std::string to_string(Preset v) { return name_of(v, kPreset); }
 
 Setting parse_setting(const std::string& s, const std::string& f) { return parse_of(s, f, kSetting); }
 MemoryKind parse_memory_kind(const std::string& s, const std::string& f) { return parse_of(s, f, kMemory); }
@@ -85,6 +94,11 @@ Activation parse_activation(const std::string& s, const std::string& f) { return
 CriticLoss parse_critic_loss(const std::string& s, const std::string& f) { return parse_of(s, f, kCritic); }
 AdvantageNorm parse_advantage_norm(const std::string& s, const std::string& f) { return parse_of(s, f, kNorm); }
 OptimizerKind parse_optimizer(const std::string& s, const std::string& f) { return parse_of(s, f, kOptim); }
+ReturnNorm parse_return_norm(const std::string& s, const std::string& f) { return parse_of(s, f, kReturnNorm); }
+RewardAlignment parse_reward_alignment(const std::string& s, const std::string& f) {
+  return parse_of(s, f, kAlignment);
+}
+Preset parse_preset(const std::string& s, const std::string& f) { return parse_of(s, f, kPreset); }
 
 void Config::validate() const {
   require(target_episodes >= 0, "target_episodes", "must be non-negative");
@@ -130,6 +144,12 @@ I parse_int(const std::string& key, const std::string& text) {
   return v;
 }
 
+bool parse_bool(const std::string& key, const std::string& text) {
+  if (text == "true") return true;
+  if (text == "false") return false;
+  throw ConfigError(key + ": '" + text + "' is not true or false");
+}
+
 double parse_double(const std::string& key, const std::string& text) {
   double v = 0;
   auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
@@ -162,6 +182,10 @@ Field string_field(const char* key, std::string Config::*m) {
   return {key, FieldKind::String, [m](const Config& c) { return c.*m; },
           [m](Config& c, const std::string& v) { c.*m = v; }};
 }
+Field bool_field(const char* key, bool Config::*m) {
+  return {key, FieldKind::Boolean, [m](const Config& c) { return std::string(c.*m ? "true" : "false"); },
+          [m, key](Config& c, const std::string& v) { c.*m = parse_bool(key, v); }};
+}
 template <class E>
 Field enum_field(const char* key, E Config::*m, E (*parse)(const std::string&, const std::string&)) {
   return {key, FieldKind::String, [m](const Config& c) { return to_string(c.*m); },
@@ -191,22 +215,31 @@ void add_optim_fields(std::vector<Field>& f, const std::string& prefix, OptimCon
 const std::vector<Field>& fields() {
   static const std::vector<Field> table = [] {
     std::vector<Field> f;
+    // First, so that applying the printed keys in order resolves the same
+    // config: setting a preset overwrites the fields it covers.
+    f.push_back({"preset", FieldKind::String, [](const Config& c) { return to_string(c.preset); },
+                 [](Config& c, const std::string& v) { apply_preset(c, parse_preset(v, "preset")); }});
     f.push_back(enum_field("setting", &Config::setting, &parse_setting));
     f.push_back(int_field("seed", &Config::seed));
     f.push_back(int_field("target_episodes", &Config::target_episodes));
     f.push_back(string_field("env", &Config::env));
     f.push_back(string_field("env_options", &Config::env_options));
     f.push_back(int_field("target_max_steps", &Config::target_max_steps));
+    f.push_back(enum_field("target.reward_alignment", &Config::reward_alignment, &parse_reward_alignment));
     f.push_back(int_field("network.features", &Config::features));
     f.push_back(enum_field("network.activation", &Config::activation, &parse_activation));
+    f.push_back(bool_field("network.duplicate_grid", &Config::duplicate_grid));
     f.push_back(int_field("selfplay.t_max", &Config::t_max));
     f.push_back(double_field("selfplay.reward_scale", &Config::reward_scale));
     f.push_back(enum_field("selfplay.mode", &Config::mode, &parse_selfplay_mode));
     f.push_back(double_field("selfplay.success_threshold", &Config::success_threshold));
+    f.push_back(bool_field("selfplay.dummy_terminal_step", &Config::dummy_terminal_step));
     f.push_back(enum_field("memory.kind", &Config::memory, &parse_memory_kind));
     f.push_back(int_field("memory.k", &Config::memory_k));
     f.push_back(enum_field("memory.grad", &Config::memory_grad, &parse_memory_grad));
     f.push_back(double_field("loss.gamma", &Config::gamma));
+    f.push_back(enum_field("loss.return_normalization", &Config::return_normalization, &parse_return_norm));
+    f.push_back(bool_field("loss.actor_gamma_weight", &Config::actor_gamma_weight));
     f.push_back(enum_field("loss.normalize_advantage", &Config::normalize_advantage, &parse_advantage_norm));
     f.push_back(double_field("loss.entropy_beta", &Config::entropy_beta));
     f.push_back(enum_field("loss.critic", &Config::critic_loss, &parse_critic_loss));
@@ -248,5 +281,64 @@ std::vector<std::string> Config::keys() {
 }
 
 FieldKind Config::field_kind(const std::string& key) { return find_field(key).kind; }
+
+// Note [presets]
+// A preset is a set of values for a fixed list of fields, applied before any
+// explicit key (resolve_config), so a file or `--set` can change any one of
+// them. Both presets set the same fields, so the preset a config names is the
+// last one applied, and the paper preset undoes the reference-code one. The
+// reference code's width and activation differ per environment (its policies
+// are hard-coded per env), hence the env test; other environments get only
+// the environment-independent quirks.
+void apply_preset(Config& c, Preset preset) {
+  const Config paper;
+  const bool mazebase = c.env.rfind("mazebase", 0) == 0;
+  const bool acrobot = c.env == "acrobot";
+  c.preset = preset;
+  c.return_normalization = paper.return_normalization;
+  c.actor_gamma_weight = paper.actor_gamma_weight;
+  c.gamma = paper.gamma;
+  c.critic_lambda = paper.critic_lambda;
+  c.reward_alignment = paper.reward_alignment;
+  c.dummy_terminal_step = paper.dummy_terminal_step;
+  c.activation = paper.activation;
+  c.duplicate_grid = paper.duplicate_grid;
+  c.features = paper.features;
+  c.memory = paper.memory;
+  c.memory_k = paper.memory_k;
+  if (preset == Preset::Paper) return;
+  // reference-code-notes §4 (returns, losses), §3 / §6 / B2 (alignment),
+  // §5.5 / B3 (dummy step), §2 / B5 (activation), B9 (input), §2 (Acrobot
+  // F = 128), §8 (the last-10 average is the only memory it can run).
+  c.return_normalization = ReturnNorm::Episode;
+  c.actor_gamma_weight = true;
+  c.gamma = 0.1;
+  c.critic_lambda = 0.1;
+  c.reward_alignment = RewardAlignment::Reference;
+  c.dummy_terminal_step = true;
+  c.memory = MemoryKind::LastK;
+  c.memory_k = 10;
+  if (mazebase) {
+    c.activation = Activation::ReluTanh;
+    c.duplicate_grid = true;
+  }
+  if (acrobot) c.features = 128;
+}
+
+Config resolve_config(const std::vector<std::pair<std::string, std::string>>& assignments) {
+  const std::pair<std::string, std::string>* env = nullptr;
+  const std::pair<std::string, std::string>* preset = nullptr;
+  for (const auto& a : assignments) {
+    if (a.first == "env") env = &a;
+    if (a.first == "preset") preset = &a;
+  }
+  Config c;
+  if (env != nullptr) c.set(env->first, env->second);
+  if (preset != nullptr) c.set(preset->first, preset->second);
+  for (const auto& [k, v] : assignments) {
+    if (k != "preset") c.set(k, v);
+  }
+  return c;
+}
 
 }  // namespace selfplay

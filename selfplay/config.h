@@ -43,14 +43,29 @@ enum class MemoryGrad { Detach, Bptt };
 enum class SelfPlayMode { Repeat, Reverse };
 /// Interleaving of self-play and target episodes (spec §6).
 enum class Schedule { Alternate, Mixed };
-/// Feature-layer activation (spec §2).
-enum class Activation { Relu, Tanh };
+/// Feature-layer activation (spec §2). `ReluTanh` is the reference code's
+/// MazeBase network (reference-code-notes §2, B5): live features
+/// relu(tanh(.)), memory encodings tanh(.) only.
+enum class Activation { Relu, Tanh, ReluTanh };
 /// Critic loss (spec §5).
 enum class CriticLoss { SmoothL1, Mse };
 /// Advantage normalisation (spec §5).
 enum class AdvantageNorm { None, Batch };
 /// Optimizer per agent (spec §5).
 enum class OptimizerKind { Adam, RMSprop };
+/// Return normalisation (reference-code-notes §4.2): `Episode` replaces each
+/// episode's returns by (G - mean) / (population std + float32 epsilon) for
+/// both the critic's target and the advantage.
+enum class ReturnNorm { None, Episode };
+/// Which action a target-task reward is credited to (reference-code-notes §3,
+/// §6, B2). `Aligned`: the action that produced it, final reward included.
+/// `Reference`: the reward of action k goes to action k + 1, the final reward
+/// is dropped, and the first action gets the reward the environment held at
+/// reset (0; on MazeBase the last reward of the previous target episode).
+enum class RewardAlignment { Aligned, Reference };
+/// Named sets of values (spec §9): `Paper` = the defaults; `ReferenceCode` =
+/// every quirk of the paper's reference implementation (see apply_preset).
+enum class Preset { Paper, ReferenceCode };
 
 std::string to_string(Setting v);
 std::string to_string(MemoryKind v);
@@ -61,6 +76,9 @@ std::string to_string(Activation v);
 std::string to_string(CriticLoss v);
 std::string to_string(AdvantageNorm v);
 std::string to_string(OptimizerKind v);
+std::string to_string(ReturnNorm v);
+std::string to_string(RewardAlignment v);
+std::string to_string(Preset v);
 
 /// Parse the names printed by to_string; ConfigError listing the allowed
 /// names otherwise. `field` names the config key in the message.
@@ -73,10 +91,14 @@ Activation parse_activation(const std::string& s, const std::string& field = "ne
 CriticLoss parse_critic_loss(const std::string& s, const std::string& field = "loss.critic");
 AdvantageNorm parse_advantage_norm(const std::string& s, const std::string& field = "loss.normalize_advantage");
 OptimizerKind parse_optimizer(const std::string& s, const std::string& field = "optim.kind");
+ReturnNorm parse_return_norm(const std::string& s, const std::string& field = "loss.return_normalization");
+RewardAlignment parse_reward_alignment(const std::string& s, const std::string& field = "target.reward_alignment");
+Preset parse_preset(const std::string& s, const std::string& field = "preset");
 
 /// How a configuration value is written in a file: an integer, a number
-/// (integer or decimal), or a string (names of enum values included).
-enum class FieldKind { Integer, Number, String };
+/// (integer or decimal), a string (names of enum values included), or a
+/// boolean (`true` / `false`).
+enum class FieldKind { Integer, Number, String, Boolean };
 
 /// Per-agent optimizer settings (PyTorch defaults; spec §5: Adam, lr 1e-3).
 struct OptimConfig {
@@ -90,6 +112,11 @@ struct OptimConfig {
 };
 
 struct Config {
+  /// The preset these values started from (spec §9). Informational once the
+  /// config is resolved: every value it set is in the other fields.
+  /// `set("preset", ...)` applies it (see apply_preset).
+  Preset preset = Preset::Paper;
+
   // --- run -----------------------------------------------------------------
   Setting setting = Setting::Memory;
   std::uint64_t seed = 1;
@@ -103,10 +130,16 @@ struct Config {
   std::string env_options;
   /// Target-task step cap (spec §6: Mazebase 50, Acrobot 1000).
   int target_max_steps = 50;
+  /// Reward credit in target episodes (spec §5; `reference`: B2).
+  RewardAlignment reward_alignment = RewardAlignment::Aligned;
 
   // --- network (spec §2) -----------------------------------------------------
   int features = 50;  ///< F: Mazebase 50, Acrobot 10
   Activation activation = Activation::Relu;
+  /// B9: each MazeBase observation enters the network twice, [s ; s ; g ; g]
+  /// (the reference code's `info = np.array(obs)` slip); 4D wide instead of
+  /// 2D. Sparse observations only.
+  bool duplicate_grid = false;
 
   // --- self-play (spec §3) ----------------------------------------------------
   int t_max = 80;  ///< Alice + Bob step budget: Mazebase 80, Acrobot 2000
@@ -114,6 +147,10 @@ struct Config {
   SelfPlayMode mode = SelfPlayMode::Repeat;
   /// Continuous envs: Bob succeeds when ||obs - target|| < threshold.
   double success_threshold = 0.1;
+  /// B3 (reference-code-notes §5.5): after Bob's turn each agent takes one
+  /// extra sampled action on (end, end) that carries its terminal reward and
+  /// enters the loss; off: rA / rB go to each agent's last real action.
+  bool dummy_terminal_step = false;
 
   // --- memory (spec §4) ---------------------------------------------------------
   MemoryKind memory = MemoryKind::Lstm;
@@ -122,6 +159,11 @@ struct Config {
 
   // --- returns and losses (spec §5) ---------------------------------------------
   double gamma = 0.99;
+  /// Per-episode return normalisation (reference-code-notes §4.2, B1).
+  ReturnNorm return_normalization = ReturnNorm::None;
+  /// Weight the actor term of step t of an episode by gamma^t, t counted
+  /// forward from the episode's first step (reference-code-notes §4.3).
+  bool actor_gamma_weight = false;
   AdvantageNorm normalize_advantage = AdvantageNorm::None;
   double entropy_beta = 0.0;
   CriticLoss critic_loss = CriticLoss::SmoothL1;
@@ -153,6 +195,8 @@ struct Config {
   std::vector<std::pair<std::string, std::string>> to_key_values() const;
   /// Sets the field `key` (as printed by to_key_values) from text; ConfigError
   /// naming the key for an unknown key or a value that does not parse.
+  /// `preset` applies that preset's values now (apply_preset); to put a
+  /// preset under explicit keys whatever their order, use resolve_config.
   void set(const std::string& key, const std::string& value);
   /// Every key, in to_key_values order.
   static std::vector<std::string> keys();
@@ -164,5 +208,30 @@ struct Config {
   /// The memory kind actually in use (None unless setting == Memory).
   MemoryKind effective_memory() const { return setting == Setting::Memory ? memory : MemoryKind::None; }
 };
+
+/// Sets the values of `preset` (spec §9) on `config`, and config.preset.
+/// Every preset sets the same fields, so applying one replaces another:
+///   paper           the defaults of Config for all of them;
+///   reference-code  loss.return_normalization = "episode",
+///                   loss.actor_gamma_weight = true, loss.gamma = 0.1,
+///                   loss.critic_lambda = 0.1,
+///                   target.reward_alignment = "reference",
+///                   selfplay.dummy_terminal_step = true,
+///                   memory.kind = "last-k", memory.k = 10, and by `env`:
+///                   MazeBase (mazebase-*) network.activation = "relu-tanh",
+///                   network.duplicate_grid = true; acrobot
+///                   network.features = 128; otherwise relu and the
+///                   default width.
+/// It reads config.env, so set the environment first (resolve_config does).
+void apply_preset(Config& config, Preset preset);
+
+/// The configuration that `assignments` (key, value text as Config::set
+/// takes them) describe: the defaults, then the preset named by the last
+/// `preset` assignment (paper when none) for the environment named by the
+/// last `env` assignment, then every other assignment in order. So an
+/// explicit key always overrides the preset, wherever it is written.
+/// ConfigError naming the key for an unknown key or a bad value; the result
+/// is not validated.
+Config resolve_config(const std::vector<std::pair<std::string, std::string>>& assignments);
 
 }  // namespace selfplay

@@ -27,7 +27,22 @@ using Matrix = autograd::Matrix<T>;
 
 template <typename T>
 inline T activate(T v, Activation act) {
-  return act == Activation::Relu ? (v > T(0) ? v : T(0)) : std::tanh(v);
+  switch (act) {
+    case Activation::Relu: return v > T(0) ? v : T(0);
+    case Activation::Tanh: return std::tanh(v);
+    case Activation::ReluTanh: {
+      const T t = std::tanh(v);
+      return t > T(0) ? t : T(0);
+    }
+  }
+  return v;
+}
+
+/// The activation of Alice's memory encodings for a network whose features
+/// use `act`: the same, except relu-tanh, whose encodings are tanh only
+/// (the reference code's memory path skips the outer relu; B5).
+inline Activation encoding_activation(Activation act) {
+  return act == Activation::ReluTanh ? Activation::Tanh : act;
 }
 
 /// h = act(W x + b) for a 0/1 input given by the sorted indices of its ones,

@@ -1,6 +1,7 @@
 #include "selfplay/loss.h"
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "autograd/ops.h"
@@ -26,10 +27,58 @@ std::vector<double> discounted_returns(const std::vector<double>& rewards, const
   return g;
 }
 
+namespace {
+
+void check_starts(const char* fn, const std::vector<int>& starts, std::size_t n) {
+  if (starts.empty() || starts.front() != 0 || starts.back() != static_cast<int>(n)) {
+    throw Error(std::string(fn) + ": episode starts must run from 0 to the number of steps (" + std::to_string(n) +
+                ")");
+  }
+  for (std::size_t e = 0; e + 1 < starts.size(); ++e) {
+    if (starts[e + 1] < starts[e]) throw Error(std::string(fn) + ": episode starts must not decrease");
+  }
+}
+
+}  // namespace
+
+std::vector<double> normalize_episode_returns(const std::vector<double>& returns, const std::vector<int>& starts) {
+  check_starts("normalize_episode_returns", starts, returns.size());
+  // torch.finfo(torch.float32).eps, as the reference code adds it.
+  const double eps = static_cast<double>(std::numeric_limits<float>::epsilon());
+  std::vector<double> out(returns.size(), 0.0);
+  for (std::size_t e = 0; e + 1 < starts.size(); ++e) {
+    const auto b = static_cast<std::size_t>(starts[e]), end = static_cast<std::size_t>(starts[e + 1]);
+    if (end == b) continue;
+    const double n = static_cast<double>(end - b);
+    double sum = 0.0;
+    for (std::size_t t = b; t < end; ++t) sum += returns[t];
+    const double mean = sum / n;
+    double ss = 0.0;
+    for (std::size_t t = b; t < end; ++t) ss += (returns[t] - mean) * (returns[t] - mean);
+    const double denom = std::sqrt(ss / n) + eps;
+    for (std::size_t t = b; t < end; ++t) out[t] = (returns[t] - mean) / denom;
+  }
+  return out;
+}
+
+std::vector<double> forward_discount_weights(const std::vector<int>& starts, double gamma) {
+  if (starts.empty() || starts.front() != 0) throw Error("forward_discount_weights: episode starts must begin at 0");
+  check_starts("forward_discount_weights", starts, static_cast<std::size_t>(starts.back()));
+  std::vector<double> w(static_cast<std::size_t>(starts.back()), 0.0);
+  for (std::size_t e = 0; e + 1 < starts.size(); ++e) {
+    double g = 1.0;
+    for (int t = starts[e]; t < starts[e + 1]; ++t) {
+      w[static_cast<std::size_t>(t)] = g;
+      g *= gamma;
+    }
+  }
+  return w;
+}
+
 template <typename T>
 LossTerms<T> actor_critic_loss(const autograd::BasicTensor<T>& logits, const autograd::BasicTensor<T>& values,
                                const std::vector<int>& actions, const std::vector<double>& returns,
-                               const LossOptions& options) {
+                               const LossOptions& options, const std::vector<double>& actor_weights) {
   using Tensor = autograd::BasicTensor<T>;
   using Mat = autograd::Matrix<T>;
   namespace F = nn::functional;
@@ -41,6 +90,10 @@ LossTerms<T> actor_critic_loss(const autograd::BasicTensor<T>& logits, const aut
                 " actions and " + std::to_string(returns.size()) + " returns");
   }
   if (options.batch_size < 1) throw Error("actor_critic_loss: batch_size must be at least 1");
+  if (!actor_weights.empty() && static_cast<Eigen::Index>(actor_weights.size()) != n) {
+    throw Error("actor_critic_loss: " + std::to_string(actor_weights.size()) + " actor weights for " +
+                std::to_string(n) + " steps");
+  }
 
   Mat g(n, 1);
   for (Eigen::Index i = 0; i < n; ++i) g(i, 0) = static_cast<T>(returns[static_cast<std::size_t>(i)]);
@@ -54,6 +107,9 @@ LossTerms<T> actor_critic_loss(const autograd::BasicTensor<T>& logits, const aut
 
   const Tensor log_probs = autograd::log_softmax(logits);
   const Tensor chosen = autograd::pick(log_probs, actions);
+  if (!actor_weights.empty()) {
+    for (Eigen::Index i = 0; i < n; ++i) adv(i, 0) *= static_cast<T>(actor_weights[static_cast<std::size_t>(i)]);
+  }
   const Tensor actor = -autograd::sum(chosen * Tensor::constant(adv));
   const Tensor target = Tensor::constant(g);
   const Tensor critic = options.critic == CriticLoss::SmoothL1
@@ -74,10 +130,34 @@ LossTerms<T> actor_critic_loss(const autograd::BasicTensor<T>& logits, const aut
   return out;
 }
 
+template <typename T>
+LossTerms<T> update_loss(const Config& config, const StepBuffer& steps, const autograd::BasicTensor<T>& logits,
+                         const autograd::BasicTensor<T>& values) {
+  std::vector<double> returns = discounted_returns(steps.rewards(), steps.episode_start(), config.gamma);
+  if (config.return_normalization == ReturnNorm::Episode) {
+    returns = normalize_episode_returns(returns, steps.episode_start());
+  }
+  std::vector<double> weights;
+  if (config.actor_gamma_weight) weights = forward_discount_weights(steps.episode_start(), config.gamma);
+  LossOptions o;
+  o.critic = config.critic_loss;
+  o.critic_lambda = config.critic_lambda;
+  o.entropy_beta = config.entropy_beta;
+  o.normalize_advantage = config.normalize_advantage;
+  o.batch_size = config.batch_size;
+  return actor_critic_loss(logits, values, steps.actions(), returns, o, weights);
+}
+
 template LossTerms<float> actor_critic_loss(const autograd::BasicTensor<float>&, const autograd::BasicTensor<float>&,
-                                            const std::vector<int>&, const std::vector<double>&, const LossOptions&);
+                                            const std::vector<int>&, const std::vector<double>&, const LossOptions&,
+                                            const std::vector<double>&);
 template LossTerms<double> actor_critic_loss(const autograd::BasicTensor<double>&,
                                              const autograd::BasicTensor<double>&, const std::vector<int>&,
-                                             const std::vector<double>&, const LossOptions&);
+                                             const std::vector<double>&, const LossOptions&,
+                                             const std::vector<double>&);
+template LossTerms<float> update_loss(const Config&, const StepBuffer&, const autograd::BasicTensor<float>&,
+                                      const autograd::BasicTensor<float>&);
+template LossTerms<double> update_loss(const Config&, const StepBuffer&, const autograd::BasicTensor<double>&,
+                                       const autograd::BasicTensor<double>&);
 
 }  // namespace selfplay

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <set>
 #include <type_traits>
 #include <sstream>
 #include <string>
@@ -55,16 +56,6 @@ std::unique_ptr<nn::optim::Optimizer<float>> make_optimizer(
   return std::make_unique<nn::optim::RMSprop>(
       std::move(params),
       nn::optim::RMSpropOptions().lr(oc.lr).alpha(oc.alpha).eps(oc.rms_eps).weight_decay(oc.weight_decay));
-}
-
-LossOptions loss_options(const Config& c) {
-  LossOptions o;
-  o.critic = c.critic_loss;
-  o.critic_lambda = c.critic_lambda;
-  o.entropy_beta = c.entropy_beta;
-  o.normalize_advantage = c.normalize_advantage;
-  o.batch_size = c.batch_size;
-  return o;
 }
 
 double grad_norm_and_clip(const std::vector<autograd::Tensor>& params, double max_norm) {
@@ -175,10 +166,25 @@ void set_py_state(envs::Rng& rng, const std::string& bytes, const char* what) {
 }
 
 // The config fields that must agree for a resume (the budget may grow).
+// Keys added after checkpoints were first written (the preset and the
+// reference-code switches) are left out while they hold their default, so a
+// checkpoint of an earlier msp still resumes under the same configuration.
 std::string resume_fingerprint(const Config& c) {
+  static const std::set<std::string> later{"preset",
+                                           "target.reward_alignment",
+                                           "network.duplicate_grid",
+                                           "selfplay.dummy_terminal_step",
+                                           "loss.return_normalization",
+                                           "loss.actor_gamma_weight"};
+  static const std::map<std::string, std::string> defaults = [] {
+    std::map<std::string, std::string> d;
+    for (const auto& [k, v] : Config{}.to_key_values()) d[k] = v;
+    return d;
+  }();
   std::string out;
   for (const auto& [k, v] : c.to_key_values()) {
     if (k == "target_episodes" || k == "checkpoint_every") continue;
+    if (later.count(k) && defaults.at(k) == v) continue;
     out += k + "=" + v + "\n";
   }
   return out;
@@ -227,6 +233,8 @@ Trainer::Trainer(const Config& config)
   sp_env_ = make_env(config_);
   target_env_ = make_env(config_);
   const envs::EnvInfo& info = target_env_->info();
+  // Python MazeBase's reset() keeps the last reward (envs/mazebase_lightkey.h).
+  target_env_stale_reward_ = config_.env.rfind("mazebase", 0) == 0;
 
   AgentSpec bob_spec;
   bob_spec.obs_kind = info.obs_kind;
@@ -234,6 +242,11 @@ Trainer::Trainer(const Config& config)
   bob_spec.num_actions = info.num_actions;
   bob_spec.features = config_.features;
   bob_spec.activation = config_.activation;
+  if (config_.duplicate_grid && info.obs_kind != envs::ObsKind::SparseBinary) {
+    throw ConfigError("network.duplicate_grid: " + config_.env +
+                      " has dense observations; only MazeBase's sparse grid can be duplicated");
+  }
+  bob_spec.duplicate_obs = config_.duplicate_grid;
   AgentSpec alice_spec = bob_spec;
   alice_spec.num_actions = info.num_actions + 1;  // STOP, last
   alice_spec.with_memory = config_.effective_memory() != MemoryKind::None;
@@ -364,12 +377,21 @@ void Trainer::selfplay_episode(Observer& observer) {
     env.observe(obs_);
   }
 
-  // Spec §3.4: rewards on each agent's last real action.
   const double rA = config_.reward_scale * std::max(0, tB - tA);
   const double rB = tB > 0 ? -config_.reward_scale * tB : 0.0;  // never -0
+  if (config_.dummy_terminal_step) {
+    // B3 (reference-code-notes §5.5): one more sampled action per agent on
+    // (end, end), carrying the terminal reward; Bob gets his even when he
+    // took no real action. Nothing steps the environment.
+    const int a = alice_->act(sT_, &sT_, summary, alice_rng_);
+    alice_buf_.add_step(sT_, &sT_, a);
+    const int b = bob_->act(obs_, &obs_, nullptr, bob_rng_);
+    bob_buf_.add_step(obs_, &obs_, b);
+  }
+  // Spec §3.4: rewards on each agent's last real action (or its dummy step).
   alice_buf_.add_reward(rA);  // tA >= 1 always
   alice_buf_.end_episode();
-  if (tB > 0) {
+  if (tB > 0 || config_.dummy_terminal_step) {
     bob_buf_.add_reward(rB);
     bob_buf_.end_episode();
   }
@@ -402,12 +424,18 @@ void Trainer::target_episode(Observer& observer) {
   double total = 0.0;
   int steps = 0;
   bool solved = false;
+  // B2 (reference-code-notes §3, §6): with the reference alignment each
+  // action is credited the reward its observation carried, i.e. the previous
+  // action's; the first action gets the reward held at reset (MazeBase keeps
+  // the previous episode's last one; others 0), the last reward is dropped.
+  RewardCredit credit(config_.reward_alignment, target_env_stale_reward_ ? target_last_reward_ : 0.0);
   env.observe(obs_);
   while (steps < config_.target_max_steps && !env.done()) {
     const int a = bob_->act(obs_, nullptr, nullptr, bob_rng_);
     bob_buf_.add_step(obs_, nullptr, a);
     const envs::StepResult res = env.step(a);
-    bob_buf_.add_reward(res.reward);
+    bob_buf_.add_reward(credit.next(res.reward));
+    target_last_reward_ = res.reward;
     total += res.reward;
     ++steps;
     ++progress_.env_steps;
@@ -434,9 +462,7 @@ void Trainer::apply_update(const char* agent, const StepBuffer& steps, const Age
                            const std::vector<std::pair<std::string, autograd::Tensor>>& params,
                            nn::optim::Optimizer<float>& optimizer, const OptimConfig& oc, std::int64_t update,
                            Observer& observer) {
-  const auto returns = discounted_returns(steps.rewards(), steps.episode_start(), config_.gamma);
-  const LossTerms<float> loss =
-      actor_critic_loss(out.logits, out.values, steps.actions(), returns, loss_options(config_));
+  const LossTerms<float> loss = update_loss(config_, steps, out.logits, out.values);
   const std::string where = std::string(agent) + " update " + std::to_string(update);
   if (!std::isfinite(loss.total.item())) throw NonFiniteError(where + ": the loss is not finite");
   optimizer.zero_grad();
@@ -488,7 +514,7 @@ void Trainer::update_alice(Observer& observer) {
       // Spec §4 bptt: recompute the batch's encodings and summaries on the
       // tape from the state at the start of the batch, then spread each
       // episode's summary over its steps with a 0/1 selection matrix.
-      const autograd::Tensor enc = alice_->features_batch(encode_buf_);
+      const autograd::Tensor enc = alice_->encodings_batch(encode_buf_);
       const autograd::Tensor per_episode = memory_->batch_summaries(memory_at_batch_start_, enc);
       autograd::SparseMatrix<float> select(alice_buf_.steps(), E);
       select.reserve(Eigen::VectorXi::Constant(alice_buf_.steps(), 1));
@@ -560,6 +586,11 @@ void Trainer::save_checkpoint(const std::filesystem::path& path,
   ck.set_blob("rng.bob", mt_state(bob_rng_));
   ck.set_blob("rng.schedule", mt_state(schedule_rng_));
   ck.set_blob("rng.reservoir", mt_state(reservoir_.rng()));
+  if (config_.reward_alignment == RewardAlignment::Reference) {
+    ByteWriter w;
+    w.put<double>(target_last_reward_);
+    ck.set_blob("target.last_reward", w.take());
+  }
   {
     const auto& st = memory_->state();
     ByteWriter w;
@@ -630,6 +661,12 @@ std::map<std::string, std::int64_t> Trainer::load_checkpoint(const nn::Checkpoin
   set_mt_state(bob_rng_, ck.blob("rng.bob"), "bob");
   set_mt_state(schedule_rng_, ck.blob("rng.schedule"), "schedule");
   set_mt_state(reservoir_.rng(), ck.blob("rng.reservoir"), "reservoir");
+  double last_reward = 0.0;
+  if (config_.reward_alignment == RewardAlignment::Reference) {
+    ByteReader r(ck.blob("target.last_reward"), "target.last_reward");
+    last_reward = r.get<double>();
+    r.finish();
+  }
   {
     ByteReader r(ck.blob("memory.state"), "memory.state");
     EpisodicMemory<float>::State st = memory_->state();
@@ -666,6 +703,7 @@ std::map<std::string, std::int64_t> Trainer::load_checkpoint(const nn::Checkpoin
     reservoir_.restore(std::move(pairs), seen);
   }
   progress_ = p;
+  target_last_reward_ = last_reward;
   alice_->refresh();
   bob_->refresh();
   alice_buf_.clear();

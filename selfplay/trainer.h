@@ -146,6 +146,11 @@ class Trainer {
   EpisodicMemory<float>::State memory_at_batch_start_;
   std::vector<float> encoding_;
   int episodes_in_batch_ = 0;
+  // The target environment's last reward (B2, reference alignment): MazeBase
+  // does not clear it at reset, so it is credited to the next episode's
+  // first action; checkpointed with that alignment.
+  bool target_env_stale_reward_ = false;
+  double target_last_reward_ = 0.0;
 };
 
 }  // namespace selfplay

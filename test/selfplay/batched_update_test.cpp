@@ -66,14 +66,22 @@ Batch rollout(const std::string& env_name, Agent<double>& agent, EpisodicMemory<
   return b;
 }
 
-TensorD input_row(const StepBuffer& s, int i) {
+// With `duplicate`, the row [s ; g] becomes [s ; s ; g ; g] (B9).
+TensorD input_row(const StepBuffer& s, int i, bool duplicate = false) {
   if (s.sparse()) {
-    autograd::SparseMatrix<double> x(1, s.input_dim());
+    const int D = s.obs_dim();
+    Mat x = Mat::Zero(1, duplicate ? 2 * s.input_dim() : s.input_dim());
     for (auto k = s.row_ptr()[static_cast<std::size_t>(i)]; k < s.row_ptr()[static_cast<std::size_t>(i) + 1]; ++k) {
-      x.insert(0, s.indices()[static_cast<std::size_t>(k)]) = 1.0;
+      const int j = s.indices()[static_cast<std::size_t>(k)];
+      if (!duplicate) {
+        x(0, j) = 1.0;
+      } else if (j < D) {
+        x(0, j) = x(0, j + D) = 1.0;
+      } else {
+        x(0, j + D) = x(0, j + 2 * D) = 1.0;
+      }
     }
-    x.makeCompressed();
-    return TensorD::constant(Mat(x));  // dense row: a different code path than the batch
+    return TensorD::constant(x);  // dense row: a different code path than the batch
   }
   Mat x(1, s.input_dim());
   for (int j = 0; j < s.input_dim(); ++j) x(0, j) = s.dense()[static_cast<std::size_t>(i * s.input_dim() + j)];
@@ -113,8 +121,12 @@ TensorD stepwise_loss(Agent<double>& agent, const Batch& b, EpisodicMemory<doubl
       }
     }
     for (int t = starts[static_cast<std::size_t>(e)]; t < starts[static_cast<std::size_t>(e) + 1]; ++t) {
-      TensorD h = agent.features.forward(input_row(b.steps, t));
-      h = agent.spec().activation == selfplay::Activation::Relu ? autograd::relu(h) : autograd::tanh(h);
+      TensorD h = agent.features.forward(input_row(b.steps, t, agent.spec().duplicate_obs));
+      switch (agent.spec().activation) {
+        case selfplay::Activation::Relu: h = autograd::relu(h); break;
+        case selfplay::Activation::Tanh: h = autograd::tanh(h); break;
+        case selfplay::Activation::ReluTanh: h = autograd::relu(autograd::tanh(h)); break;
+      }
       if (m.defined()) h = autograd::concat_cols(std::vector<TensorD>{h, m});
       const TensorD logits = agent.actor.forward(h);
       const TensorD v = agent.critic.forward(h);
@@ -128,7 +140,8 @@ TensorD stepwise_loss(Agent<double>& agent, const Batch& b, EpisodicMemory<doubl
       total = total + term;
     }
     if (memory != nullptr && bptt) {
-      TensorD enc = agent.features.forward(input_row(b.encode, e));
+      TensorD enc = agent.features.forward(input_row(b.encode, e, agent.spec().duplicate_obs));
+      // relu-tanh networks encode with tanh only (B5).
       enc = agent.spec().activation == selfplay::Activation::Relu ? autograd::relu(enc) : autograd::tanh(enc);
       encodings.push_back(enc);
     }
@@ -143,7 +156,7 @@ TensorD batched_loss(Agent<double>& agent, const Batch& b, EpisodicMemory<double
     const auto& starts = b.steps.episode_start();
     TensorD per_episode;
     if (bptt) {
-      per_episode = memory->batch_summaries(start, agent.features_batch(b.encode));
+      per_episode = memory->batch_summaries(start, agent.encodings_batch(b.encode));
     } else {
       Mat m(b.steps.episodes(), memory->features());
       for (int e = 0; e < b.steps.episodes(); ++e) m.row(e) = b.summaries[static_cast<std::size_t>(e)];
@@ -168,6 +181,7 @@ struct Case {
   MemoryKind memory;
   bool bptt;
   selfplay::Activation act;
+  bool duplicate = false;  ///< B9: [s ; s ; g ; g] inputs
 };
 
 class BatchedUpdate : public ::testing::TestWithParam<Case> {};
@@ -182,6 +196,7 @@ TEST_P(BatchedUpdate, EqualsStepByStep) {
   spec.features = 6;
   spec.with_memory = c.memory != MemoryKind::None;
   spec.activation = c.act;
+  spec.duplicate_obs = c.duplicate;
   std::mt19937_64 init(11);
   Agent<double> agent(spec, init);
   std::unique_ptr<EpisodicMemory<double>> memory;
@@ -237,10 +252,16 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"mazebase-lightkey", MemoryKind::None, false, selfplay::Activation::Relu},
                       Case{"mazebase-lightkey", MemoryKind::Lstm, false, selfplay::Activation::Relu},
                       Case{"mazebase-lightkey", MemoryKind::Last, true, selfplay::Activation::Tanh},
-                      Case{"mazebase-lightkey", MemoryKind::Lstm, true, selfplay::Activation::Tanh}),
+                      Case{"mazebase-lightkey", MemoryKind::Lstm, true, selfplay::Activation::Tanh},
+                      Case{"acrobot", MemoryKind::LastK, true, selfplay::Activation::ReluTanh},
+                      Case{"mazebase-lightkey", MemoryKind::None, false, selfplay::Activation::ReluTanh, true},
+                      Case{"mazebase-lightkey", MemoryKind::LastK, false, selfplay::Activation::ReluTanh, true},
+                      Case{"mazebase-lightkey", MemoryKind::LastK, true, selfplay::Activation::ReluTanh, true}),
     [](const auto& info) {
       std::string n = info.param.env == "acrobot" ? "Acrobot" : "MazeBase";
       n += std::string("_") + selfplay::to_string(info.param.memory) + (info.param.bptt ? "_bptt" : "_detach");
+      if (info.param.act == selfplay::Activation::ReluTanh) n += "_relu_tanh";
+      if (info.param.duplicate) n += "_duplicated";
       for (auto& ch : n) {
         if (ch == '-') ch = '_';
       }
