@@ -40,8 +40,12 @@ std::string number_text(double v) {
 std::string value_text(const toml::node& n, selfplay::FieldKind kind, const std::string& key,
                        const std::string& at) {
   using selfplay::FieldKind;
-  const char* expected = kind == FieldKind::Integer ? "an integer" : kind == FieldKind::Number ? "a number" : "a string";
+  const char* expected = kind == FieldKind::Integer  ? "an integer"
+                         : kind == FieldKind::Number ? "a number"
+                         : kind == FieldKind::Boolean ? "true or false"
+                                                      : "a string";
   if (kind == FieldKind::String && n.is_string()) return *n.value<std::string>();
+  if (kind == FieldKind::Boolean && n.is_boolean()) return *n.value<bool>() ? "true" : "false";
   if (kind == FieldKind::Integer && n.is_integer()) return std::to_string(*n.value<std::int64_t>());
   if (kind == FieldKind::Number && n.is_integer()) return std::to_string(*n.value<std::int64_t>());
   if (kind == FieldKind::Number && n.is_floating_point()) {
@@ -52,14 +56,14 @@ std::string value_text(const toml::node& n, selfplay::FieldKind kind, const std:
   throw ConfigFileError(at + ": key '" + key + "' must be " + expected + ", not " + type_name(n));
 }
 
-void flatten(const toml::table& t, const std::string& prefix, const std::string& source, selfplay::Config& config,
-             const std::vector<std::string>& skip) {
+void flatten(const toml::table& t, const std::string& prefix, const std::string& source,
+             std::vector<Assignment>& out, const std::vector<std::string>& skip) {
   for (const auto& [k, node] : t) {
     const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
     if (std::find(skip.begin(), skip.end(), key) != skip.end()) continue;
     const std::string at = where(source, node.source());
     if (const toml::table* sub = node.as_table()) {
-      flatten(*sub, key, source, config, skip);
+      flatten(*sub, key, source, out, skip);
       continue;
     }
     selfplay::FieldKind kind;
@@ -68,19 +72,32 @@ void flatten(const toml::table& t, const std::string& prefix, const std::string&
     } catch (const selfplay::ConfigError&) {
       throw ConfigFileError(at + ": unknown key '" + key + "' (see `msp train --list-keys`)");
     }
+    std::string value = value_text(node, kind, key, at);
     try {
-      config.set(key, value_text(node, kind, key, at));
+      selfplay::Config scratch;  // checks the value here, where its line is known
+      scratch.set(key, value);
     } catch (const selfplay::ConfigError& e) {
       throw ConfigFileError(at + ": " + e.what());
     }
+    out.emplace_back(key, std::move(value));
   }
 }
 
 }  // namespace
 
-void apply_toml(const toml::table& table, const std::string& source, selfplay::Config& config,
-                const std::vector<std::string>& skip) {
-  flatten(table, "", source, config, skip);
+std::vector<Assignment> toml_assignments(const toml::table& table, const std::string& source,
+                                         const std::vector<std::string>& skip) {
+  std::vector<Assignment> out;
+  flatten(table, "", source, out, skip);
+  return out;
+}
+
+selfplay::Config resolve(const std::vector<Assignment>& assignments, const std::string& source) {
+  try {
+    return selfplay::resolve_config(assignments);
+  } catch (const selfplay::ConfigError& e) {
+    throw ConfigFileError(source + ": " + e.what());
+  }
 }
 
 toml::table parse_toml_file(const std::filesystem::path& path) {
@@ -96,9 +113,10 @@ toml::table parse_toml_file(const std::filesystem::path& path) {
   }
 }
 
-selfplay::Config load_config_file(const std::filesystem::path& path) {
-  selfplay::Config c;
-  apply_toml(parse_toml_file(path), path.string(), c);
+selfplay::Config load_config_file(const std::filesystem::path& path, const std::vector<Assignment>& extra) {
+  std::vector<Assignment> a = toml_assignments(parse_toml_file(path), path.string());
+  a.insert(a.end(), extra.begin(), extra.end());
+  selfplay::Config c = resolve(a, path.string());
   try {
     c.validate();
   } catch (const selfplay::ConfigError& e) {
@@ -107,19 +125,26 @@ selfplay::Config load_config_file(const std::filesystem::path& path) {
   return c;
 }
 
-void apply_override(const std::string& assignment, selfplay::Config& config) {
+Assignment parse_override(const std::string& assignment, const std::string& what) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0) {
-    throw ConfigFileError("--set " + assignment + ": expected key=value");
+    throw ConfigFileError(what + " " + assignment + ": expected key=value");
   }
   const std::string key = assignment.substr(0, eq);
   std::string value = assignment.substr(eq + 1);
   if (value.size() >= 2 && value.front() == '"' && value.back() == '"') value = value.substr(1, value.size() - 2);
   try {
-    config.set(key, value);
+    selfplay::Config scratch;
+    scratch.set(key, value);
   } catch (const selfplay::ConfigError& e) {
-    throw ConfigFileError(std::string("--set: ") + e.what());
+    throw ConfigFileError(what + ": " + e.what());
   }
+  return {key, value};
+}
+
+void apply_override(const std::string& assignment, selfplay::Config& config) {
+  const Assignment a = parse_override(assignment);
+  config.set(a.first, a.second);  // cannot fail: parse_override checked it
 }
 
 std::string to_toml(const selfplay::Config& config) {
@@ -131,7 +156,9 @@ std::string to_toml(const selfplay::Config& config) {
     const auto dot = key.rfind('.');
     const selfplay::FieldKind kind = selfplay::Config::field_kind(key);
     std::string v = value;
-    if (kind == selfplay::FieldKind::String) {
+    if (kind == selfplay::FieldKind::Boolean) {
+      // true / false, bare as TOML writes booleans
+    } else if (kind == selfplay::FieldKind::String) {
       std::ostringstream q;
       q << toml::value<std::string>(value);
       v = q.str();

@@ -55,8 +55,7 @@ Experiment load_experiment(const fs::path& path) {
   e.name = ex["name"].value_or(path.stem().string());
 
   // The base configuration: every other key of the file.
-  selfplay::Config base;
-  apply_toml(doc, file, base, {"experiment", "report"});
+  const std::vector<Assignment> base = toml_assignments(doc, file, {"experiment", "report"});
 
   const toml::array* settings = ex["settings"].as_array();
   if (settings == nullptr || settings->empty()) {
@@ -75,14 +74,18 @@ Experiment load_experiment(const fs::path& path) {
     const auto label = s.value<std::string>();
     if (!label) throw ConfigFileError(at(file, s) + ": experiment.settings entries must be strings");
     if (!labels.insert(*label).second) throw ConfigFileError(at(file, s) + ": setting '" + *label + "' is listed twice");
-    selfplay::Config c = base;
     // A label is a setting name, or a custom label whose [experiment.set.LABEL]
-    // table sets `setting` (e.g. "memory-last-k").
+    // table sets `setting` (e.g. "memory-last-k"). The run's keys are the
+    // base keys, then the label's; the last `preset` among them is applied
+    // before all of them (a label's preset applies under the base keys too).
+    std::vector<Assignment> keys = base;
     if (per_setting != nullptr && per_setting->get(*label) != nullptr) {
       const toml::table* t = per_setting->get(*label)->as_table();
       if (t == nullptr) throw ConfigFileError(file + ": experiment.set." + *label + " must be a table");
-      apply_toml(*t, file, c);
+      const std::vector<Assignment> own = toml_assignments(*t, file);
+      keys.insert(keys.end(), own.begin(), own.end());
     }
+    selfplay::Config c = resolve(keys, file + ": setting " + *label);
     if (per_setting == nullptr || per_setting->get(*label) == nullptr ||
         per_setting->get(*label)->as_table()->get("setting") == nullptr) {
       try {

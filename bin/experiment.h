@@ -10,6 +10,14 @@
 ///   [experiment.set.memory]        # optional: keys set for one setting only
 ///   "memory.kind" = "lstm"
 ///
+/// A label need not be a setting name when its table sets `setting`, and its
+/// table may name a preset: `[experiment.set.memory-ref]` with
+/// `setting = "memory"` and `preset = "reference-code"`. A run's keys are the
+/// file's keys, then its label's; the last `preset` among them (the label's
+/// if it has one) is applied first, every explicit key over it. So keys the
+/// preset sets belong in the label tables, not the base, when settings of
+/// one experiment use different presets.
+///
 ///   [report]                       # read by `msp report`
 ///   window = 1000                  # running-mean window (target episodes)
 ///   checkpoints = [2000, 4000]     # table columns (target episodes)

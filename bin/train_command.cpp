@@ -18,6 +18,7 @@ namespace {
 struct TrainArgs {
   std::string config;
   std::vector<std::string> sets;
+  std::string preset;
   std::string out = "runs/train";
   std::string resume;
   bool quiet = false;
@@ -34,8 +35,9 @@ void run_train(const TrainArgs& a) {
   std::filesystem::path dir;
   selfplay::Config config;
   if (!a.resume.empty()) {
-    if (!a.config.empty() || !a.sets.empty()) {
-      throw Exit{kBadInput, "train: --resume takes its configuration from the run folder; drop --config/--set"};
+    if (!a.config.empty() || !a.sets.empty() || !a.preset.empty()) {
+      throw Exit{kBadInput,
+                 "train: --resume takes its configuration from the run folder; drop --config/--set/--preset"};
     }
     dir = a.resume;
     if (!std::filesystem::exists(dir / "config.toml")) {
@@ -43,8 +45,16 @@ void run_train(const TrainArgs& a) {
     }
     config = read_run_config(dir);
   } else {
-    if (!a.config.empty()) config = load_config_file(a.config);
-    for (const auto& s : a.sets) apply_override(s, config);
+    // The file's keys, then --preset, then --set: the last preset named is
+    // applied first of all, every explicit key over it.
+    std::vector<Assignment> extra;
+    if (!a.preset.empty()) extra.push_back(parse_override("preset=" + a.preset, "--preset"));
+    for (const auto& s : a.sets) extra.push_back(parse_override(s));
+    if (!a.config.empty()) {
+      config = load_config_file(a.config, extra);
+    } else {
+      config = resolve(extra, "--set");
+    }
     try {
       config.validate();
     } catch (const selfplay::ConfigError& e) {
@@ -76,6 +86,9 @@ void add_train_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("train", "Train one run (one setting, one seed) into a folder");
   cmd->add_option("--config,-c", args->config, "TOML configuration file (keys: --list-keys)")->check(CLI::ExistingFile);
   cmd->add_option("--set,-s", args->sets, "Override one key, e.g. --set loss.gamma=0.95 (repeatable)");
+  cmd->add_option("--preset", args->preset,
+                  "Start from a preset: paper (the default) or reference-code; every key of --config and --set "
+                  "overrides it (docs/selfplay.md)");
   cmd->add_option("--out,-o", args->out, "Run folder")->capture_default_str();
   cmd->add_option("--resume", args->resume, "Continue the run in this folder from its newest valid checkpoint");
   cmd->add_flag("--quiet,-q", args->quiet, "No progress display");
@@ -85,9 +98,11 @@ void add_train_command(CLI::App& app) {
       "Examples:\n"
       "  msp train --set env=mazebase-lightkey --set target_episodes=20000 --out runs/one\n"
       "  msp train --set env=acrobot --set network.features=10 --set target_max_steps=1000 --out runs/a\n"
+      "  msp train --preset reference-code --set env=acrobot --out runs/ref   # the reference code's quirks\n"
       "  msp train --resume runs/one         # after an interruption: continues exactly\n"
       "The folder gets config.toml (resolved), log.jsonl, timing.jsonl, checkpoints/, summary.json.\n"
-      "Exit codes: 0 done, 2 bad input, 3 non-finite loss/gradient/parameter.");
+      "Exit codes: 0 done, 2 bad input, 3 non-finite loss/gradient/parameter,\n"
+      "4 an output could not be written (unwritable folder, full disk).");
   cmd->callback([args] { run_train(*args); });
 }
 

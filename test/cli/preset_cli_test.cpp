@@ -1,0 +1,208 @@
+// Presets on the command line: `msp train --preset`, `preset = "..."` in a
+// config file and in an experiment's per-label tables; explicit keys override
+// the preset; an unknown preset is exit code 2 with one line.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "cli/cli_util.h"
+
+namespace {
+
+using msp_cli_test::run_msp;
+using msp_cli_test::ScratchDir;
+namespace fs = std::filesystem;
+
+std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+fs::path write(const fs::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+  return p;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The dotted keys of a resolved configuration as `msp train --print-config`
+// writes it (top-level keys, then `[table]` sections of `key = value` lines),
+// string values without their quotes.
+std::map<std::string, std::string> keys_of(const std::string& toml) {
+  std::map<std::string, std::string> out;
+  std::istringstream in(toml);
+  std::string line, table;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (line.front() == '[') {
+      table = line.substr(1, line.size() - 2);
+      continue;
+    }
+    const auto eq = line.find(" = ");
+    if (eq == std::string::npos) continue;
+    std::string v = line.substr(eq + 3);
+    if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front()) v = v.substr(1, v.size() - 2);
+    out[(table.empty() ? "" : table + ".") + line.substr(0, eq)] = v;
+  }
+  return out;
+}
+
+std::map<std::string, std::string> printed(const std::string& args) {
+  const auto r = run_msp("train --print-config " + args);
+  EXPECT_EQ(r.code, 0) << args << ": " << r.err;
+  return keys_of(r.out);
+}
+
+TEST(PresetCli, FlagResolvesToTheReferenceKeys) {
+  auto k = printed("--preset reference-code --set env=acrobot");
+  EXPECT_EQ(k["preset"], "reference-code");
+  EXPECT_EQ(k["loss.return_normalization"], "episode");
+  EXPECT_EQ(k["loss.actor_gamma_weight"], "true");
+  EXPECT_EQ(k["loss.gamma"], "0.1");
+  EXPECT_EQ(k["loss.critic_lambda"], "0.1");
+  EXPECT_EQ(k["target.reward_alignment"], "reference");
+  EXPECT_EQ(k["selfplay.dummy_terminal_step"], "true");
+  EXPECT_EQ(k["network.features"], "128");
+  EXPECT_EQ(k["network.activation"], "relu");
+  EXPECT_EQ(k["network.duplicate_grid"], "false");
+  EXPECT_EQ(k["memory.kind"], "last-k");
+  EXPECT_EQ(k["memory.k"], "10");
+
+  k = printed("--preset reference-code --set env=mazebase-lightkey");
+  EXPECT_EQ(k["network.activation"], "relu-tanh");
+  EXPECT_EQ(k["network.duplicate_grid"], "true");
+  EXPECT_EQ(k["network.features"], "50");
+
+  // The default is the paper preset, and naming it changes nothing.
+  const auto paper = printed("");
+  EXPECT_EQ(paper.at("preset"), "paper");
+  EXPECT_EQ(paper.at("loss.gamma"), "0.99");
+  EXPECT_EQ(paper.at("loss.return_normalization"), "none");
+  EXPECT_EQ(paper.at("selfplay.dummy_terminal_step"), "false");
+  EXPECT_EQ(printed("--preset paper"), paper);
+}
+
+TEST(PresetCli, FileKeyAndExplicitOverrides) {
+  ScratchDir d("preset-file");
+  // The preset line comes after the [loss] table's key in key order, and the
+  // key still wins; env is read before the preset's env-specific values.
+  const auto f = write(d.path() / "ref.toml",
+                       "env = \"acrobot\"\n"
+                       "preset = \"reference-code\"\n"
+                       "[loss]\ngamma = 0.5\n"
+                       "[selfplay]\ndummy_terminal_step = false\n");
+  const auto k = printed("--config " + q(f));
+  EXPECT_EQ(k.at("preset"), "reference-code");
+  EXPECT_EQ(k.at("loss.gamma"), "0.5");
+  EXPECT_EQ(k.at("selfplay.dummy_terminal_step"), "false");
+  EXPECT_EQ(k.at("network.features"), "128");
+  EXPECT_EQ(k.at("loss.actor_gamma_weight"), "true");
+  // The same through the flags.
+  EXPECT_EQ(printed("--preset reference-code --set env=acrobot --set loss.gamma=0.5 "
+                    "--set selfplay.dummy_terminal_step=false"),
+            k);
+  // --set beats the file; --preset beats the file's preset.
+  EXPECT_EQ(printed("--config " + q(f) + " --set loss.gamma=0.25").at("loss.gamma"), "0.25");
+  const auto p = printed("--config " + q(f) + " --preset paper");
+  EXPECT_EQ(p.at("preset"), "paper");
+  EXPECT_EQ(p.at("loss.gamma"), "0.5");  // the file's explicit key, over paper
+  EXPECT_EQ(p.at("network.features"), "50");
+
+  // The printed configuration reads back to itself.
+  const auto r = run_msp("train --print-config --config " + q(f));
+  const auto again = run_msp("train --print-config --config " + q(write(d.path() / "printed.toml", r.out)));
+  EXPECT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(again.out, r.out);
+}
+
+TEST(PresetCli, UnknownPresetIsExitTwoWithOneLine) {
+  ScratchDir d("preset-bad");
+  auto one_line = [](const msp_cli_test::Result& r) {
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_NE(r.err.find("preset"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("reference-code"), std::string::npos) << "allowed names listed: " << r.err;
+  };
+  one_line(run_msp("train -q --preset tensorflow --out " + q(d.path() / "run")));
+  one_line(run_msp("train -q --set preset=tensorflow --out " + q(d.path() / "run")));
+  const auto f = write(d.path() / "bad.toml", "env = \"acrobot\"\npreset = \"tensorflow\"\n");
+  const auto r = run_msp("train -q --config " + q(f) + " --out " + q(d.path() / "run"));
+  one_line(r);
+  EXPECT_NE(r.err.find("bad.toml:2"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d.path() / "run"));
+  // Booleans are true or false.
+  EXPECT_EQ(run_msp("train -q --set loss.actor_gamma_weight=1").code, 2);
+  const auto b = write(d.path() / "bool.toml", "[loss]\nactor_gamma_weight = \"yes\"\n");
+  EXPECT_EQ(run_msp("train -q --config " + q(b)).code, 2);
+  // --preset with --resume: the run folder decides.
+  EXPECT_EQ(run_msp("train -q --resume " + q(d.path()) + " --preset reference-code").code, 2);
+}
+
+TEST(PresetCli, ListKeysShowsEverySwitch) {
+  const auto r = run_msp("train --list-keys");
+  ASSERT_EQ(r.code, 0);
+  for (const char* key : {"preset = paper", "loss.return_normalization = none", "loss.actor_gamma_weight = false",
+                          "target.reward_alignment = aligned", "selfplay.dummy_terminal_step = false",
+                          "network.duplicate_grid = false"}) {
+    EXPECT_NE(r.out.find(std::string(key) + "\n"), std::string::npos) << key;
+  }
+}
+
+// An experiment whose labels differ in preset: each run's resolved config,
+// explicit keys of the file over the label's preset, and a report grouped by
+// label.
+TEST(PresetCli, ExperimentLabelsCarryPresets) {
+  ScratchDir d("preset-exp");
+  const auto f = write(d.path() / "e.toml",
+                       "env = \"mazebase-lightkey\"\n"
+                       "target_episodes = 8\n"
+                       "batch_size = 4\n"
+                       "[schedule]\ntarget_ratio = 1\n"
+                       "[loss]\ncritic_lambda = 0.3\n"
+                       "[experiment]\n"
+                       "name = \"presets\"\n"
+                       "settings = [\"selfplay\", \"selfplay-ref\", \"memory-ref\"]\n"
+                       "seeds = [1]\n"
+                       "[experiment.set.selfplay-ref]\nsetting = \"selfplay\"\npreset = \"reference-code\"\n"
+                       "[experiment.set.memory-ref]\nsetting = \"memory\"\npreset = \"reference-code\"\n"
+                       "\"network.features\" = 6\n"
+                       "[report]\nwindow = 4\n");
+  const auto out = d.path() / "x";
+  const auto r = run_msp("experiment -q -j 1 " + q(f) + " --out " + q(out));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto paper = keys_of(slurp(out / "runs" / "selfplay" / "seed-1" / "config.toml"));
+  const auto ref = keys_of(slurp(out / "runs" / "selfplay-ref" / "seed-1" / "config.toml"));
+  const auto mem = keys_of(slurp(out / "runs" / "memory-ref" / "seed-1" / "config.toml"));
+  EXPECT_EQ(paper.at("preset"), "paper");
+  EXPECT_EQ(paper.at("loss.gamma"), "0.99");
+  EXPECT_EQ(ref.at("preset"), "reference-code");
+  EXPECT_EQ(ref.at("setting"), "selfplay");
+  EXPECT_EQ(ref.at("loss.gamma"), "0.1");
+  EXPECT_EQ(ref.at("network.duplicate_grid"), "true");
+  EXPECT_EQ(ref.at("loss.critic_lambda"), "0.3");  // the file's key beats the label's preset
+  EXPECT_EQ(mem.at("setting"), "memory");
+  EXPECT_EQ(mem.at("memory.kind"), "last-k");
+  EXPECT_EQ(mem.at("network.features"), "6");
+
+  const auto rep = run_msp("report -q --no-figures --resamples 200 " + q(out));
+  ASSERT_EQ(rep.code, 0) << rep.err;
+  const std::string md = slurp(out / "report.md");
+  for (const char* label : {"selfplay-ref", "memory-ref"}) {
+    EXPECT_NE(md.find(label), std::string::npos) << label;
+  }
+
+  // A label naming an unknown preset is a configuration error naming the file.
+  const auto bad = write(d.path() / "bad.toml",
+                         "[experiment]\nsettings = [\"x\"]\nseeds = [1]\n"
+                         "[experiment.set.x]\nsetting = \"selfplay\"\npreset = \"tensorflow\"\n");
+  const auto b = run_msp("experiment -q " + q(bad) + " --out " + q(d.path() / "o"));
+  EXPECT_EQ(b.code, 2) << b.err;
+  EXPECT_NE(b.err.find("bad.toml"), std::string::npos) << b.err;
+  EXPECT_NE(b.err.find("preset"), std::string::npos) << b.err;
+}
+
+}  // namespace
