@@ -6,6 +6,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <vector>
 
 #include "cli/cli_util.h"
 
@@ -203,6 +204,55 @@ TEST(PresetCli, ExperimentLabelsCarryPresets) {
   EXPECT_EQ(b.code, 2) << b.err;
   EXPECT_NE(b.err.find("bad.toml"), std::string::npos) << b.err;
   EXPECT_NE(b.err.find("preset"), std::string::npos) << b.err;
+}
+
+// The shipped ablation configs, each cut to a tiny budget and one seed: every
+// label runs, and resolves to its setting, preset and memory as documented.
+TEST(PresetCli, AblationConfigsResolveEveryLabel) {
+  struct Expect {
+    std::string label, setting, preset, memory, grad;
+  };
+  const std::vector<Expect> labels = {
+      {"no-selfplay", "no-selfplay", "paper", "lstm", "detach"},
+      {"selfplay", "selfplay", "paper", "lstm", "detach"},
+      {"memory", "memory", "paper", "lstm", "detach"},
+      {"memory-last", "memory", "paper", "last", "detach"},
+      {"memory-last-k", "memory", "paper", "last-k", "detach"},
+      {"memory-lstm-bptt", "memory", "paper", "lstm", "bptt"},
+      {"no-selfplay-ref", "no-selfplay", "reference-code", "last-k", "detach"},
+      {"selfplay-ref", "selfplay", "reference-code", "last-k", "detach"},
+      {"memory-ref", "memory", "reference-code", "last-k", "detach"},
+  };
+  for (const std::string env : {"mazebase", "acrobot"}) {
+    ScratchDir d("ablation-" + env);
+    std::string text = slurp(msp_cli_test::source_dir() / "configs" / ("ablation-" + env + ".toml"));
+    ASSERT_FALSE(text.empty()) << env;
+    auto replace_line = [&](const std::string& key, const std::string& line) {
+      const auto at = text.find("\n" + key + " = ");
+      ASSERT_NE(at, std::string::npos) << env << " " << key;
+      text.replace(at + 1, text.find('\n', at + 1) - at - 1, line);
+    };
+    replace_line("target_episodes", "target_episodes = 2");
+    replace_line("seeds", "seeds = [1]");
+    replace_line("target_max_steps", "target_max_steps = 20");
+    replace_line("t_max", "t_max = 20");
+    const auto f = write(d.path() / "ablation.toml", text);
+    const auto r = run_msp("experiment -q -j 2 " + q(f) + " --out " + q(d.path() / "x"));
+    ASSERT_EQ(r.code, 0) << env << ": " << r.err;
+    for (const auto& e : labels) {
+      const auto k = keys_of(slurp(d.path() / "x" / "runs" / e.label / "seed-1" / "config.toml"));
+      ASSERT_FALSE(k.empty()) << env << " " << e.label;
+      EXPECT_EQ(k.at("setting"), e.setting) << env << " " << e.label;
+      EXPECT_EQ(k.at("preset"), e.preset) << env << " " << e.label;
+      EXPECT_EQ(k.at("memory.kind"), e.memory) << env << " " << e.label;
+      EXPECT_EQ(k.at("memory.grad"), e.grad) << env << " " << e.label;
+      const bool ref = e.preset == "reference-code";
+      EXPECT_EQ(k.at("loss.gamma"), ref ? "0.1" : "0.99") << env << " " << e.label;
+      EXPECT_EQ(k.at("network.features"), env == "acrobot" ? (ref ? "128" : "10") : "50") << env << " " << e.label;
+      EXPECT_EQ(k.at("network.duplicate_grid"), ref && env == "mazebase" ? "true" : "false") << env << " " << e.label;
+      EXPECT_EQ(k.at("batch_size"), env == "acrobot" ? "1" : "256") << env << " " << e.label;
+    }
+  }
 }
 
 }  // namespace
