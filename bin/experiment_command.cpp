@@ -12,6 +12,8 @@
 #include <iostream>
 #include <memory>
 #include <mutex>
+#include <span>
+#include <sstream>
 #include <thread>
 
 #include <fmt/core.h>
@@ -22,6 +24,7 @@
 #include "bin/experiment.h"
 #include "bin/progress.h"
 #include "bin/run_dir.h"
+#include "nn/safetensors.h"
 
 namespace msp_cli {
 
@@ -46,7 +49,7 @@ class FolderLock {
   explicit FolderLock(const fs::path& dir) {
     const fs::path p = dir / ".lock";
     fd_ = ::open(p.c_str(), O_RDWR | O_CREAT, 0644);
-    if (fd_ < 0) throw std::runtime_error("cannot open " + p.string() + ": " + std::strerror(errno));
+    if (fd_ < 0) throw IoError("cannot open " + p.string() + ": " + std::strerror(errno));
     if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
       ::close(fd_);
       throw Exit{kBadInput, "experiment: " + dir.string() +
@@ -63,6 +66,18 @@ class FolderLock {
   int fd_ = -1;
 };
 
+// fsync'ed temporary + rename (nn's atomic writer): a kill or power cut leaves
+// the old content or the new, never a half-written file that a restart would
+// take for "another experiment".
+void write_atomically(const fs::path& p, const std::string& text) {
+  try {
+    nn::safetensors::write_file_atomically(
+        p.string(), std::span(reinterpret_cast<const unsigned char*>(text.data()), text.size()));
+  } catch (const nn::Error& e) {
+    throw IoError(e.what());
+  }
+}
+
 void write_manifest(const fs::path& dir, const Experiment& e) {
   nlohmann::ordered_json j;
   j["name"] = e.name;
@@ -75,19 +90,17 @@ void write_manifest(const fs::path& dir, const Experiment& e) {
     x["dir"] = r.dir.string();
     j["runs"].push_back(x);
   }
-  const fs::path tmp = dir / "experiment.json.tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << j.dump(2) << "\n";
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, dir / "experiment.json");
+  write_atomically(dir / "experiment.json", j.dump(2) + "\n");
 }
 
 void run_experiment(const ExperimentArgs& a) {
   const Experiment e = load_experiment(a.file);
   const fs::path dir = a.out.empty() ? fs::path("runs") / e.name : fs::path(a.out);
-  fs::create_directories(dir);
+  {
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) throw IoError("cannot create the experiment folder " + dir.string() + ": " + ec.message());
+  }
   FolderLock lock(dir);
   const fs::path copy = dir / "experiment.toml";
   if (fs::exists(copy)) {
@@ -99,9 +112,7 @@ void run_experiment(const ExperimentArgs& a) {
                                 " differs from " + a.file + "); use another --out folder"};
     }
   } else {
-    std::ofstream out(copy, std::ios::binary | std::ios::trunc);
-    out << e.text;
-    if (!out) throw std::runtime_error("cannot write " + copy.string());
+    write_atomically(copy, e.text);
   }
   write_manifest(dir, e);
 
@@ -164,7 +175,8 @@ void add_experiment_command(CLI::App& app) {
       "  msp experiment configs/paper-mazebase.toml -j 2\n"
       "  msp report runs/demo\n"
       "Started again on the same folder, it skips finished runs and resumes unfinished ones exactly.\n"
-      "Exit codes: 0 done, 2 bad input (or the folder is in use), 3 non-finite loss/gradient/parameter.");
+      "Exit codes: 0 done, 2 bad input (or the folder is in use), 3 non-finite loss/gradient/parameter,\n"
+      "4 an output could not be written (unwritable folder, full disk).");
   cmd->callback([args] { run_experiment(*args); });
 }
 

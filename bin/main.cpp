@@ -5,11 +5,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <filesystem>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
 
 #include "bin/commands.h"
+#include "bin/run_dir.h"
 #include "selfplay/config.h"
 
 namespace {
@@ -53,6 +55,12 @@ int main(int argc, char** argv) {
   } catch (const selfplay::NonFiniteError& e) {
     std::cerr << "msp: training stopped: " << e.what() << "\n";
     return msp_cli::kNonFinite;
+  } catch (const msp_cli::IoError& e) {
+    std::cerr << "msp: cannot write: " << e.what() << "\n";
+    return msp_cli::kIoError;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::cerr << "msp: file system error: " << e.what() << "\n";
+    return msp_cli::kIoError;
   } catch (const std::exception& e) {
     std::cerr << "msp: error: " << e.what() << "\n";
     return msp_cli::kBadInput;

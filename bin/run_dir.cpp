@@ -5,8 +5,11 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
+#include <limits>
+#include <span>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -16,6 +19,7 @@
 
 #include "bin/config_file.h"
 #include "nn/checkpoint.h"
+#include "nn/safetensors.h"
 #include "selfplay/trainer.h"
 
 namespace msp_cli {
@@ -25,15 +29,21 @@ namespace fs = std::filesystem;
 namespace {
 
 [[noreturn]] void io_error(const std::string& what, const fs::path& p) {
-  throw std::runtime_error(what + " " + p.string() + ": " + std::strerror(errno));
+  throw IoError(what + " " + p.string() + ": " + std::strerror(errno));
 }
 
-// An append-only file written in whole batches of lines with one write(2)
-// each, so a crash leaves at most a missing tail, never a torn line inside.
+// Note [append-only logs]
+// A log is written in whole batches of lines, one write(2) each, after a
+// truncation to the last checkpoint's offset on resume; a crash leaves at
+// most a missing tail. A write that fails midway (full disk, file size
+// limit) is rolled back to the previous line end before the error is thrown,
+// so the file never keeps a torn line. (SIGKILL can in principle stop a
+// large write(2) at a page boundary; readers stop at an unterminated last
+// line and resume truncates it away.)
 class AppendFile {
  public:
   AppendFile(const fs::path& path, std::int64_t truncate_to) : path_(path) {
-    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT, 0644);
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
     if (fd_ < 0) io_error("cannot open", path);
     if (::ftruncate(fd_, truncate_to) != 0) io_error("cannot truncate", path);
     if (::lseek(fd_, truncate_to, SEEK_SET) < 0) io_error("cannot seek", path);
@@ -51,6 +61,10 @@ class AppendFile {
       const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
       if (n < 0) {
         if (errno == EINTR) continue;
+        const int err = errno;
+        // Roll back to the last complete line (Note [append-only logs]).
+        if (::ftruncate(fd_, size_) == 0) (void)::lseek(fd_, size_, SEEK_SET);
+        errno = err;
         io_error("cannot write", path_);
       }
       done += static_cast<std::size_t>(n);
@@ -68,15 +82,22 @@ class AppendFile {
   std::int64_t size_ = 0;
 };
 
-// Collects the JSON lines of one batch and keeps the running reward.
+// The window of "recent" target rewards (summary.json, progress lines).
+constexpr std::size_t kRecentWindow = 1000;
+
+// Collects the JSON lines of one batch and keeps the recent rewards.
 class BatchLog : public selfplay::Observer {
  public:
+  /// `recent`: the last target rewards of earlier sessions (resume), oldest first.
+  explicit BatchLog(std::deque<double> recent = {}) : recent_(std::move(recent)) {
+    for (double r : recent_) recent_sum_ += r;
+  }
   void on_target(const selfplay::TargetRecord& r) override {
     pending_ += selfplay::to_json_line(r);
     pending_ += '\n';
     recent_.push_back(r.reward);
     recent_sum_ += r.reward;
-    if (recent_.size() > 1000) {
+    if (recent_.size() > kRecentWindow) {
       recent_sum_ -= recent_.front();
       recent_.pop_front();
     }
@@ -91,7 +112,16 @@ class BatchLog : public selfplay::Observer {
     pending_ += '\n';
   }
   std::string take() { return std::exchange(pending_, {}); }
+  /// A running mean, for progress lines (its rounding depends on history).
   double recent_mean() const { return recent_.empty() ? 0.0 : recent_sum_ / static_cast<double>(recent_.size()); }
+  /// The mean summed afresh in episode order: the same bytes whether or not
+  /// the run was interrupted (summary.json).
+  double exact_recent_mean() const {
+    if (recent_.empty()) return 0.0;
+    double s = 0.0;
+    for (double r : recent_) s += r;
+    return s / static_cast<double>(recent_.size());
+  }
   std::int64_t session_episodes() const { return session_episodes_; }
 
  private:
@@ -109,16 +139,123 @@ std::string read_text(const fs::path& p) {
   return ss.str();
 }
 
-void write_text_atomically(const fs::path& p, const std::string& text) {
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) io_error("cannot write", tmp);
-    out << text;
-    out.flush();
-    if (!out) io_error("cannot write", tmp);
+// The last `n` target rewards among the complete lines of log bytes [0, end),
+// oldest first, read backwards in chunks (a resumed run's recent window).
+std::deque<double> last_target_rewards(const fs::path& p, std::int64_t end, std::size_t n) {
+  std::deque<double> out;
+  if (end <= 0 || n == 0) return out;
+  std::ifstream in(p, std::ios::binary);
+  if (!in) io_error("cannot read", p);
+  constexpr std::int64_t kChunk = 1 << 16;
+  std::int64_t pos = end;
+  std::string tail;  // file bytes [pos, pos + tail.size()), ending at a line end
+  while (out.size() < n) {
+    // Take whole lines off the end of `tail` while their start is known.
+    while (out.size() < n && !tail.empty()) {
+      const std::size_t last = tail.size() - 1;  // the '\n' ending the last line
+      const std::size_t k = last == 0 ? std::string::npos : tail.rfind('\n', last - 1);
+      if (k == std::string::npos && pos > 0) break;  // its start is in the next chunk
+      const std::size_t begin = k == std::string::npos ? 0 : k + 1;
+      const auto j = nlohmann::json::parse(tail.begin() + static_cast<std::ptrdiff_t>(begin),
+                                           tail.begin() + static_cast<std::ptrdiff_t>(last), nullptr, false);
+      if (j.is_object() && j.value("kind", "") == "target" && j.contains("reward") && j["reward"].is_number()) {
+        out.push_front(j["reward"].get<double>());
+      }
+      tail.resize(begin);
+    }
+    if (pos == 0 || out.size() >= n) break;
+    const std::int64_t len = std::min(kChunk, pos);
+    pos -= len;
+    std::string chunk(static_cast<std::size_t>(len), '\0');
+    in.seekg(pos);
+    in.read(chunk.data(), len);
+    if (!in) io_error("cannot read", p);
+    tail = chunk + tail;
   }
-  fs::rename(tmp, p);
+  return out;
+}
+
+// The size of a file up to its last complete line (0 if it does not exist),
+// so an append never continues a line torn by a crash.
+std::int64_t complete_lines_size(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) return 0;
+  in.seekg(0, std::ios::end);
+  std::int64_t size = in.tellg();
+  while (size > 0) {
+    const std::int64_t len = std::min<std::int64_t>(4096, size);
+    std::string buf(static_cast<std::size_t>(len), '\0');
+    in.seekg(size - len);
+    in.read(buf.data(), len);
+    if (!in) io_error("cannot read", p);
+    const auto k = buf.rfind('\n');
+    if (k != std::string::npos) return size - len + static_cast<std::int64_t>(k) + 1;
+    size -= len;
+  }
+  return 0;
+}
+
+// fsync'ed temporary + rename + directory fsync (nn's atomic writer): the
+// path holds the old content or the new, complete and durable.
+void write_text_atomically(const fs::path& p, const std::string& text) {
+  try {
+    nn::safetensors::write_file_atomically(
+        p.string(), std::span(reinterpret_cast<const unsigned char*>(text.data()), text.size()));
+  } catch (const nn::Error& e) {
+    throw IoError(e.what());
+  }
+}
+
+// Note [fault injection]
+// A testing aid, not a feature: MSP_TEST_POISON=<agent>:<batch> (agent alice
+// or bob) sets every value of that agent's first parameter to NaN right
+// after batch <batch> was logged, before its checkpoint (if one is due). The
+// real checks then have to catch it: the checkpoint guard below, or the
+// trainer at the agent's next update (the NaN reaches the loss). Used by the
+// non-finite tests of test/cli/reliability_cli_test.cpp; see docs/reliability.md.
+struct FaultInjection {
+  std::string agent;
+  std::int64_t batch = 0;  // 0: off
+};
+
+FaultInjection fault_injection_from_env() {
+  FaultInjection f;
+  const char* v = std::getenv("MSP_TEST_POISON");
+  if (v == nullptr || *v == '\0') return f;
+  const std::string s(v);
+  const auto colon = s.find(':');
+  try {
+    if (colon == std::string::npos) throw std::invalid_argument("no colon");
+    f.agent = s.substr(0, colon);
+    std::size_t used = 0;
+    f.batch = std::stoll(s.substr(colon + 1), &used);
+    if (used != s.size() - colon - 1 || f.batch < 1 || (f.agent != "alice" && f.agent != "bob")) {
+      throw std::invalid_argument("bad value");
+    }
+  } catch (const std::exception&) {
+    throw ConfigFileError("MSP_TEST_POISON=" + s + ": expected alice:<batch> or bob:<batch> (batch >= 1)");
+  }
+  return f;
+}
+
+void poison(selfplay::Trainer& t, const FaultInjection& f) {
+  auto params = (f.agent == "alice" ? t.alice() : t.bob()).named_parameters();
+  params.front().second.value().setConstant(std::numeric_limits<float>::quiet_NaN());
+}
+
+// Throws NonFiniteError naming the first non-finite parameter of the trainer.
+void check_finite_state(selfplay::Trainer& t) {
+  const std::pair<const char*, nn::BasicModule<float>*> modules[] = {
+      {"alice", &t.alice()}, {"bob", &t.bob()}, {"memory", &t.memory()}};
+  for (const auto& [label, m] : modules) {
+    for (const auto& [name, p] : m->named_parameters()) {
+      if (!p.value().allFinite()) {
+        throw selfplay::NonFiniteError("batch " + std::to_string(t.progress().batches) + ": parameter " + label +
+                                       "." + name +
+                                       " is not finite; the checkpoint was not written, the last good one is kept");
+      }
+    }
+  }
 }
 
 fs::path checkpoint_path(const fs::path& dir, std::int64_t batch) {
@@ -134,7 +271,11 @@ selfplay::Config read_run_config(const fs::path& dir) { return load_config_file(
 RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const RunOptions& options) {
   config.validate();
   const std::string resolved = to_toml(config);
-  fs::create_directories(dir / "checkpoints");
+  {
+    std::error_code ec;
+    fs::create_directories(dir / "checkpoints", ec);
+    if (ec) throw IoError("cannot create the run folder " + (dir / "checkpoints").string() + ": " + ec.message());
+  }
   const fs::path config_path = dir / "config.toml";
   if (fs::exists(config_path)) {
     if (read_text(config_path) != resolved) {
@@ -161,9 +302,10 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
     log_bytes = it->second;
   }
   AppendFile log(dir / "log.jsonl", log_bytes);
-  AppendFile timing(dir / "timing.jsonl", fs::exists(dir / "timing.jsonl") ? fs::file_size(dir / "timing.jsonl") : 0);
+  AppendFile timing(dir / "timing.jsonl", complete_lines_size(dir / "timing.jsonl"));
 
-  BatchLog batch_log;
+  BatchLog batch_log(last_target_rewards(dir / "log.jsonl", log_bytes, kRecentWindow));
+  const FaultInjection fault = fault_injection_from_env();
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   const int every = config.checkpoint_every > 0 ? config.checkpoint_every : options.default_checkpoint_every;
@@ -174,7 +316,15 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
     log.append(batch_log.take());
     log.sync();
     const fs::path p = checkpoint_path(dir, t.progress().batches);
-    t.save_checkpoint(p, {{"log_bytes", log.size()}});
+    // Note [no poisoned checkpoint]: the trainer stops at the update that
+    // produced a non-finite value, so this should never fire; it is the last
+    // guard that keeps a bad state from replacing the last good checkpoint.
+    check_finite_state(t);
+    try {
+      t.save_checkpoint(p, {{"log_bytes", log.size()}});
+    } catch (const nn::Error& e) {
+      throw IoError(e.what());
+    }
     nlohmann::ordered_json j;
     j["kind"] = "checkpoint";
     j["batches"] = t.progress().batches;
@@ -206,6 +356,7 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
 
   trainer.run(batch_log, [&](selfplay::Trainer& t) {
     log.append(batch_log.take());
+    if (fault.batch > 0 && t.progress().batches == fault.batch) poison(t, fault);
     if (t.progress().bob_updates - last_checkpoint_update >= every) checkpoint(t);
     report(t);
     return true;
@@ -237,7 +388,7 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
   summary["env_steps"] = trainer.progress().env_steps;
   summary["alice_updates"] = trainer.progress().alice_updates;
   summary["bob_updates"] = trainer.progress().bob_updates;
-  summary["final_recent_reward"] = batch_log.recent_mean();
+  summary["final_recent_reward"] = batch_log.exact_recent_mean();
   write_text_atomically(dir / "summary.json", summary.dump(2) + "\n");
   nlohmann::ordered_json j;
   j["kind"] = "finished";

@@ -16,12 +16,21 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <stdexcept>
 #include <string>
 
 #include "selfplay/config.h"
 #include "selfplay/records.h"
 
 namespace msp_cli {
+
+/// An output file or folder could not be created or written (unwritable
+/// folder, full disk, file size limit, I/O error): exit code 4. What was
+/// written before stays valid (docs/reliability.md).
+class IoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 /// Live progress of one run, for progress displays.
 struct RunProgress {
@@ -55,8 +64,10 @@ enum class RunStatus { Finished, AlreadyFinished };
 /// the log to what that checkpoint had seen, so the finished log is
 /// byte-identical to an uninterrupted run's. A folder whose config.toml
 /// differs from `config` is refused. Throws selfplay::NonFiniteError (exit
-/// 3), ConfigFileError / selfplay::ConfigError (exit 2), or a filesystem
-/// error naming the path.
+/// 3; also when a checkpoint would hold a non-finite parameter, which is then
+/// not written), ConfigFileError / selfplay::ConfigError (exit 2), or IoError
+/// naming the path (exit 4). A failed log append is rolled back to the last
+/// complete line first.
 RunStatus run_in_dir(const std::filesystem::path& dir, const selfplay::Config& config, const RunOptions& options);
 
 /// Whether `dir` holds a finished run (its summary.json exists).

@@ -374,7 +374,9 @@ ReplayReport replay_trace_file(const std::filesystem::path& path) {
   json doc;
   try {
     doc = json::parse(text.str());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error for bad syntax, out_of_range for a number that overflows a
+    // double (1e999): both are bad input, neither may escape as itself.
     throw ParseError(name + ": not valid JSON (truncated or corrupted?): " + e.what());
   }
   try {

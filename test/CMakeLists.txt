@@ -11,7 +11,8 @@ function(msp_test name)
   add_executable(${name}_test ${_src} "${CMAKE_CURRENT_SOURCE_DIR}/support/shared_dir.cpp")
   target_include_directories(${name}_test PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   target_link_libraries(${name}_test PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
-  target_compile_definitions(${name}_test PRIVATE MSP_SHARED_DIR="${MSP_SHARED_DIR}")
+  target_compile_definitions(${name}_test PRIVATE MSP_SHARED_DIR="${MSP_SHARED_DIR}"
+                             MSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60
                        PROPERTIES LABELS ${name} ENVIRONMENT "MSP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
@@ -40,6 +41,10 @@ if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/api_example_test.cpp")
   add_test(NAME api_example COMMAND api_example_test)
   set_tests_properties(api_example PROPERTIES LABELS nn)
 endif()
+
+# A strict JSON / JSON Lines checker for scripts/kill-resume.sh.
+add_executable(jsonl_check tools/jsonl_check.cpp)
+target_link_libraries(jsonl_check PRIVATE nlohmann_json::nlohmann_json)
 
 if(MSP_BUILD_BENCH)
   add_subdirectory(bench)
