@@ -19,6 +19,8 @@ option(MSP_WERROR "Treat warnings as errors" OFF)
 option(MSP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MSP_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MSP_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
+option(MSP_FUZZ "Build the libFuzzer targets of test/fuzz (clang only; implies ASan + UBSan)" OFF)
+option(MSP_TSAN "Build with ThreadSanitizer" OFF)
 set(MSP_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
     "The shared/ folder with specs and golden reference data")
 
@@ -34,6 +36,24 @@ endif()
 if(MSP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(MSP_TSAN)
+  if(MSP_SANITIZE OR MSP_FUZZ)
+    message(FATAL_ERROR "MSP_TSAN cannot be combined with MSP_SANITIZE or MSP_FUZZ")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
+# Note [fuzzing]: every object gets the fuzzer's coverage instrumentation
+# (fuzzer-no-link) and both sanitizers; only the fuzz targets link libFuzzer's
+# main (test/fuzz/CMakeLists.txt). scripts/fuzz.sh is the way to run them.
+if(MSP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "MSP_FUZZ needs clang (e.g. -DCMAKE_CXX_COMPILER=clang++); this is ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -68,6 +88,10 @@ add_subdirectory(nn)
 add_subdirectory(envs)
 add_subdirectory(selfplay)
 add_subdirectory(bin)
+
+if(MSP_FUZZ)
+  add_subdirectory(test/fuzz)
+endif()
 
 if(MSP_BUILD_TESTS)
   enable_testing()

@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libfmt-dev zlib1g-dev
   gnuplot-nox
+  clang libclang-rt-14-dev   # libFuzzer + the sanitizer runtimes (scripts/fuzz.sh)
 )
 
 missing=()

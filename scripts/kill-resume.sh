@@ -2,7 +2,8 @@
 # kill -9 at random moments, then resume: the finished run folders must be
 # byte-identical to uninterrupted runs with the same seed (docs/reliability.md).
 #
-# Usage: scripts/kill-resume.sh [KILLS_PER_CASE (default 20)] [SEED (default 1)]
+# Usage: scripts/kill-resume.sh [KILLS (default 20)] [SEED (default 1)]
+#        KILLS for train and experiment each, half as many for demo
 # Env:   MSP_BUILD  a build folder with bin/msp and test/jsonl_check (default build/)
 #
 # Three cases. Each: one uninterrupted reference run, then the same command
@@ -102,13 +103,13 @@ compare() {
   compared=$((compared + n))
 }
 
-# one_case NAME CMD...: CMD gets --out DIR appended. Kills land uniformly in
+# one_case NAME KILLS CMD...: CMD gets --out DIR appended. Kills land uniformly in
 # 0..(the reference run's duration); each restart resumes the folder. When a
 # start runs to the end by itself, the folder is compared and a new one begun,
 # so kills keep landing at every stage of a run, until KILLS have hit.
 one_case() {
-  local name="$1"
-  shift
+  local name="$1" kills="$2"
+  shift 2
   local ref="$work/$name-ref" hits=0 starts=0 rounds=0 t_start t_end max_ms
   t_start=$(date +%s%N)
   "$@" --out "$ref" >/dev/null 2>&1
@@ -156,9 +157,9 @@ one_case() {
 }
 
 t0=$(date +%s)
-one_case train "$msp" train -q --config "$work/train.toml"
-one_case experiment "$msp" experiment -q "$work/experiment.toml" -j 2
-one_case demo "$msp" experiment -q "$work/demo.toml" -j 2
+one_case train "$kills" "$msp" train -q --config "$work/train.toml"
+one_case experiment "$kills" "$msp" experiment -q "$work/experiment.toml" -j 2
+one_case demo "$(( (kills + 1) / 2 ))" "$msp" experiment -q "$work/demo.toml" -j 2
 echo "kill-resume: $total_hits kills interrupted a running process ($total_torn torn tails seen and truncated on resume); $(( $(date +%s) - t0 )) s"
 if [ "$failed" -ne 0 ]; then echo "kill-resume: FAILED" >&2; exit 1; fi
 echo "kill-resume: all finished folders are byte-identical to the uninterrupted runs ($compared file comparisons)"

@@ -1,0 +1,27 @@
+# libFuzzer targets (MSP_FUZZ=ON, clang only): each feeds random bytes to one
+# real loader under AddressSanitizer + UndefinedBehaviorSanitizer (set for
+# every target by the top CMakeLists.txt). scripts/fuzz.sh builds and runs them.
+
+function(msp_fuzz_target name)
+  add_executable(${name} ${name}.cpp ${ARGN})
+  target_include_directories(${name} PRIVATE "${PROJECT_SOURCE_DIR}/test")
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endfunction()
+
+msp_fuzz_target(fuzz_checkpoint)
+target_link_libraries(fuzz_checkpoint PRIVATE msp::selfplay msp::nn ZLIB::ZLIB)
+
+# bin/ is an executable, not a library: compile the two loaders in.
+msp_fuzz_target(fuzz_config "${PROJECT_SOURCE_DIR}/bin/config_file.cpp" "${PROJECT_SOURCE_DIR}/bin/experiment.cpp")
+target_link_libraries(fuzz_config PRIVATE msp::selfplay fmt::fmt tomlplusplus::tomlplusplus)
+
+msp_fuzz_target(fuzz_trace)
+target_link_libraries(fuzz_trace PRIVATE msp::envs)
+
+msp_fuzz_target(fuzz_mazebase_items)
+target_link_libraries(fuzz_mazebase_items PRIVATE msp::envs nlohmann_json::nlohmann_json)
+
+# The seed corpora, from real files (an ordinary program, no fuzzer main).
+add_executable(fuzz_seeds fuzz_seeds.cpp)
+target_include_directories(fuzz_seeds PRIVATE "${PROJECT_SOURCE_DIR}/test")
+target_link_libraries(fuzz_seeds PRIVATE msp::selfplay msp::nn nlohmann_json::nlohmann_json)

@@ -1,0 +1,43 @@
+// libFuzzer target: the TOML configuration loaders, through the entry points
+// `msp` calls: load_config_file (`msp train --config`, incl. validation),
+// load_experiment (`msp experiment FILE`, every run validated) and
+// apply_override (`msp train --set`, one per input line containing '=').
+//
+// Allowed outcomes: success or msp_cli::ConfigFileError (selfplay::ConfigError
+// from --set is wrapped in it too). Anything else is a finding.
+
+#include <cstdint>
+#include <string>
+
+#include "bin/config_file.h"
+#include "bin/experiment.h"
+#include "fuzz/fuzz_util.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static msp_fuzz::InputFile file(".toml");
+  const auto& path = file.write(data, size);
+  try {
+    msp_cli::load_config_file(path);
+  } catch (const msp_cli::ConfigFileError&) {
+  }
+  try {
+    msp_cli::load_experiment(path);
+  } catch (const msp_cli::ConfigFileError&) {
+  }
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  selfplay::Config config;
+  std::size_t begin = 0;
+  while (begin < text.size()) {
+    std::size_t end = text.find('\n', begin);
+    if (end == std::string::npos) end = text.size();
+    const std::string line = text.substr(begin, end - begin);
+    if (line.find('=') != std::string::npos) {
+      try {
+        msp_cli::apply_override(line, config);
+      } catch (const msp_cli::ConfigFileError&) {
+      }
+    }
+    begin = end + 1;
+  }
+  return 0;
+}
