@@ -564,8 +564,14 @@ File parse(std::span<const unsigned char> bytes, const std::string& source) {
   std::vector<const Placed*> order;
   order.reserve(placed.size());
   for (const Placed& p : placed) order.push_back(&p);
-  std::stable_sort(order.begin(), order.end(), [](const Placed* a, const Placed* b) {
-    return a->begin != b->begin ? a->begin < b->begin : a->end < b->end;
+  // A total order (ties, which the checks below reject anyway, by header
+  // position) so that std::sort gives what stable_sort would. Not stable_sort:
+  // with clang + libstdc++ 12 ASan reports its temporary buffer as operator
+  // new released by free (alloc-dealloc-mismatch), which stops the sanitizer run.
+  std::sort(order.begin(), order.end(), [](const Placed* a, const Placed* b) {
+    if (a->begin != b->begin) return a->begin < b->begin;
+    if (a->end != b->end) return a->end < b->end;
+    return a < b;
   });
   std::uint64_t covered = 0;
   for (const Placed* p : order) {

@@ -113,7 +113,9 @@ class ByteReader {
     const std::uint64_t n = get<std::uint64_t>();
     if (n > (bytes_.size() - pos_) / sizeof(V)) fail("a length runs past the end");
     out.resize(static_cast<std::size_t>(n));
-    std::memcpy(out.data(), bytes_.data() + pos_, static_cast<std::size_t>(n) * sizeof(V));
+    // An empty vector's data() may be null, and memcpy(nullptr, p, 0) is
+    // undefined behaviour (found by UBSan on resume: empty index vectors).
+    if (n > 0) std::memcpy(out.data(), bytes_.data() + pos_, static_cast<std::size_t>(n) * sizeof(V));
     pos_ += static_cast<std::size_t>(n) * sizeof(V);
   }
   void finish() const {
