@@ -278,7 +278,11 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
   }
   const fs::path config_path = dir / "config.toml";
   if (fs::exists(config_path)) {
-    if (read_text(config_path) != resolved) {
+    // The text differs also when the folder was written by an older msp
+    // that lacked keys added since (each at its default, which reproduces
+    // the older behaviour); what must match is the configuration it means.
+    if (read_text(config_path) != resolved &&
+        load_config_file(config_path).to_key_values() != config.to_key_values()) {
       throw ConfigFileError(dir.string() + " holds a run with a different configuration (" +
                             config_path.string() + "); use another --out folder or delete it");
     }

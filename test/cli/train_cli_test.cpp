@@ -9,6 +9,7 @@
 #include <chrono>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "cli/cli_util.h"
@@ -86,6 +87,43 @@ TEST(TrainCli, RunFolderHasEverything) {
   // Another configuration into the same folder is refused.
   const auto other = run_msp("train -q --config " + q(cfg) + " --set seed=5 --out " + q(d.path() / "run"));
   EXPECT_EQ(other.code, 2);
+}
+
+// A run folder written before the reference-code switches existed has no
+// lines for them; it means the same run (every such key at its default), so
+// msp must keep accepting it, and still refuse a real difference.
+TEST(TrainCli, FolderFromAnOlderMspWithoutNewerKeysIsTheSameRun) {
+  ScratchDir d("older");
+  const auto cfg = write(d.path() / "tiny.toml", kTiny);
+  const fs::path run = d.path() / "run";
+  ASSERT_EQ(run_msp("train -q --config " + q(cfg) + " --out " + q(run)).code, 0);
+  std::istringstream in(msp_test::read_file(run / "config.toml"));
+  std::string older, line;
+  int dropped = 0;
+  for (const char* key : {"preset", "reward_alignment", "duplicate_grid", "dummy_terminal_step",
+                          "return_normalization", "actor_gamma_weight"}) {
+    ASSERT_NE(msp_test::read_file(run / "config.toml").find(std::string("\n") + key + " = "), std::string::npos)
+        << key;
+  }
+  while (std::getline(in, line)) {
+    const std::string key = line.substr(0, line.find(" = "));
+    if (line == "[target]" || key == "preset" || key == "reward_alignment" || key == "duplicate_grid" ||
+        key == "dummy_terminal_step" || key == "return_normalization" || key == "actor_gamma_weight") {
+      ++dropped;
+      continue;
+    }
+    older += line + "\n";
+  }
+  ASSERT_EQ(dropped, 7);
+  write(run / "config.toml", older);
+  const auto again = run_msp("train -q --config " + q(cfg) + " --out " + q(run));
+  EXPECT_EQ(again.code, 0) << again.err;
+  EXPECT_NE(again.err.find("already finished"), std::string::npos) << again.err;
+  EXPECT_EQ(run_msp("train -q --resume " + q(run)).code, 0);
+  // A key that changes the run is still refused.
+  const auto other = run_msp("train -q --config " + q(cfg) + " --set loss.actor_gamma_weight=true --out " + q(run));
+  EXPECT_EQ(other.code, 2);
+  EXPECT_NE(other.err.find("different configuration"), std::string::npos) << other.err;
 }
 
 // Starts msp in the background, kills it with SIGKILL after `ms`.
