@@ -148,7 +148,11 @@ TEST(TrainCli, KilledAndResumedRunsWriteIdenticalLogs) {
   std::mt19937 rng(5);
   const std::string args = "train -q --config " + q(cfg) + " --out " + q(d.path() / "killed");
   for (int k = 0; k < 5; ++k) run_and_kill(args, 50 + static_cast<int>(rng() % 300));
-  const auto r = run_msp("train -q --resume " + q(d.path() / "killed"));
+  // Under a sanitizer build start-up is slow enough for every kill to land
+  // before config.toml exists; then there is nothing to --resume, and the
+  // same command (which resumes a folder that has one) starts the run.
+  const bool started = fs::exists(d.path() / "killed" / "config.toml");
+  const auto r = run_msp(started ? "train -q --resume " + q(d.path() / "killed") : args);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(msp_test::read_file(d.path() / "killed" / "log.jsonl"), whole);
 }
