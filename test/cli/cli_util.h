@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 namespace msp_cli_test {
@@ -27,6 +28,15 @@ class ScratchDir {
  private:
   std::filesystem::path path_;
 };
+
+/// `p` in single quotes, for an argument string run_msp passes to the shell.
+inline std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+/// Writes `text` to `p` (replacing it) and returns `p`.
+inline std::filesystem::path write(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+  return p;
+}
 
 /// The repository root (for configs/).
 std::filesystem::path source_dir();

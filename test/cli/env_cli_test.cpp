@@ -10,7 +10,7 @@ namespace {
 
 using msp_cli_test::run_msp;
 
-std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+using msp_cli_test::q;
 
 TEST(EnvCli, ListShowsEveryEnvironmentWithActions) {
   const auto r = run_msp("env list");

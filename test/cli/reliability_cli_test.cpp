@@ -28,12 +28,8 @@ using msp_cli_test::run_msp;
 using msp_cli_test::ScratchDir;
 namespace fs = std::filesystem;
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
-
-fs::path write(const fs::path& p, const std::string& text) {
-  std::ofstream(p) << text;
-  return p;
-}
+using msp_cli_test::q;
+using msp_cli_test::write;
 
 // No self-play: Bob updates once per batch, so batch k is Bob's update k and
 // (checkpoint_every = 3) checkpoints land on batches 3, 6, 9, ...

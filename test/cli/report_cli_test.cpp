@@ -32,7 +32,7 @@ void write(const fs::path& p, const std::string& text) {
   ASSERT_TRUE(out.good()) << p;
 }
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using msp_cli_test::q;
 
 // Note [the hand-made experiment]
 // Two settings x two seeds, 6 target episodes each, window k = 2. Rewards:

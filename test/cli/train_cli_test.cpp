@@ -21,12 +21,8 @@ using msp_cli_test::run_msp;
 using msp_cli_test::ScratchDir;
 namespace fs = std::filesystem;
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
-
-fs::path write(const fs::path& p, const std::string& text) {
-  std::ofstream(p) << text;
-  return p;
-}
+using msp_cli_test::q;
+using msp_cli_test::write;
 
 TEST(TrainCli, ConfigErrorsNameFileKeyAndExitTwo) {
   ScratchDir d("cfg");
