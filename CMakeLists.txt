@@ -21,6 +21,7 @@ option(MSP_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MSP_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 option(MSP_FUZZ "Build the libFuzzer targets of test/fuzz (clang only; implies ASan + UBSan)" OFF)
 option(MSP_TSAN "Build with ThreadSanitizer" OFF)
+option(MSP_UNITY "Unity (jumbo) build: merge each target's sources, for faster one-off builds such as CI's sanitizer builds" OFF)
 set(MSP_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
     "The shared/ folder with specs and golden reference data")
 
@@ -55,6 +56,22 @@ if(MSP_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Note [unity build]: MSP_UNITY compiles each target as a few merged
+# translation units, so Eigen and GoogleTest headers are parsed once per batch
+# instead of once per file. File-local names must therefore be unique within a
+# target; a file that must stand alone is marked SKIP_UNITY_BUILD_INCLUSION
+# beside its target, with the reason.
+if(MSP_UNITY)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+  # GCC skips -Wsubobject-linkage only in the main file, so in a unity source
+  # it flags anonymous-namespace types in every merged .cpp as if they were in
+  # a header. The normal build still checks the real headers.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-subobject-linkage)
+  endif()
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -38,10 +38,10 @@ bool same(const StepResult& a, const StepResult& b) {
 // and carries on, so one run shows everything that is wrong (up to
 // max_failures); an exception from the environment ends the phase it happened
 // in and is itself a failure.
-class Checker {
+class ConformanceChecker {
  public:
-  Checker(const std::string& name, const std::function<std::unique_ptr<Env>()>& factory,
-          const ConformanceOptions& options, ConformanceReport& report)
+  ConformanceChecker(const std::string& name, const std::function<std::unique_ptr<Env>()>& factory,
+                     const ConformanceOptions& options, ConformanceReport& report)
       : name_(name), factory_(factory), opt_(options), report_(report) {}
 
   void run() {
@@ -393,7 +393,7 @@ ConformanceReport check_conformance_of(const std::string& name,
                                        const ConformanceOptions& conformance) {
   ConformanceReport report;
   report.env = name;
-  Checker(name, factory, conformance, report).run();
+  ConformanceChecker(name, factory, conformance, report).run();
   return report;
 }
 

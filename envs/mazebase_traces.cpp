@@ -106,7 +106,7 @@ std::string list_prefix(const std::vector<std::int32_t>& v) {
 }
 
 // Collects mismatches for one replay.
-struct Checker {
+struct TraceChecker {
   ReplayReport& report;
   ReplayEnvResult& result;
 
@@ -134,7 +134,7 @@ struct Checker {
 };
 
 // The state fields that `initial` and every step record.
-void check_state(Checker& ck, const std::string& where, const MazeBaseLightKey& env, const nlohmann::json& rec,
+void check_state(TraceChecker& ck, const std::string& where, const MazeBaseLightKey& env, const nlohmann::json& rec,
                  const std::string& at, bool check_reward, const char* reward_key) {
   const auto [ax, ay] = xy_field(rec, "agent", at);
   ck.same(where, "agent x", env.agent_x(), ax);
@@ -155,7 +155,7 @@ ReplayReport replay_mazebase(const nlohmann::json& doc) {
   report.envs.push_back(ReplayEnvResult{});
   ReplayEnvResult& result = report.envs.back();
   result.env = MazeBaseLightKey::kName;
-  Checker ck{report, result};
+  TraceChecker ck{report, result};
 
   // The action names and vocabulary must be the ones this implementation uses.
   const auto& actions = field(doc, "actions", "doc");

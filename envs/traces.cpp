@@ -39,7 +39,7 @@ std::string short_num(double v) {
 
 // ---- Strict JSON access: every problem is a ParseError naming the path. ----
 
-const json& field(const json& obj, const char* key, const std::string& where) {
+const json& object_field(const json& obj, const char* key, const std::string& where) {
   if (!obj.is_object()) throw ParseError(where + ": expected an object, got " + obj.type_name());
   auto it = obj.find(key);
   if (it == obj.end()) throw ParseError(where + ": missing field '" + key + "'");
@@ -133,12 +133,12 @@ struct Episode {
 Episode parse_episode(const json& e, const std::string& where, int state_dim, int obs_dim,
                       int num_actions) {
   Episode ep;
-  ep.id = as_integer(field(e, "id", where), where + ".id");
-  const long long n = as_integer(field(e, "n_steps", where), where + ".n_steps");
+  ep.id = as_integer(object_field(e, "id", where), where + ".id");
+  const long long n = as_integer(object_field(e, "n_steps", where), where + ".n_steps");
   if (n < 0 || n > 100000000) throw ParseError(where + ".n_steps: " + std::to_string(n) + " is out of range");
   ep.n_steps = static_cast<int>(n);
   const std::size_t steps = static_cast<std::size_t>(n);
-  const json& ended_by = field(e, "ended_by", where);
+  const json& ended_by = object_field(e, "ended_by", where);
   if (!ended_by.is_string()) throw ParseError(where + ".ended_by: expected a string, got " + ended_by.type_name());
   const std::string ended = ended_by.get<std::string>();
   if (ended == "terminal") {
@@ -146,14 +146,14 @@ Episode parse_episode(const json& e, const std::string& where, int state_dim, in
   } else if (ended.rfind("step_cap", 0) != 0) {
     throw ParseError(where + ".ended_by: '" + ended + "' is neither 'terminal' nor 'step_cap_<n>'");
   }
-  ep.initial_state = as_numbers(field(e, "initial_state", where), static_cast<std::size_t>(state_dim),
+  ep.initial_state = as_numbers(object_field(e, "initial_state", where), static_cast<std::size_t>(state_dim),
                                 where + ".initial_state");
-  ep.initial_obs = as_numbers(field(e, "initial_obs", where), static_cast<std::size_t>(obs_dim),
+  ep.initial_obs = as_numbers(object_field(e, "initial_obs", where), static_cast<std::size_t>(obs_dim),
                               where + ".initial_obs");
 
   auto sized_array = [&](const char* key) -> const json& {
     const std::string w = where + "." + key;
-    const json& a = as_array(field(e, key, where), w);
+    const json& a = as_array(object_field(e, key, where), w);
     if (a.size() != steps) {
       throw ParseError(w + ": has " + std::to_string(a.size()) + " entries but n_steps is " + std::to_string(n));
     }
@@ -213,7 +213,7 @@ class EnvReplay {
 
   void run(const json& env_doc) {
     const std::string where = T::kKey;
-    const json& episodes = as_array(field(env_doc, "episodes", where), where + ".episodes");
+    const json& episodes = as_array(object_field(env_doc, "episodes", where), where + ".episodes");
     for (std::size_t i = 0; i < episodes.size(); ++i) {
       const std::string w = where + ".episodes[" + std::to_string(i) + "]";
       const Episode ep = parse_episode(episodes[i], w, kStateDim, kObsDim, E::kNumActions);

@@ -17,14 +17,8 @@ using msp_cli_test::ScratchDir;
 namespace fs = std::filesystem;
 
 using msp_cli_test::q;
+using msp_cli_test::slurp;
 using msp_cli_test::write;
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // The dotted keys of a resolved configuration as `msp train --print-config`
 // writes it (top-level keys, then `[table]` sections of `key = value` lines),

@@ -17,15 +17,9 @@ namespace {
 namespace fs = std::filesystem;
 using msp_cli_test::run_msp;
 using msp_cli_test::ScratchDir;
+using msp_cli_test::slurp;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-void write(const fs::path& p, const std::string& text) {
+void write_file(const fs::path& p, const std::string& text) {
   fs::create_directories(p.parent_path());
   std::ofstream out(p, std::ios::binary | std::ios::trunc);
   out << text;
@@ -72,20 +66,20 @@ fs::path run_dir(const fs::path& exp, const std::string& setting, int seed) {
 
 /// Writes the experiment folder as `msp experiment` lays it out.
 void make_experiment(const fs::path& dir) {
-  write(dir / "experiment.toml",
-        "env = \"acrobot\"\n"
-        "target_episodes = 6\n"
-        "target_max_steps = 20\n"
-        "batch_size = 2\n"
-        "\n[experiment]\n"
-        "name = \"handmade\"\n"
-        "settings = [\"no-selfplay\", \"selfplay\"]\n"
-        "seeds = [1, 2]\n"
-        "\n[report]\n"
-        "window = 2\n"
-        "checkpoints = [2, 4, 6, 8]\n"
-        "threshold = -1.6\n"
-        "paper = \"acrobot\"\n");
+  write_file(dir / "experiment.toml",
+             "env = \"acrobot\"\n"
+             "target_episodes = 6\n"
+             "target_max_steps = 20\n"
+             "batch_size = 2\n"
+             "\n[experiment]\n"
+             "name = \"handmade\"\n"
+             "settings = [\"no-selfplay\", \"selfplay\"]\n"
+             "seeds = [1, 2]\n"
+             "\n[report]\n"
+             "window = 2\n"
+             "checkpoints = [2, 4, 6, 8]\n"
+             "threshold = -1.6\n"
+             "paper = \"acrobot\"\n");
   std::string manifest = "{\n  \"name\": \"handmade\",\n  \"runs\": [\n";
   for (std::size_t i = 0; i < kRuns.size(); ++i) {
     const HandRun& r = kRuns[i];
@@ -94,7 +88,7 @@ void make_experiment(const fs::path& dir) {
                 std::to_string(r.seed) + ", \"dir\": \"runs/" + name + "\"}" + (i + 1 < kRuns.size() ? ",\n" : "\n");
   }
   manifest += "  ]\n}\n";
-  write(dir / "experiment.json", manifest);
+  write_file(dir / "experiment.json", manifest);
 
   for (const HandRun& r : kRuns) {
     const fs::path rd = run_dir(dir, r.setting, r.seed);
@@ -103,7 +97,7 @@ void make_experiment(const fs::path& dir) {
                              " --set seed=" + std::to_string(r.seed) +
                              " --set target_episodes=6 --set target_max_steps=20 --set batch_size=2");
     ASSERT_EQ(cfg.code, 0) << cfg.err;
-    write(rd / "config.toml", cfg.out);
+    write_file(rd / "config.toml", cfg.out);
     std::string log;
     std::int64_t steps = 0;
     int sp = 0;
@@ -125,17 +119,17 @@ void make_experiment(const fs::path& dir) {
                "\"grad_norm\":0.3}\n";
       }
     }
-    write(rd / "log.jsonl", log);
-    write(rd / "timing.jsonl", "{\"kind\":\"finished\",\"elapsed_s\":0.01}\n");
+    write_file(rd / "log.jsonl", log);
+    write_file(rd / "timing.jsonl", "{\"kind\":\"finished\",\"elapsed_s\":0.01}\n");
     std::string ex;
     for (std::size_t k = 0; k < r.moves.size(); ++k) {
       ex += "{\"episode\":" + std::to_string(k + 1) + ",\"start\":[" + number(r.moves[k].first) +
             ",0.0,1.0,0.0,0.0,0.0],\"end\":[" + number(r.moves[k].second) + ",0.0,1.0,0.0,0.0,0.0]}\n";
     }
-    write(rd / "exploration.jsonl", ex);
-    write(rd / "summary.json", "{\n  \"target_episodes\": 6,\n  \"selfplay_episodes\": " + std::to_string(sp) +
-                                   ",\n  \"env_steps\": " + std::to_string(steps) +
-                                   ",\n  \"alice_updates\": 1,\n  \"bob_updates\": 3,\n  \"final_recent_reward\": -1.0\n}\n");
+    write_file(rd / "exploration.jsonl", ex);
+    write_file(rd / "summary.json", "{\n  \"target_episodes\": 6,\n  \"selfplay_episodes\": " + std::to_string(sp) +
+                                        ",\n  \"env_steps\": " + std::to_string(steps) +
+                                        ",\n  \"alice_updates\": 1,\n  \"bob_updates\": 3,\n  \"final_recent_reward\": -1.0\n}\n");
   }
 }
 
@@ -282,7 +276,7 @@ TEST(ReportCli, UnfinishedExperimentSaysHowFarRunsGot) {
   std::size_t pos = 0;
   for (int seen = 0; seen < 3; ++seen) pos = log.find("\"kind\":\"target\"", pos) + 1;
   log = log.substr(0, log.find('\n', pos) + 1) + "{\"kind\":\"target\",\"epis";
-  write(sp2 / "log.jsonl", log);
+  write_file(sp2 / "log.jsonl", log);
 
   const auto r = run_msp("report " + q(exp));
   ASSERT_EQ(r.code, 0) << r.err;
@@ -329,7 +323,7 @@ TEST(ReportCli, MalformedLogLineNamesFileAndLine) {
   std::istringstream in(slurp(log));
   std::string out, line;
   for (int n = 1; std::getline(in, line); ++n) out += (n == 3 ? std::string("{\"kind\":\"target\",\"episode\":") : line) + "\n";
-  write(log, out);
+  write_file(log, out);
   const auto r = run_msp("report " + q(exp));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find((fs::path("runs") / "selfplay" / "seed-1" / "log.jsonl").string() + ":3:"), std::string::npos)
@@ -338,13 +332,13 @@ TEST(ReportCli, MalformedLogLineNamesFileAndLine) {
   // A finished run's unterminated, broken last line is an error too.
   make_experiment(exp);
   const std::string good = slurp(log);
-  write(log, good + "{\"kind\":\"tar");
+  write_file(log, good + "{\"kind\":\"tar");
   const auto t = run_msp("report " + q(exp));
   EXPECT_EQ(t.code, 2);
   EXPECT_NE(t.err.find("log.jsonl:"), std::string::npos) << t.err;
 
   // A target episode out of order.
-  write(log, good + "{\"kind\":\"target\",\"episode\":9,\"reward\":0,\"steps\":1,\"solved\":false,\"env_steps\":99}\n");
+  write_file(log, good + "{\"kind\":\"target\",\"episode\":9,\"reward\":0,\"steps\":1,\"solved\":false,\"env_steps\":99}\n");
   const auto o = run_msp("report " + q(exp));
   EXPECT_EQ(o.code, 2);
   EXPECT_NE(o.err.find("target episode 9 where episode 7 was expected"), std::string::npos) << o.err;
@@ -357,7 +351,7 @@ TEST(ReportCli, NoTargetEpisodesAtAll) {
   for (const HandRun& h : kRuns) {
     const fs::path d = run_dir(exp, h.setting, h.seed);
     fs::remove(d / "summary.json");
-    write(d / "log.jsonl", "");
+    write_file(d / "log.jsonl", "");
   }
   const auto r = run_msp("report " + q(exp));
   EXPECT_EQ(r.code, 2);

@@ -2,8 +2,6 @@
 // must give a result or the loader's documented error, nothing else.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -14,10 +12,12 @@
 #include "envs/env.h"
 #include "envs/mazebase_lightkey.h"
 #include "envs/traces.h"
+#include "envs_test_util.h"
 
 namespace {
 
 namespace fs = std::filesystem;
+using envs_test::TempFile;
 
 std::vector<fs::path> regressions(const std::string& target) {
   std::vector<fs::path> out;
@@ -42,22 +42,6 @@ TEST(FuzzRegressions, TraceFiles) {
   ASSERT_FALSE(files.empty());
   for (const auto& f : files) expect_replay_contract(f);
 }
-
-class TempFile {
- public:
-  explicit TempFile(const std::string& text)
-      : path_(fs::temp_directory_path() / ("msp_regression_" + std::to_string(::getpid()) + ".json")) {
-    std::ofstream(path_, std::ios::binary) << text;
-  }
-  ~TempFile() {
-    std::error_code ec;
-    fs::remove(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
 
 TEST(FuzzRegressions, NumberOverflowIsAParseErrorNamingTheFile) {
   // Found by fuzz_trace: nlohmann's out_of_range.406 escaped the reader,

@@ -15,6 +15,7 @@
 #include "envs/conformance.h"
 #include "envs/mazebase_lightkey.h"
 #include "envs/registry.h"
+#include "envs_test_util.h"
 
 namespace {
 
@@ -23,14 +24,8 @@ using envs::MazeBaseOptions;
 using envs::MazeItemSpec;
 using envs::MazeItemType;
 using M = MazeBaseLightKey;
-
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
-
-std::vector<std::int32_t> obs_of(const MazeBaseLightKey& env) {
-  envs::Observation o = env.make_observation();
-  env.observe(o);
-  return {o.indices().begin(), o.indices().end()};
-}
+using envs_test::contains;
+using envs_test::obs_of;
 
 bool has(const std::vector<std::int32_t>& obs, int x, int y, int channel, int height = 5) {
   return std::binary_search(obs.begin(), obs.end(), (x * height + y) * 78 + channel);

@@ -11,6 +11,7 @@
 
 #include "envs/mazebase_lightkey.h"
 #include "envs/traces.h"
+#include "envs_test_util.h"
 #include "support/shared_dir.h"
 
 namespace {
@@ -19,6 +20,8 @@ using envs::MazeBaseLightKey;
 using envs::MazeBaseOptions;
 using envs::MazeItemSpec;
 using envs::MazeItemType;
+using envs_test::contains;
+using envs_test::obs_of;
 
 const nlohmann::json& doc() {
   static const nlohmann::json d = nlohmann::json::parse(
@@ -35,15 +38,7 @@ int action_index(const std::string& name) {
   return -1;
 }
 
-std::vector<std::int32_t> obs_of(const MazeBaseLightKey& env) {
-  envs::Observation o = env.make_observation();
-  env.observe(o);
-  return {o.indices().begin(), o.indices().end()};
-}
-
 std::vector<std::int32_t> ints(const nlohmann::json& a) { return a.get<std::vector<std::int32_t>>(); }
-
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 TEST(MazeBaseTraces, FileHasTheDocumentedShape) {
   const auto& d = doc();

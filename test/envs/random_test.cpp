@@ -20,14 +20,14 @@
 
 namespace {
 
-const nlohmann::json& traces() {
+const nlohmann::json& mazebase_traces() {
   static const nlohmann::json doc = nlohmann::json::parse(
       msp_test::read_file(msp_test::shared_dir() / "reference" / "mazebase_lightkey_traces.json"));
   return doc;
 }
 
 TEST(Rng, Uint32MatchesCPythonTestVectors) {
-  const auto& vectors = traces().at("rng_test_vectors").at("uint32");
+  const auto& vectors = mazebase_traces().at("rng_test_vectors").at("uint32");
   ASSERT_EQ(vectors.size(), 4u);
   for (const auto& v : vectors) {
     const auto seed = v.at("seed").get<std::uint64_t>();
@@ -42,7 +42,7 @@ TEST(Rng, Uint32MatchesCPythonTestVectors) {
 
 TEST(Rng, RandomMatchesCPythonTestVectors) {
   envs::Rng rng(0);
-  const auto& want = traces().at("rng_test_vectors").at("random_seed0_first4");
+  const auto& want = mazebase_traces().at("rng_test_vectors").at("random_seed0_first4");
   ASSERT_EQ(want.size(), 4u);
   for (std::size_t i = 0; i < want.size(); ++i) {
     EXPECT_EQ(rng.random(), want[i].get<double>()) << "random() #" << i;  // bit-exact

@@ -12,10 +12,13 @@
 
 #include "envs/env.h"
 #include "envs/traces.h"
+#include "envs_test_util.h"
 #include "support/shared_dir.h"
 
 namespace {
 
+using envs_test::contains;
+using envs_test::TempFile;
 using nlohmann::json;
 
 std::filesystem::path trace_path() {
@@ -31,28 +34,6 @@ const json& trace_doc() {
   static const json doc = json::parse(trace_text());
   return doc;
 }
-
-// A temporary file removed at scope exit.
-class TempFile {
- public:
-  explicit TempFile(const std::string& contents) {
-    path_ = std::filesystem::temp_directory_path() /
-            ("msp_traces_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
-             std::to_string(counter_++) + ".json");
-    std::ofstream(path_, std::ios::binary) << contents;
-  }
-  ~TempFile() {
-    std::error_code ec;
-    std::filesystem::remove(path_, ec);
-  }
-  const std::filesystem::path& path() const { return path_; }
-
- private:
-  static inline int counter_ = 0;
-  std::filesystem::path path_;
-};
-
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 std::string parse_error_of(const json& doc) {
   try {

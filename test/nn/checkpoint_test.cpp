@@ -28,63 +28,22 @@
 #include "nn/linear.h"
 #include "nn/lstm.h"
 #include "nn/optim/adam.h"
+#include "nn_test_util.h"
 
 namespace {
 
 namespace st = nn::safetensors;
 namespace fs = std::filesystem;
-using Bytes = std::vector<unsigned char>;
 using nn::Checkpoint;
 using nn::CheckpointError;
-
-::testing::AssertionResult contains(const std::string& text, const std::string& part) {
-  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "\n  message: " << text << "\n  lacks:   " << part;
-}
-
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "msp-checkpoint-XXXXXX").string();
-    if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-Bytes read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return Bytes(std::istreambuf_iterator<char>(in), {});
-}
-
-void write_bytes(const std::string& path, const Bytes& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-}
-
-template <typename T>
-bool bit_equal(const autograd::Matrix<T>& a, const autograd::Matrix<T>& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() &&
-         (a.size() == 0 || std::memcmp(a.data(), b.data(), sizeof(T) * static_cast<std::size_t>(a.size())) == 0);
-}
-
-template <typename T>
-autograd::Matrix<T> random_matrix(Eigen::Index rows, Eigen::Index cols, std::mt19937_64& rng) {
-  std::normal_distribution<double> normal(0.0, 1.0);
-  autograd::Matrix<T> m(rows, cols);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<T>(normal(rng));
-  return m;
-}
+using nn_test::bit_equal;
+using nn_test::Bytes;
+using nn_test::contains;
+using nn_test::expect_same_parameters;
+using nn_test::random_matrix;
+using nn_test::read_bytes;
+using nn_test::TempDir;
+using nn_test::write_bytes;
 
 // A module with a Linear-style weight/bias and an LSTM-style child.
 template <typename T>
@@ -173,17 +132,6 @@ void train_steps(nn::BasicModule<T>& m, Momentum<T>& opt, int n) {
   for (int k = 0; k < n; ++k) {
     for (auto& p : m.parameters()) p.mutable_grad() = p.value();
     opt.step();
-  }
-}
-
-template <typename T>
-void expect_same_parameters(const nn::BasicModule<T>& a, const nn::BasicModule<T>& b) {
-  const auto pa = a.named_parameters();
-  const auto pb = b.named_parameters();
-  ASSERT_EQ(pa.size(), pb.size());
-  for (std::size_t i = 0; i < pa.size(); ++i) {
-    EXPECT_EQ(pa[i].first, pb[i].first);
-    EXPECT_TRUE(bit_equal(pa[i].second.value(), pb[i].second.value())) << pa[i].first;
   }
 }
 

@@ -22,52 +22,20 @@
 
 #include <gtest/gtest.h>
 
+#include "nn_test_util.h"
+
 namespace {
 
 namespace st = nn::safetensors;
 namespace fs = std::filesystem;
-using Bytes = std::vector<unsigned char>;
-
-// Whether `text` contains `part`, printing both if not.
-::testing::AssertionResult contains(const std::string& text, const std::string& part) {
-  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "\n  message: " << text << "\n  lacks:   " << part;
-}
-
-// A fresh directory, removed with its content at the end of the test.
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "msp-safetensors-XXXXXX").string();
-    if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  std::vector<std::string> entries() const {
-    std::vector<std::string> out;
-    for (const auto& e : fs::directory_iterator(path_)) out.push_back(e.path().filename().string());
-    return out;
-  }
-
- private:
-  fs::path path_;
-};
-
-Bytes read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return Bytes(std::istreambuf_iterator<char>(in), {});
-}
-
-void write_bytes(const std::string& path, const Bytes& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-}
+using nn_test::bit_equal;
+using nn_test::Bytes;
+using nn_test::contains;
+using nn_test::expect_same_parameters;
+using nn_test::random_matrix;
+using nn_test::read_bytes;
+using nn_test::TempDir;
+using nn_test::write_bytes;
 
 // A file from a header text (not padded) and data bytes, for hostile input.
 // (Built as a string: GCC 12's -Warray-bounds misfires on vector::insert here.)
@@ -89,20 +57,6 @@ std::string parse_error(const Bytes& bytes, const std::string& source = "in.safe
   return "(no error)";
 }
 
-template <typename T>
-bool bit_equal(const autograd::Matrix<T>& a, const autograd::Matrix<T>& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() &&
-         (a.size() == 0 || std::memcmp(a.data(), b.data(), sizeof(T) * static_cast<std::size_t>(a.size())) == 0);
-}
-
-template <typename T>
-autograd::Matrix<T> random_matrix(Eigen::Index rows, Eigen::Index cols, std::mt19937_64& rng) {
-  std::normal_distribution<double> normal(0.0, 1.0);
-  autograd::Matrix<T> m(rows, cols);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<T>(normal(rng));
-  return m;
-}
-
 // Values whose bits a sloppy codec would lose: signed zero, a NaN payload,
 // infinities, the smallest denormal, the extremes.
 template <typename T>
@@ -118,9 +72,9 @@ autograd::Matrix<T> special_values() {
 // A small module shaped like ours: a Linear-style weight and bias, an
 // LSTMCell-style child, and a one-row parameter that is not a bias.
 template <typename T>
-class Cell : public nn::BasicModule<T> {
+class WeightsCell : public nn::BasicModule<T> {
  public:
-  explicit Cell(std::mt19937_64& rng) {
+  explicit WeightsCell(std::mt19937_64& rng) {
     this->register_parameter("weight_ih", Tensor::leaf(random_matrix<T>(8, 3, rng)));
     this->register_parameter("weight_hh", Tensor::leaf(random_matrix<T>(8, 2, rng)));
     this->register_parameter("bias_ih", Tensor::leaf(random_matrix<T>(1, 8, rng)));
@@ -130,10 +84,10 @@ class Cell : public nn::BasicModule<T> {
 };
 
 template <typename T>
-class Net : public nn::BasicModule<T> {
+class WeightsNet : public nn::BasicModule<T> {
  public:
   using Tensor = autograd::BasicTensor<T>;
-  explicit Net(std::uint64_t seed, Eigen::Index out = 4) : rng_(seed), memory_(rng_) {
+  explicit WeightsNet(std::uint64_t seed, Eigen::Index out = 4) : rng_(seed), memory_(rng_) {
     this->register_parameter("weight", Tensor::leaf(random_matrix<T>(out, 3, rng_)));
     this->register_parameter("bias", Tensor::leaf(random_matrix<T>(1, out, rng_)));
     this->register_module("memory", memory_);
@@ -142,18 +96,8 @@ class Net : public nn::BasicModule<T> {
 
  private:
   std::mt19937_64 rng_;
-  Cell<T> memory_;
+  WeightsCell<T> memory_;
 };
-
-template <typename T>
-void expect_same_parameters(const nn::BasicModule<T>& a, const nn::BasicModule<T>& b) {
-  const auto pa = a.named_parameters(), pb = b.named_parameters();
-  ASSERT_EQ(pa.size(), pb.size());
-  for (std::size_t i = 0; i < pa.size(); ++i) {
-    EXPECT_EQ(pa[i].first, pb[i].first);
-    EXPECT_TRUE(bit_equal(pa[i].second.value(), pb[i].second.value())) << pa[i].first;
-  }
-}
 
 // --- the layout, pinned by hand ---------------------------------------------------
 
@@ -245,7 +189,7 @@ TEST(SafetensorsFormat, HeaderIsPaddedToEightBytes) {
 // --- round trips ---------------------------------------------------------------
 
 template <typename T>
-void round_trip() {
+void tensors_round_trip() {
   std::mt19937_64 rng(11);
   const st::NamedTensors tensors = {
       {"a.weight", st::Tensor::matrix(random_matrix<T>(5, 7, rng))},
@@ -275,8 +219,8 @@ void round_trip() {
   EXPECT_EQ(st::serialize(f.tensors, f.metadata), read_bytes(path));
 }
 
-TEST(SafetensorsRoundTrip, FloatIsBitExact) { round_trip<float>(); }
-TEST(SafetensorsRoundTrip, DoubleIsBitExact) { round_trip<double>(); }
+TEST(SafetensorsRoundTrip, FloatIsBitExact) { tensors_round_trip<float>(); }
+TEST(SafetensorsRoundTrip, DoubleIsBitExact) { tensors_round_trip<double>(); }
 
 TEST(SafetensorsRoundTrip, MixedDtypesInOneFile) {
   std::mt19937_64 rng(5);
@@ -581,7 +525,7 @@ TEST(SafetensorsModules, BiasRule) {
 
 TEST(SafetensorsModules, SaveWeightsWritesPyTorchShapes) {
   TempDir dir;
-  Net<float> net(1);
+  WeightsNet<float> net(1);
   nn::save_weights(net, dir.file("net.safetensors"), {{"format", "pt"}});
   const st::File f = st::load(dir.file("net.safetensors"));
   std::vector<std::pair<std::string, std::vector<std::uint64_t>>> shapes;
@@ -603,7 +547,7 @@ TEST(SafetensorsModules, SaveWeightsWritesPyTorchShapes) {
 template <typename T>
 void weights_round_trip() {
   TempDir dir;
-  Net<T> a(1), b(2);
+  WeightsNet<T> a(1), b(2);
   nn::save_weights(a, dir.file("a.safetensors"));
   nn::load_weights(b, dir.file("a.safetensors"));
   expect_same_parameters<T>(a, b);
@@ -614,8 +558,8 @@ TEST(SafetensorsModules, DoubleWeightsRoundTripBitExactly) { weights_round_trip<
 
 TEST(SafetensorsModules, LoadWeightsCastsLikeLoadStateDict) {
   TempDir dir;
-  Net<double> d(1);
-  Net<float> f(2);
+  WeightsNet<double> d(1);
+  WeightsNet<float> f(2);
   nn::save_weights(d, dir.file("d.safetensors"));
   nn::load_weights(f, dir.file("d.safetensors"));
   const auto pd = d.named_parameters();
@@ -623,7 +567,7 @@ TEST(SafetensorsModules, LoadWeightsCastsLikeLoadStateDict) {
   for (std::size_t i = 0; i < pd.size(); ++i) {
     EXPECT_TRUE(bit_equal(pf[i].second.value(), pd[i].second.value().template cast<float>().eval())) << pd[i].first;
   }
-  Net<double> back(3);
+  WeightsNet<double> back(3);
   nn::save_weights(f, dir.file("f.safetensors"));
   nn::load_weights(back, dir.file("f.safetensors"));
   for (std::size_t i = 0; i < pd.size(); ++i) {
@@ -634,7 +578,7 @@ TEST(SafetensorsModules, LoadWeightsCastsLikeLoadStateDict) {
 // A file another writer (PyTorch) made: 2-D biases and 1-D ones both load.
 TEST(SafetensorsModules, LoadsRowsGivenAsOneOrTwoDimensions) {
   TempDir dir;
-  Net<float> a(1), b(2);
+  WeightsNet<float> a(1), b(2);
   st::NamedTensors tensors;
   for (const auto& [name, p] : a.named_parameters()) {
     tensors.emplace_back(name, name == "scale" ? st::Tensor::vector<float>(p.value()) : st::Tensor::matrix<float>(p.value()));
@@ -655,7 +599,7 @@ std::string load_error(nn::BasicModule<float>& m, const std::string& path) {
 
 TEST(SafetensorsModules, MismatchesAreClearErrorsAndLeaveTheModuleUnchanged) {
   TempDir dir;
-  Net<float> net(1);
+  WeightsNet<float> net(1);
   const std::string path = dir.file("net.safetensors");
   auto tensors = st::module_tensors(net);
   auto index = [&](const std::string& name) {
@@ -665,8 +609,8 @@ TEST(SafetensorsModules, MismatchesAreClearErrorsAndLeaveTheModuleUnchanged) {
     throw std::runtime_error("no tensor " + name);
   };
 
-  Net<float> target(2);
-  Net<float> pristine(2);
+  WeightsNet<float> target(2);
+  WeightsNet<float> pristine(2);
 
   auto without = tensors;
   without.erase(without.begin() + static_cast<std::ptrdiff_t>(index("memory.bias_hh")));
@@ -677,7 +621,7 @@ TEST(SafetensorsModules, MismatchesAreClearErrorsAndLeaveTheModuleUnchanged) {
   EXPECT_TRUE(contains(names, "missing: memory.bias_hh; unexpected: extra"));
   expect_same_parameters<float>(target, pristine);
 
-  Net<float> wide(1, 5);
+  WeightsNet<float> wide(1, 5);
   nn::save_weights(wide, path);
   EXPECT_TRUE(contains(load_error(target, path), "': tensor 'weight' has shape [5, 3] but the parameter is [4 x 3]"));
   expect_same_parameters<float>(target, pristine);
@@ -697,8 +641,8 @@ TEST(SafetensorsModules, MismatchesAreClearErrorsAndLeaveTheModuleUnchanged) {
 }
 
 TEST(SafetensorsModules, AssignWithoutCastRejectsOtherDtype) {
-  Net<double> d(1);
-  Net<float> f(2);
+  WeightsNet<double> d(1);
+  WeightsNet<float> f(2);
   try {
     st::assign_parameters(f, st::module_tensors(d), /*allow_cast=*/false, "ctx: ");
     FAIL() << "no error";
