@@ -26,12 +26,14 @@ if [ -z "$cxx" ]; then
   echo "fuzz: clang++ not found (scripts/install-deps.sh installs clang and libclang-rt-14-dev)" >&2
   exit 2
 fi
-# A folder configured before (e.g. .ci/run's sanitizer build, which has the
-# tests too) is used as it is; a new one gets the fuzz targets only.
+# A folder configured before is used as it is; a new one gets the fuzz targets
+# only, at OSS-Fuzz's flags (-O1, line tables for the reports) and as a unity
+# build (MSP_UNITY): it is built for one run.
 if [ -f "$build/CMakeCache.txt" ]; then
   grep -q '^MSP_FUZZ:BOOL=ON' "$build/CMakeCache.txt" || { echo "fuzz: $build is not configured with MSP_FUZZ=ON" >&2; exit 2; }
 else
   cmake -S "$root" -B "$build" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+        -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG" -DMSP_UNITY=ON \
         -DMSP_FUZZ=ON -DMSP_BUILD_TESTS=OFF -DMSP_BUILD_BENCH=OFF >/dev/null
 fi
 cmake --build "$build" -j "$(nproc 2>/dev/null || echo 2)" --target "${targets[@]}" fuzz_seeds

@@ -3,20 +3,24 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <random>
 #include <sstream>
 
 namespace msp_cli_test {
 
-namespace {
 std::string slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
 }
-}  // namespace
+
+const char* msp_binary() {
+  const char* env = std::getenv("MSP_TEST_BINARY");
+  return env != nullptr && *env != '\0' ? env : MSP_BINARY;
+}
 
 Result run_msp(const std::string& args, const std::string& input) {
   ScratchDir io("io");
@@ -25,7 +29,7 @@ Result run_msp(const std::string& args, const std::string& input) {
     std::ofstream f(in, std::ios::binary);
     f << input;
   }
-  const std::string cmd = std::string("'") + MSP_BINARY + "' " + args + " <'" + in.string() + "' >'" + out.string() +
+  const std::string cmd = std::string("'") + msp_binary() + "' " + args + " <'" + in.string() + "' >'" + out.string() +
                           "' 2>'" + err.string() + "'";
   const int status = std::system(cmd.c_str());
   Result r;

@@ -14,6 +14,10 @@ struct Result {
   std::string err;     ///< stderr
 };
 
+/// The msp binary under test: $MSP_TEST_BINARY when set (CI points it at a
+/// ThreadSanitizer build of msp), else the one built beside these tests.
+const char* msp_binary();
+
 /// Runs `msp ARGS` (a shell-quoted argument string) with stdin from `input`
 /// (empty: /dev/null) in the current directory.
 Result run_msp(const std::string& args, const std::string& input = "");
@@ -37,6 +41,9 @@ inline std::filesystem::path write(const std::filesystem::path& p, const std::st
   std::ofstream(p) << text;
   return p;
 }
+
+/// The whole content of the file `p` (empty if it cannot be read).
+std::string slurp(const std::filesystem::path& p);
 
 /// The repository root (for configs/).
 std::filesystem::path source_dir();

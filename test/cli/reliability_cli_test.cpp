@@ -24,6 +24,7 @@
 
 namespace {
 
+using msp_cli_test::msp_binary;
 using msp_cli_test::run_msp;
 using msp_cli_test::ScratchDir;
 namespace fs = std::filesystem;
@@ -33,7 +34,7 @@ using msp_cli_test::write;
 
 // No self-play: Bob updates once per batch, so batch k is Bob's update k and
 // (checkpoint_every = 3) checkpoints land on batches 3, 6, 9, ...
-const char* kTiny =
+const char* kTinyNoSelfplay =
     "env = \"mazebase-lightkey\"\n"
     "setting = \"no-selfplay\"\n"
     "target_episodes = 400\n"
@@ -98,10 +99,10 @@ int run_with_file_size_limit(rlim_t limit, const std::vector<std::string>& args,
     ::signal(SIGXFSZ, SIG_IGN);
     const int fd = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ::dup2(fd, 2);
-    std::vector<char*> argv{const_cast<char*>(MSP_BINARY)};
+    std::vector<char*> argv{const_cast<char*>(msp_binary())};
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
-    ::execv(MSP_BINARY, argv.data());
+    ::execv(msp_binary(), argv.data());
     ::_exit(127);
   }
   int status = 0;
@@ -127,7 +128,7 @@ class Reliability : public ::testing::Test {
 };
 
 TEST_F(Reliability, NonFiniteLossStopsAtThatUpdateKeepsCheckpointsAndResumes) {
-  const std::string whole = reference_log(kTiny, "tiny");
+  const std::string whole = reference_log(kTinyNoSelfplay, "tiny");
   const auto cfg = dir_.path() / "tiny.toml";
   const auto run = dir_.path() / "poisoned";
   // Bob's parameter becomes NaN after batch 10 (no checkpoint is due there):
@@ -147,7 +148,7 @@ TEST_F(Reliability, NonFiniteLossStopsAtThatUpdateKeepsCheckpointsAndResumes) {
 }
 
 TEST_F(Reliability, NonFiniteParameterIsNeverWrittenToACheckpoint) {
-  reference_log(kTiny, "tiny");
+  reference_log(kTinyNoSelfplay, "tiny");
   const auto cfg = dir_.path() / "tiny.toml";
   const auto run = dir_.path() / "poisoned";
   // Poisoned right before batch 9's checkpoint: the guard refuses to write it.
@@ -182,7 +183,7 @@ TEST_F(Reliability, UnwritableOutputFolderIsExitFourAtStart) {
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
 
   const auto e = write(dir_.path() / "exp.toml",
-                       std::string(kTiny) + "[experiment]\nsettings = [\"no-selfplay\"]\nseeds = [1]\n");
+                       std::string(kTinyNoSelfplay) + "[experiment]\nsettings = [\"no-selfplay\"]\nseeds = [1]\n");
   const auto re = run_msp("experiment -q " + q(e) + " --out " + q(bad));
   EXPECT_EQ(re.code, 4) << re.err;
   EXPECT_NE(re.err.find(bad.string()), std::string::npos) << re.err;
@@ -227,7 +228,7 @@ TEST_F(Reliability, FullDiskAtTheLogLosesNothingAndResumes) {
 }
 
 TEST_F(Reliability, FullDiskAtACheckpointLosesNothingAndResumes) {
-  reference_log(kTiny, "tiny");
+  reference_log(kTinyNoSelfplay, "tiny");
   const auto run = dir_.path() / "full";
   const auto err = dir_.path() / "err.txt";
   // A MazeBase checkpoint (15600 x 8 weights, Adam moments) is ~1.5 MB; the

@@ -17,6 +17,7 @@
 
 namespace {
 
+using msp_cli_test::msp_binary;
 using msp_cli_test::run_msp;
 using msp_cli_test::ScratchDir;
 namespace fs = std::filesystem;
@@ -126,7 +127,7 @@ TEST(TrainCli, FolderFromAnOlderMspWithoutNewerKeysIsTheSameRun) {
 void run_and_kill(const std::string& args, int ms) {
   const pid_t pid = ::fork();
   if (pid == 0) {
-    ::execl("/bin/sh", "sh", "-c", (std::string("exec '") + MSP_BINARY + "' " + args + " >/dev/null 2>&1").c_str(),
+    ::execl("/bin/sh", "sh", "-c", (std::string("exec '") + msp_binary() + "' " + args + " >/dev/null 2>&1").c_str(),
             static_cast<char*>(nullptr));
     ::_exit(127);
   }
@@ -187,7 +188,7 @@ TEST(ExperimentCli, SecondProcessOnTheSameFolderIsRefused) {
   const auto cfg = write(d.path() / "exp.toml", slow);
   const pid_t pid = ::fork();
   if (pid == 0) {
-    ::execl(MSP_BINARY, MSP_BINARY, "experiment", "-q", cfg.c_str(), "--out", (d.path() / "x").c_str(),
+    ::execl(msp_binary(), msp_binary(), "experiment", "-q", cfg.c_str(), "--out", (d.path() / "x").c_str(),
             static_cast<char*>(nullptr));
     ::_exit(127);
   }
