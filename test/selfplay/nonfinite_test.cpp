@@ -47,6 +47,25 @@ TEST(NonFinite, ALossOverflowStopsAtThatUpdate) {
   EXPECT_NE(m.find("bob update 2: the loss is not finite"), std::string::npos) << m;
 }
 
+TEST(NonFinite, AGradientOverflowUnderAFiniteLossStopsAtThatUpdate) {
+  // Hidden units of 1e38 (zero first-layer weights, bias 1e38) under zero
+  // heads: logits and value are 0, so the loss is finite, but the heads'
+  // weight gradients (advantage x hidden unit) overflow float. Only the
+  // gradient-norm check can catch this; it must do so before the step.
+  selfplay::Trainer trainer(tiny("adam", "1e-3"));
+  for (auto& [name, p] : trainer.bob().named_parameters()) {
+    p.value().setConstant(name == "features.bias" ? 1e38F : 0.0F);
+  }
+  selfplay::Observer none;
+  std::string m = "(the run finished)";
+  try {
+    trainer.run(none);
+  } catch (const selfplay::NonFiniteError& e) {
+    m = e.what();
+  }
+  EXPECT_NE(m.find("bob update 1: the gradient norm is not finite"), std::string::npos) << m;
+}
+
 TEST(NonFinite, ANormalLearningRateFinishes) {
   EXPECT_EQ(stop_message(tiny("adam", "1e-3")), "(the run finished)");
 }
