@@ -53,6 +53,7 @@
 #include <fmt/core.h>
 
 #include "bin/commands.h"
+#include "bin/config_file.h"
 #include "envs/acrobot.h"
 #include "envs/env.h"
 #include "envs/mazebase_lightkey.h"
@@ -81,10 +82,12 @@ struct BenchArgs {
   int threads = 1;
   std::uint64_t seed = 1;
   bool json = false;
+  std::vector<std::string> sets;  ///< --set key=value on a trainer workload's config
 };
 
 /// The configuration of a trainer workload (the paper's presets otherwise).
-selfplay::Config workload_config(const std::string& workload, std::uint64_t seed) {
+selfplay::Config workload_config(const std::string& workload, std::uint64_t seed,
+                                 const std::vector<std::string>& sets) {
   selfplay::Config c;  // defaults: the paper preset (MazeBase, memory, F=50, batch 256, t_max 80, ratio 4)
   c.seed = seed;
   c.target_episodes = std::int64_t{1} << 60;  // never finishes; the bench stops it
@@ -111,7 +114,12 @@ selfplay::Config workload_config(const std::string& workload, std::uint64_t seed
     c.target_ratio = 4;
     c.target_max_steps = 50;
   }
-  c.validate();
+  for (const auto& s : sets) apply_override(s, c);
+  try {
+    c.validate();
+  } catch (const selfplay::ConfigError& e) {
+    throw ConfigFileError(e.what());
+  }
   return c;
 }
 
@@ -297,10 +305,19 @@ class MazeWorker final : public Worker {
 };
 
 std::unique_ptr<Worker> make_worker(const BenchArgs& a, std::uint64_t seed) {
+  if (a.workload.rfind("env-", 0) == 0 && !a.sets.empty()) {
+    throw ConfigFileError("bench: --set applies to the trainer workloads, not " + a.workload);
+  }
   if (a.workload == "env-acrobot") return std::make_unique<AcrobotWorker>(seed);
   if (a.workload == "env-mazebase") return std::make_unique<MazeWorker>(seed);
-  const selfplay::Config c = workload_config(a.workload, seed);
-  if (a.mode == "infer") return std::make_unique<InferWorker>(c);
+  const selfplay::Config c = workload_config(a.workload, seed, a.sets);
+  if (a.mode == "infer") {
+    if (c.memory_grad == selfplay::MemoryGrad::Window) {
+      throw ConfigFileError("bench: --mode infer plays the rollout through EpisodicMemory::write, which "
+                            "memory.grad = window does not use; measure it with --mode train");
+    }
+    return std::make_unique<InferWorker>(c);
+  }
   return std::make_unique<TrainWorker>(c);
 }
 
@@ -434,6 +451,8 @@ void add_bench_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seed", args->seed, "Seed of worker 0")->capture_default_str();
   cmd->add_flag("--json", args->json, "Print one JSON line");
+  cmd->add_option("--set,-s", args->sets,
+                  "Override one key of a trainer workload's config, e.g. --set memory.grad=window (repeatable)");
   cmd->callback([args] { run_bench(*args); });
 }
 

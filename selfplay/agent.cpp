@@ -17,6 +17,7 @@ const AgentSpec& checked(const AgentSpec& s) {
                 std::to_string(s.num_actions));
   }
   if (s.features < 1) throw Error("Agent: features must be positive, got " + std::to_string(s.features));
+  if (!s.goal_input && s.with_memory) throw Error("Agent: a network without a goal input has no memory");
   if (s.duplicate_obs && s.obs_kind != envs::ObsKind::SparseBinary) {
     throw Error("Agent: duplicate_obs needs sparse (MazeBase grid) observations");
   }
@@ -27,7 +28,9 @@ const AgentSpec& checked(const AgentSpec& s) {
 
 template <typename T>
 Agent<T>::Agent(const AgentSpec& spec, std::mt19937_64& rng)
-    : features(nn::LinearOptions((checked(spec).duplicate_obs ? 4 : 2) * spec.obs_dim, spec.features), rng),
+    : features(nn::LinearOptions((checked(spec).duplicate_obs ? 2 : 1) * (spec.goal_input ? 2 : 1) * spec.obs_dim,
+                                 spec.features),
+               rng),
       actor(nn::LinearOptions(spec.with_memory ? 2 * spec.features : spec.features, spec.num_actions), rng),
       critic(nn::LinearOptions(spec.with_memory ? 2 * spec.features : spec.features, 1), rng),
       spec_(spec) {
@@ -51,7 +54,11 @@ void Agent<T>::refresh() {
     return;
   }
   const Eigen::Index D = spec_.obs_dim;
-  const Mat& w = features.weight().value();  // [F x 4D]: s, s, g, g
+  const Mat& w = features.weight().value();  // [F x 4D]: s, s, g, g (or [F x 2D]: s, s)
+  if (!spec_.goal_input) {
+    w1_t_ = (w.middleCols(0, D) + w.middleCols(D, D)).transpose();
+    return;
+  }
   w1_t_.resize(2 * D, w.rows());
   w1_t_.topRows(D) = (w.middleCols(0, D) + w.middleCols(D, D)).transpose();
   w1_t_.bottomRows(D) = (w.middleCols(2 * D, D) + w.middleCols(3 * D, D)).transpose();
@@ -59,6 +66,12 @@ void Agent<T>::refresh() {
 
 template <typename T>
 int Agent<T>::act(const envs::Observation& s, const envs::Observation* g, const T* memory, std::mt19937_64& rng) {
+  return kernels::sample_softmax(logits(s, g, memory), spec_.num_actions, rng);
+}
+
+template <typename T>
+const T* Agent<T>::logits(const envs::Observation& s, const envs::Observation* g, const T* memory) {
+  if (!spec_.goal_input && g != nullptr) throw Error("Agent::act: this network has no goal input");
   const Mat& b1 = features.bias().value();
   const Eigen::Index F = spec_.features;
   if (spec_.obs_kind == envs::ObsKind::SparseBinary) {
@@ -74,7 +87,7 @@ int Agent<T>::act(const envs::Observation& s, const envs::Observation* g, const 
     for (Eigen::Index f = 0; f < F; ++f) z_[static_cast<std::size_t>(F + f)] = memory[f];
   }
   kernels::linear(actor.weight().value(), actor.bias().value().data(), z_.data(), logits_.data());
-  return kernels::sample_softmax(logits_.data(), spec_.num_actions, rng);
+  return logits_.data();
 }
 
 template <typename T>
@@ -110,6 +123,10 @@ typename Agent<T>::Tensor Agent<T>::first_layer(const StepBuffer& steps) const {
                 (steps.sparse() ? " sparse" : " dense") + ") do not match the network (" +
                 std::to_string(spec_.obs_dim) + ")");
   }
+  if (!spec_.goal_input) {
+    if (steps.sparse()) return features.forward(sparse_inputs<T>(steps, spec_.duplicate_obs, /*goal=*/false));
+    return features.forward(Tensor::constant(dense_inputs<T>(steps).leftCols(spec_.obs_dim).eval()));
+  }
   if (steps.sparse()) return features.forward(sparse_inputs<T>(steps, spec_.duplicate_obs));
   return features.forward(Tensor::constant(dense_inputs<T>(steps)));
 }
@@ -138,11 +155,17 @@ typename Agent<T>::Output Agent<T>::forward_batch(const StepBuffer& steps, const
 }
 
 template <typename T>
-autograd::SparseMatrix<T> sparse_inputs(const StepBuffer& steps, bool duplicate) {
+autograd::SparseMatrix<T> sparse_inputs(const StepBuffer& steps, bool duplicate, bool goal) {
   const auto& rp = steps.row_ptr();
   const auto& idx = steps.indices();
+  const int width = goal ? steps.input_dim() : steps.obs_dim();
+  if (!goal) {
+    for (std::int32_t j : idx) {
+      if (j >= steps.obs_dim()) throw Error("sparse_inputs: a step has a goal but the network reads [s] alone");
+    }
+  }
   if (!duplicate) {
-    autograd::SparseMatrix<T> x(steps.steps(), steps.input_dim());
+    autograd::SparseMatrix<T> x(steps.steps(), width);
     x.resizeNonZeros(static_cast<Eigen::Index>(idx.size()));
     for (std::size_t i = 0; i < rp.size(); ++i) x.outerIndexPtr()[i] = static_cast<int>(rp[i]);
     for (std::size_t k = 0; k < idx.size(); ++k) {
@@ -155,7 +178,7 @@ autograd::SparseMatrix<T> sparse_inputs(const StepBuffer& steps, bool duplicate)
   // duplicated row [s ; s ; g ; g] keeps its columns sorted: s, s + D, then
   // g + 2D, g + 3D.
   const std::int32_t D = steps.obs_dim();
-  autograd::SparseMatrix<T> x(steps.steps(), 2 * steps.input_dim());
+  autograd::SparseMatrix<T> x(steps.steps(), 2 * width);
   x.resizeNonZeros(static_cast<Eigen::Index>(2 * idx.size()));
   int* inner = x.innerIndexPtr();
   std::size_t k = 0;
@@ -187,8 +210,8 @@ autograd::Matrix<T> dense_inputs(const StepBuffer& steps) {
 
 template class Agent<float>;
 template class Agent<double>;
-template autograd::SparseMatrix<float> sparse_inputs(const StepBuffer&, bool);
-template autograd::SparseMatrix<double> sparse_inputs(const StepBuffer&, bool);
+template autograd::SparseMatrix<float> sparse_inputs(const StepBuffer&, bool, bool);
+template autograd::SparseMatrix<double> sparse_inputs(const StepBuffer&, bool, bool);
 template autograd::Matrix<float> dense_inputs(const StepBuffer&);
 template autograd::Matrix<double> dense_inputs(const StepBuffer&);
 

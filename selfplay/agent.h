@@ -36,6 +36,10 @@ struct AgentSpec {
   /// B9: each observation enters twice, x = [s ; s ; g ; g] (4D wide);
   /// sparse observations only.
   bool duplicate_obs = false;
+  /// false: the network reads [s] alone (D wide, or [s ; s] with
+  /// duplicate_obs) and never a goal; the no-self-play baseline of the
+  /// reference code (Config::zero_goal_half). Bob's target episodes only.
+  bool goal_input = true;
 };
 
 template <typename T>
@@ -58,6 +62,9 @@ class Agent : public nn::BasicModule<T> {
   /// Samples an action for input [s ; g] (g null: zeros) with memory summary
   /// `memory` (F values; required iff the spec has memory). No allocation.
   int act(const envs::Observation& s, const envs::Observation* g, const T* memory, std::mt19937_64& rng);
+  /// The logits act() samples from (num_actions values, owned by the agent,
+  /// valid until the next call of act or logits). No allocation.
+  const T* logits(const envs::Observation& s, const envs::Observation* g, const T* memory);
   /// The memory encoding e = act(W1 [a ; b] + b1) (spec §4), into F values
   /// (tanh for a relu-tanh network: kernels::encoding_activation).
   void encode(const envs::Observation& a, const envs::Observation& b, T* out) const;
@@ -96,9 +103,11 @@ extern template class Agent<float>;
 extern template class Agent<double>;
 
 /// Builds the constant sparse input matrix [N x 2D] of a sparse StepBuffer;
-/// with `duplicate` [N x 4D], each row [s ; s ; g ; g].
+/// with `duplicate` [N x 4D], each row [s ; s ; g ; g]. Without `goal` the
+/// rows are [s] ([N x D]; [s ; s] with `duplicate`) and Error if a step has
+/// a goal.
 template <typename T>
-autograd::SparseMatrix<T> sparse_inputs(const StepBuffer& steps, bool duplicate = false);
+autograd::SparseMatrix<T> sparse_inputs(const StepBuffer& steps, bool duplicate = false, bool goal = true);
 /// Builds the dense input matrix [N x 2D] of a dense StepBuffer.
 template <typename T>
 autograd::Matrix<T> dense_inputs(const StepBuffer& steps);

@@ -34,8 +34,8 @@ constexpr std::array<std::pair<MemoryKind, const char*>, 4> kMemory{{{MemoryKind
                                                                      {MemoryKind::Last, "last"},
                                                                      {MemoryKind::LastK, "last-k"},
                                                                      {MemoryKind::Lstm, "lstm"}}};
-constexpr std::array<std::pair<MemoryGrad, const char*>, 2> kMemoryGrad{
-    {{MemoryGrad::Detach, "detach"}, {MemoryGrad::Bptt, "bptt"}}};
+constexpr std::array<std::pair<MemoryGrad, const char*>, 3> kMemoryGrad{
+    {{MemoryGrad::Detach, "detach"}, {MemoryGrad::Bptt, "bptt"}, {MemoryGrad::Window, "window"}}};
 constexpr std::array<std::pair<SelfPlayMode, const char*>, 2> kMode{
     {{SelfPlayMode::Repeat, "repeat"}, {SelfPlayMode::Reverse, "reverse"}}};
 constexpr std::array<std::pair<Schedule, const char*>, 2> kSchedule{
@@ -110,6 +110,9 @@ void Config::validate() const {
   require(std::isfinite(success_threshold) && success_threshold > 0, "selfplay.success_threshold",
           "must be positive");
   require(memory_k >= 1, "memory.k", "must be at least 1");
+  require(memory_window >= 1 && memory_window <= 1024, "memory.window", "must be in [1, 1024]");
+  require(!(memory_write_after_update && memory_grad == MemoryGrad::Window), "memory.write_after_update",
+          "has no meaning with memory.grad = window, which re-encodes every episode with the current weights");
   require(setting != Setting::Memory || memory != MemoryKind::None, "memory.kind",
           "the memory setting needs a memory kind (last, last-k or lstm)");
   require(std::isfinite(gamma) && gamma >= 0 && gamma <= 1, "loss.gamma", "must be in [0, 1]");
@@ -229,6 +232,7 @@ const std::vector<Field>& fields() {
     f.push_back(int_field("network.features", &Config::features));
     f.push_back(enum_field("network.activation", &Config::activation, &parse_activation));
     f.push_back(bool_field("network.duplicate_grid", &Config::duplicate_grid));
+    f.push_back(bool_field("network.zero_goal_half", &Config::zero_goal_half));
     f.push_back(int_field("selfplay.t_max", &Config::t_max));
     f.push_back(double_field("selfplay.reward_scale", &Config::reward_scale));
     f.push_back(enum_field("selfplay.mode", &Config::mode, &parse_selfplay_mode));
@@ -237,6 +241,8 @@ const std::vector<Field>& fields() {
     f.push_back(enum_field("memory.kind", &Config::memory, &parse_memory_kind));
     f.push_back(int_field("memory.k", &Config::memory_k));
     f.push_back(enum_field("memory.grad", &Config::memory_grad, &parse_memory_grad));
+    f.push_back(int_field("memory.window", &Config::memory_window));
+    f.push_back(bool_field("memory.write_after_update", &Config::memory_write_after_update));
     f.push_back(double_field("loss.gamma", &Config::gamma));
     f.push_back(enum_field("loss.return_normalization", &Config::return_normalization, &parse_return_norm));
     f.push_back(bool_field("loss.actor_gamma_weight", &Config::actor_gamma_weight));
@@ -306,6 +312,8 @@ void apply_preset(Config& c, Preset preset) {
   c.features = paper.features;
   c.memory = paper.memory;
   c.memory_k = paper.memory_k;
+  c.zero_goal_half = paper.zero_goal_half;
+  c.memory_write_after_update = paper.memory_write_after_update;
   if (preset == Preset::Paper) return;
   // reference-code-notes §4 (returns, losses), §3 / §6 / B2 (alignment),
   // §5.5 / B3 (dummy step), §2 / B5 (activation), B9 (input), §2 (Acrobot
@@ -318,6 +326,10 @@ void apply_preset(Config& c, Preset preset) {
   c.dummy_terminal_step = true;
   c.memory = MemoryKind::LastK;
   c.memory_k = 10;
+  // §7: the baseline script's network reads [s]; §5.5: memory written after
+  // each episode's update call.
+  c.zero_goal_half = false;
+  c.memory_write_after_update = true;
   if (mazebase) {
     c.activation = Activation::ReluTanh;
     c.duplicate_grid = true;

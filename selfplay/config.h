@@ -37,8 +37,9 @@ class NonFiniteError : public Error {
 enum class Setting { NoSelfPlay, SelfPlay, Memory };
 /// Alice's episodic memory (spec §4).
 enum class MemoryKind { None, Last, LastK, Lstm };
-/// How gradients treat the memory summary (spec §4).
-enum class MemoryGrad { Detach, Bptt };
+/// How gradients treat the memory summary (spec §4; `Window`: docs/selfplay.md
+/// "The learned memory").
+enum class MemoryGrad { Detach, Bptt, Window };
 /// Bob's task in self-play (spec §3).
 enum class SelfPlayMode { Repeat, Reverse };
 /// Interleaving of self-play and target episodes (spec §6).
@@ -140,6 +141,12 @@ struct Config {
   /// (the reference code's `info = np.array(obs)` slip); 4D wide instead of
   /// 2D. Sparse observations only.
   bool duplicate_grid = false;
+  /// The no-self-play network's input: true, [s ; 0] (Bob's self-play
+  /// network with its goal half zero); false, [s] alone (the reference
+  /// code's separate baseline script, reference-code-notes §7: the same
+  /// function class, a narrower first layer, so another initialisation).
+  /// Only the no-selfplay setting reads it.
+  bool zero_goal_half = true;
 
   // --- self-play (spec §3) ----------------------------------------------------
   int t_max = 80;  ///< Alice + Bob step budget: Mazebase 80, Acrobot 2000
@@ -156,6 +163,14 @@ struct Config {
   MemoryKind memory = MemoryKind::Lstm;
   int memory_k = 10;  ///< last-k window
   MemoryGrad memory_grad = MemoryGrad::Detach;
+  /// memory.grad = window: how many previous self-play episodes W the LSTM
+  /// memory is unrolled over (last / last-k use their own k). See
+  /// docs/selfplay.md "The learned memory" for how the default was chosen.
+  int memory_window = 8;
+  /// Write Alice's memory after her update (the reference code: the last
+  /// episode of a batch is encoded with the updated weights, at batch 1
+  /// every episode) instead of right after the episode. detach / bptt only.
+  bool memory_write_after_update = false;
 
   // --- returns and losses (spec §5) ---------------------------------------------
   double gamma = 0.99;
@@ -217,7 +232,9 @@ struct Config {
 ///                   loss.critic_lambda = 0.1,
 ///                   target.reward_alignment = "reference",
 ///                   selfplay.dummy_terminal_step = true,
-///                   memory.kind = "last-k", memory.k = 10, and by `env`:
+///                   memory.kind = "last-k", memory.k = 10,
+///                   network.zero_goal_half = false,
+///                   memory.write_after_update = true, and by `env`:
 ///                   MazeBase (mazebase-*) network.activation = "relu-tanh",
 ///                   network.duplicate_grid = true; acrobot
 ///                   network.features = 128; otherwise relu and the

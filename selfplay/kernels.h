@@ -101,15 +101,27 @@ inline constexpr int kMaxActions = 64;
 /// the max subtracted for stability), 1 <= n <= kMaxActions. Never returns an
 /// index of probability 0.
 template <typename T>
-int sample_softmax(const T* logits, int n, std::mt19937_64& rng) {
+int sample_softmax(const T* logits, int n, std::mt19937_64& rng);
+
+/// The unnormalised probabilities sample_softmax draws from, exp(logit -
+/// max) in double, into `probs` (n entries); returns their sum. Their ratios
+/// are softmax(logits); the rollout-equals-tape test compares them.
+template <typename T>
+double softmax_weights(const T* logits, int n, double* probs) {
   double mx = static_cast<double>(logits[0]);
   for (int i = 1; i < n; ++i) mx = std::max(mx, static_cast<double>(logits[i]));
-  double probs[kMaxActions];
   double total = 0.0;
   for (int i = 0; i < n; ++i) {
     probs[i] = std::exp(static_cast<double>(logits[i]) - mx);
     total += probs[i];
   }
+  return total;
+}
+
+template <typename T>
+int sample_softmax(const T* logits, int n, std::mt19937_64& rng) {
+  double probs[kMaxActions];
+  const double total = softmax_weights(logits, n, probs);
   const double u = nn::init::uniform01(rng) * total;
   double acc = 0.0;
   for (int i = 0; i < n; ++i) {

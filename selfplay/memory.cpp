@@ -9,14 +9,17 @@
 namespace selfplay {
 
 template <typename T>
-EpisodicMemory<T>::EpisodicMemory(MemoryKind kind, int features, int k, std::mt19937_64& rng)
+EpisodicMemory<T>::EpisodicMemory(MemoryKind kind, int features, int k, std::mt19937_64& rng, int window)
     : kind_(kind), features_(kind == MemoryKind::None ? 0 : features), k_(kind == MemoryKind::Last ? 1 : k) {
   if (kind_ != MemoryKind::None && features < 1) throw Error("EpisodicMemory: features must be positive");
   if ((kind_ == MemoryKind::LastK) && k < 1) throw Error("EpisodicMemory: k must be at least 1");
+  if (window < 1) throw Error("EpisodicMemory: window must be at least 1");
+  window_ = kind_ == MemoryKind::None ? 0 : kind_ == MemoryKind::Lstm ? window : k_;
   if (kind_ == MemoryKind::Lstm) {
     lstm_ = std::make_unique<nn::BasicLSTMCell<T>>(features, features, rng);
     this->register_module("lstm", *lstm_);
     gates_.assign(static_cast<std::size_t>(4 * features), T(0));
+    scratch_c_.assign(static_cast<std::size_t>(features), T(0));
   }
   clear();
 }
@@ -120,6 +123,103 @@ typename EpisodicMemory<T>::Tensor EpisodicMemory<T>::batch_summaries(const Stat
     }
   }
   return autograd::matmul(Tensor::constant(wsel), encodings) + Tensor::constant(c);
+}
+
+// Note [the learned memory]
+// memory.grad = window trains the memory and Alice's encoder through the
+// memory by truncated back-propagation over a sliding window of W episodes.
+// The summary Alice reads in self-play episode i is
+//   m_i = LSTM unrolled from a zero state over e_{i-W} .. e_{i-1},
+//   e_j = act(W1 [s0_j ; sT_j] + b1) with Alice's *current* weights,
+// re-encoded from the stored raw tuples; so m_i depends on the W tuples and
+// the weights only, never on where an update batch begins or ends, and the
+// gradient of Alice's loss reaches back exactly W episodes whatever the batch
+// size (bptt reaches back to the batch start only: nothing at batch 1).
+// Zero start state, not a stored detached one: a stored state would be the
+// LSTM's state after episode i-W-1 computed with older weights, i.e. a
+// function of the whole history and of the update schedule again, and the
+// rollout and the update could no longer share one closed-form definition.
+// The zero start also makes m_i checkpointable as the W tuples alone.
+// last / last-k have no weights of their own; under window their summary is
+// the mean of the k (1) re-encoded predecessors, so the encoder learns
+// through them. The rollout evaluates m_i with kernels (window_summary; W
+// LSTM steps per episode, no tape), the update evaluates all of a batch's
+// summaries at once on the tape (window_summaries: W batched LSTM steps of
+// E rows), both from the same encodings, so they agree to float rounding.
+
+template <typename T>
+void EpisodicMemory<T>::window_summary(const T* enc, int n, T* out) {
+  if (n < 0 || n > window_) {
+    throw Error("EpisodicMemory::window_summary: n = " + std::to_string(n) + " is outside [0, " +
+                std::to_string(window_) + "]");
+  }
+  const auto F = static_cast<std::size_t>(features_);
+  std::fill(out, out + F, T(0));
+  if (kind_ == MemoryKind::None || n == 0) return;
+  if (kind_ == MemoryKind::Lstm) {
+    std::fill(scratch_c_.begin(), scratch_c_.end(), T(0));
+    for (int j = 0; j < n; ++j) {
+      kernels::lstm_step(lstm_->parameter("weight_ih").value(), lstm_->parameter("weight_hh").value(),
+                         lstm_->parameter("bias_ih").value(), lstm_->parameter("bias_hh").value(),
+                         enc + static_cast<std::size_t>(j) * F, out, scratch_c_.data(), gates_.data());
+    }
+    return;
+  }
+  // Oldest first, as recompute_summary and the tape's matmul sum.
+  for (int j = 0; j < n; ++j) {
+    for (std::size_t f = 0; f < F; ++f) out[f] += enc[static_cast<std::size_t>(j) * F + f];
+  }
+  for (std::size_t f = 0; f < F; ++f) out[f] /= static_cast<T>(n);
+}
+
+template <typename T>
+typename EpisodicMemory<T>::Tensor EpisodicMemory<T>::window_summaries(const Tensor& encodings, int preceding,
+                                                                       int episodes) const {
+  const int P = preceding, E = episodes, W = window_;
+  if (kind_ == MemoryKind::None) throw Error("EpisodicMemory::window_summaries: the memory is disabled");
+  if (P < 0 || P > W || E < 1 || encodings.rows() < P + E - 1 || encodings.cols() != features_) {
+    throw Error("EpisodicMemory::window_summaries: encodings [" + std::to_string(encodings.rows()) + " x " +
+                std::to_string(encodings.cols()) + "] do not hold P = " + std::to_string(P) + " (<= " +
+                std::to_string(W) + ") and E - 1 = " + std::to_string(E - 1) + " rows of width " +
+                std::to_string(features_));
+  }
+  if (kind_ == MemoryKind::Lstm) {
+    // Step t (0..W-1) of episode e reads row P + e - W + t of `encodings`;
+    // rows before 0 do not exist (fewer than W predecessors) and leave the
+    // zero state as it is. Left-padded with W - P zero rows, step t reads
+    // rows [t, t + E) of the padded matrix, one batched LSTM step; the
+    // missing steps come first, so masking the new state to zero there is
+    // the same as skipping them.
+    const int pad = W - P;
+    Tensor padded = encodings.rows() == P + E - 1 ? encodings : autograd::slice_rows(encodings, 0, P + E - 1);
+    if (pad > 0) padded = autograd::concat_rows(std::vector<Tensor>{Tensor::constant(Mat::Zero(pad, features_)), padded});
+    nn::BasicLSTMState<T> s{Tensor::constant(Mat::Zero(E, features_)), Tensor::constant(Mat::Zero(E, features_))};
+    for (int t = 0; t < W; ++t) {
+      // Padded row e + t exists iff e + t >= pad; the first E rows never
+      // cover the last (E + t rows hold P + E - 1 + pad = W + E - 1 rows).
+      nn::BasicLSTMState<T> next = lstm_->forward(autograd::slice_rows(padded, t, E), s);
+      const int invalid = std::clamp(pad - t, 0, E);  // rows e < pad - t are before the history
+      if (invalid > 0) {
+        Mat mask = Mat::Ones(E, features_);
+        mask.topRows(invalid).setZero();
+        const Tensor m = Tensor::constant(mask);
+        next.h = next.h * m;
+        next.c = next.c * m;
+      }
+      s = next;
+    }
+    return s.h;
+  }
+  // last / last-k: row e = mean of rows [max(0, P + e - k), P + e), one matmul.
+  const int rows = P + E - 1;
+  if (rows == 0) return Tensor::constant(Mat::Zero(E, features_));
+  Mat wsel = Mat::Zero(E, rows);
+  for (int e = 0; e < E; ++e) {
+    const int from = std::max(0, P + e - W), to = P + e;
+    for (int j = from; j < to; ++j) wsel(e, j) = T(1) / static_cast<T>(to - from);
+  }
+  const Tensor used = encodings.rows() == rows ? encodings : autograd::slice_rows(encodings, 0, rows);
+  return autograd::matmul(Tensor::constant(wsel), used);
 }
 
 template class EpisodicMemory<float>;

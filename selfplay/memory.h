@@ -14,6 +14,12 @@
 /// (`batch_summaries`), so Alice's loss reaches the LSTM's weights and the
 /// batch's encodings; the carried-in state is a constant (truncated BPTT at
 /// batch boundaries).
+///
+/// With memory.grad = window (Note [the learned memory] in memory.cpp) the
+/// memory keeps no running state: the summary of an episode is a function of
+/// the encodings of the `window()` self-play episodes before it, re-encoded
+/// with the current weights; `window_summary` computes it without a tape
+/// (rollout) and `window_summaries` for a whole batch on the tape (update).
 
 #include <random>
 #include <vector>
@@ -41,7 +47,9 @@ class EpisodicMemory : public nn::BasicModule<T> {
 
   /// `kind` None gives an empty memory (width 0). The LSTM's parameters are
   /// drawn from `rng` (PyTorch's LSTMCell default).
-  EpisodicMemory(MemoryKind kind, int features, int k, std::mt19937_64& rng);
+  /// `window` is W of memory.grad = window for the LSTM (last and last-k use
+  /// 1 and k); Error if below 1.
+  EpisodicMemory(MemoryKind kind, int features, int k, std::mt19937_64& rng, int window = 1);
 
   MemoryKind kind() const { return kind_; }
   int features() const { return features_; }
@@ -62,6 +70,21 @@ class EpisodicMemory : public nn::BasicModule<T> {
   /// 0..e-1 of `encodings` [E x F] (which may be on the tape).
   Tensor batch_summaries(const State& start, const Tensor& encodings) const;
 
+  /// How many previous episodes a window summary reads: W for lstm, 1 for
+  /// last, k for last-k (0 when disabled).
+  int window() const { return window_; }
+  /// The window summary (F values into `out`) of `n` encodings (0 <= n <=
+  /// window(); rows of F values, oldest first, contiguous): lstm, the hidden
+  /// state after stepping a zero-state LSTM once per encoding; last / last-k,
+  /// the mean of the encodings (zeros when n = 0). No allocation.
+  void window_summary(const T* encodings, int n, T* out);
+  /// The window summaries of E consecutive episodes [E x F], on the tape.
+  /// `encodings` [(P + E - 1) x F] or more rows holds the P <= window()
+  /// episodes before the first one, then the E - 1 episodes after it (any
+  /// further rows are ignored); row e of the result is the window summary of
+  /// rows [max(0, P + e - window()), P + e). Equals window_summary row by row.
+  Tensor window_summaries(const Tensor& encodings, int preceding, int episodes) const;
+
   /// The LSTM cell (parameters "lstm.weight_ih" ... ); only for kind lstm.
   nn::BasicLSTMCell<T>& lstm() { return *lstm_; }
 
@@ -71,10 +94,12 @@ class EpisodicMemory : public nn::BasicModule<T> {
   MemoryKind kind_;
   int features_;
   int k_;
+  int window_;
   std::unique_ptr<nn::BasicLSTMCell<T>> lstm_;
   State state_;
   std::vector<T> summary_;
   std::vector<T> gates_;  // LSTM scratch
+  std::vector<T> scratch_c_;  // window_summary's cell state
 };
 
 extern template class EpisodicMemory<float>;

@@ -177,7 +177,10 @@ std::string resume_fingerprint(const Config& c) {
                                            "network.duplicate_grid",
                                            "selfplay.dummy_terminal_step",
                                            "loss.return_normalization",
-                                           "loss.actor_gamma_weight"};
+                                           "loss.actor_gamma_weight",
+                                           "network.zero_goal_half",
+                                           "memory.window",
+                                           "memory.write_after_update"};
   static const std::map<std::string, std::string> defaults = [] {
     std::map<std::string, std::string> d;
     for (const auto& [k, v] : Config{}.to_key_values()) d[k] = v;
@@ -250,6 +253,7 @@ Trainer::Trainer(const Config& config)
   }
   bob_spec.duplicate_obs = config_.duplicate_grid;
   AgentSpec alice_spec = bob_spec;
+  bob_spec.goal_input = config_.selfplay_enabled() || config_.zero_goal_half;
   alice_spec.num_actions = info.num_actions + 1;  // STOP, last
   alice_spec.with_memory = config_.effective_memory() != MemoryKind::None;
 
@@ -259,10 +263,10 @@ Trainer::Trainer(const Config& config)
   alice_ = std::make_unique<Agent<float>>(alice_spec, init_alice);
   std::mt19937_64 init_memory(stream_seed(config_.seed, Stream::InitMemory));
   memory_ = std::make_unique<EpisodicMemory<float>>(config_.effective_memory(), config_.features, config_.memory_k,
-                                                    init_memory);
+                                                    init_memory, config_.memory_window);
 
   alice_params_ = alice_->named_parameters();
-  if (config_.memory_grad == MemoryGrad::Bptt && memory_->kind() == MemoryKind::Lstm) {
+  if (config_.memory_grad != MemoryGrad::Detach && memory_->kind() == MemoryKind::Lstm) {
     for (auto& [n, p] : memory_->named_parameters()) alice_params_.emplace_back("memory." + n, p);
   }
   alice_opt_ = make_optimizer(config_.alice_optim, alice_params_);
@@ -277,6 +281,71 @@ Trainer::Trainer(const Config& config)
   encode_buf_ = StepBuffer(info.obs_kind, info.obs_dim);
   encoding_.assign(static_cast<std::size_t>(config_.features), 0.0f);
   memory_at_batch_start_ = memory_->state();
+  if (window_mode()) {
+    const int W = memory_->window();
+    const auto WF = static_cast<std::size_t>(W) * static_cast<std::size_t>(config_.features);
+    for (int i = 0; i < 2 * W; ++i) window_tuples_.push_back(target_env_->make_observation());
+    window_enc_.assign(WF, 0.0f);
+    window_linear_.assign(WF, 0.0f);
+    window_summary_.assign(static_cast<std::size_t>(config_.features), 0.0f);
+  }
+  if (config_.memory_write_after_update) {
+    pending_s0_ = target_env_->make_observation();
+    pending_sT_ = target_env_->make_observation();
+  }
+}
+
+// memory.grad = window: the batch's tuple buffer starts with the (up to W)
+// tuples before the batch, oldest first.
+void Trainer::window_begin_batch() {
+  encode_buf_.clear();
+  const int W = memory_->window();
+  window_preceding_ = window_count_;
+  for (int i = 0; i < window_count_; ++i) {
+    const int slot = (window_head_ - window_count_ + i + W) % W;
+    encode_buf_.add_step(window_tuples_[static_cast<std::size_t>(2 * slot)],
+                         &window_tuples_[static_cast<std::size_t>(2 * slot + 1)], 0);
+  }
+}
+
+// The summary of the coming episode, from the window's tuples encoded with
+// the current weights (re-encoded only after the weights changed).
+void Trainer::window_before_episode() {
+  const int W = memory_->window();
+  const auto F = static_cast<std::size_t>(config_.features);
+  if (!window_enc_fresh_) {
+    for (int slot = 0; slot < W; ++slot) {
+      if (slot >= window_count_ && window_count_ < W) continue;  // never written
+      alice_->encode(window_tuples_[static_cast<std::size_t>(2 * slot)],
+                     window_tuples_[static_cast<std::size_t>(2 * slot + 1)], window_enc_.data() + slot * F);
+    }
+    window_enc_fresh_ = true;
+  }
+  for (int i = 0; i < window_count_; ++i) {
+    const int slot = (window_head_ - window_count_ + i + W) % W;
+    std::copy_n(window_enc_.data() + static_cast<std::size_t>(slot) * F, F,
+                window_linear_.data() + static_cast<std::size_t>(i) * F);
+  }
+  memory_->window_summary(window_linear_.data(), window_count_, window_summary_.data());
+}
+
+void Trainer::window_after_episode() {
+  const int W = memory_->window();
+  const auto F = static_cast<std::size_t>(config_.features);
+  const auto slot = static_cast<std::size_t>(window_head_);
+  window_tuples_[2 * slot] = s0_;
+  window_tuples_[2 * slot + 1] = sT_;
+  alice_->encode(s0_, sT_, window_enc_.data() + slot * F);
+  window_head_ = (window_head_ + 1) % W;
+  window_count_ = std::min(window_count_ + 1, W);
+  encode_buf_.add_step(s0_, &sT_, 0);
+}
+
+void Trainer::flush_pending_write() {
+  if (!write_pending_) return;
+  alice_->encode(pending_s0_, pending_sT_, encoding_.data());
+  memory_->write(encoding_.data());
+  write_pending_ = false;
 }
 
 Trainer::~Trainer() = default;
@@ -291,6 +360,7 @@ bool Trainer::run_batch(Observer& observer) {
   if (finished()) return false;
   const int B = config_.batch_size;
   memory_at_batch_start_ = memory_->state();
+  if (window_mode()) window_begin_batch();
   episodes_in_batch_ = 0;
   if (config_.schedule == Schedule::Mixed && config_.selfplay_enabled()) {
     // Spec §6 (mixed): each episode is a target episode with probability p;
@@ -328,10 +398,12 @@ void Trainer::selfplay_episode(Observer& observer) {
     return dense ? envs::distance(a, b) < config_.success_threshold : envs::equal(a, b);
   };
 
+  flush_pending_write();
   env.reset(sp_env_rng_);
   env.observe(s0_);
   const envs::Snapshot start = env.snapshot();
-  const float* summary = memory_->enabled() ? memory_->summary() : nullptr;
+  if (window_mode()) window_before_episode();
+  const float* summary = !memory_->enabled() ? nullptr : window_mode() ? window_summary_.data() : memory_->summary();
   const int stop = alice_->spec().num_actions - 1;
 
   // Alice: act until STOP or t_max; the environment's reward and termination
@@ -399,9 +471,19 @@ void Trainer::selfplay_episode(Observer& observer) {
   }
   if (memory_->enabled()) {
     alice_summaries_.insert(alice_summaries_.end(), summary, summary + memory_->features());
-    // Spec §4: write after the episode, with Alice's feature layer now.
-    alice_->encode(s0_, sT_, encoding_.data());
-    memory_->write(encoding_.data());
+    if (window_mode()) {
+      window_after_episode();
+    } else if (config_.memory_write_after_update) {
+      // The reference code writes after the episode's update call (see
+      // flush_pending_write): same weights, unless this episode ends the batch.
+      pending_s0_ = s0_;
+      pending_sT_ = sT_;
+      write_pending_ = true;
+    } else {
+      // Spec §4: write after the episode, with Alice's feature layer now.
+      alice_->encode(s0_, sT_, encoding_.data());
+      memory_->write(encoding_.data());
+    }
     if (config_.memory_grad == MemoryGrad::Bptt) encode_buf_.add_step(s0_, &sT_, 0);
   }
   ++progress_.selfplay_episodes;
@@ -496,6 +578,7 @@ void Trainer::update_alice(Observer& observer) {
     alice_buf_.clear();
     encode_buf_.clear();
     alice_summaries_.clear();
+    flush_pending_write();
     return;
   }
   const std::int64_t update = progress_.alice_updates + 1;
@@ -512,6 +595,19 @@ void Trainer::update_alice(Observer& observer) {
         }
       }
       memory_rows = autograd::Tensor::constant(std::move(m));
+    } else if (config_.memory_grad == MemoryGrad::Window) {
+      // Note [the learned memory]: every tuple the batch's summaries read,
+      // encoded on the tape with the current weights, then the window
+      // summaries of the batch's E episodes, spread over their steps.
+      const autograd::Tensor enc = alice_->encodings_batch(encode_buf_);
+      const autograd::Tensor per_episode = memory_->window_summaries(enc, window_preceding_, E);
+      autograd::SparseMatrix<float> select(alice_buf_.steps(), E);
+      select.reserve(Eigen::VectorXi::Constant(alice_buf_.steps(), 1));
+      for (int e = 0; e < E; ++e) {
+        for (int t = starts[e]; t < starts[e + 1]; ++t) select.insert(t, e) = 1.0f;
+      }
+      select.makeCompressed();
+      memory_rows = autograd::sparse_matmul(select, per_episode);
     } else {
       // Spec §4 bptt: recompute the batch's encodings and summaries on the
       // tape from the state at the start of the batch, then spread each
@@ -530,6 +626,8 @@ void Trainer::update_alice(Observer& observer) {
   const auto out = alice_->forward_batch(alice_buf_, memory_rows);
   apply_update("alice", alice_buf_, out, alice_params_, *alice_opt_, config_.alice_optim, update, observer);
   alice_->refresh();
+  window_enc_fresh_ = false;
+  flush_pending_write();
   progress_.alice_updates = update;
   alice_buf_.clear();
   encode_buf_.clear();
@@ -602,6 +700,24 @@ void Trainer::save_checkpoint(const std::filesystem::path& path,
     w.put_span(st.h.data(), static_cast<std::size_t>(st.h.size()));
     w.put_span(st.c.data(), static_cast<std::size_t>(st.c.size()));
     ck.set_blob("memory.state", w.take());
+  }
+  if (window_mode()) {
+    // The window's tuples, oldest first (their encodings are recomputed).
+    ByteWriter w;
+    const int W = memory_->window();
+    w.put<std::int32_t>(window_count_);
+    for (int i = 0; i < window_count_; ++i) {
+      const int slot = (window_head_ - window_count_ + i + W) % W;
+      for (int j = 0; j < 2; ++j) {
+        const envs::Observation& o = window_tuples_[static_cast<std::size_t>(2 * slot + j)];
+        if (o.kind() == envs::ObsKind::Dense) {
+          w.put_span(o.values().data(), o.values().size());
+        } else {
+          w.put_span(o.indices().data(), o.indices().size());
+        }
+      }
+    }
+    ck.set_blob("memory.window", w.take());
   }
   {
     ByteWriter w;
@@ -687,6 +803,36 @@ std::map<std::string, std::int64_t> Trainer::load_checkpoint(const nn::Checkpoin
     std::copy(h.begin(), h.end(), st.h.data());
     std::copy(c.begin(), c.end(), st.c.data());
     memory_->set_state(st);
+  }
+  if (window_mode()) {
+    ByteReader r(ck.blob("memory.window"), "memory.window");
+    const int W = memory_->window();
+    const int count = r.get<std::int32_t>();
+    if (count < 0 || count > W) r.fail("more tuples than the window holds");
+    std::vector<double> dense;
+    std::vector<std::int32_t> sparse;
+    for (int i = 0; i < 2 * count; ++i) {
+      envs::Observation& o = window_tuples_[static_cast<std::size_t>(i)];
+      if (o.kind() == envs::ObsKind::Dense) {
+        r.get_vector(dense);
+        if (dense.size() != o.values().size()) r.fail("an observation has the wrong size");
+        std::copy(dense.begin(), dense.end(), o.values().begin());
+      } else {
+        r.get_vector(sparse);
+        if (sparse.size() > o.index_storage().size()) r.fail("an observation has too many ones");
+        for (std::size_t k = 0; k < sparse.size(); ++k) {
+          if (sparse[k] < 0 || sparse[k] >= o.dim() || (k > 0 && sparse[k] <= sparse[k - 1])) {
+            r.fail("an observation's indices are not sorted positions");
+          }
+        }
+        std::copy(sparse.begin(), sparse.end(), o.index_storage().begin());
+        o.set_nnz(static_cast<int>(sparse.size()));
+      }
+    }
+    r.finish();
+    window_count_ = count;
+    window_head_ = count % W;
+    window_enc_fresh_ = false;
   }
   {
     ByteReader r(ck.blob("reservoir"), "reservoir");

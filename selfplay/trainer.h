@@ -120,6 +120,11 @@ class Trainer {
   void target_episode(Observer& observer);
   void update_alice(Observer& observer);
   void update_bob(Observer& observer);
+  bool window_mode() const { return config_.memory_grad == MemoryGrad::Window && memory_->enabled(); }
+  void window_begin_batch();
+  void window_before_episode();
+  void window_after_episode();
+  void flush_pending_write();
   void apply_update(const char* agent, const StepBuffer& steps, const Agent<float>::Output& out,
                     const std::vector<std::pair<std::string, autograd::Tensor>>& params,
                     nn::optim::Optimizer<float>& optimizer, const OptimConfig& oc, std::int64_t update,
@@ -144,6 +149,22 @@ class Trainer {
   StepBuffer encode_buf_;                 // [s0 ; sT] of the batch's episodes (bptt)
   std::vector<float> alice_summaries_;    // per Alice step: the memory summary used
   EpisodicMemory<float>::State memory_at_batch_start_;
+  // memory.grad = window (Note [the learned memory], memory.cpp): the raw
+  // (s0, sT) of Alice's last W self-play episodes, a ring (tuple j of slot
+  // i is window_tuples_[2 i + j]); their encodings under the current
+  // weights (a ring of [W x F], valid while window_enc_fresh_); the
+  // window's encodings oldest first; the summary Alice reads; how many
+  // tuples preceded the batch's first self-play episode.
+  std::vector<envs::Observation> window_tuples_;
+  int window_count_ = 0, window_head_ = 0;
+  std::vector<float> window_enc_, window_linear_, window_summary_;
+  bool window_enc_fresh_ = false;
+  int window_preceding_ = 0;
+  // memory.write_after_update: the last self-play episode's (s0, sT), not
+  // yet written (flushed before the next self-play episode or after
+  // Alice's update, whichever comes first).
+  envs::Observation pending_s0_, pending_sT_;
+  bool write_pending_ = false;
   std::vector<float> encoding_;
   int episodes_in_batch_ = 0;
   // The target environment's last reward (B2, reference alignment): MazeBase

@@ -75,6 +75,24 @@ TEST(Rollout, MazeBaseMemoryRunAllocatesNothingPerEpisode) {
   expect_no_rollout_allocation(c);
 }
 
+// The learned memory (memory.grad = window): W re-encodings and LSTM steps
+// per episode, all into buffers sized once.
+TEST(Rollout, MazeBaseLearnedMemoryRunAllocatesNothingPerEpisode) {
+  for (auto kind : {selfplay::MemoryKind::Lstm, selfplay::MemoryKind::LastK}) {
+    selfplay::Config c;
+    c.env = "mazebase-lightkey";
+    c.setting = selfplay::Setting::Memory;
+    c.memory = kind;
+    c.memory_grad = selfplay::MemoryGrad::Window;
+    c.memory_window = 5;
+    c.features = 16;
+    c.batch_size = 32;
+    c.target_episodes = 32 * 4 * 8;
+    c.reservoir_size = 0;
+    expect_no_rollout_allocation(c);
+  }
+}
+
 TEST(Rollout, AcrobotRunAllocatesNothingPerEpisode) {
   selfplay::Config c;
   c.env = "acrobot";

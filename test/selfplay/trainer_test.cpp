@@ -233,7 +233,7 @@ TEST(Trainer, AliceCurriculumMoves) {
 // writes exactly the records the uninterrupted run writes.
 TEST(Trainer, ResumeFromCheckpointIsExact) {
   for (auto setting : {selfplay::Setting::SelfPlay, selfplay::Setting::Memory}) {
-    for (auto grad : {selfplay::MemoryGrad::Detach, selfplay::MemoryGrad::Bptt}) {
+    for (auto grad : {selfplay::MemoryGrad::Detach, selfplay::MemoryGrad::Bptt, selfplay::MemoryGrad::Window}) {
       selfplay::Config c = maze_config(setting);
       c.memory_grad = grad;
       c.target_ratio = 2;
