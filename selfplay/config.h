@@ -166,7 +166,7 @@ struct Config {
   /// memory.grad = window: how many previous self-play episodes W the LSTM
   /// memory is unrolled over (last / last-k use their own k). See
   /// docs/selfplay.md "The learned memory" for how the default was chosen.
-  int memory_window = 8;
+  int memory_window = 10;
   /// Write Alice's memory after her update (the reference code: the last
   /// episode of a batch is encoded with the updated weights, at batch 1
   /// every episode) instead of right after the episode. detach / bptt only.

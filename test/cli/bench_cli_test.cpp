@@ -71,6 +71,19 @@ TEST(BenchCli, MazeMemoryTrainAndInfer) {
   }
 }
 
+// --set changes a trainer workload's config: the learned memory runs; a bad
+// key or value, --set on an environment workload, and the window memory in
+// infer mode (which has no rollout-only path for it) exit 2.
+TEST(BenchCli, SetOverridesTheWorkloadConfig) {
+  expect_fields(bench_json("--workload maze-memory --set memory.grad=window --set memory.window=3"), "maze-memory",
+                "train", 1);
+  EXPECT_EQ(run_msp("bench --workload maze-memory --seconds 0.05 --set memory.grad=sideways").code, 2);
+  EXPECT_EQ(run_msp("bench --workload maze-memory --seconds 0.05 --set no.such.key=1").code, 2);
+  EXPECT_EQ(run_msp("bench --workload maze-memory --seconds 0.05 --set memory.window=0").code, 2);
+  EXPECT_EQ(run_msp("bench --workload env-acrobot --seconds 0.05 --set memory.grad=window").code, 2);
+  EXPECT_EQ(run_msp("bench --workload maze-memory --mode infer --seconds 0.05 --set memory.grad=window").code, 2);
+}
+
 TEST(BenchCli, TwoThreadsReportBothWorkers) {
   expect_fields(bench_json("--workload acrobot-target --threads 2"), "acrobot-target", "train", 2);
 }
