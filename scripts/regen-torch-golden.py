@@ -1,0 +1,294 @@
+#!/usr/bin/python3
+"""Recomputes every case of test/data/reference/torch_golden.json with PyTorch.
+
+Each case of the file stores its inputs (tensors, options, the objective it
+differentiates) and PyTorch's outputs. This script reads the inputs, recomputes
+the outputs with the installed torch in float64, and compares them with the
+committed values: it prints the worst absolute deviation of every case and
+exits 1 if any exceeds the tolerance (default 1e-12), 0 otherwise.
+
+    python3 scripts/regen-torch-golden.py [--file F] [--tol 1e-12] [--write OUT]
+
+--write OUT writes the recomputed file (same inputs, same layout: json.dumps
+with indent=1, which is byte for byte the committed file's layout) with the
+installed torch's version in "about". Usually run through
+scripts/regen-torch-golden.sh, which installs Debian's python3-torch first.
+
+Exit codes: 0 reproduced, 1 a deviation above the tolerance, 2 bad input
+(missing file, unknown case, missing torch).
+"""
+
+import argparse
+import copy
+import json
+import math
+import os
+import sys
+
+try:
+    import torch
+except ImportError:  # pragma: no cover - reported as bad input
+    sys.stderr.write("regen-torch-golden: PyTorch is not installed (apt-get install python3-torch, "
+                     "or run scripts/regen-torch-golden.sh)\n")
+    sys.exit(2)
+
+torch.set_default_dtype(torch.float64)
+F64 = torch.float64
+
+
+def t(v, grad=False):
+    """A float64 tensor from a (nested) list; a leaf requiring grad if asked."""
+    x = torch.tensor(v, dtype=F64)
+    if grad:
+        x.requires_grad_(True)
+    return x
+
+
+def L(x):
+    """A tensor back to (nested) Python floats, or a float for a 0-d tensor."""
+    x = x.detach()
+    return x.item() if x.dim() == 0 else x.tolist()
+
+
+# --------------------------------------------------------------------------
+# One function per case: takes the committed case, returns the recomputed one
+# (inputs copied, outputs replaced).
+
+def case_linear(c):
+    out = copy.deepcopy(c)
+    x, w, b = t(c["x"], True), t(c["weight"], True), t(c["bias"], True)
+    y = torch.nn.functional.linear(x, w, b)
+    y.backward(t(c["upstream"]))
+    out.update(y=L(y), grad_x=L(x.grad), grad_weight=L(w.grad), grad_bias=L(b.grad))
+    return out
+
+
+def case_elementwise(c):
+    out = copy.deepcopy(c)
+    ops = {"relu": torch.relu, "tanh": torch.tanh, "sigmoid": torch.sigmoid, "exp": torch.exp, "log": torch.log}
+    if set(c["results"]) != set(ops):
+        raise KeyError("elementwise: unexpected ops " + ", ".join(sorted(c["results"])))
+    for name, op in ops.items():
+        r = c["results"][name]
+        x = t(r.get("x", c["x"]), True)  # log has its own (positive) input
+        y = op(x)
+        y.backward(t(c["upstream"]))
+        out["results"][name]["y"] = L(y)
+        out["results"][name]["grad_x"] = L(x.grad)
+    return out
+
+
+def case_softmax(c):
+    out = copy.deepcopy(c)
+    ops = {"softmax": lambda x: torch.softmax(x, dim=1), "log_softmax": lambda x: torch.log_softmax(x, dim=1)}
+    if set(c["results"]) != set(ops):
+        raise KeyError("softmax: unexpected ops " + ", ".join(sorted(c["results"])))
+    for name, op in ops.items():
+        x = t(c["x"], True)
+        y = op(x)
+        y.backward(t(c["upstream"]))
+        out["results"][name]["y"] = L(y)
+        out["results"][name]["grad_x"] = L(x.grad)
+    return out
+
+
+def case_categorical(c):
+    # The case names no objective; grad_logits is d/dlogits of
+    # sum(log_prob(actions)) + 0.5 * sum(entropy()) (what test/nn/golden_test.cpp checks).
+    out = copy.deepcopy(c)
+    logits = t(c["logits"], True)
+    dist = torch.distributions.Categorical(logits=logits)
+    lp = dist.log_prob(torch.tensor(c["actions"], dtype=torch.long))
+    ent = dist.entropy()
+    (lp.sum() + 0.5 * ent.sum()).backward()
+    out.update(log_prob=L(lp), entropy=L(ent), grad_logits=L(logits.grad))
+    return out
+
+
+def case_losses(c):
+    # Both losses with the default mean reduction (SmoothL1 with beta 1).
+    out = copy.deepcopy(c)
+    target = t(c["target"])
+    for name, fn in (("smooth_l1", torch.nn.functional.smooth_l1_loss), ("mse", torch.nn.functional.mse_loss)):
+        p = t(c["pred"], True)
+        loss = fn(p, target)
+        loss.backward()
+        out[name] = L(loss)
+        out["grad_" + name] = L(p.grad)
+    return out
+
+
+def case_lstm(c):
+    # One torch.nn.LSTM layer (gates i, f, g, o), inputs [T][B][features].
+    # Objective: sum_t sum(output_t * up_t) + sum(h_n * up_h) + sum(c_n * up_c).
+    out = copy.deepcopy(c)
+    if c["gate_order"] != "i,f,g,o":
+        raise KeyError("lstm: gate order " + c["gate_order"])
+    lstm = torch.nn.LSTM(c["input_size"], c["hidden_size"], num_layers=1).to(F64)
+    with torch.no_grad():
+        lstm.weight_ih_l0.copy_(t(c["weight_ih"]))
+        lstm.weight_hh_l0.copy_(t(c["weight_hh"]))
+        lstm.bias_ih_l0.copy_(t(c["bias_ih"]))
+        lstm.bias_hh_l0.copy_(t(c["bias_hh"]))
+    x, h0, c0 = t(c["x"], True), t(c["h0"], True), t(c["c0"], True)
+    y, (hn, cn) = lstm(x, (h0.unsqueeze(0), c0.unsqueeze(0)))
+    hn, cn = hn.squeeze(0), cn.squeeze(0)
+    obj = (y * t(c["upstream_output"])).sum() + (hn * t(c["upstream_h"])).sum() + (cn * t(c["upstream_c"])).sum()
+    obj.backward()
+    out.update(output=L(y), h_n=L(hn), c_n=L(cn), grad_x=L(x.grad), grad_h0=L(h0.grad), grad_c0=L(c0.grad),
+               grad_weight_ih=L(lstm.weight_ih_l0.grad), grad_weight_hh=L(lstm.weight_hh_l0.grad),
+               grad_bias_ih=L(lstm.bias_ih_l0.grad), grad_bias_hh=L(lstm.bias_hh_l0.grad))
+    return out
+
+
+OPTIMIZERS = {"adam": torch.optim.Adam, "sgd": torch.optim.SGD, "rmsprop": torch.optim.RMSprop}
+
+
+def case_optim(c):
+    # Each run: one parameter p (starting at p0), the named optimizer with the
+    # run's options (PyTorch defaults otherwise), a number of steps on
+    # sum(A * p * p) + sum(C * p); params_after_each_step[k] is p after step k+1.
+    out = copy.deepcopy(c)
+    if c["objective"] != "sum(A*p*p) + sum(C*p)":
+        raise KeyError("optim: objective " + c["objective"])
+    A, C = t(c["A"]), t(c["C"])
+    for name, run in c["runs"].items():
+        kind = name.split("_")[0]
+        if kind not in OPTIMIZERS:
+            raise KeyError("optim: unknown optimizer in run " + name)
+        p = t(c["p0"], True)
+        opt = OPTIMIZERS[kind]([p], **run["options"])
+        after = []
+        for _ in range(len(run["params_after_each_step"])):
+            opt.zero_grad()
+            ((A * p * p).sum() + (C * p).sum()).backward()
+            opt.step()
+            after.append(L(p))
+        out["runs"][name]["params_after_each_step"] = after
+    return out
+
+
+def case_reinforce_reference_loss(c):
+    # The reference code's loss for one episode (documented in
+    # docs/reference-code.md, "Returns and losses"): features relu(W1 x + b1),
+    # actor logits Wa h + ba, critic Wc h + bc; G_t = r_t + gamma G_{t+1};
+    # G^ = (G - mean G) / (population std G + float32 eps); actor
+    # sum_t -log pi(a_t) (G^_t - V_t) gamma^t with V detached; critic
+    # sum_t smooth_l1(V_t, G^_t); loss = actor + lam * critic.
+    out = copy.deepcopy(c)
+    gamma, lam = c["gamma"], c["lam"]
+    W1, b1 = t(c["W1"], True), t(c["b1"], True)
+    Wa, ba = t(c["Wa"], True), t(c["ba"], True)
+    Wc, bc = t(c["Wc"], True), t(c["bc"], True)
+    X = t(c["X"])
+    actions = torch.tensor(c["actions"], dtype=torch.long)
+    rewards = c["rewards"]
+    G, run = [0.0] * len(rewards), 0.0
+    for k in reversed(range(len(rewards))):
+        run = rewards[k] + gamma * run
+        G[k] = run
+    Gt = t(G)
+    Gn = (Gt - Gt.mean()) / (Gt.std(unbiased=False) + float(torch.finfo(torch.float32).eps))
+    h = torch.relu(X @ W1.T + b1)
+    logits = h @ Wa.T + ba
+    V = (h @ Wc.T + bc).squeeze(1)
+    logp = torch.distributions.Categorical(logits=logits).log_prob(actions)
+    w = t([gamma ** k for k in range(len(rewards))])
+    actor = (-logp * (Gn - V.detach()) * w).sum()
+    critic = torch.nn.functional.smooth_l1_loss(V, Gn, reduction="sum")
+    loss = actor + lam * critic
+    loss.backward()
+    out.update(returns=L(Gt), normalized_returns=L(Gn), loss=L(loss), actor_loss=L(actor), critic_loss=L(critic),
+               grad_W1=L(W1.grad), grad_b1=L(b1.grad), grad_Wa=L(Wa.grad), grad_ba=L(ba.grad), grad_Wc=L(Wc.grad),
+               grad_bc=L(bc.grad))
+    return out
+
+
+CASES = {
+    "linear": case_linear,
+    "elementwise": case_elementwise,
+    "softmax": case_softmax,
+    "categorical": case_categorical,
+    "losses": case_losses,
+    "lstm": case_lstm,
+    "optim": case_optim,
+    "reinforce_reference_loss": case_reinforce_reference_loss,
+}
+
+
+def worst(a, b, path="", acc=None):
+    """(max |a - b| over every number of two same-shaped JSON values, where)."""
+    if acc is None:
+        acc = [0.0, ""]
+    if isinstance(a, dict):
+        if set(a) != set(b):
+            raise ValueError(f"{path}: keys differ")
+        for k in a:
+            worst(a[k], b[k], f"{path}.{k}", acc)
+    elif isinstance(a, list):
+        if len(a) != len(b):
+            raise ValueError(f"{path}: lengths {len(a)} vs {len(b)}")
+        for i, (x, y) in enumerate(zip(a, b)):
+            worst(x, y, f"{path}[{i}]", acc)
+    elif isinstance(a, bool) or isinstance(a, str):
+        if a != b:
+            raise ValueError(f"{path}: {a!r} vs {b!r}")
+    elif isinstance(a, (int, float)):
+        d = abs(float(a) - float(b))
+        if math.isnan(d) or d > acc[0]:
+            acc[0], acc[1] = (math.inf if math.isnan(d) else d), path
+    return acc
+
+
+def main():
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--file", default=os.path.join(root, "test", "data", "reference", "torch_golden.json"))
+    ap.add_argument("--tol", type=float, default=1e-12, help="largest absolute deviation accepted (1e-12)")
+    ap.add_argument("--write", metavar="OUT", help="write the recomputed file to OUT")
+    args = ap.parse_args()
+    try:
+        with open(args.file) as f:
+            golden = json.load(f)
+    except (OSError, ValueError) as e:
+        sys.stderr.write(f"regen-torch-golden: cannot read {args.file}: {e}\n")
+        return 2
+    unknown = set(golden["cases"]) - set(CASES)
+    if unknown:
+        sys.stderr.write("regen-torch-golden: no recipe for case(s) " + ", ".join(sorted(unknown)) + "\n")
+        return 2
+
+    print(f"torch {torch.__version__}, {args.file}, tolerance {args.tol:g}")
+    regen = {"about": f"Golden values computed by PyTorch {torch.__version__} in float64; "
+                      "see each case for its objective.",
+             "seed": golden["seed"], "cases": {}}
+    failed = []
+    overall = 0.0
+    for name, case in golden["cases"].items():
+        new = CASES[name](case)
+        regen["cases"][name] = new
+        d, where = worst(case, new, name)
+        overall = max(overall, d)
+        ok = d <= args.tol
+        if not ok:
+            failed.append(name)
+        print(f"  {name:26s} worst |deviation| {d:.3e}{'  at ' + where if d > 0 else ''}"
+              f"{'' if ok else '  MISMATCH'}")
+    print(f"worst deviation over all cases: {overall:.3e}")
+    if args.write:
+        try:
+            with open(args.write, "w") as f:
+                f.write(json.dumps(regen, indent=1))
+        except OSError as e:
+            sys.stderr.write(f"regen-torch-golden: cannot write {args.write}: {e}\n")
+            return 4
+        print(f"wrote {args.write}")
+    if failed:
+        print("MISMATCH in " + ", ".join(failed) + f" (tolerance {args.tol:g})")
+        return 1
+    print("reproduced: every case within the tolerance")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
