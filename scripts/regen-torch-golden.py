@@ -11,7 +11,9 @@ exits 1 if any exceeds the tolerance (default 1e-12), 0 otherwise.
 
 --write OUT writes the recomputed file (same inputs, same layout: json.dumps
 with indent=1, which is byte for byte the committed file's layout) with the
-installed torch's version in "about". Usually run through
+installed torch's version in "about". A new case: add its inputs to the file
+and its function to CASES below; the check reports it as a structure mismatch
+(its outputs are missing) and --write fills them in. Usually run through
 scripts/regen-torch-golden.sh, which installs Debian's python3-torch first.
 
 Exit codes: 0 reproduced, 1 a deviation above the tolerance, 2 bad input
@@ -267,7 +269,12 @@ def main():
     for name, case in golden["cases"].items():
         new = CASES[name](case)
         regen["cases"][name] = new
-        d, where = worst(case, new, name)
+        try:
+            d, where = worst(case, new, name)
+        except ValueError as e:  # e.g. a new case whose outputs are not in the file yet
+            failed.append(name)
+            print(f"  {name:26s} MISMATCH in structure: {e}")
+            continue
         overall = max(overall, d)
         ok = d <= args.tol
         if not ok:
