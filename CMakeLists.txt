@@ -2,7 +2,8 @@ cmake_minimum_required(VERSION 3.25)
 project(msp VERSION 0.1.0 LANGUAGES CXX)
 
 # Note [floating point]: environments must stay bit-exact with their Python
-# originals (see ../shared/specs/classic-control.md), so FMA contraction is off
+# originals (docs/environments.md, "Classic control: floating-point rules"),
+# so FMA contraction is off
 # and fast-math is never used, in every build type.
 
 set(CMAKE_CXX_STANDARD 20)
@@ -22,8 +23,6 @@ option(MSP_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 option(MSP_FUZZ "Build the libFuzzer targets of test/fuzz (clang only; implies ASan + UBSan)" OFF)
 option(MSP_TSAN "Build with ThreadSanitizer" OFF)
 option(MSP_UNITY "Unity (jumbo) build: merge each target's sources, for faster one-off builds such as CI's sanitizer builds" OFF)
-set(MSP_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
-    "The shared/ folder with specs and golden reference data")
 
 add_compile_options(-Wall -Wextra -ffp-contract=off)
 # GCC 12 reports -Wrestrict false positives inside libstdc++ for ordinary

@@ -203,7 +203,7 @@ void add_env_commands(CLI::App& app) {
       "Examples:\n"
       "  msp env list\n"
       "  msp env play acrobot --seed 3\n"
-      "  msp env replay ../shared/reference/classic_control_traces.json");
+      "  msp env replay test/data/reference/classic_control_traces.json");
 
   CLI::App* list = env->add_subcommand("list", "List the registered environments with their actions");
   list->footer("Example:\n  msp env list");
@@ -237,7 +237,7 @@ void add_env_commands(CLI::App& app) {
   replay->add_option("file", *replay_file, "Trace file (JSON)")->required();
   replay->footer(
       "Example:\n"
-      "  msp env replay ../shared/reference/classic_control_traces.json");
+      "  msp env replay test/data/reference/classic_control_traces.json");
   replay->callback([replay_file] { run_replay(*replay_file); });
 }
 

@@ -1,6 +1,6 @@
 # One GoogleTest binary per layer, discovered by CTest. Golden data is read at
-# run time from MSP_SHARED_DIR (../shared beside the repository), or from the
-# MSP_SHARED environment variable when set.
+# run time from the repository's test/data/reference/ (found from
+# MSP_SOURCE_DIR; provenance in its README.md).
 
 # msp_test(NAME LIBS...): a test binary from every *.cpp in test/NAME/.
 function(msp_test name)
@@ -8,11 +8,10 @@ function(msp_test name)
   if(NOT _src)
     return()
   endif()
-  add_executable(${name}_test ${_src} "${CMAKE_CURRENT_SOURCE_DIR}/support/shared_dir.cpp")
+  add_executable(${name}_test ${_src} "${CMAKE_CURRENT_SOURCE_DIR}/support/reference_data.cpp")
   target_include_directories(${name}_test PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   target_link_libraries(${name}_test PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
-  target_compile_definitions(${name}_test PRIVATE MSP_SHARED_DIR="${MSP_SHARED_DIR}"
-                             MSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(${name}_test PRIVATE MSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60
                        PROPERTIES LABELS ${name} ENVIRONMENT "MSP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
@@ -29,11 +28,10 @@ set_source_files_properties(selfplay/analysis_test.cpp PROPERTIES SKIP_UNITY_BUI
 # Command-line tests: run the built `msp` binary (MSP_BINARY) in scratch folders.
 file(GLOB _cli_src CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp")
 if(_cli_src)
-  add_executable(cli_test ${_cli_src} "${CMAKE_CURRENT_SOURCE_DIR}/support/shared_dir.cpp")
+  add_executable(cli_test ${_cli_src} "${CMAKE_CURRENT_SOURCE_DIR}/support/reference_data.cpp")
   target_include_directories(cli_test PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   target_link_libraries(cli_test PRIVATE GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
-  target_compile_definitions(cli_test PRIVATE MSP_SHARED_DIR="${MSP_SHARED_DIR}"
-                             MSP_BINARY="$<TARGET_FILE:msp>" MSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(cli_test PRIVATE MSP_BINARY="$<TARGET_FILE:msp>" MSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(cli_test msp)
   gtest_discover_tests(cli_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
 endif()

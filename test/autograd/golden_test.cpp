@@ -1,5 +1,5 @@
 // Values and gradients against PyTorch 1.13 (float64), from
-// ../shared/reference/torch_golden.json: the `elementwise`, `softmax` and
+// test/data/reference/torch_golden.json: the `elementwise`, `softmax` and
 // `linear` cases. Double must match to 1e-12, float to 1e-5.
 
 #include <gtest/gtest.h>
@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "autograd_test_util.h"
-#include "support/shared_dir.h"
+#include "support/reference_data.h"
 
 namespace {
 
@@ -19,7 +19,7 @@ namespace ag = autograd;
 using nlohmann::json;
 
 const json& golden() {
-  static const json cases = json::parse(msp_test::read_file(msp_test::shared_dir() / "reference/torch_golden.json"))
+  static const json cases = json::parse(msp_test::read_file(msp_test::reference_dir() / "torch_golden.json"))
                                 .at("cases");
   return cases;
 }

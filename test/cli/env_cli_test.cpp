@@ -4,7 +4,7 @@
 #include <fstream>
 
 #include "cli/cli_util.h"
-#include "support/shared_dir.h"
+#include "support/reference_data.h"
 
 namespace {
 
@@ -22,8 +22,8 @@ TEST(EnvCli, ListShowsEveryEnvironmentWithActions) {
 }
 
 TEST(EnvCli, ReplayBothGoldenTraceFilesExitsZero) {
-  for (const char* f : {"reference/classic_control_traces.json", "reference/mazebase_lightkey_traces.json"}) {
-    const auto r = run_msp("env replay " + q(msp_test::shared_dir() / f));
+  for (const char* f : {"classic_control_traces.json", "mazebase_lightkey_traces.json"}) {
+    const auto r = run_msp("env replay " + q(msp_test::reference_dir() / f));
     EXPECT_EQ(r.code, 0) << f << "\n" << r.out << r.err;
     EXPECT_NE(r.out.find("worst deviation"), std::string::npos) << r.out;
   }
@@ -31,7 +31,7 @@ TEST(EnvCli, ReplayBothGoldenTraceFilesExitsZero) {
 
 TEST(EnvCli, ReplayMismatchExitsOneNamingEpisodeAndStep) {
   msp_cli_test::ScratchDir d("replay");
-  std::string text = msp_test::read_file(msp_test::shared_dir() / "reference/mazebase_lightkey_traces.json");
+  std::string text = msp_test::read_file(msp_test::reference_dir() / "mazebase_lightkey_traces.json");
   // Change the first step's reward of the first episode: "reward":-0.1 -> -0.2.
   const auto pos = text.find("\"reward\":-0.1");
   ASSERT_NE(pos, std::string::npos);
@@ -48,7 +48,7 @@ TEST(EnvCli, ReplayUnreadableFileExitsTwo) {
   msp_cli_test::ScratchDir d("replay2");
   EXPECT_EQ(run_msp("env replay " + q(d.path() / "missing.json")).code, 2);
   const auto f = d.path() / "truncated.json";
-  std::ofstream(f) << msp_test::read_file(msp_test::shared_dir() / "reference/classic_control_traces.json").substr(0, 5000);
+  std::ofstream(f) << msp_test::read_file(msp_test::reference_dir() / "classic_control_traces.json").substr(0, 5000);
   const auto r = run_msp("env replay " + q(f));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("truncated.json"), std::string::npos) << r.err;

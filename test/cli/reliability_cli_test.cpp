@@ -20,7 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/cli_util.h"
-#include "support/shared_dir.h"
+#include "support/reference_data.h"
 
 namespace {
 

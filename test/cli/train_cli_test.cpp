@@ -13,7 +13,7 @@
 #include <thread>
 
 #include "cli/cli_util.h"
-#include "support/shared_dir.h"
+#include "support/reference_data.h"
 
 namespace {
 

@@ -1,6 +1,7 @@
 // Acrobot, CartPole and MountainCar against gym 0.10.5: the golden traces
-// (../shared/reference/classic_control_traces.json) step by step, full
-// rollouts through the library replay, and the quirks of classic-control.md.
+// (test/data/reference/classic_control_traces.json) step by step, full
+// rollouts through the library replay, and the quirks docs/environments.md
+// lists under "Acrobot-v1", "CartPole-v1" and "MountainCar-v0".
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -15,7 +16,7 @@
 #include "envs/cartpole.h"
 #include "envs/mountaincar.h"
 #include "envs/traces.h"
-#include "support/shared_dir.h"
+#include "support/reference_data.h"
 
 namespace {
 
@@ -23,15 +24,15 @@ using nlohmann::json;
 
 const json& traces() {
   static const json doc = json::parse(
-      msp_test::read_file(msp_test::shared_dir() / "reference" / "classic_control_traces.json"));
+      msp_test::read_file(msp_test::reference_dir() / "classic_control_traces.json"));
   return doc;
 }
 
 std::uint64_t bits(double x) { return std::bit_cast<std::uint64_t>(x); }
 
 // ---------------------------------------------------------------------------
-// One step from every recorded state, asserted bit for bit (classic-control.md
-// §6.1 expects bit-identical; 1e-12 is its safe bound). Exact equality here is
+// One step from every recorded state, asserted bit for bit (docs/environments.md,
+// "Classic control: floating-point rules", expects bit-identical; 1e-12 is its safe bound). Exact equality here is
 // what -ffp-contract=off and pow-through-a-pointer buy: with FMA contraction or
 // x*x the differences are 1e-16 .. 6e-14, so these tests fail.
 
@@ -123,7 +124,7 @@ TEST(ClassicControlTraces, CartPoleFullRollout) { expect_rollout_matches("cartpo
 TEST(ClassicControlTraces, MountainCarFullRollout) { expect_rollout_matches("mountaincar", 10, 3765); }
 
 // ---------------------------------------------------------------------------
-// Floating-point rules of classic-control.md §1.
+// Floating-point rules of docs/environments.md, Classic control: floating-point rules.
 
 TEST(FloatingPoint, SquaresGoThroughLibmPowNotXTimesX) {
   // Find an input where glibc's pow(x, 2) and x*x differ (about 1 in 1,300),

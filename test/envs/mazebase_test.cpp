@@ -524,8 +524,8 @@ std::vector<int> solve(MazeBaseLightKey& env) {
   return plan;
 }
 
-// Properties every generated map must have (spec §4), over many seeds and
-// two sizes.
+// Properties every generated map must have (docs/environments.md, "MazeBase:
+// generation, step by step"), over many seeds and two sizes.
 TEST(MazeBase, GeneratedMapsKeepTheGenerationInvariants) {
   for (int side_len : {10, 8}) {
     SCOPED_TRACE("size " + std::to_string(side_len));
@@ -618,7 +618,8 @@ TEST(MazeBase, SmallestMapGenerates) {
   }
 }
 
-// MazeBase can place the agent on the goal (1.5% of maps, spec §4 step 12);
+// MazeBase can place the agent on the goal (1.5% of maps; docs/environments.md,
+// "MazeBase: generation, step by step", step 12);
 // such an episode is over at reset, which the generic check accepts as long
 // as not every episode is. The conformance seed's stream contains one such
 // map (episode 2), checked here so the case stays covered.

@@ -1,5 +1,5 @@
 // MazeBase LightKey against the golden traces of Python MazeBase
-// (../shared/reference/mazebase_lightkey_traces.json, spec §14).
+// (test/data/reference/mazebase_lightkey_traces.json, described in its README.md).
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 #include "envs/mazebase_lightkey.h"
 #include "envs/traces.h"
 #include "envs_test_util.h"
-#include "support/shared_dir.h"
+#include "support/reference_data.h"
 
 namespace {
 
@@ -25,7 +25,7 @@ using envs_test::obs_of;
 
 const nlohmann::json& doc() {
   static const nlohmann::json d = nlohmann::json::parse(
-      msp_test::read_file(msp_test::shared_dir() / "reference" / "mazebase_lightkey_traces.json"));
+      msp_test::read_file(msp_test::reference_dir() / "mazebase_lightkey_traces.json"));
   return d;
 }
 

@@ -1,6 +1,6 @@
 // envs::Rng against CPython 3.11's `random` module.
 //
-// The MT vectors come from ../shared/reference/mazebase_lightkey_traces.json
+// The MT vectors come from test/data/reference/mazebase_lightkey_traces.json
 // (rng_test_vectors). The other expected values were printed by CPython
 // 3.11.7 with the snippet quoted beside each test.
 
@@ -16,13 +16,13 @@
 #include <vector>
 
 #include "envs/random.h"
-#include "support/shared_dir.h"
+#include "support/reference_data.h"
 
 namespace {
 
 const nlohmann::json& mazebase_traces() {
   static const nlohmann::json doc = nlohmann::json::parse(
-      msp_test::read_file(msp_test::shared_dir() / "reference" / "mazebase_lightkey_traces.json"));
+      msp_test::read_file(msp_test::reference_dir() / "mazebase_lightkey_traces.json"));
   return doc;
 }
 
@@ -105,7 +105,8 @@ TEST(Rng, RandintMatchesCPython) {
   EXPECT_THROW(rng.randint(3, 2), std::invalid_argument);
 }
 
-// randbelow(1) still draws: getrandbits(1) until it yields 0 (spec §5).
+// randbelow(1) still draws: getrandbits(1) until it yields 0 (docs/environments.md,
+// "MazeBase: CPython's random numbers").
 TEST(Rng, RandbelowOneConsumesOutputs) {
   envs::Rng a(0), b(0);
   EXPECT_EQ(a.randbelow(1), 0u);

@@ -13,7 +13,7 @@
 #include "envs/env.h"
 #include "envs/traces.h"
 #include "envs_test_util.h"
-#include "support/shared_dir.h"
+#include "support/reference_data.h"
 
 namespace {
 
@@ -22,7 +22,7 @@ using envs_test::TempFile;
 using nlohmann::json;
 
 std::filesystem::path trace_path() {
-  return msp_test::shared_dir() / "reference" / "classic_control_traces.json";
+  return msp_test::reference_dir() / "classic_control_traces.json";
 }
 
 const std::string& trace_text() {

@@ -13,16 +13,16 @@
 #include <nlohmann/json.hpp>
 
 #include "autograd/tensor.h"
-#include "support/shared_dir.h"
+#include "support/reference_data.h"
 
 namespace nn_test {
 
 using nlohmann::json;
 
-/// ../shared/reference/torch_golden.json, parsed once.
+/// test/data/reference/torch_golden.json, parsed once.
 inline const json& golden() {
   static const json doc =
-      json::parse(msp_test::read_file(msp_test::shared_dir() / "reference" / "torch_golden.json"));
+      json::parse(msp_test::read_file(msp_test::reference_dir() / "torch_golden.json"));
   return doc;
 }
 

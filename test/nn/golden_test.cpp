@@ -1,4 +1,4 @@
-// Every case of ../shared/reference/torch_golden.json (PyTorch 1.13, float64)
+// Every case of test/data/reference/torch_golden.json (PyTorch 1.13, float64)
 // reproduced with the nn layer: to 1e-10 in double, to 1e-5 in float.
 
 #include <gtest/gtest.h>
@@ -298,7 +298,7 @@ TYPED_TEST(Golden, OptimRuns) {
 }
 
 // The REINFORCE-with-baseline loss of the paper's reference code
-// (../shared/specs/reference-code-notes.md section 4) for one episode, built
+// (docs/reference-code.md, "Returns and losses") for one episode, built
 // from nn modules and ops: features relu(W1 x + b1), actor softmax(Wa h + ba),
 // critic Wc h + bc; returns G_t = r_t + gamma G_{t+1}; per-episode
 // normalisation with the population std and float32 epsilon; actor loss

@@ -1,5 +1,5 @@
 // The batched re-evaluation at update time equals building the loss step by
-// step on the tape (spec §6), to 1e-10 in double: dense (Acrobot) and sparse
+// step on the tape (docs/selfplay.md, Batches and schedule), to 1e-10 in double: dense (Acrobot) and sparse
 // (MazeBase) inputs, without memory, with detached memory, and with bptt
 // memory (last-k and LSTM).
 #include <gtest/gtest.h>
@@ -88,7 +88,7 @@ TensorD input_row(const StepBuffer& s, int i, bool duplicate = false) {
   return TensorD::constant(x);
 }
 
-// Spec §5 one step at a time: every step's loss term built separately.
+// docs/selfplay.md, Returns and losses one step at a time: every step's loss term built separately.
 TensorD stepwise_loss(Agent<double>& agent, const Batch& b, EpisodicMemory<double>* memory, bool bptt,
                       const EpisodicMemory<double>::State& start, const selfplay::LossOptions& o, double gamma) {
   const auto returns = selfplay::discounted_returns(b.steps.rewards(), b.steps.episode_start(), gamma);

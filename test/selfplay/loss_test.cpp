@@ -1,4 +1,4 @@
-// Returns and the actor-critic loss of spec §5 on hand-computed episodes.
+// Returns and the actor-critic loss of docs/selfplay.md, Returns and losses on hand-computed episodes.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,7 +1,8 @@
-// The reference-code preset (spec §9) and each of its switches: the loss
+// The reference-code preset (docs/selfplay.md, Presets) and each of its switches: the loss
 // against PyTorch's golden value of the reference code's loss, and every
 // quirk on a hand-made episode with hand-computed numbers
-// (../shared/specs/reference-code-notes.md §4, §5.5, §6, §13).
+// (docs/reference-code.md: Returns and losses, Self-play episode, Target
+// episode, Bugs and oddities).
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -22,7 +23,7 @@
 #include "selfplay/loss.h"
 #include "selfplay/records.h"
 #include "selfplay/trainer.h"
-#include "support/shared_dir.h"
+#include "support/reference_data.h"
 
 namespace {
 
@@ -138,7 +139,7 @@ TEST(ReferencePreset, ResolvedKeysRoundTrip) {
 // weights. Built here through the trainer's own path: an Agent<double>, a
 // StepBuffer, update_loss under the reference-code preset.
 TEST(ReferencePreset, LossEqualsTorchGolden) {
-  const json golden = json::parse(msp_test::read_file(msp_test::shared_dir() / "reference" / "torch_golden.json"));
+  const json golden = json::parse(msp_test::read_file(msp_test::reference_dir() / "torch_golden.json"));
   const json& c = golden.at("cases").at("reinforce_reference_loss");
   Config config = selfplay::resolve_config({{"env", "acrobot"}, {"preset", "reference-code"}, {"batch_size", "1"}});
   config.gamma = c.at("gamma").get<double>();
@@ -218,7 +219,7 @@ TEST(ReferencePreset, LossEqualsTorchGolden) {
 // A self-play episode of the reference code: T real actions, then the dummy
 // step carrying r (rewards [0, ..., 0, r], L = T + 1). The weighted
 // normalised returns G^_t gamma^t of its first steps, from the table of bug
-// B1 (reference-code-notes §13).
+// B1 (docs/reference-code.md, Bugs and oddities).
 std::vector<double> weighted_normalised(double gamma, int T, double r) {
   std::vector<double> rewards(static_cast<std::size_t>(T + 1), 0.0);
   rewards.back() = r;

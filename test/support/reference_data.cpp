@@ -1,22 +1,15 @@
-#include "support/shared_dir.h"
+#include "support/reference_data.h"
 
-#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 
 namespace msp_test {
 
-std::filesystem::path shared_dir() {
-  std::filesystem::path dir;
-  if (const char* env = std::getenv("MSP_SHARED"); env != nullptr && *env != '\0') {
-    dir = env;
-  } else {
-    dir = MSP_SHARED_DIR;
-  }
+std::filesystem::path reference_dir() {
+  const std::filesystem::path dir = std::filesystem::path(MSP_SOURCE_DIR) / "test" / "data" / "reference";
   if (!std::filesystem::is_directory(dir)) {
-    throw std::runtime_error("shared_dir: " + dir.string() +
-                             " is not a directory; set MSP_SHARED to the shared/ folder");
+    throw std::runtime_error("reference_dir: " + dir.string() + " is not a directory");
   }
   return dir;
 }

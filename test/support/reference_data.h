@@ -1,14 +1,16 @@
 #pragma once
-/// Helpers for tests that read the golden reference data in ../shared.
+/// Helpers for tests that read the golden reference data committed in
+/// test/data/reference/ (provenance and checksums in its README.md).
 
 #include <filesystem>
 #include <string>
 
 namespace msp_test {
 
-/// The shared/ folder: $MSP_SHARED if set, else the path configured at build
-/// time (../shared beside the repository root). Throws if it does not exist.
-std::filesystem::path shared_dir();
+/// The repository's test/data/reference/ folder, found from MSP_SOURCE_DIR
+/// (the source tree the tests were configured from). Throws
+/// std::runtime_error if it does not exist.
+std::filesystem::path reference_dir();
 
 /// Reads a whole file into a string; throws std::runtime_error naming the file.
 std::string read_file(const std::filesystem::path& path);
