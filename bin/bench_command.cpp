@@ -1,6 +1,6 @@
 // `msp bench`: steps per second of the real library code paths.
 //
-// Definitions follow the speed anchors (../shared/bench-anchors/README.md):
+// Definitions follow the speed anchors (docs/performance.md):
 // a *step* is one environment step; `steps_per_s` = steps of whole cycles /
 // measured wall seconds; warm-up cycles are excluded. A *cycle* here is
 //

@@ -25,15 +25,16 @@ namespace sp = selfplay;
 namespace {
 
 // ---------------------------------------------------------------------------
-// The paper's numbers (reference-code-notes.md §14, from the report the
-// paper's code came with; §11 for the exploration distances).
+// The paper's numbers, from the report the paper's code came with
+// (docs/reference-code.md, "The paper's results"; "Exploration analysis" for
+// the exploration distances).
 // ---------------------------------------------------------------------------
 
 struct PaperTable {
   std::string env;
   std::vector<std::int64_t> checkpoints;
   std::vector<std::pair<std::string, std::vector<double>>> rows;  // setting -> value per checkpoint
-  int seeds;  // spec §7
+  int seeds;  // docs/selfplay.md, What is logged
 };
 
 const PaperTable* paper_table(const std::string& name) {
@@ -442,8 +443,9 @@ void Reporter::section_checkpoints(std::string& md) {
     md += md_table(ph, std::string("l") + std::string(p->checkpoints.size(), 'r'), prs);
     md += fmt::format(
         "\nAs reported by Sodhani & Pahuja (2018), \"Memory Augmented Self-Play\" (the report that came with the "
-        "paper's code; reference-code-notes.md §14): average target reward after that many target episodes, "
-        "{} seeds per setting (selfplay-algorithm.md §7); the averaging window is not stated. These are the paper's "
+        "paper's code; docs/reference-code.md, The paper's results): average target reward after that many "
+        "target episodes, {} seeds per setting (docs/selfplay.md, What is logged); the averaging window is not "
+        "stated. These are the paper's "
         "checkpoints, not ours: the two tables are shown side by side, not aligned cell by cell",
         p->seeds);
     bool same = cps == p->checkpoints;
@@ -892,7 +894,8 @@ void Reporter::section_exploration(std::string& md) {
   md += figure_markdown(f);
   figures_.push_back(std::move(f));
   md += std::string(
-      "*How to read this:* spec §8 / the paper's §5.1. Every (s0, sT) pair Alice produced (exploration.jsonl: a "
+      "*How to read this:* docs/selfplay.md, Exploration analysis (the paper's §5.1). "
+      "Every (s0, sT) pair Alice produced (exploration.jsonl: a "
       "uniform reservoir sample over the whole run) is projected with one PCA fitted jointly over the start and end "
       "observations of all self-play and memory runs (centred covariance, top two eigenvectors), so distances of "
       "different settings are in the same units. Per run we average the Euclidean start-to-end distance in that "
@@ -903,8 +906,8 @@ void Reporter::section_exploration(std::string& md) {
                   "in selfplay/analysis.cpp), and the paper reports no MazeBase distances. "
                 : "") +
         (paper ? "The paper's numbers (0.0192 without memory, 0.1079 with LSTM memory) come from an unspecified PCA "
-                 "(which state vector, which runs and episodes are not stated; reference-code-notes.md §11), so compare "
-                 "the ratio between settings rather than the values."
+                 "(which state vector, which runs and episodes are not stated; docs/reference-code.md, Exploration "
+                 "analysis), so compare the ratio between settings rather than the values."
                : "") +
         "\n\n";
 }

@@ -368,7 +368,7 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
   checkpoint(trainer);
   report(trainer);
 
-  // Alice's (s0, sT) reservoir for the exploration analysis (spec §8).
+  // Alice's (s0, sT) reservoir for the exploration analysis (docs/selfplay.md, Exploration analysis).
   {
     std::string lines;
     for (const auto& pr : trainer.reservoir().pairs()) {

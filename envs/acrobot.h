@@ -1,5 +1,5 @@
 #pragma once
-/// Acrobot-v1 exactly as gym 0.10.5 computes it (../shared/specs/classic-control.md §2).
+/// Acrobot-v1 exactly as gym 0.10.5 computes it (docs/environments.md, Acrobot-v1).
 ///
 /// Two links hang from a pivot; the agent applies a torque of -1, 0 or +1 at
 /// the joint between them and must swing the tip above the height of one link

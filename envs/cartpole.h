@@ -1,5 +1,5 @@
 #pragma once
-/// CartPole-v1 exactly as gym 0.10.5 computes it (../shared/specs/classic-control.md §3).
+/// CartPole-v1 exactly as gym 0.10.5 computes it (docs/environments.md, CartPole-v1).
 ///
 /// A pole is hinged on a cart that moves on a frictionless track; the agent
 /// pushes the cart left or right with a force of 10 and must keep the pole

@@ -289,7 +289,7 @@ MazeBaseLightKey::MazeBaseLightKey(const MazeBaseOptions& options) : options_(op
 }
 
 // ---------------------------------------------------------------------------
-// Generation (spec §4 and §5)
+// Generation (docs/environments.md, MazeBase: generation, step by step; MazeBase: CPython's random numbers)
 
 namespace {
 
@@ -319,7 +319,7 @@ bool MazeBaseLightKey::try_generate(Rng& rng, State& s, MazeGeneration& gen) con
   s = State{};
   s.width = static_cast<std::uint8_t>(W);
   s.height = static_cast<std::uint8_t>(H);
-  s.last_reward = stale_reward;  // MazeBase never clears it (§8.3)
+  s.last_reward = stale_reward;  // MazeBase never clears it (docs/environments.md)
   auto add = [&](MazeItemType t, int x, int y, int aux) {
     s.items[s.num_items++] = Item{t, static_cast<std::uint8_t>(x), static_cast<std::uint8_t>(y),
                                   static_cast<std::uint8_t>(aux)};
@@ -487,7 +487,7 @@ void MazeBaseLightKey::commit(const State& s) {
 }
 
 // ---------------------------------------------------------------------------
-// Loading an explicit item list (spec §9)
+// Loading an explicit item list (docs/environments.md, MazeBase LightKey, "Explicit maps")
 
 void MazeBaseLightKey::load_items(const nlohmann::json& items, double last_reward) {
   load_items(parse_mazebase_items(items), last_reward);
@@ -639,7 +639,7 @@ std::vector<MazeItemSpec> MazeBaseLightKey::items() const {
 }
 
 // ---------------------------------------------------------------------------
-// Dynamics (spec §7)
+// Dynamics (docs/environments.md, MazeBase: dynamics of one act)
 
 void MazeBaseLightKey::throw_invalid_action(int action) const {
   throw InvalidAction(std::string(kName) + ": action " + std::to_string(action) + " is out of range [0, " +
@@ -651,7 +651,7 @@ void MazeBaseLightKey::throw_no_map(const char* fn) const {
 }
 
 // ---------------------------------------------------------------------------
-// Featurization (spec §10)
+// Featurization (docs/environments.md, MazeBase: featurization)
 
 void MazeBaseLightKey::rebuild_static_features() {
   static_map_id_ = state_.map_id;
@@ -797,7 +797,7 @@ int MazeBaseLightKey::observe_duplicated(std::span<std::int32_t> out) const {
 }
 
 // ---------------------------------------------------------------------------
-// Snapshots (spec §12)
+// Snapshots (docs/environments.md, MazeBase LightKey, "Snapshots")
 
 Snapshot MazeBaseLightKey::snapshot() const { return Snapshot::of(state_, kSnapshotTag); }
 
@@ -813,7 +813,7 @@ void MazeBaseLightKey::restore(const Snapshot& snap) {
 }
 
 // ---------------------------------------------------------------------------
-// display() (spec §11)
+// display() (docs/environments.md, MazeBase: display())
 
 std::string MazeBaseLightKey::display() const {
   const int W = options_.width();

@@ -1,7 +1,8 @@
 #pragma once
 /// MazeBase "LightKey": the grid world of the Memory Augmented Self-Play
 /// reference code, reproduced exactly from Python MazeBase (py/, 3e50545)
-/// as specified in ../shared/specs/mazebase-lightkey.md.
+/// as written out in docs/environments.md ("MazeBase LightKey" and the
+/// "MazeBase: ..." subsections).
 ///
 /// A wall with one gap splits the map; the gap holds a Door that is open
 /// only while the Switch is in state 1. The agent must reach the Goal,
@@ -40,7 +41,8 @@ enum class MazeItemType : std::uint8_t {
 /// The MazeBase class name of an item type ("Block", ..., "SwitchesAgent").
 const char* mazebase_type_name(MazeItemType type);
 
-/// One entry of an explicit MazeBase item list (trace layout, spec §9/§14).
+/// One entry of an explicit MazeBase item list (the golden traces' layout:
+/// docs/environments.md, MazeBase LightKey, "Explicit maps"; test/data/reference/README.md).
 struct MazeItemSpec {
   MazeItemType type = MazeItemType::Block;
   int x = 0;
@@ -132,18 +134,19 @@ class MazeBaseLightKey final : public Env {
   static constexpr int kMaxItems = 900;
   static constexpr int kMaxAttempts = 100;
   static constexpr std::uint32_t kSnapshotTag = 0x4d424c4bU;  // "MBLK"
-  /// Reward parameters of the reference run (spec §1).
+  /// Reward parameters of the reference run (docs/environments.md, MazeBase: generation, step by step).
   static constexpr double kTurnPenalty = 0.1;
   static constexpr double kWaterPenalty = 0.2;
   static constexpr double kGoalReward = 1.0;
 
-  /// Action indices: MazeBase's sorted union of all agents' actions (§6).
+  /// Action indices: MazeBase's sorted union of all agents' actions
+  /// (docs/environments.md, MazeBase LightKey, "Actions").
   enum Action : int {
     kBreadcrumb = 0, kDown = 1, kLeft = 2, kPass = 3, kPushDown = 4, kPushLeft = 5,
     kPushRight = 6, kPushUp = 7, kRight = 8, kToggleSwitch = 9, kUp = 10,
   };
 
-  /// Feature channels (positions in the sorted 78-word vocabulary, §10.2)
+  /// Feature channels (positions in the sorted 78-word vocabulary; docs/environments.md, MazeBase: featurization)
   /// that LightKey items can emit.
   enum Channel : int {
     kChAgent = 4, kChBlock = 7, kChCorner = 12, kChDoor = 14, kChGoal = 18,
@@ -156,7 +159,7 @@ class MazeBaseLightKey final : public Env {
   /// [kMinSide, kMaxSide], a negative step cap or probabilities outside [0, 1].
   explicit MazeBaseLightKey(const MazeBaseOptions& options = {});
 
-  /// The 78 feature words in channel order (§10.2).
+  /// The 78 feature words in channel order (docs/environments.md, MazeBase: featurization).
   static const std::vector<std::string>& vocabulary();
   /// The 11 action names in index order.
   static const std::vector<std::string>& actions();
@@ -168,12 +171,13 @@ class MazeBaseLightKey final : public Env {
   /// after `random.seed(n)` when `rng` is `Rng(n)` (same draws, same items
   /// in the same order). Up to 100 attempts; throws Error after the 100th
   /// failed one, leaving the previous state untouched. Like MazeBase, the
-  /// last reward is not cleared (§8.3).
+  /// last reward is not cleared (docs/environments.md, MazeBase LightKey, "Rewards and termination").
   void reset(Rng& rng) override;
 
-  /// Places an explicit item list (§9): every item in list order, at the end
-  /// of its cell's list; the list must be complete (corners, wall blocks
-  /// included) with exactly one Door, Switch, Goal and agent. Runs the door
+  /// Places an explicit item list (docs/environments.md, MazeBase LightKey,
+  /// "Explicit maps"): every item in list order, at the end of its cell's
+  /// list; the list must be complete (corners, wall blocks included) with
+  /// exactly one Door, Switch, Goal and agent. Runs the door
   /// hook; reward-so-far becomes 0, or 1 with the game over if the agent
   /// starts on the goal (then the last reward is 1 too, else `last_reward`).
   /// Throws ParseError naming the item index and field for a position outside
@@ -205,8 +209,8 @@ class MazeBaseLightKey final : public Env {
   /// hold `info().max_obs_nnz` entries (unchecked), and returns their count.
   /// Requires a map (reset or load_items first; unchecked).
   int observe_fast(std::int32_t* out) const { return write_indices(out); }
-  /// The reference wrapper's state vector (§10.4): the grid concatenated with
-  /// itself per cell, width W*H*156: index `(x*H + y)*156 + c` and
+  /// The reference wrapper's state vector (docs/environments.md, MazeBase
+  /// LightKey, "Observation"): the grid concatenated with itself per cell, width W*H*156: index `(x*H + y)*156 + c` and
   /// `(x*H + y)*156 + 78 + c` are both one iff grid channel c is. Writes the
   /// sorted indices (2 * nnz of `observe`) and returns their count; throws
   /// Error if `out` has fewer than 2 * `info().max_obs_nnz` entries.
@@ -240,7 +244,8 @@ class MazeBaseLightKey final : public Env {
   bool door_open() const { return state_.door_open; }
   /// MazeBase `is_over()`: the agent stands on the goal.
   bool is_over() const { return state_.over; }
-  /// MazeBase `reward()`: the reward of the last act (stale after reset, §8.3).
+  /// MazeBase `reward()`: the reward of the last act (stale after reset;
+  /// docs/environments.md, MazeBase LightKey, "Rewards and termination").
   double reward() const { return state_.last_reward; }
   /// MazeBase `reward_so_far()`.
   double reward_so_far() const { return state_.reward_so_far; }

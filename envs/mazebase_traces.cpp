@@ -1,4 +1,4 @@
-// replay_mazebase: the MazeBase LightKey golden traces (spec §14) against
+// replay_mazebase: the MazeBase LightKey golden traces (test/data/reference/README.md) against
 // MazeBaseLightKey, once from the explicit item list and once regenerated
 // from the seed.
 
@@ -245,7 +245,7 @@ ReplayReport replay_mazebase(const nlohmann::json& doc) {
           break;  // later items are shifted; one message is enough
         }
       }
-      // reward_reported depends on the previous episode (§8.3) and is only
+      // reward_reported depends on the previous episode (MazeBase's stale reward) and is only
       // determined by the seed when the game is over at reset.
       check_state(ck, where + ", initial", generated, init, at + ".initial", generated.is_over(), "reward_reported");
       if (generated.display() != display.get<std::string>()) ck.mismatch(where, "display() differs from display_initial");

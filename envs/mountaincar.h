@@ -1,5 +1,5 @@
 #pragma once
-/// MountainCar-v0 exactly as gym 0.10.5 computes it (../shared/specs/classic-control.md §4).
+/// MountainCar-v0 exactly as gym 0.10.5 computes it (docs/environments.md, MountainCar-v0).
 ///
 /// An under-powered car sits in a valley and must rock back and forth to reach
 /// the flag at position 0.5 on the right hill.

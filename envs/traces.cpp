@@ -18,7 +18,7 @@ using nlohmann::json;
 
 namespace {
 
-// Tolerances of classic-control.md §6.
+// Tolerances of docs/environments.md, Classic control: floating-point rules.
 constexpr double kOneStepTolerance = 1e-12;
 constexpr double kRolloutTolerance = 1e-9;
 constexpr double kTwoPi = 2 * 3.141592653589793;
@@ -283,7 +283,7 @@ class EnvReplay {
     const std::string p0 = compare("initial_obs", obs0, ep.initial_obs.data(), kObsDim, nullptr, kOneStepTolerance);
     if (!p0.empty()) mismatch(label(ep) + " initial state: " + p0);
 
-    // One step from each recorded state (classic-control.md §6.1).
+    // One step from each recorded state (docs/environments.md, Classic control: floating-point rules).
     for (std::size_t t = 0; t < n; ++t) {
       const double* prev = t == 0 ? ep.initial_state.data() : &ep.states[(t - 1) * kStateDim];
       std::string p;
@@ -297,7 +297,7 @@ class EnvReplay {
       if (!p.empty()) mismatch(label(ep) + " step " + std::to_string(t) + " (one-step check): " + p);
     }
 
-    // The whole action sequence from the initial state (§6.2). After the
+    // The whole action sequence from the initial state (a full rollout). After the
     // first difference every later step differs too, so only that one counts.
     try {
       env.set_state(T::make(ep.initial_state.data()));

@@ -1,5 +1,5 @@
 #pragma once
-/// Replaying the golden traces of ../shared/reference/ against our
+/// Replaying the golden traces of test/data/reference/ against our
 /// environments: classic control (gym 0.10.5) and MazeBase LightKey layouts.
 
 #include <filesystem>
@@ -32,14 +32,14 @@ struct ReplayReport {
 /// Which of the two layouts a parsed trace file has; throws ParseError if neither.
 std::string detect_trace_layout(const nlohmann::json& doc);
 
-/// Replays a classic-control trace document (layout: classic-control.md §5):
+/// Replays a classic-control trace document (layout: test/data/reference/README.md):
 /// one-step checks within 1e-12 and full rollouts within 1e-9 (angles
 /// modulo 2 pi), rewards, terminal flags and lengths exact. Throws
 /// ParseError on missing or mistyped fields.
 ReplayReport replay_classic_control(const nlohmann::json& doc);
 
-/// Replays a MazeBase LightKey trace document (layout: mazebase-lightkey.md
-/// §14): map from items and from seed, display, then every step's fields.
+/// Replays a MazeBase LightKey trace document (layout:
+/// test/data/reference/README.md): map from items and from seed, display, then every step's fields.
 ReplayReport replay_mazebase(const nlohmann::json& doc);
 
 /// Reads, parses, detects and replays a trace file. Throws ParseError (with

@@ -34,7 +34,7 @@ Agent<T>::Agent(const AgentSpec& spec, std::mt19937_64& rng)
   this->register_module("features", features);
   this->register_module("actor", actor);
   this->register_module("critic", critic);
-  // Spec §2: Xavier-uniform weights; biases keep PyTorch's Linear default.
+  // docs/selfplay.md, Networks: Xavier-uniform weights; biases keep PyTorch's Linear default.
   nn::init::xavier_uniform_(features.weight(), rng);
   nn::init::xavier_uniform_(actor.weight(), rng);
   nn::init::xavier_uniform_(critic.weight(), rng);

@@ -1,5 +1,5 @@
 #pragma once
-/// selfplay::Agent: the actor-critic network of spec §2.
+/// selfplay::Agent: the actor-critic network of docs/selfplay.md, Networks.
 ///
 ///   x = [s ; g]            two observations side by side (2D wide)
 ///   h = act(W1 x + b1)     "features", width F (sparse input for MazeBase)
@@ -45,7 +45,7 @@ class Agent : public nn::BasicModule<T> {
   using Mat = autograd::Matrix<T>;
 
   /// Builds and initialises the network from `rng`: every weight
-  /// Xavier-uniform, every bias U(+-1/sqrt(fan_in)) (spec §2), in the order
+  /// Xavier-uniform, every bias U(+-1/sqrt(fan_in)) (docs/selfplay.md, Networks), in the order
   /// features, actor, critic. Error on an invalid spec.
   Agent(const AgentSpec& spec, std::mt19937_64& rng);
 
@@ -58,7 +58,7 @@ class Agent : public nn::BasicModule<T> {
   /// Samples an action for input [s ; g] (g null: zeros) with memory summary
   /// `memory` (F values; required iff the spec has memory). No allocation.
   int act(const envs::Observation& s, const envs::Observation* g, const T* memory, std::mt19937_64& rng);
-  /// The memory encoding e = act(W1 [a ; b] + b1) (spec §4), into F values
+  /// The memory encoding e = act(W1 [a ; b] + b1) (docs/selfplay.md, Alice's memory), into F values
   /// (tanh for a relu-tanh network: kernels::encoding_activation).
   void encode(const envs::Observation& a, const envs::Observation& b, T* out) const;
 

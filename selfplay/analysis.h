@@ -1,5 +1,5 @@
 #pragma once
-/// The statistics behind `msp report` (spec §7-§8): running means of the
+/// The statistics behind `msp report` (docs/selfplay.md, What is logged; Exploration analysis): running means of the
 /// target reward, checkpoint means, mean and spread over seeds, episodes to a
 /// reward threshold with censoring, seeded bootstrap confidence intervals, a
 /// Welch t-test and an exact permutation test for comparing settings with few
@@ -207,7 +207,7 @@ double regularized_incomplete_beta(double a, double b, double x);
 double student_t_two_sided_p(double t, double df);
 
 // ---------------------------------------------------------------------------
-// PCA (exploration analysis, spec §8)
+// PCA (exploration analysis, docs/selfplay.md, Exploration analysis)
 // ---------------------------------------------------------------------------
 
 /// A fitted principal component analysis.

@@ -307,9 +307,10 @@ void apply_preset(Config& c, Preset preset) {
   c.memory = paper.memory;
   c.memory_k = paper.memory_k;
   if (preset == Preset::Paper) return;
-  // reference-code-notes §4 (returns, losses), §3 / §6 / B2 (alignment),
-  // §5.5 / B3 (dummy step), §2 / B5 (activation), B9 (input), §2 (Acrobot
-  // F = 128), §8 (the last-10 average is the only memory it can run).
+  // docs/reference-code.md: "Returns and losses" (returns, losses), "What one
+  // action records" / "Target episode" / B2 (alignment), "Self-play episode" /
+  // B3 (dummy step), "Networks" / B5 (activation), B9 (input), "Networks"
+  // (Acrobot F = 128), "Memory" (the last-10 average is the only memory it can run).
   c.return_normalization = ReturnNorm::Episode;
   c.actor_gamma_weight = true;
   c.gamma = 0.1;

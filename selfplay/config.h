@@ -1,9 +1,9 @@
 #pragma once
 /// selfplay::Config: every knob of a training run, as a plain struct.
 ///
-/// Defaults are the `paper` preset of ../shared/specs/selfplay-algorithm.md
-/// (the algorithm spec decides where the paper is vague); the section of that
-/// spec each field comes from is given in its comment. The command line and
+/// Defaults are the `paper` preset of the algorithm in docs/selfplay.md ("The
+/// algorithm", which decides where the paper is vague); the subsection each
+/// field comes from is given in its comment. The command line and
 /// the TOML configs fill this struct; `validate()` rejects out-of-range
 /// values with a message naming the field.
 
@@ -33,37 +33,37 @@ class NonFiniteError : public Error {
   using Error::Error;
 };
 
-/// The three experimental settings (spec §1).
+/// The three experimental settings (docs/selfplay.md, Roles and settings).
 enum class Setting { NoSelfPlay, SelfPlay, Memory };
-/// Alice's episodic memory (spec §4).
+/// Alice's episodic memory (docs/selfplay.md, Alice's memory).
 enum class MemoryKind { None, Last, LastK, Lstm };
-/// How gradients treat the memory summary (spec §4).
+/// How gradients treat the memory summary (docs/selfplay.md, Alice's memory).
 enum class MemoryGrad { Detach, Bptt };
-/// Bob's task in self-play (spec §3).
+/// Bob's task in self-play (docs/selfplay.md, One self-play episode).
 enum class SelfPlayMode { Repeat, Reverse };
-/// Interleaving of self-play and target episodes (spec §6).
+/// Interleaving of self-play and target episodes (docs/selfplay.md, Batches and schedule).
 enum class Schedule { Alternate, Mixed };
-/// Feature-layer activation (spec §2). `ReluTanh` is the reference code's
-/// MazeBase network (reference-code-notes §2, B5): live features
+/// Feature-layer activation (docs/selfplay.md, Networks). `ReluTanh` is the reference code's
+/// MazeBase network (docs/reference-code.md, Networks, B5): live features
 /// relu(tanh(.)), memory encodings tanh(.) only.
 enum class Activation { Relu, Tanh, ReluTanh };
-/// Critic loss (spec §5).
+/// Critic loss (docs/selfplay.md, Returns and losses).
 enum class CriticLoss { SmoothL1, Mse };
-/// Advantage normalisation (spec §5).
+/// Advantage normalisation (docs/selfplay.md, Returns and losses).
 enum class AdvantageNorm { None, Batch };
-/// Optimizer per agent (spec §5).
+/// Optimizer per agent (docs/selfplay.md, Returns and losses).
 enum class OptimizerKind { Adam, RMSprop };
-/// Return normalisation (reference-code-notes §4.2): `Episode` replaces each
+/// Return normalisation (docs/reference-code.md, Returns and losses): `Episode` replaces each
 /// episode's returns by (G - mean) / (population std + float32 epsilon) for
 /// both the critic's target and the advantage.
 enum class ReturnNorm { None, Episode };
-/// Which action a target-task reward is credited to (reference-code-notes §3,
-/// §6, B2). `Aligned`: the action that produced it, final reward included.
+/// Which action a target-task reward is credited to (docs/reference-code.md,
+/// What one action records, Target episode, B2). `Aligned`: the action that produced it, final reward included.
 /// `Reference`: the reward of action k goes to action k + 1, the final reward
 /// is dropped, and the first action gets the reward the environment held at
 /// reset (0; on MazeBase the last reward of the previous target episode).
 enum class RewardAlignment { Aligned, Reference };
-/// Named sets of values (spec §9): `Paper` = the defaults; `ReferenceCode` =
+/// Named sets of values (docs/selfplay.md, Presets): `Paper` = the defaults; `ReferenceCode` =
 /// every quirk of the paper's reference implementation (see apply_preset).
 enum class Preset { Paper, ReferenceCode };
 
@@ -100,7 +100,7 @@ Preset parse_preset(const std::string& s, const std::string& field = "preset");
 /// boolean (`true` / `false`).
 enum class FieldKind { Integer, Number, String, Boolean };
 
-/// Per-agent optimizer settings (PyTorch defaults; spec §5: Adam, lr 1e-3).
+/// Per-agent optimizer settings (PyTorch defaults; docs/selfplay.md, Returns and losses: Adam, lr 1e-3).
 struct OptimConfig {
   OptimizerKind kind = OptimizerKind::Adam;
   double lr = 1e-3;
@@ -108,11 +108,11 @@ struct OptimConfig {
   double alpha = 0.99;                            ///< RMSprop smoothing (PyTorch default)
   double rms_eps = 1e-8;                          ///< RMSprop eps (PyTorch default)
   double weight_decay = 0.0;
-  double clip_grad_norm = 0.0;  ///< 0 = no clipping (spec §5: off)
+  double clip_grad_norm = 0.0;  ///< 0 = no clipping (docs/selfplay.md, Returns and losses: off)
 };
 
 struct Config {
-  /// The preset these values started from (spec §9). Informational once the
+  /// The preset these values started from (docs/selfplay.md, Presets). Informational once the
   /// config is resolved: every value it set is in the other fields.
   /// `set("preset", ...)` applies it (see apply_preset).
   Preset preset = Preset::Paper;
@@ -120,7 +120,7 @@ struct Config {
   // --- run -----------------------------------------------------------------
   Setting setting = Setting::Memory;
   std::uint64_t seed = 1;
-  /// The run ends after this many target episodes (spec §6: the x-axis).
+  /// The run ends after this many target episodes (docs/selfplay.md, Batches and schedule: the x-axis).
   std::int64_t target_episodes = 10000;
 
   // --- environment ----------------------------------------------------------
@@ -128,12 +128,12 @@ struct Config {
   std::string env = "mazebase-lightkey";
   /// Options passed to envs::make, as "key=value;key=value" (e.g. "width=8;height=8").
   std::string env_options;
-  /// Target-task step cap (spec §6: Mazebase 50, Acrobot 1000).
+  /// Target-task step cap (docs/selfplay.md, Batches and schedule: Mazebase 50, Acrobot 1000).
   int target_max_steps = 50;
-  /// Reward credit in target episodes (spec §5; `reference`: B2).
+  /// Reward credit in target episodes (docs/selfplay.md, Returns and losses; `reference`: B2).
   RewardAlignment reward_alignment = RewardAlignment::Aligned;
 
-  // --- network (spec §2) -----------------------------------------------------
+  // --- network (docs/selfplay.md, Networks) ----------------------------------
   int features = 50;  ///< F: Mazebase 50, Acrobot 10
   Activation activation = Activation::Relu;
   /// B9: each MazeBase observation enters the network twice, [s ; s ; g ; g]
@@ -141,46 +141,46 @@ struct Config {
   /// 2D. Sparse observations only.
   bool duplicate_grid = false;
 
-  // --- self-play (spec §3) ----------------------------------------------------
+  // --- self-play (docs/selfplay.md, One self-play episode) --------------------
   int t_max = 80;  ///< Alice + Bob step budget: Mazebase 80, Acrobot 2000
   double reward_scale = 0.1;
   SelfPlayMode mode = SelfPlayMode::Repeat;
   /// Continuous envs: Bob succeeds when ||obs - target|| < threshold.
   double success_threshold = 0.1;
-  /// B3 (reference-code-notes §5.5): after Bob's turn each agent takes one
+  /// B3 (docs/reference-code.md, Self-play episode): after Bob's turn each agent takes one
   /// extra sampled action on (end, end) that carries its terminal reward and
   /// enters the loss; off: rA / rB go to each agent's last real action.
   bool dummy_terminal_step = false;
 
-  // --- memory (spec §4) ---------------------------------------------------------
+  // --- memory (docs/selfplay.md, Alice's memory) --------------------------------
   MemoryKind memory = MemoryKind::Lstm;
   int memory_k = 10;  ///< last-k window
   MemoryGrad memory_grad = MemoryGrad::Detach;
 
-  // --- returns and losses (spec §5) ---------------------------------------------
+  // --- returns and losses (docs/selfplay.md, Returns and losses) ----------------
   double gamma = 0.99;
-  /// Per-episode return normalisation (reference-code-notes §4.2, B1).
+  /// Per-episode return normalisation (docs/reference-code.md, Returns and losses, B1).
   ReturnNorm return_normalization = ReturnNorm::None;
   /// Weight the actor term of step t of an episode by gamma^t, t counted
-  /// forward from the episode's first step (reference-code-notes §4.3).
+  /// forward from the episode's first step (docs/reference-code.md, Returns and losses).
   bool actor_gamma_weight = false;
   AdvantageNorm normalize_advantage = AdvantageNorm::None;
   double entropy_beta = 0.0;
   CriticLoss critic_loss = CriticLoss::SmoothL1;
   double critic_lambda = 0.1;
-  /// Episodes per optimizer step (spec §6: Mazebase 256, Acrobot 1).
+  /// Episodes per optimizer step (docs/selfplay.md, Batches and schedule: Mazebase 256, Acrobot 1).
   int batch_size = 256;
   OptimConfig alice_optim;
   OptimConfig bob_optim;
 
-  // --- schedule (spec §6) -----------------------------------------------------------
+  // --- schedule (docs/selfplay.md, Batches and schedule) ----------------------------
   Schedule schedule = Schedule::Alternate;
   /// alternate: target batches per self-play batch (Mazebase 4, Acrobot 100).
   int target_ratio = 4;
   /// mixed: probability that an episode is a target episode.
   double mixed_target_prob = 0.2;
 
-  // --- logging (spec §7) ---------------------------------------------------------------
+  // --- logging (docs/selfplay.md, What is logged) --------------------------------------
   /// Reservoir of Alice's (s0, sT) pairs for the exploration analysis.
   int reservoir_size = 2000;
   /// Checkpoint every this many updates of Bob (0 = only at the end).
@@ -209,7 +209,7 @@ struct Config {
   MemoryKind effective_memory() const { return setting == Setting::Memory ? memory : MemoryKind::None; }
 };
 
-/// Sets the values of `preset` (spec §9) on `config`, and config.preset.
+/// Sets the values of `preset` (docs/selfplay.md, Presets) on `config`, and config.preset.
 /// Every preset sets the same fields, so applying one replaces another:
 ///   paper           the defaults of Config for all of them;
 ///   reference-code  loss.return_normalization = "episode",

@@ -5,7 +5,7 @@
 ///
 /// Note [rollout without a tape]
 /// Parameters change only at update time, so a rollout needs only each step's
-/// action (spec §6). Recording a graph per step would allocate a node per op;
+/// action (docs/selfplay.md, Batches and schedule). Recording a graph per step would allocate a node per op;
 /// instead these kernels read the parameter matrices directly, and the update
 /// re-evaluates the whole batch on the tape in one batched pass. The two paths
 /// compute the same function; a test checks the batched loss and gradients

@@ -97,7 +97,7 @@ LossTerms<T> actor_critic_loss(const autograd::BasicTensor<T>& logits, const aut
 
   Mat g(n, 1);
   for (Eigen::Index i = 0; i < n; ++i) g(i, 0) = static_cast<T>(returns[static_cast<std::size_t>(i)]);
-  // The baseline is a constant in the advantage (spec §5).
+  // The baseline is a constant in the advantage (docs/selfplay.md, Returns and losses).
   Mat adv = g - values.value();
   if (options.normalize_advantage == AdvantageNorm::Batch && n > 0) {
     const T mean = adv.mean();

@@ -1,5 +1,5 @@
 #pragma once
-/// Returns and the REINFORCE-with-baseline loss of spec §5, as plain
+/// Returns and the REINFORCE-with-baseline loss of docs/selfplay.md, Returns and losses, as plain
 /// functions so they can be checked on a hand-computed episode.
 
 #include <vector>
@@ -16,8 +16,8 @@ namespace selfplay {
 std::vector<double> discounted_returns(const std::vector<double>& rewards, const std::vector<int>& starts,
                                        double gamma);
 
-/// Which reward a target-task action is credited with (spec §5; B2 of
-/// reference-code-notes §13). Feed it each step's environment reward in
+/// Which reward a target-task action is credited with (docs/selfplay.md, Returns and losses; B2 of
+/// docs/reference-code.md, Bugs and oddities). Feed it each step's environment reward in
 /// order; it returns the reward for the action that was just taken:
 ///   aligned    that action's own reward (the final reward included);
 ///   reference  the reward the action's observation carried: `at_reset` for
@@ -41,14 +41,14 @@ class RewardCredit {
 };
 
 /// The reference code's per-episode return normalisation
-/// (reference-code-notes §4.2): within each episode (laid out as in
+/// (docs/reference-code.md, Returns and losses): within each episode (laid out as in
 /// discounted_returns) G^_t = (G_t - mean(G)) / (std(G) + eps), std the
 /// population std over that episode's steps and eps the float32 machine
 /// epsilon (2^-23, about 1.19e-7). A one-step episode, or one whose returns
 /// are all equal, gives zeros. Error when `starts` does not cover `returns`.
 std::vector<double> normalize_episode_returns(const std::vector<double>& returns, const std::vector<int>& starts);
 
-/// The reference code's actor weights (reference-code-notes §4.3):
+/// The reference code's actor weights (docs/reference-code.md, Returns and losses):
 /// gamma^t for step t of its episode, t counted forward from the episode's
 /// first step (so w = 1, gamma, gamma^2, ... in every episode).
 std::vector<double> forward_discount_weights(const std::vector<int>& starts, double gamma);
@@ -58,7 +58,7 @@ struct LossOptions {
   double critic_lambda = 0.1;
   double entropy_beta = 0.0;
   AdvantageNorm normalize_advantage = AdvantageNorm::None;
-  /// Episode losses are summed, then divided by this (spec §5).
+  /// Episode losses are summed, then divided by this (docs/selfplay.md, Returns and losses).
   int batch_size = 1;
 };
 

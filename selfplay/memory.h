@@ -1,5 +1,5 @@
 #pragma once
-/// Alice's episodic memory (spec §4).
+/// Alice's episodic memory (docs/selfplay.md, Alice's memory).
 ///
 /// After each self-play episode the episode is encoded with Alice's own
 /// feature layer, e = act(W1 [s0 ; sT] + b1), and written to the memory. The

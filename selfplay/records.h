@@ -1,5 +1,5 @@
 #pragma once
-/// What a training run reports (spec §7), and the observer that receives it.
+/// What a training run reports (docs/selfplay.md, What is logged), and the observer that receives it.
 
 #include <cstdint>
 #include <iosfwd>

@@ -293,7 +293,7 @@ bool Trainer::run_batch(Observer& observer) {
   memory_at_batch_start_ = memory_->state();
   episodes_in_batch_ = 0;
   if (config_.schedule == Schedule::Mixed && config_.selfplay_enabled()) {
-    // Spec §6 (mixed): each episode is a target episode with probability p;
+    // docs/selfplay.md, Batches and schedule (mixed): each episode is a target episode with probability p;
     // both kinds share one update batch.
     for (int i = 0; i < B && !finished(); ++i) {
       if (nn::init::uniform01(schedule_rng_) < config_.mixed_target_prob) {
@@ -319,7 +319,7 @@ bool Trainer::run_batch(Observer& observer) {
   return !finished();
 }
 
-// Spec §3.
+// docs/selfplay.md, One self-play episode.
 void Trainer::selfplay_episode(Observer& observer) {
   envs::Env& env = *sp_env_;
   const int t_max = config_.t_max;
@@ -382,7 +382,7 @@ void Trainer::selfplay_episode(Observer& observer) {
   const double rA = config_.reward_scale * std::max(0, tB - tA);
   const double rB = tB > 0 ? -config_.reward_scale * tB : 0.0;  // never -0
   if (config_.dummy_terminal_step) {
-    // B3 (reference-code-notes §5.5): one more sampled action per agent on
+    // B3 (docs/reference-code.md, Self-play episode): one more sampled action per agent on
     // (end, end), carrying the terminal reward; Bob gets his even when he
     // took no real action. Nothing steps the environment.
     const int a = alice_->act(sT_, &sT_, summary, alice_rng_);
@@ -390,7 +390,7 @@ void Trainer::selfplay_episode(Observer& observer) {
     const int b = bob_->act(obs_, &obs_, nullptr, bob_rng_);
     bob_buf_.add_step(obs_, &obs_, b);
   }
-  // Spec §3.4: rewards on each agent's last real action (or its dummy step).
+  // docs/selfplay.md, One self-play episode: rewards on each agent's last real action (or its dummy step).
   alice_buf_.add_reward(rA);  // tA >= 1 always
   alice_buf_.end_episode();
   if (tB > 0 || config_.dummy_terminal_step) {
@@ -399,7 +399,7 @@ void Trainer::selfplay_episode(Observer& observer) {
   }
   if (memory_->enabled()) {
     alice_summaries_.insert(alice_summaries_.end(), summary, summary + memory_->features());
-    // Spec §4: write after the episode, with Alice's feature layer now.
+    // docs/selfplay.md, Alice's memory: write after the episode, with Alice's feature layer now.
     alice_->encode(s0_, sT_, encoding_.data());
     memory_->write(encoding_.data());
     if (config_.memory_grad == MemoryGrad::Bptt) encode_buf_.add_step(s0_, &sT_, 0);
@@ -419,14 +419,15 @@ void Trainer::selfplay_episode(Observer& observer) {
   observer.on_selfplay(r);
 }
 
-// Spec §6: Bob on the environment's own reward, target half zero.
+// docs/selfplay.md, Networks and Batches and schedule: Bob on the environment's own
+// reward, target half zero.
 void Trainer::target_episode(Observer& observer) {
   envs::Env& env = *target_env_;
   env.reset(target_env_rng_);
   double total = 0.0;
   int steps = 0;
   bool solved = false;
-  // B2 (reference-code-notes §3, §6): with the reference alignment each
+  // B2 (docs/reference-code.md, What one action records, Target episode): with the reference alignment each
   // action is credited the reward its observation carried, i.e. the previous
   // action's; the first action gets the reward held at reset (MazeBase keeps
   // the previous episode's last one; others 0), the last reward is dropped.
@@ -458,7 +459,7 @@ void Trainer::target_episode(Observer& observer) {
   observer.on_target(r);
 }
 
-// Spec §5: the loss of one agent's batch, one backward, optional clipping,
+// docs/selfplay.md, Returns and losses: the loss of one agent's batch, one backward, optional clipping,
 // one optimizer step, and its record. Non-finite values stop the run.
 void Trainer::apply_update(const char* agent, const StepBuffer& steps, const Agent<float>::Output& out,
                            const std::vector<std::pair<std::string, autograd::Tensor>>& params,
@@ -513,7 +514,7 @@ void Trainer::update_alice(Observer& observer) {
       }
       memory_rows = autograd::Tensor::constant(std::move(m));
     } else {
-      // Spec §4 bptt: recompute the batch's encodings and summaries on the
+      // docs/selfplay.md, Alice's memory (bptt): recompute the batch's encodings and summaries on the
       // tape from the state at the start of the batch, then spread each
       // episode's summary over its steps with a 0/1 selection matrix.
       const autograd::Tensor enc = alice_->encodings_batch(encode_buf_);

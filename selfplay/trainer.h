@@ -1,5 +1,5 @@
 #pragma once
-/// selfplay::Trainer: memory-augmented asymmetric self-play (spec §1-§7).
+/// selfplay::Trainer: memory-augmented asymmetric self-play (docs/selfplay.md, The algorithm).
 ///
 ///   selfplay::Config config;             // defaults: the paper preset
 ///   config.env = "mazebase-lightkey";
