@@ -46,7 +46,7 @@ inline constexpr double kTorque[3] = {-1.0, 0.0, +1.0};
 
 // Constant sub-products, grouped exactly as upstream's left-to-right Python
 // evaluates them (constexpr arithmetic is IEEE double, so these are the same
-// bits as the run-time products; the spec lists the values).
+// bits as the run-time products).
 inline constexpr double kLc1Sq = 0.25;  // pow(lc1, 2): squares of 0.5 are exact
 inline constexpr double kLc2Sq = 0.25;
 inline constexpr double kL1Sq = 1.0;

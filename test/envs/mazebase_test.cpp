@@ -597,8 +597,8 @@ TEST(MazeBase, GeneratedMapsKeepTheGenerationInvariants) {
       }
     }
     if (side_len == 10) {
-      // The spec's measurements over 20,000 seeds: 85% first-attempt success,
-      // 42% need the switch, 1.5% start on the goal, 8.4 blocks and 8.6 water.
+      // Measured on CPython 3.11 over 20,000 seeds (docs/environments.md, "MazeBase:
+      // generation, step by step"): 85% first-attempt success, 42% need the switch, 1.5% start on the goal, 8.4 blocks and 8.6 water.
       EXPECT_NEAR(first_attempt / double(seeds), 0.85, 0.04);
       EXPECT_NEAR(needs_switch / double(seeds), 0.424, 0.05);
       EXPECT_NEAR(on_goal / double(seeds), 0.015, 0.012);

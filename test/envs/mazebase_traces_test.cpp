@@ -134,7 +134,7 @@ TEST(MazeBaseTraces, FieldByFieldFromItemsAndFromSeed) {
   EXPECT_EQ(steps, 743);
 }
 
-// The trace episodes cover the kinds the spec describes.
+// The trace episodes cover the kinds test/data/reference/README.md describes.
 TEST(MazeBaseTraces, EpisodesCoverStaleRewardStartOnGoalAndDoorProbes) {
   bool stale = false, on_goal = false, probe = false, toggled_open = false;
   for (const auto& ep : doc().at("episodes")) {
