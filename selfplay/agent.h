@@ -1,5 +1,5 @@
 #pragma once
-/// selfplay::Agent: the actor-critic network of spec §2.
+/// selfplay::Agent: the actor-critic network of docs/selfplay.md, Networks.
 ///
 ///   x = [s ; g]            two observations side by side (2D wide)
 ///   h = act(W1 x + b1)     "features", width F (sparse input for MazeBase)
@@ -49,7 +49,7 @@ class Agent : public nn::BasicModule<T> {
   using Mat = autograd::Matrix<T>;
 
   /// Builds and initialises the network from `rng`: every weight
-  /// Xavier-uniform, every bias U(+-1/sqrt(fan_in)) (spec §2), in the order
+  /// Xavier-uniform, every bias U(+-1/sqrt(fan_in)) (docs/selfplay.md, Networks), in the order
   /// features, actor, critic. Error on an invalid spec.
   Agent(const AgentSpec& spec, std::mt19937_64& rng);
 
@@ -65,7 +65,7 @@ class Agent : public nn::BasicModule<T> {
   /// The logits act() samples from (num_actions values, owned by the agent,
   /// valid until the next call of act or logits). No allocation.
   const T* logits(const envs::Observation& s, const envs::Observation* g, const T* memory);
-  /// The memory encoding e = act(W1 [a ; b] + b1) (spec §4), into F values
+  /// The memory encoding e = act(W1 [a ; b] + b1) (docs/selfplay.md, Alice's memory), into F values
   /// (tanh for a relu-tanh network: kernels::encoding_activation).
   void encode(const envs::Observation& a, const envs::Observation& b, T* out) const;
 

@@ -315,9 +315,10 @@ void apply_preset(Config& c, Preset preset) {
   c.zero_goal_half = paper.zero_goal_half;
   c.memory_write_after_update = paper.memory_write_after_update;
   if (preset == Preset::Paper) return;
-  // reference-code-notes §4 (returns, losses), §3 / §6 / B2 (alignment),
-  // §5.5 / B3 (dummy step), §2 / B5 (activation), B9 (input), §2 (Acrobot
-  // F = 128), §8 (the last-10 average is the only memory it can run).
+  // docs/reference-code.md: "Returns and losses" (returns, losses), "What one
+  // action records" / "Target episode" / B2 (alignment), "Self-play episode" /
+  // B3 (dummy step), "Networks" / B5 (activation), B9 (input), "Networks"
+  // (Acrobot F = 128), "Memory" (the last-10 average is the only memory it can run).
   c.return_normalization = ReturnNorm::Episode;
   c.actor_gamma_weight = true;
   c.gamma = 0.1;
@@ -326,8 +327,8 @@ void apply_preset(Config& c, Preset preset) {
   c.dummy_terminal_step = true;
   c.memory = MemoryKind::LastK;
   c.memory_k = 10;
-  // §7: the baseline script's network reads [s]; §5.5: memory written after
-  // each episode's update call.
+  // "No-self-play baseline": its network reads [s]; "Self-play episode":
+  // Alice's memory is written after each episode's update call.
   c.zero_goal_half = false;
   c.memory_write_after_update = true;
   if (mazebase) {
