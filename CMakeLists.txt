@@ -66,7 +66,10 @@ endif()
 # beside its target, with the reason.
 if(MSP_UNITY)
   set(CMAKE_UNITY_BUILD ON)
-  set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+  # 16 puts each library and test binary in one or two units, which still
+  # keeps two cores busy; in the ASan build it took ~8% less CPU and wall time
+  # than 8.
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 16)
   # GCC skips -Wsubobject-linkage only in the main file, so in a unity source
   # it flags anonymous-namespace types in every merged .cpp as if they were in
   # a header. The normal build still checks the real headers.
