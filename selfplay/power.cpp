@@ -1,0 +1,117 @@
+#include "selfplay/power.h"
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace selfplay {
+
+namespace {
+
+void require_probability(double q, const char* fn, const char* arg) {
+  if (!(q > 0.0 && q < 1.0)) {
+    throw AnalysisError(std::string(fn) + ": " + arg + " must be in (0, 1), got " + std::to_string(q));
+  }
+}
+
+// Bisection for the x in [lo, hi] where the increasing function f crosses
+// `target`; 200 halvings reach the spacing of doubles from any bracket.
+template <class F>
+double bisect_increasing(F f, double target, double lo, double hi) {
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    if (mid == lo || mid == hi) break;
+    if (f(mid) < target) {
+      lo = mid;
+    } else {
+      hi = mid;
+    }
+  }
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace
+
+double normal_quantile(double q) {
+  require_probability(q, "normal_quantile", "q");
+  if (q == 0.5) return 0.0;
+  // Phi(z) = erfc(-z / sqrt 2) / 2, increasing in z; |z| < 40 for any double q.
+  const auto cdf = [](double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); };
+  return bisect_increasing(cdf, q, -40.0, 40.0);
+}
+
+double student_t_quantile(double q, double df) {
+  require_probability(q, "student_t_quantile", "q");
+  if (!(df > 0.0)) throw AnalysisError("student_t_quantile: df must be > 0");
+  if (q == 0.5) return 0.0;
+  // Symmetric: solve for |t| with P(T > |t|) = min(q, 1 - q), from the
+  // two-sided tail 2 P(T > |t|), which decreases in |t|.
+  const double tail = q < 0.5 ? q : 1.0 - q;
+  const auto neg_two_sided = [df](double t) { return -student_t_two_sided_p(t, df); };
+  double hi = 1.0;
+  while (student_t_two_sided_p(hi, df) > 2.0 * tail && hi < 1e300) hi *= 2.0;
+  const double t = bisect_increasing(neg_two_sided, -2.0 * tail, 0.0, hi);
+  return q < 0.5 ? -t : t;
+}
+
+OneSampleTResult one_sample_t_test(std::span<const double> x, double mu) {
+  if (x.size() < 2) throw AnalysisError("one_sample_t_test: x needs at least 2 values");
+  const MeanStd m = mean_std(x);
+  OneSampleTResult r;
+  r.df = static_cast<double>(x.size() - 1);
+  const double diff = m.mean - mu;
+  if (m.std == 0.0) {
+    r.t = diff == 0.0 ? 0.0 : std::copysign(std::numeric_limits<double>::infinity(), diff);
+    r.p = diff == 0.0 ? 1.0 : 0.0;
+    return r;
+  }
+  r.t = diff / (m.std / std::sqrt(static_cast<double>(x.size())));
+  r.p = student_t_two_sided_p(r.t, r.df);
+  return r;
+}
+
+Interval wilson_interval(std::int64_t successes, std::int64_t n, double confidence) {
+  if (n < 1) throw AnalysisError("wilson_interval: n must be >= 1");
+  if (successes < 0 || successes > n) {
+    throw AnalysisError("wilson_interval: successes must be in [0, n], got " + std::to_string(successes) + " of " +
+                        std::to_string(n));
+  }
+  require_probability(confidence, "wilson_interval", "confidence");
+  const double z = normal_quantile(0.5 + confidence / 2.0);
+  const double nn = static_cast<double>(n), p = static_cast<double>(successes) / nn;
+  const double z2 = z * z, denom = 1.0 + z2 / nn;
+  const double centre = (p + z2 / (2.0 * nn)) / denom;
+  const double half = z / denom * std::sqrt(p * (1.0 - p) / nn + z2 / (4.0 * nn * nn));
+  Interval r;
+  r.estimate = p;
+  // Exact at the ends: 0 successes give lo = 0 and n successes hi = 1.
+  r.lo = successes == 0 ? 0.0 : std::max(0.0, centre - half);
+  r.hi = successes == n ? 1.0 : std::min(1.0, centre + half);
+  return r;
+}
+
+double minimum_detectable_difference(double sa, std::int64_t na, double sb, std::int64_t nb,
+                                     const PowerOptions& options) {
+  if (na < 2 || nb < 2) throw AnalysisError("minimum_detectable_difference: na and nb must be >= 2");
+  if (!(sa >= 0.0) || !(sb >= 0.0)) throw AnalysisError("minimum_detectable_difference: sa and sb must be >= 0");
+  require_probability(options.alpha(), "minimum_detectable_difference", "alpha");
+  require_probability(options.power(), "minimum_detectable_difference", "power");
+  const double va = sa * sa / static_cast<double>(na), vb = sb * sb / static_cast<double>(nb);
+  const double se2 = va + vb;
+  if (se2 == 0.0) return 0.0;
+  const double df = se2 * se2 / (va * va / static_cast<double>(na - 1) + vb * vb / static_cast<double>(nb - 1));
+  return (student_t_quantile(1.0 - options.alpha() / 2.0, df) + student_t_quantile(options.power(), df)) *
+         std::sqrt(se2);
+}
+
+double minimum_detectable_shift(double s, std::int64_t n, const PowerOptions& options) {
+  if (n < 2) throw AnalysisError("minimum_detectable_shift: n must be >= 2");
+  if (!(s >= 0.0)) throw AnalysisError("minimum_detectable_shift: s must be >= 0");
+  require_probability(options.alpha(), "minimum_detectable_shift", "alpha");
+  require_probability(options.power(), "minimum_detectable_shift", "power");
+  const double df = static_cast<double>(n - 1);
+  return (student_t_quantile(1.0 - options.alpha() / 2.0, df) + student_t_quantile(options.power(), df)) * s /
+         std::sqrt(static_cast<double>(n));
+}
+
+}  // namespace selfplay
