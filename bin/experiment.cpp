@@ -1,6 +1,7 @@
 #include "bin/experiment.h"
 
 #include <fstream>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -34,6 +35,63 @@ void check_keys(const toml::table& t, const std::string& prefix, const std::set<
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
       throw ConfigFileError(at(file, n) + ": unknown key '" + prefix + key + "' (allowed: " + list + ")");
     }
+  }
+}
+
+}  // namespace
+
+namespace {
+
+// [report] compare / baseline / solve_threshold / solve_window (read by
+// `msp report`; the labels must be the experiment's own).
+void parse_report_comparisons(const toml::table& rt, const std::string& file, Experiment& e) {
+  std::set<std::string> labels;
+  for (const auto& r : e.runs) labels.insert(r.setting);
+  const auto check_label = [&](const toml::node& n, const std::string& v, const char* key) {
+    if (labels.count(v) == 0) {
+      std::string list;
+      for (const auto& l : labels) list += (list.empty() ? "" : ", ") + l;
+      throw ConfigFileError(at(file, n) + ": report." + key + " names '" + v + "', which is not a label of the experiment (" +
+                            list + ")");
+    }
+  };
+  if (const toml::node* c = rt.get("compare")) {
+    if (const auto s = c->value<std::string>()) {
+      if (*s != "all" && *s != "baseline") {
+        throw ConfigFileError(at(file, *c) + ": report.compare must be \"all\", \"baseline\" or an array of [a, b] label pairs");
+      }
+      e.report.compare = *s;
+    } else if (const toml::array* a = c->as_array()) {
+      e.report.compare = "pairs";
+      for (const auto& x : *a) {
+        const toml::array* pair = x.as_array();
+        const auto first = pair && pair->size() == 2 ? (*pair)[0].value<std::string>() : std::nullopt;
+        const auto second = pair && pair->size() == 2 ? (*pair)[1].value<std::string>() : std::nullopt;
+        if (!first || !second) throw ConfigFileError(at(file, x) + ": report.compare entries must be [a, b] label pairs");
+        check_label(x, *first, "compare");
+        check_label(x, *second, "compare");
+        e.report.pairs.emplace_back(*first, *second);
+      }
+    } else {
+      throw ConfigFileError(at(file, *c) + ": report.compare must be \"all\", \"baseline\" or an array of [a, b] label pairs");
+    }
+  }
+  if (const toml::node* b = rt.get("baseline")) {
+    const auto v = b->value<std::string>();
+    if (!v) throw ConfigFileError(at(file, *b) + ": report.baseline must be a label");
+    check_label(*b, *v, "baseline");
+    e.report.baseline = *v;
+  }
+  if (const toml::node* t = rt.get("solve_threshold")) {
+    const auto v = t->value<double>();
+    if (!v) throw ConfigFileError(at(file, *t) + ": report.solve_threshold must be a number");
+    e.report.solve_threshold = *v;
+    e.report.has_solve_threshold = true;
+  }
+  if (const toml::node* w = rt.get("solve_window")) {
+    const auto v = w->value<std::int64_t>();
+    if (!v || *v < 1) throw ConfigFileError(at(file, *w) + ": report.solve_window must be a positive integer");
+    e.report.solve_window = *v;
   }
 }
 
@@ -119,7 +177,9 @@ Experiment load_experiment(const fs::path& path) {
   if (const toml::node* rn = doc.get("report")) {
     const toml::table* rt = rn->as_table();
     if (rt == nullptr) throw ConfigFileError(at(file, *rn) + ": 'report' must be a table");
-    check_keys(*rt, "report.", {"window", "checkpoints", "threshold", "paper"}, file);
+    check_keys(*rt, "report.",
+               {"window", "checkpoints", "threshold", "paper", "compare", "baseline", "solve_threshold", "solve_window"},
+               file);
     if (const toml::node* w = rt->get("window")) {
       const auto v = w->value<std::int64_t>();
       if (!v || *v < 1) throw ConfigFileError(at(file, *w) + ": report.window must be a positive integer");
@@ -147,6 +207,7 @@ Experiment load_experiment(const fs::path& path) {
       }
       e.report.paper = *v == "none" ? "" : *v;
     }
+    parse_report_comparisons(*rt, file, e);
   }
   return e;
 }

@@ -23,6 +23,10 @@
 ///   checkpoints = [2000, 4000]     # table columns (target episodes)
 ///   threshold = -4.5               # reward for "episodes to threshold"
 ///   paper = "mazebase"             # which paper table to print beside ours
+///   compare = "all"                # or "baseline", or [["selfplay", "no-selfplay"], ...]
+///   baseline = "no-selfplay"       # with compare = "baseline" (default: the first label)
+///   solve_threshold = -100         # a seed "solves" when a solve_window mean reaches it
+///   solve_window = 100
 ///
 /// The folder it runs in:
 ///
@@ -56,6 +60,15 @@ struct ReportSpec {
   double threshold = 0.0;
   bool has_threshold = false;
   std::string paper;  ///< "mazebase", "acrobot" or empty
+  /// Which settings the comparison tables pair up: "all" (every pair, later
+  /// label minus earlier), "baseline" (every label minus `baseline`) or
+  /// "pairs" (`pairs`, first minus second).
+  std::string compare = "all";
+  std::string baseline;  ///< the label of compare = "baseline" (the first label when unset)
+  std::vector<std::pair<std::string, std::string>> pairs;  ///< compare = [[a, b], ...]: a - b
+  double solve_threshold = 0.0;  ///< the reward a solve_window mean must reach to count as solved
+  bool has_solve_threshold = false;
+  std::int64_t solve_window = 100;  ///< target episodes of that mean
 };
 
 struct Experiment {

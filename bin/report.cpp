@@ -4,8 +4,10 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <optional>
+#include <random>
 #include <set>
 #include <sstream>
 
@@ -16,6 +18,7 @@
 #include "bin/report_data.h"
 #include "envs/registry.h"
 #include "selfplay/analysis.h"
+#include "selfplay/power.h"
 
 namespace msp_cli {
 
@@ -25,36 +28,81 @@ namespace sp = selfplay;
 namespace {
 
 // ---------------------------------------------------------------------------
-// The paper's numbers (reference-code-notes.md §14, from the report the
-// paper's code came with; §11 for the exploration distances).
+// The paper's numbers
 // ---------------------------------------------------------------------------
 
+// Note [the paper's numbers]
+// Every number the report attributes to the paper is here, and only here:
+// Sodhani & Pahuja, "Memory Augmented Self-Play", arXiv 1805.11016 (2018),
+// Table 2 (MazeBase: current episodic reward averaged over the last 10,000
+// target episodes, 5 seeds), Table 3 (Acrobot: averaged over the last 2,000
+// target episodes, 3 seeds), the Acrobot peak rewards of its section 5.2 text
+// and the PCA start-to-end distances of the same section. An earlier report that
+// came with the paper's code (docs/report.pdf of the reference repository)
+// prints other tables (MazeBase 100K-300K -4.71/-4.18/-3.15 ...; Acrobot
+// 5K-30K near -1000); they are not the paper's and the report does not use
+// them.
 struct PaperTable {
-  std::string env;
+  std::string env;     ///< as the paper names it
+  std::string table;   ///< "Table 2" / "Table 3"
+  std::int64_t window; ///< the paper's averaging window (target episodes)
+  int seeds;           ///< seeds per setting the paper averages
   std::vector<std::int64_t> checkpoints;
-  std::vector<std::pair<std::string, std::vector<double>>> rows;  // setting -> value per checkpoint
-  int seeds;  // spec §7
+  /// Per setting (no self-play, self-play, memory-augmented self-play), the
+  /// value at each checkpoint, digits as printed.
+  std::vector<std::pair<sp::Setting, std::vector<double>>> rows;
+  int decimals;        ///< as printed in the paper
+  /// The peak reward of each setting's curve, stated in the text (Acrobot only).
+  std::vector<std::pair<sp::Setting, double>> peaks;
 };
 
 const PaperTable* paper_table(const std::string& name) {
-  static const PaperTable mazebase{"Mazebase",
-                                   {100000, 200000, 300000},
-                                   {{"no-selfplay", {-4.71, -4.18, -3.15}},
-                                    {"selfplay", {-4.65, -4.10, -3.08}},
-                                    {"memory", {-4.54, -3.65, -2.74}}},
-                                   5};
+  // arXiv 1805.11016, Table 2.
+  static const PaperTable mazebase{"MazeBase",
+                                   "Table 2",
+                                   10000,
+                                   5,
+                                   {100000, 200000, 300000, 400000, 500000, 600000, 700000},
+                                   {{sp::Setting::NoSelfPlay, {-4.841, -4.419, -3.861, -3.357, -3.076, -2.782, -2.669}},
+                                    {sp::Setting::SelfPlay, {-4.650, -4.253, -3.686, -3.265, -2.942, -2.802, -2.564}},
+                                    {sp::Setting::Memory, {-4.580, -3.899, -3.130, -2.758, -2.541, -2.528, -2.516}}},
+                                   3,
+                                   {}};
+  // arXiv 1805.11016, Table 3, and the peaks of its Acrobot paragraph.
   static const PaperTable acrobot{"Acrobot",
-                                  {5000, 10000, 20000, 30000},
-                                  {{"no-selfplay", {-998.6, -995.3, -1000.0, -994.5}},
-                                   {"selfplay", {-999.9, -1000.0, -1000.0, -1000.0}},
-                                   {"memory", {-920.9, -997.5, -897.1, -970.0}}},
-                                  3};
+                                  "Table 3",
+                                  2000,
+                                  3,
+                                  {10000, 20000, 30000, 40000, 50000},
+                                  {{sp::Setting::NoSelfPlay, {-826.31, -986.14, -999.24, -999.98, -1000.0}},
+                                   {sp::Setting::SelfPlay, {-778.74, -712.65, -949.59, -999.79, -1000.0}},
+                                   {sp::Setting::Memory, {-678.14, -778.31, -924.37, -992.29, -996.77}}},
+                                  2,
+                                  {{sp::Setting::NoSelfPlay, -798.21}, {sp::Setting::SelfPlay, -611.72}, {sp::Setting::Memory, -568.80}}};
   if (name == "mazebase") return &mazebase;
   if (name == "acrobot") return &acrobot;
   return nullptr;
 }
 
-/// The paper's mean start-to-end PCA distance on Acrobot (report §5.1).
+/// The paper's value for `setting` at its `i`-th checkpoint.
+std::optional<double> paper_value(const PaperTable& p, sp::Setting setting, std::size_t i) {
+  for (const auto& [s, v] : p.rows) {
+    if (s == setting) return v[i];
+  }
+  return std::nullopt;
+}
+
+/// The paper's name of a setting (its tables' column headers).
+const char* paper_setting_name(sp::Setting s) {
+  switch (s) {
+    case sp::Setting::NoSelfPlay: return "no self-play";
+    case sp::Setting::SelfPlay: return "self-play";
+    case sp::Setting::Memory: return "memory-augmented self-play";
+  }
+  return "?";
+}
+
+/// The paper's mean start-to-end PCA distance on Acrobot (arXiv 1805.11016, section 5.2).
 std::optional<double> paper_distance(sp::Setting s) {
   if (s == sp::Setting::SelfPlay) return 0.0192;
   if (s == sp::Setting::Memory) return 0.1079;
@@ -167,47 +215,67 @@ struct Comparison {
   sp::Interval diff;
   std::optional<sp::WelchResult> welch;
   sp::PermutationResult perm;
+  std::optional<double> mde;  ///< smallest difference detectable at 80% power, alpha 0.05
 };
 
-/// stat(b) - stat(a): bootstrap CI, Welch (when both have >= 2 seeds), permutation test.
+/// stat(b) - stat(a): bootstrap CI, Welch (when both have >= 2 seeds), permutation test, and the minimum
+/// detectable difference of a Welch test with these seed counts and spreads.
 Comparison compare(const std::string& b_label, const std::vector<double>& b, const std::string& a_label,
                    const std::vector<double>& a, const sp::BootstrapOptions& boot) {
   Comparison c;
   c.label = b_label + " − " + a_label;
   c.diff = sp::bootstrap_difference_ci(b, a, sp::Statistic::Mean, boot);
-  if (a.size() >= 2 && b.size() >= 2) c.welch = sp::welch_t_test(b, a);
+  if (a.size() >= 2 && b.size() >= 2) {
+    c.welch = sp::welch_t_test(b, a);
+    c.mde = sp::minimum_detectable_difference(sp::mean_std(b).std, static_cast<std::int64_t>(b.size()),
+                                              sp::mean_std(a).std, static_cast<std::int64_t>(a.size()));
+  }
   c.perm = sp::permutation_test(b, a, sp::PermutationOptions().seed(boot.seed()));
   return c;
 }
 
+std::string fmt_t(double t) { return std::isinf(t) ? (t > 0 ? "+inf" : "-inf") : fmt::format("{:.2f}", t); }
+
 std::vector<std::string> comparison_row(const Comparison& c, const std::function<std::string(double)>& num) {
   std::vector<std::string> row{c.label, num(c.diff.estimate), fmt::format("[{}, {}]", num(c.diff.lo), num(c.diff.hi))};
   if (c.welch) {
-    row.push_back(std::isinf(c.welch->t) ? (c.welch->t > 0 ? "+inf" : "-inf") : fmt::format("{:.2f}", c.welch->t));
+    row.push_back(fmt_t(c.welch->t));
     row.push_back(fmt::format("{:.1f}", c.welch->df));
     row.push_back(fmt_p(c.welch->p));
   } else {
     row.insert(row.end(), {"n/a", "n/a", "n/a"});
   }
   row.push_back(fmt_p(c.perm.p) + (c.perm.exact ? fmt::format(" (min {})", fmt_p(c.perm.min_p)) : " (MC)"));
+  row.push_back(c.mde ? num(*c.mde) : "n/a");
   return row;
 }
 
 const std::vector<std::string> kComparisonHeader{"comparison", "difference of means", "95% CI (bootstrap)",
-                                                 "Welch t", "df", "p (Welch)", "p (permutation)"};
+                                                 "Welch t", "df", "p (Welch)", "p (permutation)",
+                                                 "smallest detectable (80% power)"};
 
-/// Every pair (later setting − earlier setting) of the groups that have values.
-std::string comparison_table(const std::vector<std::pair<std::string, std::vector<double>>>& values,
-                             const sp::BootstrapOptions& boot, const std::function<std::string(double)>& num) {
-  std::vector<std::vector<std::string>> rows;
-  for (std::size_t j = 0; j < values.size(); ++j) {
-    for (std::size_t i = 0; i < j; ++i) {
-      if (values[i].second.empty() || values[j].second.empty()) continue;
-      rows.push_back(comparison_row(compare(values[j].first, values[j].second, values[i].first, values[i].second, boot), num));
+using LabelledValues = std::vector<std::pair<std::string, std::vector<double>>>;
+/// (b, a) label pairs: each comparison is b − a.
+using Pairs = std::vector<std::pair<std::string, std::string>>;
+
+/// The comparisons `pairs` selects among the labels of `values` that have values.
+std::string comparison_table(const LabelledValues& values, const Pairs& pairs, const sp::BootstrapOptions& boot,
+                             const std::function<std::string(double)>& num) {
+  const auto find = [&](const std::string& label) -> const std::vector<double>* {
+    for (const auto& [l, v] : values) {
+      if (l == label && !v.empty()) return &v;
     }
+    return nullptr;
+  };
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& [b, a] : pairs) {
+    const auto* vb = find(b);
+    const auto* va = find(a);
+    if (vb == nullptr || va == nullptr) continue;
+    rows.push_back(comparison_row(compare(b, *vb, a, *va, boot), num));
   }
   if (rows.empty()) return "";
-  return md_table(kComparisonHeader, "lrrrrrr", rows);
+  return md_table(kComparisonHeader, "lrrrrrrr", rows);
 }
 
 // ---------------------------------------------------------------------------
@@ -277,6 +345,10 @@ class Reporter {
   void load();
   void section_runs(std::string& md);
   void section_checkpoints(std::string& md);
+  void section_paper(std::string& md);
+  void section_paper_peaks(std::string& md, const PaperTable& p);
+  void section_solve(std::string& md);
+  void section_curriculum(std::string& md);
   void section_curves(std::string& md);
   void section_threshold(std::string& md);
   void section_final(std::string& md);
@@ -291,6 +363,7 @@ class Reporter {
   std::int64_t horizon_ = 0;  ///< the fewest target episodes any started run has reached
   std::vector<Figure> figures_;
   sp::BootstrapOptions boot_;
+  Pairs pairs_;  ///< the comparisons every comparison table prints (report.compare)
   std::vector<std::string> warnings_;
 };
 
@@ -337,6 +410,18 @@ void Reporter::load() {
   }
   fmt_.reward_decimals = decimals_for(scale);
   boot_ = sp::BootstrapOptions().resamples(opt_.resamples).seed(opt_.seed);
+  if (exp_.report.compare == "pairs") {
+    pairs_ = exp_.report.pairs;
+  } else if (exp_.report.compare == "baseline") {
+    const std::string base = exp_.report.baseline.empty() ? groups_.front().label : exp_.report.baseline;
+    for (const Group& g : groups_) {
+      if (g.label != base) pairs_.emplace_back(g.label, base);
+    }
+  } else {
+    for (std::size_t j = 0; j < groups_.size(); ++j) {
+      for (std::size_t i = 0; i < j; ++i) pairs_.emplace_back(groups_[j].label, groups_[i].label);
+    }
+  }
 }
 
 void Reporter::section_runs(std::string& md) {
@@ -428,28 +513,6 @@ void Reporter::section_checkpoints(std::string& md) {
   if (any_short) md += "\\* This checkpoint is below k: the mean is over all target episodes up to it.\n";
   if (defaulted || any_short) md += "\n";
 
-  if (const PaperTable* p = paper_table(exp_.report.paper)) {
-    md += fmt::format("### The paper's numbers ({}; its own checkpoints)\n\n", p->env);
-    std::vector<std::string> ph{"setting"};
-    for (std::int64_t c : p->checkpoints) ph.push_back(short_count(c));
-    std::vector<std::vector<std::string>> prs;
-    const int pd = p->env == "Acrobot" ? 1 : 2;  // as printed in the paper
-    for (const auto& [label, vals] : p->rows) {
-      std::vector<std::string> row{label};
-      for (double v : vals) row.push_back(fmt::format("{:.{}f}", v, pd));
-      prs.push_back(std::move(row));
-    }
-    md += md_table(ph, std::string("l") + std::string(p->checkpoints.size(), 'r'), prs);
-    md += fmt::format(
-        "\nAs reported by Sodhani & Pahuja (2018), \"Memory Augmented Self-Play\" (the report that came with the "
-        "paper's code; reference-code-notes.md §14): average target reward after that many target episodes, "
-        "{} seeds per setting (selfplay-algorithm.md §7); the averaging window is not stated. These are the paper's "
-        "checkpoints, not ours: the two tables are shown side by side, not aligned cell by cell",
-        p->seeds);
-    bool same = cps == p->checkpoints;
-    md += same ? ". Here our checkpoints happen to be the paper's, so the columns do correspond.\n\n"
-               : ". Where our budget is smaller, compare the ordering of the settings and the trend, not the values.\n\n";
-  }
   md += fmt::format(
       "*How to read this:* each cell averages the target reward over a window of k = {} target episodes ending at "
       "the column's checkpoint (x-axis: target episodes only; self-play episodes are not counted, as in the paper), "
@@ -457,6 +520,344 @@ void Reporter::section_checkpoints(std::string& md) {
       "of the setting has reached the checkpoint (nothing is extrapolated); \"(2/3 seeds)\" means only some have. "
       "Higher is better.\n\n",
       w);
+}
+
+void Reporter::section_paper(std::string& md) {
+  const PaperTable* p = paper_table(exp_.report.paper);
+  if (p == nullptr) return;
+  const std::int64_t w = p->window;
+  const int d = p->decimals;
+  const auto num = [d](double v) { return fixed(v, d); };
+  md += fmt::format("## 1a. Beside the paper: its {} ({})\n\n", p->table, p->env);
+  // Per-seed values with the paper's window at its checkpoints (a run that
+  // has not reached a checkpoint has no value there).
+  const auto values_at = [&](const Group& g, std::int64_t c) {
+    std::vector<double> v;
+    for (const RunData* r : g.runs) {
+      double m = 0.0;
+      if (r->n() >= c && sp::window_mean(r->log.reward, c, w, m)) v.push_back(m);
+    }
+    return v;
+  };
+  std::vector<std::string> header{"target episodes"};
+  for (const auto& [setting, vals] : p->rows) header.push_back(std::string("paper: ") + paper_setting_name(setting));
+  for (const Group& g : groups_) header.push_back("ours: " + g.label);
+  std::vector<std::vector<std::string>> rows;
+  for (std::size_t i = 0; i < p->checkpoints.size(); ++i) {
+    const std::int64_t c = p->checkpoints[i];
+    std::vector<std::string> row{short_count(c)};
+    for (const auto& [setting, vals] : p->rows) row.push_back(num(vals[i]));
+    for (const Group& g : groups_) {
+      const auto v = values_at(g, c);
+      if (v.empty()) {
+        row.push_back("n/a");
+        continue;
+      }
+      const sp::MeanStd ms = sp::mean_std(v);
+      std::string cell = ms.n > 1 ? fmt::format("{} ± {}", num(ms.mean), num(ms.std)) : num(ms.mean);
+      if (ms.n < g.runs.size()) cell += fmt::format(" ({}/{} seeds)", ms.n, g.runs.size());
+      row.push_back(cell);
+    }
+    rows.push_back(std::move(row));
+  }
+  md += fmt::format(
+      "The paper's {} (arXiv 1805.11016; mean target reward over the last {} target episodes before each row, the "
+      "mean of {} seeds, no spread published) and ours at the same rows with the same window (mean ± std over "
+      "seeds).\n\n",
+      p->table, w, p->seeds);
+  md += md_table(header, std::string("l") + std::string(header.size() - 1, 'r'), rows);
+  md += "\n";
+
+  // The differences, one row per checkpoint and label.
+  std::vector<std::vector<std::string>> diffs;
+  for (std::size_t i = 0; i < p->checkpoints.size(); ++i) {
+    const std::int64_t c = p->checkpoints[i];
+    for (const Group& g : groups_) {
+      const auto pv = paper_value(*p, g.setting, i);
+      if (!pv) continue;
+      const auto v = values_at(g, c);
+      std::vector<std::string> row{short_count(c), g.label, num(*pv)};
+      if (v.empty()) {
+        row.insert(row.end(), {"n/a", "n/a", "n/a", "n/a", "n/a", "n/a", "0"});
+        diffs.push_back(std::move(row));
+        continue;
+      }
+      const sp::MeanStd ms = sp::mean_std(v);
+      const sp::Interval ci = sp::bootstrap_ci(v, sp::Statistic::Mean, boot_);
+      row.push_back(num(ms.mean));
+      row.push_back(num(ms.mean - *pv));
+      row.push_back(fmt::format("[{}, {}]", num(ci.lo - *pv), num(ci.hi - *pv)));
+      if (v.size() >= 2) {
+        const sp::OneSampleTResult t = sp::one_sample_t_test(v, *pv);
+        row.push_back(fmt_t(t.t));
+        row.push_back(fmt_p(t.p));
+        row.push_back(num(sp::minimum_detectable_shift(ms.std, static_cast<std::int64_t>(v.size()))));
+      } else {
+        row.insert(row.end(), {"n/a", "n/a", "n/a"});
+      }
+      row.push_back(std::to_string(v.size()));
+      diffs.push_back(std::move(row));
+    }
+  }
+  md += "Ours minus the paper's, per row and setting:\n\n";
+  md += md_table({"target episodes", "setting", "paper", "ours (mean)", "ours − paper", "95% CI (bootstrap)",
+                  "t (one-sample)", "p (one-sample t)", "smallest detectable (80% power)", "seeds"},
+                 "llrrrrrrrr", diffs);
+  md += "\n";
+  if (exp_.report.window != w) {
+    md += fmt::format("Note: report.window is {} but this section uses the paper's window of {} target episodes, so "
+                      "its values differ from section 1's.\n\n",
+                      exp_.report.window, w);
+  }
+  md += fmt::format(
+      "*How to read this:* a label is compared with the paper's column of its setting (a label of setting `memory` "
+      "with the paper's memory-augmented self-play, whatever its memory options). \"ours − paper\" is the mean of our "
+      "seeds' {}-episode window means minus the paper's number; its 95% interval is the percentile bootstrap of our "
+      "mean ({} resamples, seeded) shifted by the paper's number, so it covers our seed-to-seed spread only: the paper "
+      "published no spread for its {} seeds. The test is the one-sample t-test of our per-seed values against the "
+      "paper's number (two-sided); \"smallest detectable\" is the difference from the paper's number that this "
+      "test would detect with 80% power at alpha 0.05, given our seeds' standard deviation: "
+      "(t(0.975, n−1) + t(0.8, n−1)) · s / √n. A difference smaller than that is one these seeds cannot "
+      "distinguish from none.\n\n",
+      w, opt_.resamples, p->seeds);
+  if (!p->peaks.empty()) section_paper_peaks(md, *p);
+}
+
+void Reporter::section_paper_peaks(std::string& md, const PaperTable& p) {
+  const std::int64_t w = p.window;
+  const int d = p.decimals;
+  const auto num = [d](double v) { return fixed(v, d); };
+  md += fmt::format("### Peak of the seed-mean curve ({}, window {})\n\n", p.env, w);
+  std::vector<std::vector<std::string>> rows;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    const Group& g = groups_[gi];
+    double paper_peak = 0.0;
+    bool has_paper = false;
+    for (const auto& [s, v] : p.peaks) {
+      if (s == g.setting) paper_peak = v, has_paper = true;
+    }
+    std::vector<std::vector<double>> curves;
+    std::int64_t shortest = -1;
+    for (const RunData* r : g.runs) {
+      if (r->n() < w) continue;
+      curves.push_back(sp::running_mean(r->log.reward, w));
+      shortest = shortest < 0 ? r->n() : std::min(shortest, r->n());
+    }
+    if (curves.empty()) {
+      rows.push_back({g.label, has_paper ? num(paper_peak) : "n/a", "n/a", "n/a", "n/a", "n/a", "n/a", "0"});
+      continue;
+    }
+    const std::size_t n = curves.size();
+    // The full seed-mean curve, episodes w..shortest.
+    double peak = -std::numeric_limits<double>::infinity();
+    std::int64_t at = w;
+    for (std::int64_t i = w; i <= shortest; ++i) {
+      long double sum = 0;
+      for (const auto& c : curves) sum += c[static_cast<std::size_t>(i - 1)];
+      const double m = static_cast<double>(sum / static_cast<long double>(n));
+      if (m > peak) peak = m, at = i;
+    }
+    // Resampling on a grid of every (w / 100)-th episode: the running mean
+    // moves little between grid points, and the cost stays resamples x seeds x
+    // grid points.
+    const std::int64_t stride = std::max<std::int64_t>(1, w / 100);
+    std::vector<std::size_t> grid;
+    for (std::int64_t i = w; i <= shortest; i += stride) grid.push_back(static_cast<std::size_t>(i - 1));
+    const auto peak_of = [&](const std::vector<std::size_t>& seeds) {
+      double best = -std::numeric_limits<double>::infinity();
+      for (std::size_t gpt : grid) {
+        long double sum = 0;
+        for (std::size_t s : seeds) sum += curves[s][gpt];
+        best = std::max(best, static_cast<double>(sum / static_cast<long double>(seeds.size())));
+      }
+      return best;
+    };
+    std::mt19937_64 rng(opt_.seed + gi);
+    std::vector<double> boot;
+    std::vector<std::size_t> pick(n);
+    for (int b = 0; b < opt_.resamples; ++b) {
+      for (auto& x : pick) x = static_cast<std::size_t>(rng() % n);
+      boot.push_back(peak_of(pick));
+    }
+    std::sort(boot.begin(), boot.end());
+    const double lo = sp::quantile_sorted(boot, 0.025), hi = sp::quantile_sorted(boot, 0.975);
+    // What a curve of the paper's seed count would peak at: random subsets of
+    // p.seeds of our seeds, without replacement.
+    std::string subset = "n/a";
+    if (n > static_cast<std::size_t>(p.seeds)) {
+      std::vector<double> sub;
+      std::vector<std::size_t> idx(n);
+      for (int b = 0; b < std::min(opt_.resamples, 2000); ++b) {
+        for (std::size_t k = 0; k < n; ++k) idx[k] = k;
+        for (std::size_t k = 0; k < static_cast<std::size_t>(p.seeds); ++k) {
+          std::swap(idx[k], idx[k + static_cast<std::size_t>(rng() % (n - k))]);
+        }
+        sub.push_back(peak_of(std::vector<std::size_t>(idx.begin(), idx.begin() + p.seeds)));
+      }
+      std::sort(sub.begin(), sub.end());
+      subset = fmt::format("{} [{}, {}]", num(sp::mean_std(sub).mean), num(sp::quantile_sorted(sub, 0.025)),
+                           num(sp::quantile_sorted(sub, 0.975)));
+    }
+    rows.push_back({g.label, has_paper ? num(paper_peak) : "n/a", num(peak), short_count(at),
+                    fmt::format("[{}, {}]", num(lo), num(hi)),
+                    has_paper ? fmt::format("{} [{}, {}]", num(peak - paper_peak), num(lo - paper_peak), num(hi - paper_peak))
+                              : "n/a",
+                    subset, std::to_string(n)});
+  }
+  md += md_table({"setting", "paper's peak", "ours: peak", "at episode", "95% CI (bootstrap)", "ours − paper [95% CI]",
+                  fmt::format("peak of a {}-seed mean [95% of subsets]", p.seeds), "seeds"},
+                 "lrrrrrrr", rows);
+  md += fmt::format(
+      "\n*How to read this:* the paper states the highest value of each setting's {}-episode running-mean curve "
+      "(averaged over its {} seeds). Ours is the maximum of the seed-mean of our seeds' running means over every "
+      "target episode from {} to the shortest seed's end, and the episode where it occurs. Its 95% interval "
+      "resamples our seeds with replacement ({} resamples, seeded) and takes the peak of each resampled mean curve "
+      "on one episode in {}. The peak of a mean of few curves is biased upwards by their noise, so the last "
+      "column shows what a mean of the paper's {} seeds would peak at: the mean and the 2.5-97.5% range over random "
+      "{}-seed subsets of ours (without replacement); compare the paper's peak with that column.\n\n",
+      w, p.seeds, w, opt_.resamples, std::max<std::int64_t>(1, w / 100), p.seeds, p.seeds);
+}
+
+void Reporter::section_solve(std::string& md) {
+  if (!exp_.report.has_solve_threshold) return;
+  const std::int64_t w = exp_.report.solve_window;
+  const double thr = exp_.report.solve_threshold;
+  md += "## 6. Fraction of seeds that solve the task\n\n";
+  std::vector<std::vector<std::string>> rows;
+  LabelledValues values;
+  for (const Group& g : groups_) {
+    std::vector<double> v;
+    std::string per_seed;
+    int solved = 0;
+    for (const RunData* r : g.started()) {
+      const sp::Crossing c = sp::first_crossing(r->log.reward, w, thr, horizon_);
+      v.push_back(c.reached ? 1.0 : 0.0);
+      solved += c.reached ? 1 : 0;
+      per_seed += (per_seed.empty() ? "" : ", ") + (c.reached ? std::to_string(c.episode) : std::string("—"));
+    }
+    values.emplace_back(g.label, v);
+    if (v.empty()) {
+      rows.push_back({g.label, "0 / 0", "n/a", "n/a", ""});
+      continue;
+    }
+    const sp::Interval ci = sp::wilson_interval(solved, static_cast<std::int64_t>(v.size()));
+    rows.push_back({g.label, fmt::format("{} / {}", solved, v.size()), fmt::format("{:.0f}%", 100.0 * ci.estimate),
+                    fmt::format("[{:.0f}%, {:.0f}%]", 100.0 * ci.lo, 100.0 * ci.hi), per_seed});
+  }
+  md += fmt::format("A seed solves the task when the mean target reward of some {} consecutive target episodes "
+                    "(every full window up to H = {}) reaches {} (report.solve_threshold, report.solve_window).\n\n",
+                    w, horizon_, fmt_.reward(thr));
+  md += md_table({"setting", "seeds that solve", "fraction", "95% CI (Wilson)", "first episode solved, per seed"},
+                 "lrrrl", rows);
+  md += "\n";
+  const std::string cmp =
+      comparison_table(values, pairs_, boot_, [](double v) { return fmt::format("{:.2f}", v); });
+  if (!cmp.empty()) md += "Differences of the solved fraction:\n\n" + cmp + "\n";
+  md += "*How to read this:* each seed is solved (1) or not (0). The fraction's interval is the Wilson score "
+        "interval (95%), which stays inside [0, 1] and is not a point at 0 or all seeds. The differences use the "
+        "same bootstrap and tests as the other sections on the 0/1 values (the permutation test of a difference of "
+        "proportions is Fisher's exact test up to its two-sided rule); with outcomes this bimodal, the fraction is "
+        "the statistic to compare, not the mean reward. \"—\" means the seed never solved within H.\n\n";
+}
+
+void Reporter::section_curriculum(std::string& md) {
+  std::vector<const Group*> sp_groups;
+  for (const Group& g : groups_) {
+    if (g.setting != sp::Setting::NoSelfPlay) sp_groups.push_back(&g);
+  }
+  if (sp_groups.empty()) return;
+  md += "## 7. The self-play curriculum\n\n";
+  // Bins between checkpoints (the quarters of the run when none are set), cut at H.
+  std::vector<std::int64_t> edges{0};
+  {
+    std::vector<std::int64_t> cps = exp_.report.checkpoints;
+    if (cps.empty()) {
+      for (int q = 1; q <= 4; ++q) cps.push_back(std::max<std::int64_t>(1, horizon_ * q / 4));
+    }
+    for (std::int64_t c : cps) {
+      if (c > edges.back() && c < horizon_) edges.push_back(c);
+    }
+    if (edges.back() < horizon_) edges.push_back(horizon_);
+  }
+  const auto quantiles = [](std::vector<double>& x) {
+    if (x.empty()) return std::string("n/a");
+    std::sort(x.begin(), x.end());
+    // Step counts: whole numbers unless the quantile falls between two.
+    const auto steps = [](double v) { return v == std::floor(v) ? fmt::format("{:.0f}", v) : fmt::format("{:.1f}", v); };
+    return fmt::format("{} / {} / {}", steps(sp::quantile_sorted(x, 0.1)), steps(sp::quantile_sorted(x, 0.5)),
+                       steps(sp::quantile_sorted(x, 0.9)));
+  };
+  const auto ms_cell = [](const std::vector<double>& v, int decimals, double scale) {
+    if (v.empty()) return std::string("n/a");
+    const sp::MeanStd m = sp::mean_std(v);
+    return m.n > 1 ? fmt::format("{} ± {}", fixed(scale * m.mean, decimals), fixed(scale * m.std, decimals))
+                   : fixed(scale * m.mean, decimals);
+  };
+  for (const Group* g : sp_groups) {
+    md += fmt::format("### {}\n\n", g->label);
+    std::vector<std::vector<std::string>> rows;
+    bool any = false;
+    for (std::size_t b = 1; b < edges.size(); ++b) {
+      const std::int64_t lo = edges[b - 1], hi = edges[b];
+      std::vector<double> succ, trivial, stop, ra, rb, target, ta_all, tb_all;
+      std::int64_t episodes = 0;
+      for (const RunData* r : g->runs) {
+        std::int64_t n = 0, ok = 0, ok0 = 0, st = 0;
+        long double sa = 0, sb = 0;
+        for (const SelfPlayEntry& e : r->log.selfplay) {
+          // A self-play episode belongs to the bin of the target episodes
+          // finished when it ran: (lo, hi] counts those run after lo of them.
+          if (e.target_before < lo || e.target_before >= hi) continue;
+          ++n;
+          ok += e.success ? 1 : 0;
+          ok0 += e.success && e.tB == 0 ? 1 : 0;
+          st += e.alice_stopped ? 1 : 0;
+          sa += e.rA;
+          sb += e.rB;
+          ta_all.push_back(e.tA);
+          tb_all.push_back(e.tB);
+        }
+        if (n > 0) {
+          succ.push_back(static_cast<double>(ok) / static_cast<double>(n));
+          trivial.push_back(static_cast<double>(ok0) / static_cast<double>(n));
+          stop.push_back(static_cast<double>(st) / static_cast<double>(n));
+          ra.push_back(static_cast<double>(sa / n));
+          rb.push_back(static_cast<double>(sb / n));
+          episodes += n;
+        }
+        double m = 0.0;
+        if (r->n() >= hi && sp::window_mean(r->log.reward, hi, hi - lo, m)) target.push_back(m);
+      }
+      any = any || episodes > 0;
+      const int rd = fmt_.reward_decimals;
+      rows.push_back({fmt::format("{}–{}", short_count(lo), short_count(hi)), std::to_string(episodes),
+                      ms_cell(succ, 1, 100.0), ms_cell(trivial, 1, 100.0), ms_cell(stop, 1, 100.0), quantiles(ta_all), quantiles(tb_all),
+                      ms_cell(ra, 3, 1.0), ms_cell(rb, 3, 1.0), ms_cell(target, rd, 1.0)});
+    }
+    if (!any) {
+      md += "No self-play episode with tA, tB, rA, rB and success in the logs (written by msp since the self-play "
+            "records carried them; an older log only counts its self-play lines).\n\n";
+      continue;
+    }
+    md += md_table({"target episodes", "self-play episodes", "Bob success %", "of which at tB = 0 %", "Alice STOP %",
+                    "tA p10 / p50 / p90",
+                    "tB p10 / p50 / p90", "rA (mean)", "rB (mean)", "target reward (mean)"},
+                   "lrrrrrrrrr", rows);
+    md += "\n";
+  }
+  md += "*How to read this:* one row per stretch of training, cut at the report's checkpoints and measured in "
+        "target episodes (a self-play episode belongs to the stretch during which it ran). \"Bob success %\" is "
+        "the fraction of self-play episodes in which Bob reached Alice's end state (the environment's success test), "
+        "\"of which at tB = 0 %\" the fraction (of all self-play episodes) in which Bob succeeded before acting: "
+        "Alice's end state already passes the success test against her start state (she stopped at once, or came "
+        "back), a task that teaches Bob nothing. "
+        "\"Alice STOP %\" the fraction in which Alice chose STOP rather than running out of steps; both are per-seed "
+        "fractions, then mean ± std over seeds. tA (Alice's steps, STOP included) and tB (Bob's steps) are the "
+        "10th, 50th and 90th percentiles of all the stretch's self-play episodes pooled over seeds. rA and rB are "
+        "the mean self-play rewards per episode (per seed, then mean ± std over seeds), beside the mean target "
+        "reward per target episode of the same stretch: the scale the two kinds of reward train the shared "
+        "policy with. When Bob almost never succeeds, tB = t_max − tA and Alice's reward is c · (t_max − 2 tA): she "
+        "is paid for stopping early whatever the task, and self-play sets no curriculum.\n\n";
 }
 
 void Reporter::section_curves(std::string& md) {
@@ -505,6 +906,21 @@ void Reporter::section_curves(std::string& md) {
     }
     const int b = ep_data.add_block(g.label, body);
     const std::string title = fmt::format("{} ({} seed{})", g.label, usable.size(), usable.size() == 1 ? "" : "s");
+    if (opt_.per_seed) {
+      // One thin line per seed under the mean: bimodal outcomes (a seed
+      // solves or never does) show as two bundles that a band would hide.
+      for (std::size_t s = 0; s < usable.size(); ++s) {
+        std::string sb = "# target_episodes running_mean\n";
+        for (std::int64_t i = w;; i += stride) {
+          if (i > shortest) i = shortest;
+          sb += fmt::format("{} {:.10g}\n", i, rm[s][static_cast<std::size_t>(i - 1)]);
+          if (i == shortest) break;
+        }
+        const int blk = ep_data.add_block(usable[s]->run->name, sb);
+        ep_plot += fmt::format("{}'reward_episodes.dat' index {} using 1:2 with lines lw 0.6 lc rgb '#80{}' notitle",
+                               ep_plot.empty() ? "plot " : ", \\\n     ", blk, std::string(colour(gi)).substr(1));
+      }
+    }
     ep_plot += fmt::format("{}'reward_episodes.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
                            "     '' index {} using 1:2 with lines lw 2 lc rgb '{}' title {}",
                            ep_plot.empty() ? "plot " : ", \\\n     ", b, colour(gi), b, colour(gi), gp_quote(title));
@@ -543,8 +959,11 @@ void Reporter::section_curves(std::string& md) {
                            "     '' index {} using 1:2 with lines lw 2 lc rgb '{}' title {}",
                            st_plot.empty() ? "plot " : ", \\\n     ", sb, colour(gi), sb, colour(gi), gp_quote(title));
   }
+  // Note [legend placement]: inside the plot a key of more than four
+  // settings covers the curves; below it, in columns, it does not.
+  const std::string key = groups_.size() > 4 ? "set key below maxrows 3 font ',9'\n" : "set key bottom right\n";
   const std::string common =
-      "set key bottom right\nset grid\nset style fill transparent solid 0.2 noborder\nset ylabel 'target reward (running mean)'\n";
+      key + "set grid\nset style fill transparent solid 0.2 noborder\nset ylabel 'target reward (running mean)'\n";
   std::string links;
   if (ep_data.blocks > 0) {
     Figure f;
@@ -644,7 +1063,7 @@ void Reporter::section_threshold(std::string& md) {
                   "per seed", "env steps at crossing (mean of reached)"},
                  "lrrrrlr", rows);
   md += "\n";
-  const std::string cmp = comparison_table(values, boot_, fmt_episodes);
+  const std::string cmp = comparison_table(values, pairs_, boot_, fmt_episodes);
   if (!cmp.empty()) md += "Differences (negative: the first setting reaches the threshold sooner):\n\n" + cmp + "\n";
   md += fmt::format(
       "*How to read this:* a run reaches the threshold at the first target episode where the mean of the last "
@@ -687,7 +1106,7 @@ void Reporter::section_final(std::string& md) {
                     std::max<std::int64_t>(1, horizon_ - w + 1), horizon_, horizon_);
   md += md_table({"setting", "seeds", "mean ± std", "95% CI (bootstrap)", "IQM", "per seed"}, "lrrrrl", rows);
   md += "\n";
-  const std::string cmp = comparison_table(values, boot_, [this](double v) { return fmt_.reward(v); });
+  const std::string cmp = comparison_table(values, pairs_, boot_, [this](double v) { return fmt_.reward(v); });
   if (!cmp.empty()) md += "Differences (positive: the first setting ends higher):\n\n" + cmp + "\n";
   md += fmt::format(
       "*How to read this:* one value per seed, the mean target reward of its last k = {} target episodes up to H; "
@@ -877,7 +1296,24 @@ void Reporter::section_exploration(std::string& md) {
       100.0 * pca.explained(0), 100.0 * pca.explained(1), pca.converged ? "" : " (the iterative PCA hit its iteration cap; components approximate)");
   md += md_table(header, paper ? "lrrrrrr" : "lrrrrr", rows);
   md += "\n";
-  const std::string cmp = comparison_table(values, boot_, fmt_dist);
+  if (paper) {
+    // The paper's claim is the ratio (0.1079 / 0.0192 = 5.6x); ours per label
+    // of setting memory over the self-play labels' mean.
+    std::vector<double> sp_means;
+    for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+      if (!pca_d[gi].empty() && groups_[gi].setting == sp::Setting::SelfPlay) sp_means.push_back(sp::mean_std(pca_d[gi]).mean);
+    }
+    if (sp_means.size() == 1 && sp_means.front() > 0.0) {
+      for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+        if (pca_d[gi].empty() || groups_[gi].setting != sp::Setting::Memory) continue;
+        md += fmt::format("- Ratio of mean PCA distances, {} / self-play: ours {:.2f}, the paper's {:.2f} "
+                          "(0.1079 / 0.0192).\n",
+                          groups_[gi].label, sp::mean_std(pca_d[gi]).mean / sp_means.front(), 0.1079 / 0.0192);
+      }
+      md += "\n";
+    }
+  }
+  const std::string cmp = comparison_table(values, pairs_, boot_, fmt_dist);
   if (!cmp.empty()) md += "Differences of the per-run mean PCA distance:\n\n" + cmp + "\n";
   for (const auto& s : skipped) md += "- Not included: " + s + "\n";
   if (!skipped.empty()) md += "\n";
@@ -892,7 +1328,7 @@ void Reporter::section_exploration(std::string& md) {
   md += figure_markdown(f);
   figures_.push_back(std::move(f));
   md += std::string(
-      "*How to read this:* spec §8 / the paper's §5.1. Every (s0, sT) pair Alice produced (exploration.jsonl: a "
+      "*How to read this:* the paper's section 5.2. Every (s0, sT) pair Alice produced (exploration.jsonl: a "
       "uniform reservoir sample over the whole run) is projected with one PCA fitted jointly over the start and end "
       "observations of all self-play and memory runs (centred covariance, top two eigenvectors), so distances of "
       "different settings are in the same units. Per run we average the Euclidean start-to-end distance in that "
@@ -903,7 +1339,7 @@ void Reporter::section_exploration(std::string& md) {
                   "in selfplay/analysis.cpp), and the paper reports no MazeBase distances. "
                 : "") +
         (paper ? "The paper's numbers (0.0192 without memory, 0.1079 with LSTM memory) come from an unspecified PCA "
-                 "(which state vector, which runs and episodes are not stated; reference-code-notes.md §11), so compare "
+                 "(which state vector, which runs and episodes are not stated), so compare "
                  "the ratio between settings rather than the values."
                : "") +
         "\n\n";
@@ -939,17 +1375,24 @@ ReportSummary Reporter::run() {
   }
   section_runs(md);
   section_checkpoints(md);
+  section_paper(md);
   section_curves(md);
   section_threshold(md);
   section_final(md);
   section_exploration(md);
+  section_solve(md);
+  section_curriculum(md);
   md += fmt::format(
       "## Method\n\n"
       "Statistics follow Agarwal et al., \"Deep Reinforcement Learning at the Edge of the Statistical Precipice\" "
       "(NeurIPS 2021, the rliable library): with a handful of seeds, report interval estimates rather than point "
       "estimates. Intervals are percentile bootstraps over seeds with {} resamples and seed {} (stratified by setting "
-      "for differences); tests are Welch's t-test and the exact permutation test of the difference of means. The "
-      "standard deviation is the sample one (n − 1). See docs/report.md.\n",
+      "for differences); tests between settings are Welch's t-test and the permutation test of the difference of "
+      "means (exact when the relabellings number at most 200,000, else 20,000 seeded random ones, marked MC); "
+      "tests against the paper's numbers are one-sample t-tests; fractions of seeds have Wilson score intervals. "
+      "\"Smallest detectable\" is the difference a two-sided t-test at alpha 0.05 detects with 80% power given "
+      "the observed seed spreads, (t(0.975, ν) + t(0.8, ν)) · SE (Welch's ν and SE for two settings). The standard "
+      "deviation is the sample one (n − 1). See docs/report.md.\n",
       opt_.resamples, opt_.seed);
 
   const fs::path figdir = opt_.dir / "figures";

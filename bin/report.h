@@ -18,6 +18,7 @@ struct ReportOptions {
   std::string gnuplot = "gnuplot";  ///< the gnuplot program (a name on PATH or a path)
   int resamples = 10000;            ///< bootstrap resamples
   std::uint64_t seed = 20180611;    ///< bootstrap and permutation seed
+  bool per_seed = false;            ///< draw each seed's running mean under the seed mean (reward_episodes)
 };
 
 struct ReportSummary {

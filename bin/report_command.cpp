@@ -21,6 +21,7 @@ struct ReportArgs {
   int resamples = 10000;
   std::uint64_t seed = 20180611;
   bool quiet = false;
+  bool per_seed = false;
 };
 
 void run_report(const ReportArgs& a) {
@@ -30,6 +31,7 @@ void run_report(const ReportArgs& a) {
   o.gnuplot = a.gnuplot;
   o.resamples = a.resamples;
   o.seed = a.seed;
+  o.per_seed = a.per_seed;
   ReportSummary s;
   try {
     s = write_report(o);
@@ -60,13 +62,15 @@ void add_report_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(100, 10000000));
   cmd->add_option("--seed", args->seed, "Seed of the bootstrap and permutation tests")->capture_default_str();
+  cmd->add_flag("--per-seed", args->per_seed, "Also draw every seed's curve (thin lines) in the reward figure");
   cmd->add_flag("--quiet,-q", args->quiet, "Print nothing on success");
   cmd->footer(
       "Examples:\n"
       "  msp experiment configs/demo.toml --out runs/demo && msp report runs/demo\n"
       "  msp report runs/demo --no-figures      # tables only; figures/ gets the .dat and .gp files\n"
       "Writes DIR/report.md and DIR/figures/*.{png,svg,dat,gp}. The experiment file's [report] table sets\n"
-      "window, checkpoints, threshold and paper (see docs/report.md). Works on an unfinished experiment.\n"
+      "window, checkpoints, threshold, paper, compare, baseline, solve_threshold and solve_window\n"
+      "(see docs/report.md). Works on an unfinished experiment.\n"
       "Exit codes: 0 done, 2 bad input (not an experiment folder, a malformed log line, no target episodes,\n"
       "gnuplot missing or failing).");
   cmd->callback([args] { run_report(*args); });

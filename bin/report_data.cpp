@@ -57,6 +57,22 @@ RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
     const std::string k = kind->get<std::string>();
     if (k == "selfplay") {
       ++log.selfplay_episodes;
+      const auto ta = j.find("tA"), tb = j.find("tB"), ra = j.find("rA"), rb = j.find("rB"), ok = j.find("success");
+      const bool complete = ta != j.end() && ta->is_number_integer() && tb != j.end() && tb->is_number_integer() &&
+                            ra != j.end() && ra->is_number() && rb != j.end() && rb->is_number() && ok != j.end() &&
+                            ok->is_boolean();
+      if (complete && std::isfinite(ra->get<double>()) && std::isfinite(rb->get<double>())) {
+        SelfPlayEntry e;
+        e.target_before = static_cast<std::int64_t>(log.reward.size());
+        e.tA = static_cast<std::int32_t>(ta->get<std::int64_t>());
+        e.tB = static_cast<std::int32_t>(tb->get<std::int64_t>());
+        e.rA = static_cast<float>(ra->get<double>());
+        e.rB = static_cast<float>(rb->get<double>());
+        e.success = ok->get<bool>();
+        const auto st = j.find("alice_stopped");
+        e.alice_stopped = st != j.end() && st->is_boolean() && st->get<bool>();
+        log.selfplay.push_back(e);
+      }
     } else if (k == "target") {
       const std::int64_t episode = require_int(j, "episode", path, line, "a target");
       const auto expected = static_cast<std::int64_t>(log.reward.size()) + 1;

@@ -18,19 +18,34 @@ class ReportInputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// One self-play episode of a log.jsonl, for the curriculum diagnostics.
+struct SelfPlayEntry {
+  std::int64_t target_before = 0;  ///< target episodes the log had recorded before this line
+  std::int32_t tA = 0;             ///< Alice's steps, STOP included
+  std::int32_t tB = 0;             ///< Bob's steps
+  float rA = 0.0F;                 ///< Alice's self-play reward
+  float rB = 0.0F;                 ///< Bob's self-play reward
+  bool success = false;            ///< Bob reached Alice's end state
+  bool alice_stopped = false;      ///< Alice chose STOP
+};
+
 /// What `msp report` needs from a log.jsonl.
 struct RunLog {
   bool exists = false;                     ///< the file is there
   std::vector<double> reward;              ///< target reward of episode i + 1
   std::vector<std::int64_t> env_steps;     ///< env_steps after target episode i + 1 (self-play included)
   std::int64_t selfplay_episodes = 0;      ///< self-play lines seen
+  std::vector<SelfPlayEntry> selfplay;     ///< the self-play lines that carry tA, tB, rA, rB, success
   std::int64_t last_env_steps = 0;         ///< the largest env_steps of any line
   bool partial_tail = false;               ///< an unterminated last line was skipped (a run being written)
 };
 
 /// Reads `path`. Every line must be a JSON object with a string "kind";
 /// "target" lines need consecutive 1-based "episode"s, a finite numeric
-/// "reward" and a non-decreasing integer "env_steps". Unknown kinds are
+/// "reward" and a non-decreasing integer "env_steps". A "selfplay" line with
+/// integer "tA", "tB", finite "rA", "rB" and boolean "success" is kept in
+/// `selfplay` ("alice_stopped" is optional); one without them is only
+/// counted, so logs of older versions still read. Unknown kinds are
 /// skipped (newer msp versions may add some). When `allow_partial_tail` (the
 /// run has not finished), an unterminated last line that does not parse is
 /// skipped instead of rejected: the run may be writing it right now.

@@ -203,10 +203,9 @@ TEST(ReportCli, HandMadeExperimentGivesTheHandComputedTables) {
   expect_contains(md, "| setting | 2 | 4 | 6 | 8 |");
   expect_contains(md, "| no-selfplay (2 seeds) | -3.000 ± 0.707 | -2.000 ± 0.707 | -1.250 ± 1.061 | n/a |");
   expect_contains(md, "| selfplay (2 seeds) | -2.250 ± 0.354 | -1.250 ± 0.354 | -0.500 ± 0.707 | n/a |");
-  // The paper's own table, with its own checkpoints.
-  expect_contains(md, "| setting | 5K | 10K | 20K | 30K |");
-  expect_contains(md, "| memory | -920.9 | -997.5 | -897.1 | -970.0 |");
-  expect_contains(md, "| no-selfplay | -998.6 | -995.3 | -1000.0 | -994.5 |");
+  // The paper's Table 3 at its own rows; runs this short have no values there.
+  expect_contains(md, "| 10K | -826.31 | -778.74 | -678.14 | n/a | n/a |");
+  expect_contains(md, "| 50K | -1000.00 | -1000.00 | -996.77 | n/a | n/a |");
 
   // 3. Episodes to threshold: ns {4, censored 6}, sp {3, 4}; env steps at the
   // crossing 40 (ns-1) and 36, 48 (sp). Bootstrap intervals of two values are
@@ -254,6 +253,143 @@ TEST(ReportCli, HandMadeExperimentGivesTheHandComputedTables) {
   // The same folder gives the same report, byte for byte.
   ASSERT_EQ(run_msp("report -q " + q(exp)).code, 0);
   EXPECT_EQ(slurp(exp / "report.md"), md);
+}
+
+// Note [the synthetic paper experiment]
+// The three settings x three seeds, 10,000 target episodes each (Table 3's
+// first row), every target reward of a seed the same constant, so every
+// window mean is that constant:
+//   no-selfplay  -900 -800 -700   mean -800, std 100
+//   selfplay     -850 -650 -600   mean -700, std sqrt(17500) = 132.29
+//   memory       -600 -600 -600   mean -600, std 0
+// Against Table 3's 10K row (-826.31 / -778.74 / -678.14): the one-sample t
+// of no-selfplay is 26.31 / (100 / sqrt 3) = 0.46, p = 0.693 (df 2), and the
+// smallest detectable shift (t(.975, 2) + t(.8, 2)) * 100 / sqrt 3 = 309.65
+// (mpmath). A bootstrap mean of three values reaches its minimum and maximum
+// in 1/27 > 2.5% of resamples, so its 95% interval is their range.
+// Self-play and memory runs log a self-play episode before every 100th target
+// episode (k = 0..99): tA = 1 or 9 (k even / odd), tB = 20, rA = 0.8, rB =
+// -2, Bob succeeds when k % 4 == 0 (13 of the 50 in 1-5K, 12 of 50 in 5K-10K).
+// solve_threshold -750 over 100 episodes: 1/3, 2/3 and 3/3 seeds solve.
+void make_paper_experiment(const fs::path& dir) {
+  const std::vector<std::string> settings{"no-selfplay", "selfplay", "memory"};
+  const std::vector<std::vector<int>> level{{-900, -800, -700}, {-850, -650, -600}, {-600, -600, -600}};
+  write_file(dir / "experiment.toml",
+             "env = \"acrobot\"\n"
+             "target_episodes = 10000\n"
+             "target_max_steps = 1000\n"
+             "batch_size = 1\n"
+             "\n[experiment]\n"
+             "name = \"synthetic-paper\"\n"
+             "settings = [\"no-selfplay\", \"selfplay\", \"memory\"]\n"
+             "seeds = [1, 2, 3]\n"
+             "\n[report]\n"
+             "window = 2000\n"
+             "checkpoints = [5000, 10000]\n"
+             "paper = \"acrobot\"\n"
+             "compare = \"baseline\"\n"
+             "solve_threshold = -750\n"
+             "solve_window = 100\n");
+  std::string manifest = "{\n  \"name\": \"synthetic-paper\",\n  \"runs\": [\n";
+  for (std::size_t s = 0; s < settings.size(); ++s) {
+    for (int seed = 1; seed <= 3; ++seed) {
+      const std::string name = settings[s] + "/seed-" + std::to_string(seed);
+      manifest += "    {\"name\": \"" + name + "\", \"setting\": \"" + settings[s] + "\", \"seed\": " +
+                  std::to_string(seed) + ", \"dir\": \"runs/" + name + "\"}" +
+                  (s + 1 < settings.size() || seed < 3 ? ",\n" : "\n");
+    }
+  }
+  manifest += "  ]\n}\n";
+  write_file(dir / "experiment.json", manifest);
+  for (std::size_t s = 0; s < settings.size(); ++s) {
+    for (int seed = 1; seed <= 3; ++seed) {
+      const fs::path rd = run_dir(dir, settings[s], seed);
+      const auto cfg = run_msp("train --print-config --set env=acrobot --set setting=" + settings[s] +
+                               " --set seed=" + std::to_string(seed) +
+                               " --set target_episodes=10000 --set target_max_steps=1000 --set batch_size=1");
+      ASSERT_EQ(cfg.code, 0) << cfg.err;
+      write_file(rd / "config.toml", cfg.out);
+      std::string log;
+      const std::string reward = std::to_string(level[s][static_cast<std::size_t>(seed - 1)]);
+      std::int64_t steps = 0;
+      for (int e = 0; e < 10000; ++e) {
+        if (s > 0 && e % 100 == 0) {
+          const int k = e / 100;
+          log += "{\"kind\":\"selfplay\",\"episode\":" + std::to_string(k + 1) + ",\"tA\":" +
+                 std::to_string(k % 2 == 0 ? 1 : 9) + ",\"tB\":20,\"rA\":0.8,\"rB\":-2,\"success\":" +
+                 (k % 4 == 0 ? "true" : "false") + ",\"alice_stopped\":true,\"env_steps\":" + std::to_string(steps) +
+                 "}\n";
+        }
+        steps += 1000;
+        log += "{\"kind\":\"target\",\"episode\":" + std::to_string(e + 1) + ",\"reward\":" + reward +
+               ",\"steps\":1000,\"solved\":false,\"env_steps\":" + std::to_string(steps) + "}\n";
+      }
+      write_file(rd / "log.jsonl", log);
+      write_file(rd / "summary.json", "{\"target_episodes\": 10000}\n");
+    }
+  }
+}
+
+TEST(ReportCli, PaperTablesDifferencesSolveRatesAndCurriculum) {
+  ScratchDir scratch("report-paper");
+  const fs::path exp = scratch.path() / "exp";
+  make_paper_experiment(exp);
+  const auto r = run_msp("report --no-figures " + q(exp));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string md = slurp(exp / "report.md");
+
+  // Table 3 (arXiv 1805.11016), all five rows, beside ours at the same rows.
+  expect_contains(md, "## 1a. Beside the paper: its Table 3 (Acrobot)");
+  expect_contains(md, "| 10K | -826.31 | -778.74 | -678.14 | -800.00 ± 100.00 | -700.00 ± 132.29 | -600.00 ± 0.00 |");
+  expect_contains(md, "| 20K | -986.14 | -712.65 | -778.31 | n/a | n/a | n/a |");
+  expect_contains(md, "| 30K | -999.24 | -949.59 | -924.37 |");
+  expect_contains(md, "| 40K | -999.98 | -999.79 | -992.29 |");
+  expect_contains(md, "| 50K | -1000.00 | -1000.00 | -996.77 |");
+  // The earlier report's values are nowhere.
+  EXPECT_EQ(md.find("-920.9"), std::string::npos);
+  EXPECT_EQ(md.find("-998.6"), std::string::npos);
+  // Differences from the paper: interval = range of the three seeds minus the paper's number.
+  expect_contains(md, "| 10K | no-selfplay | -826.31 | -800.00 | 26.31 | [-73.69, 126.31] | 0.46 | 0.693 | 309.65 | 3 |");
+  expect_contains(md, "| 10K | selfplay | -778.74 | -700.00 | 78.74 | [-71.26, 178.74] | 1.03 | 0.411 | 409.63 | 3 |");
+  expect_contains(md, "| 10K | memory | -678.14 | -600.00 | 78.14 | [78.14, 78.14] | +inf | <0.001 | 0.00 | 3 |");
+  expect_contains(md, "| 20K | memory | -778.31 | n/a |");
+  // Peaks: the seed-mean curve is flat at the seeds' mean from episode 2000 on.
+  expect_contains(md, "| no-selfplay | -798.21 | -800.00 | 2K | [-900.00, -700.00] | -1.79 [-101.79, 98.21] | n/a | 3 |");
+  expect_contains(md, "| memory | -568.80 | -600.00 | 2K | [-600.00, -600.00] | -31.20 [-31.20, -31.20] | n/a | 3 |");
+
+  // compare = "baseline": each label minus the first, and no selfplay − memory pair.
+  expect_contains(md, "| selfplay − no-selfplay |");
+  expect_contains(md, "| memory − no-selfplay |");
+  EXPECT_EQ(md.find("| memory − selfplay |"), std::string::npos);
+
+  // 6. Solve rates with Wilson intervals: 1/3 [6%, 79%], 2/3 [21%, 94%], 3/3 [44%, 100%].
+  expect_contains(md, "| no-selfplay | 1 / 3 | 33% | [6%, 79%] | —, —, 100 |");
+  expect_contains(md, "| selfplay | 2 / 3 | 67% | [21%, 94%] | —, 100, 100 |");
+  expect_contains(md, "| memory | 3 / 3 | 100% | [44%, 100%] | 100, 100, 100 |");
+
+  // 7. The curriculum: 50 self-play episodes per seed and stretch.
+  expect_contains(md, "## 7. The self-play curriculum");
+  expect_contains(md, "| 0–5K | 150 | 26.0 ± 0.0 | 0.0 ± 0.0 | 100.0 ± 0.0 | 1 / 5 / 9 | 20 / 20 / 20 | 0.800 ± 0.000 | -2.000 ± 0.000 | "
+                      "-700.0 ± 132.3 |");
+  expect_contains(md, "| 5K–10K | 150 | 24.0 ± 0.0 |");
+}
+
+TEST(ReportCli, CompareListsOnlyTheChosenPairs) {
+  ScratchDir scratch("report-compare");
+  const fs::path exp = scratch.path() / "exp";
+  make_experiment(exp);
+  // Two labels: "all" prints the one pair; a pair list may reverse it.
+  std::string toml = slurp(exp / "experiment.toml");
+  write_file(exp / "experiment.toml", toml + "compare = [[\"no-selfplay\", \"selfplay\"]]\n");
+  ASSERT_EQ(run_msp("report -q --no-figures " + q(exp)).code, 0);
+  const std::string md = slurp(exp / "report.md");
+  expect_contains(md, "| no-selfplay − selfplay | 1.5 |");
+  EXPECT_EQ(md.find("| selfplay − no-selfplay |"), std::string::npos);
+  // An unknown label is a clear error (exit 2) naming the key.
+  write_file(exp / "experiment.toml", toml + "compare = [[\"no-selfplay\", \"memroy\"]]\n");
+  const auto bad = run_msp("report " + q(exp));
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("report.compare names 'memroy'"), std::string::npos) << bad.err;
 }
 
 TEST(ReportCli, SvgAndPngChecksRejectOtherFiles) {
