@@ -845,6 +845,63 @@ void Reporter::section_curriculum(std::string& md) {
                    "lrrrrrrrrr", rows);
     md += "\n";
   }
+  // The figure: Bob's success rate over training on a finer grid (40 equal
+  // stretches of the horizon), mean over seeds with a +-1 std band.
+  {
+    constexpr int kBins = 40;
+    DataFile data;
+    std::string plot;
+    for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+      const Group& g = groups_[gi];
+      if (g.setting == sp::Setting::NoSelfPlay) continue;
+      std::string body = "# target_episodes_end success_mean success_std trivial_mean seeds\n";
+      bool drawn = false;
+      for (int b = 0; b < kBins; ++b) {
+        const std::int64_t lo = horizon_ * b / kBins, hi = horizon_ * (b + 1) / kBins;
+        if (hi <= lo) continue;
+        std::vector<double> succ, trivial;
+        for (const RunData* r : g.runs) {
+          std::int64_t n = 0, ok = 0, ok0 = 0;
+          for (const SelfPlayEntry& e : r->log.selfplay) {
+            if (e.target_before < lo || e.target_before >= hi) continue;
+            ++n;
+            ok += e.success ? 1 : 0;
+            ok0 += e.success && e.tB == 0 ? 1 : 0;
+          }
+          if (n > 0) {
+            succ.push_back(static_cast<double>(ok) / static_cast<double>(n));
+            trivial.push_back(static_cast<double>(ok0) / static_cast<double>(n));
+          }
+        }
+        if (succ.empty()) continue;
+        const sp::MeanStd a = sp::mean_std(succ), t = sp::mean_std(trivial);
+        body += fmt::format("{} {:.6g} {:.6g} {:.6g} {}\n", hi, 100.0 * a.mean, 100.0 * a.std, 100.0 * t.mean, a.n);
+        drawn = true;
+      }
+      if (!drawn) continue;
+      const int blk = data.add_block(g.label, body);
+      plot += fmt::format("{}'selfplay_success.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
+                          "     '' index {} using 1:2 with linespoints pt 7 ps 0.5 lw 2 lc rgb '{}' title {}, \\\n"
+                          "     '' index {} using 1:4 with lines dt 2 lw 1.5 lc rgb '{}' title {}",
+                          plot.empty() ? "plot " : ", \\\n     ", blk, colour(gi), blk, colour(gi),
+                          gp_quote(g.label + ": Bob succeeds"), blk, colour(gi), gp_quote(g.label + ": at tB = 0"));
+    }
+    if (data.blocks > 0) {
+      Figure f;
+      f.name = "selfplay_success";
+      f.caption = "Bob's self-play success rate over training";
+      f.about = exp_.name + ": percentage of self-play episodes in which Bob reached Alice's end state (solid, band = "
+                            "+-1 std over seeds) and in which he did so at tB = 0 (dashed), per 1/40 of the horizon.";
+      f.setup = std::string(groups_.size() > 4 ? "set key below maxrows 3 font ',9'\n" : "set key outside right\n") +
+                "set grid\nset style fill transparent solid 0.2 noborder\nset yrange [0:100]\n"
+                "set xlabel 'target episodes'\nset ylabel 'self-play episodes (%)'\nset title " +
+                gp_quote(exp_.name + ": Bob's self-play success (mean ± std over seeds)") + "\n";
+      f.plot = plot;
+      f.data = data.text;
+      md += figure_markdown(f);
+      figures_.push_back(std::move(f));
+    }
+  }
   md += "*How to read this:* one row per stretch of training, cut at the report's checkpoints and measured in "
         "target episodes (a self-play episode belongs to the stretch during which it ran). \"Bob success %\" is "
         "the fraction of self-play episodes in which Bob reached Alice's end state (the environment's success test), "
@@ -1402,7 +1459,7 @@ ReportSummary Reporter::run() {
   for (const RunData& r : runs_) summary.unfinished_runs += r.finished ? 0 : 1;
   // Remove this command's own figure files from an earlier report, so a
   // figure that is no longer drawn does not linger.
-  for (const char* stem : {"reward_episodes", "reward_env_steps", "exploration_pca"}) {
+  for (const char* stem : {"reward_episodes", "reward_env_steps", "exploration_pca", "selfplay_success"}) {
     for (const char* ext : {".png", ".svg", ".dat", ".gp"}) {
       std::error_code ec;
       fs::remove(figdir / (std::string(stem) + ext), ec);

@@ -246,9 +246,10 @@ TEST(ReportCli, HandMadeExperimentGivesTheHandComputedTables) {
     }
     kinds.insert(p.stem().string());
   }
-  EXPECT_EQ(png, 3);
-  EXPECT_EQ(svg, 3);
-  EXPECT_EQ(kinds, (std::set<std::string>{"reward_episodes", "reward_env_steps", "exploration_pca"}));
+  EXPECT_EQ(png, 4);
+  EXPECT_EQ(svg, 4);
+  EXPECT_EQ(kinds,
+            (std::set<std::string>{"reward_episodes", "reward_env_steps", "exploration_pca", "selfplay_success"}));
 
   // The same folder gives the same report, byte for byte.
   ASSERT_EQ(run_msp("report -q " + q(exp)).code, 0);
@@ -390,6 +391,36 @@ TEST(ReportCli, CompareListsOnlyTheChosenPairs) {
   const auto bad = run_msp("report " + q(exp));
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("report.compare names 'memroy'"), std::string::npos) << bad.err;
+}
+
+TEST(ReportCli, OldSelfPlayLinesAndPerSeedCurves) {
+  ScratchDir scratch("report-old");
+  const fs::path exp = scratch.path() / "exp";
+  make_experiment(exp);
+  // A log from before the self-play lines carried tA, tB, rA, rB, success:
+  // the report still reads it, counts the lines, and says the diagnostics
+  // have no data.
+  for (int seed : {1, 2}) {
+    const fs::path log = run_dir(exp, "selfplay", seed) / "log.jsonl";
+    std::string text = slurp(log), out;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+      if (line.find("\"selfplay\"") != std::string::npos) {
+        line = line.substr(0, line.find(",\"tA\"")) + line.substr(line.find(",\"env_steps\""));
+      }
+      out += line + "\n";
+    }
+    write_file(log, out);
+  }
+  ASSERT_EQ(run_msp("report -q --no-figures --per-seed " + q(exp)).code, 0);
+  const std::string md = slurp(exp / "report.md");
+  expect_contains(md, "| selfplay/seed-2 | finished | 6 / 6 | 2 | 72 | -1.000 |");
+  expect_contains(md, "No self-play episode with tA, tB, rA, rB and success in the logs");
+  // --per-seed: one data block per seed beside each setting's mean.
+  const std::string dat = slurp(exp / "figures" / "reward_episodes.dat");
+  expect_contains(dat, "# no-selfplay/seed-1\n");
+  expect_contains(dat, "# selfplay/seed-2\n");
+  EXPECT_FALSE(fs::exists(exp / "figures" / "selfplay_success.dat"));
 }
 
 TEST(ReportCli, SvgAndPngChecksRejectOtherFiles) {
