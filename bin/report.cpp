@@ -1131,7 +1131,11 @@ void Reporter::section_threshold(std::string& md) {
       "95% interval is a percentile bootstrap over seeds ({} resamples, seeded). Differences use a stratified "
       "bootstrap (seeds resampled within each setting), Welch's t-test, and an exact permutation test of the "
       "difference of means; \"min\" is the smallest p-value the permutation test can produce with these seed counts "
-      "(0.1 for 3 vs 3 seeds), so with few seeds read the interval, not a p < 0.05 verdict.\n\n",
+      "(0.1 for 3 vs 3 seeds), so with few seeds read the interval, not a p < 0.05 verdict. \"Smallest "
+      "detectable\" is the difference a two-sided Welch test at alpha 0.05 would detect with 80% power given these "
+      "seed counts and the observed spreads, (t(0.975, ν) + t(0.8, ν)) · √(s₁²/n₁ + s₂²/n₂): an observed "
+      "difference well below it is one this design could not have told from zero. Which pairs are compared is "
+      "report.compare (\"all\", \"baseline\" or a list of pairs).\n\n",
       w, fmt_.reward(thr), horizon_, opt_.resamples);
 }
 
