@@ -386,6 +386,24 @@ TEST(ReportCli, CompareListsOnlyTheChosenPairs) {
   const std::string md = slurp(exp / "report.md");
   expect_contains(md, "| no-selfplay − selfplay | 1.5 |");
   EXPECT_EQ(md.find("| selfplay − no-selfplay |"), std::string::npos);
+  // paper = "mazebase": Table 2, all seven rows, and no Acrobot peaks.
+  std::string maze = toml;
+  const std::string acro = "paper = \"acrobot\"";
+  maze.replace(maze.find(acro), acro.size(), "paper = \"mazebase\"");
+  write_file(exp / "experiment.toml", maze);
+  ASSERT_EQ(run_msp("report -q --no-figures " + q(exp)).code, 0);
+  const std::string mz = slurp(exp / "report.md");
+  expect_contains(mz, "## 1a. Beside the paper: its Table 2 (MazeBase)");
+  expect_contains(mz, "| 100K | -4.841 | -4.650 | -4.580 | n/a | n/a |");
+  expect_contains(mz, "| 200K | -4.419 | -4.253 | -3.899 |");
+  expect_contains(mz, "| 300K | -3.861 | -3.686 | -3.130 |");
+  expect_contains(mz, "| 400K | -3.357 | -3.265 | -2.758 |");
+  expect_contains(mz, "| 500K | -3.076 | -2.942 | -2.541 |");
+  expect_contains(mz, "| 600K | -2.782 | -2.802 | -2.528 |");
+  expect_contains(mz, "| 700K | -2.669 | -2.564 | -2.516 | n/a | n/a |");
+  expect_contains(mz, "mean target reward over the last 10000 target episodes");
+  EXPECT_EQ(mz.find("### Peak"), std::string::npos);
+  EXPECT_EQ(mz.find("-4.71"), std::string::npos);
   // An unknown label is a clear error (exit 2) naming the key.
   write_file(exp / "experiment.toml", toml + "compare = [[\"no-selfplay\", \"memroy\"]]\n");
   const auto bad = run_msp("report " + q(exp));
