@@ -666,9 +666,9 @@ void Reporter::section_paper_peaks(std::string& md, const PaperTable& p) {
     const auto peak_of = [&](const std::vector<std::size_t>& seeds) {
       double best = -std::numeric_limits<double>::infinity();
       for (std::size_t gpt : grid) {
-        long double sum = 0;
+        double sum = 0.0;  // at most a few dozen running means: double is exact enough, and fast
         for (std::size_t s : seeds) sum += curves[s][gpt];
-        best = std::max(best, static_cast<double>(sum / static_cast<long double>(seeds.size())));
+        best = std::max(best, sum / static_cast<double>(seeds.size()));
       }
       return best;
     };
