@@ -272,18 +272,23 @@ TEST(ReportCli, HandMadeExperimentGivesTheHandComputedTables) {
 // episode (k = 0..99): tA = 1 or 9 (k even / odd), tB = 20, rA = 0.8, rB =
 // -2, Bob succeeds when k % 4 == 0 (13 of the 50 in 1-5K, 12 of 50 in 5K-10K).
 // solve_threshold -750 over 100 episodes: 1/3, 2/3 and 3/3 seeds solve.
-void make_paper_experiment(const fs::path& dir) {
-  const std::vector<std::string> settings{"no-selfplay", "selfplay", "memory"};
-  const std::vector<std::vector<int>> level{{-900, -800, -700}, {-850, -650, -600}, {-600, -600, -600}};
+// `level[s][i]` is the constant reward of setting s, seed i + 1; every
+// setting has the same number of seeds, and each run `episodes` target episodes.
+void make_constant_experiment(const fs::path& dir, const std::vector<std::string>& settings,
+                              const std::vector<std::vector<int>>& level, int episodes) {
+  const int seeds = static_cast<int>(level.front().size());
+  std::string settings_list, seeds_list;
+  for (const auto& st : settings) settings_list += (settings_list.empty() ? "\"" : ", \"") + st + "\"";
+  for (int i = 1; i <= seeds; ++i) seeds_list += (i > 1 ? ", " : "") + std::to_string(i);
   write_file(dir / "experiment.toml",
              "env = \"acrobot\"\n"
-             "target_episodes = 10000\n"
+             "target_episodes = " + std::to_string(episodes) + "\n"
              "target_max_steps = 1000\n"
              "batch_size = 1\n"
              "\n[experiment]\n"
              "name = \"synthetic-paper\"\n"
-             "settings = [\"no-selfplay\", \"selfplay\", \"memory\"]\n"
-             "seeds = [1, 2, 3]\n"
+             "settings = [" + settings_list + "]\n"
+             "seeds = [" + seeds_list + "]\n"
              "\n[report]\n"
              "window = 2000\n"
              "checkpoints = [5000, 10000]\n"
@@ -293,28 +298,29 @@ void make_paper_experiment(const fs::path& dir) {
              "solve_window = 100\n");
   std::string manifest = "{\n  \"name\": \"synthetic-paper\",\n  \"runs\": [\n";
   for (std::size_t s = 0; s < settings.size(); ++s) {
-    for (int seed = 1; seed <= 3; ++seed) {
+    for (int seed = 1; seed <= seeds; ++seed) {
       const std::string name = settings[s] + "/seed-" + std::to_string(seed);
       manifest += "    {\"name\": \"" + name + "\", \"setting\": \"" + settings[s] + "\", \"seed\": " +
                   std::to_string(seed) + ", \"dir\": \"runs/" + name + "\"}" +
-                  (s + 1 < settings.size() || seed < 3 ? ",\n" : "\n");
+                  (s + 1 < settings.size() || seed < seeds ? ",\n" : "\n");
     }
   }
   manifest += "  ]\n}\n";
   write_file(dir / "experiment.json", manifest);
   for (std::size_t s = 0; s < settings.size(); ++s) {
-    for (int seed = 1; seed <= 3; ++seed) {
+    for (int seed = 1; seed <= seeds; ++seed) {
       const fs::path rd = run_dir(dir, settings[s], seed);
       const auto cfg = run_msp("train --print-config --set env=acrobot --set setting=" + settings[s] +
                                " --set seed=" + std::to_string(seed) +
-                               " --set target_episodes=10000 --set target_max_steps=1000 --set batch_size=1");
+                               " --set target_episodes=" + std::to_string(episodes) +
+                               " --set target_max_steps=1000 --set batch_size=1");
       ASSERT_EQ(cfg.code, 0) << cfg.err;
       write_file(rd / "config.toml", cfg.out);
       std::string log;
       const std::string reward = std::to_string(level[s][static_cast<std::size_t>(seed - 1)]);
       std::int64_t steps = 0;
-      for (int e = 0; e < 10000; ++e) {
-        if (s > 0 && e % 100 == 0) {
+      for (int e = 0; e < episodes; ++e) {
+        if (settings[s] != "no-selfplay" && e % 100 == 0) {
           const int k = e / 100;
           log += "{\"kind\":\"selfplay\",\"episode\":" + std::to_string(k + 1) + ",\"tA\":" +
                  std::to_string(k % 2 == 0 ? 1 : 9) + ",\"tB\":20,\"rA\":0.8,\"rB\":-2,\"success\":" +
@@ -326,9 +332,14 @@ void make_paper_experiment(const fs::path& dir) {
                ",\"steps\":1000,\"solved\":false,\"env_steps\":" + std::to_string(steps) + "}\n";
       }
       write_file(rd / "log.jsonl", log);
-      write_file(rd / "summary.json", "{\"target_episodes\": 10000}\n");
+      write_file(rd / "summary.json", "{\"target_episodes\": " + std::to_string(episodes) + "}\n");
     }
   }
+}
+
+void make_paper_experiment(const fs::path& dir) {
+  make_constant_experiment(dir, {"no-selfplay", "selfplay", "memory"},
+                           {{-900, -800, -700}, {-850, -650, -600}, {-600, -600, -600}}, 10000);
 }
 
 TEST(ReportCli, PaperTablesDifferencesSolveRatesAndCurriculum) {
@@ -373,6 +384,22 @@ TEST(ReportCli, PaperTablesDifferencesSolveRatesAndCurriculum) {
   expect_contains(md, "| 0–5K | 150 | 26.0 ± 0.0 | 0.0 ± 0.0 | 100.0 ± 0.0 | 1 / 5 / 9 | 20 / 20 / 20 | 0.800 ± 0.000 | -2.000 ± 0.000 | "
                       "-700.0 ± 132.3 |");
   expect_contains(md, "| 5K–10K | 150 | 24.0 ± 0.0 |");
+}
+
+TEST(ReportCli, PeakOfAThreeSeedMeanFromMoreSeeds) {
+  // Four memory seeds at -900, -800, -700, -600: a random 3-seed subset drops
+  // one of them with probability 1/4 each, so its mean curve peaks at -800,
+  // -766.67, -733.33 or -700 and the 2.5-97.5% range is [-800, -700]; the
+  // mean over 2000 subsets is near -750. Solved (-750 over 100): 2 of 4.
+  ScratchDir scratch("report-peak");
+  const fs::path exp = scratch.path() / "exp";
+  make_constant_experiment(exp, {"memory"}, {{-900, -800, -700, -600}}, 2000);
+  ASSERT_EQ(run_msp("report -q --no-figures " + q(exp)).code, 0);
+  const std::string md = slurp(exp / "report.md");
+  const std::regex row(R"(\| memory \| -568\.80 \| -750\.00 \| 2K \| \[-[0-9.]+, -[0-9.]+\] \| -181\.20 \[[-0-9., ]+\] \| )"
+                       R"(-7([45][0-9])\.[0-9]{2} \[-800\.00, -700\.00\] \| 4 \|)");
+  EXPECT_TRUE(std::regex_search(md, row)) << md.substr(md.find("### Peak"), 900);
+  expect_contains(md, "| memory | 2 / 4 | 50% |");
 }
 
 TEST(ReportCli, CompareListsOnlyTheChosenPairs) {
