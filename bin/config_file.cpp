@@ -57,13 +57,13 @@ std::string value_text(const toml::node& n, selfplay::FieldKind kind, const std:
 }
 
 void flatten(const toml::table& t, const std::string& prefix, const std::string& source,
-             std::vector<Assignment>& out, const std::vector<std::string>& skip) {
+             std::vector<Assignment>& out, const std::vector<std::string>& skip, const std::string& origin) {
   for (const auto& [k, node] : t) {
     const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
     if (std::find(skip.begin(), skip.end(), key) != skip.end()) continue;
     const std::string at = where(source, node.source());
     if (const toml::table* sub = node.as_table()) {
-      flatten(*sub, key, source, out, skip);
+      flatten(*sub, key, source, out, skip, origin);
       continue;
     }
     selfplay::FieldKind kind;
@@ -79,22 +79,28 @@ void flatten(const toml::table& t, const std::string& prefix, const std::string&
     } catch (const selfplay::ConfigError& e) {
       throw ConfigFileError(at + ": " + e.what());
     }
-    out.emplace_back(key, std::move(value));
+    out.push_back({key, std::move(value), origin});
   }
 }
 
 }  // namespace
 
 std::vector<Assignment> toml_assignments(const toml::table& table, const std::string& source,
-                                         const std::vector<std::string>& skip) {
+                                         const std::vector<std::string>& skip, const std::string& origin) {
   std::vector<Assignment> out;
-  flatten(table, "", source, out, skip);
+  flatten(table, "", source, out, skip, origin.empty() ? "file " + source : origin);
   return out;
 }
 
 selfplay::Config resolve(const std::vector<Assignment>& assignments, const std::string& source) {
+  std::vector<std::pair<std::string, std::string>> kv;
+  std::vector<std::string> origins;
+  for (const Assignment& a : assignments) {
+    kv.emplace_back(a.key, a.value);
+    origins.push_back(a.source.empty() ? "explicit" : a.source);
+  }
   try {
-    return selfplay::resolve_config(assignments);
+    return selfplay::resolve_config(kv, origins);
   } catch (const selfplay::ConfigError& e) {
     throw ConfigFileError(source + ": " + e.what());
   }
@@ -139,18 +145,23 @@ Assignment parse_override(const std::string& assignment, const std::string& what
   } catch (const selfplay::ConfigError& e) {
     throw ConfigFileError(what + ": " + e.what());
   }
-  return {key, value};
+  return {key, value, what};
 }
 
 void apply_override(const std::string& assignment, selfplay::Config& config) {
   const Assignment a = parse_override(assignment);
-  config.set(a.first, a.second);  // cannot fail: parse_override checked it
+  config.set(a.key, a.value);  // cannot fail: parse_override checked it
+  config.origins[a.key] = a.source;
 }
 
 std::string to_toml(const selfplay::Config& config) {
   // Group the dotted keys into tables, top-level keys first.
   std::vector<std::pair<std::string, std::string>> top;
   std::map<std::string, std::vector<std::pair<std::string, std::string>>> tables;
+  auto origin = [&](const std::string& key) {
+    const auto it = config.origins.find(key);
+    return it == config.origins.end() ? std::string("default") : it->second;
+  };
   std::vector<std::string> order;
   for (const auto& [key, value] : config.to_key_values()) {
     const auto dot = key.rfind('.');
@@ -166,6 +177,13 @@ std::string to_toml(const selfplay::Config& config) {
                v.find("inf") == std::string::npos) {
       v += ".0";  // keep it a TOML float
     }
+    // A comment cannot break the value: TOML comments take no control
+    // character but tab, so any in an origin (a file name) become spaces.
+    std::string o = origin(key);
+    for (char& ch : o) {
+      if ((static_cast<unsigned char>(ch) < 0x20 && ch != '\t') || ch == 0x7f) ch = ' ';
+    }
+    v += "  # " + o;
     if (dot == std::string::npos) {
       top.emplace_back(key, v);
     } else {
@@ -175,7 +193,8 @@ std::string to_toml(const selfplay::Config& config) {
     }
   }
   std::ostringstream out;
-  out << "# msp resolved configuration: every field, defaults included.\n";
+  out << "# msp resolved configuration: every field, defaults included; each comment says where\n"
+         "# the value came from (default < env default < preset < file < --set).\n";
   for (const auto& [k, v] : top) out << k << " = " << v << "\n";
   for (const auto& t : order) {
     out << "\n[" << t << "]\n";

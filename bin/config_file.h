@@ -25,16 +25,24 @@ class ConfigFileError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// One explicit `key = value` (the value as selfplay::Config::set takes it).
-using Assignment = std::pair<std::string, std::string>;
+/// One explicit `key = value` (the value as selfplay::Config::set takes it)
+/// and where it was written ("file configs/x.toml", "--set"): the origin
+/// `--print-config` and a run's config.toml show for it.
+struct Assignment {
+  std::string key;
+  std::string value;
+  std::string source;
+};
 
 /// Every key of `table`, flattened to dotted keys (TOML keys are unique, so
 /// their order does not matter), each checked: a known key with a value of
 /// its kind that Config::set accepts.
 /// `source` names the file in messages; keys listed in `skip` (e.g. an
-/// experiment's own table) are left to the caller.
+/// experiment's own table) are left to the caller. Each assignment's origin
+/// is `origin`, or "file <source>" when empty.
 std::vector<Assignment> toml_assignments(const toml::table& table, const std::string& source,
-                                         const std::vector<std::string>& skip = {});
+                                         const std::vector<std::string>& skip = {},
+                                         const std::string& origin = {});
 
 /// One checked `key=value` override (the value as it would be written in
 /// TOML, quotes optional for strings); `what` names it in messages
@@ -48,8 +56,9 @@ Assignment parse_override(const std::string& assignment, const std::string& what
 void apply_override(const std::string& assignment, selfplay::Config& config);
 
 /// selfplay::resolve_config with its errors as ConfigFileError prefixed by
-/// `source`: the preset first, then every explicit key (Note [presets] in
-/// selfplay/config.cpp). Not validated.
+/// `source`: the environment's defaults, the preset over them, then every
+/// explicit key (Notes [environment defaults] and [presets] in
+/// selfplay/config.cpp), each value's origin recorded. Not validated.
 selfplay::Config resolve(const std::vector<Assignment>& assignments, const std::string& source);
 
 /// Parses a TOML file; ConfigFileError with the file, line and column of a
@@ -61,7 +70,8 @@ toml::table parse_toml_file(const std::filesystem::path& path);
 selfplay::Config load_config_file(const std::filesystem::path& path, const std::vector<Assignment>& extra = {});
 
 /// The resolved configuration (every field, defaults included) as TOML text
-/// that load_config_file reads back to the same Config.
+/// that load_config_file reads back to the same Config; each value carries
+/// its origin in a comment (`# env default (acrobot)`, `# --set`, ...).
 std::string to_toml(const selfplay::Config& config);
 
 }  // namespace msp_cli

@@ -82,7 +82,8 @@ Experiment load_experiment(const fs::path& path) {
     if (per_setting != nullptr && per_setting->get(*label) != nullptr) {
       const toml::table* t = per_setting->get(*label)->as_table();
       if (t == nullptr) throw ConfigFileError(file + ": experiment.set." + *label + " must be a table");
-      const std::vector<Assignment> own = toml_assignments(*t, file);
+      const std::vector<Assignment> own =
+          toml_assignments(*t, file, {}, "file " + file + " [experiment.set." + *label + "]");
       keys.insert(keys.end(), own.begin(), own.end());
     }
     selfplay::Config c = resolve(keys, file + ": setting " + *label);

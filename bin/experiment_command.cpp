@@ -78,6 +78,18 @@ void write_atomically(const fs::path& p, const std::string& text) {
   }
 }
 
+// Whether two experiments have the same runs: names, folders and resolved
+// configurations (Note [experiment identity]).
+bool same_runs(const Experiment& a, const Experiment& b) {
+  if (a.runs.size() != b.runs.size()) return false;
+  for (std::size_t i = 0; i < a.runs.size(); ++i) {
+    const ExperimentRun& x = a.runs[i];
+    const ExperimentRun& y = b.runs[i];
+    if (x.name != y.name || x.dir != y.dir || x.config.to_key_values() != y.config.to_key_values()) return false;
+  }
+  return true;
+}
+
 void write_manifest(const fs::path& dir, const Experiment& e) {
   nlohmann::ordered_json j;
   j["name"] = e.name;
@@ -108,8 +120,16 @@ void run_experiment(const ExperimentArgs& a) {
     std::ostringstream ss;
     ss << in.rdbuf();
     if (ss.str() != e.text) {
-      throw Exit{kBadInput, "experiment: " + dir.string() + " holds another experiment (" + copy.string() +
-                                " differs from " + a.file + "); use another --out folder"};
+      // Note [experiment identity]: what must match is the runs the file
+      // means (their names and resolved configurations), not its text: a
+      // file that lost keys now set by environment defaults, or gained a
+      // comment, still resumes its folder. The copy is then replaced by the
+      // current file, whose [report] table `msp report` reads.
+      if (!same_runs(load_experiment(copy), e)) {
+        throw Exit{kBadInput, "experiment: " + dir.string() + " holds another experiment (" + copy.string() +
+                                  " resolves to other runs than " + a.file + "); use another --out folder"};
+      }
+      write_atomically(copy, e.text);
     }
   } else {
     write_atomically(copy, e.text);

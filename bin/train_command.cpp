@@ -1,4 +1,5 @@
 // `msp train`: one run into a folder, resumable.
+#include <algorithm>
 #include <iostream>
 #include <memory>
 
@@ -28,8 +29,27 @@ struct TrainArgs {
 
 void run_train(const TrainArgs& a) {
   if (a.list_keys) {
-    selfplay::Config defaults;
-    for (const auto& [k, v] : defaults.to_key_values()) fmt::print("{} = {}\n", k, v);
+    // Each key with the default of the default environment; the keys whose
+    // default follows the environment list every environment's value.
+    const selfplay::Config defaults = selfplay::resolve_config({});
+    const auto& env_keys = selfplay::env_default_keys();
+    std::vector<std::vector<std::pair<std::string, std::string>>> per_env;
+    for (const std::string& env : selfplay::env_default_names()) {
+      per_env.push_back(selfplay::resolve_config({{"env", env}}).to_key_values());
+    }
+    const auto kv = defaults.to_key_values();
+    for (std::size_t i = 0; i < kv.size(); ++i) {
+      const auto& [k, v] = kv[i];
+      if (std::find(env_keys.begin(), env_keys.end(), k) == env_keys.end()) {
+        fmt::print("{} = {}\n", k, v);
+        continue;
+      }
+      std::string by_env;
+      for (std::size_t e = 0; e < per_env.size(); ++e) {
+        by_env += (e == 0 ? "" : ", ") + selfplay::env_default_names()[e] + " " + per_env[e][i].second;
+      }
+      fmt::print("{} = {}  # env default: {}\n", k, v, by_env);
+    }
     return;
   }
   std::filesystem::path dir;
@@ -92,12 +112,13 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--out,-o", args->out, "Run folder")->capture_default_str();
   cmd->add_option("--resume", args->resume, "Continue the run in this folder from its newest valid checkpoint");
   cmd->add_flag("--quiet,-q", args->quiet, "No progress display");
-  cmd->add_flag("--list-keys", args->list_keys, "Print every configuration key with its default, then exit");
-  cmd->add_flag("--print-config", args->print_config, "Print the resolved configuration as TOML, then exit");
+  cmd->add_flag("--list-keys", args->list_keys, "Print every configuration key with its default (per environment where it depends on it), then exit");
+  cmd->add_flag("--print-config", args->print_config, "Print the resolved configuration as TOML, each value's origin in a comment, then exit");
   cmd->footer(
       "Examples:\n"
       "  msp train --set env=mazebase-lightkey --set target_episodes=20000 --out runs/one\n"
-      "  msp train --set env=acrobot --set network.features=10 --set target_max_steps=1000 --out runs/a\n"
+      "  msp train --set env=acrobot --out runs/a   # the paper's Acrobot: F 10, batch 1, cap 1000, t_max 2000\n"
+      "  msp train --set env=mountaincar --print-config   # every value and where it came from\n"
       "  msp train --preset reference-code --set env=acrobot --out runs/ref   # the reference code's quirks\n"
       "  msp train --resume runs/one         # after an interruption: continues exactly\n"
       "The folder gets config.toml (resolved), log.jsonl, timing.jsonl, checkpoints/, summary.json.\n"

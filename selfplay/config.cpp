@@ -282,19 +282,87 @@ std::vector<std::string> Config::keys() {
 
 FieldKind Config::field_kind(const std::string& key) { return find_field(key).kind; }
 
+// Note [environment defaults]
+// Some keys have no right value independent of the environment: a target
+// step cap of 50 suits MazeBase and stops MountainCar's car before it can
+// ever reach the flag (gym's own cap is 200). Those keys take their default
+// from the environment, under the preset and every explicit key:
+//   mazebase-*   the paper's MazeBase values (arXiv 1805.11016, its Table 1
+//                and text): cap 50, batch 256, F 50, t_max 80, ratio 4;
+//   acrobot      the paper's Acrobot values: cap 1000, batch 1, F 10,
+//                t_max 2000, ratio 100, success within 0.1;
+//   cartpole,    gym's own step caps (CartPole-v1 500, MountainCar-v0 200)
+//   mountaincar  and the paper's classic-control values for the rest (batch
+//                1, F 10, ratio 100), t_max twice the cap as on Acrobot;
+//                MountainCar's success threshold 0.2 on (position,
+//                velocity) is the original asymmetric self-play's
+//                (Sukhbaatar et al. 2017, `sp_state_thres`).
+// The optimiser, the losses and the rest of the schedule stay the preset's.
+// An environment without an entry keeps Config's built-in values.
+EnvDefaults env_defaults(const std::string& env) {
+  auto make = [](int cap, int batch, int features, int t_max, double threshold, int ratio, const char* why) {
+    EnvDefaults d;
+    d.target_max_steps = cap;
+    d.batch_size = batch;
+    d.features = features;
+    d.t_max = t_max;
+    d.success_threshold = threshold;
+    d.target_ratio = ratio;
+    d.why = why;
+    return d;
+  };
+  if (env.rfind("mazebase", 0) == 0) return make(50, 256, 50, 80, 0.1, 4, "the paper's MazeBase settings");
+  if (env == "acrobot") return make(1000, 1, 10, 2000, 0.1, 100, "the paper's Acrobot settings");
+  if (env == "cartpole") {
+    return make(500, 1, 10, 1000, 0.1, 100, "gym CartPole-v1's cap 500; the paper's classic-control settings");
+  }
+  if (env == "mountaincar") {
+    return make(200, 1, 10, 400, 0.2, 100,
+                "gym MountainCar-v0's cap 200; the paper's classic-control settings; the original's threshold 0.2");
+  }
+  // Config's built-in values: MazeBase's.
+  return make(50, 256, 50, 80, 0.1, 4, "built-in defaults (no entry for this environment)");
+}
+
+const std::vector<std::string>& env_default_keys() {
+  static const std::vector<std::string> k{"target_max_steps",           "network.features",
+                                          "selfplay.t_max",             "selfplay.success_threshold",
+                                          "batch_size",                 "schedule.target_ratio"};
+  return k;
+}
+
+std::vector<std::string> env_default_names() { return {"acrobot", "cartpole", "mazebase-lightkey", "mountaincar"}; }
+
+void apply_env_defaults(Config& c) {
+  const EnvDefaults d = env_defaults(c.env);
+  c.target_max_steps = d.target_max_steps;
+  c.features = d.features;
+  c.t_max = d.t_max;
+  c.success_threshold = d.success_threshold;
+  c.batch_size = d.batch_size;
+  c.target_ratio = d.target_ratio;
+  for (const std::string& k : env_default_keys()) c.origins[k] = "env default (" + c.env + ")";
+}
+
 // Note [presets]
-// A preset is a set of values for a fixed list of fields, applied before any
-// explicit key (resolve_config), so a file or `--set` can change any one of
-// them. Both presets set the same fields, so the preset a config names is the
-// last one applied, and the paper preset undoes the reference-code one. The
-// reference code's width and activation differ per environment (its policies
-// are hard-coded per env), hence the env test; other environments get only
-// the environment-independent quirks.
+// A preset is a set of values for a fixed list of fields, applied after the
+// environment's defaults and before any explicit key (resolve_config), so a
+// file or `--set` can change any one of them. Both presets set the same
+// fields, so the preset a config names is the last one applied, and the
+// paper preset undoes the reference-code one. A preset sets only what it is
+// about (the losses, the reward credit, the network's form, the memory): the
+// width stays the environment's (Note [environment defaults]) unless the
+// preset has its own, as the reference code's Acrobot policy (F = 128). The
+// reference code's width and activation differ per environment (its
+// policies are hard-coded per env), hence the env test; other environments
+// get only the environment-independent quirks.
 void apply_preset(Config& c, Preset preset) {
   const Config paper;
   const bool mazebase = c.env.rfind("mazebase", 0) == 0;
   const bool acrobot = c.env == "acrobot";
+  const std::string origin = "preset " + to_string(preset);
   c.preset = preset;
+  c.origins["preset"] = origin;
   c.return_normalization = paper.return_normalization;
   c.actor_gamma_weight = paper.actor_gamma_weight;
   c.gamma = paper.gamma;
@@ -303,9 +371,17 @@ void apply_preset(Config& c, Preset preset) {
   c.dummy_terminal_step = paper.dummy_terminal_step;
   c.activation = paper.activation;
   c.duplicate_grid = paper.duplicate_grid;
-  c.features = paper.features;
   c.memory = paper.memory;
   c.memory_k = paper.memory_k;
+  for (const char* k : {"loss.return_normalization", "loss.actor_gamma_weight", "loss.gamma", "loss.critic_lambda",
+                        "target.reward_alignment", "selfplay.dummy_terminal_step", "network.activation",
+                        "network.duplicate_grid", "memory.kind", "memory.k"}) {
+    c.origins[k] = origin;
+  }
+  // The width: the environment's, unless this preset has its own (so a
+  // paper preset applied over reference-code undoes its 128).
+  c.features = env_defaults(c.env).features;
+  c.origins["network.features"] = "env default (" + c.env + ")";
   if (preset == Preset::Paper) return;
   // reference-code-notes §4 (returns, losses), §3 / §6 / B2 (alignment),
   // §5.5 / B3 (dummy step), §2 / B5 (activation), B9 (input), §2 (Acrobot
@@ -322,21 +398,39 @@ void apply_preset(Config& c, Preset preset) {
     c.activation = Activation::ReluTanh;
     c.duplicate_grid = true;
   }
-  if (acrobot) c.features = 128;
+  if (acrobot) {
+    c.features = 128;
+    c.origins["network.features"] = origin;
+  }
 }
 
-Config resolve_config(const std::vector<std::pair<std::string, std::string>>& assignments) {
-  const std::pair<std::string, std::string>* env = nullptr;
-  const std::pair<std::string, std::string>* preset = nullptr;
-  for (const auto& a : assignments) {
-    if (a.first == "env") env = &a;
-    if (a.first == "preset") preset = &a;
+Config resolve_config(const std::vector<std::pair<std::string, std::string>>& assignments,
+                      const std::vector<std::string>& sources) {
+  if (!sources.empty() && sources.size() != assignments.size()) {
+    throw ConfigError("resolve_config: " + std::to_string(sources.size()) + " sources for " +
+                      std::to_string(assignments.size()) + " assignments");
+  }
+  auto source_of = [&](std::size_t i) { return sources.empty() ? std::string("explicit") : sources[i]; };
+  std::size_t env = assignments.size(), preset = assignments.size();
+  for (std::size_t i = 0; i < assignments.size(); ++i) {
+    if (assignments[i].first == "env") env = i;
+    if (assignments[i].first == "preset") preset = i;
   }
   Config c;
-  if (env != nullptr) c.set(env->first, env->second);
-  if (preset != nullptr) c.set(preset->first, preset->second);
-  for (const auto& [k, v] : assignments) {
-    if (k != "preset") c.set(k, v);
+  if (env != assignments.size()) c.set("env", assignments[env].second);
+  apply_env_defaults(c);
+  if (preset != assignments.size()) {
+    c.set("preset", assignments[preset].second);
+    c.origins["preset"] = source_of(preset);
+  } else {
+    apply_preset(c, Preset::Paper);
+    c.origins["preset"] = "default";
+  }
+  for (std::size_t i = 0; i < assignments.size(); ++i) {
+    const auto& [k, v] = assignments[i];
+    if (k == "preset") continue;
+    c.set(k, v);
+    c.origins[k] = source_of(i);
   }
   return c;
 }

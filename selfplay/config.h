@@ -8,6 +8,7 @@
 /// values with a message naming the field.
 
 #include <cstdint>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -128,13 +129,14 @@ struct Config {
   std::string env = "mazebase-lightkey";
   /// Options passed to envs::make, as "key=value;key=value" (e.g. "width=8;height=8").
   std::string env_options;
-  /// Target-task step cap (spec §6: Mazebase 50, Acrobot 1000).
+  /// Target-task step cap (spec §6: Mazebase 50, Acrobot 1000; CartPole
+  /// 500 and MountainCar 200, gym's caps). Environment default.
   int target_max_steps = 50;
   /// Reward credit in target episodes (spec §5; `reference`: B2).
   RewardAlignment reward_alignment = RewardAlignment::Aligned;
 
   // --- network (spec §2) -----------------------------------------------------
-  int features = 50;  ///< F: Mazebase 50, Acrobot 10
+  int features = 50;  ///< F: Mazebase 50, classic control 10 (environment default)
   Activation activation = Activation::Relu;
   /// B9: each MazeBase observation enters the network twice, [s ; s ; g ; g]
   /// (the reference code's `info = np.array(obs)` slip); 4D wide instead of
@@ -142,10 +144,13 @@ struct Config {
   bool duplicate_grid = false;
 
   // --- self-play (spec §3) ----------------------------------------------------
-  int t_max = 80;  ///< Alice + Bob step budget: Mazebase 80, Acrobot 2000
+  /// Alice + Bob step budget: Mazebase 80, Acrobot 2000, CartPole 1000,
+  /// MountainCar 400 (environment default).
+  int t_max = 80;
   double reward_scale = 0.1;
   SelfPlayMode mode = SelfPlayMode::Repeat;
-  /// Continuous envs: Bob succeeds when ||obs - target|| < threshold.
+  /// Continuous envs: Bob succeeds when ||obs - target|| < threshold
+  /// (environment default: 0.1; MountainCar 0.2, the original's).
   double success_threshold = 0.1;
   /// B3 (reference-code-notes §5.5): after Bob's turn each agent takes one
   /// extra sampled action on (end, end) that carries its terminal reward and
@@ -168,14 +173,16 @@ struct Config {
   double entropy_beta = 0.0;
   CriticLoss critic_loss = CriticLoss::SmoothL1;
   double critic_lambda = 0.1;
-  /// Episodes per optimizer step (spec §6: Mazebase 256, Acrobot 1).
+  /// Episodes per optimizer step (spec §6: Mazebase 256, Acrobot 1;
+  /// environment default, classic control 1).
   int batch_size = 256;
   OptimConfig alice_optim;
   OptimConfig bob_optim;
 
   // --- schedule (spec §6) -----------------------------------------------------------
   Schedule schedule = Schedule::Alternate;
-  /// alternate: target batches per self-play batch (Mazebase 4, Acrobot 100).
+  /// alternate: target batches per self-play batch (Mazebase 4, Acrobot 100;
+  /// environment default, classic control 100).
   int target_ratio = 4;
   /// mixed: probability that an episode is a target episode.
   double mixed_target_prob = 0.2;
@@ -185,6 +192,14 @@ struct Config {
   int reservoir_size = 2000;
   /// Checkpoint every this many updates of Bob (0 = only at the end).
   int checkpoint_every = 0;
+
+  /// Where each value came from, by key (to_key_values' keys): "env default
+  /// (acrobot)", "preset paper", "file configs/x.toml", "--set", ... A key
+  /// not listed holds the built-in default. Filled by resolve_config,
+  /// apply_env_defaults and apply_preset; shown by `--print-config` and a
+  /// run's config.toml. Informational: not part of to_key_values(), so
+  /// never compared.
+  std::map<std::string, std::string> origins;
 
   /// Throws ConfigError naming the first invalid field.
   void validate() const;
@@ -209,9 +224,46 @@ struct Config {
   MemoryKind effective_memory() const { return setting == Setting::Memory ? memory : MemoryKind::None; }
 };
 
-/// Sets the values of `preset` (spec §9) on `config`, and config.preset.
-/// Every preset sets the same fields, so applying one replaces another:
-///   paper           the defaults of Config for all of them;
+/// The values of the keys whose right value depends on the environment
+/// (Note [environment defaults] in selfplay/config.cpp).
+struct EnvDefaults {
+  int target_max_steps = 50;
+  int batch_size = 256;
+  int features = 50;
+  int t_max = 80;
+  double success_threshold = 0.1;
+  int target_ratio = 4;
+  /// Where the values come from, for documentation ("the paper's Table 1").
+  std::string why;
+};
+
+/// The keys EnvDefaults covers, in to_key_values order.
+const std::vector<std::string>& env_default_keys();
+
+/// The defaults of a built-in environment (`mazebase-*`, acrobot, cartpole,
+/// mountaincar); an environment without an entry (one registered by a
+/// user) gets the built-in defaults of Config, MazeBase's.
+EnvDefaults env_defaults(const std::string& env);
+
+/// The environments that have their own defaults, sorted.
+std::vector<std::string> env_default_names();
+
+/// Sets the environment defaults of config.env on `config`, recording
+/// "env default (<env>)" as each key's origin.
+void apply_env_defaults(Config& config);
+
+/// Sets the values of `preset` (spec §9) on `config`, and config.preset,
+/// recording "preset <name>" as the origin of each key it sets. A preset
+/// sets only the keys it is about, the same keys for every preset, so
+/// applying one replaces another:
+///   paper           loss.return_normalization = "none",
+///                   loss.actor_gamma_weight = false, loss.gamma = 0.99,
+///                   loss.critic_lambda = 0.1,
+///                   target.reward_alignment = "aligned",
+///                   selfplay.dummy_terminal_step = false,
+///                   network.activation = "relu",
+///                   network.duplicate_grid = false, memory.kind = "lstm",
+///                   memory.k = 10;
 ///   reference-code  loss.return_normalization = "episode",
 ///                   loss.actor_gamma_weight = true, loss.gamma = 0.1,
 ///                   loss.critic_lambda = 0.1,
@@ -220,18 +272,27 @@ struct Config {
 ///                   memory.kind = "last-k", memory.k = 10, and by `env`:
 ///                   MazeBase (mazebase-*) network.activation = "relu-tanh",
 ///                   network.duplicate_grid = true; acrobot
-///                   network.features = 128; otherwise relu and the
-///                   default width.
+///                   network.features = 128; otherwise relu.
+/// network.features is the environment's default width (env_defaults)
+/// except where a preset sets its own (reference-code on acrobot).
 /// It reads config.env, so set the environment first (resolve_config does).
 void apply_preset(Config& config, Preset preset);
 
 /// The configuration that `assignments` (key, value text as Config::set
-/// takes them) describe: the defaults, then the preset named by the last
-/// `preset` assignment (paper when none) for the environment named by the
-/// last `env` assignment, then every other assignment in order. So an
-/// explicit key always overrides the preset, wherever it is written.
+/// takes them) describe, lowest first:
+///   1. the built-in defaults of Config;
+///   2. the environment defaults of the environment named by the last `env`
+///      assignment (apply_env_defaults);
+///   3. the preset named by the last `preset` assignment (paper when none;
+///      apply_preset), which sets only the keys it is about;
+///   4. every other assignment, in order.
+/// So an explicit key always overrides the preset, and a preset the
+/// environment's default, wherever they are written. `sources`, when not
+/// empty, holds one origin label per assignment ("file x.toml", "--set")
+/// for Config::origins; otherwise explicit keys are labelled "explicit".
 /// ConfigError naming the key for an unknown key or a bad value; the result
 /// is not validated.
-Config resolve_config(const std::vector<std::pair<std::string, std::string>>& assignments);
+Config resolve_config(const std::vector<std::pair<std::string, std::string>>& assignments,
+                      const std::vector<std::string>& sources = {});
 
 }  // namespace selfplay

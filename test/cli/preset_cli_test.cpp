@@ -36,6 +36,7 @@ std::map<std::string, std::string> keys_of(const std::string& toml) {
     const auto eq = line.find(" = ");
     if (eq == std::string::npos) continue;
     std::string v = line.substr(eq + 3);
+    if (const auto hash = v.find("  # "); hash != std::string::npos) v = v.substr(0, hash);  // the origin
     if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front()) v = v.substr(1, v.size() - 2);
     out[(table.empty() ? "" : table + ".") + line.substr(0, eq)] = v;
   }
@@ -101,13 +102,14 @@ TEST(PresetCli, FileKeyAndExplicitOverrides) {
   const auto p = printed("--config " + q(f) + " --preset paper");
   EXPECT_EQ(p.at("preset"), "paper");
   EXPECT_EQ(p.at("loss.gamma"), "0.5");  // the file's explicit key, over paper
-  EXPECT_EQ(p.at("network.features"), "50");
+  EXPECT_EQ(p.at("network.features"), "10");  // Acrobot's own width: the paper preset leaves it
 
-  // The printed configuration reads back to itself.
+  // The printed configuration reads back to itself (every value; the
+  // origins then all name the printed file).
   const auto r = run_msp("train --print-config --config " + q(f));
   const auto again = run_msp("train --print-config --config " + q(write(d.path() / "printed.toml", r.out)));
   EXPECT_EQ(again.code, 0) << again.err;
-  EXPECT_EQ(again.out, r.out);
+  EXPECT_EQ(keys_of(again.out), keys_of(r.out));
 }
 
 TEST(PresetCli, UnknownPresetIsExitTwoWithOneLine) {
@@ -224,8 +226,9 @@ TEST(PresetCli, AblationConfigsResolveEveryLabel) {
     };
     replace_line("target_episodes", "target_episodes = 2");
     replace_line("seeds", "seeds = [1]");
-    replace_line("target_max_steps", "target_max_steps = 20");
-    replace_line("t_max", "t_max = 20");
+    // Shorter episodes than the environment defaults, for speed.
+    replace_line("target_episodes", "target_episodes = 2\ntarget_max_steps = 20");
+    text += "\n[selfplay]\nt_max = 20\n";
     const auto f = write(d.path() / "ablation.toml", text);
     const auto r = run_msp("experiment -q -j 2 " + q(f) + " --out " + q(d.path() / "x"));
     ASSERT_EQ(r.code, 0) << env << ": " << r.err;

@@ -58,7 +58,19 @@ TEST(TrainCli, ResolvedConfigRoundTrips) {
   EXPECT_NE(r.out.find("gamma = 0.95"), std::string::npos) << r.out;
   const auto f = write(d.path() / "resolved.toml", r.out);
   const auto again = run_msp("train --print-config --config " + q(f));
-  EXPECT_EQ(again.out, r.out);
+  // The same values; each origin comment now names the file.
+  auto values = [](const std::string& toml) {
+    std::istringstream in(toml);
+    std::string out, line;
+    while (std::getline(in, line)) {
+      if (!line.empty() && line[0] == '#') continue;
+      out += line.substr(0, line.find("  # ")) + "\n";
+    }
+    return out;
+  };
+  EXPECT_EQ(values(again.out), values(r.out));
+  EXPECT_NE(again.out.find("gamma = 0.95  # file " + f.string() + "\n"), std::string::npos) << again.out;
+  EXPECT_NE(r.out.find("gamma = 0.95  # --set\n"), std::string::npos) << r.out;
 }
 
 const char* kTiny =

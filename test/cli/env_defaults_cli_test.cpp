@@ -1,0 +1,229 @@
+// Environment-dependent defaults on the command line: `--print-config` shows
+// each environment's values with their origin, `--list-keys` lists them per
+// environment, a run with no other key uses them, and the paper configs that
+// dropped the keys now defaults resolve to the same runs, with the same log
+// bytes, as the same configs before (test/data/configs-before-env-defaults/).
+#include <gtest/gtest.h>
+
+#include <map>
+#include <regex>
+#include <sstream>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/cli_util.h"
+
+namespace {
+
+using msp_cli_test::q;
+using msp_cli_test::run_msp;
+using msp_cli_test::ScratchDir;
+using msp_cli_test::slurp;
+using msp_cli_test::write;
+namespace fs = std::filesystem;
+
+struct Line {
+  std::string value;
+  std::string origin;
+};
+
+// The dotted keys of a resolved configuration (`--print-config`, a run's
+// config.toml): value text and the origin comment.
+std::map<std::string, Line> lines_of(const std::string& toml) {
+  std::map<std::string, Line> out;
+  std::istringstream in(toml);
+  std::string line, table;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (line.front() == '[') {
+      table = line.substr(1, line.size() - 2);
+      continue;
+    }
+    const auto eq = line.find(" = ");
+    if (eq == std::string::npos) continue;
+    std::string v = line.substr(eq + 3);
+    std::string origin;
+    const auto hash = v.find("  # ");
+    if (hash != std::string::npos) {
+      origin = v.substr(hash + 4);
+      v = v.substr(0, hash);
+    }
+    if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front()) v = v.substr(1, v.size() - 2);
+    out[(table.empty() ? "" : table + ".") + line.substr(0, eq)] = {v, origin};
+  }
+  return out;
+}
+
+std::map<std::string, std::string> values_of(const std::string& toml) {
+  std::map<std::string, std::string> out;
+  for (const auto& [k, l] : lines_of(toml)) out[k] = l.value;
+  return out;
+}
+
+TEST(EnvDefaultsCli, PrintConfigShowsEachEnvironmentsDefaultsAndTheirOrigin) {
+  struct Row {
+    const char* env;
+    const char *cap, *batch, *features, *t_max, *ratio, *threshold;
+  };
+  for (const Row& r : {Row{"mazebase-lightkey", "50", "256", "50", "80", "4", "0.1"},
+                       Row{"acrobot", "1000", "1", "10", "2000", "100", "0.1"},
+                       Row{"cartpole", "500", "1", "10", "1000", "100", "0.1"},
+                       Row{"mountaincar", "200", "1", "10", "400", "100", "0.2"}}) {
+    const auto p = run_msp(std::string("train --print-config --set env=") + r.env);
+    ASSERT_EQ(p.code, 0) << p.err;
+    const auto k = lines_of(p.out);
+    const std::string env_origin = std::string("env default (") + r.env + ")";
+    const std::pair<const char*, const char*> expect[] = {
+        {"target_max_steps", r.cap}, {"batch_size", r.batch},          {"network.features", r.features},
+        {"selfplay.t_max", r.t_max}, {"schedule.target_ratio", r.ratio}, {"selfplay.success_threshold", r.threshold}};
+    for (const auto& [key, value] : expect) {
+      EXPECT_EQ(k.at(key).value, value) << r.env << " " << key;
+      EXPECT_EQ(k.at(key).origin, env_origin) << r.env << " " << key;
+    }
+    EXPECT_EQ(k.at("env").origin, "--set") << r.env;
+    EXPECT_EQ(k.at("loss.gamma").origin, "preset paper") << r.env;
+    EXPECT_EQ(k.at("seed").origin, "default") << r.env;
+  }
+}
+
+TEST(EnvDefaultsCli, OriginsFollowTheOverrideOrder) {
+  ScratchDir d("env-order");
+  const auto f = write(d.path() / "c.toml",
+                       "env = \"acrobot\"\npreset = \"reference-code\"\nbatch_size = 4\n"
+                       "[network]\nfeatures = 20\n");
+  const auto p = run_msp("train --print-config --config " + q(f) + " --set network.features=30");
+  ASSERT_EQ(p.code, 0) << p.err;
+  const auto k = lines_of(p.out);
+  const std::string file = "file " + f.string();
+  EXPECT_EQ(k.at("network.features").value, "30");
+  EXPECT_EQ(k.at("network.features").origin, "--set");
+  EXPECT_EQ(k.at("batch_size").value, "4");
+  EXPECT_EQ(k.at("batch_size").origin, file);
+  EXPECT_EQ(k.at("loss.gamma").value, "0.1");
+  EXPECT_EQ(k.at("loss.gamma").origin, "preset reference-code");
+  EXPECT_EQ(k.at("target_max_steps").value, "1000");
+  EXPECT_EQ(k.at("target_max_steps").origin, "env default (acrobot)");
+  // Without the --set and the file's width: the preset's 128 over the env's 10.
+  const auto g = write(d.path() / "g.toml", "env = \"acrobot\"\npreset = \"reference-code\"\n");
+  const auto kg = lines_of(run_msp("train --print-config --config " + q(g)).out);
+  EXPECT_EQ(kg.at("network.features").value, "128");
+  EXPECT_EQ(kg.at("network.features").origin, "preset reference-code");
+  // --preset is named as such.
+  const auto kp = lines_of(run_msp("train --print-config --preset reference-code --set env=cartpole").out);
+  EXPECT_EQ(kp.at("preset").origin, "--preset");
+  EXPECT_EQ(kp.at("network.features").value, "10");
+}
+
+TEST(EnvDefaultsCli, ListKeysShowsThePerEnvironmentDefaults) {
+  const auto r = run_msp("train --list-keys");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("target_max_steps = 50  # env default: acrobot 1000, cartpole 500, mazebase-lightkey 50, "
+                       "mountaincar 200\n"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("batch_size = 256  # env default: acrobot 1, cartpole 1, mazebase-lightkey 256, "
+                       "mountaincar 1\n"),
+            std::string::npos);
+  EXPECT_NE(r.out.find("selfplay.success_threshold = 0.1  # env default: acrobot 0.1, cartpole 0.1, "
+                       "mazebase-lightkey 0.1, mountaincar 0.2\n"),
+            std::string::npos);
+  EXPECT_NE(r.out.find("\nloss.gamma = 0.99\n"), std::string::npos);
+}
+
+// The issue's trap: a MountainCar run with no other key used to be capped at
+// MazeBase's 50 steps. Now every target episode of a random policy lasts
+// gym's 200.
+TEST(EnvDefaultsCli, MountainCarRunWithNoOtherKeyHasGymsCap) {
+  ScratchDir d("mcar");
+  const auto run = d.path() / "run";
+  const auto r = run_msp("train -q --set env=mountaincar --set setting=no-selfplay --set target_episodes=3 --out " +
+                         q(run));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(values_of(slurp(run / "config.toml")).at("target_max_steps"), "200");
+  std::istringstream log(slurp(run / "log.jsonl"));
+  std::string line;
+  int targets = 0;
+  while (std::getline(log, line)) {
+    const auto j = nlohmann::json::parse(line);
+    if (j["kind"] != "target") continue;
+    ++targets;
+    EXPECT_EQ(j["steps"], 200) << line;
+    EXPECT_EQ(j["reward"], -200.0) << line;
+  }
+  EXPECT_EQ(targets, 3);
+}
+
+// `key = N` on its own line of `text` becomes `key = value`.
+void replace_line(std::string& text, const std::string& key, const std::string& value) {
+  const std::regex re("(^|\n)" + key + " = [^\n]*");
+  ASSERT_TRUE(std::regex_search(text, re)) << key;
+  text = std::regex_replace(text, re, "$1" + key + " = " + value);
+}
+
+// Every config that lost keys to the environment defaults runs the same
+// experiment as before, byte for byte, at a tiny budget (1 seed, a few target
+// episodes; everything else as written). The "before" copies are the files
+// as they were up to the change.
+TEST(EnvDefaultsCli, ConfigsWithoutTheDefaultKeysGiveTheSameLogsAsBefore) {
+  const fs::path before_dir = msp_cli_test::source_dir() / "test" / "data" / "configs-before-env-defaults";
+  ASSERT_TRUE(fs::exists(before_dir));
+  int compared = 0;
+  for (const auto& entry : fs::directory_iterator(before_dir)) {
+    const std::string name = entry.path().filename().string();
+    std::string before = slurp(entry.path());
+    std::string after = slurp(msp_cli_test::source_dir() / "configs" / name);
+    ASSERT_FALSE(after.empty()) << name;
+    if (name.rfind("paper-", 0) == 0) {
+      EXPECT_LT(after.size(), before.size()) << name << " is not shorter";
+    }
+    ScratchDir d("before-after");
+    for (std::string* t : {&before, &after}) {
+      replace_line(*t, "target_episodes", "3");
+      replace_line(*t, "seeds", "[1]");
+    }
+    const auto fb = write(d.path() / "before.toml", before);
+    const auto fa = write(d.path() / "after.toml", after);
+    const auto rb = run_msp("experiment -q -j 2 " + q(fb) + " --out " + q(d.path() / "b"));
+    ASSERT_EQ(rb.code, 0) << name << ": " << rb.err;
+    const auto ra = run_msp("experiment -q -j 2 " + q(fa) + " --out " + q(d.path() / "a"));
+    ASSERT_EQ(ra.code, 0) << name << ": " << ra.err;
+    const auto manifest = nlohmann::json::parse(slurp(d.path() / "a" / "experiment.json"));
+    ASSERT_FALSE(manifest["runs"].empty()) << name;
+    for (const auto& run : manifest["runs"]) {
+      const fs::path rel = run["dir"].get<std::string>();
+      const std::string log_a = slurp(d.path() / "a" / rel / "log.jsonl");
+      EXPECT_FALSE(log_a.empty()) << name << " " << rel;
+      EXPECT_EQ(log_a, slurp(d.path() / "b" / rel / "log.jsonl")) << name << " " << rel;
+      EXPECT_EQ(values_of(slurp(d.path() / "a" / rel / "config.toml")),
+                values_of(slurp(d.path() / "b" / rel / "config.toml")))
+          << name << " " << rel;
+      ++compared;
+    }
+    // The folder the old file ran in resumes under the new file (resolved,
+    // not textual, comparison): its runs are all done.
+    const auto resumed = run_msp("experiment -j 2 " + q(fa) + " --out " + q(d.path() / "b"));
+    EXPECT_EQ(resumed.code, 0) << name << ": " << resumed.err;
+    EXPECT_NE(resumed.err.find("already done"), std::string::npos) << resumed.err;
+  }
+  EXPECT_GE(compared, 20);
+}
+
+TEST(EnvDefaultsCli, AnExperimentFolderStillRefusesAnotherConfiguration) {
+  ScratchDir d("exp-other");
+  const std::string text =
+      "env = \"mountaincar\"\ntarget_episodes = 2\n[experiment]\nname = \"x\"\n"
+      "settings = [\"no-selfplay\"]\nseeds = [1]\n";
+  const auto f = write(d.path() / "e.toml", text);
+  ASSERT_EQ(run_msp("experiment -q " + q(f) + " --out " + q(d.path() / "x")).code, 0);
+  // Same runs, other text (a comment, an explicit default): accepted.
+  const auto same = write(d.path() / "same.toml", "# a comment\ntarget_max_steps = 200\n" + text);
+  EXPECT_EQ(run_msp("experiment -q " + q(same) + " --out " + q(d.path() / "x")).code, 0);
+  // Other runs: refused with one line.
+  const auto other = write(d.path() / "other.toml", "target_max_steps = 50\n" + text);
+  const auto r = run_msp("experiment -q " + q(other) + " --out " + q(d.path() / "x"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("resolves to other runs"), std::string::npos) << r.err;
+}
+
+}  // namespace
