@@ -39,6 +39,7 @@ void run_list() {
     } else {
       fmt::print("; no step cap by default\n");
     }
+    if (const std::string o = envs::options_help(name); !o.empty()) fmt::print("  options: {}\n", o);
   }
 }
 

@@ -24,6 +24,7 @@ Acrobot::Acrobot(const EnvOptions& options)
   // [-9 pi, 9 pi] after any step (only an explicit set_state can exceed it).
   info_.obs_low = -acrobot_detail::kMaxVel2;
   info_.obs_high = acrobot_detail::kMaxVel2;
+  info_.position_dims = {0, 1, 2, 3};  // cos/sin of both angles, not the velocities
 }
 
 void Acrobot::set_state(const State& s) {

@@ -17,6 +17,7 @@ CartPole::CartPole(const EnvOptions& options)
   // Upstream's observation space bounds the velocities by float max only.
   info_.obs_low = std::numeric_limits<double>::lowest();
   info_.obs_high = std::numeric_limits<double>::max();
+  info_.position_dims = {0, 2};  // x and theta, not their velocities
 }
 
 void CartPole::set_state(const State& s) {

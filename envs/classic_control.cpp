@@ -6,8 +6,11 @@
 
 namespace envs::classic_detail {
 
-int parse_max_steps(const std::string& env, const EnvOptions& options, int default_max_steps) {
-  options.check_known(env, {"max_steps"});
+int parse_max_steps(const std::string& env, const EnvOptions& options, int default_max_steps,
+                    const std::vector<std::string>& also_known) {
+  std::vector<std::string> known = also_known;
+  known.insert(known.begin(), "max_steps");
+  options.check_known(env, known);
   try {
     return static_cast<int>(options.get_int("max_steps", default_max_steps, 0, 1000000000));
   } catch (const InvalidOption& e) {

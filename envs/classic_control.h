@@ -10,9 +10,11 @@
 
 namespace envs::classic_detail {
 
-/// Checks that `options` holds only `max_steps` and returns it (0 = no cap,
-/// else 1 .. 10^9); throws InvalidOption naming `env` otherwise.
-int parse_max_steps(const std::string& env, const EnvOptions& options, int default_max_steps);
+/// Checks that `options` holds only `max_steps` and the keys in `also_known`
+/// and returns `max_steps` (0 = no cap, else 1 .. 10^9); throws
+/// InvalidOption naming `env` otherwise.
+int parse_max_steps(const std::string& env, const EnvOptions& options, int default_max_steps,
+                    const std::vector<std::string>& also_known = {});
 
 /// Throws InvalidAction: "<env>: invalid action <a>; valid actions are
 /// 0..n-1 (0 = name, ...)".

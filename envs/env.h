@@ -151,6 +151,10 @@ struct EnvInfo {
   int max_steps = 0;        ///< step cap (0 = none)
   double obs_low = 0.0;     ///< lower bound of every dense observation entry
   double obs_high = 0.0;    ///< upper bound of every dense observation entry
+  /// Dense only: the entries that give the configuration (positions,
+  /// angles), not its rates of change, ascending; empty when the
+  /// environment declares none. Self-play's `positions` success test.
+  std::vector<int> position_dims;
 };
 
 /// The environment interface.

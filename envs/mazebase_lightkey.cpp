@@ -174,7 +174,7 @@ std::vector<MazeItemSpec> parse_mazebase_items(const nlohmann::json& items) {
 
 MazeBaseOptions MazeBaseOptions::from(const EnvOptions& options) {
   options.check_known(MazeBaseLightKey::kName,
-                      {"width", "height", "max_steps", "fix_door_features", "block_pct", "water_pct"});
+                      {"width", "height", "max_steps", "fix_door_features", "block_pct", "water_pct", "goal_side"});
   MazeBaseOptions o;
   o.width(static_cast<int>(options.get_int("width", 10, MazeBaseLightKey::kMinSide, MazeBaseLightKey::kMaxSide)));
   o.height(static_cast<int>(options.get_int("height", 10, MazeBaseLightKey::kMinSide, MazeBaseLightKey::kMaxSide)));
@@ -182,6 +182,15 @@ MazeBaseOptions MazeBaseOptions::from(const EnvOptions& options) {
   o.fix_door_features(options.get_bool("fix_door_features", false));
   o.block_pct(options.get_double("block_pct", 0.1, 0.0, 1.0));
   o.water_pct(options.get_double("water_pct", 0.1, 0.0, 1.0));
+  if (options.has("goal_side")) {
+    const std::string& v = options.values().at("goal_side");
+    if (v == "far") {
+      o.goal_side(GoalSide::Far);
+    } else if (v != "any") {
+      throw InvalidOption(std::string(MazeBaseLightKey::kName) + ": option goal_side: '" + v +
+                          "' is not any or far");
+    }
+  }
   return o;
 }
 
@@ -392,7 +401,14 @@ bool MazeBaseLightKey::try_generate(Rng& rng, State& s, MazeGeneration& gen) con
   s.goal_x = static_cast<std::uint8_t>(goal / H);
   s.goal_y = static_cast<std::uint8_t>(goal % H);
 
-  const int side = rng.randbelow(2) == 0 ? -1 : 1;  // choice([-1, 1])
+  int side = rng.randbelow(2) == 0 ? -1 : 1;  // choice([-1, 1])
+  if (options_.goal_side() == MazeBaseOptions::GoalSide::Far) {
+    // Note [far goal]: the agent's side is the one without the goal (the
+    // goal is never on the wall line, all Blocks and the Door). The draw
+    // above is still made, so every later draw is the one `any` makes.
+    const int goal_c = dim == 0 ? s.goal_y : s.goal_x;
+    side = goal_c > line ? -1 : 1;
+  }
   const auto on_side = [&](int x, int y) {
     const int c = dim == 0 ? y : x;  // (x, y)[1 - dim]
     return side * (c - line) > 0;

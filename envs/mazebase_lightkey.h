@@ -76,15 +76,22 @@ std::vector<MazeItemSpec> parse_mazebase_items(const nlohmann::json& items);
 /// reference code's 10x10; the paper's text says 8x8), max_steps (step cap,
 /// 0 = none, default 0), fix_door_features (default false = MazeBase's
 /// always-"open" door quirk), block_pct and water_pct (sprinkle
-/// probabilities, default 0.1).
+/// probabilities, default 0.1), goal_side (`any`, default: Python
+/// MazeBase's placement, the goal anywhere; `far`: the agent and the switch
+/// on the far side of the wall from the goal, so every episode needs the
+/// switch and the door: the hard Light Key target task of asymmetric
+/// self-play, Sukhbaatar et al. 2017).
 class MazeBaseOptions {
  public:
+  /// Where the goal lies relative to the agent's side of the wall.
+  enum class GoalSide { Any, Far };
   MazeBaseOptions& width(int v) { width_ = v; return *this; }
   MazeBaseOptions& height(int v) { height_ = v; return *this; }
   MazeBaseOptions& max_steps(long long v) { max_steps_ = v; return *this; }
   MazeBaseOptions& fix_door_features(bool v) { fix_door_features_ = v; return *this; }
   MazeBaseOptions& block_pct(double v) { block_pct_ = v; return *this; }
   MazeBaseOptions& water_pct(double v) { water_pct_ = v; return *this; }
+  MazeBaseOptions& goal_side(GoalSide v) { goal_side_ = v; return *this; }
 
   int width() const { return width_; }
   int height() const { return height_; }
@@ -92,6 +99,7 @@ class MazeBaseOptions {
   bool fix_door_features() const { return fix_door_features_; }
   double block_pct() const { return block_pct_; }
   double water_pct() const { return water_pct_; }
+  GoalSide goal_side() const { return goal_side_; }
 
   /// Reads the keys listed above; throws InvalidOption for an unknown key
   /// or a value that does not parse or is out of range.
@@ -104,6 +112,7 @@ class MazeBaseOptions {
   bool fix_door_features_ = false;
   double block_pct_ = 0.1;
   double water_pct_ = 0.1;
+  GoalSide goal_side_ = GoalSide::Any;
 };
 
 /// What the last successful `reset` drew (for tests and diagnostics).

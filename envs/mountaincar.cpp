@@ -5,7 +5,15 @@
 namespace envs {
 
 MountainCar::MountainCar(const EnvOptions& options)
-    : max_steps_(classic_detail::parse_max_steps("mountaincar", options, kDefaultMaxSteps)) {
+    : max_steps_(classic_detail::parse_max_steps("mountaincar", options, kDefaultMaxSteps, {"reward"})) {
+  if (options.has("reward")) {
+    const std::string& r = options.values().at("reward");
+    if (r == "sparse") {
+      reward_ = Reward::Sparse;
+    } else if (r != "gym") {
+      throw InvalidOption("mountaincar: option reward: '" + r + "' is not gym or sparse");
+    }
+  }
   info_.name = "mountaincar";
   info_.obs_kind = ObsKind::Dense;
   info_.obs_dim = kObsDim;
@@ -16,6 +24,7 @@ MountainCar::MountainCar(const EnvOptions& options)
   // [-0.07, 0.07]; one bound covers both.
   info_.obs_low = mountaincar_detail::kMinPosition;
   info_.obs_high = mountaincar_detail::kMaxPosition;
+  info_.position_dims = {0};  // the position, not the velocity
 }
 
 void MountainCar::set_state(const State& s) {

@@ -45,8 +45,14 @@ inline void integrate(double& position, double& velocity, int action) {
 /// (position, velocity). Reward -1 on every step, the terminal one included;
 /// terminal when position >= 0.5. Options: `max_steps` (default 200 as
 /// MountainCar-v0's TimeLimit; 0 = no cap); the cap sets `truncated`.
+/// `reward` = `gym` (default, the above) or `sparse`: 1 on the step that
+/// reaches the flag, 0 on every other step (the sparse-reward MountainCar
+/// of asymmetric self-play, Sukhbaatar et al. 2017); the dynamics, the
+/// start, termination and the cap stay gym's, bit for bit.
 class MountainCar final : public Env {
  public:
+  /// The reward rule (option `reward`).
+  enum class Reward { Gym, Sparse };
   static constexpr int kNumActions = 3;
   static constexpr int kObsDim = 2;
   static constexpr int kDefaultMaxSteps = 200;
@@ -77,7 +83,8 @@ class MountainCar final : public Env {
     next.terminal = next.position >= mountaincar_detail::kGoalPosition;
     next.truncated = max_steps_ > 0 && next.steps >= max_steps_;
     state_ = next;
-    return StepResult{-1.0, next.terminal, next.truncated};
+    const double reward = reward_ == Reward::Gym ? -1.0 : (next.terminal ? 1.0 : 0.0);
+    return StepResult{reward, next.terminal, next.truncated};
   }
   /// Writes the kObsDim observation values to `out`.
   void observe_fast(double* out) const {
@@ -90,6 +97,7 @@ class MountainCar final : public Env {
   /// and velocities outside the limits are legal starts (the first step clips).
   void set_state(const State& s);
   int max_steps() const { return max_steps_; }
+  Reward reward() const { return reward_; }
 
   const EnvInfo& info() const override { return info_; }
   /// Draws the position from U(-0.6, -0.4); the velocity starts at 0.
@@ -107,6 +115,7 @@ class MountainCar final : public Env {
 
   EnvInfo info_;
   int max_steps_ = kDefaultMaxSteps;
+  Reward reward_ = Reward::Gym;
   State state_;
 };
 

@@ -15,6 +15,7 @@ namespace {
 struct Entry {
   std::string description;
   EnvFactory factory;
+  std::string options;
 };
 
 // Note [registry statics]: the table and its mutex are function-local statics,
@@ -31,12 +32,13 @@ Registry& registry() {
   return r;
 }
 
-void add_entry(const std::string& name, const std::string& description, EnvFactory factory) {
+void add_entry(const std::string& name, const std::string& description, EnvFactory factory,
+               const std::string& options = "") {
   if (name.empty()) throw Error("register_env: the name must not be empty");
   if (!factory) throw Error("register_env: the factory for '" + name + "' is empty");
   Registry& r = registry();
   std::lock_guard<std::mutex> lock(r.mutex);
-  if (!r.entries.emplace(name, Entry{description, std::move(factory)}).second) {
+  if (!r.entries.emplace(name, Entry{description, std::move(factory), options}).second) {
     throw Error("register_env: an environment named '" + name + "' is already registered");
   }
 }
@@ -61,20 +63,25 @@ void register_builtin_envs() {
     // header above and add a line here (add_entry, not register_env: this runs
     // inside call_once, and register_env would call it again).
     add_entry("acrobot", "Acrobot-v1 (gym 0.10.5): swing the tip of a two-link pendulum above the bar",
-              factory_of<Acrobot>());
+              factory_of<Acrobot>(), "max_steps=N (500; 0 = no cap)");
     add_entry("cartpole", "CartPole-v1 (gym 0.10.5): keep a pole upright by pushing its cart",
-              factory_of<CartPole>());
+              factory_of<CartPole>(), "max_steps=N (500; 0 = no cap)");
     add_entry("mountaincar", "MountainCar-v0 (gym 0.10.5): rock an under-powered car up to the flag",
-              factory_of<MountainCar>());
+              factory_of<MountainCar>(),
+              "max_steps=N (200; 0 = no cap), reward=gym|sparse (gym: -1 a step; sparse: 1 at the flag, else 0)");
     add_entry("mazebase-lightkey",
               "MazeBase LightKey (Python MazeBase 3e50545): open the door with the switch, reach the goal",
-              make_mazebase_lightkey);
+              make_mazebase_lightkey,
+              "width=N, height=N (10), max_steps=N (0 = no cap), fix_door_features=BOOL (false), "
+              "block_pct=P, water_pct=P (0.1), goal_side=any|far (any: Python MazeBase; far: the goal "
+              "always across the wall from the agent)");
   });
 }
 
-void register_env(const std::string& name, const std::string& description, EnvFactory factory) {
+void register_env(const std::string& name, const std::string& description, EnvFactory factory,
+                  const std::string& options) {
   register_builtin_envs();  // so a user name can never shadow a built-in one
-  add_entry(name, description, std::move(factory));
+  add_entry(name, description, std::move(factory), options);
 }
 
 std::unique_ptr<Env> make(const std::string& name, const EnvOptions& options) {
@@ -112,6 +119,17 @@ std::string description(const std::string& name) {
     throw Error("description: unknown environment '" + name + "' (known: " + known_names(r) + ")");
   }
   return it->second.description;
+}
+
+std::string options_help(const std::string& name) {
+  register_builtin_envs();
+  Registry& r = registry();
+  std::lock_guard<std::mutex> lock(r.mutex);
+  auto it = r.entries.find(name);
+  if (it == r.entries.end()) {
+    throw Error("options_help: unknown environment '" + name + "' (known: " + known_names(r) + ")");
+  }
+  return it->second.options;
 }
 
 }  // namespace envs

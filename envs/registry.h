@@ -15,7 +15,9 @@ namespace envs {
 using EnvFactory = std::function<std::unique_ptr<Env>(const EnvOptions&)>;
 
 /// Adds a factory under `name`; throws Error if the name is taken.
-void register_env(const std::string& name, const std::string& description, EnvFactory factory);
+/// `options` is a one-line summary of its EnvOptions keys (`msp env list`).
+void register_env(const std::string& name, const std::string& description, EnvFactory factory,
+                  const std::string& options = "");
 
 /// Registers acrobot, cartpole, mountaincar and mazebase-lightkey (idempotent).
 void register_builtin_envs();
@@ -28,5 +30,7 @@ std::unique_ptr<Env> make(const std::string& name, const EnvOptions& options = {
 std::vector<std::string> names();
 /// The one-line description given at registration.
 std::string description(const std::string& name);
+/// The one-line summary of the options given at registration (may be empty).
+std::string options_help(const std::string& name);
 
 }  // namespace envs
