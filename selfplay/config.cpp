@@ -52,6 +52,10 @@ constexpr std::array<std::pair<ReturnNorm, const char*>, 2> kReturnNorm{
     {{ReturnNorm::None, "none"}, {ReturnNorm::Episode, "episode"}}};
 constexpr std::array<std::pair<RewardAlignment, const char*>, 2> kAlignment{
     {{RewardAlignment::Aligned, "aligned"}, {RewardAlignment::Reference, "reference"}}};
+constexpr std::array<std::pair<SuccessTest, const char*>, 2> kSuccessTest{
+    {{SuccessTest::All, "all"}, {SuccessTest::Positions, "positions"}}};
+constexpr std::array<std::pair<AliceDivisor, const char*>, 2> kAliceDivisor{
+    {{AliceDivisor::Batch, "batch"}, {AliceDivisor::SelfplayEpisodes, "selfplay-episodes"}}};
 constexpr std::array<std::pair<Preset, const char*>, 2> kPreset{
     {{Preset::Paper, "paper"}, {Preset::ReferenceCode, "reference-code"}}};
 
@@ -84,6 +88,8 @@ std::string to_string(OptimizerKind v) { return name_of(v, kOptim); }
 std::string to_string(ReturnNorm v) { return name_of(v, kReturnNorm); }
 std::string to_string(RewardAlignment v) { return name_of(v, kAlignment); }
 std::string to_string(Preset v) { return name_of(v, kPreset); }
+std::string to_string(SuccessTest v) { return name_of(v, kSuccessTest); }
+std::string to_string(AliceDivisor v) { return name_of(v, kAliceDivisor); }
 
 Setting parse_setting(const std::string& s, const std::string& f) { return parse_of(s, f, kSetting); }
 MemoryKind parse_memory_kind(const std::string& s, const std::string& f) { return parse_of(s, f, kMemory); }
@@ -99,6 +105,8 @@ RewardAlignment parse_reward_alignment(const std::string& s, const std::string& 
   return parse_of(s, f, kAlignment);
 }
 Preset parse_preset(const std::string& s, const std::string& f) { return parse_of(s, f, kPreset); }
+SuccessTest parse_success_test(const std::string& s, const std::string& f) { return parse_of(s, f, kSuccessTest); }
+AliceDivisor parse_alice_divisor(const std::string& s, const std::string& f) { return parse_of(s, f, kAliceDivisor); }
 
 void Config::validate() const {
   require(target_episodes >= 0, "target_episodes", "must be non-negative");
@@ -225,6 +233,7 @@ const std::vector<Field>& fields() {
     f.push_back(string_field("env", &Config::env));
     f.push_back(string_field("env_options", &Config::env_options));
     f.push_back(int_field("target_max_steps", &Config::target_max_steps));
+    f.push_back(string_field("target.env_options", &Config::target_env_options));
     f.push_back(enum_field("target.reward_alignment", &Config::reward_alignment, &parse_reward_alignment));
     f.push_back(int_field("network.features", &Config::features));
     f.push_back(enum_field("network.activation", &Config::activation, &parse_activation));
@@ -233,6 +242,7 @@ const std::vector<Field>& fields() {
     f.push_back(double_field("selfplay.reward_scale", &Config::reward_scale));
     f.push_back(enum_field("selfplay.mode", &Config::mode, &parse_selfplay_mode));
     f.push_back(double_field("selfplay.success_threshold", &Config::success_threshold));
+    f.push_back(enum_field("selfplay.success_test", &Config::success_test, &parse_success_test));
     f.push_back(bool_field("selfplay.dummy_terminal_step", &Config::dummy_terminal_step));
     f.push_back(enum_field("memory.kind", &Config::memory, &parse_memory_kind));
     f.push_back(int_field("memory.k", &Config::memory_k));
@@ -250,6 +260,7 @@ const std::vector<Field>& fields() {
     f.push_back(enum_field("schedule.kind", &Config::schedule, &parse_schedule));
     f.push_back(int_field("schedule.target_ratio", &Config::target_ratio));
     f.push_back(double_field("schedule.mixed_target_prob", &Config::mixed_target_prob));
+    f.push_back(enum_field("schedule.mixed_alice_divisor", &Config::mixed_alice_divisor, &parse_alice_divisor));
     f.push_back(int_field("log.reservoir_size", &Config::reservoir_size));
     f.push_back(int_field("checkpoint_every", &Config::checkpoint_every));
     return f;

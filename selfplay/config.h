@@ -64,6 +64,16 @@ enum class ReturnNorm { None, Episode };
 /// is dropped, and the first action gets the reward the environment held at
 /// reset (0; on MazeBase the last reward of the previous target episode).
 enum class RewardAlignment { Aligned, Reference };
+/// Bob's success test on dense observations. `All`: the L2 distance over
+/// every observation entry (the paper; velocities included). `Positions`:
+/// over the entries the environment declares as its configuration
+/// (EnvInfo::position_dims: Acrobot's four angle cosines and sines,
+/// CartPole's x and theta, MountainCar's position), velocities left out.
+enum class SuccessTest { All, Positions };
+/// Mixed schedule: what Alice's loss is divided by. `Batch`: batch_size, as
+/// Bob's and as the original asymmetric self-play's one gradient batch;
+/// `SelfplayEpisodes`: the number of her own (self-play) episodes in it.
+enum class AliceDivisor { Batch, SelfplayEpisodes };
 /// Named sets of values (spec §9): `Paper` = the defaults; `ReferenceCode` =
 /// every quirk of the paper's reference implementation (see apply_preset).
 enum class Preset { Paper, ReferenceCode };
@@ -80,6 +90,8 @@ std::string to_string(OptimizerKind v);
 std::string to_string(ReturnNorm v);
 std::string to_string(RewardAlignment v);
 std::string to_string(Preset v);
+std::string to_string(SuccessTest v);
+std::string to_string(AliceDivisor v);
 
 /// Parse the names printed by to_string; ConfigError listing the allowed
 /// names otherwise. `field` names the config key in the message.
@@ -95,6 +107,8 @@ OptimizerKind parse_optimizer(const std::string& s, const std::string& field = "
 ReturnNorm parse_return_norm(const std::string& s, const std::string& field = "loss.return_normalization");
 RewardAlignment parse_reward_alignment(const std::string& s, const std::string& field = "target.reward_alignment");
 Preset parse_preset(const std::string& s, const std::string& field = "preset");
+SuccessTest parse_success_test(const std::string& s, const std::string& field = "selfplay.success_test");
+AliceDivisor parse_alice_divisor(const std::string& s, const std::string& field = "schedule.mixed_alice_divisor");
 
 /// How a configuration value is written in a file: an integer, a number
 /// (integer or decimal), a string (names of enum values included), or a
@@ -132,6 +146,11 @@ struct Config {
   /// Target-task step cap (spec §6: Mazebase 50, Acrobot 1000; CartPole
   /// 500 and MountainCar 200, gym's caps). Environment default.
   int target_max_steps = 50;
+  /// Options of the target task's environment only, over env_options
+  /// (same syntax; a key here replaces the same key there). Self-play
+  /// episodes use env_options alone: e.g. `goal_side=far` makes the Light
+  /// Key target task hard, `reward=sparse` MountainCar's reward sparse.
+  std::string target_env_options;
   /// Reward credit in target episodes (spec §5; `reference`: B2).
   RewardAlignment reward_alignment = RewardAlignment::Aligned;
 
@@ -152,6 +171,8 @@ struct Config {
   /// Continuous envs: Bob succeeds when ||obs - target|| < threshold
   /// (environment default: 0.1; MountainCar 0.2, the original's).
   double success_threshold = 0.1;
+  /// Which observation entries the success distance covers (dense envs).
+  SuccessTest success_test = SuccessTest::All;
   /// B3 (reference-code-notes §5.5): after Bob's turn each agent takes one
   /// extra sampled action on (end, end) that carries its terminal reward and
   /// enters the loss; off: rA / rB go to each agent's last real action.
@@ -186,6 +207,8 @@ struct Config {
   int target_ratio = 4;
   /// mixed: probability that an episode is a target episode.
   double mixed_target_prob = 0.2;
+  /// mixed: Alice's loss divisor (Note [mixed alice divisor] in trainer.cpp).
+  AliceDivisor mixed_alice_divisor = AliceDivisor::Batch;
 
   // --- logging (spec §7) ---------------------------------------------------------------
   /// Reservoir of Alice's (s0, sT) pairs for the exploration analysis.
@@ -232,6 +255,8 @@ struct EnvDefaults {
   int features = 50;
   int t_max = 80;
   double success_threshold = 0.1;
+  /// Which observation entries the success distance covers (dense envs).
+  SuccessTest success_test = SuccessTest::All;
   int target_ratio = 4;
   /// Where the values come from, for documentation ("the paper's Table 1").
   std::string why;

@@ -132,7 +132,7 @@ LossTerms<T> actor_critic_loss(const autograd::BasicTensor<T>& logits, const aut
 
 template <typename T>
 LossTerms<T> update_loss(const Config& config, const StepBuffer& steps, const autograd::BasicTensor<T>& logits,
-                         const autograd::BasicTensor<T>& values) {
+                         const autograd::BasicTensor<T>& values, int divisor) {
   std::vector<double> returns = discounted_returns(steps.rewards(), steps.episode_start(), config.gamma);
   if (config.return_normalization == ReturnNorm::Episode) {
     returns = normalize_episode_returns(returns, steps.episode_start());
@@ -144,7 +144,7 @@ LossTerms<T> update_loss(const Config& config, const StepBuffer& steps, const au
   o.critic_lambda = config.critic_lambda;
   o.entropy_beta = config.entropy_beta;
   o.normalize_advantage = config.normalize_advantage;
-  o.batch_size = config.batch_size;
+  o.batch_size = divisor > 0 ? divisor : config.batch_size;
   return actor_critic_loss(logits, values, steps.actions(), returns, o, weights);
 }
 
@@ -156,8 +156,8 @@ template LossTerms<double> actor_critic_loss(const autograd::BasicTensor<double>
                                              const std::vector<double>&, const LossOptions&,
                                              const std::vector<double>&);
 template LossTerms<float> update_loss(const Config&, const StepBuffer&, const autograd::BasicTensor<float>&,
-                                      const autograd::BasicTensor<float>&);
+                                      const autograd::BasicTensor<float>&, int);
 template LossTerms<double> update_loss(const Config&, const StepBuffer&, const autograd::BasicTensor<double>&,
-                                       const autograd::BasicTensor<double>&);
+                                       const autograd::BasicTensor<double>&, int);
 
 }  // namespace selfplay

@@ -90,9 +90,11 @@ LossTerms<T> actor_critic_loss(const autograd::BasicTensor<T>& logits, const aut
 /// (normalised per episode with loss.return_normalization = "episode"), actor
 /// weights gamma^t with loss.actor_gamma_weight, then actor_critic_loss with
 /// the config's critic, lambda, entropy bonus, advantage normalisation and
-/// batch size. `logits` and `values` are the agent's outputs for `steps`.
+/// batch size (or `divisor` when positive: the mixed schedule's Alice with
+/// schedule.mixed_alice_divisor = "selfplay-episodes"). `logits` and
+/// `values` are the agent's outputs for `steps`.
 template <typename T>
 LossTerms<T> update_loss(const Config& config, const StepBuffer& steps, const autograd::BasicTensor<T>& logits,
-                         const autograd::BasicTensor<T>& values);
+                         const autograd::BasicTensor<T>& values, int divisor = 0);
 
 }  // namespace selfplay

@@ -36,13 +36,32 @@ envs::EnvOptions parse_env_options(const std::string& text) {
   return o;
 }
 
-std::unique_ptr<envs::Env> make_env(const Config& c) {
+// The self-play environment takes env_options; the target one those with
+// target.env_options over them (a key there replaces the same key).
+std::unique_ptr<envs::Env> make_env(const Config& c, bool target) {
   envs::EnvOptions o = parse_env_options(c.env_options);
+  if (target) {
+    const envs::EnvOptions over = parse_env_options(c.target_env_options);
+    for (const auto& [k, v] : over.values()) o.set(k, v);
+  }
   // The trainer enforces t_max and target_max_steps itself; the
   // environment's own cap (gym's TimeLimit) would cut self-play short.
   if (!o.has("max_steps")) o.set("max_steps", "0");
   return envs::make(c.env, o);
 }
+
+}  // namespace
+
+double position_distance(const envs::Observation& a, const envs::Observation& b, const std::vector<int>& dims) {
+  double s = 0.0;
+  for (const int i : dims) {
+    const double d = a.values()[static_cast<std::size_t>(i)] - b.values()[static_cast<std::size_t>(i)];
+    s += d * d;
+  }
+  return std::sqrt(s);
+}
+
+namespace {
 
 std::unique_ptr<nn::optim::Optimizer<float>> make_optimizer(
     const OptimConfig& oc, std::vector<std::pair<std::string, autograd::Tensor>> params) {
@@ -177,7 +196,10 @@ std::string resume_fingerprint(const Config& c) {
                                            "network.duplicate_grid",
                                            "selfplay.dummy_terminal_step",
                                            "loss.return_normalization",
-                                           "loss.actor_gamma_weight"};
+                                           "loss.actor_gamma_weight",
+                                           "target.env_options",
+                                           "selfplay.success_test",
+                                           "schedule.mixed_alice_divisor"};
   static const std::map<std::string, std::string> defaults = [] {
     std::map<std::string, std::string> d;
     for (const auto& [k, v] : Config{}.to_key_values()) d[k] = v;
@@ -232,9 +254,23 @@ Trainer::Trainer(const Config& config)
       schedule_rng_(stream_seed(config.seed, Stream::Schedule)),
       reservoir_(config.reservoir_size, stream_seed(config.seed, Stream::Reservoir)) {
   config_.validate();
-  sp_env_ = make_env(config_);
-  target_env_ = make_env(config_);
+  sp_env_ = make_env(config_, false);
+  target_env_ = make_env(config_, true);
   const envs::EnvInfo& info = target_env_->info();
+  {
+    const envs::EnvInfo& sp = sp_env_->info();
+    if (sp.obs_kind != info.obs_kind || sp.obs_dim != info.obs_dim || sp.num_actions != info.num_actions) {
+      throw ConfigError("target.env_options: '" + config_.target_env_options +
+                        "' changes the observation or the actions; the target task must share them with self-play");
+    }
+  }
+  if (config_.success_test == SuccessTest::Positions) {
+    if (info.obs_kind != envs::ObsKind::Dense || info.position_dims.empty()) {
+      throw ConfigError("selfplay.success_test: positions needs a dense environment that declares its position "
+                        "entries; " + config_.env + " does not");
+    }
+    success_dims_ = info.position_dims;
+  }
   // Python MazeBase's reset() keeps the last reward (envs/mazebase_lightkey.h).
   target_env_stale_reward_ = config_.env.rfind("mazebase", 0) == 0;
 
@@ -325,7 +361,9 @@ void Trainer::selfplay_episode(Observer& observer) {
   const int t_max = config_.t_max;
   const bool dense = env.info().obs_kind == envs::ObsKind::Dense;
   auto reached = [&](const envs::Observation& a, const envs::Observation& b) {
-    return dense ? envs::distance(a, b) < config_.success_threshold : envs::equal(a, b);
+    if (!dense) return envs::equal(a, b);
+    if (success_dims_.empty()) return envs::distance(a, b) < config_.success_threshold;
+    return position_distance(a, b, success_dims_) < config_.success_threshold;
   };
 
   env.reset(sp_env_rng_);
@@ -463,8 +501,8 @@ void Trainer::target_episode(Observer& observer) {
 void Trainer::apply_update(const char* agent, const StepBuffer& steps, const Agent<float>::Output& out,
                            const std::vector<std::pair<std::string, autograd::Tensor>>& params,
                            nn::optim::Optimizer<float>& optimizer, const OptimConfig& oc, std::int64_t update,
-                           Observer& observer) {
-  const LossTerms<float> loss = update_loss(config_, steps, out.logits, out.values);
+                           Observer& observer, int divisor) {
+  const LossTerms<float> loss = update_loss(config_, steps, out.logits, out.values, divisor);
   const std::string where = std::string(agent) + " update " + std::to_string(update);
   if (!std::isfinite(loss.total.item())) throw NonFiniteError(where + ": the loss is not finite");
   optimizer.zero_grad();
@@ -528,7 +566,18 @@ void Trainer::update_alice(Observer& observer) {
     }
   }
   const auto out = alice_->forward_batch(alice_buf_, memory_rows);
-  apply_update("alice", alice_buf_, out, alice_params_, *alice_opt_, config_.alice_optim, update, observer);
+  // Note [mixed alice divisor]: in the mixed schedule only the self-play
+  // share of a batch is Alice's; divided by batch_size (the default, as the
+  // original asymmetric self-play's one gradient batch) her step is scaled
+  // by that share, e.g. 0.9 at a target-episode probability of 0.1.
+  // `selfplay-episodes` divides by her own episodes instead. The alternate
+  // schedule's self-play batches hold batch_size episodes of hers: equal.
+  const int divisor = config_.schedule == Schedule::Mixed &&
+                              config_.mixed_alice_divisor == AliceDivisor::SelfplayEpisodes
+                          ? alice_buf_.episodes()
+                          : config_.batch_size;
+  apply_update("alice", alice_buf_, out, alice_params_, *alice_opt_, config_.alice_optim, update, observer,
+               divisor);
   alice_->refresh();
   progress_.alice_updates = update;
   alice_buf_.clear();
@@ -543,7 +592,8 @@ void Trainer::update_bob(Observer& observer) {
   }
   const std::int64_t update = progress_.bob_updates + 1;
   const auto out = bob_->forward_batch(bob_buf_, autograd::Tensor());
-  apply_update("bob", bob_buf_, out, bob_->named_parameters(), *bob_opt_, config_.bob_optim, update, observer);
+  apply_update("bob", bob_buf_, out, bob_->named_parameters(), *bob_opt_, config_.bob_optim, update, observer,
+               config_.batch_size);
   bob_->refresh();
   progress_.bob_updates = update;
   bob_buf_.clear();

@@ -123,7 +123,7 @@ class Trainer {
   void apply_update(const char* agent, const StepBuffer& steps, const Agent<float>::Output& out,
                     const std::vector<std::pair<std::string, autograd::Tensor>>& params,
                     nn::optim::Optimizer<float>& optimizer, const OptimConfig& oc, std::int64_t update,
-                    Observer& observer);
+                    Observer& observer, int divisor);
 
   Config config_;
   Progress progress_;
@@ -151,6 +151,13 @@ class Trainer {
   // first action; checkpointed with that alignment.
   bool target_env_stale_reward_ = false;
   double target_last_reward_ = 0.0;
+  // The observation entries Bob's success distance covers; empty: all
+  // (selfplay.success_test).
+  std::vector<int> success_dims_;
 };
+
+/// The Euclidean distance between two dense observations over the entries
+/// `dims` only (selfplay.success_test = positions).
+double position_distance(const envs::Observation& a, const envs::Observation& b, const std::vector<int>& dims);
 
 }  // namespace selfplay

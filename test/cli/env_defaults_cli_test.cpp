@@ -226,4 +226,57 @@ TEST(EnvDefaultsCli, AnExperimentFolderStillRefusesAnotherConfiguration) {
   EXPECT_NE(r.err.find("resolves to other runs"), std::string::npos) << r.err;
 }
 
+// The positive-control experiments run as written (a tiny budget, one seed)
+// and resolve to what their comments say: the target task's own options,
+// the original's settings on the unsuffixed labels, the paper preset's on
+// the -paper ones.
+TEST(ControlConfigs, RunAtATinyBudgetWithTheirSettings) {
+  for (const std::string name : {"control-mountaincar", "control-lightkey"}) {
+    ScratchDir d(name);
+    std::string text = slurp(msp_cli_test::source_dir() / "configs" / (name + ".toml"));
+    ASSERT_FALSE(text.empty()) << name;
+    replace_line(text, "target_episodes", "2");
+    replace_line(text, "seeds", "[1]");
+    const auto f = write(d.path() / "c.toml", text);
+    const auto r = run_msp("experiment -q -j 2 " + q(f) + " --out " + q(d.path() / "x"));
+    ASSERT_EQ(r.code, 0) << name << ": " << r.err;
+    const bool mc = name == "control-mountaincar";
+    for (const std::string label : {"no-selfplay", "selfplay-repeat", "selfplay-reverse", "no-selfplay-paper",
+                                    "selfplay-repeat-paper", "selfplay-reverse-paper"}) {
+      const auto k = values_of(slurp(d.path() / "x" / "runs" / label / "seed-1" / "config.toml"));
+      ASSERT_FALSE(k.empty()) << name << " " << label;
+      EXPECT_EQ(k.at("target.env_options"), mc ? "reward=sparse" : "goal_side=far") << label;
+      EXPECT_EQ(k.at("env_options"), "") << label;
+      EXPECT_EQ(k.at("target_max_steps"), mc ? "500" : "50") << label;
+      const bool paper = label.size() > 6 && label.substr(label.size() - 6) == "-paper";
+      EXPECT_EQ(k.at("schedule.kind"), paper ? "alternate" : "mixed") << label;
+      EXPECT_EQ(k.at("alice.optim.kind"), paper ? "adam" : "rmsprop") << label;
+      EXPECT_EQ(k.at("bob.optim.lr"), paper ? "0.001" : "0.003") << label;
+      EXPECT_EQ(k.at("loss.gamma"), paper ? "0.99" : "1.0") << label;
+      EXPECT_EQ(k.at("loss.entropy_beta"), paper ? "0.0" : "0.003") << label;
+      if (!paper) {
+        EXPECT_EQ(k.at("schedule.mixed_target_prob"), mc ? "0.1" : "0.2") << label;
+        EXPECT_EQ(k.at("selfplay.reward_scale"), mc ? "0.01" : "0.1") << label;
+      }
+      if (label.find("reverse") != std::string::npos) {
+        EXPECT_EQ(k.at("selfplay.mode"), "reverse") << label;
+      }
+      if (label.find("repeat") != std::string::npos) {
+        EXPECT_EQ(k.at("selfplay.mode"), "repeat") << label;
+      }
+    }
+    const auto m = values_of(slurp(d.path() / "x" / "runs" / (mc ? "memory-reverse" : "memory-repeat") / "seed-1" /
+                                   "config.toml"));
+    EXPECT_EQ(m.at("setting"), "memory") << name;
+    EXPECT_EQ(m.at("selfplay.success_threshold"), mc ? "0.2" : "0.1") << name;
+  }
+}
+
+TEST(ControlConfigs, EnvListShowsTheNewOptions) {
+  const auto r = run_msp("env list");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("reward=gym|sparse"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("goal_side=any|far"), std::string::npos) << r.out;
+}
+
 }  // namespace

@@ -114,16 +114,19 @@ TEST(TrainCli, FolderFromAnOlderMspWithoutNewerKeysIsTheSameRun) {
     ASSERT_NE(msp_test::read_file(run / "config.toml").find(std::string("\n") + key + " = "), std::string::npos)
         << key;
   }
+  // The whole [target] table is newer (reward_alignment, env_options).
+  std::string table;
   while (std::getline(in, line)) {
     const std::string key = line.substr(0, line.find(" = "));
-    if (line == "[target]" || key == "preset" || key == "reward_alignment" || key == "duplicate_grid" ||
-        key == "dummy_terminal_step" || key == "return_normalization" || key == "actor_gamma_weight") {
-      ++dropped;
+    if (!line.empty() && line[0] == '[') table = line;
+    if (table == "[target]" || key == "preset" || key == "duplicate_grid" || key == "dummy_terminal_step" ||
+        key == "return_normalization" || key == "actor_gamma_weight") {
+      if (!line.empty()) ++dropped;
       continue;
     }
     older += line + "\n";
   }
-  ASSERT_EQ(dropped, 7);
+  ASSERT_EQ(dropped, 8);
   write(run / "config.toml", older);
   const auto again = run_msp("train -q --config " + q(cfg) + " --out " + q(run));
   EXPECT_EQ(again.code, 0) << again.err;
