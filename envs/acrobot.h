@@ -1,5 +1,5 @@
 #pragma once
-/// Acrobot-v1 exactly as gym 0.10.5 computes it (../shared/specs/classic-control.md §2).
+/// Acrobot-v1 exactly as gym 0.10.5 computes it (docs/environments.md, Acrobot-v1).
 ///
 /// Two links hang from a pivot; the agent applies a torque of -1, 0 or +1 at
 /// the joint between them and must swing the tip above the height of one link
@@ -46,7 +46,7 @@ inline constexpr double kTorque[3] = {-1.0, 0.0, +1.0};
 
 // Constant sub-products, grouped exactly as upstream's left-to-right Python
 // evaluates them (constexpr arithmetic is IEEE double, so these are the same
-// bits as the run-time products; the spec lists the values).
+// bits as the run-time products).
 inline constexpr double kLc1Sq = 0.25;  // pow(lc1, 2): squares of 0.5 are exact
 inline constexpr double kLc2Sq = 0.25;
 inline constexpr double kL1Sq = 1.0;
