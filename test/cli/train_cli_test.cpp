@@ -58,7 +58,19 @@ TEST(TrainCli, ResolvedConfigRoundTrips) {
   EXPECT_NE(r.out.find("gamma = 0.95"), std::string::npos) << r.out;
   const auto f = write(d.path() / "resolved.toml", r.out);
   const auto again = run_msp("train --print-config --config " + q(f));
-  EXPECT_EQ(again.out, r.out);
+  // The same values; each origin comment now names the file.
+  auto values = [](const std::string& toml) {
+    std::istringstream in(toml);
+    std::string out, line;
+    while (std::getline(in, line)) {
+      if (!line.empty() && line[0] == '#') continue;
+      out += line.substr(0, line.find("  # ")) + "\n";
+    }
+    return out;
+  };
+  EXPECT_EQ(values(again.out), values(r.out));
+  EXPECT_NE(again.out.find("gamma = 0.95  # file " + f.string() + "\n"), std::string::npos) << again.out;
+  EXPECT_NE(r.out.find("gamma = 0.95  # --set\n"), std::string::npos) << r.out;
 }
 
 const char* kTiny =
@@ -102,16 +114,19 @@ TEST(TrainCli, FolderFromAnOlderMspWithoutNewerKeysIsTheSameRun) {
     ASSERT_NE(msp_test::read_file(run / "config.toml").find(std::string("\n") + key + " = "), std::string::npos)
         << key;
   }
+  // The whole [target] table is newer (reward_alignment, env_options).
+  std::string table;
   while (std::getline(in, line)) {
     const std::string key = line.substr(0, line.find(" = "));
-    if (line == "[target]" || key == "preset" || key == "reward_alignment" || key == "duplicate_grid" ||
-        key == "dummy_terminal_step" || key == "return_normalization" || key == "actor_gamma_weight") {
-      ++dropped;
+    if (!line.empty() && line[0] == '[') table = line;
+    if (table == "[target]" || key == "preset" || key == "duplicate_grid" || key == "dummy_terminal_step" ||
+        key == "return_normalization" || key == "actor_gamma_weight") {
+      if (!line.empty()) ++dropped;
       continue;
     }
     older += line + "\n";
   }
-  ASSERT_EQ(dropped, 7);
+  ASSERT_EQ(dropped, 8);
   write(run / "config.toml", older);
   const auto again = run_msp("train -q --config " + q(cfg) + " --out " + q(run));
   EXPECT_EQ(again.code, 0) << again.err;
