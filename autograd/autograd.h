@@ -1,6 +1,8 @@
 #pragma once
-/// The autograd layer in one include: tensors, ops, sparse ops, gradcheck.
+/// The autograd layer in one include: tensors, ops, sparse ops, gradcheck,
+/// allocator tuning.
 
+#include "autograd/allocator.h"
 #include "autograd/error.h"
 #include "autograd/gradcheck.h"
 #include "autograd/ops.h"

@@ -1,7 +1,4 @@
 // msp: memory-augmented self-play, the command line.
-#include <malloc.h>
-
-#include <climits>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -10,31 +7,15 @@
 
 #include <CLI/CLI.hpp>
 
+#include "autograd/allocator.h"
 #include "bin/commands.h"
 #include "bin/run_dir.h"
 #include "selfplay/config.h"
 
-namespace {
-
-// Note [malloc tuning]
-// Every update allocates and frees the batch's large matrices (the sparse
-// input, activations, a 50 x 15600 gradient). With glibc's defaults those
-// blocks are mmap'ed and returned to the kernel each time, so the next update
-// page-faults them in again: in the profile of docs/performance.md that was
-// 14-24% of the run in the kernel. Keep freed memory in the process, as the
-// speed anchors do with GLIBC_TUNABLES (../shared/bench-anchors/README.md).
-// A user's own GLIBC_TUNABLES wins. Results are unaffected: only where memory
-// comes from changes, not what is computed.
-void tune_malloc() {
-  if (std::getenv("GLIBC_TUNABLES") != nullptr) return;
-  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
-  mallopt(M_TRIM_THRESHOLD, INT_MAX);
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
-  tune_malloc();
+  // Keeps freed memory in the process (Note [malloc tuning] in
+  // autograd/allocator.cpp); GLIBC_TUNABLES, when set, wins.
+  autograd::tune_allocator();
   CLI::App app{"msp: memory-augmented self-play (Sodhani & Pahuja, 2018), rebuilt in C++"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "msp 0.1.0");
