@@ -27,6 +27,31 @@ GradcheckResult gradcheck(const std::function<TensorD(const std::vector<TensorD>
   const Eigen::Index out_rows = y0.rows();
   const Eigen::Index out_cols = y0.cols();
 
+  // Note [non-finite value]: a NaN or infinite value makes every difference
+  // quotient NaN, and a report of NaN ratios would send the reader looking
+  // for a wrong derivative. Say what is wrong instead and compare nothing.
+  const Matrix<double>& v0 = y0.value();
+  if (!v0.allFinite()) {
+    result.ok = false;
+    result.value_finite = false;
+    Eigen::Index bad = 0, first = -1;
+    for (Eigen::Index o = 0; o < n_out; ++o) {
+      if (!std::isfinite(v0(o / out_cols, o % out_cols))) {
+        ++bad;
+        if (first < 0) first = o;
+      }
+    }
+    std::ostringstream os;
+    os.precision(10);
+    os << "gradcheck: FAILED, the function value is not finite: output entry (" << first / out_cols << ", "
+       << first % out_cols << ") of [" << out_rows << " x " << out_cols << "] is "
+       << v0(first / out_cols, first % out_cols);
+    if (bad > 1) os << " (" << bad << " of " << n_out << " entries are not finite)";
+    os << "; no Jacobian entry was compared";
+    result.report = os.str();
+    return result;
+  }
+
   // Analytic Jacobian, one backward per output entry: jac[k] is
   // [n_out x numel(input k)] in row-major flattening.
   std::vector<Eigen::MatrixXd> jac(inputs.size());
@@ -51,6 +76,9 @@ GradcheckResult gradcheck(const std::function<TensorD(const std::vector<TensorD>
   // Numeric Jacobian by central differences, one input entry at a time.
   std::vector<TensorD> probe = fresh_leaves(inputs);
   double worst = -1.0;
+  std::size_t probe_input = 0;
+  Eigen::Index probe_row = 0, probe_col = 0;
+  const char* probe_sign = "+";
   for (std::size_t k = 0; k < inputs.size(); ++k) {
     if (!inputs[k].requires_grad()) continue;
     Matrix<double>& x = probe[k].value();
@@ -62,6 +90,15 @@ GradcheckResult gradcheck(const std::function<TensorD(const std::vector<TensorD>
       x(r, c) = saved - options.eps;
       const Matrix<double> minus = fn(probe).value();
       x(r, c) = saved;
+      if (!plus.allFinite() || !minus.allFinite()) {
+        if (result.nonfinite_probes == 0) {
+          probe_input = k;
+          probe_row = r;
+          probe_col = c;
+          probe_sign = plus.allFinite() ? "-" : "+";
+        }
+        ++result.nonfinite_probes;
+      }
       for (Eigen::Index o = 0; o < n_out; ++o) {
         const double numeric =
             (plus(o / out_cols, o % out_cols) - minus(o / out_cols, o % out_cols)) / (2.0 * options.eps);
@@ -94,6 +131,11 @@ GradcheckResult gradcheck(const std::function<TensorD(const std::vector<TensorD>
     os << "; worst: input " << result.worst_input << " entry (" << result.worst_row << ", " << result.worst_col
        << "), output entry " << result.worst_output << ": analytic " << result.worst_analytic << " vs numeric "
        << result.worst_numeric << " (ratio " << result.worst_ratio << ")";
+  }
+  if (result.nonfinite_probes > 0) {
+    os << "; the function value is not finite at " << result.nonfinite_probes
+       << " perturbed point(s), first at input " << probe_input << " entry (" << probe_row << ", " << probe_col
+       << ") " << probe_sign << " eps (a step across a domain edge? move the input or lower eps)";
   }
   result.report = os.str();
   return result;

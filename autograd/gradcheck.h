@@ -33,6 +33,14 @@ struct GradcheckResult {
   Eigen::Index worst_output = 0;  ///< flat (row-major) index of the output entry
   double worst_analytic = 0.0, worst_numeric = 0.0;
   double worst_ratio = 0.0;     ///< |a - n| / (atol + rtol |n|); <= 1 passes
+  /// False when fn(inputs) itself has a NaN or infinite entry: then no
+  /// Jacobian entry is compared (checked = 0), ok is false and the report
+  /// says which output entry is not finite.
+  bool value_finite = true;
+  /// Perturbed points x +- eps at which fn was not finite (a step across a
+  /// domain edge, e.g. log near 0); their Jacobian entries fail, and the
+  /// report names the first one.
+  std::size_t nonfinite_probes = 0;
   std::string report;           ///< readable summary, including the worst entry
 
   operator bool() const { return ok; }  // NOLINT: implicit by design (bool ok = gradcheck(...))
@@ -41,7 +49,9 @@ struct GradcheckResult {
 /// Checks d fn(inputs) / d inputs for every input that requires grad. `fn`
 /// may return any shape; each output entry is backpropagated in turn (so the
 /// Jacobian is complete), and each input entry is perturbed by +-eps.
-/// `fn` must be deterministic. Throws whatever `fn` throws.
+/// `fn` must be deterministic. Throws whatever `fn` throws. A value of fn
+/// that is not finite is reported, not compared: `gradcheck: FAILED, the
+/// function value is not finite: output entry (0, 1) of [2 x 3] is nan`.
 GradcheckResult gradcheck(const std::function<TensorD(const std::vector<TensorD>&)>& fn,
                           const std::vector<TensorD>& inputs, const GradcheckOptions& options = {});
 

@@ -94,4 +94,45 @@ TEST(Gradcheck, TolerancesAreHonoured) {
   EXPECT_FALSE(ag::gradcheck(slightly_off, in, ag::GradcheckOptions().set_rtol(1e-4).set_atol(1e-8)).ok);
 }
 
+TEST(Gradcheck, SaysWhenTheFunctionValueIsNotFinite) {
+  // log of a negative entry: the value itself is NaN, so no derivative can
+  // be compared, and the report must say so rather than list NaN ratios.
+  MatD x0(2, 3);
+  x0 << 0.5, -1.0, 0.25, 2.0, -0.75, 1.5;
+  const ag::GradcheckResult r =
+      ag::gradcheck([](const std::vector<TensorD>& in) { return ag::log(in[0]); }, {param(x0)});
+  EXPECT_FALSE(r.ok);
+  EXPECT_FALSE(r.value_finite);
+  EXPECT_EQ(r.checked, 0u);
+  EXPECT_EQ(r.report.rfind("gradcheck: FAILED, the function value is not finite: output entry (0, 1) of [2 x 3] is ", 0),
+            0u)
+      << r.report;
+  EXPECT_NE(r.report.find("(2 of 6 entries are not finite)"), std::string::npos) << r.report;
+
+  // An infinite value is caught the same way.
+  const ag::GradcheckResult inf = ag::gradcheck(
+      [](const std::vector<TensorD>& in) { return ag::rdiv_scalar(1.0, in[0]); }, {param(MatD::Zero(1, 1))});
+  EXPECT_FALSE(inf.ok);
+  EXPECT_FALSE(inf.value_finite);
+  EXPECT_NE(inf.report.find("output entry (0, 0) of [1 x 1] is inf"), std::string::npos) << inf.report;
+}
+
+TEST(Gradcheck, NamesAPerturbedPointWhereTheValueIsNotFinite) {
+  // log at 1e-7 is finite, but x - eps with eps = 1e-6 is negative.
+  const ag::GradcheckResult r = ag::gradcheck([](const std::vector<TensorD>& in) { return ag::log(in[0]); },
+                                              {param(MatD::Constant(1, 2, 1e-7))});
+  EXPECT_FALSE(r.ok);
+  EXPECT_TRUE(r.value_finite);
+  EXPECT_EQ(r.nonfinite_probes, 2u);
+  EXPECT_NE(r.report.find("the function value is not finite at 2 perturbed point(s), first at input 0 entry (0, 0) - eps"),
+            std::string::npos)
+      << r.report;
+  // A finite function reports no such point.
+  const ag::GradcheckResult fine = ag::gradcheck([](const std::vector<TensorD>& in) { return ag::log(in[0]); },
+                                                 {param(MatD::Constant(1, 2, 0.5))});
+  EXPECT_TRUE(fine.ok) << fine.report;
+  EXPECT_EQ(fine.nonfinite_probes, 0u);
+  EXPECT_EQ(fine.report.find("not finite"), std::string::npos) << fine.report;
+}
+
 }  // namespace
