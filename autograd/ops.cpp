@@ -95,19 +95,19 @@ BasicTensor<T> neg(const BasicTensor<T>& a) {
 }
 
 template <typename T>
-BasicTensor<T> add_scalar(const BasicTensor<T>& a, T s) {
+BasicTensor<T> add_scalar(const BasicTensor<T>& a, std::type_identity_t<T> s) {
   return BasicTensor<T>::make_result("add_scalar", (a.value().array() + s).matrix(), {&a},
                                      [](const Matrix<T>& g, BackwardContext<T>& ctx) { ctx.accumulate(0, g); });
 }
 
 template <typename T>
-BasicTensor<T> mul_scalar(const BasicTensor<T>& a, T s) {
+BasicTensor<T> mul_scalar(const BasicTensor<T>& a, std::type_identity_t<T> s) {
   return BasicTensor<T>::make_result("mul_scalar", a.value() * s, {&a},
                                      [s](const Matrix<T>& g, BackwardContext<T>& ctx) { ctx.accumulate(0, g * s); });
 }
 
 template <typename T>
-BasicTensor<T> rdiv_scalar(T s, const BasicTensor<T>& a) {
+BasicTensor<T> rdiv_scalar(std::type_identity_t<T> s, const BasicTensor<T>& a) {
   Matrix<T> v = (s / a.value().array()).matrix();
   return BasicTensor<T>::make_result("rdiv_scalar", std::move(v), {&a},
                                      [](const Matrix<T>& g, BackwardContext<T>& ctx) {
@@ -230,7 +230,7 @@ BasicTensor<T> log(const BasicTensor<T>& a) {
 }
 
 template <typename T>
-BasicTensor<T> clamp(const BasicTensor<T>& a, T lo, T hi) {
+BasicTensor<T> clamp(const BasicTensor<T>& a, std::type_identity_t<T> lo, std::type_identity_t<T> hi) {
   if (!(lo <= hi)) {
     throw ValueError("clamp: lo (" + std::to_string(lo) + ") must not exceed hi (" + std::to_string(hi) + ")");
   }
@@ -242,7 +242,7 @@ BasicTensor<T> clamp(const BasicTensor<T>& a, T lo, T hi) {
 }
 
 template <typename T>
-BasicTensor<T> pow(const BasicTensor<T>& a, T p) {
+BasicTensor<T> pow(const BasicTensor<T>& a, std::type_identity_t<T> p) {
   return BasicTensor<T>::make_result("pow", a.value().array().pow(p).matrix(), {&a},
                                      [p](const Matrix<T>& g, BackwardContext<T>& ctx) {
                                        if (p == T(0)) {

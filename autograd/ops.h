@@ -7,7 +7,15 @@
 /// dimension of size 1 (a [1 x N] bias row over a [B x N] batch, a [B x 1]
 /// column, a [1 x 1] scalar); their gradients are summed back to each
 /// operand's shape. Instantiated for float and double.
+///
+/// Note [scalar arguments]: a scalar parameter is `std::type_identity_t<T>`,
+/// so T comes from the tensor alone and any arithmetic literal converts:
+/// `pow(x, 2)`, `clamp(x, 0, 1)` and `mul_scalar(x, 0.5)` compile for a float
+/// `Tensor` as for a `TensorD`. Likewise concat_cols / concat_rows take a
+/// brace list, `concat_cols({a, b})`, without naming T.
 
+#include <initializer_list>
+#include <type_traits>
 #include <vector>
 
 #include "autograd/tensor.h"
@@ -27,11 +35,11 @@ template <typename T> BasicTensor<T> div(const BasicTensor<T>& a, const BasicTen
 /// -a. d/da = -g.
 template <typename T> BasicTensor<T> neg(const BasicTensor<T>& a);
 /// a + s. d/da = g.
-template <typename T> BasicTensor<T> add_scalar(const BasicTensor<T>& a, T s);
+template <typename T> BasicTensor<T> add_scalar(const BasicTensor<T>& a, std::type_identity_t<T> s);
 /// a * s. d/da = s g.
-template <typename T> BasicTensor<T> mul_scalar(const BasicTensor<T>& a, T s);
+template <typename T> BasicTensor<T> mul_scalar(const BasicTensor<T>& a, std::type_identity_t<T> s);
 /// s / a. d/da = -s g / a^2.
-template <typename T> BasicTensor<T> rdiv_scalar(T s, const BasicTensor<T>& a);
+template <typename T> BasicTensor<T> rdiv_scalar(std::type_identity_t<T> s, const BasicTensor<T>& a);
 
 template <typename T> BasicTensor<T> operator+(const BasicTensor<T>& a, const BasicTensor<T>& b) { return add(a, b); }
 template <typename T> BasicTensor<T> operator-(const BasicTensor<T>& a, const BasicTensor<T>& b) { return sub(a, b); }
@@ -99,9 +107,9 @@ template <typename T> BasicTensor<T> exp(const BasicTensor<T>& a);
 /// log(a). d/da = g / a.
 template <typename T> BasicTensor<T> log(const BasicTensor<T>& a);
 /// min(max(a, lo), hi). d/da = g where lo <= a <= hi, else 0 (PyTorch).
-template <typename T> BasicTensor<T> clamp(const BasicTensor<T>& a, T lo, T hi);
+template <typename T> BasicTensor<T> clamp(const BasicTensor<T>& a, std::type_identity_t<T> lo, std::type_identity_t<T> hi);
 /// a^p for a scalar exponent. d/da = g p a^(p-1).
-template <typename T> BasicTensor<T> pow(const BasicTensor<T>& a, T p);
+template <typename T> BasicTensor<T> pow(const BasicTensor<T>& a, std::type_identity_t<T> p);
 /// a^2. d/da = 2 g a.
 template <typename T> BasicTensor<T> square(const BasicTensor<T>& a);
 /// |a|. d/da = g sign(a) (0 at 0, as PyTorch).
@@ -123,6 +131,14 @@ template <typename T> BasicTensor<T> log_softmax(const BasicTensor<T>& a);
 template <typename T> BasicTensor<T> concat_cols(const std::vector<BasicTensor<T>>& parts);
 /// Stacked concatenation; every part has the same cols. d/dpart = row block of g.
 template <typename T> BasicTensor<T> concat_rows(const std::vector<BasicTensor<T>>& parts);
+/// concat_cols of a brace list: `concat_cols({a, b})`.
+template <typename T> BasicTensor<T> concat_cols(std::initializer_list<BasicTensor<T>> parts) {
+  return concat_cols(std::vector<BasicTensor<T>>(parts));
+}
+/// concat_rows of a brace list: `concat_rows({a, b})`.
+template <typename T> BasicTensor<T> concat_rows(std::initializer_list<BasicTensor<T>> parts) {
+  return concat_rows(std::vector<BasicTensor<T>>(parts));
+}
 /// Columns [start, start + count) of a. d/da = g placed in those columns.
 template <typename T> BasicTensor<T> slice_cols(const BasicTensor<T>& a, Eigen::Index start, Eigen::Index count);
 /// Rows [start, start + count) of a. d/da = g placed in those rows.

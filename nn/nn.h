@@ -1,7 +1,10 @@
 #pragma once
 /// The nn layer in one include: modules, initialisation, functional ops and
-/// losses, distributions, optimizers.
+/// losses, distributions, optimizers, and the whole autograd layer under them
+/// (tensors, every op, sparse ops, gradcheck, the allocator tuning), so that
+/// the example of docs/nn.md needs this include alone.
 
+#include "autograd/autograd.h"
 #include "nn/activation.h"
 #include "nn/checkpoint.h"
 #include "nn/distributions.h"

@@ -4,6 +4,7 @@
 /// exported and restored as named tensors, so checkpoints never depend on the
 /// order parameters were listed in.
 
+#include <initializer_list>
 #include <string>
 #include <utility>
 #include <vector>
@@ -57,5 +58,10 @@ class Optimizer {
 /// before clipping. Parameters without a gradient are ignored.
 template <typename T>
 double clip_grad_norm_(const std::vector<autograd::BasicTensor<T>>& params, double max_norm);
+/// clip_grad_norm_ of a brace list: `clip_grad_norm_({w, b}, 1.0)`.
+template <typename T>
+double clip_grad_norm_(std::initializer_list<autograd::BasicTensor<T>> params, double max_norm) {
+  return clip_grad_norm_(std::vector<autograd::BasicTensor<T>>(params), max_norm);
+}
 
 }  // namespace nn::optim

@@ -235,9 +235,12 @@ TEST(OpsGradcheck, ConcatColsAndRows) {
                                   param(random(rng, 3, 4))}));
   EXPECT_TRUE(gradcheck_ok(rows, {param(random(rng, 2, 3)), param(random(rng, 1, 3)),
                                   TensorD::constant(random(rng, 4, 3))}));
-  // The same part twice.
-  EXPECT_TRUE(gradcheck_ok([](const std::vector<TensorD>& in) { return ag::concat_cols<double>({in[0], in[0]}); },
+  // The same part twice, as a brace list (no <double>: the initializer_list
+  // overloads deduce T from the parts).
+  EXPECT_TRUE(gradcheck_ok([](const std::vector<TensorD>& in) { return ag::concat_cols({in[0], in[0]}); },
                            {param(random(rng, 2, 2))}));
+  EXPECT_TRUE(gradcheck_ok([](const std::vector<TensorD>& in) { return ag::concat_rows({in[0], in[1], in[0]}); },
+                           {param(random(rng, 2, 3)), param(random(rng, 1, 3))}));
   EXPECT_THROW(ag::concat_cols(std::vector<TensorD>{}), ag::ValueError);
 }
 

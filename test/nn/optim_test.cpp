@@ -412,7 +412,7 @@ TEST(ClipGradNorm, ScalesToMaxNorm) {
   EXPECT_DOUBLE_EQ(a.grad()(0, 0), 3.0 * coef);
   EXPECT_DOUBLE_EQ(b.grad()(0, 0), 12.0 * coef);
   // Below the limit nothing changes.
-  const double again = nn::optim::clip_grad_norm_<double>({a, b}, 100.0);
+  const double again = nn::optim::clip_grad_norm_({a, b}, 100.0);
   EXPECT_NEAR(again, 6.5, 1e-6);
   EXPECT_DOUBLE_EQ(b.grad()(0, 0), 12.0 * coef);
   EXPECT_THROW(nn::optim::clip_grad_norm_<double>({a}, -1.0), nn::Error);
