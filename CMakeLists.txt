@@ -22,6 +22,14 @@ option(MSP_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 option(MSP_FUZZ "Build the libFuzzer targets of test/fuzz (clang only; implies ASan + UBSan)" OFF)
 option(MSP_TSAN "Build with ThreadSanitizer" OFF)
 option(MSP_UNITY "Unity (jumbo) build: merge each target's sources, for faster one-off builds such as CI's sanitizer builds" OFF)
+option(MSP_LIBRARIES_ONLY "Build and install the four libraries alone: no command line, tests or benchmarks, so CLI11, fmt, toml++, GoogleTest and Google Benchmark are not needed" OFF)
+if(MSP_LIBRARIES_ONLY)
+  set(MSP_BUILD_TESTS OFF)
+  set(MSP_BUILD_BENCH OFF)
+  if(MSP_FUZZ)
+    message(FATAL_ERROR "MSP_FUZZ needs the command line's loaders; it cannot be combined with MSP_LIBRARIES_ONLY")
+  endif()
+endif()
 set(MSP_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
     "The shared/ folder with specs and golden reference data")
 
@@ -79,26 +87,41 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SuiteSparse REQUIRED COMPONENTS CHOLMOD UMFPACK)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(CLI11 REQUIRED)
-find_package(fmt REQUIRED)
 find_package(ZLIB REQUIRED)
-find_package(tomlplusplus 3 REQUIRED)
+if(NOT MSP_LIBRARIES_ONLY)  # the command line's own dependencies
+  find_package(CLI11 REQUIRED)
+  find_package(fmt REQUIRED)
+  find_package(tomlplusplus 3 REQUIRED)
+endif()
+include(GNUInstallDirs)
 
 # msp_layer(NAME DEPS...): one library target per layer folder, sources
 # globbed from that folder (CONFIGURE_DEPENDS re-globs when files appear).
+# Each layer is also an installed component of the exported package
+# (cmake/mspConfig.cmake.in): target msp_NAME, exported as msp::NAME, with its
+# headers under include/msp/NAME/.
 function(msp_layer name)
   file(GLOB _src CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp"
        "${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp")
+  set(_inc "$<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>" "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/msp>")
   if(_src)
     add_library(msp_${name} STATIC ${_src})
-    target_include_directories(msp_${name} PUBLIC "${PROJECT_SOURCE_DIR}")
+    target_include_directories(msp_${name} PUBLIC ${_inc})
     target_link_libraries(msp_${name} PUBLIC ${ARGN})
+    target_compile_features(msp_${name} PUBLIC cxx_std_20)
   else()  # a layer with headers only (or none yet)
     add_library(msp_${name} INTERFACE)
-    target_include_directories(msp_${name} INTERFACE "${PROJECT_SOURCE_DIR}")
+    target_include_directories(msp_${name} INTERFACE ${_inc})
     target_link_libraries(msp_${name} INTERFACE ${ARGN})
+    target_compile_features(msp_${name} INTERFACE cxx_std_20)
   endif()
+  set_target_properties(msp_${name} PROPERTIES EXPORT_NAME ${name})
   add_library(msp::${name} ALIAS msp_${name})
+  install(TARGETS msp_${name} EXPORT msp-${name}-targets
+          ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}" LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+  install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/" DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/msp/${name}"
+          FILES_MATCHING PATTERN "*.h")
+  install(EXPORT msp-${name}-targets NAMESPACE msp:: DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/msp")
 endfunction()
 
 # Layers: autograd <- nn <- selfplay -> envs; bin on top of everything.
@@ -106,7 +129,9 @@ add_subdirectory(autograd)
 add_subdirectory(nn)
 add_subdirectory(envs)
 add_subdirectory(selfplay)
-add_subdirectory(bin)
+if(NOT MSP_LIBRARIES_ONLY)
+  add_subdirectory(bin)
+endif()
 
 if(MSP_FUZZ)
   add_subdirectory(test/fuzz)
@@ -118,3 +143,7 @@ if(MSP_BUILD_TESTS)
   include(GoogleTest)
   add_subdirectory(test)
 endif()
+
+# The installed package: find_package(msp), pkg-config and `cpack -G DEB`
+# (cmake/install.cmake).
+include(cmake/install.cmake)

@@ -1,0 +1,54 @@
+# The installed package (issue #18): `cmake --install` puts the headers
+# (include/msp/<layer>/), the four static libraries, the `msp` binary, the
+# CMake package (lib/cmake/msp/) and pkg-config files (lib/pkgconfig/) in the
+# prefix; `cpack -G DEB` wraps the same install in a Debian package.
+# A user's CMakeLists.txt needs only
+#   find_package(msp 0.1 REQUIRED COMPONENTS nn)
+#   target_link_libraries(app PRIVATE msp::nn)
+# (see examples/ and the README, "Using msp as a library").
+include(CMakePackageConfigHelpers)
+
+set(MSP_INSTALL_CMAKEDIR "${CMAKE_INSTALL_LIBDIR}/cmake/msp")
+configure_package_config_file("${CMAKE_CURRENT_LIST_DIR}/mspConfig.cmake.in"
+                              "${PROJECT_BINARY_DIR}/mspConfig.cmake"
+                              INSTALL_DESTINATION "${MSP_INSTALL_CMAKEDIR}")
+# 0.x: a minor version may break the API, so 0.1 accepts 0.1.* only.
+write_basic_package_version_file("${PROJECT_BINARY_DIR}/mspConfigVersion.cmake"
+                                 VERSION "${PROJECT_VERSION}" COMPATIBILITY SameMinorVersion)
+# Note [installed FindSuiteSparse]: Debian 12's SuiteSparse (5.12) ships no
+# CMake package, so the autograd component's find_dependency(SuiteSparse)
+# uses our own find module, installed beside mspConfig.cmake. mspConfig.cmake
+# puts its folder first on CMAKE_MODULE_PATH only while it runs.
+install(FILES "${PROJECT_BINARY_DIR}/mspConfig.cmake" "${PROJECT_BINARY_DIR}/mspConfigVersion.cmake"
+              "${CMAKE_CURRENT_LIST_DIR}/FindSuiteSparse.cmake"
+        DESTINATION "${MSP_INSTALL_CMAKEDIR}")
+
+# pkg-config: one file per component (msp-autograd, msp-nn, msp-envs,
+# msp-selfplay) and msp.pc for all four. Note [relocatable pkg-config]: the
+# files compute their prefix from ${pcfiledir}, so the same files serve a
+# temporary prefix, /usr/local and the .deb's /usr.
+set(MSP_PC_DIR "${CMAKE_INSTALL_LIBDIR}/pkgconfig")
+file(RELATIVE_PATH MSP_PC_TO_PREFIX "/prefix/${MSP_PC_DIR}" "/prefix")
+foreach(_pc msp msp-autograd msp-nn msp-envs msp-selfplay)
+  configure_file("${CMAKE_CURRENT_LIST_DIR}/pkgconfig/${_pc}.pc.in" "${PROJECT_BINARY_DIR}/pkgconfig/${_pc}.pc" @ONLY)
+  install(FILES "${PROJECT_BINARY_DIR}/pkgconfig/${_pc}.pc" DESTINATION "${MSP_PC_DIR}")
+endforeach()
+
+install(FILES "${PROJECT_SOURCE_DIR}/README.md" DESTINATION "${CMAKE_INSTALL_DOCDIR}")
+
+# `cpack -G DEB` (scripts/check-install.sh builds, installs and removes it).
+set(CPACK_PACKAGE_NAME "msp")
+set(CPACK_PACKAGE_VERSION "${PROJECT_VERSION}")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
+    "Memory-augmented self-play (arXiv 1805.11016): autograd, nn, environments, self-play libraries and the msp command line")
+set(CPACK_PACKAGE_CONTACT "msp developers")
+set(CPACK_PACKAGING_INSTALL_PREFIX "/usr")
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION "science")
+# The binary's shared libraries (fmt, toml++, SuiteSparse, zlib, libstdc++)
+# come from dpkg-shlibdeps; a library user also compiles against the headers
+# of the libraries' public dependencies, hence the -dev packages.
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libeigen3-dev (>= 3.4), libsuitesparse-dev, nlohmann-json3-dev (>= 3), zlib1g-dev, pkg-config")
+set(CPACK_GENERATOR "DEB")
+include(CPack)
