@@ -1,0 +1,187 @@
+#!/usr/bin/env bash
+# The installed library, checked the way a user meets it (issue #18):
+#   1. `cmake --install` of an existing build into a temporary prefix, then
+#      every project in examples/ configured with find_package(msp) alone,
+#      built and run (each checks its own result and exits non-zero on
+#      failure); the package's components, version check and errors;
+#   2. a program built with the pkg-config files alone, run;
+#   3. a configure with MSP_LIBRARIES_ONLY=ON while CLI11, fmt, toml++,
+#      GoogleTest and Google Benchmark are hidden from find_package;
+#   4. `cpack -G DEB`, `dpkg -i`, the examples against /usr, `dpkg -r`, and
+#      no file of the package left behind.
+# Reuses the build (default build/, e.g. the Release build of
+# scripts/run-tests.sh); nothing of msp is recompiled. Step 4 needs root (or
+# passwordless sudo) and refuses to run if a package named msp is installed.
+# Usage: scripts/check-install.sh [BUILD_DIR]
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="$(cd "${1:-$root/build}" && pwd)"
+jobs="$(nproc 2>/dev/null || echo 2)"
+fail() { echo "check-install: FAILED: $*" >&2; exit 1; }
+[ -f "$build/CMakeCache.txt" ] || fail "$build is not a configured build (run scripts/build.sh first)"
+[ -x "$build/bin/msp" ] || fail "$build/bin/msp is missing (build it first)"
+
+work="$(mktemp -d "${TMPDIR:-/tmp}/msp-check-install.XXXXXX")"
+sudo_cmd=()
+deb_installed=0
+cleanup() {
+  if [ "$deb_installed" = 1 ]; then "${sudo_cmd[@]}" dpkg -r msp >/dev/null 2>&1 || true; fi
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+# build_examples LABEL [CMAKE_PREFIX_PATH]: configure and build every example
+# (as many at a time as there are cores: each is one translation unit), then
+# run each; every example prints its result and exits non-zero on failure.
+build_examples() {
+  local label="$1" prefix_path="${2:-}" dir name out running=0
+  local names=()
+  for dir in "$root"/examples/*/; do
+    [ -f "$dir/CMakeLists.txt" ] || continue
+    name="$(basename "$dir")"
+    names+=("$name")
+    out="$work/$label/$name"
+    mkdir -p "$work/$label"
+    ( cmake -S "$dir" -B "$out" -DCMAKE_BUILD_TYPE=Release ${prefix_path:+-DCMAKE_PREFIX_PATH="$prefix_path"} \
+        && cmake --build "$out" ) >"$out.log" 2>&1 &
+    running=$((running + 1))
+    if [ "$running" -ge "$jobs" ]; then wait -n || true; running=$((running - 1)); fi
+  done
+  wait || true
+  for name in "${names[@]}"; do
+    out="$work/$label/$name"
+    [ -x "$out/$name" ] || { cat "$out.log"; fail "examples/$name does not build ($label)"; }
+    "$out/$name" || fail "examples/$name failed its own check ($label)"
+  done
+}
+
+echo "== 1. cmake --install into a temporary prefix; the examples against it"
+prefix="$work/prefix"
+cmake --install "$build" --prefix "$prefix" >"$work/install.log"
+for f in bin/msp lib/cmake/msp/mspConfig.cmake lib/cmake/msp/mspConfigVersion.cmake \
+         lib/cmake/msp/FindSuiteSparse.cmake lib/pkgconfig/msp.pc include/msp/nn/nn.h \
+         include/msp/nn/optim/adam.h include/msp/autograd/allocator.h lib/libmsp_autograd.a \
+         lib/libmsp_nn.a lib/libmsp_envs.a lib/libmsp_selfplay.a; do
+  [ -e "$prefix/$f" ] || fail "cmake --install did not install $f"
+done
+"$prefix/bin/msp" --version
+build_examples prefix "$prefix"
+
+# The README's program and CMakeLists.txt ("Using msp as a library"), verbatim.
+readme="$work/readme"
+mkdir -p "$readme"
+awk '/^## Using msp as a library/{on=1} on&&/^```cpp$/{c=1;next} c&&/^```$/{exit} c' "$root/README.md" >"$readme/fit.cpp"
+awk '/^## Using msp as a library/{on=1} on&&/^```cmake$/{c=1;next} c&&/^```$/{exit} c' "$root/README.md" >"$readme/CMakeLists.txt"
+[ -s "$readme/fit.cpp" ] && [ -s "$readme/CMakeLists.txt" ] || fail "README.md has no program under 'Using msp as a library'"
+cmake -S "$readme" -B "$readme/build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$prefix" >"$readme.log" 2>&1 \
+  && cmake --build "$readme/build" >>"$readme.log" 2>&1 || { cat "$readme.log"; fail "the README's program does not build"; }
+fit_out="$("$readme/build/fit")"
+echo "README program: $fit_out"
+[ "$fit_out" = "W 2.0000  b 1.0000" ] || fail "the README's program printed '$fit_out', not 'W 2.0000  b 1.0000'"
+
+# The package itself: components bring exactly their dependencies, the CLI's
+# are never searched for, the version and an unknown component are checked.
+probe="$work/probe"
+mkdir -p "$probe"
+cat >"$probe/CMakeLists.txt" <<'EOF'
+cmake_minimum_required(VERSION 3.25)
+project(probe LANGUAGES CXX)
+find_package(msp 0.1 REQUIRED COMPONENTS autograd)
+foreach(t msp::autograd)
+  if(NOT TARGET ${t})
+    message(FATAL_ERROR "${t} is missing")
+  endif()
+endforeach()
+foreach(t msp::nn msp::envs msp::selfplay)
+  if(TARGET ${t})
+    message(FATAL_ERROR "COMPONENTS autograd also defined ${t}")
+  endif()
+endforeach()
+get_target_property(_features msp::autograd INTERFACE_COMPILE_FEATURES)
+if(NOT "cxx_std_20" IN_LIST _features)
+  message(FATAL_ERROR "msp::autograd does not require cxx_std_20 of its users: ${_features}")
+endif()
+find_package(msp 0.1 REQUIRED COMPONENTS selfplay)
+foreach(t msp::nn msp::envs msp::selfplay)
+  if(NOT TARGET ${t})
+    message(FATAL_ERROR "COMPONENTS selfplay did not bring ${t}")
+  endif()
+endforeach()
+foreach(p CLI11 fmt tomlplusplus)
+  if(${p}_DIR OR ${p}_FOUND)
+    message(FATAL_ERROR "find_package(msp) looked for ${p}, a dependency of the command line only")
+  endif()
+endforeach()
+find_package(msp 0.2 QUIET)
+if(msp_FOUND)
+  message(FATAL_ERROR "msp 0.1 accepted a request for 0.2")
+endif()
+find_package(msp 0.1 QUIET COMPONENTS autograd nosuchthing)
+if(msp_FOUND)
+  message(FATAL_ERROR "an unknown component was accepted")
+endif()
+EOF
+cmake -S "$probe" -B "$probe/build" -DCMAKE_PREFIX_PATH="$prefix" >"$probe.log" 2>&1 \
+  || { cat "$probe.log"; fail "the CMake package's components or checks"; }
+echo "package probe: components, cxx_std_20, version 0.2 refused, unknown component refused: ok"
+
+echo "== 2. a program built with pkg-config"
+export PKG_CONFIG_PATH="$prefix/lib/pkgconfig"
+pkg-config --exists --print-errors "msp >= 0.1" "msp-autograd = $(pkg-config --modversion msp)"
+# shellcheck disable=SC2046  # word splitting of the flags is intended
+c++ -std=c++20 -O2 $(pkg-config --cflags msp-autograd) "$root/examples/custom_op_gradcheck/main.cpp" \
+    -o "$work/pc_custom_op" $(pkg-config --libs msp-autograd)
+"$work/pc_custom_op"
+# shellcheck disable=SC2046
+c++ -std=c++20 -O2 $(pkg-config --cflags msp) "$root/examples/mlp_fit/main.cpp" -o "$work/pc_mlp_fit" \
+    $(pkg-config --libs msp)
+"$work/pc_mlp_fit"
+unset PKG_CONFIG_PATH
+
+echo "== 3. MSP_LIBRARIES_ONLY configures without the command line's dependencies"
+cmake -S "$root" -B "$work/libonly" -DMSP_LIBRARIES_ONLY=ON \
+      -DCMAKE_DISABLE_FIND_PACKAGE_CLI11=ON -DCMAKE_DISABLE_FIND_PACKAGE_fmt=ON \
+      -DCMAKE_DISABLE_FIND_PACKAGE_tomlplusplus=ON -DCMAKE_DISABLE_FIND_PACKAGE_GTest=ON \
+      -DCMAKE_DISABLE_FIND_PACKAGE_benchmark=ON >"$work/libonly.log" 2>&1 \
+  || { cat "$work/libonly.log"; fail "MSP_LIBRARIES_ONLY=ON needs a dependency of the command line or the tests"; }
+targets="$(cmake --build "$work/libonly" --target help)"
+for t in msp_autograd msp_nn msp_envs msp_selfplay; do
+  grep -q "\.\.\. $t\$" <<<"$targets" || fail "MSP_LIBRARIES_ONLY=ON has no target $t"
+done
+if grep -q '\.\.\. msp$' <<<"$targets"; then fail "MSP_LIBRARIES_ONLY=ON still builds the msp command line"; fi
+echo "libraries-only configure: 4 library targets, no msp, no CLI11/fmt/toml++/GTest/benchmark: ok"
+
+echo "== 4. cpack -G DEB; dpkg -i; the examples against /usr; dpkg -r"
+if [ "$(id -u)" -ne 0 ]; then
+  sudo -n true 2>/dev/null || fail "dpkg -i needs root or passwordless sudo"
+  sudo_cmd=(sudo -n)
+fi
+if dpkg-query -W -f='${Status}' msp 2>/dev/null | grep -q "installed"; then
+  fail "a package named msp is already installed; remove it first (dpkg -r msp)"
+fi
+cpack -G DEB --config "$build/CPackConfig.cmake" -B "$work/deb" >"$work/cpack.log" 2>&1 \
+  || { cat "$work/cpack.log"; fail "cpack -G DEB"; }
+deb="$(ls "$work"/deb/msp_*.deb)"
+dpkg-deb --field "$deb" Package Version Depends
+# Every regular file and symlink of the package, as an absolute path.
+dpkg-deb --fsys-tarfile "$deb" | tar -t | sed -n 's|^\./|/|p' | grep -v '/$' >"$work/deb-files.txt"
+echo "$(wc -l <"$work/deb-files.txt") files in $(basename "$deb")"
+"${sudo_cmd[@]}" dpkg -i "$deb" >"$work/dpkg-i.log" 2>&1 || { cat "$work/dpkg-i.log"; fail "dpkg -i"; }
+deb_installed=1
+[ "$(command -v msp)" = /usr/bin/msp ] || fail "msp is not /usr/bin/msp after dpkg -i"
+/usr/bin/msp --version
+pkg-config --exists --print-errors msp
+build_examples deb ""
+"${sudo_cmd[@]}" dpkg -r msp >"$work/dpkg-r.log" 2>&1 || { cat "$work/dpkg-r.log"; fail "dpkg -r msp"; }
+deb_installed=0
+if dpkg-query -W -f='${Status}' msp 2>/dev/null | grep -q "installed"; then fail "msp still installed after dpkg -r"; fi
+left=0
+while read -r f; do
+  if [ -e "$f" ] || [ -L "$f" ]; then echo "left behind: $f" >&2; left=1; fi
+done <"$work/deb-files.txt"
+for d in /usr/include/msp /usr/lib/cmake/msp /usr/share/doc/msp; do
+  if [ -e "$d" ]; then echo "left behind: $d" >&2; left=1; fi
+done
+[ "$left" = 0 ] || fail "dpkg -r left files behind"
+echo "dpkg -r: no file of the package remains"
+echo "check-install: ok"
