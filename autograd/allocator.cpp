@@ -32,9 +32,12 @@ AllocatorTuning tune_allocator() {
 
 const char* to_string(AllocatorTuning tuning) {
   switch (tuning) {
-    case AllocatorTuning::Applied: return "applied";
-    case AllocatorTuning::KeptUserTunables: return "kept GLIBC_TUNABLES";
-    case AllocatorTuning::Unsupported: return "unsupported";
+    case AllocatorTuning::Applied:
+      return "applied";
+    case AllocatorTuning::KeptUserTunables:
+      return "kept GLIBC_TUNABLES";
+    case AllocatorTuning::Unsupported:
+      return "unsupported";
   }
   return "unknown";
 }

@@ -25,17 +25,16 @@ using autograd::Matrix;
 template <typename T>
 BasicTensor<T> softplus(const BasicTensor<T>& a, bool wrong = false) {
   Matrix<T> v = a.value().unaryExpr([](T x) { return std::max(x, T(0)) + std::log1p(std::exp(-std::abs(x))); });
-  return BasicTensor<T>::make_result("softplus", std::move(v), {&a},
-                                     [wrong](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       if (!ctx.wants(0)) return;
-                                       if (wrong) {
-                                         ctx.accumulate(0, g);
-                                         return;
-                                       }
-                                       const Matrix<T> s = ctx.in(0).unaryExpr(
-                                           [](T x) { return T(1) / (T(1) + std::exp(-x)); });
-                                       ctx.accumulate(0, Matrix<T>(g.cwiseProduct(s)));
-                                     });
+  return BasicTensor<T>::make_result(
+      "softplus", std::move(v), {&a}, [wrong](const Matrix<T>& g, BackwardContext<T>& ctx) {
+        if (!ctx.wants(0)) return;
+        if (wrong) {
+          ctx.accumulate(0, g);
+          return;
+        }
+        const Matrix<T> s = ctx.in(0).unaryExpr([](T x) { return T(1) / (T(1) + std::exp(-x)); });
+        ctx.accumulate(0, Matrix<T>(g.cwiseProduct(s)));
+      });
 }
 
 }  // namespace
@@ -51,23 +50,26 @@ int main() {
   int failures = 0;
   const auto check = [&](const char* what, bool expect_ok, const autograd::GradcheckResult& r) {
     const bool as_expected = r.ok == expect_ok;
-    std::printf("custom_op_gradcheck: %s: %s\n  %s\n", what, as_expected ? "as expected" : "UNEXPECTED", r.report.c_str());
+    std::printf("custom_op_gradcheck: %s: %s\n  %s\n", what, as_expected ? "as expected" : "UNEXPECTED",
+                r.report.c_str());
     if (!as_expected) ++failures;
   };
 
   check("softplus", true, autograd::gradcheck([](const Fn& in) { return softplus(in[0]); }, inputs));
-  check("sum(softplus(x W) * x W)", true, autograd::gradcheck(
-                                              [](const Fn& in) {
-                                                const TensorD h = autograd::matmul(in[0], in[1]);
-                                                return autograd::sum(softplus(h) * h);
-                                              },
-                                              inputs));
+  check("sum(softplus(x W) * x W)", true,
+        autograd::gradcheck(
+            [](const Fn& in) {
+              const TensorD h = autograd::matmul(in[0], in[1]);
+              return autograd::sum(softplus(h) * h);
+            },
+            inputs));
   check("softplus with a wrong derivative", false,
         autograd::gradcheck([](const Fn& in) { return softplus(in[0], /*wrong=*/true); }, inputs));
 
   // The float instantiation of the same op agrees with double to float precision.
   const autograd::Tensor xf = autograd::Tensor::constant(x.cast<float>());
-  const double diff = (softplus(xf).value().cast<double>() - softplus(TensorD::constant(x)).value()).cwiseAbs().maxCoeff();
+  const double diff =
+      (softplus(xf).value().cast<double>() - softplus(TensorD::constant(x)).value()).cwiseAbs().maxCoeff();
   std::printf("custom_op_gradcheck: float vs double max |difference| %.3g\n", diff);
   if (!(diff < 1e-6)) ++failures;
 

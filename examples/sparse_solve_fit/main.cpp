@@ -61,9 +61,9 @@ int main() {
   // The observed solutions under the hidden parameters.
   Mat theta_star(kRegions, 1);
   for (int r = 0; r < kRegions; ++r) theta_star(r, 0) = theta_true[r];
-  const TensorD x_star = autograd::sparse_solve(pattern, values_of(TensorD::constant(theta_star)), rhs,
-                                                autograd::SolveMethod::Cholesky)
-                             .detach();
+  const TensorD x_star =
+      autograd::sparse_solve(pattern, values_of(TensorD::constant(theta_star)), rhs, autograd::SolveMethod::Cholesky)
+          .detach();
   const double scale = 1.0 / x_star.value().squaredNorm();
 
   // Fit phi = log theta from theta = 1.
@@ -71,8 +71,8 @@ int main() {
   nn::optim::AdamD adam({phi}, nn::optim::AdamOptions().lr(0.05));
   double loss_value = 0.0;
   for (int step = 0; step < 3000; ++step) {
-    const TensorD x = autograd::sparse_solve(pattern, values_of(autograd::exp(phi)), rhs,
-                                             autograd::SolveMethod::Cholesky);
+    const TensorD x =
+        autograd::sparse_solve(pattern, values_of(autograd::exp(phi)), rhs, autograd::SolveMethod::Cholesky);
     TensorD loss = autograd::sum(autograd::square(x - x_star)) * scale;
     adam.zero_grad();
     loss.backward();

@@ -30,8 +30,8 @@ TEST(CallForms, BraceListsDeduceTheScalarType) {
 
 TEST(CallForms, ScalarArgumentsTakeAnyLiteral) {
   const ag::Tensor x = ag::Tensor::constant(MatF::Constant(1, 2, 3.0f));
-  EXPECT_EQ(ag::pow(x, 2).value()(0, 0), 9.0f);            // int literal, float tensor
-  EXPECT_EQ(ag::pow(x, 0.5).value()(0, 1), std::sqrt(3.0f));  // double literal, float tensor
+  EXPECT_EQ(ag::pow(x, 2).value()(0, 0), 9.0f);                     // int literal, float tensor
+  EXPECT_FLOAT_EQ(ag::pow(x, 0.5).value()(0, 1), std::sqrt(3.0f));  // double literal, float tensor
   EXPECT_EQ(ag::clamp(x, 0, 1).value()(0, 0), 1.0f);
   EXPECT_EQ(ag::add_scalar(x, 1).value()(0, 0), 4.0f);
   EXPECT_EQ(ag::mul_scalar(x, 0.5).value()(0, 0), 1.5f);

@@ -56,7 +56,8 @@ TEST(AutogradDocs, EveryNamedTestExists) {
   for (const auto& entry : std::filesystem::directory_iterator(source_dir() / "test/autograd")) {
     if (entry.path().extension() == ".cpp") tests += slurp(entry.path());
   }
-  static const std::regex named(R"(`(OpsGradcheck|SparseMatmul|SparseLinear|SparseSolve|Gradcheck|Allocator)\.([A-Za-z0-9_]+)`)");
+  static const std::regex named(
+      R"(`(OpsGradcheck|SparseMatmul|SparseLinear|SparseSolve|Gradcheck|Allocator)\.([A-Za-z0-9_]+)`)");
   int count = 0;
   for (std::sregex_iterator it(doc.begin(), doc.end(), named), end; it != end; ++it, ++count) {
     const std::string test = "TEST(" + (*it)[1].str() + ", " + (*it)[2].str() + ")";

@@ -34,9 +34,8 @@ TEST(NnHeader, TheDocsExampleNeedsOnlyNnH) {
   nn::CategoricalD pi(net.actor.forward(h));
   std::vector<int> a = pi.sample(rng);
   autograd::TensorD v = net.critic.forward(h);
-  autograd::TensorD loss = autograd::add(
-      autograd::neg(autograd::sum(autograd::mul(pi.log_prob(a), advantage))),
-      nn::functional::smooth_l1_loss(v, returns, nn::functional::Reduction::Sum));
+  autograd::TensorD loss = autograd::add(autograd::neg(autograd::sum(autograd::mul(pi.log_prob(a), advantage))),
+                                         nn::functional::smooth_l1_loss(v, returns, nn::functional::Reduction::Sum));
   adam.zero_grad();
   loss.backward();
   const double norm = nn::optim::clip_grad_norm_(net.parameters(), 0.5);
