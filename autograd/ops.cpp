@@ -412,6 +412,9 @@ BasicTensor<T> pick(const BasicTensor<T>& a, const std::vector<int>& index) {
 
 // --- instantiations -----------------------------------------------------------
 
+// The macro argument is a type inside template argument lists, where
+// parentheses would not parse.
+// NOLINTBEGIN(bugprone-macro-parentheses)
 #define MSP_AUTOGRAD_INSTANTIATE(T)                                                                   \
   template BasicTensor<T> add(const BasicTensor<T>&, const BasicTensor<T>&);                          \
   template BasicTensor<T> sub(const BasicTensor<T>&, const BasicTensor<T>&);                          \
@@ -446,6 +449,7 @@ BasicTensor<T> pick(const BasicTensor<T>& a, const std::vector<int>& index) {
 
 MSP_AUTOGRAD_INSTANTIATE(float)
 MSP_AUTOGRAD_INSTANTIATE(double)
+// NOLINTEND(bugprone-macro-parentheses)
 #undef MSP_AUTOGRAD_INSTANTIATE
 
 }  // namespace autograd

@@ -45,6 +45,9 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::cerr << "msp: error: " << e.what() << "\n";
     return msp_cli::kBadInput;
+  } catch (...) {  // nothing may escape main: std::terminate would print no message
+    std::cerr << "msp: error: an exception of unknown type\n";
+    return msp_cli::kBadInput;
   }
   return 0;
 }

@@ -11,8 +11,6 @@
 #include <sstream>
 #include <vector>
 
-extern char** environ;
-
 namespace msp_cli {
 
 namespace fs = std::filesystem;
@@ -50,7 +48,7 @@ struct SpawnActions {
 fs::path find_gnuplot(const std::string& program) {
   if (program.empty()) throw PlotError(std::string("no gnuplot program given; ") + kInstallHint);
   if (program.find('/') != std::string::npos) {
-    const fs::path p = fs::absolute(program);
+    fs::path p = fs::absolute(program);
     if (!executable(p)) throw PlotError("gnuplot: " + p.string() + " is not an executable file; " + kInstallHint);
     return p;
   }
@@ -59,7 +57,7 @@ fs::path find_gnuplot(const std::string& program) {
   std::string dir;
   while (std::getline(ss, dir, ':')) {
     if (dir.empty()) continue;
-    const fs::path p = fs::absolute(fs::path(dir) / program);
+    fs::path p = fs::absolute(fs::path(dir) / program);
     if (executable(p)) return p;
   }
   throw PlotError("gnuplot: '" + program + "' was not found on PATH; " + kInstallHint);

@@ -956,6 +956,7 @@ void Reporter::section_curves(std::string& md) {
     for (std::int64_t i = w;; i += stride) {
       if (i > shortest) i = shortest;
       std::vector<double> v;
+      v.reserve(rm.size());
       for (const auto& c : rm) v.push_back(c[static_cast<std::size_t>(i - 1)]);
       const sp::MeanStd ms = sp::mean_std(v);
       body += fmt::format("{} {:.10g} {:.10g} {}\n", i, ms.mean, ms.std, ms.n);
@@ -1007,6 +1008,7 @@ void Reporter::section_curves(std::string& md) {
     std::string sbody = "# env_steps mean std seeds\n";
     for (int i = 0; i < kGrid; ++i) {
       std::vector<double> v;
+      v.reserve(at.size());
       for (const auto& a : at) v.push_back(a[static_cast<std::size_t>(i)]);
       const sp::MeanStd ms = sp::mean_std(v);
       sbody += fmt::format("{:.10g} {:.10g} {:.10g} {}\n", grid[static_cast<std::size_t>(i)], ms.mean, ms.std, ms.n);
@@ -1301,7 +1303,7 @@ void Reporter::section_exploration(std::string& md) {
   const bool paper = exp_.report.paper == "acrobot";
   std::vector<std::string> header{"setting", "runs", "pairs", "mean PCA distance ± std", "95% CI (bootstrap)",
                                   "mean raw distance ± std"};
-  if (paper) header.push_back("paper (Acrobot)");
+  if (paper) header.emplace_back("paper (Acrobot)");
   std::vector<std::vector<std::string>> rows;
   std::vector<std::pair<std::string, std::vector<double>>> values;
   DataFile data;

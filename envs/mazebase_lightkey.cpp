@@ -231,12 +231,12 @@ const std::vector<std::string>& MazeBaseLightKey::vocabulary() {
                                   "MazeItem",
                                   "MultiGoals",
                                   "NPC"};
-    for (int i = 0; i < 10; ++i) w.push_back("OBJ" + std::to_string(i));
+    for (int i = 0; i < 10; ++i) w.emplace_back("OBJ" + std::to_string(i));
     for (const char* s : {"PUSH", "PushBlock", "PushBlockCardinal", "Pushable", "Pushing", "RIGHT",
                           "RewardOnEndMixin", "SAME", "STATE", "SWITCH", "SingleGoal", "SingleTileMovable",
                           "Switch", "Switches", "Toggling", "UP", "Water", "WithWaterAndBlocksMixin",
                           "closed"}) {
-      w.push_back(s);
+      w.emplace_back(s);
     }
     for (int i = 0; i < 10; ++i) w.push_back("goal_id" + std::to_string(i));
     w.push_back("open");

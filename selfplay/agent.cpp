@@ -28,7 +28,7 @@ const AgentSpec& checked(const AgentSpec& s) {
 
 template <typename T>
 Agent<T>::Agent(const AgentSpec& spec, std::mt19937_64& rng)
-    : features(nn::LinearOptions((checked(spec).duplicate_obs ? 2 : 1) * (spec.goal_input ? 2 : 1) * spec.obs_dim,
+    : features(nn::LinearOptions(Eigen::Index{checked(spec).duplicate_obs ? 2 : 1} * (spec.goal_input ? 2 : 1) * spec.obs_dim,
                                  spec.features),
                rng),
       actor(nn::LinearOptions(spec.with_memory ? 2 * spec.features : spec.features, spec.num_actions), rng),

@@ -18,7 +18,7 @@ EpisodicMemory<T>::EpisodicMemory(MemoryKind kind, int features, int k, std::mt1
   if (kind_ == MemoryKind::Lstm) {
     lstm_ = std::make_unique<nn::BasicLSTMCell<T>>(features, features, rng);
     this->register_module("lstm", *lstm_);
-    gates_.assign(static_cast<std::size_t>(4 * features), T(0));
+    gates_.assign(4 * static_cast<std::size_t>(features), T(0));
     scratch_c_.assign(static_cast<std::size_t>(features), T(0));
   }
   clear();

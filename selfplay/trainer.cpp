@@ -630,7 +630,7 @@ void Trainer::update_alice(Observer& observer) {
       autograd::Matrix<float> m(alice_buf_.steps(), F);
       for (int e = 0; e < E; ++e) {
         for (int t = starts[e]; t < starts[e + 1]; ++t) {
-          for (int f = 0; f < F; ++f) m(t, f) = alice_summaries_[static_cast<std::size_t>(e * F + f)];
+          for (int f = 0; f < F; ++f) m(t, f) = alice_summaries_[static_cast<std::size_t>(e) * F + f];
         }
       }
       memory_rows = autograd::Tensor::constant(std::move(m));
@@ -792,7 +792,7 @@ std::map<std::string, std::int64_t> Trainer::load_checkpoint(const std::filesyst
 }
 
 std::map<std::string, std::int64_t> Trainer::load_checkpoint(const nn::Checkpoint& ck) {
-  const std::string path = ck.source();
+  const std::string& path = ck.source();
   std::map<std::string, std::int64_t> extra;
   {
     ByteReader r(ck.blob("extra"), "extra");

@@ -104,6 +104,9 @@ void import_state(const char* who, const std::vector<std::pair<std::string, auto
   state = std::move(fresh);
 }
 
+// The macro argument is a type inside template argument lists, where
+// parentheses would not parse.
+// NOLINTBEGIN(bugprone-macro-parentheses)
 #define MSP_OPTIM_STATE_INSTANTIATE(T)                                                                          \
   template const Matrix<T>* usable_grad(const char*, const std::string&, const autograd::BasicTensor<T>&);     \
   template void prepare_slots(const char*, const std::string&, const Matrix<T>&, std::size_t, ParamState<T>&); \
@@ -114,6 +117,7 @@ void import_state(const char* who, const std::vector<std::pair<std::string, auto
 
 MSP_OPTIM_STATE_INSTANTIATE(float)
 MSP_OPTIM_STATE_INSTANTIATE(double)
+// NOLINTEND(bugprone-macro-parentheses)
 #undef MSP_OPTIM_STATE_INSTANTIATE
 
 }  // namespace nn::optim::detail
