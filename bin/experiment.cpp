@@ -5,8 +5,11 @@
 #include <sstream>
 
 #include <fmt/core.h>
+#include <nlohmann/json.hpp>
 
+#include "bin/commands.h"
 #include "bin/config_file.h"
+#include "bin/run_dir.h"
 
 namespace msp_cli {
 
@@ -155,6 +158,68 @@ Experiment load_experiment_dir(const fs::path& dir) {
   const fs::path f = dir / "experiment.toml";
   if (!fs::exists(f)) throw ConfigFileError(dir.string() + " is not an experiment folder (no experiment.toml)");
   return load_experiment(f);
+}
+
+namespace {
+
+std::string read_all(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string manifest(const Experiment& e) {
+  nlohmann::ordered_json j;
+  j["name"] = e.name;
+  j["runs"] = nlohmann::json::array();
+  for (const auto& r : e.runs) {
+    nlohmann::ordered_json x;
+    x["name"] = r.name;
+    x["setting"] = r.setting;
+    x["seed"] = r.seed;
+    x["dir"] = r.dir.string();
+    j["runs"].push_back(x);
+  }
+  return j.dump(2) + "\n";
+}
+
+}  // namespace
+
+Plan plan_experiment(const Experiment& e, const fs::path& dir) {
+  {
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) throw IoError("cannot create the experiment folder " + dir.string() + ": " + ec.message());
+  }
+  const fs::path copy = dir / "experiment.toml";
+  if (fs::exists(copy)) {
+    if (read_all(copy) != e.text) {
+      throw Exit{kBadInput, "experiment: " + dir.string() + " holds another experiment (" + copy.string() +
+                                " differs from " + e.source.string() + "); use another --out folder"};
+    }
+  }
+  // Every existing run folder must mean its run's configuration before
+  // anything is written (a half-laid-out folder helps nobody).
+  for (const auto& r : e.runs) {
+    const fs::path cfg = dir / r.dir / "config.toml";
+    if (!fs::exists(cfg)) continue;
+    bool same = false;
+    try {
+      same = read_all(cfg) == to_toml(r.config) || load_config_file(cfg).to_key_values() == r.config.to_key_values();
+    } catch (const std::exception&) {
+      same = false;
+    }
+    if (!same) {
+      throw Exit{kBadInput, "experiment: run " + r.name + ": " + (dir / r.dir).string() +
+                                " holds a run with a different configuration (" + cfg.string() +
+                                "); use another --out folder or delete that run folder"};
+    }
+  }
+  if (!fs::exists(copy)) write_text_atomically(copy, e.text);
+  write_text_atomically(dir / "experiment.json", manifest(e));
+  for (const auto& r : e.runs) prepare_run_dir(dir / r.dir, r.config);
+  return Plan{e, dir};
 }
 
 }  // namespace msp_cli

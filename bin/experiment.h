@@ -29,7 +29,9 @@
 ///   DIR/experiment.toml            a copy of the experiment file
 ///   DIR/experiment.json            the runs: setting, seed, folder
 ///   DIR/runs/<setting>/seed-<n>/   one run folder each (see run_dir.h)
-///   DIR/.lock                      held while `msp experiment` runs
+///   DIR/.lock                      held while `msp experiment` runs or submits
+///   DIR/slurm.sbatch, DIR/slurm/   the Slurm backend's job script, task
+///                                  outputs and job ids (bin/backend_slurm.cpp)
 
 #include <cstdint>
 #include <filesystem>
@@ -72,5 +74,22 @@ Experiment load_experiment(const std::filesystem::path& path);
 
 /// Reads the experiment stored in a folder by `msp experiment`.
 Experiment load_experiment_dir(const std::filesystem::path& dir);
+
+/// An experiment laid out in its folder: every run's folder exists with its
+/// resolved config.toml, whichever backend will run it.
+struct Plan {
+  Experiment experiment;
+  std::filesystem::path dir;  ///< the experiment folder
+  /// The folder of run `i` (dir / runs[i].dir).
+  std::filesystem::path run_dir(std::size_t i) const { return dir / experiment.runs.at(i).dir; }
+};
+
+/// Lays `e` out in `dir` (created if missing): DIR/experiment.toml (written,
+/// or checked to hold the same text: Exit 2 if another experiment's),
+/// DIR/experiment.json, and every run folder with its config.toml (a run
+/// folder whose config.toml means another configuration is ConfigFileError
+/// naming the run, checked for all runs before any folder is written).
+/// The caller holds DIR/.lock.
+Plan plan_experiment(const Experiment& e, const std::filesystem::path& dir);
 
 }  // namespace msp_cli

@@ -1,30 +1,16 @@
-// `msp experiment FILE.toml`: a grid of settings x seeds, in parallel,
-// resumable, one run folder each.
-#include <fcntl.h>
-#include <sys/file.h>
-#include <unistd.h>
-
-#include <atomic>
-#include <cerrno>
-#include <cstring>
-#include <exception>
-#include <fstream>
+// `msp experiment FILE.toml`: a grid of settings x seeds, one run folder
+// each, run on local cores or as a Slurm job array (bin/backend.h);
+// `msp experiment status DIR`: where each run stands.
 #include <iostream>
 #include <memory>
-#include <mutex>
-#include <span>
-#include <sstream>
-#include <thread>
 
 #include <fmt/core.h>
-#include <nlohmann/json.hpp>
 
+#include "bin/backend.h"
 #include "bin/commands.h"
 #include "bin/config_file.h"
 #include "bin/experiment.h"
-#include "bin/progress.h"
 #include "bin/run_dir.h"
-#include "nn/safetensors.h"
 
 namespace msp_cli {
 
@@ -35,149 +21,169 @@ namespace {
 struct ExperimentArgs {
   std::string file;
   std::string out;
-  int jobs = 0;
-  bool quiet = false;
+  std::string backend = "local";
+  StartOptions start;
 };
-
-// Note [experiment lock]
-// Two `msp experiment` processes writing the same runs would interleave their
-// logs. The first takes an exclusive flock(2) on DIR/.lock for its lifetime;
-// the kernel releases it when the process dies, even by SIGKILL, so a crash
-// never leaves a stale lock behind.
-class FolderLock {
- public:
-  explicit FolderLock(const fs::path& dir) {
-    const fs::path p = dir / ".lock";
-    fd_ = ::open(p.c_str(), O_RDWR | O_CREAT, 0644);
-    if (fd_ < 0) throw IoError("cannot open " + p.string() + ": " + std::strerror(errno));
-    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-      ::close(fd_);
-      throw Exit{kBadInput, "experiment: " + dir.string() +
-                                " is in use by another msp experiment (lock " + p.string() + " is held)"};
-    }
-  }
-  ~FolderLock() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  FolderLock(const FolderLock&) = delete;
-  FolderLock& operator=(const FolderLock&) = delete;
-
- private:
-  int fd_ = -1;
-};
-
-// fsync'ed temporary + rename (nn's atomic writer): a kill or power cut leaves
-// the old content or the new, never a half-written file that a restart would
-// take for "another experiment".
-void write_atomically(const fs::path& p, const std::string& text) {
-  try {
-    nn::safetensors::write_file_atomically(
-        p.string(), std::span(reinterpret_cast<const unsigned char*>(text.data()), text.size()));
-  } catch (const nn::Error& e) {
-    throw IoError(e.what());
-  }
-}
-
-void write_manifest(const fs::path& dir, const Experiment& e) {
-  nlohmann::ordered_json j;
-  j["name"] = e.name;
-  j["runs"] = nlohmann::json::array();
-  for (const auto& r : e.runs) {
-    nlohmann::ordered_json x;
-    x["name"] = r.name;
-    x["setting"] = r.setting;
-    x["seed"] = r.seed;
-    x["dir"] = r.dir.string();
-    j["runs"].push_back(x);
-  }
-  write_atomically(dir / "experiment.json", j.dump(2) + "\n");
-}
 
 void run_experiment(const ExperimentArgs& a) {
+  if (a.file.empty()) throw Exit{kBadInput, "experiment: an experiment FILE is required (see msp experiment --help)"};
+  if (!fs::is_regular_file(a.file)) throw Exit{kBadInput, "experiment: " + a.file + ": no such file"};
+  const std::unique_ptr<Backend> backend = make_backend(a.backend);
+  if (a.backend != "slurm" && (!a.start.sbatch_args.empty() || a.start.max_parallel > 0)) {
+    throw Exit{kBadInput, "experiment: --sbatch-arg and --max-parallel need --backend slurm"};
+  }
+  if (a.backend != "local" && a.start.jobs > 0) {
+    throw Exit{kBadInput, "experiment: --jobs is for --backend local (Slurm: --max-parallel)"};
+  }
   const Experiment e = load_experiment(a.file);
+  backend->check_ready();
   const fs::path dir = a.out.empty() ? fs::path("runs") / e.name : fs::path(a.out);
   {
     std::error_code ec;
     fs::create_directories(dir, ec);
     if (ec) throw IoError("cannot create the experiment folder " + dir.string() + ": " + ec.message());
   }
-  FolderLock lock(dir);
-  const fs::path copy = dir / "experiment.toml";
-  if (fs::exists(copy)) {
-    std::ifstream in(copy, std::ios::binary);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    if (ss.str() != e.text) {
-      throw Exit{kBadInput, "experiment: " + dir.string() + " holds another experiment (" + copy.string() +
-                                " differs from " + a.file + "); use another --out folder"};
-    }
-  } else {
-    write_atomically(copy, e.text);
+  // Note [experiment lock]
+  // Two `msp experiment` processes laying out or running the same folder
+  // would interleave their writes: the first holds DIR/.lock (an flock the
+  // kernel drops when the holder dies, even by SIGKILL) while it plans and
+  // runs (local) or submits (Slurm). Each run folder has its own lock too
+  // (Note [run folder lock], run_dir.h).
+  FileLock lock(dir / ".lock", false);
+  if (!lock.held()) {
+    throw Exit{kBadInput, "experiment: " + dir.string() + " is in use by another msp experiment (lock " +
+                              (dir / ".lock").string() + " is held)"};
   }
-  write_manifest(dir, e);
-
-  const int jobs = a.jobs > 0 ? a.jobs : std::max(1u, std::thread::hardware_concurrency());
-  ProgressPrinter printer(a.quiet);
-  std::atomic<std::size_t> next{0};
-  std::atomic<int> done{0}, skipped{0};
-  std::mutex error_mu;
-  std::exception_ptr first_error;
-  const std::size_t n = e.runs.size();
-
-  auto worker = [&] {
-    for (;;) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= n) return;
-      {
-        std::lock_guard<std::mutex> l(error_mu);
-        if (first_error) return;
-      }
-      const ExperimentRun& r = e.runs[i];
-      RunOptions opts;
-      opts.label = r.name;
-      opts.on_progress = [&](const RunProgress& p) {
-        printer.set_overall(fmt::format("[{}/{} runs done]", done.load(), n));
-        printer.update(p);
-      };
-      try {
-        if (run_in_dir(dir / r.dir, r.config, opts) == RunStatus::AlreadyFinished) ++skipped;
-        ++done;
-      } catch (...) {
-        std::lock_guard<std::mutex> l(error_mu);
-        if (!first_error) first_error = std::current_exception();
-        return;
-      }
+  const Plan plan = plan_experiment(e, dir);
+  // Only what is neither finished nor on its way is started again.
+  const std::vector<RunState> states =
+      a.backend == "local" && !fs::exists(dir / "slurm.sbatch") ? std::vector<RunState>{} : backend->states(plan);
+  std::vector<std::size_t> todo;
+  std::size_t underway = 0;
+  for (std::size_t i = 0; i < e.runs.size(); ++i) {
+    const RunStateKind k = states.empty() ? (run_finished(plan.run_dir(i)) ? RunStateKind::Done : RunStateKind::Unstarted)
+                                          : states[i].kind;
+    if (k == RunStateKind::Done) continue;
+    if (k == RunStateKind::Running || k == RunStateKind::Queued) {
+      ++underway;
+      continue;
     }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 0; t < std::min<int>(jobs, static_cast<int>(n)); ++t) threads.emplace_back(worker);
-  for (auto& t : threads) t.join();
-  printer.finish();
-  if (first_error) std::rethrow_exception(first_error);
+    todo.push_back(i);
+  }
+  if (!a.start.quiet && a.backend == "slurm") {
+    if (underway > 0) {
+      std::cerr << fmt::format("msp: {} runs of {} are still queued or running: not submitted again\n", underway,
+                               e.name);
+    }
+    if (todo.empty()) {
+      std::cerr << fmt::format("msp: nothing to submit: {} of {} runs done{}\n", e.runs.size() - underway,
+                               e.runs.size(), underway > 0 ? ", the rest under way" : "");
+    }
+  }
+  const int code = backend->start(plan, todo, a.start);
+  if (code != 0) throw Exit{code, ""};
+}
+
+struct StatusArgs {
+  std::string dir;
+  bool quiet = false;
+};
+
+void run_status(const StatusArgs& a) {
+  const fs::path dir = a.dir;
+  if (!fs::exists(dir / "experiment.toml")) {
+    throw Exit{kBadInput, "experiment status: " + dir.string() + " is not an experiment folder (no experiment.toml)"};
+  }
+  Experiment e;
+  try {
+    e = load_experiment_dir(dir);
+  } catch (const ConfigFileError& err) {
+    throw Exit{kBadInput, std::string("experiment status: ") + err.what()};
+  }
+  const Plan plan{e, dir};
+  const std::unique_ptr<Backend> backend = backend_of(dir);
+  const std::vector<RunState> states = backend->states(plan);
+  std::size_t width = 3;
+  for (const auto& r : e.runs) width = std::max(width, r.name.size());
+  int counts[5] = {0, 0, 0, 0, 0};
   if (!a.quiet) {
-    std::cerr << fmt::format("msp: experiment {} finished: {} runs ({} already done) in {}\n", e.name, n,
-                             skipped.load(), dir.string());
+    fmt::print("{:<{}}  {:<9}  {:>17}  {:>4}  {:<12}  {}\n", "run", width, "state", "target episodes", "exit", "job",
+               "detail / last line");
   }
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    const RunState& s = states[i];
+    ++counts[static_cast<int>(s.kind)];
+    if (a.quiet) continue;
+    std::string tail = s.detail;
+    if (s.kind != RunStateKind::Done && !s.last_line.empty()) {
+      std::string line = s.last_line;
+      if (line.size() > 160) line = line.substr(0, 157) + "...";
+      tail += (tail.empty() ? "" : "; ") + line;
+    }
+    fmt::print("{:<{}}  {:<9}  {:>17}  {:>4}  {:<12}  {}\n", e.runs[i].name, width, to_string(s.kind),
+               fmt::format("{}/{}", s.episodes, s.total_episodes), s.exit_code ? std::to_string(*s.exit_code) : "-",
+               s.job.empty() ? "-" : s.job, tail);
+  }
+  const int code = status_exit_code(states);
+  std::cout << std::flush;
+  std::cerr << fmt::format("msp: {} ({}): {} runs: {} done, {} running, {} queued, {} failed, {} unstarted\n",
+                           e.name, backend->name(), states.size(), counts[0], counts[1], counts[2], counts[3],
+                           counts[4]);
+  if (code == kStatusNeedsResubmission) {
+    std::cerr << fmt::format("msp: to finish it, start it again: msp experiment {} --out {}{}\n",
+                             (dir / "experiment.toml").string(), dir.string(),
+                             std::string(backend->name()) == "slurm" ? " --backend slurm" : "");
+  }
+  if (code != 0) throw Exit{code, ""};
 }
 
 }  // namespace
 
 void add_experiment_command(CLI::App& app) {
   auto args = std::make_shared<ExperimentArgs>();
-  auto* cmd = app.add_subcommand("experiment", "Run a grid of settings x seeds, in parallel and resumable");
-  cmd->add_option("file", args->file, "Experiment TOML file (see configs/)")->required()->check(CLI::ExistingFile);
+  auto* cmd = app.add_subcommand("experiment", "Run a grid of settings x seeds, locally or on Slurm, resumable");
+  // Not ->required(): `msp experiment status DIR` has no FILE (checked in run_experiment).
+  cmd->add_option("file", args->file, "Experiment TOML file (see configs/)");
   cmd->add_option("--out,-o", args->out, "Experiment folder (default: runs/<experiment name>)");
-  cmd->add_option("--jobs,-j", args->jobs, "Runs in parallel (default: all cores)");
-  cmd->add_flag("--quiet,-q", args->quiet, "No progress display");
+  cmd->add_option("--backend", args->backend, "Where the runs execute: local (this machine) or slurm (a job array)")
+      ->capture_default_str();
+  cmd->add_option("--jobs,-j", args->start.jobs, "local: runs in parallel (default: all cores)");
+  cmd->add_option("--sbatch-arg", args->start.sbatch_args,
+                  "slurm: one sbatch option for the job script, e.g. --sbatch-arg=--time=02:00:00 (repeatable)")
+      ->allow_extra_args(false);
+  cmd->add_option("--max-parallel", args->start.max_parallel, "slurm: at most N array tasks at once (--array=...%N)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--wait", args->start.wait,
+                "slurm: after submitting, show progress until the array ends (exit code as `status`)");
+  cmd->add_flag("--quiet,-q", args->start.quiet, "No progress display");
   cmd->footer(
       "Examples:\n"
       "  msp experiment configs/demo.toml --out runs/demo\n"
       "  msp experiment configs/paper-mazebase.toml -j 2\n"
+      "  msp experiment configs/demo.toml --out runs/demo --backend slurm --sbatch-arg=--time=01:00:00\n"
+      "  msp experiment status runs/demo\n"
       "  msp report runs/demo\n"
-      "Started again on the same folder, it skips finished runs and resumes unfinished ones exactly.\n"
-      "Exit codes: 0 done, 2 bad input (or the folder is in use), 3 non-finite loss/gradient/parameter,\n"
-      "4 an output could not be written (unwritable folder, full disk).");
-  cmd->callback([args] { run_experiment(*args); });
+      "Started again on the same folder, it skips finished runs and resumes unfinished ones exactly\n"
+      "(Slurm: submits only the runs neither finished nor queued nor running; docs/cluster.md).\n"
+      "Exit codes: 0 done (slurm: submitted), 2 bad input (or the folder is in use, no sbatch, sbatch refused\n"
+      "the script), 3 non-finite loss/gradient/parameter, 4 an output could not be written (unwritable folder,\n"
+      "full disk); with --wait, 5 and 6 as `status`.");
+  cmd->callback([cmd, args] {
+    if (cmd->got_subcommand("status")) return;
+    run_experiment(*args);
+  });
+
+  auto sargs = std::make_shared<StatusArgs>();
+  auto* status = cmd->add_subcommand("status", "Where each run of an experiment folder stands");
+  status->add_option("dir", sargs->dir, "Experiment folder")->required();
+  status->add_flag("--quiet,-q", sargs->quiet, "Only the summary line and the exit code");
+  status->footer(
+      "Per run: done / running / queued / failed / unstarted, target episodes logged, the exit code of its\n"
+      "last process when known, its Slurm task, and the engine's state or the last line of its output.\n"
+      "States come from the run folders and, for a Slurm experiment, from squeue where it is reachable.\n"
+      "Exit codes: 0 every run done, 5 some still running or queued (none failed), 6 some failed or never\n"
+      "started with nothing queued for them (start the experiment again to finish them), 2 bad input.");
+  status->callback([sargs] { run_status(*sargs); });
 }
 
 }  // namespace msp_cli

@@ -39,9 +39,12 @@ void ProgressPrinter::update(const RunProgress& p) {
   std::lock_guard<std::mutex> lock(mu_);
   const double rate = p.elapsed_s > 0 ? static_cast<double>(p.episodes_this_session) / p.elapsed_s : 0.0;
   const double eta = rate > 0 ? static_cast<double>(p.total_episodes - p.target_episodes) / rate : NAN;
-  std::string line = fmt::format("{}{}/{} target episodes  {:.0f} ep/s  reward(last 1000) {:.3f}  ETA {}",
+  // A NaN reward (a sum over runs, e.g. a Slurm array) is left out.
+  const std::string reward =
+      std::isnan(p.recent_reward) ? std::string() : fmt::format("  reward(last 1000) {:.3f}", p.recent_reward);
+  std::string line = fmt::format("{}{}/{} target episodes  {:.0f} ep/s{}  ETA {}",
                                  p.label.empty() ? "" : "[" + p.label + "] ", p.target_episodes, p.total_episodes,
-                                 rate, p.recent_reward, format_duration(eta));
+                                 rate, reward, format_duration(eta));
   if (!overall_.empty()) line = overall_ + "  " + line;
   print(line, p.target_episodes >= p.total_episodes && !tty_);
 }

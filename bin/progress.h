@@ -14,7 +14,7 @@ namespace msp_cli {
 class ProgressPrinter {
  public:
   explicit ProgressPrinter(bool quiet = false, double plain_every_s = 10.0);
-  /// Reports one run's progress (thread-safe).
+  /// Reports one run's progress (thread-safe); a NaN recent_reward is not shown.
   void update(const RunProgress& p);
   /// Reports an overall line (experiments), printed with the run lines.
   void set_overall(const std::string& text);

@@ -1,6 +1,7 @@
 #include "bin/run_dir.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -9,6 +10,7 @@
 #include <cstring>
 #include <deque>
 #include <limits>
+#include <optional>
 #include <span>
 #include <fstream>
 #include <iostream>
@@ -195,17 +197,6 @@ std::int64_t complete_lines_size(const fs::path& p) {
   return 0;
 }
 
-// fsync'ed temporary + rename + directory fsync (nn's atomic writer): the
-// path holds the old content or the new, complete and durable.
-void write_text_atomically(const fs::path& p, const std::string& text) {
-  try {
-    nn::safetensors::write_file_atomically(
-        p.string(), std::span(reinterpret_cast<const unsigned char*>(text.data()), text.size()));
-  } catch (const nn::Error& e) {
-    throw IoError(e.what());
-  }
-}
-
 // Note [fault injection]
 // A testing aid, not a feature: MSP_TEST_POISON=<agent>:<batch> (agent alice
 // or bob) sets every value of that agent's first parameter to NaN right
@@ -264,12 +255,104 @@ fs::path checkpoint_path(const fs::path& dir, std::int64_t batch) {
 
 }  // namespace
 
-bool run_finished(const fs::path& dir) { return fs::exists(dir / "summary.json"); }
+FileLock::FileLock(const fs::path& path, bool wait) {
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) io_error("cannot open", path);
+  for (;;) {
+    if (::flock(fd_, LOCK_EX | (wait ? 0 : LOCK_NB)) == 0) {
+      held_ = true;
+      return;
+    }
+    if (errno == EINTR) continue;
+    if (errno == EWOULDBLOCK) return;
+    io_error("cannot lock", path);
+  }
+}
 
-selfplay::Config read_run_config(const fs::path& dir) { return load_config_file(dir / "config.toml"); }
+FileLock::~FileLock() {
+  if (fd_ >= 0) ::close(fd_);
+}
 
-RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const RunOptions& options) {
-  config.validate();
+bool run_locked(const fs::path& dir) {
+  const fs::path p = dir / ".lock";
+  const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool locked = ::flock(fd, LOCK_SH | LOCK_NB) != 0 && errno == EWOULDBLOCK;
+  ::close(fd);
+  return locked;
+}
+
+std::string last_line(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return "";
+  in.seekg(0, std::ios::end);
+  const std::int64_t size = in.tellg();
+  const std::int64_t len = std::min<std::int64_t>(size, 1 << 16);
+  std::string buf(static_cast<std::size_t>(len), '\0');
+  in.seekg(size - len);
+  in.read(buf.data(), len);
+  if (!in) return "";
+  // Only complete lines: drop an unterminated tail.
+  const auto end = buf.rfind('\n');
+  if (end == std::string::npos) return "";
+  buf.resize(end);
+  while (!buf.empty()) {
+    const auto k = buf.rfind('\n');
+    std::string line = k == std::string::npos ? buf : buf.substr(k + 1);
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    if (!line.empty()) return line;
+    if (k == std::string::npos) break;
+    buf.resize(k);
+  }
+  return "";
+}
+
+std::int64_t logged_target_episodes(const fs::path& dir) {
+  if (run_finished(dir)) {
+    std::ifstream in(dir / "summary.json");
+    const auto j = nlohmann::json::parse(in, nullptr, false);
+    if (j.is_object() && j.contains("target_episodes") && j["target_episodes"].is_number_integer()) {
+      return j["target_episodes"].get<std::int64_t>();
+    }
+  }
+  std::ifstream in(dir / "log.jsonl", std::ios::binary);
+  if (!in) return 0;
+  in.seekg(0, std::ios::end);
+  const std::int64_t size = in.tellg();
+  const std::int64_t len = std::min<std::int64_t>(size, 1 << 16);
+  std::string buf(static_cast<std::size_t>(len), '\0');
+  in.seekg(size - len);
+  in.read(buf.data(), len);
+  if (!in) return 0;
+  // The last update record (every batch ends with one) carries the count.
+  std::size_t end = buf.rfind('\n');
+  while (end != std::string::npos && end > 0) {
+    const std::size_t k = buf.rfind('\n', end - 1);
+    const std::size_t begin = k == std::string::npos ? 0 : k + 1;
+    if (k == std::string::npos && size > len) break;  // the line may start before the window
+    const auto j = nlohmann::json::parse(buf.begin() + static_cast<std::ptrdiff_t>(begin),
+                                         buf.begin() + static_cast<std::ptrdiff_t>(end), nullptr, false);
+    if (j.is_object() && j.contains("target_episodes") && j["target_episodes"].is_number_integer()) {
+      return j["target_episodes"].get<std::int64_t>();
+    }
+    if (k == std::string::npos) break;
+    end = k;
+  }
+  return 0;
+}
+
+// fsync'ed temporary + rename + directory fsync (nn's atomic writer): the
+// path holds the old content or the new, complete and durable.
+void write_text_atomically(const fs::path& p, const std::string& text) {
+  try {
+    nn::safetensors::write_file_atomically(
+        p.string(), std::span(reinterpret_cast<const unsigned char*>(text.data()), text.size()));
+  } catch (const nn::Error& e) {
+    throw IoError(e.what());
+  }
+}
+
+void prepare_run_dir(const fs::path& dir, const selfplay::Config& config) {
   const std::string resolved = to_toml(config);
   {
     std::error_code ec;
@@ -286,10 +369,35 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
       throw ConfigFileError(dir.string() + " holds a run with a different configuration (" +
                             config_path.string() + "); use another --out folder or delete it");
     }
-    if (run_finished(dir)) return RunStatus::AlreadyFinished;
   } else {
     write_text_atomically(config_path, resolved);
   }
+}
+
+bool run_finished(const fs::path& dir) { return fs::exists(dir / "summary.json"); }
+
+selfplay::Config read_run_config(const fs::path& dir) { return load_config_file(dir / "config.toml"); }
+
+RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const RunOptions& options) {
+  config.validate();
+  {
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) throw IoError("cannot create the run folder " + dir.string() + ": " + ec.message());
+  }
+  // Note [run folder lock] (run_dir.h).
+  std::optional<FileLock> lock(std::in_place, dir / ".lock", false);
+  if (!lock->held()) {
+    if (!options.wait_for_lock) {
+      throw ConfigFileError(dir.string() + " is in use by another msp (lock " + (dir / ".lock").string() +
+                            " is held)");
+    }
+    std::cerr << "msp: " << dir.string() << " is in use by another msp; waiting for its lock\n";
+    lock.reset();
+    lock.emplace(dir / ".lock", true);
+  }
+  prepare_run_dir(dir, config);
+  if (run_finished(dir)) return RunStatus::AlreadyFinished;
 
   selfplay::Trainer trainer(config);
   std::int64_t log_bytes = 0;

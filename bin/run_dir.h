@@ -12,6 +12,9 @@
 ///                            ({"episode", "start", "end"}; sparse envs give
 ///                            "start_indices"/"end_indices"), at the end
 ///   DIR/summary.json         written when the run finished (last)
+///   DIR/.lock                held (flock) while a process trains the run
+///   DIR/slurm.log            one line per Slurm task start and exit (the
+///                            Slurm backend's job script, bin/backend_slurm.cpp)
 
 #include <cstdint>
 #include <filesystem>
@@ -49,6 +52,10 @@ struct RunOptions {
   /// Called after every batch with the current progress (throttling is the
   /// callee's business); may be empty.
   std::function<void(const RunProgress&)> on_progress;
+  /// When another process holds the run folder's lock: wait for it (true;
+  /// a duplicated Slurm task then finds the run finished, or resumes it if
+  /// the holder died) or refuse at once with ConfigFileError (false).
+  bool wait_for_lock = false;
   /// Keep this many newest checkpoints (older ones are deleted).
   int keep_checkpoints = 2;
   /// Checkpoint every this many Bob updates when the config says 0.
@@ -70,8 +77,52 @@ enum class RunStatus { Finished, AlreadyFinished };
 /// complete line first.
 RunStatus run_in_dir(const std::filesystem::path& dir, const selfplay::Config& config, const RunOptions& options);
 
+/// Creates the run folder `dir` with its resolved config.toml, or checks
+/// that the config.toml already there means `config`: ConfigFileError if
+/// not (exit 2), IoError if the folder cannot be written. Takes no lock.
+void prepare_run_dir(const std::filesystem::path& dir, const selfplay::Config& config);
+
+/// Writes `text` to `p` through an fsync'ed temporary renamed over it: `p`
+/// holds the old content or the new, complete and durable. IoError on failure.
+void write_text_atomically(const std::filesystem::path& p, const std::string& text);
+
 /// Whether `dir` holds a finished run (its summary.json exists).
 bool run_finished(const std::filesystem::path& dir);
+
+/// An exclusive flock(2) on a lock file, held for the object's lifetime;
+/// the kernel drops it when the holder dies, even by SIGKILL.
+/// Note [run folder lock]: a run folder is trained by at most one process at
+/// a time, whatever started it (`msp train`, a local `msp experiment`, a
+/// requeued or duplicated Slurm task); the lock is DIR/.lock of the run folder.
+class FileLock {
+ public:
+  /// Takes the lock on `path` (created if missing). `wait`: block until it is
+  /// free; otherwise return with held() false if another process has it.
+  /// IoError if the file cannot be opened.
+  FileLock(const std::filesystem::path& path, bool wait);
+  ~FileLock();
+  FileLock(const FileLock&) = delete;
+  FileLock& operator=(const FileLock&) = delete;
+  /// Whether this object holds the lock.
+  bool held() const { return held_; }
+
+ private:
+  int fd_ = -1;
+  bool held_ = false;
+};
+
+/// Whether some process holds the lock of the run folder `dir` (false when
+/// the folder or its lock file does not exist).
+bool run_locked(const std::filesystem::path& dir);
+
+/// How far a run folder's log has come: the target episodes of its last
+/// update record (0 if none), read from the end of log.jsonl; the
+/// summary's figure once the run finished.
+std::int64_t logged_target_episodes(const std::filesystem::path& dir);
+
+/// The last complete, non-empty line of a text file ("" if none), read
+/// from its last 64 KiB.
+std::string last_line(const std::filesystem::path& file);
 
 /// The resolved config stored in a run folder.
 selfplay::Config read_run_config(const std::filesystem::path& dir);

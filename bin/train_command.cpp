@@ -22,6 +22,7 @@ struct TrainArgs {
   std::string out = "runs/train";
   std::string resume;
   bool quiet = false;
+  bool wait_for_lock = false;
   bool list_keys = false;
   bool print_config = false;
 };
@@ -70,6 +71,7 @@ void run_train(const TrainArgs& a) {
   RunOptions opts;
   opts.label = config.env + " " + selfplay::to_string(config.setting) + " seed " + std::to_string(config.seed);
   opts.on_progress = [&](const RunProgress& p) { printer.update(p); };
+  opts.wait_for_lock = a.wait_for_lock;
   const RunStatus st = run_in_dir(dir, config, opts);
   printer.finish();
   if (st == RunStatus::AlreadyFinished) {
@@ -92,6 +94,9 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--out,-o", args->out, "Run folder")->capture_default_str();
   cmd->add_option("--resume", args->resume, "Continue the run in this folder from its newest valid checkpoint");
   cmd->add_flag("--quiet,-q", args->quiet, "No progress display");
+  cmd->add_flag("--wait-for-lock", args->wait_for_lock,
+                "If another msp is training this folder, wait for it to end (then resume, or find it finished) "
+                "instead of exiting 2");
   cmd->add_flag("--list-keys", args->list_keys, "Print every configuration key with its default, then exit");
   cmd->add_flag("--print-config", args->print_config, "Print the resolved configuration as TOML, then exit");
   cmd->footer(

@@ -1,0 +1,288 @@
+// `msp experiment --backend slurm` and `msp experiment status` without a
+// Slurm: a fake `sbatch` and `squeue` on PATH (shell scripts written by the
+// test) stand in for the cluster. The real Slurm is exercised by
+// scripts/check-slurm.sh (docs/cluster.md).
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <string>
+
+#include "cli/cli_util.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using msp_cli_test::q;
+using msp_cli_test::run_msp;
+using msp_cli_test::ScratchDir;
+using msp_cli_test::slurp;
+using msp_cli_test::write;
+
+const char* kExperiment =
+    "env = \"mazebase-lightkey\"\n"
+    "target_episodes = 600\n"
+    "batch_size = 16\n"
+    "checkpoint_every = 2\n"
+    "[network]\nfeatures = 8\n"
+    "[experiment]\nname = \"tiny\"\nsettings = [\"no-selfplay\", \"memory\"]\nseeds = [1, 2]\n";
+
+const char* kRuns[] = {"no-selfplay/seed-1", "no-selfplay/seed-2", "memory/seed-1", "memory/seed-2"};
+
+// PATH set to `dir` (then /usr/bin:/bin unless `only`) for the guard's lifetime.
+class PathGuard {
+ public:
+  PathGuard(const fs::path& dir, bool only = false) {
+    const char* old = std::getenv("PATH");
+    old_ = old != nullptr ? old : "";
+    const std::string path = only ? dir.string() : dir.string() + ":/usr/bin:/bin";
+    ::setenv("PATH", path.c_str(), 1);
+  }
+  ~PathGuard() { ::setenv("PATH", old_.c_str(), 1); }
+
+ private:
+  std::string old_;
+};
+
+// A folder with fake Slurm commands.
+struct FakeSlurm {
+  explicit FakeSlurm(const fs::path& root) : bin(root / "fakebin") { fs::create_directories(bin); }
+  void command(const std::string& name, const std::string& body) const {
+    write(bin / name, "#!/bin/sh\n" + body);
+    fs::permissions(bin / name, fs::perms::owner_all);
+  }
+  fs::path bin;
+};
+
+// An sbatch that records its arguments, checks that every run folder has its
+// config.toml before it is called, and prints a job id.
+std::string recording_sbatch(const fs::path& dir, const std::string& job) {
+  return "echo \"$@\" >>'" + (dir / "sbatch.args").string() + "'\n" +
+         "for r in '" + (dir / "exp").string() + "'/runs/*/seed-*; do\n"
+         "  [ -f \"$r/config.toml\" ] || { echo \"sbatch: no $r/config.toml\" >&2; exit 9; }\n"
+         "done\n"
+         "echo " + job + "\n";
+}
+
+std::string submit(const fs::path& cfg, const fs::path& out, const std::string& extra = "") {
+  return "experiment " + q(cfg) + " --out " + q(out) + " --backend slurm " + extra;
+}
+
+TEST(SlurmCli, LaysOutEveryRunAndSubmitsOneArrayWithItsJobScript) {
+  ScratchDir d("slurm_submit");
+  FakeSlurm fake(d.path());
+  fake.command("sbatch", recording_sbatch(d.path(), "4242"));
+  fake.command("squeue", "exit 0\n");
+  const auto cfg = write(d.path() / "exp.toml", kExperiment);
+  PathGuard path(fake.bin);
+  const auto r = run_msp(submit(cfg, d.path() / "exp",
+                                "--sbatch-arg=--time=00:10:00 --sbatch-arg=--partition=short --max-parallel 3"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, "4242\n");
+  EXPECT_NE(r.err.find("submitted 4 of 4 runs"), std::string::npos) << r.err;
+  const std::string script = slurp(d.path() / "exp" / "slurm.sbatch");
+  for (const char* line : {"#SBATCH --array=0-3%3\n", "#SBATCH --cpus-per-task=1\n", "#SBATCH --time=00:10:00\n",
+                           "#SBATCH --partition=short\n", "#SBATCH --requeue\n", "#SBATCH --job-name=msp-tiny\n",
+                           "train --quiet --resume \"$run\" --wait-for-lock\n", "  runs/memory/seed-2  # 3\n"}) {
+    EXPECT_NE(script.find(line), std::string::npos) << line << "\n" << script;
+  }
+  EXPECT_EQ(slurp(d.path() / "sbatch.args"), "--parsable " + fs::absolute(d.path() / "exp" / "slurm.sbatch").string() + "\n");
+  EXPECT_EQ(slurp(d.path() / "exp" / "slurm" / "jobs.txt"), "4242 0-3\n");
+  for (const char* run : kRuns) EXPECT_TRUE(fs::exists(d.path() / "exp" / "runs" / run / "config.toml")) << run;
+
+  // The user's own --cpus-per-task replaces the default of one.
+  const auto r2 = run_msp(submit(cfg, d.path() / "exp", "--sbatch-arg=--cpus-per-task=4"));
+  ASSERT_EQ(r2.code, 0) << r2.err;
+  const std::string script2 = slurp(d.path() / "exp" / "slurm.sbatch");
+  EXPECT_EQ(script2.find("--cpus-per-task=1"), std::string::npos) << script2;
+  EXPECT_NE(script2.find("#SBATCH --cpus-per-task=4\n"), std::string::npos) << script2;
+}
+
+TEST(SlurmCli, ResubmitsOnlyRunsThatAreNeitherDoneNorUnderWay) {
+  ScratchDir d("slurm_resubmit");
+  FakeSlurm fake(d.path());
+  fake.command("sbatch", recording_sbatch(d.path(), "7"));
+  const auto cfg = write(d.path() / "exp.toml", kExperiment);
+  const fs::path exp = d.path() / "exp";
+  const std::string script = fs::absolute(exp / "slurm.sbatch").string();
+  PathGuard path(fake.bin);
+  fake.command("squeue", "exit 0\n");
+  ASSERT_EQ(run_msp(submit(cfg, exp)).code, 0);
+  // Run 0 finished, run 2 still queued in job 7: only 1 and 3 go again.
+  write(exp / "runs" / kRuns[0] / "summary.json", "{\"target_episodes\": 600}\n");
+  fake.command("squeue", "echo '7|2|PENDING|Priority|0|" + script + "'\necho '7|1|CANCELLED|None|0|" + script + "'\n");
+  const auto r = run_msp(submit(cfg, exp));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(slurp(exp / "slurm.sbatch").find("#SBATCH --array=1,3\n"), std::string::npos) << slurp(exp / "slurm.sbatch");
+  EXPECT_NE(r.err.find("1 runs of tiny are still queued or running"), std::string::npos) << r.err;
+  // Nothing left to submit: no sbatch call, exit 0.
+  for (const char* run : kRuns) write(exp / "runs" / run / "summary.json", "{\"target_episodes\": 600}\n");
+  fake.command("sbatch", "echo called >&2; exit 1\n");
+  const auto none = run_msp(submit(cfg, exp));
+  EXPECT_EQ(none.code, 0) << none.err;
+  EXPECT_NE(none.err.find("nothing to submit"), std::string::npos) << none.err;
+}
+
+TEST(SlurmCli, NoSbatchOnPathIsExitTwo) {
+  ScratchDir d("slurm_nosbatch");
+  fs::create_directories(d.path() / "empty");
+  const auto cfg = write(d.path() / "exp.toml", kExperiment);
+  PathGuard path(d.path() / "empty", true);
+  const auto r = run_msp(submit(cfg, d.path() / "exp"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("no sbatch on PATH"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "one line: " << r.err;
+}
+
+TEST(SlurmCli, ARefusedScriptIsExitTwoWithSbatchsReason) {
+  ScratchDir d("slurm_refused");
+  FakeSlurm fake(d.path());
+  fake.command("sbatch", "echo 'sbatch: error: invalid partition specified: nope' >&2\nexit 1\n");
+  fake.command("squeue", "exit 0\n");
+  const auto cfg = write(d.path() / "exp.toml", kExperiment);
+  PathGuard path(fake.bin);
+  const auto r = run_msp(submit(cfg, d.path() / "exp", "--sbatch-arg=--partition=nope"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("sbatch refused"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("invalid partition specified: nope"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d.path() / "exp" / "slurm" / "jobs.txt"));
+}
+
+TEST(SlurmCli, ARunFolderOfAnotherConfigurationIsExitTwoNamingTheRun) {
+  ScratchDir d("slurm_otherconfig");
+  FakeSlurm fake(d.path());
+  fake.command("sbatch", recording_sbatch(d.path(), "1"));
+  fake.command("squeue", "exit 0\n");
+  const auto cfg = write(d.path() / "exp.toml", kExperiment);
+  PathGuard path(fake.bin);
+  ASSERT_EQ(run_msp(submit(cfg, d.path() / "exp")).code, 0);
+  const fs::path run_cfg = d.path() / "exp" / "runs" / "memory" / "seed-2" / "config.toml";
+  std::string text = slurp(run_cfg);
+  const auto at = text.find("batch_size = 16");
+  ASSERT_NE(at, std::string::npos) << text;
+  text.replace(at, 15, "batch_size = 32");
+  write(run_cfg, text);
+  const auto r = run_msp(submit(cfg, d.path() / "exp"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("run memory/seed-2"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("different configuration"), std::string::npos) << r.err;
+}
+
+TEST(SlurmCli, StatusCombinesRunFoldersWithTheQueue) {
+  ScratchDir d("slurm_status");
+  FakeSlurm fake(d.path());
+  fake.command("sbatch", recording_sbatch(d.path(), "55"));
+  fake.command("squeue", "exit 0\n");
+  const auto cfg = write(d.path() / "exp.toml", kExperiment);
+  const fs::path exp = d.path() / "exp";
+  const std::string script = fs::absolute(exp / "slurm.sbatch").string();
+  PathGuard path(fake.bin);
+  ASSERT_EQ(run_msp(submit(cfg, exp)).code, 0);
+  auto task_out = [&](int task, const std::string& text) { write(exp / "slurm" / ("55_" + std::to_string(task) + ".out"), text); };
+
+  // 0 running, 1 queued, 2 done, 3 killed by the time limit.
+  write(exp / "runs" / kRuns[2] / "summary.json", "{\"target_episodes\": 600}\n");
+  write(exp / "runs" / kRuns[3] / "log.jsonl", "{\"kind\":\"update\",\"target_episodes\":160}\n");
+  write(exp / "runs" / kRuns[3] / "slurm.log", "2026-01-01T00:00:00Z task 55_3 started on n1 (restart 0)\n");
+  task_out(3, "slurmstepd: error: *** JOB 58 ON n1 CANCELLED AT 2026-01-01T01:00:00 DUE TO TIME LIMIT ***\n");
+  fake.command("squeue", "echo '55|0|RUNNING|None|0|" + script + "'\n" + "echo '55|1|PENDING|Priority|0|" + script +
+                             "'\n" + "echo '55|3|TIMEOUT|TimeLimit|0|" + script + "'\n" +
+                             "echo '99|0|RUNNING|None|0|/elsewhere/slurm.sbatch'\n");
+  auto r = run_msp("experiment status " + q(exp));
+  EXPECT_EQ(r.code, 6) << r.out << r.err;
+  EXPECT_NE(r.out.find("no-selfplay/seed-1  running"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("no-selfplay/seed-2  queued"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("PENDING (Priority)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("memory/seed-1       done"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("memory/seed-2       failed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("160/600"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("TIMEOUT (TimeLimit): resubmit to resume it"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("DUE TO TIME LIMIT"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("1 done, 1 running, 1 queued, 1 failed, 0 unstarted"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--backend slurm"), std::string::npos) << r.err;
+
+  // Task 3 ended with exit 3 and Slurm has forgotten it: the exit code comes
+  // from the run folder's slurm.log, the reason from the task's output.
+  write(exp / "runs" / kRuns[3] / "slurm.log",
+        "2026-01-01T00:00:00Z task 55_3 started on n1 (restart 0)\n2026-01-01T00:01:00Z task 55_3 exit 3\n");
+  task_out(3, "msp: training stopped: bob update 11: the loss is not finite\n");
+  fake.command("squeue", "echo '55|0|RUNNING|None|0|" + script + "'\n" + "echo '55|1|PENDING|Priority|0|" + script + "'\n");
+  r = run_msp("experiment status " + q(exp));
+  EXPECT_EQ(r.code, 6) << r.out << r.err;
+  EXPECT_NE(r.out.find("memory/seed-2       failed               160/600     3  55_3"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the loss is not finite"), std::string::npos) << r.out;
+
+  // Nothing failed, some under way: 5. Everything done: 0.
+  write(exp / "runs" / kRuns[3] / "summary.json", "{\"target_episodes\": 600}\n");
+  EXPECT_EQ(run_msp("experiment status -q " + q(exp)).code, 5);
+  for (const char* run : kRuns) write(exp / "runs" / run / "summary.json", "{\"target_episodes\": 600}\n");
+  r = run_msp("experiment status " + q(exp));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("4 done"), std::string::npos) << r.err;
+
+  // No squeue reachable: states from the folders alone, said so.
+  fake.command("squeue", "echo 'squeue: error: Unable to contact slurm controller' >&2; exit 1\n");
+  fs::remove(exp / "runs" / kRuns[1] / "summary.json");
+  r = run_msp("experiment status " + q(exp));
+  EXPECT_EQ(r.code, 6) << r.err;
+  EXPECT_NE(r.err.find("Unable to contact slurm controller"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("no-selfplay/seed-2  unstarted"), std::string::npos) << r.out;
+}
+
+TEST(ExperimentCli, StatusOfALocalExperimentFromItsFolders) {
+  ScratchDir d("local_status");
+  const auto cfg = write(d.path() / "exp.toml", kExperiment);
+  const fs::path exp = d.path() / "exp";
+  ASSERT_EQ(run_msp("experiment -q " + q(cfg) + " --out " + q(exp) + " -j 2").code, 0);
+  auto r = run_msp("experiment status " + q(exp));
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.err.find("tiny (local): 4 runs: 4 done"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("600/600"), std::string::npos) << r.out;
+
+  // A run whose folder lock is held is running; once let go, unfinished, failed.
+  const fs::path busy = exp / "runs" / kRuns[1];
+  fs::remove(busy / "summary.json");
+  const int fd = ::open((busy / ".lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  r = run_msp("experiment status " + q(exp));
+  EXPECT_EQ(r.code, 5) << r.out << r.err;
+  EXPECT_NE(r.out.find("no-selfplay/seed-2  running"), std::string::npos) << r.out;
+  // ... and neither `msp train` nor `msp experiment` writes beside it.
+  const auto train = run_msp("train -q --resume " + q(busy));
+  EXPECT_EQ(train.code, 2);
+  EXPECT_NE(train.err.find("in use by another msp"), std::string::npos) << train.err;
+  ::close(fd);
+  r = run_msp("experiment status " + q(exp));
+  EXPECT_EQ(r.code, 6) << r.out << r.err;
+  EXPECT_NE(r.out.find("no-selfplay/seed-2  failed"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("msp experiment " + (exp / "experiment.toml").string()), std::string::npos) << r.err;
+
+  // Starting it again finishes that run alone.
+  const auto again = run_msp("experiment " + q(exp / "experiment.toml") + " --out " + q(exp));
+  EXPECT_EQ(again.code, 0) << again.err;
+  EXPECT_NE(again.err.find("(3 already done)"), std::string::npos) << again.err;
+  EXPECT_EQ(run_msp("experiment status -q " + q(exp)).code, 0);
+}
+
+TEST(ExperimentCli, StatusAndFileArgumentsAreCheckedWithExitTwo) {
+  ScratchDir d("status_args");
+  auto r = run_msp("experiment status " + q(d.path()));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("not an experiment folder"), std::string::npos) << r.err;
+  r = run_msp("experiment --out " + q(d.path() / "x"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("FILE is required"), std::string::npos) << r.err;
+  const auto cfg = write(d.path() / "exp.toml", kExperiment);
+  r = run_msp("experiment " + q(cfg) + " --out " + q(d.path() / "x") + " --backend pbs");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("allowed: local, slurm"), std::string::npos) << r.err;
+  r = run_msp("experiment " + q(cfg) + " --out " + q(d.path() / "x") + " --sbatch-arg=--time=1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("need --backend slurm"), std::string::npos) << r.err;
+}
+
+}  // namespace
