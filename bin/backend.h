@@ -45,10 +45,20 @@ struct RunState {
 struct StartOptions {
   int jobs = 0;                          ///< local: runs in parallel (0: all cores)
   bool quiet = false;                    ///< no progress display
-  bool wait = false;                     ///< slurm: block until the array ends
+  bool wait = false;                     ///< slurm: wait() after start()
   int max_parallel = 0;                  ///< slurm: at most this many tasks at once (0: no limit)
   std::vector<std::string> sbatch_args;  ///< slurm: passed to sbatch as #SBATCH lines
 };
+
+/// Exit codes of `msp experiment status` (README.md): every run done;
+/// some still running or queued and none failed; some failed or unstarted
+/// with nothing queued to finish them (a new submission is needed).
+inline constexpr int kStatusAllDone = 0;
+inline constexpr int kStatusInProgress = 5;
+inline constexpr int kStatusNeedsResubmission = 6;
+
+/// The status exit code for a set of run states.
+int status_exit_code(const std::vector<RunState>& states);
 
 /// An engine that runs an experiment's runs.
 class Backend {
@@ -61,10 +71,15 @@ class Backend {
   virtual void check_ready() const {}
   /// Starts the runs `todo` (indices into plan.experiment.runs, each
   /// neither done nor running nor queued). The local backend runs them to
-  /// the end; the Slurm one submits them and returns (or waits, with
-  /// options.wait). Returns the process exit code (0 unless waiting ended
-  /// with runs unfinished: status_exit_code()).
-  virtual int start(const Plan& plan, const std::vector<std::size_t>& todo, const StartOptions& options) = 0;
+  /// the end; the Slurm one submits them and returns. The caller holds the
+  /// experiment folder's lock.
+  virtual void start(const Plan& plan, const std::vector<std::size_t>& todo, const StartOptions& options) = 0;
+  /// Blocks until nothing of the experiment is running or queued any more,
+  /// with a progress display unless options.quiet; returns the status exit
+  /// code then (status_exit_code()). The local backend's start() has
+  /// already waited. Called without the experiment folder's lock, so that
+  /// a second submission can go on meanwhile.
+  virtual int wait(const Plan& plan, const StartOptions& /*options*/) { return status_exit_code(states(plan)); }
   /// The state of every run of the plan, in plan order.
   virtual std::vector<RunState> states(const Plan& plan) = 0;
 };
@@ -80,17 +95,9 @@ std::unique_ptr<Backend> backend_of(const std::filesystem::path& dir);
 /// failed (it has a log), unstarted; episodes and last line from the log.
 RunState folder_state(const Plan& plan, std::size_t run);
 
-/// Exit codes of `msp experiment status` (README.md): every run done;
-/// some still running or queued and none failed; some failed or unstarted
-/// with nothing queued to finish them (a new submission is needed).
-inline constexpr int kStatusAllDone = 0;
-inline constexpr int kStatusInProgress = 5;
-inline constexpr int kStatusNeedsResubmission = 6;
-
-/// The status exit code for a set of run states.
-int status_exit_code(const std::vector<RunState>& states);
-
+/// This machine's cores (bin/backend_local.cpp).
 std::unique_ptr<Backend> make_local_backend();
+/// A Slurm job array per submission (bin/backend_slurm.cpp, docs/cluster.md).
 std::unique_ptr<Backend> make_slurm_backend();
 
 }  // namespace msp_cli

@@ -21,7 +21,7 @@ class LocalBackend : public Backend {
  public:
   const char* name() const override { return "local"; }
 
-  int start(const Plan& plan, const std::vector<std::size_t>& todo, const StartOptions& o) override {
+  void start(const Plan& plan, const std::vector<std::size_t>& todo, const StartOptions& o) override {
     const Experiment& e = plan.experiment;
     const int jobs = o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     ProgressPrinter printer(o.quiet);
@@ -66,7 +66,6 @@ class LocalBackend : public Backend {
       std::cerr << fmt::format("msp: experiment {} finished: {} runs ({} already done) in {}\n", e.name, n, skipped,
                                plan.dir.string());
     }
-    return 0;
   }
 
   std::vector<RunState> states(const Plan& plan) override {

@@ -261,6 +261,9 @@ std::optional<std::vector<QueueEntry>> query_queue(const fs::path& script, std::
     if (f.size() < 6 || f[5] != want) continue;
     QueueEntry q;
     q.job = f[0];
+    if (q.job.empty() || !std::all_of(q.job.begin(), q.job.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+      continue;
+    }
     try {
       q.task = std::stoul(f[1]);
       q.exit_status = std::stoi(f[4]);
@@ -304,11 +307,8 @@ class SlurmBackend : public Backend {
     }
   }
 
-  int start(const Plan& plan, const std::vector<std::size_t>& todo, const StartOptions& o) override {
-    const fs::path script = plan.dir / "slurm.sbatch";
-    if (!todo.empty()) submit(plan, todo, o, script);
-    if (!o.wait) return 0;
-    return wait(plan, o);
+  void start(const Plan& plan, const std::vector<std::size_t>& todo, const StartOptions& o) override {
+    if (!todo.empty()) submit(plan, todo, o, plan.dir / "slurm.sbatch");
   }
 
   std::vector<RunState> states(const Plan& plan) override {
@@ -408,7 +408,7 @@ class SlurmBackend : public Backend {
     }
   }
 
-  int wait(const Plan& plan, const StartOptions& o) {
+  int wait(const Plan& plan, const StartOptions& o) override {
     const fs::path script = plan.dir / "slurm.sbatch";
     ProgressPrinter printer(o.quiet);
     const auto t0 = std::chrono::steady_clock::now();

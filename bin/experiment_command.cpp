@@ -3,6 +3,7 @@
 // `msp experiment status DIR`: where each run stands.
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include <fmt/core.h>
 
@@ -47,10 +48,11 @@ void run_experiment(const ExperimentArgs& a) {
   // Two `msp experiment` processes laying out or running the same folder
   // would interleave their writes: the first holds DIR/.lock (an flock the
   // kernel drops when the holder dies, even by SIGKILL) while it plans and
-  // runs (local) or submits (Slurm). Each run folder has its own lock too
-  // (Note [run folder lock], run_dir.h).
-  FileLock lock(dir / ".lock", false);
-  if (!lock.held()) {
+  // runs (local) or submits (Slurm), but not while it waits for a Slurm
+  // array, so that a resubmission can go on meanwhile. Each run folder has
+  // its own lock too (Note [run folder lock], run_dir.h).
+  std::optional<FileLock> lock(std::in_place, dir / ".lock", false);
+  if (!lock->held()) {
     throw Exit{kBadInput, "experiment: " + dir.string() + " is in use by another msp experiment (lock " +
                               (dir / ".lock").string() + " is held)"};
   }
@@ -59,11 +61,14 @@ void run_experiment(const ExperimentArgs& a) {
   const std::vector<RunState> states =
       a.backend == "local" && !fs::exists(dir / "slurm.sbatch") ? std::vector<RunState>{} : backend->states(plan);
   std::vector<std::size_t> todo;
-  std::size_t underway = 0;
+  std::size_t underway = 0, done = 0;
   for (std::size_t i = 0; i < e.runs.size(); ++i) {
     const RunStateKind k = states.empty() ? (run_finished(plan.run_dir(i)) ? RunStateKind::Done : RunStateKind::Unstarted)
                                           : states[i].kind;
-    if (k == RunStateKind::Done) continue;
+    if (k == RunStateKind::Done) {
+      ++done;
+      continue;
+    }
     if (k == RunStateKind::Running || k == RunStateKind::Queued) {
       ++underway;
       continue;
@@ -76,12 +81,16 @@ void run_experiment(const ExperimentArgs& a) {
                                e.name);
     }
     if (todo.empty()) {
-      std::cerr << fmt::format("msp: nothing to submit: {} of {} runs done{}\n", e.runs.size() - underway,
-                               e.runs.size(), underway > 0 ? ", the rest under way" : "");
+      std::cerr << fmt::format("msp: nothing to submit: {} of {} runs done{}\n", done, e.runs.size(),
+                               underway > 0 ? ", the rest under way" : "");
     }
   }
-  const int code = backend->start(plan, todo, a.start);
-  if (code != 0) throw Exit{code, ""};
+  backend->start(plan, todo, a.start);
+  lock.reset();
+  if (a.start.wait) {
+    const int code = backend->wait(plan, a.start);
+    if (code != 0) throw Exit{code, ""};
+  }
 }
 
 struct StatusArgs {

@@ -97,10 +97,8 @@ pick_running() {
   return 1
 }
 
-t0=$(date +%s.%N)
-"$msp" experiment -q "$work/exp.toml" --out "$work/local" -j 2
-t1=$(date +%s.%N)
-echo "check-slurm: local reference: ${#runs[@]} runs, $(echo "$t1 - $t0" | bc) s"
+TIMEFORMAT="check-slurm: local reference: ${#runs[@]} runs, %R s wall, %U s user + %S s sys"
+time "$msp" experiment -q "$work/exp.toml" --out "$work/local" -j 2
 
 echo "== Slurm: --wait =="
 start_cluster
