@@ -102,11 +102,11 @@ time "$msp" experiment -q "$work/exp.toml" --out "$work/local" -j 2
 
 echo "== Slurm: --wait =="
 start_cluster
-t0=$(date +%s.%N)
+t0=$(date +%s%N)
 "$msp" experiment "$work/exp.toml" --out "$work/slurm1" --backend slurm --wait >"$work/job1" 2>"$work/wait1.err" ||
   { fail "--backend slurm --wait exited $?"; cat "$work/wait1.err" >&2; }
-t1=$(date +%s.%N)
-echo "check-slurm: submitted and waited for job $(cat "$work/job1"): $(echo "$t1 - $t0" | bc) s"
+t1=$(date +%s%N)
+echo "check-slurm: submitted and waited for job $(cat "$work/job1"): $(( (t1 - t0) / 1000000 )) ms"
 same "$work/slurm1"
 status_is 0 "$work/slurm1"
 stop_cluster
