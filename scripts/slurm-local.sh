@@ -27,12 +27,22 @@ set -euo pipefail
 usage() { echo "usage: $0 start [CPUS] | stop [DIR]" >&2; exit 2; }
 [ $# -ge 1 ] || usage
 
-# A free TCP port on localhost: random in 20000-59999, checked with ss.
+# Whether something listens on TCP port $1 (ss where installed, else a
+# connection attempt through bash's /dev/tcp).
+port_in_use() {
+  if command -v ss >/dev/null 2>&1; then
+    ss -Hltn "sport = :$1" | grep -q .
+  else
+    (exec 3<>"/dev/tcp/127.0.0.1/$1") 2>/dev/null
+  fi
+}
+
+# A free TCP port on localhost: random in 20000-59999.
 free_port() {
   local p
   for _ in $(seq 1 200); do
     p=$((20000 + RANDOM % 40000))
-    if ! ss -Hltn "sport = :$p" | grep -q .; then echo "$p"; return 0; fi
+    if ! port_in_use "$p"; then echo "$p"; return 0; fi
   done
   echo "slurm-local: no free TCP port found" >&2
   return 1
