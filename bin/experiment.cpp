@@ -6,8 +6,11 @@
 #include <sstream>
 
 #include <fmt/core.h>
+#include <nlohmann/json.hpp>
 
+#include "bin/commands.h"
 #include "bin/config_file.h"
+#include "bin/run_dir.h"
 
 namespace msp_cli {
 
@@ -217,6 +220,87 @@ Experiment load_experiment_dir(const fs::path& dir) {
   const fs::path f = dir / "experiment.toml";
   if (!fs::exists(f)) throw ConfigFileError(dir.string() + " is not an experiment folder (no experiment.toml)");
   return load_experiment(f);
+}
+
+namespace {
+
+std::string read_all(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string manifest(const Experiment& e) {
+  nlohmann::ordered_json j;
+  j["name"] = e.name;
+  j["runs"] = nlohmann::json::array();
+  for (const auto& r : e.runs) {
+    nlohmann::ordered_json x;
+    x["name"] = r.name;
+    x["setting"] = r.setting;
+    x["seed"] = r.seed;
+    x["dir"] = r.dir.string();
+    j["runs"].push_back(x);
+  }
+  return j.dump(2) + "\n";
+}
+
+// Whether two experiments have the same runs: names, folders and resolved
+// configurations (Note [experiment identity]).
+bool same_runs(const Experiment& a, const Experiment& b) {
+  if (a.runs.size() != b.runs.size()) return false;
+  for (std::size_t i = 0; i < a.runs.size(); ++i) {
+    const ExperimentRun& x = a.runs[i];
+    const ExperimentRun& y = b.runs[i];
+    if (x.name != y.name || x.dir != y.dir || x.config.to_key_values() != y.config.to_key_values()) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+Plan plan_experiment(const Experiment& e, const fs::path& dir) {
+  {
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) throw IoError("cannot create the experiment folder " + dir.string() + ": " + ec.message());
+  }
+  const fs::path copy = dir / "experiment.toml";
+  bool replace_copy = !fs::exists(copy);
+  if (!replace_copy && read_all(copy) != e.text) {
+    // Note [experiment identity]: what must match is the runs the file
+    // means (their names, folders and resolved configurations), not its
+    // text: a file that lost keys now set by environment defaults, or gained
+    // a comment, still resumes its folder. The copy is then replaced by the
+    // current file, whose [report] table `msp report` reads.
+    if (!same_runs(load_experiment(copy), e)) {
+      throw Exit{kBadInput, "experiment: " + dir.string() + " holds another experiment (" + copy.string() +
+                                " resolves to other runs than " + e.source.string() + "); use another --out folder"};
+    }
+    replace_copy = true;
+  }
+  // Every existing run folder must mean its run's configuration before
+  // anything is written (a half-laid-out folder helps nobody).
+  for (const auto& r : e.runs) {
+    const fs::path cfg = dir / r.dir / "config.toml";
+    if (!fs::exists(cfg)) continue;
+    bool same = false;
+    try {
+      same = read_all(cfg) == to_toml(r.config) || load_config_file(cfg).to_key_values() == r.config.to_key_values();
+    } catch (const std::exception&) {
+      same = false;
+    }
+    if (!same) {
+      throw Exit{kBadInput, "experiment: run " + r.name + ": " + (dir / r.dir).string() +
+                                " holds a run with a different configuration (" + cfg.string() +
+                                "); use another --out folder or delete that run folder"};
+    }
+  }
+  if (replace_copy) write_text_atomically(copy, e.text);
+  write_text_atomically(dir / "experiment.json", manifest(e));
+  for (const auto& r : e.runs) prepare_run_dir(dir / r.dir, r.config);
+  return Plan{e, dir};
 }
 
 }  // namespace msp_cli

@@ -1,0 +1,190 @@
+#!/usr/bin/env bash
+# A single-node Slurm cluster on this machine, for trying and testing
+# `msp experiment --backend slurm` (docs/cluster.md).
+#
+# Usage: scripts/slurm-local.sh start [CPUS (default 2)]
+#        scripts/slurm-local.sh stop [DIR]
+#
+# start: installs slurm-wlm and munge from Debian packages if they are
+#   missing, then brings up munged, slurmctld and slurmd on localhost, each
+#   with its own socket, ports, state and log files in a fresh folder under
+#   ${TMPDIR:-/tmp} (or $MSP_SLURM_DIR if set), so that nothing in
+#   /etc/slurm, /etc/munge or /run is used or touched. The generated
+#   slurm.conf: one node with CPUS CPUs, one partition `local`,
+#   proctrack/pgid, task/none, select/cons_tres (CR_CPU), no cgroups, no
+#   accounting (sacct then answers "accounting storage is disabled", which
+#   msp takes as "no sacct"). It waits until the node is idle and a test job
+#   has run. Its last line of output is the environment to use:
+#     eval "$(bash scripts/slurm-local.sh start | tail -n 1)"
+#   sets SLURM_CONF (every Slurm command reads it) and MSP_SLURM_DIR.
+# stop: stops, by the pids recorded at start, every daemon that start began
+#   (slurmd, slurmctld, munged, in that order; SIGKILL after 10 s), then
+#   removes the folder. DIR defaults to $MSP_SLURM_DIR, then to the folder
+#   of $SLURM_CONF.
+# Exit: 0 done, 1 a daemon failed to come up (its log is printed), 2 bad usage.
+set -euo pipefail
+
+usage() { echo "usage: $0 start [CPUS] | stop [DIR]" >&2; exit 2; }
+[ $# -ge 1 ] || usage
+
+# Whether something listens on TCP port $1 (ss where installed, else a
+# connection attempt through bash's /dev/tcp).
+port_in_use() {
+  if command -v ss >/dev/null 2>&1; then
+    ss -Hltn "sport = :$1" | grep -q .
+  else
+    (exec 3<>"/dev/tcp/127.0.0.1/$1") 2>/dev/null
+  fi
+}
+
+# A free TCP port on localhost: random in 20000-59999.
+free_port() {
+  local p
+  for _ in $(seq 1 200); do
+    p=$((20000 + RANDOM % 40000))
+    if ! port_in_use "$p"; then echo "$p"; return 0; fi
+  done
+  echo "slurm-local: no free TCP port found" >&2
+  return 1
+}
+
+# stop_pid NAME PIDFILE: TERM, wait up to 10 s, then KILL.
+stop_pid() {
+  local name="$1" file="$2" pid
+  [ -s "$file" ] || return 0
+  pid="$(cat "$file")"
+  if kill -0 "$pid" 2>/dev/null; then
+    kill -TERM "$pid" 2>/dev/null || true
+    for _ in $(seq 1 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+    if kill -0 "$pid" 2>/dev/null; then
+      echo "slurm-local: $name (pid $pid) did not stop on SIGTERM; SIGKILL" >&2
+      kill -KILL "$pid" 2>/dev/null || true
+    fi
+  fi
+  rm -f "$file"
+}
+
+stop_cluster() {
+  local dir="$1"
+  if [ ! -d "$dir" ] || [ ! -f "$dir/slurm.conf" ]; then
+    echo "slurm-local: $dir is not a folder made by 'slurm-local.sh start'" >&2
+    exit 2
+  fi
+  stop_pid slurmd "$dir/slurmd.pid"
+  stop_pid slurmctld "$dir/slurmctld.pid"
+  stop_pid munged "$dir/munged.pid"
+  rm -rf "$dir"
+  echo "slurm-local: stopped the cluster in $dir"
+}
+
+fail() {
+  echo "slurm-local: $1" >&2
+  for f in "$dir"/*.log; do
+    [ -f "$f" ] && { echo "--- $f (last lines)" >&2; tail -n 20 "$f" >&2; }
+  done
+  stop_cluster "$dir" >&2 || true
+  exit 1
+}
+
+case "$1" in
+  start)
+    cpus="${2:-2}"
+    [[ "$cpus" =~ ^[1-9][0-9]*$ ]] || usage
+    missing=()
+    for p in slurmctld:slurmctld slurmd:slurmd sbatch:slurm-client munged:munge; do
+      command -v "${p%%:*}" >/dev/null 2>&1 || [ -x "/usr/sbin/${p%%:*}" ] || missing+=("${p#*:}")
+    done
+    if [ ${#missing[@]} -gt 0 ]; then
+      echo "slurm-local: installing slurm-wlm munge (missing: ${missing[*]})" >&2
+      export DEBIAN_FRONTEND=noninteractive
+      apt-get update -qq >&2
+      apt-get install -y -qq --no-install-recommends slurm-wlm munge >&2
+    fi
+    PATH="$PATH:/usr/sbin"
+    if [ -n "${MSP_SLURM_DIR:-}" ]; then
+      dir="$MSP_SLURM_DIR"
+      [ -e "$dir/slurm.conf" ] && { echo "slurm-local: $dir already holds a cluster (stop it first)" >&2; exit 2; }
+      mkdir -p "$dir"
+    else
+      dir="$(mktemp -d "${TMPDIR:-/tmp}/msp-slurm.XXXXXX")"
+    fi
+    chmod 0755 "$dir"
+    mkdir -p "$dir/state" "$dir/spool" "$dir/munge"
+    chmod 0700 "$dir/munge"
+
+    # munged: its own key, socket, pid, log and seed files.
+    dd if=/dev/urandom of="$dir/munge/munge.key" bs=1024 count=1 status=none
+    chmod 0400 "$dir/munge/munge.key"
+    socket="$dir/munge/munge.socket"
+    munged --force --socket="$socket" --key-file="$dir/munge/munge.key" \
+      --pid-file="$dir/munged.pid" --log-file="$dir/munged.log" --seed-file="$dir/munge/munged.seed" \
+      >>"$dir/munged.log" 2>&1 || fail "munged did not start"
+    for _ in $(seq 1 50); do [ -S "$socket" ] && break; sleep 0.1; done
+    [ -S "$socket" ] || fail "munged did not create $socket"
+
+    host="$(hostname -s)"
+    ctld_port="$(free_port)"
+    slurmd_port="$(free_port)"
+    while [ "$slurmd_port" = "$ctld_port" ]; do slurmd_port="$(free_port)"; done
+    : >"$dir/plugstack.conf"
+    cat >"$dir/slurm.conf" <<EOF
+# Generated by scripts/slurm-local.sh: a single-node cluster on this machine.
+ClusterName=msp-local
+SlurmctldHost=$host(127.0.0.1)
+SlurmctldPort=$ctld_port
+SlurmdPort=$slurmd_port
+SlurmUser=$(id -un)
+SlurmdUser=root
+AuthType=auth/munge
+CredType=cred/munge
+AuthInfo=socket=$socket
+StateSaveLocation=$dir/state
+SlurmdSpoolDir=$dir/spool/%n
+SlurmctldPidFile=$dir/slurmctld.pid
+SlurmdPidFile=$dir/slurmd.pid
+SlurmctldLogFile=$dir/slurmctld.log
+SlurmdLogFile=$dir/slurmd.log
+PlugStackConfig=$dir/plugstack.conf
+ProctrackType=proctrack/pgid
+TaskPlugin=task/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_CPU
+JobAcctGatherType=jobacct_gather/none
+AccountingStorageType=accounting_storage/none
+JobCompType=jobcomp/none
+MpiDefault=none
+SwitchType=switch/none
+ReturnToService=2
+KillWait=5
+MinJobAge=600
+SchedulerType=sched/backfill
+SlurmctldTimeout=30
+SlurmdTimeout=60
+NodeName=$host NodeAddr=127.0.0.1 CPUs=$cpus State=UNKNOWN
+PartitionName=local Nodes=$host Default=YES MaxTime=INFINITE State=UP
+EOF
+    export SLURM_CONF="$dir/slurm.conf"
+    slurmctld -f "$SLURM_CONF" -i >>"$dir/slurmctld.out" 2>&1 || fail "slurmctld did not start"
+    for _ in $(seq 1 100); do scontrol ping >/dev/null 2>&1 && break; sleep 0.2; done
+    scontrol ping >/dev/null 2>&1 || fail "slurmctld does not answer"
+    slurmd -f "$SLURM_CONF" -N "$host" >>"$dir/slurmd.out" 2>&1 || fail "slurmd did not start"
+    state=""
+    for _ in $(seq 1 150); do
+      state="$(sinfo -h -N -n "$host" -o %T 2>/dev/null || true)"
+      [ "$state" = "idle" ] && break
+      sleep 0.2
+    done
+    [ "$state" = "idle" ] || fail "the node is '$state', not idle"
+    out="$(srun -N1 -n1 -t 1 hostname 2>&1)" || fail "a test job did not run: $out"
+    echo "slurm-local: cluster up in $dir: node $host, $cpus CPUs, partition local, slurmctld port $ctld_port, slurmd port $slurmd_port" >&2
+    echo "slurm-local: stop it with: bash $0 stop $dir" >&2
+    echo "export SLURM_CONF=$dir/slurm.conf MSP_SLURM_DIR=$dir"
+    ;;
+  stop)
+    d="${2:-${MSP_SLURM_DIR:-}}"
+    [ -n "$d" ] || { [ -n "${SLURM_CONF:-}" ] && d="$(dirname "$SLURM_CONF")"; }
+    [ -n "$d" ] || { echo "slurm-local: stop needs DIR, \$MSP_SLURM_DIR or \$SLURM_CONF" >&2; exit 2; }
+    stop_cluster "$d"
+    ;;
+  *) usage ;;
+esac
