@@ -1,6 +1,7 @@
 // `msp bench`: steps per second of the real library code paths.
 //
-// Definitions follow the speed anchors (../shared/bench-anchors/README.md):
+// Definitions (docs/performance.md, "The command"; bench/anchors runs the same
+// workloads in PyTorch and LibTorch):
 // a *step* is one environment step; `steps_per_s` = steps of whole cycles /
 // measured wall seconds; warm-up cycles are excluded. A *cycle* here is
 //

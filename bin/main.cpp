@@ -22,7 +22,7 @@ namespace {
 // blocks are mmap'ed and returned to the kernel each time, so the next update
 // page-faults them in again: in the profile of docs/performance.md that was
 // 14-24% of the run in the kernel. Keep freed memory in the process, as the
-// speed anchors do with GLIBC_TUNABLES (../shared/bench-anchors/README.md).
+// speed anchors do with GLIBC_TUNABLES (scripts/bench-side-by-side.sh).
 // A user's own GLIBC_TUNABLES wins. Results are unaffected: only where memory
 // comes from changes, not what is computed.
 void tune_malloc() {

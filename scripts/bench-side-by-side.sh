@@ -1,81 +1,120 @@
 #!/usr/bin/env bash
-# Measures msp against the PyTorch and LibTorch anchors of
-# ../shared/bench-anchors, interleaved in one session (the machine is shared
-# and noisy: only ratios measured side by side mean anything), and prints the
-# median table that docs/performance.md quotes.
+# Measures msp against its own PyTorch and LibTorch speed anchors
+# (bench/anchors, docs/performance.md "The anchors"), interleaved in one
+# sitting, and prints the median table that docs/performance.md quotes. The
+# machine may be shared and noisy: only ratios of runs made side by side mean
+# anything, so every round runs msp and both anchors on one workload before
+# going on to the next, and the table gives the rate per CPU-second beside
+# the wall rate.
 #
-# Usage: scripts/bench-side-by-side.sh [OUT.jsonl] [REPS] [SECONDS]
+# Usage: scripts/bench-side-by-side.sh [OUT.jsonl] [ROUNDS] [SECONDS]
 #   OUT.jsonl  raw JSON lines, one per process (default: runs/bench-side-by-side.jsonl)
-#   REPS       rounds; each round runs every pair once (default 3)
-#   SECONDS    minimum measured seconds per process (default 10; the anchors'
-#              maze runs always measure at least one whole update of ~17-30 s)
+#   ROUNDS     rounds; each round runs every (workload, mode) once per implementation (default 3)
+#   SECONDS    minimum measured seconds per process (default 10); every process measures
+#              whole cycles after at least one warm-up cycle, so a maze anchor process takes
+#              at least two cycles whatever SECONDS is (docs/performance.md gives their sizes)
+# Environment:
+#   WORKLOADS  space-separated workload:mode cells (default: all six, acrobot-target,
+#              maze-target, maze-memory x train, infer)
+#   WARMUP     warm-up seconds, msp and anchors alike (default 1)
+#   MSP        the msp binary (default: build/bin/msp, built here with CMake if missing)
+#   ANCHOR_BUILD  build folder of the LibTorch anchor (default: build-anchors/ in the clone)
+#   ANCHOR_BLAS   openblas (default when libopenblas0-openmp is installed) or netlib
+#   PYTHON     the Python that has Debian's torch (default /usr/bin/python3)
 #
-# Needs (not project dependencies, only for this comparison):
-#   apt-get install -y python3-torch python3-numpy libtorch-dev libopenblas0-openmp
-#   and the LibTorch anchor built: (cd ../shared/bench-anchors && ./build.sh DIR);
-#   set LIBTORCH_REF=DIR/libtorch_ref (default: $TMPDIR/msp-anchors/libtorch_ref,
-#   built on first use).
-# The anchors run with OpenBLAS (LD_LIBRARY_PATH, as their RESULTS.md) and the
-# tuned malloc setting their README gives; msp runs as users run it.
+# Needs the anchors' packages, which are not msp's dependencies:
+#   bash scripts/install-anchor-deps.sh
+# The anchors run with their BLAS named through LD_LIBRARY_PATH and glibc's
+# mmap/trim thresholds raised (GLIBC_TUNABLES: the dense maze backward frees
+# and re-allocates a 3 MB gradient every step, and glibc's defaults page-fault
+# it in every time; msp sets the same thresholds itself at start-up,
+# bin/main.cpp Note [malloc tuning]). msp runs as users run it.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-anchors="$root/../shared/bench-anchors"
 out="${1:-$root/runs/bench-side-by-side.jsonl}"
-reps="${2:-3}"
+rounds="${2:-3}"
 seconds="${3:-10}"
+warmup="${WARMUP:-1}"
+cells="${WORKLOADS:-acrobot-target:train acrobot-target:infer maze-target:train maze-target:infer maze-memory:train maze-memory:infer}"
 msp="${MSP:-$root/build/bin/msp}"
-ref="${LIBTORCH_REF:-${TMPDIR:-/tmp}/msp-anchors/libtorch_ref}"
+anchor_build="${ANCHOR_BUILD:-$root/build-anchors}"
 py="${PYTHON:-/usr/bin/python3}"  # Debian's python3, where python3-torch lives
+openblas_dir=/usr/lib/x86_64-linux-gnu/openblas-openmp
+netlib_dirs=/usr/lib/x86_64-linux-gnu/blas:/usr/lib/x86_64-linux-gnu/lapack
 
-[ -x "$msp" ] || { echo "bench-side-by-side: $msp not built (bash scripts/build.sh)" >&2; exit 2; }
-[ -f "$anchors/pytorch_ref.py" ] || { echo "bench-side-by-side: $anchors not found" >&2; exit 2; }
-"$py" -c "import torch" 2>/dev/null || { echo "bench-side-by-side: $py cannot import torch (apt-get install python3-torch)" >&2; exit 2; }
-if [ ! -x "$ref" ]; then
-  (cd "$anchors" && ./build.sh "$(dirname "$ref")") >/dev/null
+die() { echo "bench-side-by-side: $*" >&2; exit 2; }
+[[ "$rounds" =~ ^[1-9][0-9]*$ ]] || die "ROUNDS must be a positive integer, got '$rounds'"
+[[ "$seconds" =~ ^[0-9]+([.][0-9]+)?$ ]] || die "SECONDS must be a number, got '$seconds'"
+for c in $cells; do
+  case "$c" in
+    acrobot-target:train|acrobot-target:infer|maze-target:train|maze-target:infer|maze-memory:train|maze-memory:infer) ;;
+    *) die "unknown cell '$c' in WORKLOADS (workload:mode, e.g. maze-target:train)" ;;
+  esac
+done
+
+"$py" -c "import torch, numpy" 2>/dev/null ||
+  die "$py cannot import torch and numpy: run bash scripts/install-anchor-deps.sh"
+case "${ANCHOR_BLAS:-}" in
+  "") if [ -d "$openblas_dir" ]; then blas=openblas; else blas=netlib; fi ;;
+  openblas|netlib) blas="$ANCHOR_BLAS" ;;
+  *) die "ANCHOR_BLAS must be openblas or netlib, got '$ANCHOR_BLAS'" ;;
+esac
+if [ "$blas" = openblas ]; then
+  [ -d "$openblas_dir" ] || die "$openblas_dir missing: run bash scripts/install-anchor-deps.sh"
+  anchor_lib_path="$openblas_dir"
+else
+  anchor_lib_path="$netlib_dirs"
 fi
+
+# msp, Release, only the binary (the test suite is not needed here).
+if [ ! -x "$msp" ]; then
+  [ -z "${MSP:-}" ] || die "$msp is not an executable"
+  echo "bench-side-by-side: building msp into $root/build" >&2
+  cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release >/dev/null
+  cmake --build "$root/build" -j "$(nproc 2>/dev/null || echo 2)" --target msp >/dev/null
+fi
+# The LibTorch anchor: its own CMake project (bench/anchors/CMakeLists.txt),
+# rebuilt only when its source changed.
+echo "bench-side-by-side: building the LibTorch anchor into $anchor_build" >&2
+cmake -S "$root/bench/anchors" -B "$anchor_build" -DCMAKE_BUILD_TYPE=Release >/dev/null ||
+  die "CMake cannot configure bench/anchors (LibTorch missing? run bash scripts/install-anchor-deps.sh)"
+cmake --build "$anchor_build" -j "$(nproc 2>/dev/null || echo 2)" >/dev/null
+ref="$anchor_build/libtorch_anchor"
+
 mkdir -p "$(dirname "$out")"
 : > "$out"
 
 anchor_env=(env -u OMP_NUM_THREADS -u OPENBLAS_NUM_THREADS
-            LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-openmp
+            LD_LIBRARY_PATH="$anchor_lib_path"
             GLIBC_TUNABLES=glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=68719476736)
 
-# msp workload, mode, anchor workload, anchor features
-pairs=(
-  "acrobot-target train acrobot 10"
-  "acrobot-target infer acrobot 10"
-  "maze-target train maze 50"
-  "maze-memory train maze-memory 50"
-)
-
-tag() {  # adds "impl" and "round" to a JSON line
-  sed -e "s/^{/{\"impl\":\"$1\",\"round\":$2,/"
+tag() {  # puts "round" (and for msp, whose line has none, "impl") first in a JSON line
+  if [ "$1" = msp ]; then sed -e "s/^{/{\"impl\":\"msp\",\"round\":$2,/"; else sed -e "s/^{/{\"round\":$2,/"; fi
+}
+last_json() {  # the last line of a process's output, which must be a JSON object
+  local line
+  line="$(tail -n 1)"
+  [[ "$line" == "{"* ]] || die "$1 printed no JSON line"
+  printf '%s\n' "$line"
 }
 
-for ((r = 1; r <= reps; r++)); do
-  for p in "${pairs[@]}"; do
-    read -r wl mode aw af <<<"$p"
-    echo "round $r/$reps: $wl $mode" >&2
-    "$msp" bench --workload "$wl" --mode "$mode" --seconds "$seconds" --json | tail -n 1 | tag msp "$r" >>"$out"
-    "${anchor_env[@]}" "$py" "$anchors/pytorch_ref.py" --workload "$aw" --features "$af" --mode "$mode" \
-      --threads 1 --seconds "$seconds" --warmup 2 | tail -n 1 | tag pytorch "$r" >>"$out"
-    "${anchor_env[@]}" "$ref" --workload "$aw" --features "$af" --mode "$mode" \
-      --threads 1 --seconds "$seconds" --warmup 2 | tail -n 1 | tag libtorch "$r" >>"$out"
+commit="$(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)"
+start_utc="$(date -u +%Y-%m-%dT%H:%M:%SZ)"
+echo "bench-side-by-side: $rounds round(s), $seconds s measured, $warmup s warm-up, anchors' BLAS $blas," \
+     "commit $commit, start $start_utc, load $(cut -d' ' -f1-3 /proc/loadavg)" >&2
+for ((r = 1; r <= rounds; r++)); do
+  for c in $cells; do
+    wl="${c%%:*}" mode="${c##*:}"
+    echo "round $r/$rounds: $wl $mode" >&2
+    "$msp" bench --workload "$wl" --mode "$mode" --seconds "$seconds" --warmup "$warmup" --json |
+      last_json "msp bench" | tag msp "$r" >>"$out"
+    "${anchor_env[@]}" "$py" "$root/bench/anchors/pytorch_anchor.py" --workload "$wl" --mode "$mode" \
+      --threads 1 --seconds "$seconds" --warmup "$warmup" | last_json pytorch_anchor.py | tag pytorch "$r" >>"$out"
+    "${anchor_env[@]}" "$ref" --workload "$wl" --mode "$mode" \
+      --threads 1 --seconds "$seconds" --warmup "$warmup" | last_json libtorch_anchor | tag libtorch "$r" >>"$out"
   done
 done
 
-"$py" - "$out" <<'EOF'
-import json, statistics, sys
-rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
-alias = {"acrobot": "acrobot-target", "maze": "maze-target", "maze-memory": "maze-memory"}
-cells = {}
-for r in rows:
-    wl = r["workload"] if r["impl"] == "msp" else alias[r["workload"]]
-    cells.setdefault((wl, r["mode"]), {}).setdefault(r["impl"], []).append(r["steps_per_s"])
-print("| workload | mode | msp | PyTorch | LibTorch | msp / PyTorch | msp / LibTorch | runs |")
-print("|---|---|---:|---:|---:|---:|---:|---:|")
-for (wl, mode), c in cells.items():
-    m = {k: statistics.median(v) for k, v in c.items()}
-    print(f"| {wl} | {mode} | {m['msp']:,.0f} | {m['pytorch']:,.0f} | {m['libtorch']:,.0f} | "
-          f"{m['msp'] / m['pytorch']:,.0f}x | {m['msp'] / m['libtorch']:,.0f}x | {len(c['msp'])} |")
-EOF
+echo "bench-side-by-side: done $(date -u +%Y-%m-%dT%H:%M:%SZ), raw runs in $out" >&2
+cmd="WORKLOADS='$cells' WARMUP=$warmup ANCHOR_BLAS=$blas bash scripts/bench-side-by-side.sh OUT $rounds $seconds"
+"$py" "$root/bench/anchors/side_by_side.py" "$out" --command "$cmd (commit $commit, $start_utc)"
