@@ -203,10 +203,9 @@ TEST(ReportCli, HandMadeExperimentGivesTheHandComputedTables) {
   expect_contains(md, "| setting | 2 | 4 | 6 | 8 |");
   expect_contains(md, "| no-selfplay (2 seeds) | -3.000 ± 0.707 | -2.000 ± 0.707 | -1.250 ± 1.061 | n/a |");
   expect_contains(md, "| selfplay (2 seeds) | -2.250 ± 0.354 | -1.250 ± 0.354 | -0.500 ± 0.707 | n/a |");
-  // The paper's own table, with its own checkpoints.
-  expect_contains(md, "| setting | 5K | 10K | 20K | 30K |");
-  expect_contains(md, "| memory | -920.9 | -997.5 | -897.1 | -970.0 |");
-  expect_contains(md, "| no-selfplay | -998.6 | -995.3 | -1000.0 | -994.5 |");
+  // The paper's Table 3 at its own rows; runs this short have no values there.
+  expect_contains(md, "| 10K | -826.31 | -778.74 | -678.14 | n/a | n/a |");
+  expect_contains(md, "| 50K | -1000.00 | -1000.00 | -996.77 | n/a | n/a |");
 
   // 3. Episodes to threshold: ns {4, censored 6}, sp {3, 4}; env steps at the
   // crossing 40 (ns-1) and 36, 48 (sp). Bootstrap intervals of two values are
@@ -247,13 +246,226 @@ TEST(ReportCli, HandMadeExperimentGivesTheHandComputedTables) {
     }
     kinds.insert(p.stem().string());
   }
-  EXPECT_EQ(png, 3);
-  EXPECT_EQ(svg, 3);
-  EXPECT_EQ(kinds, (std::set<std::string>{"reward_episodes", "reward_env_steps", "exploration_pca"}));
+  EXPECT_EQ(png, 4);
+  EXPECT_EQ(svg, 4);
+  EXPECT_EQ(kinds,
+            (std::set<std::string>{"reward_episodes", "reward_env_steps", "exploration_pca", "selfplay_success"}));
 
   // The same folder gives the same report, byte for byte.
   ASSERT_EQ(run_msp("report -q " + q(exp)).code, 0);
   EXPECT_EQ(slurp(exp / "report.md"), md);
+}
+
+// Note [the synthetic paper experiment]
+// The three settings x three seeds, 10,000 target episodes each (Table 3's
+// first row), every target reward of a seed the same constant, so every
+// window mean is that constant:
+//   no-selfplay  -900 -800 -700   mean -800, std 100
+//   selfplay     -850 -650 -600   mean -700, std sqrt(17500) = 132.29
+//   memory       -600 -600 -600   mean -600, std 0
+// Against Table 3's 10K row (-826.31 / -778.74 / -678.14): the one-sample t
+// of no-selfplay is 26.31 / (100 / sqrt 3) = 0.46, p = 0.693 (df 2), and the
+// smallest detectable shift (t(.975, 2) + t(.8, 2)) * 100 / sqrt 3 = 309.65
+// (mpmath). A bootstrap mean of three values reaches its minimum and maximum
+// in 1/27 > 2.5% of resamples, so its 95% interval is their range.
+// Self-play and memory runs log a self-play episode before every 100th target
+// episode (k = 0..99): tA = 1 or 9 (k even / odd), tB = 20, rA = 0.8, rB =
+// -2, Bob succeeds when k % 4 == 0 (13 of the 50 in 1-5K, 12 of 50 in 5K-10K).
+// solve_threshold -750 over 100 episodes: 1/3, 2/3 and 3/3 seeds solve.
+// `level[s][i]` is the constant reward of setting s, seed i + 1; every
+// setting has the same number of seeds, and each run `episodes` target episodes.
+void make_constant_experiment(const fs::path& dir, const std::vector<std::string>& settings,
+                              const std::vector<std::vector<int>>& level, int episodes) {
+  const int seeds = static_cast<int>(level.front().size());
+  std::string settings_list, seeds_list;
+  for (const auto& st : settings) settings_list += (settings_list.empty() ? "\"" : ", \"") + st + "\"";
+  for (int i = 1; i <= seeds; ++i) seeds_list += (i > 1 ? ", " : "") + std::to_string(i);
+  write_file(dir / "experiment.toml",
+             "env = \"acrobot\"\n"
+             "target_episodes = " + std::to_string(episodes) + "\n"
+             "target_max_steps = 1000\n"
+             "batch_size = 1\n"
+             "\n[experiment]\n"
+             "name = \"synthetic-paper\"\n"
+             "settings = [" + settings_list + "]\n"
+             "seeds = [" + seeds_list + "]\n"
+             "\n[report]\n"
+             "window = 2000\n"
+             "checkpoints = [5000, 10000]\n"
+             "paper = \"acrobot\"\n"
+             "compare = \"baseline\"\n"
+             "solve_threshold = -750\n"
+             "solve_window = 100\n");
+  std::string manifest = "{\n  \"name\": \"synthetic-paper\",\n  \"runs\": [\n";
+  for (std::size_t s = 0; s < settings.size(); ++s) {
+    for (int seed = 1; seed <= seeds; ++seed) {
+      const std::string name = settings[s] + "/seed-" + std::to_string(seed);
+      manifest += "    {\"name\": \"" + name + "\", \"setting\": \"" + settings[s] + "\", \"seed\": " +
+                  std::to_string(seed) + ", \"dir\": \"runs/" + name + "\"}" +
+                  (s + 1 < settings.size() || seed < seeds ? ",\n" : "\n");
+    }
+  }
+  manifest += "  ]\n}\n";
+  write_file(dir / "experiment.json", manifest);
+  for (std::size_t s = 0; s < settings.size(); ++s) {
+    for (int seed = 1; seed <= seeds; ++seed) {
+      const fs::path rd = run_dir(dir, settings[s], seed);
+      const auto cfg = run_msp("train --print-config --set env=acrobot --set setting=" + settings[s] +
+                               " --set seed=" + std::to_string(seed) +
+                               " --set target_episodes=" + std::to_string(episodes) +
+                               " --set target_max_steps=1000 --set batch_size=1");
+      ASSERT_EQ(cfg.code, 0) << cfg.err;
+      write_file(rd / "config.toml", cfg.out);
+      std::string log;
+      const std::string reward = std::to_string(level[s][static_cast<std::size_t>(seed - 1)]);
+      std::int64_t steps = 0;
+      for (int e = 0; e < episodes; ++e) {
+        if (settings[s] != "no-selfplay" && e % 100 == 0) {
+          const int k = e / 100;
+          log += "{\"kind\":\"selfplay\",\"episode\":" + std::to_string(k + 1) + ",\"tA\":" +
+                 std::to_string(k % 2 == 0 ? 1 : 9) + ",\"tB\":20,\"rA\":0.8,\"rB\":-2,\"success\":" +
+                 (k % 4 == 0 ? "true" : "false") + ",\"alice_stopped\":true,\"env_steps\":" + std::to_string(steps) +
+                 "}\n";
+        }
+        steps += 1000;
+        log += "{\"kind\":\"target\",\"episode\":" + std::to_string(e + 1) + ",\"reward\":" + reward +
+               ",\"steps\":1000,\"solved\":false,\"env_steps\":" + std::to_string(steps) + "}\n";
+      }
+      write_file(rd / "log.jsonl", log);
+      write_file(rd / "summary.json", "{\"target_episodes\": " + std::to_string(episodes) + "}\n");
+    }
+  }
+}
+
+void make_paper_experiment(const fs::path& dir) {
+  make_constant_experiment(dir, {"no-selfplay", "selfplay", "memory"},
+                           {{-900, -800, -700}, {-850, -650, -600}, {-600, -600, -600}}, 10000);
+}
+
+TEST(ReportCli, PaperTablesDifferencesSolveRatesAndCurriculum) {
+  ScratchDir scratch("report-paper");
+  const fs::path exp = scratch.path() / "exp";
+  make_paper_experiment(exp);
+  const auto r = run_msp("report --no-figures " + q(exp));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string md = slurp(exp / "report.md");
+
+  // Table 3 (arXiv 1805.11016), all five rows, beside ours at the same rows.
+  expect_contains(md, "## 1a. Beside the paper: its Table 3 (Acrobot)");
+  expect_contains(md, "| 10K | -826.31 | -778.74 | -678.14 | -800.00 ± 100.00 | -700.00 ± 132.29 | -600.00 ± 0.00 |");
+  expect_contains(md, "| 20K | -986.14 | -712.65 | -778.31 | n/a | n/a | n/a |");
+  expect_contains(md, "| 30K | -999.24 | -949.59 | -924.37 |");
+  expect_contains(md, "| 40K | -999.98 | -999.79 | -992.29 |");
+  expect_contains(md, "| 50K | -1000.00 | -1000.00 | -996.77 |");
+  // The earlier report's values are nowhere.
+  EXPECT_EQ(md.find("-920.9"), std::string::npos);
+  EXPECT_EQ(md.find("-998.6"), std::string::npos);
+  // Differences from the paper: interval = range of the three seeds minus the paper's number.
+  expect_contains(md, "| 10K | no-selfplay | -826.31 | -800.00 | 26.31 | [-73.69, 126.31] | 0.46 | 0.693 | 309.65 | 3 |");
+  expect_contains(md, "| 10K | selfplay | -778.74 | -700.00 | 78.74 | [-71.26, 178.74] | 1.03 | 0.411 | 409.63 | 3 |");
+  expect_contains(md, "| 10K | memory | -678.14 | -600.00 | 78.14 | [78.14, 78.14] | +inf | <0.001 | 0.00 | 3 |");
+  expect_contains(md, "| 20K | memory | -778.31 | n/a |");
+  // Peaks: the seed-mean curve is flat at the seeds' mean from episode 2000 on.
+  expect_contains(md, "| no-selfplay | -798.21 | -800.00 | 2K | [-900.00, -700.00] | -1.79 [-101.79, 98.21] | n/a | 3 |");
+  expect_contains(md, "| memory | -568.80 | -600.00 | 2K | [-600.00, -600.00] | -31.20 [-31.20, -31.20] | n/a | 3 |");
+
+  // compare = "baseline": each label minus the first, and no selfplay − memory pair.
+  expect_contains(md, "| selfplay − no-selfplay |");
+  expect_contains(md, "| memory − no-selfplay |");
+  EXPECT_EQ(md.find("| memory − selfplay |"), std::string::npos);
+
+  // 6. Solve rates with Wilson intervals: 1/3 [6%, 79%], 2/3 [21%, 94%], 3/3 [44%, 100%].
+  expect_contains(md, "| no-selfplay | 1 / 3 | 33% | [6%, 79%] | —, —, 100 |");
+  expect_contains(md, "| selfplay | 2 / 3 | 67% | [21%, 94%] | —, 100, 100 |");
+  expect_contains(md, "| memory | 3 / 3 | 100% | [44%, 100%] | 100, 100, 100 |");
+
+  // 7. The curriculum: 50 self-play episodes per seed and stretch.
+  expect_contains(md, "## 7. The self-play curriculum");
+  expect_contains(md, "| 0–5K | 150 | 26.0 ± 0.0 | 0.0 ± 0.0 | 100.0 ± 0.0 | 1 / 5 / 9 | 20 / 20 / 20 | 0.800 ± 0.000 | -2.000 ± 0.000 | "
+                      "-700.0 ± 132.3 |");
+  expect_contains(md, "| 5K–10K | 150 | 24.0 ± 0.0 |");
+}
+
+TEST(ReportCli, PeakOfAThreeSeedMeanFromMoreSeeds) {
+  // Four memory seeds at -900, -800, -700, -600: a random 3-seed subset drops
+  // one of them with probability 1/4 each, so its mean curve peaks at -800,
+  // -766.67, -733.33 or -700 and the 2.5-97.5% range is [-800, -700]; the
+  // mean over 2000 subsets is near -750. Solved (-750 over 100): 2 of 4.
+  ScratchDir scratch("report-peak");
+  const fs::path exp = scratch.path() / "exp";
+  make_constant_experiment(exp, {"memory"}, {{-900, -800, -700, -600}}, 2000);
+  ASSERT_EQ(run_msp("report -q --no-figures " + q(exp)).code, 0);
+  const std::string md = slurp(exp / "report.md");
+  const std::regex row(R"(\| memory \| -568\.80 \| -750\.00 \| 2K \| \[-[0-9.]+, -[0-9.]+\] \| -181\.20 \[[-0-9., ]+\] \| )"
+                       R"(-7([45][0-9])\.[0-9]{2} \[-800\.00, -700\.00\] \| 4 \|)");
+  EXPECT_TRUE(std::regex_search(md, row)) << md.substr(md.find("### Peak"), 900);
+  expect_contains(md, "| memory | 2 / 4 | 50% |");
+}
+
+TEST(ReportCli, CompareListsOnlyTheChosenPairs) {
+  ScratchDir scratch("report-compare");
+  const fs::path exp = scratch.path() / "exp";
+  make_experiment(exp);
+  // Two labels: "all" prints the one pair; a pair list may reverse it.
+  std::string toml = slurp(exp / "experiment.toml");
+  write_file(exp / "experiment.toml", toml + "compare = [[\"no-selfplay\", \"selfplay\"]]\n");
+  ASSERT_EQ(run_msp("report -q --no-figures " + q(exp)).code, 0);
+  const std::string md = slurp(exp / "report.md");
+  expect_contains(md, "| no-selfplay − selfplay | 1.5 |");
+  EXPECT_EQ(md.find("| selfplay − no-selfplay |"), std::string::npos);
+  // paper = "mazebase": Table 2, all seven rows, and no Acrobot peaks.
+  std::string maze = toml;
+  const std::string acro = "paper = \"acrobot\"";
+  maze.replace(maze.find(acro), acro.size(), "paper = \"mazebase\"");
+  write_file(exp / "experiment.toml", maze);
+  ASSERT_EQ(run_msp("report -q --no-figures " + q(exp)).code, 0);
+  const std::string mz = slurp(exp / "report.md");
+  expect_contains(mz, "## 1a. Beside the paper: its Table 2 (MazeBase)");
+  expect_contains(mz, "| 100K | -4.841 | -4.650 | -4.580 | n/a | n/a |");
+  expect_contains(mz, "| 200K | -4.419 | -4.253 | -3.899 |");
+  expect_contains(mz, "| 300K | -3.861 | -3.686 | -3.130 |");
+  expect_contains(mz, "| 400K | -3.357 | -3.265 | -2.758 |");
+  expect_contains(mz, "| 500K | -3.076 | -2.942 | -2.541 |");
+  expect_contains(mz, "| 600K | -2.782 | -2.802 | -2.528 |");
+  expect_contains(mz, "| 700K | -2.669 | -2.564 | -2.516 | n/a | n/a |");
+  expect_contains(mz, "mean target reward over the last 10000 target episodes");
+  EXPECT_EQ(mz.find("### Peak"), std::string::npos);
+  EXPECT_EQ(mz.find("-4.71"), std::string::npos);
+  // An unknown label is a clear error (exit 2) naming the key.
+  write_file(exp / "experiment.toml", toml + "compare = [[\"no-selfplay\", \"memroy\"]]\n");
+  const auto bad = run_msp("report " + q(exp));
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("report.compare names 'memroy'"), std::string::npos) << bad.err;
+}
+
+TEST(ReportCli, OldSelfPlayLinesAndPerSeedCurves) {
+  ScratchDir scratch("report-old");
+  const fs::path exp = scratch.path() / "exp";
+  make_experiment(exp);
+  // A log from before the self-play lines carried tA, tB, rA, rB, success:
+  // the report still reads it, counts the lines, and says the diagnostics
+  // have no data.
+  for (int seed : {1, 2}) {
+    const fs::path log = run_dir(exp, "selfplay", seed) / "log.jsonl";
+    std::string text = slurp(log), out;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+      if (line.find("\"selfplay\"") != std::string::npos) {
+        line = line.substr(0, line.find(",\"tA\"")) + line.substr(line.find(",\"env_steps\""));
+      }
+      out += line + "\n";
+    }
+    write_file(log, out);
+  }
+  ASSERT_EQ(run_msp("report -q --no-figures --per-seed " + q(exp)).code, 0);
+  const std::string md = slurp(exp / "report.md");
+  expect_contains(md, "| selfplay/seed-2 | finished | 6 / 6 | 2 | 72 | -1.000 |");
+  expect_contains(md, "No self-play episode with tA, tB, rA, rB and success in the logs");
+  // --per-seed: one data block per seed beside each setting's mean.
+  const std::string dat = slurp(exp / "figures" / "reward_episodes.dat");
+  expect_contains(dat, "# no-selfplay/seed-1\n");
+  expect_contains(dat, "# selfplay/seed-2\n");
+  EXPECT_FALSE(fs::exists(exp / "figures" / "selfplay_success.dat"));
 }
 
 TEST(ReportCli, SvgAndPngChecksRejectOtherFiles) {
