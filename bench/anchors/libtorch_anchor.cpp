@@ -30,11 +30,11 @@
 #include <iostream>
 #include <limits>
 #include <memory>
-#include <tuple>
 #include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <torch/torch.h>
@@ -84,7 +84,8 @@ Args parse_args(int argc, char** argv) {
     if (i + 1 >= argc) usage_error(flag + " needs a value");
     const std::string v = argv[++i];
     if (flag == "--workload" || flag == "-w") {
-      if (v != "acrobot-target" && v != "maze-target" && v != "maze-memory") usage_error("unknown workload '" + v + "'");
+      if (v != "acrobot-target" && v != "maze-target" && v != "maze-memory")
+        usage_error("unknown workload '" + v + "'");
       a.workload = v;
     } else if (flag == "--mode") {
       if (v != "train" && v != "infer") usage_error("--mode wants train or infer, got '" + v + "'");
@@ -330,7 +331,11 @@ struct Learner {
 class Workload {
  public:
   Workload(const Spec& spec, const Args& args)
-      : spec_(spec), train_(args.mode == "train"), rng_(args.seed), acrobot_(rng_), maze_(rng_),
+      : spec_(spec),
+        train_(args.mode == "train"),
+        rng_(args.seed),
+        acrobot_(rng_),
+        maze_(rng_),
         bob_(2 * spec.obs_dim, spec.features, spec.actions, false) {
     if (spec_.selfplay) {
       alice_ = std::make_unique<Learner>(2 * spec.obs_dim, spec.features, spec.actions + 1, true);
