@@ -17,7 +17,7 @@
 #   WORKLOADS  space-separated workload:mode cells (default: all six, acrobot-target,
 #              maze-target, maze-memory x train, infer)
 #   WARMUP     warm-up seconds, msp and anchors alike (default 1)
-#   MSP        the msp binary (default: build/bin/msp, built here with CMake if missing)
+#   MSP        the msp binary (default: build/bin/msp, brought up to date here with CMake)
 #   ANCHOR_BUILD  build folder of the LibTorch anchor (default: build-anchors/ in the clone)
 #   ANCHOR_BLAS   openblas (default when libopenblas0-openmp is installed) or netlib
 #   PYTHON     the Python that has Debian's torch (default /usr/bin/python3)
@@ -66,11 +66,15 @@ else
   anchor_lib_path="$netlib_dirs"
 fi
 
-# msp, Release, only the binary (the test suite is not needed here).
-if [ ! -x "$msp" ]; then
-  [ -z "${MSP:-}" ] || die "$msp is not an executable"
-  echo "bench-side-by-side: building msp into $root/build" >&2
-  cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release >/dev/null
+# msp: the given binary, or build/bin/msp brought up to date with the tree
+# (Release, configured here if build/ is not; only the binary, not the tests).
+if [ -n "${MSP:-}" ]; then
+  [ -x "$msp" ] || die "$msp is not an executable"
+else
+  echo "bench-side-by-side: building msp in $root/build" >&2
+  if [ ! -f "$root/build/CMakeCache.txt" ]; then
+    cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release >/dev/null
+  fi
   cmake --build "$root/build" -j "$(nproc 2>/dev/null || echo 2)" --target msp >/dev/null
 fi
 # The LibTorch anchor: its own CMake project (bench/anchors/CMakeLists.txt),
