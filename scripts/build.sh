@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Configures and builds msp into a build folder (default: build/, Release).
+# Configures and builds msp into a build folder (default: build/) with the
+# release preset.
 # Usage: scripts/build.sh [BUILD_DIR] [extra cmake -D options...]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -8,5 +9,7 @@ shift || true
 jobs="$(nproc 2>/dev/null || echo 2)"
 werror=OFF
 if [ "${CI:-}" = "true" ]; then werror=ON; fi
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DMSP_WERROR="$werror" "$@" >/dev/null
+# The `release` preset of CMakePresets.json, in BUILD_DIR; -Werror is CI's
+# choice, not the preset's.
+cmake -S "$root" --preset release -B "$build" -DMSP_WERROR="$werror" "$@" >/dev/null
 cmake --build "$build" -j "$jobs"

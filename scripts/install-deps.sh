@@ -11,6 +11,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libfmt-dev zlib1g-dev
   gnuplot-nox
   clang libclang-rt-14-dev   # libFuzzer + the sanitizer runtimes (scripts/fuzz.sh)
+  clang-format clang-tidy    # scripts/check-format.sh, scripts/check-tidy.sh
 )
 
 missing=()
