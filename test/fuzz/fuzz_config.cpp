@@ -14,7 +14,7 @@
 #include "fuzz/fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static msp_fuzz::InputFile file(".toml");
+  static msp_fuzz::InputFile file("fuzz_config.toml");
   const auto& path = file.write(data, size);
   try {
     msp_cli::load_config_file(path);

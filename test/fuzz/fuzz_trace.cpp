@@ -12,7 +12,7 @@
 #include "fuzz/fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static msp_fuzz::InputFile file(".json");
+  static msp_fuzz::InputFile file("fuzz_trace.json");
   try {
     const envs::ReplayReport report = envs::replay_trace_file(file.write(data, size));
     (void)report.ok();

@@ -1,12 +1,13 @@
 #pragma once
 // Shared pieces of the libFuzzer targets (test/fuzz/README.md).
 
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
@@ -31,26 +32,45 @@ inline selfplay::Config checkpoint_config() {
   return c;
 }
 
+// Note [input file in memory]
+// fuzz_config and fuzz_trace call the loaders by path, the entry points msp
+// itself calls, so each input has to be a file. It used to be a regular file
+// in the temp folder, truncated and rewritten for every input: on ext4 (the
+// development machine's /tmp) a file truncated to zero and rewritten is
+// flushed to disk when it is closed (auto_da_alloc), so every input cost a
+// disk write and a wait for it, and the two targets ran at a tenth of the
+// in-memory targets' speed (docs/reliability.md, "Fuzzing"). The file is now
+// a memfd: the same bytes behind a path (/proc/self/fd/N) that open() and
+// std::ifstream read like any file, with no disk behind it.
+
 /// A file holding the current input, for loaders whose entry point takes a
-/// path (the same entry point `msp` calls). One per process, in the temp folder.
+/// path (the same entry point `msp` calls). An anonymous in-memory file
+/// (memfd_create), one per target process; see Note [input file in memory].
 class InputFile {
  public:
-  explicit InputFile(const std::string& suffix)
-      : path_(std::filesystem::temp_directory_path() /
-              ("msp_fuzz_" + std::to_string(::getpid()) + suffix)) {}
-  ~InputFile() {
-    std::error_code ec;
-    std::filesystem::remove(path_, ec);
+  /// `name` only labels the memfd (it shows in /proc/self/fd/N's link).
+  explicit InputFile(const char* name) : fd_(::memfd_create(name, MFD_CLOEXEC)) {
+    if (fd_ < 0) std::abort();  // the harness itself failed, not the code under test
+    path_ = "/proc/self/fd/" + std::to_string(fd_);
   }
+  ~InputFile() { ::close(fd_); }
+  InputFile(const InputFile&) = delete;
+  InputFile& operator=(const InputFile&) = delete;
+
+  /// Replaces the file's content with `data` and returns its path.
   const std::filesystem::path& write(const std::uint8_t* data, std::size_t size) {
-    std::ofstream out(path_, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
-    out.close();
-    if (!out) std::abort();  // the harness itself failed, not the code under test
+    if (::ftruncate(fd_, 0) != 0) std::abort();
+    std::size_t done = 0;
+    while (done < size) {
+      const ::ssize_t n = ::pwrite(fd_, data + done, size - done, static_cast<::off_t>(done));
+      if (n <= 0) std::abort();
+      done += static_cast<std::size_t>(n);
+    }
     return path_;
   }
 
  private:
+  int fd_;
   std::filesystem::path path_;
 };
 
