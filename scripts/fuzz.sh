@@ -1,25 +1,63 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets of test/fuzz/ (clang, ASan + UBSan) in their own
-# folder and runs each for a bounded time over a seed corpus made from real
-# files: configs/*.toml, the golden traces of ../shared/reference (cut small),
-# checkpoints and a weight file written by msp's own writers, and the saved
-# regressions of test/fuzz/regressions/<target>/.
+# folder and runs each for a bounded time, starting from the corpora committed
+# in test/fuzz/corpus/<target>/, the saved regressions of
+# test/fuzz/regressions/<target>/, configs/*.toml (fuzz_config) and
+# checkpoints and a weight file written by msp's own writers (fuzz_seeds, fresh
+# each run, so they always have the current format).
 #
-# Usage: scripts/fuzz.sh [SECONDS_PER_TARGET (default 60)] [TARGETS_AT_ONCE (default: cores)]
+# Usage: scripts/fuzz.sh [--target NAME]... [--update-corpus]
+#                        [SECONDS_PER_TARGET (default 60)] [TARGETS_AT_ONCE (default: cores)]
+#   --target NAME     run only this target (repeatable; default: all four)
+#   --update-corpus   after the run, minimise the committed corpus together with
+#                     everything found so far (libFuzzer -merge=1) and write
+#                     the result to test/fuzz/corpus/<target>/ (commit it)
 # Env:   MSP_FUZZ_BUILD  build folder (default build-fuzz/)
-#        MSP_SHARED      the shared/ folder (default ../shared)
 #
-# Prints one line per target (executions, executions/s, corpus size). A crash,
-# leak, sanitizer report, timeout or uncaught exception fails the script; the
-# input that caused it is kept in BUILD/findings/<target>/ — add it to
-# test/fuzz/regressions/<target>/ and fix the code (docs/reliability.md).
+# Inputs the fuzzers find accumulate in BUILD/corpus/<target>/ across runs
+# (the committed corpus is only read, unless --update-corpus). A long campaign
+# is several runs, each under `nice -n 19` (test/fuzz/README.md).
+#
+# Prints one line per target (executions, executions/s, CPU seconds, corpus
+# size). A crash, leak, sanitizer report, timeout or uncaught exception fails
+# the script; the input that caused it is kept in BUILD/findings/<target>/ —
+# add it to test/fuzz/regressions/<target>/ and fix the code
+# (docs/reliability.md).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-seconds="${1:-60}"
-parallel="${2:-$(nproc 2>/dev/null || echo 2)}"
+all_targets=(fuzz_checkpoint fuzz_config fuzz_trace fuzz_mazebase_items)
+targets=()
+update=0
+positional=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --target)
+      [ $# -ge 2 ] || { echo "fuzz: --target needs a name" >&2; exit 2; }
+      [[ " ${all_targets[*]} " == *" $2 "* ]] || { echo "fuzz: unknown target '$2' (${all_targets[*]})" >&2; exit 2; }
+      targets+=("$2"); shift 2 ;;
+    --update-corpus) update=1; shift ;;
+    -h|--help) sed -n '2,25p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    -*) echo "fuzz: unknown option '$1' (see --help)" >&2; exit 2 ;;
+    *) positional+=("$1"); shift ;;
+  esac
+done
+[ ${#targets[@]} -gt 0 ] || targets=("${all_targets[@]}")
+seconds="${positional[0]:-60}"
+parallel="${positional[1]:-$(nproc 2>/dev/null || echo 2)}"
+[[ "$seconds" =~ ^[0-9]+$ && "$parallel" =~ ^[1-9][0-9]*$ ]] || { echo "fuzz: SECONDS and TARGETS_AT_ONCE must be whole numbers" >&2; exit 2; }
 build="${MSP_FUZZ_BUILD:-$root/build-fuzz}"
-shared="${MSP_SHARED:-$root/../shared}"
-targets=(fuzz_checkpoint fuzz_config fuzz_trace fuzz_mazebase_items)
+
+# -max_len per target. A checkpoint of fuzz_seeds' small trainer is 71 KB (the
+# six random-generator states, as text, are most of it); below that length
+# every checkpoint is cut short and fails the safetensors length check, and
+# Checkpoint::from_bytes and Trainer::load_checkpoint are never reached. The
+# text inputs are small; longer ones would only slow the run down.
+max_len() {
+  case "$1" in
+    fuzz_checkpoint) echo 81920 ;;
+    *) echo 16384 ;;
+  esac
+}
 
 cxx="$(command -v clang++ || command -v clang++-14 || true)"
 if [ -z "$cxx" ]; then
@@ -38,29 +76,37 @@ else
 fi
 cmake --build "$build" -j "$(nproc 2>/dev/null || echo 2)" --target "${targets[@]}" fuzz_seeds
 
-# Seeds: rebuilt every time from the real files; the working corpus (what the
-# fuzzer found interesting so far) accumulates in BUILD/corpus/<target>/.
+# Seeds made fresh each run; the committed corpus and the regressions are read
+# where they are.
 seeds="$build/seeds"
 rm -rf "$seeds"
-"$build/test/fuzz/fuzz_seeds" "$shared" "$seeds"
-mkdir -p "$seeds/config" && cp "$root"/configs/*.toml "$seeds/config/"
+"$build/test/fuzz/fuzz_seeds" "$seeds"
 mv "$seeds/checkpoint" "$seeds/fuzz_checkpoint"
-mv "$seeds/config" "$seeds/fuzz_config"
-mv "$seeds/trace" "$seeds/fuzz_trace"
-mv "$seeds/items" "$seeds/fuzz_mazebase_items"
-for t in "${targets[@]}"; do
-  if [ -d "$root/test/fuzz/regressions/$t" ]; then cp "$root/test/fuzz/regressions/$t"/* "$seeds/$t/" 2>/dev/null || true; fi
-done
+mkdir -p "$seeds/fuzz_config" && cp "$root"/configs/*.toml "$seeds/fuzz_config/"
+inputs() {  # the read-only input folders of target $1 that exist
+  local d
+  for d in "$root/test/fuzz/corpus/$1" "$root/test/fuzz/regressions/$1" "$seeds/$1"; do
+    if [ -d "$d" ]; then echo "$d"; fi
+  done
+}
 
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:${ASAN_OPTIONS:-}"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:${UBSAN_OPTIONS:-}"
+# CPU seconds of the finished children of this shell (bash's `times`, line 2).
+child_cpu() {
+  times | sed -n 2p | awk '{ s = 0; for (i = 1; i <= 2; ++i) { split($i, a, /[ms]/); s += a[1] * 60 + a[2] } printf "%.0f", s }'
+}
 run_one() {
   local t="$1"
   mkdir -p "$build/corpus/$t" "$build/findings/$t"
-  # -max_len: the largest seed (a checkpoint) is a few KB; bigger inputs only slow things down.
-  "$build/test/fuzz/$t" -max_total_time="$seconds" -timeout=30 -rss_limit_mb=2048 -max_len=16384 \
+  mapfile -t dirs < <(inputs "$t")
+  # The first folder is the one libFuzzer adds new inputs to.
+  local rc=0
+  "$build/test/fuzz/$t" -max_total_time="$seconds" -timeout=30 -rss_limit_mb=2048 -max_len="$(max_len "$t")" \
       -print_final_stats=1 -artifact_prefix="$build/findings/$t/" \
-      "$build/corpus/$t" "$seeds/$t" >"$build/$t.log" 2>&1
+      "$build/corpus/$t" "${dirs[@]}" >"$build/$t.log" 2>&1 || rc=$?
+  child_cpu >"$build/$t.cpu"
+  return $rc
 }
 
 pids=()
@@ -75,13 +121,37 @@ for i in "${!targets[@]}"; do
   if wait "${pids[$i]}"; then results+=(ok); else results+=(FAILED); status=1; fi
 done
 
-printf '%-22s %8s %14s %10s %8s\n' target result executions "exec/s" corpus
+# Note [updating the corpus]: -merge=1 keeps, smallest first, the inputs that
+# add coverage features, from the committed corpus and the working corpus
+# alike (file names are the SHA-1 of the content), so the committed folder
+# stays minimal and only grows where the run reached new code. The fresh
+# seeds take part too: a checkpoint in the current format stays in the
+# corpus. Regressions are not merged in; they are kept and replayed on their
+# own.
+if [ "$update" = 1 ]; then
+  for i in "${!targets[@]}"; do
+    t="${targets[$i]}"
+    [ "${results[$i]}" = ok ] || continue
+    merged="$build/merge/$t"
+    rm -rf "$merged" && mkdir -p "$merged" "$root/test/fuzz/corpus/$t"
+    from=("$root/test/fuzz/corpus/$t" "$build/corpus/$t")
+    if [ -d "$seeds/$t" ]; then from+=("$seeds/$t"); fi
+    "$build/test/fuzz/$t" -merge=1 -timeout=30 -rss_limit_mb=2048 -max_len="$(max_len "$t")" \
+        "$merged" "${from[@]}" >"$build/$t.merge.log" 2>&1 || { echo "fuzz: merging $t failed, see $build/$t.merge.log" >&2; status=1; continue; }
+    find "$root/test/fuzz/corpus/$t" -type f -delete
+    cp "$merged"/* "$root/test/fuzz/corpus/$t/"
+  done
+fi
+
+printf '%-22s %8s %14s %10s %8s %8s\n' target result executions "exec/s" "cpu s" corpus
 for i in "${!targets[@]}"; do
   t="${targets[$i]}"
   execs="$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$build/$t.log" | awk '{print $2}' | tail -1)"
   rate="$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$build/$t.log" | awk '{print $2}' | tail -1)"
-  corpus="$(find "$build/corpus/$t" -type f | wc -l)"
-  printf '%-22s %8s %14s %10s %8s\n' "$t" "${results[$i]}" "${execs:-?}" "${rate:-?}" "$corpus"
+  cpu="$(cat "$build/$t.cpu" 2>/dev/null || true)"
+  if [ "$update" = 1 ]; then corpus_dir="$root/test/fuzz/corpus/$t"; else corpus_dir="$build/corpus/$t"; fi
+  corpus="$(find "$corpus_dir" -type f | wc -l)"
+  printf '%-22s %8s %14s %10s %8s %8s\n' "$t" "${results[$i]}" "${execs:-?}" "${rate:-?}" "${cpu:-?}" "$corpus"
   if [ "${results[$i]}" != ok ]; then
     echo "---- $t: end of $build/$t.log ----"
     tail -n 60 "$build/$t.log"
@@ -89,4 +159,5 @@ for i in "${!targets[@]}"; do
     ls -la "$build/findings/$t/"
   fi
 done
+if [ "$update" = 1 ]; then echo "corpus: test/fuzz/corpus/<target>/ updated (minimised); commit it"; fi
 exit "$status"

@@ -1,11 +1,18 @@
-// Writes the seed corpora of the fuzz targets from real files:
-//   fuzz_seeds SHARED_DIR OUT_DIR
+// Writes seed inputs of the fuzz targets from real files:
+//   fuzz_seeds OUT_DIR [REFERENCE_DIR]
 //   OUT/checkpoint/  checkpoints written by Trainer::save_checkpoint (fresh,
 //                    and after one batch) and a weight file (nn::save_weights)
-//   OUT/trace/       the golden traces of SHARED/reference cut to a few
-//                    episodes and steps each (small inputs fuzz faster)
+// and, when REFERENCE_DIR (the folder of the golden traces,
+// classic_control_traces.json and mazebase_lightkey_traces.json) is given:
+//   OUT/trace/       the golden traces cut to a few episodes and steps each
+//                    (a whole 2.5 MB trace is a slow seed; small inputs fuzz
+//                    faster and reach the same code)
 //   OUT/items/       every MazeBase trace episode's {width, height, items}
-// The config corpus is configs/*.toml itself (scripts/fuzz.sh copies it).
+//
+// scripts/fuzz.sh runs it without REFERENCE_DIR before every run, so the
+// checkpoint seeds always have the current format. The trace and item seeds
+// are committed in test/fuzz/corpus/ (test/fuzz/README.md says how they were
+// made); the config seeds are configs/*.toml.
 
 #include <cstdio>
 #include <filesystem>
@@ -56,13 +63,13 @@ json cut_classic(const json& ep, std::size_t n) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::cerr << "usage: fuzz_seeds SHARED_DIR OUT_DIR\n";
+  if (argc != 2 && argc != 3) {
+    std::cerr << "usage: fuzz_seeds OUT_DIR [REFERENCE_DIR]\n";
     return 2;
   }
-  const fs::path shared = argv[1], out = argv[2];
+  const fs::path out = argv[1];
   try {
-    for (const char* d : {"checkpoint", "trace", "items"}) fs::create_directories(out / d);
+    fs::create_directories(out / "checkpoint");
 
     selfplay::Trainer trainer(msp_fuzz::checkpoint_config());
     trainer.save_checkpoint(out / "checkpoint" / "ckpt-0.safetensors", {{"log_bytes", 0}});
@@ -72,7 +79,10 @@ int main(int argc, char** argv) {
     nn::Linear lin(3, 2);
     nn::save_weights(lin, (out / "checkpoint" / "weights.safetensors").string(), {{"format", "pt"}});
 
-    const json classic = read_json(shared / "reference" / "classic_control_traces.json");
+    if (argc == 2) return 0;
+    const fs::path reference = argv[2];
+    for (const char* d : {"trace", "items"}) fs::create_directories(out / d);
+    const json classic = read_json(reference / "classic_control_traces.json");
     int n = 0;
     for (const char* env : {"acrobot", "cartpole", "mountaincar"}) {
       const json& eps = classic[env]["episodes"];
@@ -83,7 +93,7 @@ int main(int argc, char** argv) {
         write_text(out / "trace" / ("classic-" + std::to_string(n++) + ".json"), doc.dump());
       }
     }
-    const json maze = read_json(shared / "reference" / "mazebase_lightkey_traces.json");
+    const json maze = read_json(reference / "mazebase_lightkey_traces.json");
     const json& eps = maze["episodes"];
     for (std::size_t i = 0; i < eps.size(); ++i) {
       json it;
