@@ -18,8 +18,8 @@
 # (the committed corpus is only read, unless --update-corpus). A long campaign
 # is several runs, each under `nice -n 19` (test/fuzz/README.md).
 #
-# Prints one line per target (executions, executions/s, CPU seconds, corpus
-# size). A crash, leak, sanitizer report, timeout or uncaught exception fails
+# Prints one line per target (executions, executions/s, corpus size). A crash,
+# leak, sanitizer report, timeout or uncaught exception fails
 # the script; the input that caused it is kept in BUILD/findings/<target>/ —
 # add it to test/fuzz/regressions/<target>/ and fix the code
 # (docs/reliability.md).
@@ -92,21 +92,14 @@ inputs() {  # the read-only input folders of target $1 that exist
 
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:${ASAN_OPTIONS:-}"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:${UBSAN_OPTIONS:-}"
-# CPU seconds of the finished children of this shell (bash's `times`, line 2).
-child_cpu() {
-  times | sed -n 2p | awk '{ s = 0; for (i = 1; i <= 2; ++i) { split($i, a, /[ms]/); s += a[1] * 60 + a[2] } printf "%.0f", s }'
-}
 run_one() {
   local t="$1"
   mkdir -p "$build/corpus/$t" "$build/findings/$t"
   mapfile -t dirs < <(inputs "$t")
   # The first folder is the one libFuzzer adds new inputs to.
-  local rc=0
   "$build/test/fuzz/$t" -max_total_time="$seconds" -timeout=30 -rss_limit_mb=2048 -max_len="$(max_len "$t")" \
       -print_final_stats=1 -artifact_prefix="$build/findings/$t/" \
-      "$build/corpus/$t" "${dirs[@]}" >"$build/$t.log" 2>&1 || rc=$?
-  child_cpu >"$build/$t.cpu"
-  return $rc
+      "$build/corpus/$t" "${dirs[@]}" >"$build/$t.log" 2>&1
 }
 
 pids=()
@@ -127,7 +120,16 @@ done
 # stays minimal and only grows where the run reached new code. The fresh
 # seeds take part too: a checkpoint in the current format stays in the
 # corpus. Regressions are not merged in; they are kept and replayed on their
-# own.
+# own. fuzz_checkpoint is merged on edges alone (-use_counters=0): on hit
+# counts too, most of its large mutated checkpoints count as new and its
+# corpus came to 594 files, 22 MB; on edges, 235 files, 3.3 MB, with the same
+# edges covered.
+merge_flags() {
+  case "$1" in
+    fuzz_checkpoint) echo -use_counters=0 ;;
+    *) echo -use_counters=1 ;;
+  esac
+}
 if [ "$update" = 1 ]; then
   for i in "${!targets[@]}"; do
     t="${targets[$i]}"
@@ -136,22 +138,21 @@ if [ "$update" = 1 ]; then
     rm -rf "$merged" && mkdir -p "$merged" "$root/test/fuzz/corpus/$t"
     from=("$root/test/fuzz/corpus/$t" "$build/corpus/$t")
     if [ -d "$seeds/$t" ]; then from+=("$seeds/$t"); fi
-    "$build/test/fuzz/$t" -merge=1 -timeout=30 -rss_limit_mb=2048 -max_len="$(max_len "$t")" \
+    "$build/test/fuzz/$t" -merge=1 "$(merge_flags "$t")" -timeout=30 -rss_limit_mb=2048 -max_len="$(max_len "$t")" \
         "$merged" "${from[@]}" >"$build/$t.merge.log" 2>&1 || { echo "fuzz: merging $t failed, see $build/$t.merge.log" >&2; status=1; continue; }
     find "$root/test/fuzz/corpus/$t" -type f -delete
     cp "$merged"/* "$root/test/fuzz/corpus/$t/"
   done
 fi
 
-printf '%-22s %8s %14s %10s %8s %8s\n' target result executions "exec/s" "cpu s" corpus
+printf '%-22s %8s %14s %10s %8s\n' target result executions "exec/s" corpus
 for i in "${!targets[@]}"; do
   t="${targets[$i]}"
   execs="$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$build/$t.log" | awk '{print $2}' | tail -1)"
   rate="$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$build/$t.log" | awk '{print $2}' | tail -1)"
-  cpu="$(cat "$build/$t.cpu" 2>/dev/null || true)"
   if [ "$update" = 1 ]; then corpus_dir="$root/test/fuzz/corpus/$t"; else corpus_dir="$build/corpus/$t"; fi
   corpus="$(find "$corpus_dir" -type f | wc -l)"
-  printf '%-22s %8s %14s %10s %8s %8s\n' "$t" "${results[$i]}" "${execs:-?}" "${rate:-?}" "${cpu:-?}" "$corpus"
+  printf '%-22s %8s %14s %10s %8s\n' "$t" "${results[$i]}" "${execs:-?}" "${rate:-?}" "$corpus"
   if [ "${results[$i]}" != ok ]; then
     echo "---- $t: end of $build/$t.log ----"
     tail -n 60 "$build/$t.log"
