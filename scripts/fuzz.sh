@@ -18,9 +18,8 @@
 # (the committed corpus is only read, unless --update-corpus). A long campaign
 # is several runs, each under `nice -n 19` (test/fuzz/README.md).
 #
-# Prints one line per target (executions, executions/s, corpus size). A crash,
-# leak, sanitizer report, timeout or uncaught exception fails
-# the script; the input that caused it is kept in BUILD/findings/<target>/ —
+# Prints one line per target (executions, executions/s, corpus size). A
+# crash, leak, sanitizer report, timeout or uncaught exception fails the script; the input that caused it is kept in BUILD/findings/<target>/ —
 # add it to test/fuzz/regressions/<target>/ and fix the code
 # (docs/reliability.md).
 set -euo pipefail
@@ -44,7 +43,8 @@ done
 [ ${#targets[@]} -gt 0 ] || targets=("${all_targets[@]}")
 seconds="${positional[0]:-60}"
 parallel="${positional[1]:-$(nproc 2>/dev/null || echo 2)}"
-[[ "$seconds" =~ ^[0-9]+$ && "$parallel" =~ ^[1-9][0-9]*$ ]] || { echo "fuzz: SECONDS and TARGETS_AT_ONCE must be whole numbers" >&2; exit 2; }
+# (0 would be libFuzzer's "no time limit".)
+[[ "$seconds" =~ ^[1-9][0-9]*$ && "$parallel" =~ ^[1-9][0-9]*$ ]] || { echo "fuzz: SECONDS and TARGETS_AT_ONCE must be positive whole numbers" >&2; exit 2; }
 build="${MSP_FUZZ_BUILD:-$root/build-fuzz}"
 
 # -max_len per target. A checkpoint of fuzz_seeds' small trainer is 71 KB (the
