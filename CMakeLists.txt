@@ -136,6 +136,7 @@ if(NOT MSP_LIBRARIES_ONLY)
 endif()
 
 if(MSP_FUZZ)
+  enable_testing()  # the fuzz replay tests (Note [fuzz replay tests], test/fuzz/CMakeLists.txt)
   add_subdirectory(test/fuzz)
 endif()
 

@@ -70,9 +70,8 @@ fi
 if [ -f "$build/CMakeCache.txt" ]; then
   grep -q '^MSP_FUZZ:BOOL=ON' "$build/CMakeCache.txt" || { echo "fuzz: $build is not configured with MSP_FUZZ=ON" >&2; exit 2; }
 else
-  cmake -S "$root" -B "$build" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-        -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG" -DMSP_UNITY=ON \
-        -DMSP_FUZZ=ON -DMSP_BUILD_TESTS=OFF -DMSP_BUILD_BENCH=OFF >/dev/null
+  # The `fuzz` preset of CMakePresets.json, in BUILD (and with the clang found here).
+  cmake -S "$root" --preset fuzz -B "$build" -DCMAKE_CXX_COMPILER="$cxx" >/dev/null
 fi
 cmake --build "$build" -j "$(nproc 2>/dev/null || echo 2)" --target "${targets[@]}" fuzz_seeds
 
