@@ -40,8 +40,8 @@ Matrix<T> sum_to(const Matrix<T>& g, Shape s) {
   const bool rows_ok = g.rows() == s.rows || s.rows == 1;
   const bool cols_ok = g.cols() == s.cols || s.cols == 1;
   if (!rows_ok || !cols_ok) {
-    throw ShapeError("gradient of shape " + shape_str(g.rows(), g.cols()) +
-                     " cannot be summed to " + shape_str(s.rows, s.cols));
+    throw ShapeError("gradient of shape " + shape_str(g.rows(), g.cols()) + " cannot be summed to " +
+                     shape_str(s.rows, s.cols));
   }
   if (s.rows == 1 && s.cols == 1) return Matrix<T>::Constant(1, 1, g.sum());
   if (s.rows == 1) return g.colwise().sum();

@@ -133,9 +133,9 @@ GradcheckResult gradcheck(const std::function<TensorD(const std::vector<TensorD>
        << result.worst_numeric << " (ratio " << result.worst_ratio << ")";
   }
   if (result.nonfinite_probes > 0) {
-    os << "; the function value is not finite at " << result.nonfinite_probes
-       << " perturbed point(s), first at input " << probe_input << " entry (" << probe_row << ", " << probe_col
-       << ") " << probe_sign << " eps (a step across a domain edge? move the input or lower eps)";
+    os << "; the function value is not finite at " << result.nonfinite_probes << " perturbed point(s), first at input "
+       << probe_input << " entry (" << probe_row << ", " << probe_col << ") " << probe_sign
+       << " eps (a step across a domain edge? move the input or lower eps)";
   }
   result.report = os.str();
   return result;

@@ -17,22 +17,31 @@ struct GradcheckOptions {
   double eps = 1e-6;   ///< central-difference step
   double atol = 1e-5;  ///< absolute tolerance
   double rtol = 1e-3;  ///< relative tolerance
-  GradcheckOptions& set_eps(double v) { eps = v; return *this; }
-  GradcheckOptions& set_atol(double v) { atol = v; return *this; }
-  GradcheckOptions& set_rtol(double v) { rtol = v; return *this; }
+  GradcheckOptions& set_eps(double v) {
+    eps = v;
+    return *this;
+  }
+  GradcheckOptions& set_atol(double v) {
+    atol = v;
+    return *this;
+  }
+  GradcheckOptions& set_rtol(double v) {
+    rtol = v;
+    return *this;
+  }
 };
 
 /// What gradcheck found. Converts to bool (true = every entry within tolerance).
 struct GradcheckResult {
   bool ok = true;
-  std::size_t checked = 0;      ///< Jacobian entries compared
-  std::size_t failures = 0;     ///< entries outside tolerance
+  std::size_t checked = 0;   ///< Jacobian entries compared
+  std::size_t failures = 0;  ///< entries outside tolerance
   // The worst entry (largest |a - n| / (atol + rtol |n|)):
-  std::size_t worst_input = 0;  ///< which input tensor
+  std::size_t worst_input = 0;                ///< which input tensor
   Eigen::Index worst_row = 0, worst_col = 0;  ///< entry of that input
-  Eigen::Index worst_output = 0;  ///< flat (row-major) index of the output entry
+  Eigen::Index worst_output = 0;              ///< flat (row-major) index of the output entry
   double worst_analytic = 0.0, worst_numeric = 0.0;
-  double worst_ratio = 0.0;     ///< |a - n| / (atol + rtol |n|); <= 1 passes
+  double worst_ratio = 0.0;  ///< |a - n| / (atol + rtol |n|); <= 1 passes
   /// False when fn(inputs) itself has a NaN or infinite entry: then no
   /// Jacobian entry is compared (checked = 0), ok is false and the report
   /// says which output entry is not finite.
@@ -41,7 +50,7 @@ struct GradcheckResult {
   /// domain edge, e.g. log near 0); their Jacobian entries fail, and the
   /// report names the first one.
   std::size_t nonfinite_probes = 0;
-  std::string report;           ///< readable summary, including the worst entry
+  std::string report;  ///< readable summary, including the worst entry
 
   operator bool() const { return ok; }  // NOLINT: implicit by design (bool ok = gradcheck(...))
 };

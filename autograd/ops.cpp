@@ -27,8 +27,7 @@ void check_same_shape(const char* op, const BasicTensor<T>& a, const Matrix<T>& 
 template <typename T>
 void check_dim(const char* op, int dim) {
   if (dim != 0 && dim != 1) {
-    throw ValueError(std::string(op) + ": dim must be 0 (per column) or 1 (per row), got " +
-                     std::to_string(dim));
+    throw ValueError(std::string(op) + ": dim must be 0 (per column) or 1 (per row), got " + std::to_string(dim));
   }
 }
 
@@ -42,11 +41,10 @@ BasicTensor<T> add(const BasicTensor<T>& a, const BasicTensor<T>& b) {
   Matrix<T> v = (shape_of(a) == s && shape_of(b) == s)
                     ? Matrix<T>(a.value() + b.value())
                     : Matrix<T>(detail::expand(a.value(), s) + detail::expand(b.value(), s));
-  return BasicTensor<T>::make_result("add", std::move(v), {&a, &b},
-                                     [](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       ctx.accumulate(0, g);
-                                       ctx.accumulate(1, g);
-                                     });
+  return BasicTensor<T>::make_result("add", std::move(v), {&a, &b}, [](const Matrix<T>& g, BackwardContext<T>& ctx) {
+    ctx.accumulate(0, g);
+    ctx.accumulate(1, g);
+  });
 }
 
 template <typename T>
@@ -55,37 +53,34 @@ BasicTensor<T> sub(const BasicTensor<T>& a, const BasicTensor<T>& b) {
   Matrix<T> v = (shape_of(a) == s && shape_of(b) == s)
                     ? Matrix<T>(a.value() - b.value())
                     : Matrix<T>(detail::expand(a.value(), s) - detail::expand(b.value(), s));
-  return BasicTensor<T>::make_result("sub", std::move(v), {&a, &b},
-                                     [](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       ctx.accumulate(0, g);
-                                       if (ctx.wants(1)) ctx.accumulate(1, -g);
-                                     });
+  return BasicTensor<T>::make_result("sub", std::move(v), {&a, &b}, [](const Matrix<T>& g, BackwardContext<T>& ctx) {
+    ctx.accumulate(0, g);
+    if (ctx.wants(1)) ctx.accumulate(1, -g);
+  });
 }
 
 template <typename T>
 BasicTensor<T> mul(const BasicTensor<T>& a, const BasicTensor<T>& b) {
   const Shape s = detail::broadcast_shape("mul", shape_of(a), shape_of(b));
   Matrix<T> v = detail::expand(a.value(), s).cwiseProduct(detail::expand(b.value(), s));
-  return BasicTensor<T>::make_result("mul", std::move(v), {&a, &b},
-                                     [s](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       if (ctx.wants(0)) ctx.accumulate(0, g.cwiseProduct(detail::expand(ctx.in(1), s)));
-                                       if (ctx.wants(1)) ctx.accumulate(1, g.cwiseProduct(detail::expand(ctx.in(0), s)));
-                                     });
+  return BasicTensor<T>::make_result("mul", std::move(v), {&a, &b}, [s](const Matrix<T>& g, BackwardContext<T>& ctx) {
+    if (ctx.wants(0)) ctx.accumulate(0, g.cwiseProduct(detail::expand(ctx.in(1), s)));
+    if (ctx.wants(1)) ctx.accumulate(1, g.cwiseProduct(detail::expand(ctx.in(0), s)));
+  });
 }
 
 template <typename T>
 BasicTensor<T> div(const BasicTensor<T>& a, const BasicTensor<T>& b) {
   const Shape s = detail::broadcast_shape("div", shape_of(a), shape_of(b));
   Matrix<T> v = detail::expand(a.value(), s).cwiseQuotient(detail::expand(b.value(), s));
-  return BasicTensor<T>::make_result(
-      "div", std::move(v), {&a, &b}, [s](const Matrix<T>& g, BackwardContext<T>& ctx) {
-        const Matrix<T> bb = detail::expand(ctx.in(1), s);
-        if (ctx.wants(0)) ctx.accumulate(0, g.cwiseQuotient(bb));
-        if (ctx.wants(1)) {
-          // -g * a / b^2 = -g * y / b
-          ctx.accumulate(1, -(g.cwiseProduct(ctx.out())).cwiseQuotient(bb));
-        }
-      });
+  return BasicTensor<T>::make_result("div", std::move(v), {&a, &b}, [s](const Matrix<T>& g, BackwardContext<T>& ctx) {
+    const Matrix<T> bb = detail::expand(ctx.in(1), s);
+    if (ctx.wants(0)) ctx.accumulate(0, g.cwiseQuotient(bb));
+    if (ctx.wants(1)) {
+      // -g * a / b^2 = -g * y / b
+      ctx.accumulate(1, -(g.cwiseProduct(ctx.out())).cwiseQuotient(bb));
+    }
+  });
 }
 
 template <typename T>
@@ -121,23 +116,21 @@ BasicTensor<T> rdiv_scalar(std::type_identity_t<T> s, const BasicTensor<T>& a) {
 template <typename T>
 BasicTensor<T> matmul(const BasicTensor<T>& a, const BasicTensor<T>& b) {
   if (a.cols() != b.rows()) {
-    throw ShapeError("matmul: a is " + shape_str(a.rows(), a.cols()) + " but b is " +
-                     shape_str(b.rows(), b.cols()) + "; a.cols must equal b.rows");
+    throw ShapeError("matmul: a is " + shape_str(a.rows(), a.cols()) + " but b is " + shape_str(b.rows(), b.cols()) +
+                     "; a.cols must equal b.rows");
   }
   Matrix<T> v = a.value() * b.value();
-  return BasicTensor<T>::make_result("matmul", std::move(v), {&a, &b},
-                                     [](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       if (ctx.wants(0)) ctx.accumulate(0, g * ctx.in(1).transpose());
-                                       if (ctx.wants(1)) ctx.accumulate(1, ctx.in(0).transpose() * g);
-                                     });
+  return BasicTensor<T>::make_result("matmul", std::move(v), {&a, &b}, [](const Matrix<T>& g, BackwardContext<T>& ctx) {
+    if (ctx.wants(0)) ctx.accumulate(0, g * ctx.in(1).transpose());
+    if (ctx.wants(1)) ctx.accumulate(1, ctx.in(0).transpose() * g);
+  });
 }
 
 template <typename T>
 BasicTensor<T> transpose(const BasicTensor<T>& a) {
-  return BasicTensor<T>::make_result("transpose", a.value().transpose(), {&a},
-                                     [](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       ctx.accumulate(0, g.transpose());
-                                     });
+  return BasicTensor<T>::make_result(
+      "transpose", a.value().transpose(), {&a},
+      [](const Matrix<T>& g, BackwardContext<T>& ctx) { ctx.accumulate(0, g.transpose()); });
 }
 
 // --- reductions -------------------------------------------------------------
@@ -155,11 +148,10 @@ template <typename T>
 BasicTensor<T> sum(const BasicTensor<T>& a, int dim) {
   check_dim<T>("sum", dim);
   Matrix<T> v = dim == 0 ? Matrix<T>(a.value().colwise().sum()) : Matrix<T>(a.value().rowwise().sum());
-  return BasicTensor<T>::make_result("sum_dim", std::move(v), {&a},
-                                     [](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       const Matrix<T>& x = ctx.in(0);
-                                       ctx.accumulate(0, detail::expand(g, Shape{x.rows(), x.cols()}));
-                                     });
+  return BasicTensor<T>::make_result("sum_dim", std::move(v), {&a}, [](const Matrix<T>& g, BackwardContext<T>& ctx) {
+    const Matrix<T>& x = ctx.in(0);
+    ctx.accumulate(0, detail::expand(g, Shape{x.rows(), x.cols()}));
+  });
 }
 
 template <typename T>
@@ -177,11 +169,10 @@ BasicTensor<T> mean(const BasicTensor<T>& a, int dim) {
   check_dim<T>("mean", dim);
   const T n = static_cast<T>(dim == 0 ? a.rows() : a.cols());
   Matrix<T> v = dim == 0 ? Matrix<T>(a.value().colwise().sum() / n) : Matrix<T>(a.value().rowwise().sum() / n);
-  return BasicTensor<T>::make_result("mean_dim", std::move(v), {&a},
-                                     [n](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       const Matrix<T>& x = ctx.in(0);
-                                       ctx.accumulate(0, detail::expand(Matrix<T>(g / n), Shape{x.rows(), x.cols()}));
-                                     });
+  return BasicTensor<T>::make_result("mean_dim", std::move(v), {&a}, [n](const Matrix<T>& g, BackwardContext<T>& ctx) {
+    const Matrix<T>& x = ctx.in(0);
+    ctx.accumulate(0, detail::expand(Matrix<T>(g / n), Shape{x.rows(), x.cols()}));
+  });
 }
 
 // --- elementwise functions --------------------------------------------------
@@ -206,27 +197,24 @@ BasicTensor<T> tanh(const BasicTensor<T>& a) {
 template <typename T>
 BasicTensor<T> sigmoid(const BasicTensor<T>& a) {
   Matrix<T> v = (T(1) / (T(1) + (-a.value().array()).exp())).matrix();
-  return BasicTensor<T>::make_result("sigmoid", std::move(v), {&a},
-                                     [](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       const auto y = ctx.out().array();
-                                       ctx.accumulate(0, (g.array() * y * (T(1) - y)).matrix());
-                                     });
+  return BasicTensor<T>::make_result("sigmoid", std::move(v), {&a}, [](const Matrix<T>& g, BackwardContext<T>& ctx) {
+    const auto y = ctx.out().array();
+    ctx.accumulate(0, (g.array() * y * (T(1) - y)).matrix());
+  });
 }
 
 template <typename T>
 BasicTensor<T> exp(const BasicTensor<T>& a) {
-  return BasicTensor<T>::make_result("exp", a.value().array().exp().matrix(), {&a},
-                                     [](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       ctx.accumulate(0, g.cwiseProduct(ctx.out()));
-                                     });
+  return BasicTensor<T>::make_result(
+      "exp", a.value().array().exp().matrix(), {&a},
+      [](const Matrix<T>& g, BackwardContext<T>& ctx) { ctx.accumulate(0, g.cwiseProduct(ctx.out())); });
 }
 
 template <typename T>
 BasicTensor<T> log(const BasicTensor<T>& a) {
-  return BasicTensor<T>::make_result("log", a.value().array().log().matrix(), {&a},
-                                     [](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       ctx.accumulate(0, g.cwiseQuotient(ctx.in(0)));
-                                     });
+  return BasicTensor<T>::make_result(
+      "log", a.value().array().log().matrix(), {&a},
+      [](const Matrix<T>& g, BackwardContext<T>& ctx) { ctx.accumulate(0, g.cwiseQuotient(ctx.in(0))); });
 }
 
 template <typename T>
@@ -263,10 +251,9 @@ BasicTensor<T> square(const BasicTensor<T>& a) {
 
 template <typename T>
 BasicTensor<T> abs(const BasicTensor<T>& a) {
-  return BasicTensor<T>::make_result("abs", a.value().cwiseAbs(), {&a},
-                                     [](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       ctx.accumulate(0, g.cwiseProduct(ctx.in(0).cwiseSign()));
-                                     });
+  return BasicTensor<T>::make_result(
+      "abs", a.value().cwiseAbs(), {&a},
+      [](const Matrix<T>& g, BackwardContext<T>& ctx) { ctx.accumulate(0, g.cwiseProduct(ctx.in(0).cwiseSign())); });
 }
 
 // --- row-wise softmax ---------------------------------------------------------
@@ -276,12 +263,11 @@ BasicTensor<T> softmax(const BasicTensor<T>& a) {
   const Matrix<T>& x = a.value();
   Matrix<T> y = (x.colwise() - x.rowwise().maxCoeff()).array().exp().matrix();
   y.array().colwise() /= y.rowwise().sum().array();
-  return BasicTensor<T>::make_result("softmax", std::move(y), {&a},
-                                     [](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       const Matrix<T>& y = ctx.out();
-                                       const Eigen::Matrix<T, Eigen::Dynamic, 1> dot = g.cwiseProduct(y).rowwise().sum();
-                                       ctx.accumulate(0, y.cwiseProduct(Matrix<T>(g.colwise() - dot)));
-                                     });
+  return BasicTensor<T>::make_result("softmax", std::move(y), {&a}, [](const Matrix<T>& g, BackwardContext<T>& ctx) {
+    const Matrix<T>& y = ctx.out();
+    const Eigen::Matrix<T, Eigen::Dynamic, 1> dot = g.cwiseProduct(y).rowwise().sum();
+    ctx.accumulate(0, y.cwiseProduct(Matrix<T>(g.colwise() - dot)));
+  });
 }
 
 template <typename T>
@@ -307,9 +293,8 @@ BasicTensor<T> concat_cols(const std::vector<BasicTensor<T>>& parts) {
   Eigen::Index cols = 0;
   for (std::size_t i = 0; i < parts.size(); ++i) {
     if (parts[i].rows() != rows) {
-      throw ShapeError("concat_cols: part 0 is " + shape_str(rows, parts[0].cols()) + " but part " +
-                       std::to_string(i) + " is " + shape_str(parts[i].rows(), parts[i].cols()) +
-                       "; all parts must have the same rows");
+      throw ShapeError("concat_cols: part 0 is " + shape_str(rows, parts[0].cols()) + " but part " + std::to_string(i) +
+                       " is " + shape_str(parts[i].rows(), parts[i].cols()) + "; all parts must have the same rows");
     }
     cols += parts[i].cols();
   }
@@ -338,9 +323,8 @@ BasicTensor<T> concat_rows(const std::vector<BasicTensor<T>>& parts) {
   Eigen::Index rows = 0;
   for (std::size_t i = 0; i < parts.size(); ++i) {
     if (parts[i].cols() != cols) {
-      throw ShapeError("concat_rows: part 0 is " + shape_str(parts[0].rows(), cols) + " but part " +
-                       std::to_string(i) + " is " + shape_str(parts[i].rows(), parts[i].cols()) +
-                       "; all parts must have the same cols");
+      throw ShapeError("concat_rows: part 0 is " + shape_str(parts[0].rows(), cols) + " but part " + std::to_string(i) +
+                       " is " + shape_str(parts[i].rows(), parts[i].cols()) + "; all parts must have the same cols");
     }
     rows += parts[i].rows();
   }
@@ -368,10 +352,9 @@ BasicTensor<T> slice_cols(const BasicTensor<T>& a, Eigen::Index start, Eigen::In
     throw ValueError("slice_cols: columns [" + std::to_string(start) + ", " + std::to_string(start + count) +
                      ") are outside a " + shape_str(a.rows(), a.cols()) + " tensor");
   }
-  return BasicTensor<T>::make_result("slice_cols", a.value().middleCols(start, count), {&a},
-                                     [start, count](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       ctx.buffer(0).middleCols(start, count) += g;
-                                     });
+  return BasicTensor<T>::make_result(
+      "slice_cols", a.value().middleCols(start, count), {&a},
+      [start, count](const Matrix<T>& g, BackwardContext<T>& ctx) { ctx.buffer(0).middleCols(start, count) += g; });
 }
 
 template <typename T>
@@ -380,10 +363,9 @@ BasicTensor<T> slice_rows(const BasicTensor<T>& a, Eigen::Index start, Eigen::In
     throw ValueError("slice_rows: rows [" + std::to_string(start) + ", " + std::to_string(start + count) +
                      ") are outside a " + shape_str(a.rows(), a.cols()) + " tensor");
   }
-  return BasicTensor<T>::make_result("slice_rows", a.value().middleRows(start, count), {&a},
-                                     [start, count](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       ctx.buffer(0).middleRows(start, count) += g;
-                                     });
+  return BasicTensor<T>::make_result(
+      "slice_rows", a.value().middleRows(start, count), {&a},
+      [start, count](const Matrix<T>& g, BackwardContext<T>& ctx) { ctx.buffer(0).middleRows(start, count) += g; });
 }
 
 template <typename T>
@@ -396,18 +378,17 @@ BasicTensor<T> pick(const BasicTensor<T>& a, const std::vector<int>& index) {
   for (Eigen::Index i = 0; i < a.rows(); ++i) {
     const int j = index[static_cast<std::size_t>(i)];
     if (j < 0 || j >= a.cols()) {
-      throw ValueError("pick: index " + std::to_string(j) + " in row " + std::to_string(i) +
-                       " is outside [0, " + std::to_string(a.cols()) + ")");
+      throw ValueError("pick: index " + std::to_string(j) + " in row " + std::to_string(i) + " is outside [0, " +
+                       std::to_string(a.cols()) + ")");
     }
     v(i, 0) = a.value()(i, j);
   }
-  return BasicTensor<T>::make_result("pick", std::move(v), {&a},
-                                     [index](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       Matrix<T>& buf = ctx.buffer(0);
-                                       for (std::size_t i = 0; i < index.size(); ++i) {
-                                         buf(static_cast<Eigen::Index>(i), index[i]) += g(static_cast<Eigen::Index>(i), 0);
-                                       }
-                                     });
+  return BasicTensor<T>::make_result("pick", std::move(v), {&a}, [index](const Matrix<T>& g, BackwardContext<T>& ctx) {
+    Matrix<T>& buf = ctx.buffer(0);
+    for (std::size_t i = 0; i < index.size(); ++i) {
+      buf(static_cast<Eigen::Index>(i), index[i]) += g(static_cast<Eigen::Index>(i), 0);
+    }
+  });
 }
 
 // --- instantiations -----------------------------------------------------------
@@ -415,36 +396,36 @@ BasicTensor<T> pick(const BasicTensor<T>& a, const std::vector<int>& index) {
 // The macro argument is a type inside template argument lists, where
 // parentheses would not parse.
 // NOLINTBEGIN(bugprone-macro-parentheses)
-#define MSP_AUTOGRAD_INSTANTIATE(T)                                                                   \
-  template BasicTensor<T> add(const BasicTensor<T>&, const BasicTensor<T>&);                          \
-  template BasicTensor<T> sub(const BasicTensor<T>&, const BasicTensor<T>&);                          \
-  template BasicTensor<T> mul(const BasicTensor<T>&, const BasicTensor<T>&);                          \
-  template BasicTensor<T> div(const BasicTensor<T>&, const BasicTensor<T>&);                          \
-  template BasicTensor<T> neg(const BasicTensor<T>&);                                                 \
-  template BasicTensor<T> add_scalar(const BasicTensor<T>&, T);                                       \
-  template BasicTensor<T> mul_scalar(const BasicTensor<T>&, T);                                       \
-  template BasicTensor<T> rdiv_scalar(T, const BasicTensor<T>&);                                      \
-  template BasicTensor<T> matmul(const BasicTensor<T>&, const BasicTensor<T>&);                       \
-  template BasicTensor<T> transpose(const BasicTensor<T>&);                                           \
-  template BasicTensor<T> sum(const BasicTensor<T>&);                                                 \
-  template BasicTensor<T> sum(const BasicTensor<T>&, int);                                            \
-  template BasicTensor<T> mean(const BasicTensor<T>&);                                                \
-  template BasicTensor<T> mean(const BasicTensor<T>&, int);                                           \
-  template BasicTensor<T> relu(const BasicTensor<T>&);                                                \
-  template BasicTensor<T> tanh(const BasicTensor<T>&);                                                \
-  template BasicTensor<T> sigmoid(const BasicTensor<T>&);                                             \
-  template BasicTensor<T> exp(const BasicTensor<T>&);                                                 \
-  template BasicTensor<T> log(const BasicTensor<T>&);                                                 \
-  template BasicTensor<T> clamp(const BasicTensor<T>&, T, T);                                         \
-  template BasicTensor<T> pow(const BasicTensor<T>&, T);                                              \
-  template BasicTensor<T> square(const BasicTensor<T>&);                                              \
-  template BasicTensor<T> abs(const BasicTensor<T>&);                                                 \
-  template BasicTensor<T> softmax(const BasicTensor<T>&);                                             \
-  template BasicTensor<T> log_softmax(const BasicTensor<T>&);                                         \
-  template BasicTensor<T> concat_cols(const std::vector<BasicTensor<T>>&);                            \
-  template BasicTensor<T> concat_rows(const std::vector<BasicTensor<T>>&);                            \
-  template BasicTensor<T> slice_cols(const BasicTensor<T>&, Eigen::Index, Eigen::Index);              \
-  template BasicTensor<T> slice_rows(const BasicTensor<T>&, Eigen::Index, Eigen::Index);              \
+#define MSP_AUTOGRAD_INSTANTIATE(T)                                                      \
+  template BasicTensor<T> add(const BasicTensor<T>&, const BasicTensor<T>&);             \
+  template BasicTensor<T> sub(const BasicTensor<T>&, const BasicTensor<T>&);             \
+  template BasicTensor<T> mul(const BasicTensor<T>&, const BasicTensor<T>&);             \
+  template BasicTensor<T> div(const BasicTensor<T>&, const BasicTensor<T>&);             \
+  template BasicTensor<T> neg(const BasicTensor<T>&);                                    \
+  template BasicTensor<T> add_scalar(const BasicTensor<T>&, T);                          \
+  template BasicTensor<T> mul_scalar(const BasicTensor<T>&, T);                          \
+  template BasicTensor<T> rdiv_scalar(T, const BasicTensor<T>&);                         \
+  template BasicTensor<T> matmul(const BasicTensor<T>&, const BasicTensor<T>&);          \
+  template BasicTensor<T> transpose(const BasicTensor<T>&);                              \
+  template BasicTensor<T> sum(const BasicTensor<T>&);                                    \
+  template BasicTensor<T> sum(const BasicTensor<T>&, int);                               \
+  template BasicTensor<T> mean(const BasicTensor<T>&);                                   \
+  template BasicTensor<T> mean(const BasicTensor<T>&, int);                              \
+  template BasicTensor<T> relu(const BasicTensor<T>&);                                   \
+  template BasicTensor<T> tanh(const BasicTensor<T>&);                                   \
+  template BasicTensor<T> sigmoid(const BasicTensor<T>&);                                \
+  template BasicTensor<T> exp(const BasicTensor<T>&);                                    \
+  template BasicTensor<T> log(const BasicTensor<T>&);                                    \
+  template BasicTensor<T> clamp(const BasicTensor<T>&, T, T);                            \
+  template BasicTensor<T> pow(const BasicTensor<T>&, T);                                 \
+  template BasicTensor<T> square(const BasicTensor<T>&);                                 \
+  template BasicTensor<T> abs(const BasicTensor<T>&);                                    \
+  template BasicTensor<T> softmax(const BasicTensor<T>&);                                \
+  template BasicTensor<T> log_softmax(const BasicTensor<T>&);                            \
+  template BasicTensor<T> concat_cols(const std::vector<BasicTensor<T>>&);               \
+  template BasicTensor<T> concat_rows(const std::vector<BasicTensor<T>>&);               \
+  template BasicTensor<T> slice_cols(const BasicTensor<T>&, Eigen::Index, Eigen::Index); \
+  template BasicTensor<T> slice_rows(const BasicTensor<T>&, Eigen::Index, Eigen::Index); \
   template BasicTensor<T> pick(const BasicTensor<T>&, const std::vector<int>&);
 
 MSP_AUTOGRAD_INSTANTIATE(float)

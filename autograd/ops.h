@@ -25,35 +25,82 @@ namespace autograd {
 // --- elementwise arithmetic ------------------------------------------------
 
 /// a + b (broadcasting). d/da = g, d/db = g.
-template <typename T> BasicTensor<T> add(const BasicTensor<T>& a, const BasicTensor<T>& b);
+template <typename T>
+BasicTensor<T> add(const BasicTensor<T>& a, const BasicTensor<T>& b);
 /// a - b (broadcasting). d/da = g, d/db = -g.
-template <typename T> BasicTensor<T> sub(const BasicTensor<T>& a, const BasicTensor<T>& b);
+template <typename T>
+BasicTensor<T> sub(const BasicTensor<T>& a, const BasicTensor<T>& b);
 /// a * b elementwise (broadcasting). d/da = g * b, d/db = g * a.
-template <typename T> BasicTensor<T> mul(const BasicTensor<T>& a, const BasicTensor<T>& b);
+template <typename T>
+BasicTensor<T> mul(const BasicTensor<T>& a, const BasicTensor<T>& b);
 /// a / b elementwise (broadcasting). d/da = g / b, d/db = -g * a / b^2.
-template <typename T> BasicTensor<T> div(const BasicTensor<T>& a, const BasicTensor<T>& b);
+template <typename T>
+BasicTensor<T> div(const BasicTensor<T>& a, const BasicTensor<T>& b);
 /// -a. d/da = -g.
-template <typename T> BasicTensor<T> neg(const BasicTensor<T>& a);
+template <typename T>
+BasicTensor<T> neg(const BasicTensor<T>& a);
 /// a + s. d/da = g.
-template <typename T> BasicTensor<T> add_scalar(const BasicTensor<T>& a, std::type_identity_t<T> s);
+template <typename T>
+BasicTensor<T> add_scalar(const BasicTensor<T>& a, std::type_identity_t<T> s);
 /// a * s. d/da = s g.
-template <typename T> BasicTensor<T> mul_scalar(const BasicTensor<T>& a, std::type_identity_t<T> s);
+template <typename T>
+BasicTensor<T> mul_scalar(const BasicTensor<T>& a, std::type_identity_t<T> s);
 /// s / a. d/da = -s g / a^2.
-template <typename T> BasicTensor<T> rdiv_scalar(std::type_identity_t<T> s, const BasicTensor<T>& a);
+template <typename T>
+BasicTensor<T> rdiv_scalar(std::type_identity_t<T> s, const BasicTensor<T>& a);
 
-template <typename T> BasicTensor<T> operator+(const BasicTensor<T>& a, const BasicTensor<T>& b) { return add(a, b); }
-template <typename T> BasicTensor<T> operator-(const BasicTensor<T>& a, const BasicTensor<T>& b) { return sub(a, b); }
-template <typename T> BasicTensor<T> operator*(const BasicTensor<T>& a, const BasicTensor<T>& b) { return mul(a, b); }
-template <typename T> BasicTensor<T> operator/(const BasicTensor<T>& a, const BasicTensor<T>& b) { return div(a, b); }
-template <typename T> BasicTensor<T> operator-(const BasicTensor<T>& a) { return neg(a); }
-template <typename T> BasicTensor<T> operator+(const BasicTensor<T>& a, T s) { return add_scalar(a, s); }
-template <typename T> BasicTensor<T> operator+(T s, const BasicTensor<T>& a) { return add_scalar(a, s); }
-template <typename T> BasicTensor<T> operator-(const BasicTensor<T>& a, T s) { return add_scalar(a, -s); }
-template <typename T> BasicTensor<T> operator-(T s, const BasicTensor<T>& a) { return add_scalar(neg(a), s); }
-template <typename T> BasicTensor<T> operator*(const BasicTensor<T>& a, T s) { return mul_scalar(a, s); }
-template <typename T> BasicTensor<T> operator*(T s, const BasicTensor<T>& a) { return mul_scalar(a, s); }
-template <typename T> BasicTensor<T> operator/(const BasicTensor<T>& a, T s) { return mul_scalar(a, T(1) / s); }
-template <typename T> BasicTensor<T> operator/(T s, const BasicTensor<T>& a) { return rdiv_scalar(s, a); }
+template <typename T>
+BasicTensor<T> operator+(const BasicTensor<T>& a, const BasicTensor<T>& b) {
+  return add(a, b);
+}
+template <typename T>
+BasicTensor<T> operator-(const BasicTensor<T>& a, const BasicTensor<T>& b) {
+  return sub(a, b);
+}
+template <typename T>
+BasicTensor<T> operator*(const BasicTensor<T>& a, const BasicTensor<T>& b) {
+  return mul(a, b);
+}
+template <typename T>
+BasicTensor<T> operator/(const BasicTensor<T>& a, const BasicTensor<T>& b) {
+  return div(a, b);
+}
+template <typename T>
+BasicTensor<T> operator-(const BasicTensor<T>& a) {
+  return neg(a);
+}
+template <typename T>
+BasicTensor<T> operator+(const BasicTensor<T>& a, T s) {
+  return add_scalar(a, s);
+}
+template <typename T>
+BasicTensor<T> operator+(T s, const BasicTensor<T>& a) {
+  return add_scalar(a, s);
+}
+template <typename T>
+BasicTensor<T> operator-(const BasicTensor<T>& a, T s) {
+  return add_scalar(a, -s);
+}
+template <typename T>
+BasicTensor<T> operator-(T s, const BasicTensor<T>& a) {
+  return add_scalar(neg(a), s);
+}
+template <typename T>
+BasicTensor<T> operator*(const BasicTensor<T>& a, T s) {
+  return mul_scalar(a, s);
+}
+template <typename T>
+BasicTensor<T> operator*(T s, const BasicTensor<T>& a) {
+  return mul_scalar(a, s);
+}
+template <typename T>
+BasicTensor<T> operator/(const BasicTensor<T>& a, T s) {
+  return mul_scalar(a, T(1) / s);
+}
+template <typename T>
+BasicTensor<T> operator/(T s, const BasicTensor<T>& a) {
+  return rdiv_scalar(s, a);
+}
 
 // Non-template overloads so that `x * 2.0` and `0.5f * t` deduce cleanly.
 inline TensorD operator*(const TensorD& a, double s) { return mul_scalar(a, s); }
@@ -77,75 +124,99 @@ inline Tensor operator/(float s, const Tensor& a) { return rdiv_scalar(s, a); }
 
 /// a [m x k] times b [k x n] -> [m x n]. d/da = g b^T, d/db = a^T g.
 /// ShapeError: `matmul: a is [3 x 5] but b is [4 x 2]; a.cols must equal b.rows`.
-template <typename T> BasicTensor<T> matmul(const BasicTensor<T>& a, const BasicTensor<T>& b);
+template <typename T>
+BasicTensor<T> matmul(const BasicTensor<T>& a, const BasicTensor<T>& b);
 /// a^T. d/da = g^T.
-template <typename T> BasicTensor<T> transpose(const BasicTensor<T>& a);
+template <typename T>
+BasicTensor<T> transpose(const BasicTensor<T>& a);
 
 // --- reductions -------------------------------------------------------------
 
 /// Sum of all entries -> [1 x 1]. d/da = g (broadcast).
-template <typename T> BasicTensor<T> sum(const BasicTensor<T>& a);
+template <typename T>
+BasicTensor<T> sum(const BasicTensor<T>& a);
 /// Sum over dimension `dim` as in torch.sum(a, dim, keepdim=True):
 /// dim 0 sums each column -> [1 x n]; dim 1 sums each row -> [m x 1].
 /// d/da = g broadcast back. ValueError for another dim.
-template <typename T> BasicTensor<T> sum(const BasicTensor<T>& a, int dim);
+template <typename T>
+BasicTensor<T> sum(const BasicTensor<T>& a, int dim);
 /// Mean of all entries -> [1 x 1]. d/da = g / (m n).
-template <typename T> BasicTensor<T> mean(const BasicTensor<T>& a);
+template <typename T>
+BasicTensor<T> mean(const BasicTensor<T>& a);
 /// Mean over `dim` (0: per column -> [1 x n]; 1: per row -> [m x 1]).
-template <typename T> BasicTensor<T> mean(const BasicTensor<T>& a, int dim);
+template <typename T>
+BasicTensor<T> mean(const BasicTensor<T>& a, int dim);
 
 // --- elementwise functions --------------------------------------------------
 
 /// max(a, 0). d/da = g where a > 0, else 0 (PyTorch's choice at 0).
-template <typename T> BasicTensor<T> relu(const BasicTensor<T>& a);
+template <typename T>
+BasicTensor<T> relu(const BasicTensor<T>& a);
 /// tanh(a). d/da = g (1 - y^2).
-template <typename T> BasicTensor<T> tanh(const BasicTensor<T>& a);
+template <typename T>
+BasicTensor<T> tanh(const BasicTensor<T>& a);
 /// 1 / (1 + exp(-a)). d/da = g y (1 - y).
-template <typename T> BasicTensor<T> sigmoid(const BasicTensor<T>& a);
+template <typename T>
+BasicTensor<T> sigmoid(const BasicTensor<T>& a);
 /// exp(a). d/da = g y.
-template <typename T> BasicTensor<T> exp(const BasicTensor<T>& a);
+template <typename T>
+BasicTensor<T> exp(const BasicTensor<T>& a);
 /// log(a). d/da = g / a.
-template <typename T> BasicTensor<T> log(const BasicTensor<T>& a);
+template <typename T>
+BasicTensor<T> log(const BasicTensor<T>& a);
 /// min(max(a, lo), hi). d/da = g where lo <= a <= hi, else 0 (PyTorch).
-template <typename T> BasicTensor<T> clamp(const BasicTensor<T>& a, std::type_identity_t<T> lo, std::type_identity_t<T> hi);
+template <typename T>
+BasicTensor<T> clamp(const BasicTensor<T>& a, std::type_identity_t<T> lo, std::type_identity_t<T> hi);
 /// a^p for a scalar exponent. d/da = g p a^(p-1).
-template <typename T> BasicTensor<T> pow(const BasicTensor<T>& a, std::type_identity_t<T> p);
+template <typename T>
+BasicTensor<T> pow(const BasicTensor<T>& a, std::type_identity_t<T> p);
 /// a^2. d/da = 2 g a.
-template <typename T> BasicTensor<T> square(const BasicTensor<T>& a);
+template <typename T>
+BasicTensor<T> square(const BasicTensor<T>& a);
 /// |a|. d/da = g sign(a) (0 at 0, as PyTorch).
-template <typename T> BasicTensor<T> abs(const BasicTensor<T>& a);
+template <typename T>
+BasicTensor<T> abs(const BasicTensor<T>& a);
 
 // --- row-wise softmax ---------------------------------------------------------
 
 /// Softmax of each row, computed as exp(a - rowmax) / sum (stable).
 /// d/da = y * (g - rowsum(g * y)).
-template <typename T> BasicTensor<T> softmax(const BasicTensor<T>& a);
+template <typename T>
+BasicTensor<T> softmax(const BasicTensor<T>& a);
 /// Log-softmax of each row: a - rowmax - log(sum(exp(a - rowmax))).
 /// d/da = g - softmax(a) * rowsum(g).
-template <typename T> BasicTensor<T> log_softmax(const BasicTensor<T>& a);
+template <typename T>
+BasicTensor<T> log_softmax(const BasicTensor<T>& a);
 
 // --- structure --------------------------------------------------------------
 
 /// Side-by-side concatenation [a | b | ...]; every part has the same rows.
 /// d/dpart = the matching column block of g.
-template <typename T> BasicTensor<T> concat_cols(const std::vector<BasicTensor<T>>& parts);
+template <typename T>
+BasicTensor<T> concat_cols(const std::vector<BasicTensor<T>>& parts);
 /// Stacked concatenation; every part has the same cols. d/dpart = row block of g.
-template <typename T> BasicTensor<T> concat_rows(const std::vector<BasicTensor<T>>& parts);
+template <typename T>
+BasicTensor<T> concat_rows(const std::vector<BasicTensor<T>>& parts);
 /// concat_cols of a brace list: `concat_cols({a, b})`.
-template <typename T> BasicTensor<T> concat_cols(std::initializer_list<BasicTensor<T>> parts) {
+template <typename T>
+BasicTensor<T> concat_cols(std::initializer_list<BasicTensor<T>> parts) {
   return concat_cols(std::vector<BasicTensor<T>>(parts));
 }
 /// concat_rows of a brace list: `concat_rows({a, b})`.
-template <typename T> BasicTensor<T> concat_rows(std::initializer_list<BasicTensor<T>> parts) {
+template <typename T>
+BasicTensor<T> concat_rows(std::initializer_list<BasicTensor<T>> parts) {
   return concat_rows(std::vector<BasicTensor<T>>(parts));
 }
 /// Columns [start, start + count) of a. d/da = g placed in those columns.
-template <typename T> BasicTensor<T> slice_cols(const BasicTensor<T>& a, Eigen::Index start, Eigen::Index count);
+template <typename T>
+BasicTensor<T> slice_cols(const BasicTensor<T>& a, Eigen::Index start, Eigen::Index count);
 /// Rows [start, start + count) of a. d/da = g placed in those rows.
-template <typename T> BasicTensor<T> slice_rows(const BasicTensor<T>& a, Eigen::Index start, Eigen::Index count);
+template <typename T>
+BasicTensor<T> slice_rows(const BasicTensor<T>& a, Eigen::Index start, Eigen::Index count);
 /// One entry per row: y(i, 0) = a(i, index[i]) -> [B x 1] (the log-probability
 /// of each chosen action). d/da(i, index[i]) = g(i, 0), 0 elsewhere.
 /// ValueError when index has the wrong length or an entry is out of range.
-template <typename T> BasicTensor<T> pick(const BasicTensor<T>& a, const std::vector<int>& index);
+template <typename T>
+BasicTensor<T> pick(const BasicTensor<T>& a, const std::vector<int>& index);
 
 }  // namespace autograd

@@ -13,10 +13,9 @@ BasicTensor<T> sparse_matmul(const SparseMatrix<T>& A, const BasicTensor<T>& W) 
   }
   Matrix<T> v = A * W.value();
   auto a = std::make_shared<const SparseMatrix<T>>(A);
-  return BasicTensor<T>::make_result("sparse_matmul", std::move(v), {&W},
-                                     [a](const Matrix<T>& g, BackwardContext<T>& ctx) {
-                                       ctx.accumulate(0, Matrix<T>(a->transpose() * g));
-                                     });
+  return BasicTensor<T>::make_result(
+      "sparse_matmul", std::move(v), {&W},
+      [a](const Matrix<T>& g, BackwardContext<T>& ctx) { ctx.accumulate(0, Matrix<T>(a->transpose() * g)); });
 }
 
 template <typename T>

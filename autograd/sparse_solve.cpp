@@ -59,15 +59,24 @@ class Factorization {
 
 const char* cholmod_status_name(int status) {
   switch (status) {
-    case CHOLMOD_OK: return "CHOLMOD_OK";
-    case CHOLMOD_NOT_INSTALLED: return "CHOLMOD_NOT_INSTALLED";
-    case CHOLMOD_OUT_OF_MEMORY: return "CHOLMOD_OUT_OF_MEMORY";
-    case CHOLMOD_TOO_LARGE: return "CHOLMOD_TOO_LARGE";
-    case CHOLMOD_INVALID: return "CHOLMOD_INVALID";
-    case CHOLMOD_GPU_PROBLEM: return "CHOLMOD_GPU_PROBLEM";
-    case CHOLMOD_NOT_POSDEF: return "CHOLMOD_NOT_POSDEF";
-    case CHOLMOD_DSMALL: return "CHOLMOD_DSMALL";
-    default: return "unknown CHOLMOD status";
+    case CHOLMOD_OK:
+      return "CHOLMOD_OK";
+    case CHOLMOD_NOT_INSTALLED:
+      return "CHOLMOD_NOT_INSTALLED";
+    case CHOLMOD_OUT_OF_MEMORY:
+      return "CHOLMOD_OUT_OF_MEMORY";
+    case CHOLMOD_TOO_LARGE:
+      return "CHOLMOD_TOO_LARGE";
+    case CHOLMOD_INVALID:
+      return "CHOLMOD_INVALID";
+    case CHOLMOD_GPU_PROBLEM:
+      return "CHOLMOD_GPU_PROBLEM";
+    case CHOLMOD_NOT_POSDEF:
+      return "CHOLMOD_NOT_POSDEF";
+    case CHOLMOD_DSMALL:
+      return "CHOLMOD_DSMALL";
+    default:
+      return "unknown CHOLMOD status";
   }
 }
 
@@ -77,7 +86,7 @@ class CholmodFactorization final : public Factorization {
  public:
   CholmodFactorization() {
     cholmod_start(&common_);
-    common_.print = 0;  // report through exceptions, never on stdout
+    common_.print = 0;                        // report through exceptions, never on stdout
     common_.supernodal = CHOLMOD_SUPERNODAL;  // see Note [sparse_solve factorisations]
   }
   ~CholmodFactorization() override {
@@ -133,8 +142,7 @@ class CholmodFactorization final : public Factorization {
  private:
   [[noreturn]] void fail(const char* call) const {
     throw NumericalError(std::string("sparse_solve: CHOLMOD Cholesky failed: ") + call + " reported " +
-                         cholmod_status_name(common_.status) + " (status " + std::to_string(common_.status) +
-                         ")");
+                         cholmod_status_name(common_.status) + " (status " + std::to_string(common_.status) + ")");
   }
 
   cholmod_common common_{};
@@ -145,21 +153,36 @@ class CholmodFactorization final : public Factorization {
 
 const char* umfpack_status_name(int status) {
   switch (status) {
-    case UMFPACK_OK: return "UMFPACK_OK";
-    case UMFPACK_WARNING_singular_matrix: return "UMFPACK_WARNING_singular_matrix";
-    case UMFPACK_ERROR_out_of_memory: return "UMFPACK_ERROR_out_of_memory";
-    case UMFPACK_ERROR_invalid_Numeric_object: return "UMFPACK_ERROR_invalid_Numeric_object";
-    case UMFPACK_ERROR_invalid_Symbolic_object: return "UMFPACK_ERROR_invalid_Symbolic_object";
-    case UMFPACK_ERROR_argument_missing: return "UMFPACK_ERROR_argument_missing";
-    case UMFPACK_ERROR_n_nonpositive: return "UMFPACK_ERROR_n_nonpositive";
-    case UMFPACK_ERROR_invalid_matrix: return "UMFPACK_ERROR_invalid_matrix";
-    case UMFPACK_ERROR_different_pattern: return "UMFPACK_ERROR_different_pattern";
-    case UMFPACK_ERROR_invalid_system: return "UMFPACK_ERROR_invalid_system";
-    case UMFPACK_ERROR_invalid_permutation: return "UMFPACK_ERROR_invalid_permutation";
-    case UMFPACK_ERROR_internal_error: return "UMFPACK_ERROR_internal_error";
-    case UMFPACK_ERROR_file_IO: return "UMFPACK_ERROR_file_IO";
-    case UMFPACK_ERROR_ordering_failed: return "UMFPACK_ERROR_ordering_failed";
-    default: return "unknown UMFPACK status";
+    case UMFPACK_OK:
+      return "UMFPACK_OK";
+    case UMFPACK_WARNING_singular_matrix:
+      return "UMFPACK_WARNING_singular_matrix";
+    case UMFPACK_ERROR_out_of_memory:
+      return "UMFPACK_ERROR_out_of_memory";
+    case UMFPACK_ERROR_invalid_Numeric_object:
+      return "UMFPACK_ERROR_invalid_Numeric_object";
+    case UMFPACK_ERROR_invalid_Symbolic_object:
+      return "UMFPACK_ERROR_invalid_Symbolic_object";
+    case UMFPACK_ERROR_argument_missing:
+      return "UMFPACK_ERROR_argument_missing";
+    case UMFPACK_ERROR_n_nonpositive:
+      return "UMFPACK_ERROR_n_nonpositive";
+    case UMFPACK_ERROR_invalid_matrix:
+      return "UMFPACK_ERROR_invalid_matrix";
+    case UMFPACK_ERROR_different_pattern:
+      return "UMFPACK_ERROR_different_pattern";
+    case UMFPACK_ERROR_invalid_system:
+      return "UMFPACK_ERROR_invalid_system";
+    case UMFPACK_ERROR_invalid_permutation:
+      return "UMFPACK_ERROR_invalid_permutation";
+    case UMFPACK_ERROR_internal_error:
+      return "UMFPACK_ERROR_internal_error";
+    case UMFPACK_ERROR_file_IO:
+      return "UMFPACK_ERROR_file_IO";
+    case UMFPACK_ERROR_ordering_failed:
+      return "UMFPACK_ERROR_ordering_failed";
+    default:
+      return "unknown UMFPACK status";
   }
 }
 
@@ -196,8 +219,8 @@ class UmfpackFactorization final : public Factorization {
     ColMatrix X(B.rows(), B.cols());
     const int sys = transpose ? UMFPACK_At : UMFPACK_A;
     for (Eigen::Index c = 0; c < B.cols(); ++c) {
-      const int status = umfpack_di_solve(sys, a_.p.data(), a_.i.data(), a_.x.data(), X.col(c).data(),
-                                          B.col(c).data(), numeric_.ptr, nullptr, nullptr);
+      const int status = umfpack_di_solve(sys, a_.p.data(), a_.i.data(), a_.x.data(), X.col(c).data(), B.col(c).data(),
+                                          numeric_.ptr, nullptr, nullptr);
       if (status != UMFPACK_OK) fail("umfpack_di_solve", status);
     }
     return X;
@@ -273,9 +296,10 @@ std::shared_ptr<Factorization> factorize(Csc a, SolveMethod method) {
       std::size_t minor = 0;
       if (chol->factorize(a, minor)) return chol;
       if (method == SolveMethod::Cholesky) {
-        throw NumericalError("sparse_solve: CHOLMOD Cholesky failed: the matrix is not positive definite "
-                             "(CHOLMOD_NOT_POSDEF at column " + std::to_string(minor) +
-                             " of " + std::to_string(a.n) + "); use SolveMethod::LU for indefinite matrices");
+        throw NumericalError(
+            "sparse_solve: CHOLMOD Cholesky failed: the matrix is not positive definite "
+            "(CHOLMOD_NOT_POSDEF at column " +
+            std::to_string(minor) + " of " + std::to_string(a.n) + "); use SolveMethod::LU for indefinite matrices");
       }
       // Auto: symmetric but indefinite (or singular), so LU decides.
       return std::make_shared<UmfpackFactorization>(
@@ -292,8 +316,7 @@ BasicTensor<T> sparse_solve(const Eigen::SparseMatrix<double>& pattern, const Ba
                             const BasicTensor<T>& b, SolveMethod method) {
   const Eigen::Index n = pattern.rows();
   if (pattern.cols() != n) {
-    throw ShapeError("sparse_solve: pattern is " + shape_str(pattern.rows(), pattern.cols()) +
-                     "; A must be square");
+    throw ShapeError("sparse_solve: pattern is " + shape_str(pattern.rows(), pattern.cols()) + "; A must be square");
   }
   const Eigen::Index nnz = pattern.nonZeros();
   if (values.rows() != nnz || values.cols() != 1) {

@@ -22,8 +22,8 @@ NoGradGuard::~NoGradGuard() { t_grad_mode = previous_; }
 // Node
 
 template <typename T>
-Node<T>::Node(const char* op_name, std::vector<std::shared_ptr<TensorImpl<T>>> in,
-              std::shared_ptr<Storage<T>> out, BackwardFn fn)
+Node<T>::Node(const char* op_name, std::vector<std::shared_ptr<TensorImpl<T>>> in, std::shared_ptr<Storage<T>> out,
+              BackwardFn fn)
     : name(op_name),
       sequence(g_sequence.fetch_add(1, std::memory_order_relaxed)),
       inputs(std::move(in)),
@@ -246,8 +246,7 @@ BasicTensor<T> BasicTensor<T>::make_result(const char* op_name, Mat value,
 }
 
 template <typename T>
-BasicTensor<T> BasicTensor<T>::make_result(const char* op_name, Mat value,
-                                           const std::vector<BasicTensor>& inputs,
+BasicTensor<T> BasicTensor<T>::make_result(const char* op_name, Mat value, const std::vector<BasicTensor>& inputs,
                                            typename Node<T>::BackwardFn backward) {
   auto impl = std::make_shared<TensorImpl<T>>();
   impl->storage = std::make_shared<Storage<T>>(Storage<T>{std::move(value)});
@@ -283,8 +282,9 @@ template <typename T>
 void BasicTensor<T>::backward(const Mat& upstream, BackwardOptions options) const {
   const TensorImpl<T>& root = checked();
   if (!root.requires_grad) {
-    throw GraphError("backward: the tensor does not require grad (no input requires grad, or it was "
-                     "computed under NoGradGuard)");
+    throw GraphError(
+        "backward: the tensor does not require grad (no input requires grad, or it was "
+        "computed under NoGradGuard)");
   }
   const Mat& v = root.storage->value;
   if (upstream.rows() != v.rows() || upstream.cols() != v.cols()) {
@@ -323,8 +323,7 @@ void BasicTensor<T>::backward(const Mat& upstream, BackwardOptions options) cons
       }
     }
   }
-  std::sort(order.begin(), order.end(),
-            [](const Node<T>* a, const Node<T>* b) { return a->sequence > b->sequence; });
+  std::sort(order.begin(), order.end(), [](const Node<T>* a, const Node<T>* b) { return a->sequence > b->sequence; });
 
   Node<T>& top = *root.node;
   top.grad = upstream;

@@ -72,8 +72,8 @@ template <typename T>
 struct Node {
   using BackwardFn = std::function<void(const Matrix<T>& grad_out, BackwardContext<T>& ctx)>;
 
-  Node(const char* op_name, std::vector<std::shared_ptr<TensorImpl<T>>> in,
-       std::shared_ptr<Storage<T>> out, BackwardFn fn);
+  Node(const char* op_name, std::vector<std::shared_ptr<TensorImpl<T>>> in, std::shared_ptr<Storage<T>> out,
+       BackwardFn fn);
   ~Node();  // iterative: see Note [iterative teardown] in tensor.cpp
   Node(const Node&) = delete;
   Node& operator=(const Node&) = delete;
@@ -83,7 +83,7 @@ struct Node {
   std::vector<std::shared_ptr<TensorImpl<T>>> inputs;
   std::shared_ptr<Storage<T>> output;
   BackwardFn backward;
-  Matrix<T> grad;        ///< upstream gradient accumulated during one backward
+  Matrix<T> grad;  ///< upstream gradient accumulated during one backward
   bool has_grad = false;
   bool released = false;  ///< backward ran without retain_graph
   std::uint64_t visit_epoch = 0;
@@ -93,7 +93,7 @@ struct Node {
 template <typename T>
 struct TensorImpl {
   std::shared_ptr<Storage<T>> storage;
-  Matrix<T> grad;          ///< leaf gradient (accumulates across backward calls)
+  Matrix<T> grad;  ///< leaf gradient (accumulates across backward calls)
   bool has_grad = false;
   bool requires_grad = false;
   std::shared_ptr<Node<T>> node;  ///< null for leaves and constants
@@ -183,11 +183,9 @@ class BasicTensor {
   /// Builds an op's result. Records a Node only when grad mode is on and some
   /// input requires grad; `backward` must capture evaluated matrices, never
   /// Eigen expressions or tensor handles.
-  static BasicTensor make_result(const char* op_name, Mat value,
-                                 std::initializer_list<const BasicTensor*> inputs,
+  static BasicTensor make_result(const char* op_name, Mat value, std::initializer_list<const BasicTensor*> inputs,
                                  typename Node<T>::BackwardFn backward);
-  static BasicTensor make_result(const char* op_name, Mat value,
-                                 const std::vector<BasicTensor>& inputs,
+  static BasicTensor make_result(const char* op_name, Mat value, const std::vector<BasicTensor>& inputs,
                                  typename Node<T>::BackwardFn backward);
 
  private:

@@ -11,11 +11,16 @@ namespace fs = std::filesystem;
 
 const char* to_string(RunStateKind k) {
   switch (k) {
-    case RunStateKind::Done: return "done";
-    case RunStateKind::Running: return "running";
-    case RunStateKind::Queued: return "queued";
-    case RunStateKind::Failed: return "failed";
-    case RunStateKind::Unstarted: return "unstarted";
+    case RunStateKind::Done:
+      return "done";
+    case RunStateKind::Running:
+      return "running";
+    case RunStateKind::Queued:
+      return "queued";
+    case RunStateKind::Failed:
+      return "failed";
+    case RunStateKind::Unstarted:
+      return "unstarted";
   }
   return "?";
 }

@@ -33,12 +33,12 @@ const char* to_string(RunStateKind k);
 /// One run's state.
 struct RunState {
   RunStateKind kind = RunStateKind::Unstarted;
-  std::int64_t episodes = 0;         ///< target episodes logged so far
-  std::int64_t total_episodes = 0;   ///< the run's budget
-  std::optional<int> exit_code;      ///< of the run's last process, when known
-  std::string detail;                ///< e.g. the engine's state and reason: "PENDING (Priority)", "TIMEOUT"
-  std::string last_line;             ///< the last line of its process's output, or of its log
-  std::string job;                   ///< the engine's id of its last task, e.g. "4711_3" (Slurm)
+  std::int64_t episodes = 0;        ///< target episodes logged so far
+  std::int64_t total_episodes = 0;  ///< the run's budget
+  std::optional<int> exit_code;     ///< of the run's last process, when known
+  std::string detail;               ///< e.g. the engine's state and reason: "PENDING (Priority)", "TIMEOUT"
+  std::string last_line;            ///< the last line of its process's output, or of its log
+  std::string job;                  ///< the engine's id of its last task, e.g. "4711_3" (Slurm)
 };
 
 /// Knobs of how runs start; each backend reads those that concern it.

@@ -7,8 +7,8 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -238,9 +238,9 @@ std::optional<std::vector<QueueEntry>> query_queue(const fs::path& script, std::
     *why = "no squeue on PATH";
     return std::nullopt;
   }
-  const CommandResult r = run_command({squeue.string(), "--noheader", "--array", "--states=all",
-                                       "--user=" + user_name(),
-                                       "--Format=ArrayJobID:|,ArrayTaskID:|,State:|,Reason:|,exit_code:|,Command:|"});
+  const CommandResult r =
+      run_command({squeue.string(), "--noheader", "--array", "--states=all", "--user=" + user_name(),
+                   "--Format=ArrayJobID:|,ArrayTaskID:|,State:|,Reason:|,exit_code:|,Command:|"});
   if (r.code != 0) {
     *why = "squeue failed: " + first_line(r.err + r.out);
     return std::nullopt;
@@ -302,8 +302,9 @@ class SlurmBackend : public Backend {
 
   void check_ready() const override {
     if (find_on_path("sbatch").empty()) {
-      throw Exit{kBadInput,
-                 "experiment: no sbatch on PATH: --backend slurm needs Slurm's client commands (or use --backend local)"};
+      throw Exit{
+          kBadInput,
+          "experiment: no sbatch on PATH: --backend slurm needs Slurm's client commands (or use --backend local)"};
     }
   }
 
@@ -315,7 +316,8 @@ class SlurmBackend : public Backend {
     const fs::path script = plan.dir / "slurm.sbatch";
     std::string why;
     const auto queue = query_queue(script, &why);
-    if (!queue) std::cerr << "msp: note: Slurm's queue is not reachable (" << why << "); states are from the run folders\n";
+    if (!queue)
+      std::cerr << "msp: note: Slurm's queue is not reachable (" << why << "); states are from the run folders\n";
     std::vector<RunState> out;
     for (std::size_t i = 0; i < plan.experiment.runs.size(); ++i) {
       RunState s = folder_state(plan, i);
@@ -352,7 +354,8 @@ class SlurmBackend : public Backend {
           s.detail = best->state + (best->reason.empty() ? "" : " (" + best->reason + ")");
           if (id == s.job || s.job.empty()) {
             s.job = id;
-            const bool killed = best->state == "CANCELLED" || best->state == "TIMEOUT" || (best->exit_status & 0x7f) != 0;
+            const bool killed =
+                best->state == "CANCELLED" || best->state == "TIMEOUT" || (best->exit_status & 0x7f) != 0;
             if (!s.exit_code && !killed) s.exit_code = (best->exit_status >> 8) & 0xff;
             if (best->state == "TIMEOUT" || best->state == "CANCELLED") {
               s.detail += ": resubmit to resume it";
@@ -371,8 +374,9 @@ class SlurmBackend : public Backend {
   void submit(const Plan& plan, const std::vector<std::size_t>& todo, const StartOptions& o, const fs::path& script) {
     const fs::path sbatch = find_on_path("sbatch");
     if (sbatch.empty()) {
-      throw Exit{kBadInput,
-                 "experiment: no sbatch on PATH: --backend slurm needs Slurm's client commands (or use --backend local)"};
+      throw Exit{
+          kBadInput,
+          "experiment: no sbatch on PATH: --backend slurm needs Slurm's client commands (or use --backend local)"};
     }
     {
       std::error_code ec;
@@ -383,7 +387,8 @@ class SlurmBackend : public Backend {
     fs::permissions(script, fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec,
                     fs::perm_options::add);
     const auto t0 = std::chrono::steady_clock::now();
-    const CommandResult r = run_command({sbatch.string(), "--parsable", fs::absolute(script).lexically_normal().string()});
+    const CommandResult r =
+        run_command({sbatch.string(), "--parsable", fs::absolute(script).lexically_normal().string()});
     const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (r.code != 0) {
       const std::string why = first_line(r.err + r.out);
@@ -393,7 +398,8 @@ class SlurmBackend : public Backend {
     std::string job = first_line(r.out);
     if (const auto semi = job.find(';'); semi != std::string::npos) job.resize(semi);  // "id;cluster"
     if (job.empty() || !std::all_of(job.begin(), job.end(), [](char c) { return c >= '0' && c <= '9'; })) {
-      throw Exit{kBadInput, "experiment: sbatch printed no job id for " + script.string() + ": '" + first_line(r.out) + "'"};
+      throw Exit{kBadInput,
+                 "experiment: sbatch printed no job id for " + script.string() + ": '" + first_line(r.out) + "'"};
     }
     {
       std::ofstream jobs(plan.dir / "slurm" / "jobs.txt", std::ios::app);
@@ -433,8 +439,10 @@ class SlurmBackend : public Backend {
         const fs::path run = plan.run_dir(i);
         episodes += logged_target_episodes(run);
         total += plan.experiment.runs[i].config.target_episodes;
-        if (run_finished(run)) ++done;
-        else if (run_locked(run)) ++running;
+        if (run_finished(run))
+          ++done;
+        else if (run_locked(run))
+          ++running;
       }
       if (start_episodes < 0) start_episodes = episodes;
       RunProgress p;

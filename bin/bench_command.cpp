@@ -256,7 +256,8 @@ std::vector<int> random_actions(std::uint64_t seed) {
 class AcrobotWorker final : public Worker {
  public:
   explicit AcrobotWorker(std::uint64_t seed)
-      : env_(envs::EnvOptions{{"max_steps", "1000"}}), rng_(seed),
+      : env_(envs::EnvOptions{{"max_steps", "1000"}}),
+        rng_(seed),
         actions_(random_actions<envs::Acrobot::kNumActions>(seed)) {
     env_.reset(rng_);
   }
@@ -282,7 +283,8 @@ class AcrobotWorker final : public Worker {
 class MazeWorker final : public Worker {
  public:
   explicit MazeWorker(std::uint64_t seed)
-      : env_(envs::MazeBaseOptions().max_steps(50)), rng_(seed),
+      : env_(envs::MazeBaseOptions().max_steps(50)),
+        rng_(seed),
         actions_(random_actions<envs::MazeBaseLightKey::kNumActions>(seed)) {
     env_.reset(rng_);
     obs_.assign(static_cast<std::size_t>(env_.info().max_obs_nnz), 0);
@@ -314,8 +316,9 @@ std::unique_ptr<Worker> make_worker(const BenchArgs& a, std::uint64_t seed) {
   const selfplay::Config c = workload_config(a.workload, seed, a.sets);
   if (a.mode == "infer") {
     if (c.memory_grad == selfplay::MemoryGrad::Window) {
-      throw ConfigFileError("bench: --mode infer plays the rollout through EpisodicMemory::write, which "
-                            "memory.grad = window does not use; measure it with --mode train");
+      throw ConfigFileError(
+          "bench: --mode infer plays the rollout through EpisodicMemory::write, which "
+          "memory.grad = window does not use; measure it with --mode train");
     }
     return std::make_unique<InferWorker>(c);
   }
@@ -422,10 +425,10 @@ void run_bench(const BenchArgs& a) {
         a.workload, a.mode, rate, ms_per_step, steps, cycles, wall, n, a.seed, a.warmup, workers, cpu,
         cpu > 0 ? static_cast<double>(steps) / cpu : 0.0, max_rss_mb, load[0]);
   } else {
-    fmt::print("{} {}: {:.0f} steps/s ({:.3f} us/step), {} steps in {} cycles, {:.2f} s, {} thread{}, "
-               "max RSS {:.1f} MB\n",
-               a.workload, a.mode, rate, ms_per_step * 1000.0, steps, cycles, wall, n, n == 1 ? "" : "s",
-               max_rss_mb);
+    fmt::print(
+        "{} {}: {:.0f} steps/s ({:.3f} us/step), {} steps in {} cycles, {:.2f} s, {} thread{}, "
+        "max RSS {:.1f} MB\n",
+        a.workload, a.mode, rate, ms_per_step * 1000.0, steps, cycles, wall, n, n == 1 ? "" : "s", max_rss_mb);
   }
   std::cout.flush();
 }
@@ -435,7 +438,8 @@ void run_bench(const BenchArgs& a) {
 void add_bench_command(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   auto* cmd = app.add_subcommand("bench", "Measure steps per second of a training or environment workload");
-  cmd->add_option("--workload,-w", args->workload, "acrobot-target | maze-target | maze-memory | env-acrobot | env-mazebase")
+  cmd->add_option("--workload,-w", args->workload,
+                  "acrobot-target | maze-target | maze-memory | env-acrobot | env-mazebase")
       ->required()
       ->check(CLI::IsMember(kWorkloads));
   cmd->add_option("--mode", args->mode, "train (rollouts + updates) or infer (rollouts only)")

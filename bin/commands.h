@@ -15,7 +15,8 @@ enum ExitCode : int {
   kMismatch = 1,   ///< a check ran and found a difference (e.g. env replay)
   kBadInput = 2,   ///< malformed arguments, config, checkpoint or trace file
   kNonFinite = 3,  ///< training stopped on a non-finite loss/gradient/parameter
-  kIoError = 4,    ///< a file system operation failed: an output could not be written (unwritable folder, full disk, I/O error)
+  kIoError =
+      4,  ///< a file system operation failed: an output could not be written (unwritable folder, full disk, I/O error)
 };
 
 /// Thrown by a command to exit with a specific code after printing `what()`.

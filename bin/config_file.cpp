@@ -20,13 +20,20 @@ std::string where(const std::string& source, const toml::source_region& r) {
 
 std::string type_name(const toml::node& n) {
   switch (n.type()) {
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a decimal number";
-    case toml::node_type::boolean: return "a boolean";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::table: return "a table";
-    default: return "a date or time";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a decimal number";
+    case toml::node_type::boolean:
+      return "a boolean";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::table:
+      return "a table";
+    default:
+      return "a date or time";
   }
 }
 
@@ -37,11 +44,10 @@ std::string number_text(double v) {
 }
 
 // The text Config::set expects for one TOML value of the right kind.
-std::string value_text(const toml::node& n, selfplay::FieldKind kind, const std::string& key,
-                       const std::string& at) {
+std::string value_text(const toml::node& n, selfplay::FieldKind kind, const std::string& key, const std::string& at) {
   using selfplay::FieldKind;
-  const char* expected = kind == FieldKind::Integer  ? "an integer"
-                         : kind == FieldKind::Number ? "a number"
+  const char* expected = kind == FieldKind::Integer   ? "an integer"
+                         : kind == FieldKind::Number  ? "a number"
                          : kind == FieldKind::Boolean ? "true or false"
                                                       : "a string";
   if (kind == FieldKind::String && n.is_string()) return *n.value<std::string>();
@@ -56,8 +62,8 @@ std::string value_text(const toml::node& n, selfplay::FieldKind kind, const std:
   throw ConfigFileError(at + ": key '" + key + "' must be " + expected + ", not " + type_name(n));
 }
 
-void flatten(const toml::table& t, const std::string& prefix, const std::string& source,
-             std::vector<Assignment>& out, const std::vector<std::string>& skip, const std::string& origin) {
+void flatten(const toml::table& t, const std::string& prefix, const std::string& source, std::vector<Assignment>& out,
+             const std::vector<std::string>& skip, const std::string& origin) {
   for (const auto& [k, node] : t) {
     const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
     if (std::find(skip.begin(), skip.end(), key) != skip.end()) continue;
@@ -114,8 +120,8 @@ toml::table parse_toml_file(const std::filesystem::path& path) {
   try {
     return toml::parse(ss.str(), path.string());
   } catch (const toml::parse_error& e) {
-    throw ConfigFileError(fmt::format("{}:{}:{}: {}", path.string(), e.source().begin.line,
-                                      e.source().begin.column, e.description()));
+    throw ConfigFileError(
+        fmt::format("{}:{}:{}: {}", path.string(), e.source().begin.line, e.source().begin.column, e.description()));
   }
 }
 

@@ -41,8 +41,7 @@ struct Assignment {
 /// experiment's own table) are left to the caller. Each assignment's origin
 /// is `origin`, or "file <source>" when empty.
 std::vector<Assignment> toml_assignments(const toml::table& table, const std::string& source,
-                                         const std::vector<std::string>& skip = {},
-                                         const std::string& origin = {});
+                                         const std::vector<std::string>& skip = {}, const std::string& origin = {});
 
 /// One checked `key=value` override (the value as it would be written in
 /// TOML, quotes optional for strings); `what` names it in messages

@@ -154,8 +154,7 @@ void run_play(const PlayArgs& args) {
                  env->action_names()[static_cast<std::size_t>(action)], r.reward, episode_return,
                  r.terminal ? "  TERMINAL" : "", r.truncated ? "  TRUNCATED (step cap)" : "");
       if (r.done()) {
-        fmt::print("episode {} over after {} steps with return {:g}; resetting\n", episode, step,
-                   episode_return);
+        fmt::print("episode {} over after {} steps with return {:g}; resetting\n", episode, step, episode_return);
         start_episode();
       }
     } else {
@@ -191,8 +190,8 @@ void run_replay(const std::string& file) {
   }
   for (const std::string& m : report.mismatches) fmt::print("  mismatch: {}\n", m);
   std::fflush(stdout);
-  throw Exit{kMismatch, "env replay: " + std::to_string(mismatching) +
-                            " mismatch(es); the first: " + report.mismatches.front()};
+  throw Exit{kMismatch,
+             "env replay: " + std::to_string(mismatching) + " mismatch(es); the first: " + report.mismatches.front()};
 }
 
 }  // namespace

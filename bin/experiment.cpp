@@ -54,14 +54,15 @@ void parse_report_comparisons(const toml::table& rt, const std::string& file, Ex
     if (labels.count(v) == 0) {
       std::string list;
       for (const auto& l : labels) list += (list.empty() ? "" : ", ") + l;
-      throw ConfigFileError(at(file, n) + ": report." + key + " names '" + v + "', which is not a label of the experiment (" +
-                            list + ")");
+      throw ConfigFileError(at(file, n) + ": report." + key + " names '" + v +
+                            "', which is not a label of the experiment (" + list + ")");
     }
   };
   if (const toml::node* c = rt.get("compare")) {
     if (const auto s = c->value<std::string>()) {
       if (*s != "all" && *s != "baseline") {
-        throw ConfigFileError(at(file, *c) + ": report.compare must be \"all\", \"baseline\" or an array of [a, b] label pairs");
+        throw ConfigFileError(at(file, *c) +
+                              ": report.compare must be \"all\", \"baseline\" or an array of [a, b] label pairs");
       }
       e.report.compare = *s;
     } else if (const toml::array* a = c->as_array()) {
@@ -70,13 +71,15 @@ void parse_report_comparisons(const toml::table& rt, const std::string& file, Ex
         const toml::array* pair = x.as_array();
         const auto first = pair && pair->size() == 2 ? (*pair)[0].value<std::string>() : std::nullopt;
         const auto second = pair && pair->size() == 2 ? (*pair)[1].value<std::string>() : std::nullopt;
-        if (!first || !second) throw ConfigFileError(at(file, x) + ": report.compare entries must be [a, b] label pairs");
+        if (!first || !second)
+          throw ConfigFileError(at(file, x) + ": report.compare entries must be [a, b] label pairs");
         check_label(x, *first, "compare");
         check_label(x, *second, "compare");
         e.report.pairs.emplace_back(*first, *second);
       }
     } else {
-      throw ConfigFileError(at(file, *c) + ": report.compare must be \"all\", \"baseline\" or an array of [a, b] label pairs");
+      throw ConfigFileError(at(file, *c) +
+                            ": report.compare must be \"all\", \"baseline\" or an array of [a, b] label pairs");
     }
   }
   if (const toml::node* b = rt.get("baseline")) {
@@ -134,7 +137,8 @@ Experiment load_experiment(const fs::path& path) {
   for (const auto& s : *settings) {
     const auto label = s.value<std::string>();
     if (!label) throw ConfigFileError(at(file, s) + ": experiment.settings entries must be strings");
-    if (!labels.insert(*label).second) throw ConfigFileError(at(file, s) + ": setting '" + *label + "' is listed twice");
+    if (!labels.insert(*label).second)
+      throw ConfigFileError(at(file, s) + ": setting '" + *label + "' is listed twice");
     // A label is a setting name, or a custom label whose [experiment.set.LABEL]
     // table sets `setting` (e.g. "memory-last-k"). The run's keys are the
     // base keys, then the label's; the last `preset` among them is applied
@@ -153,15 +157,17 @@ Experiment load_experiment(const fs::path& path) {
       try {
         c.setting = selfplay::parse_setting(*label, "experiment.settings");
       } catch (const selfplay::ConfigError& err) {
-        throw ConfigFileError(at(file, s) + ": " + err.what() +
-                              " (or give it a [experiment.set." + *label + "] table with a `setting` key)");
+        throw ConfigFileError(at(file, s) + ": " + err.what() + " (or give it a [experiment.set." + *label +
+                              "] table with a `setting` key)");
       }
     }
     std::set<std::int64_t> seen;
     for (const auto& sd : *seeds) {
       const auto seed = sd.value<std::int64_t>();
-      if (!seed || *seed < 0) throw ConfigFileError(at(file, sd) + ": experiment.seeds entries must be non-negative integers");
-      if (!seen.insert(*seed).second) throw ConfigFileError(at(file, sd) + ": seed " + std::to_string(*seed) + " is listed twice");
+      if (!seed || *seed < 0)
+        throw ConfigFileError(at(file, sd) + ": experiment.seeds entries must be non-negative integers");
+      if (!seen.insert(*seed).second)
+        throw ConfigFileError(at(file, sd) + ": seed " + std::to_string(*seed) + " is listed twice");
       ExperimentRun r;
       r.setting = *label;
       r.seed = static_cast<std::uint64_t>(*seed);
@@ -181,9 +187,10 @@ Experiment load_experiment(const fs::path& path) {
   if (const toml::node* rn = doc.get("report")) {
     const toml::table* rt = rn->as_table();
     if (rt == nullptr) throw ConfigFileError(at(file, *rn) + ": 'report' must be a table");
-    check_keys(*rt, "report.",
-               {"window", "checkpoints", "threshold", "paper", "compare", "baseline", "solve_threshold", "solve_window"},
-               file);
+    check_keys(
+        *rt, "report.",
+        {"window", "checkpoints", "threshold", "paper", "compare", "baseline", "solve_threshold", "solve_window"},
+        file);
     if (const toml::node* w = rt->get("window")) {
       const auto v = w->value<std::int64_t>();
       if (!v || *v < 1) throw ConfigFileError(at(file, *w) + ": report.window must be a positive integer");

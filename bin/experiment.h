@@ -49,8 +49,8 @@
 namespace msp_cli {
 
 struct ExperimentRun {
-  std::string name;       ///< "<setting>/seed-<n>"
-  std::string setting;    ///< the setting's label (a Setting name, or a custom label)
+  std::string name;     ///< "<setting>/seed-<n>"
+  std::string setting;  ///< the setting's label (a Setting name, or a custom label)
   std::uint64_t seed = 0;
   std::filesystem::path dir;  ///< relative to the experiment folder
   selfplay::Config config;

@@ -63,8 +63,9 @@ void run_experiment(const ExperimentArgs& a) {
   std::vector<std::size_t> todo;
   std::size_t underway = 0, done = 0;
   for (std::size_t i = 0; i < e.runs.size(); ++i) {
-    const RunStateKind k = states.empty() ? (run_finished(plan.run_dir(i)) ? RunStateKind::Done : RunStateKind::Unstarted)
-                                          : states[i].kind;
+    const RunStateKind k = states.empty()
+                               ? (run_finished(plan.run_dir(i)) ? RunStateKind::Done : RunStateKind::Unstarted)
+                               : states[i].kind;
     if (k == RunStateKind::Done) {
       ++done;
       continue;
@@ -135,9 +136,8 @@ void run_status(const StatusArgs& a) {
   }
   const int code = status_exit_code(states);
   std::cout << std::flush;
-  std::cerr << fmt::format("msp: {} ({}): {} runs: {} done, {} running, {} queued, {} failed, {} unstarted\n",
-                           e.name, backend->name(), states.size(), counts[0], counts[1], counts[2], counts[3],
-                           counts[4]);
+  std::cerr << fmt::format("msp: {} ({}): {} runs: {} done, {} running, {} queued, {} failed, {} unstarted\n", e.name,
+                           backend->name(), states.size(), counts[0], counts[1], counts[2], counts[3], counts[4]);
   if (code == kStatusNeedsResubmission) {
     std::cerr << fmt::format("msp: to finish it, start it again: msp experiment {} --out {}{}\n",
                              (dir / "experiment.toml").string(), dir.string(),

@@ -42,9 +42,9 @@ void ProgressPrinter::update(const RunProgress& p) {
   // A NaN reward (a sum over runs, e.g. a Slurm array) is left out.
   const std::string reward =
       std::isnan(p.recent_reward) ? std::string() : fmt::format("  reward(last 1000) {:.3f}", p.recent_reward);
-  std::string line = fmt::format("{}{}/{} target episodes  {:.0f} ep/s{}  ETA {}",
-                                 p.label.empty() ? "" : "[" + p.label + "] ", p.target_episodes, p.total_episodes,
-                                 rate, reward, format_duration(eta));
+  std::string line =
+      fmt::format("{}{}/{} target episodes  {:.0f} ep/s{}  ETA {}", p.label.empty() ? "" : "[" + p.label + "] ",
+                  p.target_episodes, p.total_episodes, rate, reward, format_duration(eta));
   if (!overall_.empty()) line = overall_ + "  " + line;
   print(line, p.target_episodes >= p.total_episodes && !tty_);
 }

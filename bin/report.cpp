@@ -43,15 +43,15 @@ namespace {
 // 5K-30K near -1000); they are not the paper's and the report does not use
 // them.
 struct PaperTable {
-  std::string env;     ///< as the paper names it
-  std::string table;   ///< "Table 2" / "Table 3"
-  std::int64_t window; ///< the paper's averaging window (target episodes)
-  int seeds;           ///< seeds per setting the paper averages
+  std::string env;      ///< as the paper names it
+  std::string table;    ///< "Table 2" / "Table 3"
+  std::int64_t window;  ///< the paper's averaging window (target episodes)
+  int seeds;            ///< seeds per setting the paper averages
   std::vector<std::int64_t> checkpoints;
   /// Per setting (no self-play, self-play, memory-augmented self-play), the
   /// value at each checkpoint, digits as printed.
   std::vector<std::pair<sp::Setting, std::vector<double>>> rows;
-  int decimals;        ///< as printed in the paper
+  int decimals;  ///< as printed in the paper
   /// The peak reward of each setting's curve, stated in the text (Acrobot only).
   std::vector<std::pair<sp::Setting, double>> peaks;
 };
@@ -69,16 +69,17 @@ const PaperTable* paper_table(const std::string& name) {
                                    3,
                                    {}};
   // arXiv 1805.11016, Table 3, and the peaks of its Acrobot paragraph.
-  static const PaperTable acrobot{"Acrobot",
-                                  "Table 3",
-                                  2000,
-                                  3,
-                                  {10000, 20000, 30000, 40000, 50000},
-                                  {{sp::Setting::NoSelfPlay, {-826.31, -986.14, -999.24, -999.98, -1000.0}},
-                                   {sp::Setting::SelfPlay, {-778.74, -712.65, -949.59, -999.79, -1000.0}},
-                                   {sp::Setting::Memory, {-678.14, -778.31, -924.37, -992.29, -996.77}}},
-                                  2,
-                                  {{sp::Setting::NoSelfPlay, -798.21}, {sp::Setting::SelfPlay, -611.72}, {sp::Setting::Memory, -568.80}}};
+  static const PaperTable acrobot{
+      "Acrobot",
+      "Table 3",
+      2000,
+      3,
+      {10000, 20000, 30000, 40000, 50000},
+      {{sp::Setting::NoSelfPlay, {-826.31, -986.14, -999.24, -999.98, -1000.0}},
+       {sp::Setting::SelfPlay, {-778.74, -712.65, -949.59, -999.79, -1000.0}},
+       {sp::Setting::Memory, {-678.14, -778.31, -924.37, -992.29, -996.77}}},
+      2,
+      {{sp::Setting::NoSelfPlay, -798.21}, {sp::Setting::SelfPlay, -611.72}, {sp::Setting::Memory, -568.80}}};
   if (name == "mazebase") return &mazebase;
   if (name == "acrobot") return &acrobot;
   return nullptr;
@@ -95,9 +96,12 @@ std::optional<double> paper_value(const PaperTable& p, sp::Setting setting, std:
 /// The paper's name of a setting (its tables' column headers).
 const char* paper_setting_name(sp::Setting s) {
   switch (s) {
-    case sp::Setting::NoSelfPlay: return "no self-play";
-    case sp::Setting::SelfPlay: return "self-play";
-    case sp::Setting::Memory: return "memory-augmented self-play";
+    case sp::Setting::NoSelfPlay:
+      return "no self-play";
+    case sp::Setting::SelfPlay:
+      return "self-play";
+    case sp::Setting::Memory:
+      return "memory-augmented self-play";
   }
   return "?";
 }
@@ -119,8 +123,10 @@ struct Format {
   std::string reward(double v) const { return fmt::format("{:.{}f}", v, reward_decimals); }
   std::string reward_ms(const sp::MeanStd& m, std::size_t of) const {
     std::string s = m.n > 1 ? fmt::format("{} ± {}", reward(m.mean), reward(m.std)) : reward(m.mean);
-    if (m.n < of) s += fmt::format(" ({}/{} seeds)", m.n, of);
-    else if (m.n == 1) s += " (1 seed)";
+    if (m.n < of)
+      s += fmt::format(" ({}/{} seeds)", m.n, of);
+    else if (m.n == 1)
+      s += " (1 seed)";
     return s;
   }
   std::string reward_ci(const sp::Interval& ci) const { return fmt::format("[{}, {}]", reward(ci.lo), reward(ci.hi)); }
@@ -138,10 +144,10 @@ int significant_decimals(double v) {
 
 std::string fixed(double v, int decimals) { return fmt::format("{:.{}f}", v, decimals); }
 
-
 /// 5000 -> "5K", 2500 -> "2.5K", 1234 -> "1234", 2000000 -> "2M".
 std::string short_count(std::int64_t n) {
-  if (n >= 1000000 && n % 100000 == 0) return n % 1000000 == 0 ? fmt::format("{}M", n / 1000000) : fmt::format("{:.1f}M", n / 1e6);
+  if (n >= 1000000 && n % 100000 == 0)
+    return n % 1000000 == 0 ? fmt::format("{}M", n / 1000000) : fmt::format("{:.1f}M", n / 1e6);
   if (n >= 1000 && n % 100 == 0) return n % 1000 == 0 ? fmt::format("{}K", n / 1000) : fmt::format("{:.1f}K", n / 1e3);
   return std::to_string(n);
 }
@@ -190,7 +196,8 @@ struct Group {
 
 // Colours per setting (ColorBrewer Dark2: distinguishable, print-safe).
 const char* colour(std::size_t i) {
-  static const char* kDark2[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02", "#a6761d", "#666666"};
+  static const char* kDark2[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
+                                 "#66a61e", "#e6ab02", "#a6761d", "#666666"};
   return kDark2[i % 8];
 }
 
@@ -250,9 +257,9 @@ std::vector<std::string> comparison_row(const Comparison& c, const std::function
   return row;
 }
 
-const std::vector<std::string> kComparisonHeader{"comparison", "difference of means", "95% CI (bootstrap)",
-                                                 "Welch t", "df", "p (Welch)", "p (permutation)",
-                                                 "smallest detectable (80% power)"};
+const std::vector<std::string> kComparisonHeader{
+    "comparison", "difference of means", "95% CI (bootstrap)", "Welch t",
+    "df",         "p (Welch)",           "p (permutation)",    "smallest detectable (80% power)"};
 
 using LabelledValues = std::vector<std::pair<std::string, std::vector<double>>>;
 /// (b, a) label pairs: each comparison is b − a.
@@ -453,8 +460,9 @@ void Reporter::section_runs(std::string& md) {
   } else {
     md += fmt::format("**Incomplete experiment: {} of {} runs have not finished:** ", unfinished.size(), runs_.size());
     for (std::size_t i = 0; i < unfinished.size(); ++i) md += (i ? ", " : "") + unfinished[i];
-    md += ". Every table uses what each run has logged so far; a value a run has not reached is n/a. "
-          "Resume with `msp experiment` on the same file and folder, then run `msp report` again.\n\n";
+    md +=
+        ". Every table uses what each run has logged so far; a value a run has not reached is n/a. "
+        "Resume with `msp experiment` on the same file and folder, then run `msp report` again.\n\n";
   }
   for (const RunData& r : runs_) {
     if (r.log.partial_tail) {
@@ -462,7 +470,8 @@ void Reporter::section_runs(std::string& md) {
     }
   }
   for (const auto& w : warnings_) md += "- Warning: " + w + "\n";
-  if (!warnings_.empty() || std::any_of(runs_.begin(), runs_.end(), [](const RunData& r) { return r.log.partial_tail; })) {
+  if (!warnings_.empty() ||
+      std::any_of(runs_.begin(), runs_.end(), [](const RunData& r) { return r.log.partial_tail; })) {
     md += "\n";
   }
   md += fmt::format(
@@ -605,9 +614,10 @@ void Reporter::section_paper(std::string& md) {
                  "llrrrrrrrr", diffs);
   md += "\n";
   if (exp_.report.window != w) {
-    md += fmt::format("Note: report.window is {} but this section uses the paper's window of {} target episodes, so "
-                      "its values differ from section 1's.\n\n",
-                      exp_.report.window, w);
+    md += fmt::format(
+        "Note: report.window is {} but this section uses the paper's window of {} target episodes, so "
+        "its values differ from section 1's.\n\n",
+        exp_.report.window, w);
   }
   md += fmt::format(
       "*How to read this:* a label is compared with the paper's column of its setting (a label of setting `memory` "
@@ -700,8 +710,9 @@ void Reporter::section_paper_peaks(std::string& md, const PaperTable& p) {
     }
     rows.push_back({g.label, has_paper ? num(paper_peak) : "n/a", num(peak), short_count(at),
                     fmt::format("[{}, {}]", num(lo), num(hi)),
-                    has_paper ? fmt::format("{} [{}, {}]", num(peak - paper_peak), num(lo - paper_peak), num(hi - paper_peak))
-                              : "n/a",
+                    has_paper
+                        ? fmt::format("{} [{}, {}]", num(peak - paper_peak), num(lo - paper_peak), num(hi - paper_peak))
+                        : "n/a",
                     subset, std::to_string(n)});
   }
   md += md_table({"setting", "paper's peak", "ours: peak", "at episode", "95% CI (bootstrap)", "ours − paper [95% CI]",
@@ -744,20 +755,21 @@ void Reporter::section_solve(std::string& md) {
     rows.push_back({g.label, fmt::format("{} / {}", solved, v.size()), fmt::format("{:.0f}%", 100.0 * ci.estimate),
                     fmt::format("[{:.0f}%, {:.0f}%]", 100.0 * ci.lo, 100.0 * ci.hi), per_seed});
   }
-  md += fmt::format("A seed solves the task when the mean target reward of some {} consecutive target episodes "
-                    "(every full window up to H = {}) reaches {} (report.solve_threshold, report.solve_window).\n\n",
-                    w, horizon_, fmt_.reward(thr));
+  md += fmt::format(
+      "A seed solves the task when the mean target reward of some {} consecutive target episodes "
+      "(every full window up to H = {}) reaches {} (report.solve_threshold, report.solve_window).\n\n",
+      w, horizon_, fmt_.reward(thr));
   md += md_table({"setting", "seeds that solve", "fraction", "95% CI (Wilson)", "first episode solved, per seed"},
                  "lrrrl", rows);
   md += "\n";
-  const std::string cmp =
-      comparison_table(values, pairs_, boot_, [](double v) { return fmt::format("{:.2f}", v); });
+  const std::string cmp = comparison_table(values, pairs_, boot_, [](double v) { return fmt::format("{:.2f}", v); });
   if (!cmp.empty()) md += "Differences of the solved fraction:\n\n" + cmp + "\n";
-  md += "*How to read this:* each seed is solved (1) or not (0). The fraction's interval is the Wilson score "
-        "interval (95%), which stays inside [0, 1] and is not a point at 0 or all seeds. The differences use the "
-        "same bootstrap and tests as the other sections on the 0/1 values (the permutation test of a difference of "
-        "proportions is Fisher's exact test up to its two-sided rule); with outcomes this bimodal, the fraction is "
-        "the statistic to compare, not the mean reward. \"—\" means the seed never solved within H.\n\n";
+  md +=
+      "*How to read this:* each seed is solved (1) or not (0). The fraction's interval is the Wilson score "
+      "interval (95%), which stays inside [0, 1] and is not a point at 0 or all seeds. The differences use the "
+      "same bootstrap and tests as the other sections on the 0/1 values (the permutation test of a difference of "
+      "proportions is Fisher's exact test up to its two-sided rule); with outcomes this bimodal, the fraction is "
+      "the statistic to compare, not the mean reward. \"—\" means the seed never solved within H.\n\n";
 }
 
 void Reporter::section_curriculum(std::string& md) {
@@ -783,7 +795,9 @@ void Reporter::section_curriculum(std::string& md) {
     if (x.empty()) return std::string("n/a");
     std::sort(x.begin(), x.end());
     // Step counts: whole numbers unless the quantile falls between two.
-    const auto steps = [](double v) { return v == std::floor(v) ? fmt::format("{:.0f}", v) : fmt::format("{:.1f}", v); };
+    const auto steps = [](double v) {
+      return v == std::floor(v) ? fmt::format("{:.0f}", v) : fmt::format("{:.1f}", v);
+    };
     return fmt::format("{} / {} / {}", steps(sp::quantile_sorted(x, 0.1)), steps(sp::quantile_sorted(x, 0.5)),
                        steps(sp::quantile_sorted(x, 0.9)));
   };
@@ -831,17 +845,17 @@ void Reporter::section_curriculum(std::string& md) {
       any = any || episodes > 0;
       const int rd = fmt_.reward_decimals;
       rows.push_back({fmt::format("{}–{}", short_count(lo), short_count(hi)), std::to_string(episodes),
-                      ms_cell(succ, 1, 100.0), ms_cell(trivial, 1, 100.0), ms_cell(stop, 1, 100.0), quantiles(ta_all), quantiles(tb_all),
-                      ms_cell(ra, 3, 1.0), ms_cell(rb, 3, 1.0), ms_cell(target, rd, 1.0)});
+                      ms_cell(succ, 1, 100.0), ms_cell(trivial, 1, 100.0), ms_cell(stop, 1, 100.0), quantiles(ta_all),
+                      quantiles(tb_all), ms_cell(ra, 3, 1.0), ms_cell(rb, 3, 1.0), ms_cell(target, rd, 1.0)});
     }
     if (!any) {
-      md += "No self-play episode with tA, tB, rA, rB and success in the logs (written by msp since the self-play "
-            "records carried them; an older log only counts its self-play lines).\n\n";
+      md +=
+          "No self-play episode with tA, tB, rA, rB and success in the logs (written by msp since the self-play "
+          "records carried them; an older log only counts its self-play lines).\n\n";
       continue;
     }
     md += md_table({"target episodes", "self-play episodes", "Bob success %", "of which at tB = 0 %", "Alice STOP %",
-                    "tA p10 / p50 / p90",
-                    "tB p10 / p50 / p90", "rA (mean)", "rB (mean)", "target reward (mean)"},
+                    "tA p10 / p50 / p90", "tB p10 / p50 / p90", "rA (mean)", "rB (mean)", "target reward (mean)"},
                    "lrrrrrrrrr", rows);
     md += "\n";
   }
@@ -880,18 +894,20 @@ void Reporter::section_curriculum(std::string& md) {
       }
       if (!drawn) continue;
       const int blk = data.add_block(g.label, body);
-      plot += fmt::format("{}'selfplay_success.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
-                          "     '' index {} using 1:2 with linespoints pt 7 ps 0.5 lw 2 lc rgb '{}' title {}, \\\n"
-                          "     '' index {} using 1:4 with lines dt 2 lw 1.5 lc rgb '{}' title {}",
-                          plot.empty() ? "plot " : ", \\\n     ", blk, colour(gi), blk, colour(gi),
-                          gp_quote(g.label + ": Bob succeeds"), blk, colour(gi), gp_quote(g.label + ": at tB = 0"));
+      plot += fmt::format(
+          "{}'selfplay_success.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
+          "     '' index {} using 1:2 with linespoints pt 7 ps 0.5 lw 2 lc rgb '{}' title {}, \\\n"
+          "     '' index {} using 1:4 with lines dt 2 lw 1.5 lc rgb '{}' title {}",
+          plot.empty() ? "plot " : ", \\\n     ", blk, colour(gi), blk, colour(gi),
+          gp_quote(g.label + ": Bob succeeds"), blk, colour(gi), gp_quote(g.label + ": at tB = 0"));
     }
     if (data.blocks > 0) {
       Figure f;
       f.name = "selfplay_success";
       f.caption = "Bob's self-play success rate over training";
-      f.about = exp_.name + ": percentage of self-play episodes in which Bob reached Alice's end state (solid, band = "
-                            "+-1 std over seeds) and in which he did so at tB = 0 (dashed), per 1/40 of the horizon.";
+      f.about = exp_.name +
+                ": percentage of self-play episodes in which Bob reached Alice's end state (solid, band = "
+                "+-1 std over seeds) and in which he did so at tB = 0 (dashed), per 1/40 of the horizon.";
       f.setup = std::string(groups_.size() > 4 ? "set key below maxrows 3 font ',9'\n" : "set key outside right\n") +
                 "set grid\nset style fill transparent solid 0.2 noborder\nset yrange [0:100]\n"
                 "set xlabel 'target episodes'\nset ylabel 'self-play episodes (%)'\nset title " +
@@ -902,19 +918,20 @@ void Reporter::section_curriculum(std::string& md) {
       figures_.push_back(std::move(f));
     }
   }
-  md += "*How to read this:* one row per stretch of training, cut at the report's checkpoints and measured in "
-        "target episodes (a self-play episode belongs to the stretch during which it ran). \"Bob success %\" is "
-        "the fraction of self-play episodes in which Bob reached Alice's end state (the environment's success test), "
-        "\"of which at tB = 0 %\" the fraction (of all self-play episodes) in which Bob succeeded before acting: "
-        "Alice's end state already passes the success test against her start state (she stopped at once, or came "
-        "back), a task that teaches Bob nothing. "
-        "\"Alice STOP %\" the fraction in which Alice chose STOP rather than running out of steps; both are per-seed "
-        "fractions, then mean ± std over seeds. tA (Alice's steps, STOP included) and tB (Bob's steps) are the "
-        "10th, 50th and 90th percentiles of all the stretch's self-play episodes pooled over seeds. rA and rB are "
-        "the mean self-play rewards per episode (per seed, then mean ± std over seeds), beside the mean target "
-        "reward per target episode of the same stretch: the scale the two kinds of reward train the shared "
-        "policy with. When Bob almost never succeeds, tB = t_max − tA and Alice's reward is c · (t_max − 2 tA): she "
-        "is paid for stopping early whatever the task, and self-play sets no curriculum.\n\n";
+  md +=
+      "*How to read this:* one row per stretch of training, cut at the report's checkpoints and measured in "
+      "target episodes (a self-play episode belongs to the stretch during which it ran). \"Bob success %\" is "
+      "the fraction of self-play episodes in which Bob reached Alice's end state (the environment's success test), "
+      "\"of which at tB = 0 %\" the fraction (of all self-play episodes) in which Bob succeeded before acting: "
+      "Alice's end state already passes the success test against her start state (she stopped at once, or came "
+      "back), a task that teaches Bob nothing. "
+      "\"Alice STOP %\" the fraction in which Alice chose STOP rather than running out of steps; both are per-seed "
+      "fractions, then mean ± std over seeds. tA (Alice's steps, STOP included) and tB (Bob's steps) are the "
+      "10th, 50th and 90th percentiles of all the stretch's self-play episodes pooled over seeds. rA and rB are "
+      "the mean self-play rewards per episode (per seed, then mean ± std over seeds), beside the mean target "
+      "reward per target episode of the same stretch: the scale the two kinds of reward train the shared "
+      "policy with. When Bob almost never succeeds, tB = t_max − tA and Alice's reward is c · (t_max − 2 tA): she "
+      "is paid for stopping early whatever the task, and self-play sets no curriculum.\n\n";
 }
 
 void Reporter::section_curves(std::string& md) {
@@ -935,8 +952,8 @@ void Reporter::section_curves(std::string& md) {
       continue;
     }
     if (usable.size() < g.runs.size()) {
-      notes.push_back(fmt::format("{}: {} of {} seeds have a full window and are drawn.", g.label, usable.size(),
-                                  g.runs.size()));
+      notes.push_back(
+          fmt::format("{}: {} of {} seeds have a full window and are drawn.", g.label, usable.size(), g.runs.size()));
     }
     std::vector<std::vector<double>> rm;
     std::int64_t shortest = usable.front()->n(), longest = 0;
@@ -979,9 +996,10 @@ void Reporter::section_curves(std::string& md) {
                                ep_plot.empty() ? "plot " : ", \\\n     ", blk, std::string(colour(gi)).substr(1));
       }
     }
-    ep_plot += fmt::format("{}'reward_episodes.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
-                           "     '' index {} using 1:2 with lines lw 2 lc rgb '{}' title {}",
-                           ep_plot.empty() ? "plot " : ", \\\n     ", b, colour(gi), b, colour(gi), gp_quote(title));
+    ep_plot += fmt::format(
+        "{}'reward_episodes.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
+        "     '' index {} using 1:2 with lines lw 2 lc rgb '{}' title {}",
+        ep_plot.empty() ? "plot " : ", \\\n     ", b, colour(gi), b, colour(gi), gp_quote(title));
 
     // x = all environment steps: interpolate every seed onto one grid over
     // the range all seeds cover.
@@ -997,8 +1015,8 @@ void Reporter::section_curves(std::string& md) {
       hi = std::min(hi, xs[s].back());
     }
     if (!(lo < hi)) {
-      notes.push_back(fmt::format("{}: the seeds' environment-step ranges do not overlap; not drawn against env steps.",
-                                  g.label));
+      notes.push_back(
+          fmt::format("{}: the seeds' environment-step ranges do not overlap; not drawn against env steps.", g.label));
       continue;
     }
     std::vector<double> grid(kGrid);
@@ -1014,9 +1032,10 @@ void Reporter::section_curves(std::string& md) {
       sbody += fmt::format("{:.10g} {:.10g} {:.10g} {}\n", grid[static_cast<std::size_t>(i)], ms.mean, ms.std, ms.n);
     }
     const int sb = st_data.add_block(g.label, sbody);
-    st_plot += fmt::format("{}'reward_env_steps.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
-                           "     '' index {} using 1:2 with lines lw 2 lc rgb '{}' title {}",
-                           st_plot.empty() ? "plot " : ", \\\n     ", sb, colour(gi), sb, colour(gi), gp_quote(title));
+    st_plot += fmt::format(
+        "{}'reward_env_steps.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
+        "     '' index {} using 1:2 with lines lw 2 lc rgb '{}' title {}",
+        st_plot.empty() ? "plot " : ", \\\n     ", sb, colour(gi), sb, colour(gi), gp_quote(title));
   }
   // Note [legend placement]: inside the plot a key of more than four
   // settings covers the curves; below it, in columns, it does not.
@@ -1028,11 +1047,13 @@ void Reporter::section_curves(std::string& md) {
     Figure f;
     f.name = "reward_episodes";
     f.caption = "target reward against target episodes";
-    f.about = fmt::format("{}: running mean (k = {}) of the target reward against target episodes; line = mean over "
-                          "seeds, band = +-1 standard deviation.",
-                          exp_.name, w);
+    f.about = fmt::format(
+        "{}: running mean (k = {}) of the target reward against target episodes; line = mean over "
+        "seeds, band = +-1 standard deviation.",
+        exp_.name, w);
     f.setup = common + "set xlabel 'target episodes'\nset title " +
-              gp_quote(fmt::format("{}: target reward, running mean over {} episodes (mean ± std over seeds)", exp_.name, w)) +
+              gp_quote(fmt::format("{}: target reward, running mean over {} episodes (mean ± std over seeds)",
+                                   exp_.name, w)) +
               "\n";
     f.plot = ep_plot;
     f.data = ep_data.text;
@@ -1043,12 +1064,14 @@ void Reporter::section_curves(std::string& md) {
     Figure f;
     f.name = "reward_env_steps";
     f.caption = "target reward against all environment steps";
-    f.about = fmt::format("{}: running mean (k = {}) of the target reward against all environment steps (self-play "
-                          "included); each seed interpolated linearly onto a common {}-point grid.",
-                          exp_.name, w, kGrid);
-    f.setup = common + "set xlabel 'environment steps (self-play included)'\nset format x '%.1s%c'\nset title " +
-              gp_quote(fmt::format("{}: target reward against all environment steps (mean ± std over seeds)", exp_.name)) +
-              "\n";
+    f.about = fmt::format(
+        "{}: running mean (k = {}) of the target reward against all environment steps (self-play "
+        "included); each seed interpolated linearly onto a common {}-point grid.",
+        exp_.name, w, kGrid);
+    f.setup =
+        common + "set xlabel 'environment steps (self-play included)'\nset format x '%.1s%c'\nset title " +
+        gp_quote(fmt::format("{}: target reward against all environment steps (mean ± std over seeds)", exp_.name)) +
+        "\n";
     f.plot = st_plot;
     f.data = st_data.text;
     links += figure_markdown(f);
@@ -1076,8 +1099,9 @@ void Reporter::section_threshold(std::string& md) {
   const std::int64_t w = exp_.report.window;
   const double thr = exp_.report.threshold;
   if (horizon_ < w) {
-    md += fmt::format("Not computed: the common horizon H = {} target episodes is shorter than one window (k = {}).\n\n",
-                      horizon_, w);
+    md +=
+        fmt::format("Not computed: the common horizon H = {} target episodes is shorter than one window (k = {}).\n\n",
+                    horizon_, w);
     return;
   }
   // Means of episode counts: one decimal for short runs (a mean of 3 and 4 is
@@ -1111,10 +1135,12 @@ void Reporter::section_threshold(std::string& md) {
     const sp::Interval ci = sp::bootstrap_ci(v, sp::Statistic::Mean, boot_);
     std::string seeds;
     for (std::size_t i = 0; i < per_seed.size(); ++i) seeds += (i ? ", " : "") + per_seed[i];
-    rows.push_back({g.label, fmt::format("{} / {}", reached, v.size()), std::to_string(v.size() - static_cast<std::size_t>(reached)),
-                    ms.n > 1 ? fmt::format("{} ± {}", fmt_episodes(ms.mean), fmt_episodes(ms.std)) : fmt_episodes(ms.mean),
-                    fmt::format("[{}, {}]", fmt_episodes(ci.lo), fmt_episodes(ci.hi)), seeds,
-                    steps_at.empty() ? "n/a" : fmt::format("{:.0f}", sp::mean_std(steps_at).mean)});
+    rows.push_back(
+        {g.label, fmt::format("{} / {}", reached, v.size()),
+         std::to_string(v.size() - static_cast<std::size_t>(reached)),
+         ms.n > 1 ? fmt::format("{} ± {}", fmt_episodes(ms.mean), fmt_episodes(ms.std)) : fmt_episodes(ms.mean),
+         fmt::format("[{}, {}]", fmt_episodes(ci.lo), fmt_episodes(ci.hi)), seeds,
+         steps_at.empty() ? "n/a" : fmt::format("{:.0f}", sp::mean_std(steps_at).mean)});
   }
   md += fmt::format("Threshold {} (report.threshold), window k = {}, horizon H = {} target episodes.\n\n",
                     fmt_.reward(thr), w, horizon_);
@@ -1301,8 +1327,8 @@ void Reporter::section_exploration(std::string& md) {
   }
 
   const bool paper = exp_.report.paper == "acrobot";
-  std::vector<std::string> header{"setting", "runs", "pairs", "mean PCA distance ± std", "95% CI (bootstrap)",
-                                  "mean raw distance ± std"};
+  std::vector<std::string> header{
+      "setting", "runs", "pairs", "mean PCA distance ± std", "95% CI (bootstrap)", "mean raw distance ± std"};
   if (paper) header.emplace_back("paper (Acrobot)");
   std::vector<std::vector<std::string>> rows;
   std::vector<std::pair<std::string, std::vector<double>>> values;
@@ -1326,8 +1352,12 @@ void Reporter::section_exploration(std::string& md) {
     const auto ms = [](const sp::MeanStd& m, int d) {
       return m.n > 1 ? fmt::format("{} ± {}", fixed(m.mean, d), fixed(m.std, d)) : fixed(m.mean, d) + " (1 run)";
     };
-    std::vector<std::string> row{g.label, std::to_string(pca_d[gi].size()), std::to_string(pairs_in[gi]), ms(a, dp),
-                                 fmt::format("[{}, {}]", fmt_dist(ci.lo), fmt_dist(ci.hi)), ms(b, dr)};
+    std::vector<std::string> row{g.label,
+                                 std::to_string(pca_d[gi].size()),
+                                 std::to_string(pairs_in[gi]),
+                                 ms(a, dp),
+                                 fmt::format("[{}, {}]", fmt_dist(ci.lo), fmt_dist(ci.hi)),
+                                 ms(b, dr)};
     if (paper) {
       const auto pd = paper_distance(g.setting);
       row.push_back(pd ? fmt::format("{:.4f}", *pd) : "n/a");
@@ -1346,17 +1376,20 @@ void Reporter::section_exploration(std::string& md) {
     }
     const int blk = data.add_block(g.label, body);
     // Semi-transparent ('#AARRGGBB'), so settings that share start states stay visible.
-    plot += fmt::format("{}'exploration_pca.dat' index {} using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60{}' title {}, \\\n"
-                        "     '' index {} using 1:2 with points pt 7 ps 0.4 lc rgb '#60{}' notitle",
-                        plot.empty() ? "plot " : ", \\\n     ", blk, std::string(colour(gi)).substr(1),
-                        gp_quote(fmt::format("{} ({} of {} pairs)", g.label, drawn, all.size())), blk, std::string(colour(gi)).substr(1));
+    plot += fmt::format(
+        "{}'exploration_pca.dat' index {} using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60{}' title {}, \\\n"
+        "     '' index {} using 1:2 with points pt 7 ps 0.4 lc rgb '#60{}' notitle",
+        plot.empty() ? "plot " : ", \\\n     ", blk, std::string(colour(gi)).substr(1),
+        gp_quote(fmt::format("{} ({} of {} pairs)", g.label, drawn, all.size())), blk,
+        std::string(colour(gi)).substr(1));
   }
   md += fmt::format(
       "One PCA, fitted jointly over the {} start and end observations of {} run{} ({} observations), projects "
       "every state to 2-D; PC1 and PC2 explain {:.1f}% and {:.1f}% of their variance{}.\n\n",
       points, ex.size(), ex.size() == 1 ? "" : "s",
       sparse ? fmt::format("sparse 0/1 {}-wide", pca.mean.size()) : fmt::format("dense {}-D", pca.mean.size()),
-      100.0 * pca.explained(0), 100.0 * pca.explained(1), pca.converged ? "" : " (the iterative PCA hit its iteration cap; components approximate)");
+      100.0 * pca.explained(0), 100.0 * pca.explained(1),
+      pca.converged ? "" : " (the iterative PCA hit its iteration cap; components approximate)");
   md += md_table(header, paper ? "lrrrrrr" : "lrrrrr", rows);
   md += "\n";
   if (paper) {
@@ -1364,14 +1397,16 @@ void Reporter::section_exploration(std::string& md) {
     // of setting memory over the self-play labels' mean.
     std::vector<double> sp_means;
     for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-      if (!pca_d[gi].empty() && groups_[gi].setting == sp::Setting::SelfPlay) sp_means.push_back(sp::mean_std(pca_d[gi]).mean);
+      if (!pca_d[gi].empty() && groups_[gi].setting == sp::Setting::SelfPlay)
+        sp_means.push_back(sp::mean_std(pca_d[gi]).mean);
     }
     if (sp_means.size() == 1 && sp_means.front() > 0.0) {
       for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
         if (pca_d[gi].empty() || groups_[gi].setting != sp::Setting::Memory) continue;
-        md += fmt::format("- Ratio of mean PCA distances, {} / self-play: ours {:.2f}, the paper's {:.2f} "
-                          "(0.1079 / 0.0192).\n",
-                          groups_[gi].label, sp::mean_std(pca_d[gi]).mean / sp_means.front(), 0.1079 / 0.0192);
+        md += fmt::format(
+            "- Ratio of mean PCA distances, {} / self-play: ours {:.2f}, the paper's {:.2f} "
+            "(0.1079 / 0.0192).\n",
+            groups_[gi].label, sp::mean_std(pca_d[gi]).mean / sp_means.front(), 0.1079 / 0.0192);
       }
       md += "\n";
     }
@@ -1383,7 +1418,8 @@ void Reporter::section_exploration(std::string& md) {
   Figure f;
   f.name = "exploration_pca";
   f.caption = "Alice's start-to-end segments in the joint PCA plane";
-  f.about = exp_.name + ": Alice's (s0, sT) pairs projected by one joint 2-D PCA; a segment from start (dot) to end per pair.";
+  f.about = exp_.name +
+            ": Alice's (s0, sT) pairs projected by one joint 2-D PCA; a segment from start (dot) to end per pair.";
   f.setup = "set key below\nset grid\nset size ratio -1\nset xlabel 'PC1'\nset ylabel 'PC2'\nset title " +
             gp_quote(exp_.name + ": Alice's start -> end states (joint PCA)") + "\n";
   f.plot = plot;
@@ -1391,13 +1427,16 @@ void Reporter::section_exploration(std::string& md) {
   md += figure_markdown(f);
   figures_.push_back(std::move(f));
   md += std::string(
-      "*How to read this:* the paper's section 5.2. Every (s0, sT) pair Alice produced (exploration.jsonl: a "
-      "uniform reservoir sample over the whole run) is projected with one PCA fitted jointly over the start and end "
-      "observations of all self-play and memory runs (centred covariance, top two eigenvectors), so distances of "
-      "different settings are in the same units. Per run we average the Euclidean start-to-end distance in that "
-      "plane, then give the mean ± std over seeds. Larger means Alice proposes goals farther from where she started. "
-      "\"raw distance\" is the same in the original observation space (for 0/1 observations: the square root of the "
-      "number of differing entries), which does not depend on the PCA. ") +
+            "*How to read this:* the paper's section 5.2. Every (s0, sT) pair Alice produced (exploration.jsonl: a "
+            "uniform reservoir sample over the whole run) is projected with one PCA fitted jointly over the start and "
+            "end "
+            "observations of all self-play and memory runs (centred covariance, top two eigenvectors), so distances of "
+            "different settings are in the same units. Per run we average the Euclidean start-to-end distance in that "
+            "plane, then give the mean ± std over seeds. Larger means Alice proposes goals farther from where she "
+            "started. "
+            "\"raw distance\" is the same in the original observation space (for 0/1 observations: the square root of "
+            "the "
+            "number of differing entries), which does not depend on the PCA. ") +
         (sparse ? "The observations are sparse 0/1 vectors (MazeBase); the PCA treats them as such (Note [sparse PCA] "
                   "in selfplay/analysis.cpp), and the paper reports no MazeBase distances. "
                 : "") +
@@ -1410,12 +1449,14 @@ void Reporter::section_exploration(std::string& md) {
 
 std::string Reporter::figure_markdown(const Figure& f) const {
   if (!opt_.figures) {
-    return fmt::format("Figure ({}): not drawn (`--no-figures`); data [figures/{}.dat](figures/{}.dat), script "
-                       "[figures/{}.gp](figures/{}.gp) (run `gnuplot {}.gp` in figures/).\n\n",
-                       f.caption, f.name, f.name, f.name, f.name, f.name);
+    return fmt::format(
+        "Figure ({}): not drawn (`--no-figures`); data [figures/{}.dat](figures/{}.dat), script "
+        "[figures/{}.gp](figures/{}.gp) (run `gnuplot {}.gp` in figures/).\n\n",
+        f.caption, f.name, f.name, f.name, f.name, f.name);
   }
-  return fmt::format("![{}](figures/{}.png)\n\n[SVG](figures/{}.svg) · [data](figures/{}.dat) · [gnuplot script](figures/{}.gp)\n\n",
-                     f.caption, f.name, f.name, f.name, f.name);
+  return fmt::format(
+      "![{}](figures/{}.png)\n\n[SVG](figures/{}.svg) · [data](figures/{}.dat) · [gnuplot script](figures/{}.gp)\n\n",
+      f.caption, f.name, f.name, f.name, f.name);
 }
 
 ReportSummary Reporter::run() {
@@ -1430,11 +1471,11 @@ ReportSummary Reporter::run() {
     std::string s, sd;
     for (const auto& x : settings) s += (s.empty() ? "" : ", ") + x;
     for (auto x : seeds) sd += (sd.empty() ? "" : ", ") + std::to_string(x);
-    md += fmt::format("Experiment `{}` in `{}`: environment `{}`, settings {} × seeds {} ({} runs), window k = {} "
-                      "target episodes. Written by `msp report`; run it again to refresh (the output depends only on "
-                      "the folder's contents). docs/report.md explains every section.\n\n",
-                      exp_.name, opt_.dir.string(), exp_.runs.front().config.env, s, sd, runs_.size(),
-                      exp_.report.window);
+    md += fmt::format(
+        "Experiment `{}` in `{}`: environment `{}`, settings {} × seeds {} ({} runs), window k = {} "
+        "target episodes. Written by `msp report`; run it again to refresh (the output depends only on "
+        "the folder's contents). docs/report.md explains every section.\n\n",
+        exp_.name, opt_.dir.string(), exp_.runs.front().config.env, s, sd, runs_.size(), exp_.report.window);
   }
   section_runs(md);
   section_checkpoints(md);
@@ -1495,9 +1536,10 @@ ReportSummary Reporter::run() {
     // Keep the tables: rewrite the figure references as links to the scripts.
     opt_.figures = false;
     for (const Figure& f : figures_) {
-      std::string drawn = fmt::format("![{}](figures/{}.png)\n\n[SVG](figures/{}.svg) · [data](figures/{}.dat) · "
-                                      "[gnuplot script](figures/{}.gp)\n\n",
-                                      f.caption, f.name, f.name, f.name, f.name);
+      std::string drawn = fmt::format(
+          "![{}](figures/{}.png)\n\n[SVG](figures/{}.svg) · [data](figures/{}.dat) · "
+          "[gnuplot script](figures/{}.gp)\n\n",
+          f.caption, f.name, f.name, f.name, f.name);
       const std::string instead = figure_markdown(f);
       const auto pos = md.find(drawn);
       if (pos != std::string::npos) md.replace(pos, drawn.size(), instead);

@@ -22,8 +22,8 @@ struct ReportOptions {
 };
 
 struct ReportSummary {
-  std::filesystem::path report;               ///< DIR/report.md
-  std::vector<std::filesystem::path> figures; ///< the PNG and SVG files drawn
+  std::filesystem::path report;                ///< DIR/report.md
+  std::vector<std::filesystem::path> figures;  ///< the PNG and SVG files drawn
   int runs = 0;
   int unfinished_runs = 0;
 };

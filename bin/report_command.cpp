@@ -44,9 +44,9 @@ void run_report(const ReportArgs& a) {
                               (o.dir / "report.md").string() + " without figures"};
   }
   if (!a.quiet) {
-    std::cerr << fmt::format("msp: wrote {} ({} figure files{})\n", s.report.string(), s.figures.size(),
-                             s.unfinished_runs > 0 ? fmt::format("; {} of {} runs unfinished", s.unfinished_runs, s.runs)
-                                                   : std::string());
+    std::cerr << fmt::format(
+        "msp: wrote {} ({} figure files{})\n", s.report.string(), s.figures.size(),
+        s.unfinished_runs > 0 ? fmt::format("; {} of {} runs unfinished", s.unfinished_runs, s.runs) : std::string());
   }
 }
 

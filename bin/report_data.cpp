@@ -86,8 +86,8 @@ RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
       }
       const std::int64_t es = require_int(j, "env_steps", path, line, "a target");
       if (!log.env_steps.empty() && es < log.env_steps.back()) {
-        throw ReportInputError(at(path, line) + ": env_steps " + std::to_string(es) + " is below the previous target line's " +
-                               std::to_string(log.env_steps.back()));
+        throw ReportInputError(at(path, line) + ": env_steps " + std::to_string(es) +
+                               " is below the previous target line's " + std::to_string(log.env_steps.back()));
       }
       log.reward.push_back(reward->get<double>());
       log.env_steps.push_back(es);

@@ -31,13 +31,13 @@ struct SelfPlayEntry {
 
 /// What `msp report` needs from a log.jsonl.
 struct RunLog {
-  bool exists = false;                     ///< the file is there
-  std::vector<double> reward;              ///< target reward of episode i + 1
-  std::vector<std::int64_t> env_steps;     ///< env_steps after target episode i + 1 (self-play included)
-  std::int64_t selfplay_episodes = 0;      ///< self-play lines seen
-  std::vector<SelfPlayEntry> selfplay;     ///< the self-play lines that carry tA, tB, rA, rB, success
-  std::int64_t last_env_steps = 0;         ///< the largest env_steps of any line
-  bool partial_tail = false;               ///< an unterminated last line was skipped (a run being written)
+  bool exists = false;                  ///< the file is there
+  std::vector<double> reward;           ///< target reward of episode i + 1
+  std::vector<std::int64_t> env_steps;  ///< env_steps after target episode i + 1 (self-play included)
+  std::int64_t selfplay_episodes = 0;   ///< self-play lines seen
+  std::vector<SelfPlayEntry> selfplay;  ///< the self-play lines that carry tA, tB, rA, rB, success
+  std::int64_t last_env_steps = 0;      ///< the largest env_steps of any line
+  bool partial_tail = false;            ///< an unterminated last line was skipped (a run being written)
 };
 
 /// Reads `path`. Every line must be a JSON object with a string "kind";
@@ -55,8 +55,8 @@ RunLog read_run_log(const std::filesystem::path& path, bool allow_partial_tail);
 /// One of Alice's (s0, sT) pairs.
 struct ExplorationPair {
   std::int64_t episode = 0;
-  std::vector<double> start, end;                     ///< dense observations
-  std::vector<std::int32_t> start_ones, end_ones;     ///< sparse 0/1 observations: indices of the ones
+  std::vector<double> start, end;                  ///< dense observations
+  std::vector<std::int32_t> start_ones, end_ones;  ///< sparse 0/1 observations: indices of the ones
 };
 
 /// Everything in an exploration.jsonl; all pairs are dense or all sparse.

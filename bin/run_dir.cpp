@@ -9,11 +9,11 @@
 #include <cstdlib>
 #include <cstring>
 #include <deque>
+#include <fstream>
+#include <iostream>
 #include <limits>
 #include <optional>
 #include <span>
-#include <fstream>
-#include <iostream>
 #include <sstream>
 #include <system_error>
 
@@ -241,8 +241,8 @@ void check_finite_state(selfplay::Trainer& t) {
   for (const auto& [label, m] : modules) {
     for (const auto& [name, p] : m->named_parameters()) {
       if (!p.value().allFinite()) {
-        throw selfplay::NonFiniteError("batch " + std::to_string(t.progress().batches) + ": parameter " + label +
-                                       "." + name +
+        throw selfplay::NonFiniteError("batch " + std::to_string(t.progress().batches) + ": parameter " + label + "." +
+                                       name +
                                        " is not finite; the checkpoint was not written, the last good one is kept");
       }
     }
@@ -345,8 +345,8 @@ std::int64_t logged_target_episodes(const fs::path& dir) {
 // path holds the old content or the new, complete and durable.
 void write_text_atomically(const fs::path& p, const std::string& text) {
   try {
-    nn::safetensors::write_file_atomically(
-        p.string(), std::span(reinterpret_cast<const unsigned char*>(text.data()), text.size()));
+    nn::safetensors::write_file_atomically(p.string(),
+                                           std::span(reinterpret_cast<const unsigned char*>(text.data()), text.size()));
   } catch (const nn::Error& e) {
     throw IoError(e.what());
   }
@@ -364,10 +364,9 @@ void prepare_run_dir(const fs::path& dir, const selfplay::Config& config) {
     // The text differs also when the folder was written by an older msp
     // that lacked keys added since (each at its default, which reproduces
     // the older behaviour); what must match is the configuration it means.
-    if (read_text(config_path) != resolved &&
-        load_config_file(config_path).to_key_values() != config.to_key_values()) {
-      throw ConfigFileError(dir.string() + " holds a run with a different configuration (" +
-                            config_path.string() + "); use another --out folder or delete it");
+    if (read_text(config_path) != resolved && load_config_file(config_path).to_key_values() != config.to_key_values()) {
+      throw ConfigFileError(dir.string() + " holds a run with a different configuration (" + config_path.string() +
+                            "); use another --out folder or delete it");
     }
   } else {
     write_text_atomically(config_path, resolved);
@@ -389,8 +388,7 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
   std::optional<FileLock> lock(std::in_place, dir / ".lock", false);
   if (!lock->held()) {
     if (!options.wait_for_lock) {
-      throw ConfigFileError(dir.string() + " is in use by another msp (lock " + (dir / ".lock").string() +
-                            " is held)");
+      throw ConfigFileError(dir.string() + " is in use by another msp (lock " + (dir / ".lock").string() + " is held)");
     }
     std::cerr << "msp: " << dir.string() << " is in use by another msp; waiting for its lock\n";
     lock.reset();

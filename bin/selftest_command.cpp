@@ -64,22 +64,34 @@ std::vector<Check> checks() {
       {"sum/mean dims", [](auto& in) { return sum(tanh(mean(in[0], 0)) + sum(tanh(sum(in[0], 1)))); }, {{3, 4}}},
       {"relu", [](auto& in) { return sum(relu(in[0]) * in[0]); }, {{3, 4}}, Check::AwayFromZero},
       {"sigmoid/exp/log", [](auto& in) { return sum(log(sigmoid(in[0]) + exp(in[0]))); }, {{2, 3}}, Check::Positive},
-      {"pow/square/abs", [](auto& in) { return sum(pow(in[0], 1.5) + square(in[0]) + abs(in[0])); }, {{2, 3}},
+      {"pow/square/abs",
+       [](auto& in) { return sum(pow(in[0], 1.5) + square(in[0]) + abs(in[0])); },
+       {{2, 3}},
        Check::Positive},
       {"clamp", [](auto& in) { return sum(square(clamp(in[0], -0.5, 0.5))); }, {{3, 3}}},
       {"softmax", [](auto& in) { return sum(softmax(in[0]) * in[1]); }, {{3, 5}, {3, 5}}},
-      {"log_softmax + pick", [](auto& in) { return sum(pick(log_softmax(in[0]), {0, 4, 2})); }, {{3, 5}}},
-      {"concat/slice", [](auto& in) {
+      {"log_softmax + pick",
+       [](auto& in) {
+         return sum(pick(log_softmax(in[0]), {0, 4, 2}));
+       },
+       {{3, 5}}},
+      {"concat/slice",
+       [](auto& in) {
          auto c = concat_cols(std::vector<TensorD>{in[0], in[1]});
          return sum(square(slice_cols(c, 1, 3)) + sum(concat_rows(std::vector<TensorD>{in[0], in[0]}), 0) * 0.0 +
                     sum(tanh(slice_rows(c, 1, 1))));
        },
        {{2, 2}, {2, 3}}},
-      {"reused node", [](auto& in) { auto y = tanh(in[0]); return sum(y * y + y); }, {{3, 3}}},
-      {"sparse_linear", [sparse_batch](auto& in) { return sum(tanh(sparse_linear(sparse_batch(), in[0], in[1]))); },
+      {"reused node",
+       [](auto& in) {
+         auto y = tanh(in[0]);
+         return sum(y * y + y);
+       },
+       {{3, 3}}},
+      {"sparse_linear",
+       [sparse_batch](auto& in) { return sum(tanh(sparse_linear(sparse_batch(), in[0], in[1]))); },
        {{4, 7}, {1, 4}}},
-      {"sparse_matmul", [sparse_batch](auto& in) { return sum(tanh(sparse_matmul(sparse_batch(), in[0]))); },
-       {{7, 2}}},
+      {"sparse_matmul", [sparse_batch](auto& in) { return sum(tanh(sparse_matmul(sparse_batch(), in[0]))); }, {{7, 2}}},
   };
 }
 
@@ -100,8 +112,8 @@ int run_selftest(std::uint64_t seed) {
     }
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  fmt::print("selftest: {} of {} gradient checks passed in {:.3f} s (seed {})\n", all.size() - failed, all.size(),
-             secs, seed);
+  fmt::print("selftest: {} of {} gradient checks passed in {:.3f} s (seed {})\n", all.size() - failed, all.size(), secs,
+             seed);
   return failed == 0 ? kOk : kMismatch;
 }
 

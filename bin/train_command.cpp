@@ -117,8 +117,10 @@ void add_train_command(CLI::App& app) {
   cmd->add_flag("--wait-for-lock", args->wait_for_lock,
                 "If another msp is training this folder, wait for it to end (then resume, or find it finished) "
                 "instead of exiting 2");
-  cmd->add_flag("--list-keys", args->list_keys, "Print every configuration key with its default (per environment where it depends on it), then exit");
-  cmd->add_flag("--print-config", args->print_config, "Print the resolved configuration as TOML, each value's origin in a comment, then exit");
+  cmd->add_flag("--list-keys", args->list_keys,
+                "Print every configuration key with its default (per environment where it depends on it), then exit");
+  cmd->add_flag("--print-config", args->print_config,
+                "Print the resolved configuration as TOML, each value's origin in a comment, then exit");
   cmd->footer(
       "Examples:\n"
       "  msp train --set env=mazebase-lightkey --set target_episodes=20000 --out runs/one\n"

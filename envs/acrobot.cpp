@@ -50,9 +50,7 @@ void Acrobot::observe(Observation& out) const {
   observe_fast(out.values().data());
 }
 
-void Acrobot::throw_invalid_action(int action) const {
-  classic_detail::throw_invalid_action(info_, action);
-}
+void Acrobot::throw_invalid_action(int action) const { classic_detail::throw_invalid_action(info_, action); }
 
 std::string Acrobot::render() const {
   // The links drawn on a square-looking grid (characters are about twice as
@@ -62,12 +60,8 @@ std::string Acrobot::render() const {
   constexpr int kRows = 15;
   constexpr int kCols = 2 * kRows + 1;
   constexpr double kExtent = 2.2;
-  auto col_of = [](double x) {
-    return static_cast<int>(std::lround((x + kExtent) / (2 * kExtent) * (kCols - 1)));
-  };
-  auto row_of = [](double y) {
-    return static_cast<int>(std::lround((kExtent - y) / (2 * kExtent) * (kRows - 1)));
-  };
+  auto col_of = [](double x) { return static_cast<int>(std::lround((x + kExtent) / (2 * kExtent) * (kCols - 1))); };
+  auto row_of = [](double y) { return static_cast<int>(std::lround((kExtent - y) / (2 * kExtent) * (kRows - 1))); };
   classic_detail::Canvas canvas(kCols, kRows);
   const double jx = std::sin(state_.theta1);
   const double jy = -std::cos(state_.theta1);
@@ -87,8 +81,7 @@ std::string Acrobot::render() const {
   out += classic_detail::format(
       "theta1 %+.4f  theta2 %+.4f  dtheta1 %+.4f  dtheta2 %+.4f\n"
       "tip height %+.3f (goal: above 1, the dashed line)  step %lld",
-      state_.theta1, state_.theta2, state_.dtheta1, state_.dtheta2, ty,
-      static_cast<long long>(state_.steps));
+      state_.theta1, state_.theta2, state_.dtheta1, state_.dtheta2, ty, static_cast<long long>(state_.steps));
   if (max_steps_ > 0) out += classic_detail::format("/%d", max_steps_);
   if (state_.terminal) out += "  [goal reached]";
   if (state_.truncated) out += "  [step cap]";

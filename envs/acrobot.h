@@ -56,9 +56,9 @@ inline constexpr double kPhi2Factor = (kLinkMass2 * kLinkCom2) * kGravity;      
 inline constexpr double kT1Factor = ((-kLinkMass2) * kLinkLength1) * kLinkCom2;     // -0.5
 inline constexpr double kT2Factor = ((2 * kLinkMass2) * kLinkLength1) * kLinkCom2;  // 1.0
 inline constexpr double kT3Factor =
-    ((kLinkMass1 * kLinkCom1) + (kLinkMass2 * kLinkLength1)) * kGravity;  // 14.700000000000001
+    ((kLinkMass1 * kLinkCom1) + (kLinkMass2 * kLinkLength1)) * kGravity;     // 14.700000000000001
 inline constexpr double kNFactor = (kLinkMass2 * kLinkLength1) * kLinkCom2;  // 0.5
-inline constexpr double kDenomBase = (kLinkMass2 * kLc2Sq) + kLinkMoi;      // 1.25
+inline constexpr double kDenomBase = (kLinkMass2 * kLc2Sq) + kLinkMoi;       // 1.25
 inline constexpr double kHalfPi = kPi / 2.0;
 inline constexpr double kH = kDt - 0;
 inline constexpr double kH2 = kH / 2.0;
@@ -78,8 +78,7 @@ inline void derivs(const double* y, double a, double* out) {
   const double c2 = std::cos(theta2);
   const double s2 = std::sin(theta2);
   const double d1 =
-      (((kLinkMass1 * kLc1Sq) + (kLinkMass2 * ((kL1Sq + kLc2Sq) + (kTwoL1Lc2 * c2)))) + kLinkMoi) +
-      kLinkMoi;
+      (((kLinkMass1 * kLc1Sq) + (kLinkMass2 * ((kL1Sq + kLc2Sq) + (kTwoL1Lc2 * c2)))) + kLinkMoi) + kLinkMoi;
   const double d2 = (kLinkMass2 * (kLc2Sq + (kL1Lc2 * c2))) + kLinkMoi;
   // Note [cos(x - pi/2)]: upstream writes cos(theta - pi/2), not sin(theta);
   // the two differ in the last bit for some inputs, so the cos stays.
@@ -103,7 +102,8 @@ inline void derivs(const double* y, double a, double* out) {
 
 /// Upstream `wrap(x, -pi, pi)`: repeated subtraction, strict comparisons.
 inline double wrap(double x) {
-  if (!(std::fabs(x) <= kMaxWrapInput)) [[unlikely]] throw_diverged(x);
+  if (!(std::fabs(x) <= kMaxWrapInput)) [[unlikely]]
+    throw_diverged(x);
   while (x > kPi) x = x - kWrapDiff;
   while (x < -kPi) x = x + kWrapDiff;
   return x;
@@ -141,9 +141,7 @@ inline void integrate(double* s, double a) {
 }
 
 /// Upstream `_terminal`: the tip is more than one link length above the pivot.
-inline bool terminal(double theta1, double theta2) {
-  return ((-std::cos(theta1)) - std::cos(theta2 + theta1)) > 1.0;
-}
+inline bool terminal(double theta1, double theta2) { return ((-std::cos(theta1)) - std::cos(theta2 + theta1)) > 1.0; }
 
 }  // namespace acrobot_detail
 
@@ -166,10 +164,10 @@ class Acrobot final : public Env {
   /// episode bookkeeping. Trivially copyable; `State{th1, th2, dth1, dth2}`
   /// is a fresh episode start.
   struct State {
-    double theta1 = 0.0;   ///< first link, from straight down (rad)
-    double theta2 = 0.0;   ///< second link, relative to the first (rad)
-    double dtheta1 = 0.0;  ///< rad/s
-    double dtheta2 = 0.0;  ///< rad/s
+    double theta1 = 0.0;     ///< first link, from straight down (rad)
+    double theta2 = 0.0;     ///< second link, relative to the first (rad)
+    double dtheta1 = 0.0;    ///< rad/s
+    double dtheta2 = 0.0;    ///< rad/s
     std::int64_t steps = 0;  ///< steps since the episode started
     bool terminal = false;   ///< the last step's terminal flag
     bool truncated = false;  ///< the last step reached the step cap

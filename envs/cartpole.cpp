@@ -43,9 +43,7 @@ void CartPole::observe(Observation& out) const {
   observe_fast(out.values().data());
 }
 
-void CartPole::throw_invalid_action(int action) const {
-  classic_detail::throw_invalid_action(info_, action);
-}
+void CartPole::throw_invalid_action(int action) const { classic_detail::throw_invalid_action(info_, action); }
 
 std::string CartPole::render() const {
   // Track from -2.4 to 2.4 at 10 columns per unit; the pole (length 1) rises
@@ -54,9 +52,7 @@ std::string CartPole::render() const {
   constexpr int kCols = 2 * kHalfCols + 1;
   constexpr int kPoleRows = 5;
   constexpr double kColsPerUnit = kHalfCols / cartpole_detail::kXThreshold;
-  auto col_of = [](double x) {
-    return static_cast<int>(std::lround(x * kColsPerUnit)) + kHalfCols;
-  };
+  auto col_of = [](double x) { return static_cast<int>(std::lround(x * kColsPerUnit)) + kHalfCols; };
   classic_detail::Canvas canvas(kCols + 2, kPoleRows + 3);
   const double lean = std::sin(state_.theta);
   const char pole = state_.theta > 0.05 ? '/' : (state_.theta < -0.05 ? '\\' : '|');
@@ -76,8 +72,8 @@ std::string CartPole::render() const {
   canvas.put(col_of(0.0) + 1, kPoleRows + 2, '^');
   std::string out = canvas.str();
   out += classic_detail::format(
-      "x %+.4f (limit +-2.4)  x_dot %+.4f  theta %+.4f (limit +-%.4f)  theta_dot %+.4f\nstep %lld",
-      state_.x, state_.x_dot, state_.theta, cartpole_detail::kThetaThreshold, state_.theta_dot,
+      "x %+.4f (limit +-2.4)  x_dot %+.4f  theta %+.4f (limit +-%.4f)  theta_dot %+.4f\nstep %lld", state_.x,
+      state_.x_dot, state_.theta, cartpole_detail::kThetaThreshold, state_.theta_dot,
       static_cast<long long>(state_.steps));
   if (max_steps_ > 0) out += classic_detail::format("/%d", max_steps_);
   if (state_.terminal) out += "  [fallen]";

@@ -43,8 +43,7 @@ inline void integrate(double* s, double force) {
   // Note [cartpole ordering]: gym 0.10.x writes theta_dot * theta_dot and
   // costheta * costheta; gym 0.17+ uses `** 2` (libm pow), which rounds
   // differently and drifts by up to 0.81 over a balancing episode.
-  const double temp =
-      (force + (((kPoleMassLength * theta_dot) * theta_dot) * sintheta)) / kTotalMass;
+  const double temp = (force + (((kPoleMassLength * theta_dot) * theta_dot) * sintheta)) / kTotalMass;
   const double thetaacc = ((kGravity * sintheta) - (costheta * temp)) /
                           (kLength * (kFourThirds - (((kMassPole * costheta) * costheta) / kTotalMass)));
   const double xacc = temp - (((kPoleMassLength * thetaacc) * costheta) / kTotalMass);
@@ -81,7 +80,7 @@ class CartPole final : public Env {
   struct State {
     double x = 0.0;
     double x_dot = 0.0;
-    double theta = 0.0;      ///< rad from upright, positive leans right
+    double theta = 0.0;  ///< rad from upright, positive leans right
     double theta_dot = 0.0;
     std::int64_t steps = 0;  ///< steps since the episode started
     /// Upstream's steps_beyond_done: -1 for None (no terminal step yet).

@@ -23,24 +23,21 @@ void throw_invalid_action(const EnvInfo& info, int action) {
   for (std::size_t i = 0; i < info.action_names.size(); ++i) {
     names += (i == 0 ? "" : ", ") + std::to_string(i) + " = " + info.action_names[i];
   }
-  throw InvalidAction(info.name + ": invalid action " + std::to_string(action) +
-                      "; valid actions are 0.." + std::to_string(info.num_actions - 1) + " (" +
-                      names + ")");
+  throw InvalidAction(info.name + ": invalid action " + std::to_string(action) + "; valid actions are 0.." +
+                      std::to_string(info.num_actions - 1) + " (" + names + ")");
 }
 
 void check_dense_buffer(const EnvInfo& info, const Observation& out) {
   if (out.kind() != ObsKind::Dense || out.dim() != info.obs_dim) {
-    throw Error(info.name + ": observe: the buffer is " +
-                (out.kind() == ObsKind::Dense ? "dense" : "sparse") + " of size " +
-                std::to_string(out.dim()) + " but must be dense of size " +
-                std::to_string(info.obs_dim) + " (use make_observation())");
+    throw Error(info.name + ": observe: the buffer is " + (out.kind() == ObsKind::Dense ? "dense" : "sparse") +
+                " of size " + std::to_string(out.dim()) + " but must be dense of size " + std::to_string(info.obs_dim) +
+                " (use make_observation())");
   }
 }
 
 void check_finite(const std::string& env, const char* field, double value) {
   if (!std::isfinite(value)) {
-    throw Error(env + ": set_state: " + field + " is " + format("%g", value) +
-                "; state values must be finite");
+    throw Error(env + ": set_state: " + field + " is " + format("%g", value) + "; state values must be finite");
   }
 }
 

@@ -29,8 +29,8 @@ void check_finite(const std::string& env, const char* field, double value);
 /// A character canvas for the text renderings; (0, 0) is the top-left cell.
 class Canvas {
  public:
-  Canvas(int width, int height) : width_(width), rows_(static_cast<std::size_t>(height),
-                                                       std::string(static_cast<std::size_t>(width), ' ')) {}
+  Canvas(int width, int height)
+      : width_(width), rows_(static_cast<std::size_t>(height), std::string(static_cast<std::size_t>(width), ' ')) {}
   /// Sets a cell; cells outside the canvas are ignored.
   void put(int col, int row, char c);
   /// Sets a cell only if it is blank.

@@ -108,10 +108,11 @@ class ConformanceChecker {
       fail("info().obs_dim is " + std::to_string(info.obs_dim) + "; it must be positive");
       playable = false;
     }
-    if (info.obs_kind == ObsKind::SparseBinary &&
-        (info.max_obs_nnz <= 0 || info.max_obs_nnz > info.obs_dim)) {
-      fail("info().max_obs_nnz is " + std::to_string(info.max_obs_nnz) + "; for a sparse observation "
-           "it must lie in [1, obs_dim = " + std::to_string(info.obs_dim) + "]");
+    if (info.obs_kind == ObsKind::SparseBinary && (info.max_obs_nnz <= 0 || info.max_obs_nnz > info.obs_dim)) {
+      fail("info().max_obs_nnz is " + std::to_string(info.max_obs_nnz) +
+           "; for a sparse observation "
+           "it must lie in [1, obs_dim = " +
+           std::to_string(info.obs_dim) + "]");
       playable = false;
     }
     if (info.obs_kind == ObsKind::Dense && !(info.obs_low <= info.obs_high)) {
@@ -139,8 +140,8 @@ class ConformanceChecker {
         if (!std::isfinite(v[i]) || v[i] < info.obs_low || v[i] > info.obs_high) {
           std::ostringstream s;
           s.precision(17);
-          s << "value " << i << " = " << v[i] << " is outside [" << info.obs_low << ", "
-            << info.obs_high << "] or not finite";
+          s << "value " << i << " = " << v[i] << " is outside [" << info.obs_low << ", " << info.obs_high
+            << "] or not finite";
           return s.str();
         }
       }
@@ -148,8 +149,7 @@ class ConformanceChecker {
     }
     auto idx = obs.indices();
     if (static_cast<int>(idx.size()) > info.max_obs_nnz) {
-      return "has " + std::to_string(idx.size()) + " ones, more than max_obs_nnz = " +
-             std::to_string(info.max_obs_nnz);
+      return "has " + std::to_string(idx.size()) + " ones, more than max_obs_nnz = " + std::to_string(info.max_obs_nnz);
     }
     for (std::size_t i = 0; i < idx.size(); ++i) {
       if (idx[i] < 0 || idx[i] >= info.obs_dim) {
@@ -172,9 +172,7 @@ class ConformanceChecker {
     if (env.render().empty()) fail(where + ": render() is empty");
   }
 
-  int random_action(const Env& env, Rng& rng) const {
-    return static_cast<int>(rng.randint(0, env.num_actions() - 1));
-  }
+  int random_action(const Env& env, Rng& rng) const { return static_cast<int>(rng.randint(0, env.num_actions() - 1)); }
 
   // Steps `env` once and checks the per-step contract; `t` is the 1-based
   // step count within the episode.
@@ -186,15 +184,14 @@ class ConformanceChecker {
     ++report_.steps;
     rec.done = env.done();
     if (rec.done != rec.result.done()) {
-      fail(where + ": done() is " + std::to_string(rec.done) + " but the step returned " +
-           describe(rec.result));
+      fail(where + ": done() is " + std::to_string(rec.done) + " but the step returned " + describe(rec.result));
     }
     if (!std::isfinite(rec.result.reward)) fail(where + ": the reward is not finite");
     const int cap = env.info().max_steps;
     const bool expect_truncated = cap > 0 && t >= cap;
     if (rec.result.truncated != expect_truncated) {
-      fail(where + ": truncated is " + std::to_string(rec.result.truncated) + " at step " +
-           std::to_string(t) + " with max_steps " + std::to_string(cap));
+      fail(where + ": truncated is " + std::to_string(rec.result.truncated) + " at step " + std::to_string(t) +
+           " with max_steps " + std::to_string(cap));
     }
     check_obs(env, rec.obs, where);
     check_render(env, where);
@@ -216,8 +213,7 @@ class ConformanceChecker {
              ") must throw InvalidAction");
       } catch (const InvalidAction& e) {
         if (std::string(e.what()).find(a) == std::string::npos) {
-          fail("step(" + a + ") threw InvalidAction whose message does not name the action: " +
-               e.what());
+          fail("step(" + a + ") threw InvalidAction whose message does not name the action: " + e.what());
         }
       } catch (const std::exception& e) {
         fail("step(" + a + ") threw something other than InvalidAction: " + e.what());
@@ -267,8 +263,7 @@ class ConformanceChecker {
         target.observe(obs);
         const std::string at = where + ": " + label + ", replayed step " + std::to_string(k + 1);
         if (!same(r, original[k].result)) {
-          fail(at + ": result " + describe(r) + " differs from the original " +
-               describe(original[k].result));
+          fail(at + ": result " + describe(r) + " differs from the original " + describe(original[k].result));
           return;
         }
         if (!equal(obs, original[k].obs)) {
@@ -371,8 +366,8 @@ class ConformanceChecker {
         a->observe(oa);
         b->observe(ob);
         if (!same(ra, rb) || !equal(oa, ob) || a->done() != b->done()) {
-          fail(ep + " step " + std::to_string(t) + ": two instances with the same seed diverge (" +
-               describe(ra) + " vs " + describe(rb) + ")");
+          fail(ep + " step " + std::to_string(t) + ": two instances with the same seed diverge (" + describe(ra) +
+               " vs " + describe(rb) + ")");
           return;
         }
       }
@@ -388,8 +383,7 @@ class ConformanceChecker {
 
 }  // namespace
 
-ConformanceReport check_conformance_of(const std::string& name,
-                                       const std::function<std::unique_ptr<Env>()>& factory,
+ConformanceReport check_conformance_of(const std::string& name, const std::function<std::unique_ptr<Env>()>& factory,
                                        const ConformanceOptions& conformance) {
   ConformanceReport report;
   report.env = name;
@@ -402,7 +396,8 @@ ConformanceReport check_conformance(const std::string& name, const EnvOptions& o
   // Build once outside the checker so an unknown name or bad options throw
   // to the caller instead of being reported as a conformance failure.
   make(name, options);
-  return check_conformance_of(name, [&] { return make(name, options); }, conformance);
+  return check_conformance_of(
+      name, [&] { return make(name, options); }, conformance);
 }
 
 }  // namespace envs

@@ -18,23 +18,41 @@ namespace envs {
 class ConformanceOptions {
  public:
   /// Random episodes played by the main check (default 8).
-  ConformanceOptions& episodes(int v) { episodes_ = v; return *this; }
+  ConformanceOptions& episodes(int v) {
+    episodes_ = v;
+    return *this;
+  }
   int episodes() const { return episodes_; }
   /// Steps after which an episode is abandoned if it has not ended (default
   /// 600; environments with a smaller step cap end first).
-  ConformanceOptions& max_steps_per_episode(int v) { max_steps_per_episode_ = v; return *this; }
+  ConformanceOptions& max_steps_per_episode(int v) {
+    max_steps_per_episode_ = v;
+    return *this;
+  }
   int max_steps_per_episode() const { return max_steps_per_episode_; }
   /// Snapshot/restore round trips per episode, at random steps (default 3).
-  ConformanceOptions& snapshots_per_episode(int v) { snapshots_per_episode_ = v; return *this; }
+  ConformanceOptions& snapshots_per_episode(int v) {
+    snapshots_per_episode_ = v;
+    return *this;
+  }
   int snapshots_per_episode() const { return snapshots_per_episode_; }
   /// Steps replayed after each restore (default 25).
-  ConformanceOptions& replay_steps(int v) { replay_steps_ = v; return *this; }
+  ConformanceOptions& replay_steps(int v) {
+    replay_steps_ = v;
+    return *this;
+  }
   int replay_steps() const { return replay_steps_; }
   /// Seed of the environment and action generators (default 20180).
-  ConformanceOptions& seed(std::uint64_t v) { seed_ = v; return *this; }
+  ConformanceOptions& seed(std::uint64_t v) {
+    seed_ = v;
+    return *this;
+  }
   std::uint64_t seed() const { return seed_; }
   /// Failures recorded before the check stops looking (default 20).
-  ConformanceOptions& max_failures(int v) { max_failures_ = v; return *this; }
+  ConformanceOptions& max_failures(int v) {
+    max_failures_ = v;
+    return *this;
+  }
   int max_failures() const { return max_failures_; }
 
  private:
@@ -48,9 +66,9 @@ class ConformanceOptions {
 
 /// What the conformance check found.
 struct ConformanceReport {
-  std::string env;     ///< the name checked
-  int episodes = 0;    ///< episodes played (main check and determinism check)
-  long long steps = 0; ///< steps taken, replays included
+  std::string env;      ///< the name checked
+  int episodes = 0;     ///< episodes played (main check and determinism check)
+  long long steps = 0;  ///< steps taken, replays included
   /// One line per failed property, naming the episode and step where known.
   std::vector<std::string> failures;
   bool ok() const { return failures.empty(); }
@@ -84,8 +102,7 @@ ConformanceReport check_conformance(const std::string& name, const EnvOptions& o
 /// each call must give a fresh instance of the same environment). `name` is
 /// what info().name must be and what the report is labelled with.
 /// (A separate name, so that `check_conformance(name, {})` is not ambiguous.)
-ConformanceReport check_conformance_of(const std::string& name,
-                                       const std::function<std::unique_ptr<Env>()>& factory,
+ConformanceReport check_conformance_of(const std::string& name, const std::function<std::unique_ptr<Env>()>& factory,
                                        const ConformanceOptions& conformance = {});
 
 }  // namespace envs

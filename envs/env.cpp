@@ -17,8 +17,7 @@ Observation::Observation(ObsKind kind, int dim, int capacity) : kind_(kind), dim
 
 void Observation::set_nnz(int nnz) {
   if (nnz < 0 || static_cast<std::size_t>(nnz) > sparse_.size()) {
-    throw Error("Observation::set_nnz: " + std::to_string(nnz) + " exceeds capacity " +
-                std::to_string(sparse_.size()));
+    throw Error("Observation::set_nnz: " + std::to_string(nnz) + " exceeds capacity " + std::to_string(sparse_.size()));
   }
   nnz_ = nnz;
 }
@@ -26,8 +25,8 @@ void Observation::set_nnz(int nnz) {
 namespace {
 void check_same(const Observation& a, const Observation& b, const char* fn) {
   if (a.kind() != b.kind() || a.dim() != b.dim()) {
-    throw Error(std::string(fn) + ": observations differ in kind or size (" +
-                std::to_string(a.dim()) + " vs " + std::to_string(b.dim()) + ")");
+    throw Error(std::string(fn) + ": observations differ in kind or size (" + std::to_string(a.dim()) + " vs " +
+                std::to_string(b.dim()) + ")");
   }
 }
 
@@ -92,8 +91,8 @@ long long EnvOptions::get_int(const std::string& key, long long def, long long l
     throw InvalidOption("option " + key + ": '" + s + "' is not an integer");
   }
   if (v < lo || v > hi) {
-    throw InvalidOption("option " + key + ": " + s + " is out of range [" + std::to_string(lo) +
-                        ", " + std::to_string(hi) + "]");
+    throw InvalidOption("option " + key + ": " + s + " is out of range [" + std::to_string(lo) + ", " +
+                        std::to_string(hi) + "]");
   }
   return v;
 }
@@ -108,8 +107,8 @@ double EnvOptions::get_double(const std::string& key, double def, double lo, dou
     throw InvalidOption("option " + key + ": '" + s + "' is not a finite number");
   }
   if (v < lo || v > hi) {
-    throw InvalidOption("option " + key + ": " + s + " is out of range [" + std::to_string(lo) +
-                        ", " + std::to_string(hi) + "]");
+    throw InvalidOption("option " + key + ": " + s + " is out of range [" + std::to_string(lo) + ", " +
+                        std::to_string(hi) + "]");
   }
   return v;
 }

@@ -71,9 +71,7 @@ class Observation {
   std::span<double> values() { return {dense_.data(), dense_.size()}; }
   std::span<const double> values() const { return {dense_.data(), dense_.size()}; }
 
-  std::span<const std::int32_t> indices() const {
-    return {sparse_.data(), static_cast<std::size_t>(nnz_)};
-  }
+  std::span<const std::int32_t> indices() const { return {sparse_.data(), static_cast<std::size_t>(nnz_)}; }
   /// The full sparse storage (capacity entries); write then `set_nnz`.
   std::span<std::int32_t> index_storage() { return {sparse_.data(), sparse_.size()}; }
   void set_nnz(int nnz);
@@ -101,9 +99,7 @@ class Snapshot {
   static constexpr std::size_t kCapacity = 4096;
 
   Snapshot() = default;
-  Snapshot(const Snapshot& o) : tag_(o.tag_), size_(o.size_) {
-    std::memcpy(bytes_.data(), o.bytes_.data(), size_);
-  }
+  Snapshot(const Snapshot& o) : tag_(o.tag_), size_(o.size_) { std::memcpy(bytes_.data(), o.bytes_.data(), size_); }
   Snapshot& operator=(const Snapshot& o) {
     tag_ = o.tag_;
     size_ = o.size_;
@@ -144,13 +140,13 @@ class Snapshot {
 struct EnvInfo {
   std::string name;
   ObsKind obs_kind = ObsKind::Dense;
-  int obs_dim = 0;          ///< dense length, or width of the sparse 0/1 vector
-  int max_obs_nnz = 0;      ///< sparse only: upper bound on the ones
+  int obs_dim = 0;      ///< dense length, or width of the sparse 0/1 vector
+  int max_obs_nnz = 0;  ///< sparse only: upper bound on the ones
   int num_actions = 0;
   std::vector<std::string> action_names;
-  int max_steps = 0;        ///< step cap (0 = none)
-  double obs_low = 0.0;     ///< lower bound of every dense observation entry
-  double obs_high = 0.0;    ///< upper bound of every dense observation entry
+  int max_steps = 0;      ///< step cap (0 = none)
+  double obs_low = 0.0;   ///< lower bound of every dense observation entry
+  double obs_high = 0.0;  ///< upper bound of every dense observation entry
   /// Dense only: the entries that give the configuration (positions,
   /// angles), not its rates of change, ascending; empty when the
   /// environment declares none. Self-play's `positions` success test.

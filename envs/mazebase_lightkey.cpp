@@ -26,13 +26,20 @@ std::string item_ref(std::size_t i) { return "items[" + std::to_string(i) + "]";
 
 const char* mazebase_type_name(MazeItemType type) {
   switch (type) {
-    case MazeItemType::Block: return "Block";
-    case MazeItemType::Water: return "Water";
-    case MazeItemType::Corner: return "Corner";
-    case MazeItemType::Goal: return "Goal";
-    case MazeItemType::Switch: return "Switch";
-    case MazeItemType::Door: return "Door";
-    case MazeItemType::Agent: return "SwitchesAgent";
+    case MazeItemType::Block:
+      return "Block";
+    case MazeItemType::Water:
+      return "Water";
+    case MazeItemType::Corner:
+      return "Corner";
+    case MazeItemType::Goal:
+      return "Goal";
+    case MazeItemType::Switch:
+      return "Switch";
+    case MazeItemType::Door:
+      return "Door";
+    case MazeItemType::Agent:
+      return "SwitchesAgent";
   }
   return "?";
 }
@@ -48,8 +55,7 @@ int required_int(const nlohmann::json& obj, const char* key, const std::string& 
   auto it = obj.find(key);
   if (it == obj.end()) throw ParseError(where(at + "." + key + ": missing"));
   if (!it->is_number_integer()) {
-    throw ParseError(where(at + "." + key + ": expected an integer, got " + json_kind(*it) + " " +
-                           it->dump()));
+    throw ParseError(where(at + "." + key + ": expected an integer, got " + json_kind(*it) + " " + it->dump()));
   }
   if (it->is_number_unsigned()) {
     const auto u = it->get<unsigned long long>();
@@ -72,8 +78,8 @@ int optional_int(const nlohmann::json& obj, const char* key, const std::string& 
 
 void check_range(int v, int lo, int hi, const std::string& at, const char* key, const char* what) {
   if (v < lo || v > hi) {
-    throw ParseError(where(at + "." + key + ": " + std::to_string(v) + " is outside [" +
-                           std::to_string(lo) + ", " + std::to_string(hi) + "] (" + what + ")"));
+    throw ParseError(where(at + "." + key + ": " + std::to_string(v) + " is outside [" + std::to_string(lo) + ", " +
+                           std::to_string(hi) + "] (" + what + ")"));
   }
 }
 
@@ -138,16 +144,16 @@ std::vector<MazeItemSpec> parse_mazebase_items(const nlohmann::json& items) {
       case MazeItemType::Agent: {
         const int speed = optional_int(it, "speed", at, 1);
         if (speed != 1) {
-          throw ParseError(where(at + ".speed: " + std::to_string(speed) +
-                                 " is not supported (the LightKey agent has speed 1)"));
+          throw ParseError(
+              where(at + ".speed: " + std::to_string(speed) + " is not supported (the LightKey agent has speed 1)"));
         }
         auto a = it.find("actions");
         if (a != it.end()) {
           if (!a->is_array()) throw ParseError(where(at + ".actions: expected an array, got " + json_kind(*a)));
           for (std::size_t k = 0; k < a->size(); ++k) {
             if (!(*a)[k].is_string()) {
-              throw ParseError(where(at + ".actions[" + std::to_string(k) + "]: expected a string, got " +
-                                     json_kind((*a)[k])));
+              throw ParseError(
+                  where(at + ".actions[" + std::to_string(k) + "]: expected a string, got " + json_kind((*a)[k])));
             }
           }
         }
@@ -187,8 +193,7 @@ MazeBaseOptions MazeBaseOptions::from(const EnvOptions& options) {
     if (v == "far") {
       o.goal_side(GoalSide::Far);
     } else if (v != "any") {
-      throw InvalidOption(std::string(MazeBaseLightKey::kName) + ": option goal_side: '" + v +
-                          "' is not any or far");
+      throw InvalidOption(std::string(MazeBaseLightKey::kName) + ": option goal_side: '" + v + "' is not any or far");
     }
   }
   return o;
@@ -232,10 +237,9 @@ const std::vector<std::string>& MazeBaseLightKey::vocabulary() {
                                   "MultiGoals",
                                   "NPC"};
     for (int i = 0; i < 10; ++i) w.emplace_back("OBJ" + std::to_string(i));
-    for (const char* s : {"PUSH", "PushBlock", "PushBlockCardinal", "Pushable", "Pushing", "RIGHT",
-                          "RewardOnEndMixin", "SAME", "STATE", "SWITCH", "SingleGoal", "SingleTileMovable",
-                          "Switch", "Switches", "Toggling", "UP", "Water", "WithWaterAndBlocksMixin",
-                          "closed"}) {
+    for (const char* s : {"PUSH", "PushBlock", "PushBlockCardinal", "Pushable", "Pushing", "RIGHT", "RewardOnEndMixin",
+                          "SAME", "STATE", "SWITCH", "SingleGoal", "SingleTileMovable", "Switch", "Switches",
+                          "Toggling", "UP", "Water", "WithWaterAndBlocksMixin", "closed"}) {
       w.emplace_back(s);
     }
     for (int i = 0; i < 10; ++i) w.push_back("goal_id" + std::to_string(i));
@@ -247,8 +251,8 @@ const std::vector<std::string>& MazeBaseLightKey::vocabulary() {
 }
 
 const std::vector<std::string>& MazeBaseLightKey::actions() {
-  static const std::vector<std::string> names = {"breadcrumb", "down",    "left",          "pass",
-                                                 "push_down",  "push_left", "push_right", "push_up",
+  static const std::vector<std::string> names = {"breadcrumb", "down",          "left",       "pass",
+                                                 "push_down",  "push_left",     "push_right", "push_up",
                                                  "right",      "toggle_switch", "up"};
   return names;
 }
@@ -256,8 +260,8 @@ const std::vector<std::string>& MazeBaseLightKey::actions() {
 MazeBaseLightKey::MazeBaseLightKey(const MazeBaseOptions& options) : options_(options) {
   auto check_side = [](int v, const char* key) {
     if (v < kMinSide || v > kMaxSide) {
-      throw InvalidOption(std::string(kName) + ": option " + key + ": " + std::to_string(v) +
-                          " is out of range [" + std::to_string(kMinSide) + ", " + std::to_string(kMaxSide) + "]");
+      throw InvalidOption(std::string(kName) + ": option " + key + ": " + std::to_string(v) + " is out of range [" +
+                          std::to_string(kMinSide) + ", " + std::to_string(kMaxSide) + "]");
     }
   };
   check_side(options.width(), "width");
@@ -304,13 +308,20 @@ namespace {
 
 std::uint8_t flag_of(MazeItemType t) {
   switch (t) {
-    case MazeItemType::Block: return 1;
-    case MazeItemType::Water: return 2;
-    case MazeItemType::Door: return 4;
-    case MazeItemType::Goal: return 8;
-    case MazeItemType::Switch: return 16;
-    case MazeItemType::Corner: return 32;
-    case MazeItemType::Agent: return 0;
+    case MazeItemType::Block:
+      return 1;
+    case MazeItemType::Water:
+      return 2;
+    case MazeItemType::Door:
+      return 4;
+    case MazeItemType::Goal:
+      return 8;
+    case MazeItemType::Switch:
+      return 16;
+    case MazeItemType::Corner:
+      return 32;
+    case MazeItemType::Agent:
+      return 0;
   }
   return 0;
 }
@@ -330,8 +341,8 @@ bool MazeBaseLightKey::try_generate(Rng& rng, State& s, MazeGeneration& gen) con
   s.height = static_cast<std::uint8_t>(H);
   s.last_reward = stale_reward;  // MazeBase never clears it (docs/environments.md)
   auto add = [&](MazeItemType t, int x, int y, int aux) {
-    s.items[s.num_items++] = Item{t, static_cast<std::uint8_t>(x), static_cast<std::uint8_t>(y),
-                                  static_cast<std::uint8_t>(aux)};
+    s.items[s.num_items++] =
+        Item{t, static_cast<std::uint8_t>(x), static_cast<std::uint8_t>(y), static_cast<std::uint8_t>(aux)};
     s.cell_flags[x * H + y] |= flag_of(t);
   };
 
@@ -578,8 +589,8 @@ void MazeBaseLightKey::load_items(std::span<const MazeItemSpec> items, double la
         break;
     }
     if (s->num_items >= kMaxItems) {
-      throw ParseError(where(at + ": more than " + std::to_string(kMaxItems) +
-                             " items (the most a MazeBase state holds)"));
+      throw ParseError(
+          where(at + ": more than " + std::to_string(kMaxItems) + " items (the most a MazeBase state holds)"));
     }
     s->items[s->num_items++] = Item{t, x8, y8, static_cast<std::uint8_t>(aux)};
     s->cell_flags[it.x * H + it.y] |= flag_of(t);
@@ -593,8 +604,8 @@ void MazeBaseLightKey::load_items(std::span<const MazeItemSpec> items, double la
   s->door_open = s->switch_state == s->door_state;  // the _step hook
   const MazeItemSpec& door = items[static_cast<std::size_t>(door_index)];
   if (door.isopen.has_value() && *door.isopen != s->door_open) {
-    throw ParseError(where(item_ref(static_cast<std::size_t>(door_index)) + ".isopen: " +
-                           (*door.isopen ? "true" : "false") + " contradicts the switch: switch state " +
+    throw ParseError(where(item_ref(static_cast<std::size_t>(door_index)) +
+                           ".isopen: " + (*door.isopen ? "true" : "false") + " contradicts the switch: switch state " +
                            std::to_string(s->switch_state) + (s->door_open ? " equals" : " differs from") +
                            " the door state " + std::to_string(s->door_state)));
   }
@@ -605,8 +616,8 @@ void MazeBaseLightKey::load_items(std::span<const MazeItemSpec> items, double la
                            std::to_string(s->agent_y) + ")"));
   }
   if ((agent_cell & kFlagDoor) != 0 && !s->door_open) {
-    throw ParseError(where(agent_at + ": the agent stands in the closed Door at (" + std::to_string(s->agent_x) +
-                           ", " + std::to_string(s->agent_y) + ")"));
+    throw ParseError(where(agent_at + ": the agent stands in the closed Door at (" + std::to_string(s->agent_x) + ", " +
+                           std::to_string(s->agent_y) + ")"));
   }
   s->over = s->agent_x == s->goal_x && s->agent_y == s->goal_y;
   s->steps = 0;
@@ -684,14 +695,22 @@ void MazeBaseLightKey::rebuild_static_features() {
     const Item& it = state_.items[i];
     const int c = cell(it.x, it.y);
     switch (it.type) {
-      case MazeItemType::Block: set(c, kChBlock); break;
-      case MazeItemType::Water: set(c, kChWater); break;
-      case MazeItemType::Corner: set(c, kChCorner); break;
+      case MazeItemType::Block:
+        set(c, kChBlock);
+        break;
+      case MazeItemType::Water:
+        set(c, kChWater);
+        break;
+      case MazeItemType::Corner:
+        set(c, kChCorner);
+        break;
       case MazeItemType::Goal:
         set(c, kChGoal);
         set(c, kChGoalId0 + it.aux);
         break;
-      case MazeItemType::Switch: set(c, kChSwitch); break;  // its state channel is dynamic
+      case MazeItemType::Switch:
+        set(c, kChSwitch);
+        break;  // its state channel is dynamic
       case MazeItemType::Door:
         set(c, kChDoor);
         set(c, kChState0 + it.aux);
@@ -701,7 +720,8 @@ void MazeBaseLightKey::rebuild_static_features() {
         // flag as a dynamic channel instead.
         if (quirk) set(c, kChOpen);
         break;
-      case MazeItemType::Agent: break;
+      case MazeItemType::Agent:
+        break;
     }
   }
   std::int32_t* out = static_features_.data();
@@ -821,8 +841,8 @@ void MazeBaseLightKey::restore(const Snapshot& snap) {
   const State s = snap.as<State>(kSnapshotTag);
   if (s.width != options_.width() || s.height != options_.height()) {
     throw Error(std::string(kName) + ": restore: snapshot is of a " + std::to_string(s.width) + "x" +
-                std::to_string(s.height) + " map but this environment is " + std::to_string(options_.width()) +
-                "x" + std::to_string(options_.height()));
+                std::to_string(s.height) + " map but this environment is " + std::to_string(options_.width()) + "x" +
+                std::to_string(options_.height()));
   }
   state_ = s;
   if (state_.map_id != static_map_id_) rebuild_static_features();
@@ -851,7 +871,7 @@ std::string MazeBaseLightKey::display() const {
     for (int x = 0; x < W; ++x) {
       std::string text[3] = {" ", " ", " "};
       int fg = 0, bg = 0;
-      auto overlay = [&](const std::string (&t)[3]) {
+      auto overlay = [&](const std::string(&t)[3]) {
         for (int k = 0; k < 3; ++k) {
           if (t[k] != " ") text[k] = t[k];
         }
@@ -865,9 +885,14 @@ std::string MazeBaseLightKey::display() const {
           const bool water = it.type == MazeItemType::Water;
           if ((pass == 0) != water) continue;
           switch (it.type) {
-            case MazeItemType::Block: bg = 47; break;
-            case MazeItemType::Water: bg = 44; break;
-            case MazeItemType::Corner: break;  // text "   ": no visible effect
+            case MazeItemType::Block:
+              bg = 47;
+              break;
+            case MazeItemType::Water:
+              bg = 44;
+              break;
+            case MazeItemType::Corner:
+              break;  // text "   ": no visible effect
             case MazeItemType::Goal: {
               fg = 31;
               const std::string t[3] = {"*", std::to_string(it.aux), "*"};
@@ -886,7 +911,8 @@ std::string MazeBaseLightKey::display() const {
                 overlay(t);
               }
               break;
-            case MazeItemType::Agent: break;
+            case MazeItemType::Agent:
+              break;
           }
         }
       }

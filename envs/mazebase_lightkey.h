@@ -87,13 +87,34 @@ class MazeBaseOptions {
  public:
   /// Where the goal lies relative to the agent's side of the wall.
   enum class GoalSide { Any, Far };
-  MazeBaseOptions& width(int v) { width_ = v; return *this; }
-  MazeBaseOptions& height(int v) { height_ = v; return *this; }
-  MazeBaseOptions& max_steps(long long v) { max_steps_ = v; return *this; }
-  MazeBaseOptions& fix_door_features(bool v) { fix_door_features_ = v; return *this; }
-  MazeBaseOptions& block_pct(double v) { block_pct_ = v; return *this; }
-  MazeBaseOptions& water_pct(double v) { water_pct_ = v; return *this; }
-  MazeBaseOptions& goal_side(GoalSide v) { goal_side_ = v; return *this; }
+  MazeBaseOptions& width(int v) {
+    width_ = v;
+    return *this;
+  }
+  MazeBaseOptions& height(int v) {
+    height_ = v;
+    return *this;
+  }
+  MazeBaseOptions& max_steps(long long v) {
+    max_steps_ = v;
+    return *this;
+  }
+  MazeBaseOptions& fix_door_features(bool v) {
+    fix_door_features_ = v;
+    return *this;
+  }
+  MazeBaseOptions& block_pct(double v) {
+    block_pct_ = v;
+    return *this;
+  }
+  MazeBaseOptions& water_pct(double v) {
+    water_pct_ = v;
+    return *this;
+  }
+  MazeBaseOptions& goal_side(GoalSide v) {
+    goal_side_ = v;
+    return *this;
+  }
 
   int width() const { return width_; }
   int height() const { return height_; }
@@ -119,11 +140,11 @@ class MazeBaseOptions {
 
 /// What the last successful `reset` drew (for tests and diagnostics).
 struct MazeGeneration {
-  int attempts = 0;      ///< generation attempts used (1..100); 0 if the map was loaded
-  int wall_dim = 0;      ///< 0: wall on row y = line; 1: wall on column x = line
+  int attempts = 0;  ///< generation attempts used (1..100); 0 if the map was loaded
+  int wall_dim = 0;  ///< 0: wall on row y = line; 1: wall on column x = line
   int wall_line = 0;
   int wall_opening = 0;
-  int side = 0;          ///< -1 or +1: the agent's side of the wall
+  int side = 0;  ///< -1 or +1: the agent's side of the wall
 };
 
 /// MazeBase LightKey. Final, so `step`/`observe` called on the concrete type
@@ -151,16 +172,35 @@ class MazeBaseLightKey final : public Env {
   /// Action indices: MazeBase's sorted union of all agents' actions
   /// (docs/environments.md, MazeBase LightKey, "Actions").
   enum Action : int {
-    kBreadcrumb = 0, kDown = 1, kLeft = 2, kPass = 3, kPushDown = 4, kPushLeft = 5,
-    kPushRight = 6, kPushUp = 7, kRight = 8, kToggleSwitch = 9, kUp = 10,
+    kBreadcrumb = 0,
+    kDown = 1,
+    kLeft = 2,
+    kPass = 3,
+    kPushDown = 4,
+    kPushLeft = 5,
+    kPushRight = 6,
+    kPushUp = 7,
+    kRight = 8,
+    kToggleSwitch = 9,
+    kUp = 10,
   };
 
   /// Feature channels (positions in the sorted 78-word vocabulary; docs/environments.md, MazeBase: featurization)
   /// that LightKey items can emit.
   enum Channel : int {
-    kChAgent = 4, kChBlock = 7, kChCorner = 12, kChDoor = 14, kChGoal = 18,
-    kChSingleTileMovable = 49, kChSwitch = 50, kChToggling = 52, kChWater = 54,
-    kChClosed = 56, kChGoalId0 = 57, kChOpen = 67, kChState0 = 68,
+    kChAgent = 4,
+    kChBlock = 7,
+    kChCorner = 12,
+    kChDoor = 14,
+    kChGoal = 18,
+    kChSingleTileMovable = 49,
+    kChSwitch = 50,
+    kChToggling = 52,
+    kChWater = 54,
+    kChClosed = 56,
+    kChGoalId0 = 57,
+    kChOpen = 67,
+    kChState0 = 68,
   };
 
   /// Builds an environment holding an empty map; call `reset` or
@@ -297,22 +337,24 @@ class MazeBaseLightKey final : public Env {
     bool door_open;
     bool over;
     std::uint16_t num_items;
-    std::uint16_t agent_rank;  // items inserted before the agent
+    std::uint16_t agent_rank;            // items inserted before the agent
     std::uint8_t cell_flags[kMaxCells];  // CellFlag bits, index x*H + y
     Item items[kMaxItems];               // insertion order, agent excluded
   };
   static_assert(sizeof(State) <= Snapshot::kCapacity, "MazeBase state must fit a Snapshot");
 
   enum CellFlag : std::uint8_t {
-    kFlagBlock = 1, kFlagWater = 2, kFlagDoor = 4, kFlagGoal = 8, kFlagSwitch = 16,
+    kFlagBlock = 1,
+    kFlagWater = 2,
+    kFlagDoor = 4,
+    kFlagGoal = 8,
+    kFlagSwitch = 16,
     kFlagCorner = 32,
   };
 
   [[noreturn]] void throw_invalid_action(int action) const;
   [[noreturn]] void throw_no_map(const char* fn) const;
-  bool cap_reached() const {
-    return options_.max_steps() > 0 && state_.steps >= options_.max_steps();
-  }
+  bool cap_reached() const { return options_.max_steps() > 0 && state_.steps >= options_.max_steps(); }
   int cell(int x, int y) const { return x * options_.height() + y; }
   bool try_generate(Rng& rng, State& s, MazeGeneration& gen) const;
   void rebuild_static_features();
@@ -342,16 +384,25 @@ inline StepResult MazeBaseLightKey::step_fast(int action) {
     throw_invalid_action(action);
   }
   State& s = state_;
-  if (s.map_id == 0) [[unlikely]] throw_no_map("step");
+  if (s.map_id == 0) [[unlikely]]
+    throw_no_map("step");
   if (s.over || cap_reached()) return StepResult{s.last_reward, s.over, cap_reached()};
   const int W = options_.width();
   const int H = options_.height();
   int dx = 0, dy = 0;
   switch (action) {
-    case kDown: dy = -1; break;
-    case kLeft: dx = -1; break;
-    case kRight: dx = 1; break;
-    case kUp: dy = 1; break;
+    case kDown:
+      dy = -1;
+      break;
+    case kLeft:
+      dx = -1;
+      break;
+    case kRight:
+      dx = 1;
+      break;
+    case kUp:
+      dy = 1;
+      break;
     case kToggleSwitch:
       if (s.agent_x == s.switch_x && s.agent_y == s.switch_y) {
         s.switch_state = static_cast<std::uint8_t>((s.switch_state + 1) % s.switch_nstates);

@@ -41,19 +41,22 @@ long long int_field(const nlohmann::json& obj, const char* key, const std::strin
 
 double num_field(const nlohmann::json& obj, const char* key, const std::string& at) {
   const auto& v = field(obj, key, at);
-  if (!v.is_number()) throw ParseError("mazebase trace: " + at + "." + key + ": expected a number, got " + v.type_name());
+  if (!v.is_number())
+    throw ParseError("mazebase trace: " + at + "." + key + ": expected a number, got " + v.type_name());
   return v.get<double>();
 }
 
 bool bool_field(const nlohmann::json& obj, const char* key, const std::string& at) {
   const auto& v = field(obj, key, at);
-  if (!v.is_boolean()) throw ParseError("mazebase trace: " + at + "." + key + ": expected a boolean, got " + v.type_name());
+  if (!v.is_boolean())
+    throw ParseError("mazebase trace: " + at + "." + key + ": expected a boolean, got " + v.type_name());
   return v.get<bool>();
 }
 
 std::vector<std::int32_t> index_list(const nlohmann::json& obj, const char* key, const std::string& at) {
   const auto& v = field(obj, key, at);
-  if (!v.is_array()) throw ParseError("mazebase trace: " + at + "." + key + ": expected an array, got " + v.type_name());
+  if (!v.is_array())
+    throw ParseError("mazebase trace: " + at + "." + key + ": expected an array, got " + v.type_name());
   std::vector<std::int32_t> out;
   out.reserve(v.size());
   for (const auto& e : v) {
@@ -74,8 +77,8 @@ std::pair<int, int> xy_field(const nlohmann::json& obj, const char* key, const s
 }
 
 std::string describe(const MazeItemSpec& s) {
-  std::string d = std::string(mazebase_type_name(s.type)) + " at (" + std::to_string(s.x) + ", " +
-                  std::to_string(s.y) + ")";
+  std::string d =
+      std::string(mazebase_type_name(s.type)) + " at (" + std::to_string(s.x) + ", " + std::to_string(s.y) + ")";
   if (s.type == MazeItemType::Switch) d += " state " + std::to_string(s.state) + "/" + std::to_string(s.nstates);
   if (s.type == MazeItemType::Door) {
     d += " state " + std::to_string(s.state);
@@ -88,10 +91,14 @@ std::string describe(const MazeItemSpec& s) {
 bool same_item(const MazeItemSpec& a, const MazeItemSpec& b) {
   if (a.type != b.type || a.x != b.x || a.y != b.y) return false;
   switch (a.type) {
-    case MazeItemType::Switch: return a.state == b.state && a.nstates == b.nstates;
-    case MazeItemType::Door: return a.state == b.state && a.isopen.value_or(false) == b.isopen.value_or(false);
-    case MazeItemType::Goal: return a.goal_id == b.goal_id;
-    default: return true;
+    case MazeItemType::Switch:
+      return a.state == b.state && a.nstates == b.nstates;
+    case MazeItemType::Door:
+      return a.state == b.state && a.isopen.value_or(false) == b.isopen.value_or(false);
+    case MazeItemType::Goal:
+      return a.goal_id == b.goal_id;
+    default:
+      return true;
   }
 }
 
@@ -241,14 +248,16 @@ ReplayReport replay_mazebase(const nlohmann::json& doc) {
       }
       for (std::size_t i = 0; i < got.size() && i < items.size(); ++i) {
         if (!same_item(got[i], items[i])) {
-          ck.mismatch(where, "items[" + std::to_string(i) + "] " + describe(got[i]) + " != trace " + describe(items[i]));
+          ck.mismatch(where,
+                      "items[" + std::to_string(i) + "] " + describe(got[i]) + " != trace " + describe(items[i]));
           break;  // later items are shifted; one message is enough
         }
       }
       // reward_reported depends on the previous episode (MazeBase's stale reward) and is only
       // determined by the seed when the game is over at reset.
       check_state(ck, where + ", initial", generated, init, at + ".initial", generated.is_over(), "reward_reported");
-      if (generated.display() != display.get<std::string>()) ck.mismatch(where, "display() differs from display_initial");
+      if (generated.display() != display.get<std::string>())
+        ck.mismatch(where, "display() differs from display_initial");
     }
 
     // Every step, on both.

@@ -46,9 +46,7 @@ void MountainCar::observe(Observation& out) const {
   observe_fast(out.values().data());
 }
 
-void MountainCar::throw_invalid_action(int action) const {
-  classic_detail::throw_invalid_action(info_, action);
-}
+void MountainCar::throw_invalid_action(int action) const { classic_detail::throw_invalid_action(info_, action); }
 
 std::string MountainCar::render() const {
   // Upstream's hill: height = sin(3 p) * 0.45 + 0.55, over p in [-1.2, 0.6]
@@ -60,9 +58,7 @@ std::string MountainCar::render() const {
   auto col_of = [](double p) {
     return static_cast<int>(std::lround((p - kMinPosition) / (kMaxPosition - kMinPosition) * (kCols - 1)));
   };
-  auto row_of = [](double h) {
-    return static_cast<int>(std::lround((1.0 - h) / 0.9 * (kRows - 1))) + 1;
-  };
+  auto row_of = [](double h) { return static_cast<int>(std::lround((1.0 - h) / 0.9 * (kRows - 1))) + 1; };
   classic_detail::Canvas canvas(kCols, kRows + 1);
   for (int c = 0; c < kCols; ++c) {
     const double p = kMinPosition + (kMaxPosition - kMinPosition) * c / (kCols - 1);
@@ -73,9 +69,8 @@ std::string MountainCar::render() const {
   const double p = clip(state_.position, kMinPosition, kMaxPosition);
   canvas.put(col_of(p), row_of(height(p)), 'C');
   std::string out = canvas.str();
-  out += classic_detail::format("position %+.4f (goal >= 0.5)  velocity %+.5f  step %lld",
-                                state_.position, state_.velocity,
-                                static_cast<long long>(state_.steps));
+  out += classic_detail::format("position %+.4f (goal >= 0.5)  velocity %+.5f  step %lld", state_.position,
+                                state_.velocity, static_cast<long long>(state_.steps));
   if (max_steps_ > 0) out += classic_detail::format("/%d", max_steps_);
   if (state_.terminal) out += "  [goal reached]";
   if (state_.truncated) out += "  [step cap]";

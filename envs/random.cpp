@@ -29,8 +29,7 @@ void Rng::init_by_array(const std::uint32_t* key, int key_length) {
   int i = 1;
   int j = 0;
   for (int k = (kN > key_length ? kN : key_length); k; --k) {
-    mt[i] = (mt[i] ^ ((mt[i - 1] ^ (mt[i - 1] >> 30)) * 1664525U)) + key[j] +
-            static_cast<std::uint32_t>(j);
+    mt[i] = (mt[i] ^ ((mt[i - 1] ^ (mt[i - 1] >> 30)) * 1664525U)) + key[j] + static_cast<std::uint32_t>(j);
     ++i;
     ++j;
     if (i >= kN) {
@@ -52,8 +51,7 @@ void Rng::init_by_array(const std::uint32_t* key, int key_length) {
 }
 
 void Rng::seed(std::uint64_t n) {
-  std::uint32_t key[2] = {static_cast<std::uint32_t>(n & 0xffffffffU),
-                          static_cast<std::uint32_t>(n >> 32)};
+  std::uint32_t key[2] = {static_cast<std::uint32_t>(n & 0xffffffffU), static_cast<std::uint32_t>(n >> 32)};
   init_by_array(key, key[1] != 0 ? 2 : 1);
 }
 
@@ -141,8 +139,7 @@ std::int64_t Rng::randrange(std::int64_t start, std::int64_t stop, std::int64_t 
     n = width / ustep + (width % ustep != 0 ? 1 : 0);
   }
   const std::uint64_t r = randbelow(n);
-  return static_cast<std::int64_t>(static_cast<std::uint64_t>(start) +
-                                   static_cast<std::uint64_t>(step) * r);
+  return static_cast<std::int64_t>(static_cast<std::uint64_t>(start) + static_cast<std::uint64_t>(step) * r);
 }
 
 std::vector<std::size_t> Rng::sample_indices(std::size_t n, std::size_t k) {

@@ -64,8 +64,8 @@ void register_builtin_envs() {
     // inside call_once, and register_env would call it again).
     add_entry("acrobot", "Acrobot-v1 (gym 0.10.5): swing the tip of a two-link pendulum above the bar",
               factory_of<Acrobot>(), "max_steps=N (500; 0 = no cap)");
-    add_entry("cartpole", "CartPole-v1 (gym 0.10.5): keep a pole upright by pushing its cart",
-              factory_of<CartPole>(), "max_steps=N (500; 0 = no cap)");
+    add_entry("cartpole", "CartPole-v1 (gym 0.10.5): keep a pole upright by pushing its cart", factory_of<CartPole>(),
+              "max_steps=N (500; 0 = no cap)");
     add_entry("mountaincar", "MountainCar-v0 (gym 0.10.5): rock an under-powered car up to the flag",
               factory_of<MountainCar>(),
               "max_steps=N (200; 0 = no cap), reward=gym|sparse (gym: -1 a step; sparse: 1 at the flag, else 0)");

@@ -130,8 +130,7 @@ struct Episode {
   std::vector<bool> terminals;
 };
 
-Episode parse_episode(const json& e, const std::string& where, int state_dim, int obs_dim,
-                      int num_actions) {
+Episode parse_episode(const json& e, const std::string& where, int state_dim, int obs_dim, int num_actions) {
   Episode ep;
   ep.id = as_integer(object_field(e, "id", where), where + ".id");
   const long long n = as_integer(object_field(e, "n_steps", where), where + ".n_steps");
@@ -148,8 +147,8 @@ Episode parse_episode(const json& e, const std::string& where, int state_dim, in
   }
   ep.initial_state = as_numbers(object_field(e, "initial_state", where), static_cast<std::size_t>(state_dim),
                                 where + ".initial_state");
-  ep.initial_obs = as_numbers(object_field(e, "initial_obs", where), static_cast<std::size_t>(obs_dim),
-                              where + ".initial_obs");
+  ep.initial_obs =
+      as_numbers(object_field(e, "initial_obs", where), static_cast<std::size_t>(obs_dim), where + ".initial_obs");
 
   auto sized_array = [&](const char* key) -> const json& {
     const std::string w = where + "." + key;
@@ -236,24 +235,23 @@ class EnvReplay {
 
   // Compares n values; returns "" or a description of the first value out of
   // tolerance. Angles are compared by their difference wrapped into [-pi, pi].
-  std::string compare(const char* what, const double* got, const double* want, int n,
-                      const bool* angle, double tolerance) {
+  std::string compare(const char* what, const double* got, const double* want, int n, const bool* angle,
+                      double tolerance) {
     std::string problem;
     for (int i = 0; i < n; ++i) {
       const double raw = got[i] - want[i];
       const double d = (angle != nullptr && angle[i]) ? std::fabs(std::remainder(raw, kTwoPi)) : std::fabs(raw);
       if (std::isnan(d) || d > result_.worst_deviation) result_.worst_deviation = d;
       if (!(d <= tolerance) && problem.empty()) {
-        problem = std::string(what) + "[" + std::to_string(i) + "] = " + num(got[i]) + ", expected " +
-                  num(want[i]) + " (|diff| " + short_num(d) + " > " + short_num(tolerance) + ")";
+        problem = std::string(what) + "[" + std::to_string(i) + "] = " + num(got[i]) + ", expected " + num(want[i]) +
+                  " (|diff| " + short_num(d) + " > " + short_num(tolerance) + ")";
       }
     }
     return problem;
   }
 
   // "" when the step matches, else what differs.
-  std::string check_step(const E& env, const StepResult& r, const Episode& ep, std::size_t t,
-                         double tolerance) {
+  std::string check_step(const E& env, const StepResult& r, const Episode& ep, std::size_t t, double tolerance) {
     double state[kStateDim];
     double obs[kObsDim];
     T::values(env.state(), state);
@@ -325,8 +323,8 @@ std::string detect_trace_layout(const json& doc) {
   if (!doc.is_object()) {
     throw ParseError(std::string("trace file: the top level is a JSON ") + doc.type_name() + ", not an object");
   }
-  const bool classic = doc.contains("header") &&
-                       (doc.contains("acrobot") || doc.contains("cartpole") || doc.contains("mountaincar"));
+  const bool classic =
+      doc.contains("header") && (doc.contains("acrobot") || doc.contains("cartpole") || doc.contains("mountaincar"));
   const bool mazebase = doc.contains("meta") && doc.contains("vocabulary") && doc.contains("episodes");
   if (classic && !mazebase) return "classic-control";
   if (mazebase && !classic) return "mazebase-lightkey";

@@ -12,7 +12,7 @@ namespace envs {
 
 /// One environment's result within a replayed trace file.
 struct ReplayEnvResult {
-  std::string env;            ///< e.g. "acrobot", "mazebase-lightkey"
+  std::string env;  ///< e.g. "acrobot", "mazebase-lightkey"
   int episodes = 0;
   long long steps = 0;
   double worst_deviation = 0.0;  ///< largest absolute difference seen (0 for exact fields)
@@ -21,7 +21,7 @@ struct ReplayEnvResult {
 
 /// What replaying a whole trace file found.
 struct ReplayReport {
-  std::string layout;         ///< "classic-control" or "mazebase-lightkey"
+  std::string layout;  ///< "classic-control" or "mazebase-lightkey"
   std::vector<ReplayEnvResult> envs;
   /// Human-readable descriptions of the first mismatches, each naming the
   /// environment, episode and step.

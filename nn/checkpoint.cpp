@@ -176,9 +176,7 @@ void Checkpoint::set_meta(const std::string& name, std::string text) {
 std::vector<unsigned char> Checkpoint::to_bytes() const { return serialize_for(source_); }
 
 std::vector<unsigned char> Checkpoint::serialize_for(const std::string& target) const {
-  auto fail = [&](const std::string& what) {
-    throw CheckpointError("checkpoint " + in_quotes(target) + ": " + what);
-  };
+  auto fail = [&](const std::string& what) { throw CheckpointError("checkpoint " + in_quotes(target) + ": " + what); };
   safetensors::Metadata md;
   md.emplace_back("msp.crc32", std::string(kCrcZero));  // must stay first: Note [checksum placement]
   md.emplace_back("msp.format", kFormat);
@@ -250,10 +248,10 @@ Checkpoint Checkpoint::from_bytes(std::span<const unsigned char> bytes, const st
   // 1. Checksum first, so that a corrupted file is reported as such.
   // parse() succeeded, so the header is a complete JSON text; a header that
   // starts with kCrcPrefix holds the digits' closing quote inside it.
-  const std::uint64_t header_end = 8 + (bytes[0] | std::uint64_t{bytes[1]} << 8 | std::uint64_t{bytes[2]} << 16 |
-                                        std::uint64_t{bytes[3]} << 24 | std::uint64_t{bytes[4]} << 32 |
-                                        std::uint64_t{bytes[5]} << 40 | std::uint64_t{bytes[6]} << 48 |
-                                        std::uint64_t{bytes[7]} << 56);
+  const std::uint64_t header_end =
+      8 + (bytes[0] | std::uint64_t{bytes[1]} << 8 | std::uint64_t{bytes[2]} << 16 | std::uint64_t{bytes[3]} << 24 |
+           std::uint64_t{bytes[4]} << 32 | std::uint64_t{bytes[5]} << 40 | std::uint64_t{bytes[6]} << 48 |
+           std::uint64_t{bytes[7]} << 56);
   const bool has_crc = header_end >= kCrcAt + kCrcZero.size() + 1 &&
                        std::memcmp(bytes.data() + 8, kCrcPrefix.data(), kCrcPrefix.size()) == 0 &&
                        bytes[kCrcAt + kCrcZero.size()] == '"';
@@ -366,8 +364,8 @@ Checkpoint Checkpoint::from_bytes(std::span<const unsigned char> bytes, const st
   }
   for (const auto& [name, n] : optimizer_counts) {
     if (ck.optimizers_[name].state.size() != n) {
-      ck.fail("optimizer " + in_quotes(name) + " should have " + std::to_string(n) +
-              " tensors but the file holds " + std::to_string(ck.optimizers_[name].state.size()));
+      ck.fail("optimizer " + in_quotes(name) + " should have " + std::to_string(n) + " tensors but the file holds " +
+              std::to_string(ck.optimizers_[name].state.size()));
     }
   }
   return ck;
@@ -410,7 +408,8 @@ void Checkpoint::restore_optimizer(const std::string& name, optim::Optimizer<T>&
 
 std::int64_t Checkpoint::counter(const std::string& name) const {
   const auto c = counters_.find(name);
-  if (c == counters_.end()) fail("no counter named " + in_quotes(name) + " (counters: " + join(keys_of(counters_)) + ")");
+  if (c == counters_.end())
+    fail("no counter named " + in_quotes(name) + " (counters: " + join(keys_of(counters_)) + ")");
   return c->second;
 }
 
@@ -463,7 +462,7 @@ bool natural_less(const std::string& a, const std::string& b) {
     }
   }
   if (i == a.size() && j == b.size()) return a < b;  // equal as numbers ("ck-01", "ck-1"): stay a strict order
-  return i == a.size();                               // a proper prefix sorts first
+  return i == a.size();                              // a proper prefix sorts first
 }
 
 LatestCheckpoint find_latest_checkpoint(const std::string& dir, const std::string& suffix) {

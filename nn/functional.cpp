@@ -137,8 +137,7 @@ BasicTensor<T> smooth_l1_loss(const BasicTensor<T>& input, const BasicTensor<T>&
     if (ctx.wants(0)) ctx.accumulate(0, gs);
     if (ctx.wants(1)) ctx.accumulate(1, Matrix<T>(-gs));
   };
-  BasicTensor<T> elementwise =
-      BasicTensor<T>::make_result("smooth_l1", std::move(l), {&input, &target}, backward);
+  BasicTensor<T> elementwise = BasicTensor<T>::make_result("smooth_l1", std::move(l), {&input, &target}, backward);
   return reduce(elementwise, reduction);
 }
 
@@ -182,15 +181,15 @@ BasicTensor<T> entropy(const BasicTensor<T>& logits) {
   return entropy_from_log_probs(autograd::log_softmax(logits));
 }
 
-#define MSP_NN_FUNCTIONAL_INSTANTIATE(T)                                                                       \
-  template BasicTensor<T> linear(const BasicTensor<T>&, const BasicTensor<T>&, const BasicTensor<T>&);         \
+#define MSP_NN_FUNCTIONAL_INSTANTIATE(T)                                                                          \
+  template BasicTensor<T> linear(const BasicTensor<T>&, const BasicTensor<T>&, const BasicTensor<T>&);            \
   template BasicTensor<T> linear(const autograd::SparseMatrix<T>&, const BasicTensor<T>&, const BasicTensor<T>&); \
-  template BasicTensor<T> softmax(const BasicTensor<T>&);                                                      \
-  template BasicTensor<T> log_softmax(const BasicTensor<T>&);                                                  \
-  template BasicTensor<T> reduce(const BasicTensor<T>&, Reduction);                                            \
-  template BasicTensor<T> mse_loss(const BasicTensor<T>&, const BasicTensor<T>&, Reduction);                   \
-  template BasicTensor<T> smooth_l1_loss(const BasicTensor<T>&, const BasicTensor<T>&, Reduction, double);     \
-  template BasicTensor<T> entropy_from_log_probs(const BasicTensor<T>&);                                       \
+  template BasicTensor<T> softmax(const BasicTensor<T>&);                                                         \
+  template BasicTensor<T> log_softmax(const BasicTensor<T>&);                                                     \
+  template BasicTensor<T> reduce(const BasicTensor<T>&, Reduction);                                               \
+  template BasicTensor<T> mse_loss(const BasicTensor<T>&, const BasicTensor<T>&, Reduction);                      \
+  template BasicTensor<T> smooth_l1_loss(const BasicTensor<T>&, const BasicTensor<T>&, Reduction, double);        \
+  template BasicTensor<T> entropy_from_log_probs(const BasicTensor<T>&);                                          \
   template BasicTensor<T> entropy(const BasicTensor<T>&);
 
 MSP_NN_FUNCTIONAL_INSTANTIATE(float)

@@ -64,8 +64,7 @@ autograd::BasicTensor<T> mse_loss(const autograd::BasicTensor<T>& input, const a
 /// d/dtarget = -g dl/dd, then divided by N for Mean.
 /// nn::Error for mismatched shapes or a negative beta.
 template <typename T>
-autograd::BasicTensor<T> smooth_l1_loss(const autograd::BasicTensor<T>& input,
-                                        const autograd::BasicTensor<T>& target,
+autograd::BasicTensor<T> smooth_l1_loss(const autograd::BasicTensor<T>& input, const autograd::BasicTensor<T>& target,
                                         Reduction reduction = Reduction::Mean, double beta = 1.0);
 
 /// Entropy of the softmax distribution of each row of `logits` [B x K]

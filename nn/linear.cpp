@@ -72,8 +72,8 @@ typename BasicLinear<T>::Tensor BasicLinear<T>::forward(const Tensor& x) const {
 template <typename T>
 typename BasicLinear<T>::Tensor BasicLinear<T>::forward(const Sparse& x) const {
   if (x.cols() != options_.in_features()) {
-    throw Error("Linear::forward: sparse x is " + autograd::shape_str(x.rows(), x.cols()) +
-                " but in_features is " + std::to_string(options_.in_features()));
+    throw Error("Linear::forward: sparse x is " + autograd::shape_str(x.rows(), x.cols()) + " but in_features is " +
+                std::to_string(options_.in_features()));
   }
   return functional::linear(x, weight(), bias_or_undefined());
 }

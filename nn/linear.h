@@ -17,7 +17,10 @@ class LinearOptions {
  public:
   /// nn::Error unless both sizes are positive.
   LinearOptions(Eigen::Index in_features, Eigen::Index out_features);
-  LinearOptions& bias(bool on) { bias_ = on; return *this; }
+  LinearOptions& bias(bool on) {
+    bias_ = on;
+    return *this;
+  }
   bool bias() const { return bias_; }
   Eigen::Index in_features() const { return in_; }
   Eigen::Index out_features() const { return out_; }

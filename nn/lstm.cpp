@@ -11,8 +11,7 @@ namespace nn {
 using autograd::BasicTensor;
 using autograd::shape_str;
 
-LSTMOptions::LSTMOptions(Eigen::Index input_size, Eigen::Index hidden_size)
-    : input_(input_size), hidden_(hidden_size) {
+LSTMOptions::LSTMOptions(Eigen::Index input_size, Eigen::Index hidden_size) : input_(input_size), hidden_(hidden_size) {
   if (input_size <= 0 || hidden_size <= 0) {
     throw Error("LSTM: input_size (" + std::to_string(input_size) + ") and hidden_size (" +
                 std::to_string(hidden_size) + ") must be positive");
@@ -41,10 +40,9 @@ void register_lstm_parameters(BasicModule<T>& m, const LSTMOptions& o) {
 template <typename T>
 void reset_lstm_parameters(BasicModule<T>& m, const LSTMOptions& o, std::mt19937_64& rng) {
   if (o.bias()) {
-    init::lstm_default_<T>(o.hidden_size(),
-                           {&m.parameter("weight_ih"), &m.parameter("weight_hh"), &m.parameter("bias_ih"),
-                            &m.parameter("bias_hh")},
-                           rng);
+    init::lstm_default_<T>(
+        o.hidden_size(),
+        {&m.parameter("weight_ih"), &m.parameter("weight_hh"), &m.parameter("bias_ih"), &m.parameter("bias_hh")}, rng);
   } else {
     init::lstm_default_<T>(o.hidden_size(), {&m.parameter("weight_ih"), &m.parameter("weight_hh")}, rng);
   }

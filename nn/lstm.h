@@ -34,7 +34,10 @@ class LSTMOptions {
  public:
   /// nn::Error unless both sizes are positive.
   LSTMOptions(Eigen::Index input_size, Eigen::Index hidden_size);
-  LSTMOptions& bias(bool on) { bias_ = on; return *this; }
+  LSTMOptions& bias(bool on) {
+    bias_ = on;
+    return *this;
+  }
   bool bias() const { return bias_; }
   Eigen::Index input_size() const { return input_; }
   Eigen::Index hidden_size() const { return hidden_; }

@@ -71,9 +71,9 @@ Matrix<T> decode_le(const unsigned char* p, Eigen::Index rows, Eigen::Index cols
 // The dtypes of the safetensors specification that we do not read, so that
 // a file holding one gets "not supported" rather than "unknown".
 bool is_other_spec_dtype(const std::string& d) {
-  static const std::set<std::string> names = {"BOOL", "U8",  "I8",  "I16", "U16",     "F16",     "BF16",
-                                              "I32",  "U32", "I64", "U64", "F8_E5M2", "F8_E4M3", "F8_E8M0",
-                                              "F4",   "F6_E2M3", "F6_E3M2", "C64"};
+  static const std::set<std::string> names = {"BOOL",    "U8",      "I8",  "I16",     "U16",     "F16",
+                                              "BF16",    "I32",     "U32", "I64",     "U64",     "F8_E5M2",
+                                              "F8_E4M3", "F8_E8M0", "F4",  "F6_E2M3", "F6_E3M2", "C64"};
   return names.count(d) != 0;
 }
 
@@ -179,7 +179,10 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
     }
     if (state_ == State::EntryKey) {
       Entry& e = current();
-      bool* seen = k == "dtype" ? &e.has_dtype : k == "shape" ? &e.has_shape : k == "data_offsets" ? &e.has_offsets : nullptr;
+      bool* seen = k == "dtype"          ? &e.has_dtype
+                   : k == "shape"        ? &e.has_shape
+                   : k == "data_offsets" ? &e.has_offsets
+                                         : nullptr;
       if (seen == nullptr) {
         fail("tensor " + in_quotes(e.name) + ": unknown field " + in_quotes(k) +
              " (expected dtype, shape and data_offsets)");
@@ -553,8 +556,8 @@ File parse(std::span<const unsigned char> bytes, const std::string& source) {
                  std::to_string(size) + "; truncated?)");
     }
     if (end - begin != nbytes) {
-      throw fail(what + range + " span " + std::to_string(end - begin) + " bytes, but shape " +
-                 shape_text(e.shape) + " of " + e.dtype + " needs " + std::to_string(nbytes));
+      throw fail(what + range + " span " + std::to_string(end - begin) + " bytes, but shape " + shape_text(e.shape) +
+                 " of " + e.dtype + " needs " + std::to_string(nbytes));
     }
     placed.push_back({&e, dtype, begin, end});
   }
@@ -578,10 +581,9 @@ File parse(std::span<const unsigned char> bytes, const std::string& source) {
     if (p->begin != covered) {
       throw fail("tensor " + in_quotes(p->entry->name) + ": data_offsets begin at buffer byte " +
                  std::to_string(p->begin) + " (file byte " + std::to_string(data_start + p->begin) + ") but " +
-                 (p->begin > covered ? "the tensors before it end at buffer byte " + std::to_string(covered) +
-                                           " (a gap)"
-                                     : "the tensor before it extends to buffer byte " + std::to_string(covered) +
-                                           " (overlap)"));
+                 (p->begin > covered
+                      ? "the tensors before it end at buffer byte " + std::to_string(covered) + " (a gap)"
+                      : "the tensor before it extends to buffer byte " + std::to_string(covered) + " (overlap)"));
     }
     covered = p->end;
   }
@@ -675,8 +677,7 @@ void write_file_atomically(const std::string& path, std::span<const unsigned cha
     if (put < 0) {
       const int err = errno;
       if (err == EINTR) continue;
-      throw fail("write failed (" + std::to_string(done) + " of " + std::to_string(bytes.size()) +
-                     " bytes written) on",
+      throw fail("write failed (" + std::to_string(done) + " of " + std::to_string(bytes.size()) + " bytes written) on",
                  err);
     }
     done += static_cast<std::size_t>(put);
@@ -703,7 +704,8 @@ void write_file_atomically(const std::string& path, std::span<const unsigned cha
   }
   if (::fsync(dfd.get()) != 0) {
     const int err = errno;
-    if (err != EINVAL) throw SafetensorsError(prefix + "written, but fsync of its directory failed: " + errno_text(err));
+    if (err != EINVAL)
+      throw SafetensorsError(prefix + "written, but fsync of its directory failed: " + errno_text(err));
   }
 }
 
@@ -760,8 +762,8 @@ void assign_parameters(BasicModule<T>& module, const NamedTensors& tensors, bool
   }
   for (const auto& [name, p] : params) {
     const Tensor& t = *by_name.at(name);
-    const bool fits = t.rank() == 2 ? (t.rows() == p.rows() && t.cols() == p.cols())
-                                    : (p.rows() == 1 && t.cols() == p.cols());
+    const bool fits =
+        t.rank() == 2 ? (t.rows() == p.rows() && t.cols() == p.cols()) : (p.rows() == 1 && t.cols() == p.cols());
     if (!fits) {
       throw fail("tensor " + in_quotes(name) + " has shape " + shape_text(t.shape()) + " but the parameter is " +
                  autograd::shape_str(p.rows(), p.cols()));
@@ -781,13 +783,13 @@ void assign_parameters(BasicModule<T>& module, const NamedTensors& tensors, bool
   }
 }
 
-#define MSP_SAFETENSORS_INSTANTIATE(T)                                                              \
-  template Tensor Tensor::matrix<T>(autograd::Matrix<T>);                                          \
-  template Tensor Tensor::vector<T>(autograd::Matrix<T>);                                          \
-  template Tensor Tensor::scalar<T>(T);                                                            \
-  template const autograd::Matrix<T>& Tensor::value<T>() const;                                    \
-  template autograd::Matrix<T> Tensor::cast<T>() const;                                            \
-  template NamedTensors module_tensors<T>(const BasicModule<T>&);                                  \
+#define MSP_SAFETENSORS_INSTANTIATE(T)                            \
+  template Tensor Tensor::matrix<T>(autograd::Matrix<T>);         \
+  template Tensor Tensor::vector<T>(autograd::Matrix<T>);         \
+  template Tensor Tensor::scalar<T>(T);                           \
+  template const autograd::Matrix<T>& Tensor::value<T>() const;   \
+  template autograd::Matrix<T> Tensor::cast<T>() const;           \
+  template NamedTensors module_tensors<T>(const BasicModule<T>&); \
   template void assign_parameters<T>(BasicModule<T>&, const NamedTensors&, bool, const std::string&);
 
 MSP_SAFETENSORS_INSTANTIATE(float)
@@ -806,8 +808,7 @@ void save_weights(const BasicModule<T>& module, const std::string& path, const s
 template <typename T>
 void load_weights(BasicModule<T>& module, const std::string& path) {
   const safetensors::File file = safetensors::load(path);
-  safetensors::assign_parameters(module, file.tensors, /*allow_cast=*/true,
-                                 "load_weights: '" + path + "': ");
+  safetensors::assign_parameters(module, file.tensors, /*allow_cast=*/true, "load_weights: '" + path + "': ");
 }
 
 template void save_weights<float>(const BasicModule<float>&, const std::string&, const safetensors::Metadata&);

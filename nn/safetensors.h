@@ -166,8 +166,7 @@ void assign_parameters(BasicModule<T>& module, const NamedTensors& tensors, bool
 /// for a model of the same architecture: names are the dotted paths, dtype is
 /// T's, biases are 1-D (Note [bias rank]). `metadata` goes to `__metadata__`.
 template <typename T>
-void save_weights(const BasicModule<T>& module, const std::string& path,
-                  const safetensors::Metadata& metadata = {});
+void save_weights(const BasicModule<T>& module, const std::string& path, const safetensors::Metadata& metadata = {});
 
 /// Loads a safetensors file (ours, or PyTorch's `save_file(model.state_dict(),
 /// path)`) into the module's parameters. Names must match exactly; shapes as

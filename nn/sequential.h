@@ -33,23 +33,20 @@ class BasicSequential : public BasicModule<T> {
   /// Constructs an M from `args` at the end of the chain, named by its
   /// position, and returns it. Example: `seq.emplace_back<nn::LinearD>(5, 4, rng)`.
   template <class M, class... Args>
-    requires UnaryModule<M, T>
-  M& emplace_back(Args&&... args) {
+  requires UnaryModule<M, T> M& emplace_back(Args&&... args) {
     return push_back(std::to_string(entries_.size()), std::make_unique<M>(std::forward<Args>(args)...));
   }
 
   /// Appends an owned module named by its position.
   template <class M>
-    requires UnaryModule<M, T>
-  M& push_back(std::unique_ptr<M> module) {
+  requires UnaryModule<M, T> M& push_back(std::unique_ptr<M> module) {
     return push_back(std::to_string(entries_.size()), std::move(module));
   }
 
   /// Appends an owned module under `name` (the register_module rules: nn::Error
   /// for an empty, dotted or duplicate name, or a null module).
   template <class M>
-    requires UnaryModule<M, T>
-  M& push_back(const std::string& name, std::unique_ptr<M> module) {
+  requires UnaryModule<M, T> M& push_back(const std::string& name, std::unique_ptr<M> module) {
     if (!module) throw Error("Sequential::push_back: module '" + name + "' is null");
     entries_.reserve(entries_.size() + 1);  // so that nothing throws after registration
     M& ref = this->register_module(name, *module);

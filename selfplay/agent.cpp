@@ -28,8 +28,9 @@ const AgentSpec& checked(const AgentSpec& s) {
 
 template <typename T>
 Agent<T>::Agent(const AgentSpec& spec, std::mt19937_64& rng)
-    : features(nn::LinearOptions(Eigen::Index{checked(spec).duplicate_obs ? 2 : 1} * (spec.goal_input ? 2 : 1) * spec.obs_dim,
-                                 spec.features),
+    : features(nn::LinearOptions(
+                   Eigen::Index{checked(spec).duplicate_obs ? 2 : 1} * (spec.goal_input ? 2 : 1) * spec.obs_dim,
+                   spec.features),
                rng),
       actor(nn::LinearOptions(spec.with_memory ? 2 * spec.features : spec.features, spec.num_actions), rng),
       critic(nn::LinearOptions(spec.with_memory ? 2 * spec.features : spec.features, 1), rng),
@@ -80,8 +81,7 @@ const T* Agent<T>::logits(const envs::Observation& s, const envs::Observation* g
                              spec_.activation, z_.data());
   } else {
     kernels::dense_features(features.weight().value(), b1.data(), s.values().data(), spec_.obs_dim,
-                            g != nullptr ? g->values().data() : nullptr, spec_.obs_dim, spec_.activation,
-                            z_.data());
+                            g != nullptr ? g->values().data() : nullptr, spec_.obs_dim, spec_.activation, z_.data());
   }
   if (spec_.with_memory) {
     for (Eigen::Index f = 0; f < F; ++f) z_[static_cast<std::size_t>(F + f)] = memory[f];
@@ -97,8 +97,8 @@ void Agent<T>::encode(const envs::Observation& a, const envs::Observation& b, T*
   if (spec_.obs_kind == envs::ObsKind::SparseBinary) {
     kernels::sparse_features(w1_t_, b1.data(), a.indices(), b.indices(), spec_.obs_dim, act, out);
   } else {
-    kernels::dense_features(features.weight().value(), b1.data(), a.values().data(), spec_.obs_dim,
-                            b.values().data(), spec_.obs_dim, act, out);
+    kernels::dense_features(features.weight().value(), b1.data(), a.values().data(), spec_.obs_dim, b.values().data(),
+                            spec_.obs_dim, act, out);
   }
 }
 
@@ -107,9 +107,12 @@ namespace {
 template <typename T>
 autograd::BasicTensor<T> activate(const autograd::BasicTensor<T>& x, Activation act) {
   switch (act) {
-    case Activation::Relu: return autograd::relu(x);
-    case Activation::Tanh: return autograd::tanh(x);
-    case Activation::ReluTanh: return autograd::relu(autograd::tanh(x));
+    case Activation::Relu:
+      return autograd::relu(x);
+    case Activation::Tanh:
+      return autograd::tanh(x);
+    case Activation::ReluTanh:
+      return autograd::relu(autograd::tanh(x));
   }
   return x;
 }

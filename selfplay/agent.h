@@ -28,9 +28,9 @@ namespace selfplay {
 /// The shape of an agent's network.
 struct AgentSpec {
   envs::ObsKind obs_kind = envs::ObsKind::Dense;
-  int obs_dim = 0;       ///< D; the input is 2D wide
-  int num_actions = 0;   ///< including STOP for Alice
-  int features = 50;     ///< F
+  int obs_dim = 0;           ///< D; the input is 2D wide
+  int num_actions = 0;       ///< including STOP for Alice
+  int features = 50;         ///< F
   bool with_memory = false;  ///< heads see [h ; m] (2F) instead of h (F)
   Activation activation = Activation::Relu;
   /// B9: each observation enters twice, x = [s ; s ; g ; g] (4D wide);

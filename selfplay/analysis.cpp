@@ -41,8 +41,8 @@ class IndexDraw {
   explicit IndexDraw(std::uint64_t seed) : gen_(seed) {}
   std::size_t operator()(std::size_t n) {
     const std::uint64_t un = n;
-    const std::uint64_t limit = std::numeric_limits<std::uint64_t>::max() -
-                                std::numeric_limits<std::uint64_t>::max() % un;
+    const std::uint64_t limit =
+        std::numeric_limits<std::uint64_t>::max() - std::numeric_limits<std::uint64_t>::max() % un;
     std::uint64_t r = gen_();
     while (r >= limit) r = gen_();
     return static_cast<std::size_t>(r % un);
@@ -113,8 +113,8 @@ double beta_continued_fraction(double a, double b, double x) {
     h *= del;
     if (std::fabs(del - 1.0) < kEps) return h;
   }
-  throw AnalysisError("regularized_incomplete_beta: the continued fraction did not converge (a = " +
-                      std::to_string(a) + ", b = " + std::to_string(b) + ", x = " + std::to_string(x) + ")");
+  throw AnalysisError("regularized_incomplete_beta: the continued fraction did not converge (a = " + std::to_string(a) +
+                      ", b = " + std::to_string(b) + ", x = " + std::to_string(x) + ")");
 }
 
 // Largest-magnitude entry positive: the same data always gives the same picture.
@@ -194,7 +194,8 @@ Crossing first_crossing(std::span<const double> x, std::int64_t window, double t
     if (i >= window) sum -= x[static_cast<std::size_t>(i - window)];
     if (i % 4096 == 4095) {
       sum = 0;
-      for (std::int64_t j = std::max<std::int64_t>(0, i - window + 1); j <= i; ++j) sum += x[static_cast<std::size_t>(j)];
+      for (std::int64_t j = std::max<std::int64_t>(0, i - window + 1); j <= i; ++j)
+        sum += x[static_cast<std::size_t>(j)];
     }
     if (i + 1 >= window && static_cast<double>(sum / static_cast<long double>(window)) >= threshold) {
       return {true, i + 1};
@@ -301,8 +302,8 @@ PermutationResult permutation_test(std::span<const double> a, std::span<const do
     scale = std::max(scale, std::fabs(v));
   }
   const auto diff_of = [&](long double sum_a) {
-    return std::fabs(static_cast<double>(sum_a / static_cast<long double>(na) -
-                                         (total - sum_a) / static_cast<long double>(n - na)));
+    return std::fabs(
+        static_cast<double>(sum_a / static_cast<long double>(na) - (total - sum_a) / static_cast<long double>(n - na)));
   };
   long double sum_a0 = 0;
   for (double v : a) sum_a0 += v;
@@ -394,8 +395,8 @@ double student_t_two_sided_p(double t, double df) {
 
 Eigen::VectorXd Pca::project(const Eigen::VectorXd& x) const {
   if (x.size() != mean.size()) {
-    throw AnalysisError("Pca::project: the point has " + std::to_string(x.size()) + " entries but the PCA was fitted on " +
-                        std::to_string(mean.size()));
+    throw AnalysisError("Pca::project: the point has " + std::to_string(x.size()) +
+                        " entries but the PCA was fitted on " + std::to_string(mean.size()));
   }
   return components.transpose() * x - mean_coordinates;
 }
@@ -446,7 +447,8 @@ Pca fit_pca(const Eigen::MatrixXd& x, int k) {
 // stopping rule.
 Pca fit_pca_sparse(const std::vector<std::vector<std::int32_t>>& rows, int dim, int k,
                    const SparsePcaOptions& options) {
-  if (rows.size() < 2) throw AnalysisError("fit_pca_sparse: needs at least 2 points, got " + std::to_string(rows.size()));
+  if (rows.size() < 2)
+    throw AnalysisError("fit_pca_sparse: needs at least 2 points, got " + std::to_string(rows.size()));
   check_k(k, dim, "fit_pca_sparse");
   std::vector<int> local(static_cast<std::size_t>(dim), -1);
   std::vector<std::int32_t> active;

@@ -212,13 +212,13 @@ double student_t_two_sided_p(double t, double df);
 
 /// A fitted principal component analysis.
 struct Pca {
-  Eigen::VectorXd mean;        ///< [dim] the centre
-  Eigen::MatrixXd components;  ///< [dim x k] orthonormal columns, by decreasing variance
-  Eigen::VectorXd variance;    ///< [k] variance along each component (population covariance, / n)
-  double total_variance = 0.0; ///< trace of the covariance
+  Eigen::VectorXd mean;              ///< [dim] the centre
+  Eigen::MatrixXd components;        ///< [dim x k] orthonormal columns, by decreasing variance
+  Eigen::VectorXd variance;          ///< [k] variance along each component (population covariance, / n)
+  double total_variance = 0.0;       ///< trace of the covariance
   Eigen::VectorXd mean_coordinates;  ///< [k] components^T mean (what project() subtracts)
-  std::size_t samples = 0;     ///< points fitted
-  bool converged = true;       ///< false if an iterative fit hit its iteration cap
+  std::size_t samples = 0;           ///< points fitted
+  bool converged = true;             ///< false if an iterative fit hit its iteration cap
 
   /// Coordinates of a dense point: components^T (x - mean), [k].
   Eigen::VectorXd project(const Eigen::VectorXd& x) const;

@@ -19,9 +19,7 @@ class StepBuffer {
  public:
   StepBuffer() = default;
   /// `obs_dim` D of one observation; inputs are 2D wide.
-  StepBuffer(envs::ObsKind kind, int obs_dim) : sparse_(kind == envs::ObsKind::SparseBinary), dim_(obs_dim) {
-    clear();
-  }
+  StepBuffer(envs::ObsKind kind, int obs_dim) : sparse_(kind == envs::ObsKind::SparseBinary), dim_(obs_dim) { clear(); }
 
   bool sparse() const { return sparse_; }
   int obs_dim() const { return dim_; }

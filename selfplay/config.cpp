@@ -2,8 +2,8 @@
 
 #include <array>
 #include <charconv>
-#include <functional>
 #include <cmath>
+#include <functional>
 #include <utility>
 
 namespace selfplay {
@@ -115,8 +115,7 @@ void Config::validate() const {
   require(features >= 1 && features <= 100000, "network.features", "must be in [1, 100000]");
   require(t_max >= 1, "selfplay.t_max", "must be at least 1");
   require(std::isfinite(reward_scale) && reward_scale >= 0, "selfplay.reward_scale", "must be non-negative");
-  require(std::isfinite(success_threshold) && success_threshold > 0, "selfplay.success_threshold",
-          "must be positive");
+  require(std::isfinite(success_threshold) && success_threshold > 0, "selfplay.success_threshold", "must be positive");
   require(memory_k >= 1, "memory.k", "must be at least 1");
   require(memory_window >= 1 && memory_window <= 1024, "memory.window", "must be in [1, 1024]");
   require(!(memory_write_after_update && memory_grad == MemoryGrad::Window), "memory.write_after_update",
@@ -342,9 +341,8 @@ EnvDefaults env_defaults(const std::string& env) {
 }
 
 const std::vector<std::string>& env_default_keys() {
-  static const std::vector<std::string> k{"target_max_steps",           "network.features",
-                                          "selfplay.t_max",             "selfplay.success_threshold",
-                                          "batch_size",                 "schedule.target_ratio"};
+  static const std::vector<std::string> k{"target_max_steps",           "network.features", "selfplay.t_max",
+                                          "selfplay.success_threshold", "batch_size",       "schedule.target_ratio"};
   return k;
 }
 
@@ -392,10 +390,10 @@ void apply_preset(Config& c, Preset preset) {
   c.memory_k = paper.memory_k;
   c.zero_goal_half = paper.zero_goal_half;
   c.memory_write_after_update = paper.memory_write_after_update;
-  for (const char* k : {"loss.return_normalization", "loss.actor_gamma_weight", "loss.gamma", "loss.critic_lambda",
-                        "target.reward_alignment", "selfplay.dummy_terminal_step", "network.activation",
-                        "network.duplicate_grid", "memory.kind", "memory.k",
-                        "network.zero_goal_half", "memory.write_after_update"}) {
+  for (const char* k :
+       {"loss.return_normalization", "loss.actor_gamma_weight", "loss.gamma", "loss.critic_lambda",
+        "target.reward_alignment", "selfplay.dummy_terminal_step", "network.activation", "network.duplicate_grid",
+        "memory.kind", "memory.k", "network.zero_goal_half", "memory.write_after_update"}) {
     c.origins[k] = origin;
   }
   // The width: the environment's, unless this preset has its own (so a

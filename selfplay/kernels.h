@@ -28,8 +28,10 @@ using Matrix = autograd::Matrix<T>;
 template <typename T>
 inline T activate(T v, Activation act) {
   switch (act) {
-    case Activation::Relu: return v > T(0) ? v : T(0);
-    case Activation::Tanh: return std::tanh(v);
+    case Activation::Relu:
+      return v > T(0) ? v : T(0);
+    case Activation::Tanh:
+      return std::tanh(v);
     case Activation::ReluTanh: {
       const T t = std::tanh(v);
       return t > T(0) ? t : T(0);
@@ -41,9 +43,7 @@ inline T activate(T v, Activation act) {
 /// The activation of Alice's memory encodings for a network whose features
 /// use `act`: the same, except relu-tanh, whose encodings are tanh only
 /// (the reference code's memory path skips the outer relu; B5).
-inline Activation encoding_activation(Activation act) {
-  return act == Activation::ReluTanh ? Activation::Tanh : act;
-}
+inline Activation encoding_activation(Activation act) { return act == Activation::ReluTanh ? Activation::Tanh : act; }
 
 /// h = act(W x + b) for a 0/1 input given by the sorted indices of its ones,
 /// in two parts: `first` (columns as given) and `second` (columns shifted by
@@ -138,8 +138,8 @@ int sample_softmax(const T* logits, int n, std::mt19937_64& rng) {
 /// W_ih [4H x in] and W_hh [4H x H]; biases [1 x 4H]), in place on h and c.
 /// `gates` is scratch of 4H entries.
 template <typename T>
-void lstm_step(const Matrix<T>& W_ih, const Matrix<T>& W_hh, const Matrix<T>& b_ih, const Matrix<T>& b_hh,
-               const T* x, T* h, T* c, T* gates) {
+void lstm_step(const Matrix<T>& W_ih, const Matrix<T>& W_hh, const Matrix<T>& b_ih, const Matrix<T>& b_hh, const T* x,
+               T* h, T* c, T* gates) {
   const Eigen::Index H = W_hh.cols(), in = W_ih.cols();
   for (Eigen::Index r = 0; r < 4 * H; ++r) {
     T acc = b_ih(0, r) + b_hh(0, r);

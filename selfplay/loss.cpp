@@ -151,9 +151,8 @@ LossTerms<T> update_loss(const Config& config, const StepBuffer& steps, const au
 template LossTerms<float> actor_critic_loss(const autograd::BasicTensor<float>&, const autograd::BasicTensor<float>&,
                                             const std::vector<int>&, const std::vector<double>&, const LossOptions&,
                                             const std::vector<double>&);
-template LossTerms<double> actor_critic_loss(const autograd::BasicTensor<double>&,
-                                             const autograd::BasicTensor<double>&, const std::vector<int>&,
-                                             const std::vector<double>&, const LossOptions&,
+template LossTerms<double> actor_critic_loss(const autograd::BasicTensor<double>&, const autograd::BasicTensor<double>&,
+                                             const std::vector<int>&, const std::vector<double>&, const LossOptions&,
                                              const std::vector<double>&);
 template LossTerms<float> update_loss(const Config&, const StepBuffer&, const autograd::BasicTensor<float>&,
                                       const autograd::BasicTensor<float>&, int);

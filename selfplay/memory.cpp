@@ -63,8 +63,8 @@ void EpisodicMemory<T>::write(const T* e) {
       break;
     case MemoryKind::Lstm:
       kernels::lstm_step(lstm_->parameter("weight_ih").value(), lstm_->parameter("weight_hh").value(),
-                         lstm_->parameter("bias_ih").value(), lstm_->parameter("bias_hh").value(), e,
-                         state_.h.data(), state_.c.data(), gates_.data());
+                         lstm_->parameter("bias_ih").value(), lstm_->parameter("bias_hh").value(), e, state_.h.data(),
+                         state_.c.data(), gates_.data());
       break;
   }
   recompute_summary();
@@ -79,8 +79,8 @@ void EpisodicMemory<T>::set_state(const State& s) {
                   " and F = " + std::to_string(features_));
     }
   }
-  if (kind_ == MemoryKind::Lstm && (s.h.rows() != 1 || s.h.cols() != features_ || s.c.rows() != 1 ||
-                                    s.c.cols() != features_)) {
+  if (kind_ == MemoryKind::Lstm &&
+      (s.h.rows() != 1 || s.h.cols() != features_ || s.c.rows() != 1 || s.c.cols() != features_)) {
     throw Error("EpisodicMemory::set_state: LSTM state must be [1 x " + std::to_string(features_) + "]");
   }
   state_ = s;
@@ -92,8 +92,8 @@ typename EpisodicMemory<T>::Tensor EpisodicMemory<T>::batch_summaries(const Stat
                                                                       const Tensor& encodings) const {
   const Eigen::Index E = encodings.rows();
   if (encodings.cols() != features_) {
-    throw Error("EpisodicMemory::batch_summaries: encodings must have " + std::to_string(features_) +
-                " columns, got " + std::to_string(encodings.cols()));
+    throw Error("EpisodicMemory::batch_summaries: encodings must have " + std::to_string(features_) + " columns, got " +
+                std::to_string(encodings.cols()));
   }
   if (kind_ == MemoryKind::None) throw Error("EpisodicMemory::batch_summaries: the memory is disabled");
   if (kind_ == MemoryKind::Lstm) {
@@ -179,8 +179,8 @@ typename EpisodicMemory<T>::Tensor EpisodicMemory<T>::window_summaries(const Ten
   if (kind_ == MemoryKind::None) throw Error("EpisodicMemory::window_summaries: the memory is disabled");
   if (P < 0 || P > W || E < 1 || encodings.rows() < P + E - 1 || encodings.cols() != features_) {
     throw Error("EpisodicMemory::window_summaries: encodings [" + std::to_string(encodings.rows()) + " x " +
-                std::to_string(encodings.cols()) + "] do not hold P = " + std::to_string(P) + " (<= " +
-                std::to_string(W) + ") and E - 1 = " + std::to_string(E - 1) + " rows of width " +
+                std::to_string(encodings.cols()) + "] do not hold P = " + std::to_string(P) +
+                " (<= " + std::to_string(W) + ") and E - 1 = " + std::to_string(E - 1) + " rows of width " +
                 std::to_string(features_));
   }
   if (kind_ == MemoryKind::Lstm) {
@@ -192,7 +192,8 @@ typename EpisodicMemory<T>::Tensor EpisodicMemory<T>::window_summaries(const Ten
     // the same as skipping them.
     const int pad = W - P;
     Tensor padded = encodings.rows() == P + E - 1 ? encodings : autograd::slice_rows(encodings, 0, P + E - 1);
-    if (pad > 0) padded = autograd::concat_rows(std::vector<Tensor>{Tensor::constant(Mat::Zero(pad, features_)), padded});
+    if (pad > 0)
+      padded = autograd::concat_rows(std::vector<Tensor>{Tensor::constant(Mat::Zero(pad, features_)), padded});
     nn::BasicLSTMState<T> s{Tensor::constant(Mat::Zero(E, features_)), Tensor::constant(Mat::Zero(E, features_))};
     for (int t = 0; t < W; ++t) {
       // Padded row e + t exists iff e + t >= pad; the first E rows never

@@ -39,10 +39,10 @@ class EpisodicMemory : public nn::BasicModule<T> {
 
   /// The memory's values at one moment (all plain numbers; checkpointable).
   struct State {
-    Mat entries;          ///< last-k: ring buffer [k x F]
-    int count = 0;        ///< last-k: entries in use
-    int head = 0;         ///< last-k: next slot to write
-    Mat h, c;             ///< lstm: [1 x F] each
+    Mat entries;    ///< last-k: ring buffer [k x F]
+    int count = 0;  ///< last-k: entries in use
+    int head = 0;   ///< last-k: next slot to write
+    Mat h, c;       ///< lstm: [1 x F] each
   };
 
   /// `kind` None gives an empty memory (width 0). The LSTM's parameters are
@@ -98,7 +98,7 @@ class EpisodicMemory : public nn::BasicModule<T> {
   std::unique_ptr<nn::BasicLSTMCell<T>> lstm_;
   State state_;
   std::vector<T> summary_;
-  std::vector<T> gates_;  // LSTM scratch
+  std::vector<T> gates_;      // LSTM scratch
   std::vector<T> scratch_c_;  // window_summary's cell state
 };
 

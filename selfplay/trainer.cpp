@@ -3,9 +3,9 @@
 #include <cmath>
 #include <cstring>
 #include <set>
-#include <type_traits>
 #include <sstream>
 #include <string>
+#include <type_traits>
 
 #include "autograd/ops.h"
 #include "autograd/sparse.h"
@@ -66,11 +66,9 @@ namespace {
 std::unique_ptr<nn::optim::Optimizer<float>> make_optimizer(
     const OptimConfig& oc, std::vector<std::pair<std::string, autograd::Tensor>> params) {
   if (oc.kind == OptimizerKind::Adam) {
-    return std::make_unique<nn::optim::Adam>(std::move(params), nn::optim::AdamOptions()
-                                                                    .lr(oc.lr)
-                                                                    .betas(oc.beta1, oc.beta2)
-                                                                    .eps(oc.eps)
-                                                                    .weight_decay(oc.weight_decay));
+    return std::make_unique<nn::optim::Adam>(
+        std::move(params),
+        nn::optim::AdamOptions().lr(oc.lr).betas(oc.beta1, oc.beta2).eps(oc.eps).weight_decay(oc.weight_decay));
   }
   return std::make_unique<nn::optim::RMSprop>(
       std::move(params),
@@ -269,8 +267,10 @@ Trainer::Trainer(const Config& config)
   }
   if (config_.success_test == SuccessTest::Positions) {
     if (info.obs_kind != envs::ObsKind::Dense || info.position_dims.empty()) {
-      throw ConfigError("selfplay.success_test: positions needs a dense environment that declares its position "
-                        "entries; " + config_.env + " does not");
+      throw ConfigError(
+          "selfplay.success_test: positions needs a dense environment that declares its position "
+          "entries; " +
+          config_.env + " does not");
     }
     success_dims_ = info.position_dims;
   }
@@ -669,12 +669,11 @@ void Trainer::update_alice(Observer& observer) {
   // by that share, e.g. 0.9 at a target-episode probability of 0.1.
   // `selfplay-episodes` divides by her own episodes instead. The alternate
   // schedule's self-play batches hold batch_size episodes of hers: equal.
-  const int divisor = config_.schedule == Schedule::Mixed &&
-                              config_.mixed_alice_divisor == AliceDivisor::SelfplayEpisodes
-                          ? alice_buf_.episodes()
-                          : config_.batch_size;
-  apply_update("alice", alice_buf_, out, alice_params_, *alice_opt_, config_.alice_optim, update, observer,
-               divisor);
+  const int divisor =
+      config_.schedule == Schedule::Mixed && config_.mixed_alice_divisor == AliceDivisor::SelfplayEpisodes
+          ? alice_buf_.episodes()
+          : config_.batch_size;
+  apply_update("alice", alice_buf_, out, alice_params_, *alice_opt_, config_.alice_optim, update, observer, divisor);
   alice_->refresh();
   window_enc_fresh_ = false;
   flush_pending_write();

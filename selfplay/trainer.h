@@ -39,7 +39,7 @@ class Reservoir {
  public:
   struct Pair {
     std::int64_t episode = 0;
-    std::vector<double> start, end;  ///< dense observations
+    std::vector<double> start, end;                ///< dense observations
     std::vector<std::int32_t> start_idx, end_idx;  ///< sparse observations
   };
   explicit Reservoir(int capacity = 0, std::uint64_t seed = 0) : capacity_(capacity), rng_(seed) {}
@@ -67,12 +67,12 @@ class Reservoir {
 struct Progress {
   std::int64_t target_episodes = 0;
   std::int64_t selfplay_episodes = 0;
-  std::int64_t env_steps = 0;       ///< every environment step, self-play included
+  std::int64_t env_steps = 0;  ///< every environment step, self-play included
   std::int64_t target_steps = 0;
   std::int64_t alice_updates = 0;
   std::int64_t bob_updates = 0;
-  std::int64_t batches = 0;         ///< batches completed
-  int phase = 0;                    ///< alternate: 0 = self-play batch next, 1..n = target batch
+  std::int64_t batches = 0;  ///< batches completed
+  int phase = 0;             ///< alternate: 0 = self-play batch next, 1..n = target batch
 };
 
 class Trainer {
@@ -105,8 +105,7 @@ class Trainer {
   /// Writes a checkpoint (both agents, both optimizers, memory, every RNG
   /// stream, counters, the reservoir and the config) atomically to `path`.
   /// `extra` counters (e.g. the command line's log offset) are stored too.
-  void save_checkpoint(const std::filesystem::path& path,
-                       const std::map<std::string, std::int64_t>& extra = {}) const;
+  void save_checkpoint(const std::filesystem::path& path, const std::map<std::string, std::int64_t>& extra = {}) const;
   /// Restores a checkpoint written by a trainer with the same config;
   /// nn::CheckpointError (or selfplay::Error for a config mismatch) naming
   /// the file otherwise.
@@ -146,8 +145,8 @@ class Trainer {
   // Rollout state, sized once.
   envs::Observation obs_, s0_, sT_, target_obs_;
   StepBuffer alice_buf_, bob_buf_;
-  StepBuffer encode_buf_;                 // [s0 ; sT] of the batch's episodes (bptt)
-  std::vector<float> alice_summaries_;    // per Alice step: the memory summary used
+  StepBuffer encode_buf_;               // [s0 ; sT] of the batch's episodes (bptt)
+  std::vector<float> alice_summaries_;  // per Alice step: the memory summary used
   EpisodicMemory<float>::State memory_at_batch_start_;
   // memory.grad = window (Note [the learned memory], memory.cpp): the raw
   // (s0, sT) of Alice's last W self-play episodes, a ring (tuple j of slot

@@ -10,10 +10,12 @@
 int main() {
   using autograd::TensorD;  // double precision; autograd::Tensor is float
   using Mat = Eigen::MatrixXd;
-  auto check = [](bool ok, const char* what) { if (!ok) throw std::runtime_error(what); };
+  auto check = [](bool ok, const char* what) {
+    if (!ok) throw std::runtime_error(what);
+  };
 
   TensorD x = TensorD::leaf(Mat::Random(3, 5), /*requires_grad=*/true);
-  nn::LinearD linear(5, 4);                    // "weight" [4 x 5], "bias" [1 x 4]
+  nn::LinearD linear(5, 4);  // "weight" [4 x 5], "bias" [1 x 4]
   linear.parameter("weight").value() = Mat::Random(4, 5);
   TensorD y = autograd::relu(linear.forward(x));
   TensorD loss = autograd::sum(autograd::log_softmax(y) * TensorD::constant(Mat::Random(3, 4)));
@@ -22,11 +24,11 @@ int main() {
   check(linear.parameter("bias").grad().cols() == 4, "grad of bias");
   check(linear.named_parameters().size() == 2, "named parameters");
 
-  nn::LSTMD lstm(7, 4);                        // "weight_ih" [16 x 7], "weight_hh" [16 x 4], "bias_ih", "bias_hh" [1 x 16]
+  nn::LSTMD lstm(7, 4);  // "weight_ih" [16 x 7], "weight_hh" [16 x 4], "bias_ih", "bias_hh" [1 x 16]
   std::vector<TensorD> xs;
   for (int t = 0; t < 5; ++t) xs.push_back(TensorD::constant(Mat::Random(2, 7)));
   nn::LSTMStateD s0{TensorD::constant(Mat::Zero(2, 4)), TensorD::constant(Mat::Zero(2, 4))};
-  auto [outputs, last] = lstm.forward(xs, s0); // outputs[t] is [2 x 4]; last.h and last.c are [2 x 4]
+  auto [outputs, last] = lstm.forward(xs, s0);  // outputs[t] is [2 x 4]; last.h and last.c are [2 x 4]
   autograd::sum(last.h).backward();
   check(outputs.size() == 5, "lstm outputs");
   check(lstm.parameter("weight_hh").grad().rows() == 16, "lstm grad");
@@ -49,16 +51,16 @@ int main() {
   Eigen::SparseMatrix<double, Eigen::RowMajor> sx(3, 5);
   sx.insert(0, 2) = 1.0;
   sx.insert(2, 4) = 1.0;
-  TensorD sy = linear.forward(sx);             // sparse input batch, same result as the dense one
+  TensorD sy = linear.forward(sx);  // sparse input batch, same result as the dense one
   check(sy.rows() == 3 && sy.cols() == 4, "sparse linear");
 
   {
     autograd::NoGradGuard no_grad;
     check(!linear.forward(x).requires_grad(), "no grad mode");
   }
-  bool ok = autograd::gradcheck(
-      [](const std::vector<TensorD>& in) { return autograd::sum(autograd::tanh(in[0]) * in[1]); },
-      {TensorD::leaf(Mat::Random(3, 3), true), TensorD::leaf(Mat::Random(3, 3), true)});
+  bool ok =
+      autograd::gradcheck([](const std::vector<TensorD>& in) { return autograd::sum(autograd::tanh(in[0]) * in[1]); },
+                          {TensorD::leaf(Mat::Random(3, 3), true), TensorD::leaf(Mat::Random(3, 3), true)});
   check(ok, "gradcheck");
   return 0;
 }

@@ -17,17 +17,33 @@ namespace nn::optim {
 class AdamOptions {
  public:
   AdamOptions() = default;
-  AdamOptions& lr(double v) { lr_ = v; return *this; }
-  AdamOptions& betas(double beta1, double beta2) { beta1_ = beta1; beta2_ = beta2; return *this; }
-  AdamOptions& eps(double v) { eps_ = v; return *this; }
-  AdamOptions& weight_decay(double v) { weight_decay_ = v; return *this; }
-  AdamOptions& amsgrad(bool v) { amsgrad_ = v; return *this; }
-  double lr() const { return lr_; }                    ///< default 1e-3
-  double beta1() const { return beta1_; }              ///< default 0.9
-  double beta2() const { return beta2_; }              ///< default 0.999
-  double eps() const { return eps_; }                  ///< default 1e-8
+  AdamOptions& lr(double v) {
+    lr_ = v;
+    return *this;
+  }
+  AdamOptions& betas(double beta1, double beta2) {
+    beta1_ = beta1;
+    beta2_ = beta2;
+    return *this;
+  }
+  AdamOptions& eps(double v) {
+    eps_ = v;
+    return *this;
+  }
+  AdamOptions& weight_decay(double v) {
+    weight_decay_ = v;
+    return *this;
+  }
+  AdamOptions& amsgrad(bool v) {
+    amsgrad_ = v;
+    return *this;
+  }
+  double lr() const { return lr_; }                      ///< default 1e-3
+  double beta1() const { return beta1_; }                ///< default 0.9
+  double beta2() const { return beta2_; }                ///< default 0.999
+  double eps() const { return eps_; }                    ///< default 1e-8
   double weight_decay() const { return weight_decay_; }  ///< default 0
-  bool amsgrad() const { return amsgrad_; }            ///< default false
+  bool amsgrad() const { return amsgrad_; }              ///< default false
   /// PyTorch's checks: lr, eps, weight_decay >= 0 and 0 <= beta < 1;
   /// nn::Error naming the option otherwise.
   void validate() const;

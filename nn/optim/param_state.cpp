@@ -108,9 +108,9 @@ void import_state(const char* who, const std::vector<std::pair<std::string, auto
 // parentheses would not parse.
 // NOLINTBEGIN(bugprone-macro-parentheses)
 #define MSP_OPTIM_STATE_INSTANTIATE(T)                                                                          \
-  template const Matrix<T>* usable_grad(const char*, const std::string&, const autograd::BasicTensor<T>&);     \
-  template void prepare_slots(const char*, const std::string&, const Matrix<T>&, std::size_t, ParamState<T>&); \
-  template NamedMatrices<T> export_state(const std::vector<std::pair<std::string, autograd::BasicTensor<T>>>&, \
+  template const Matrix<T>* usable_grad(const char*, const std::string&, const autograd::BasicTensor<T>&);      \
+  template void prepare_slots(const char*, const std::string&, const Matrix<T>&, std::size_t, ParamState<T>&);  \
+  template NamedMatrices<T> export_state(const std::vector<std::pair<std::string, autograd::BasicTensor<T>>>&,  \
                                          const std::vector<ParamState<T>>&, const std::vector<std::string>&);   \
   template void import_state(const char*, const std::vector<std::pair<std::string, autograd::BasicTensor<T>>>&, \
                              const std::vector<std::string>&, const NamedMatrices<T>&, std::vector<ParamState<T>>&);

@@ -23,15 +23,14 @@ struct ParamState {
 /// (skipped, as PyTorch skips grad None). nn::Error naming `who` and the
 /// parameter when the gradient's shape differs from the value's.
 template <typename T>
-const autograd::Matrix<T>* usable_grad(const char* who, const std::string& name,
-                                       const autograd::BasicTensor<T>& param);
+const autograd::Matrix<T>* usable_grad(const char* who, const std::string& name, const autograd::BasicTensor<T>& param);
 
 /// Prepares `state` for a step of a parameter of shape `value`: on the first
 /// step the slots become zero matrices of that shape; afterwards a slot of
 /// another shape is an nn::Error (the parameter was resized).
 template <typename T>
-void prepare_slots(const char* who, const std::string& name, const autograd::Matrix<T>& value,
-                   std::size_t num_slots, ParamState<T>& state);
+void prepare_slots(const char* who, const std::string& name, const autograd::Matrix<T>& value, std::size_t num_slots,
+                   ParamState<T>& state);
 
 /// The state as named tensors, parameter by parameter: "<name>.step" [1 x 1]
 /// then "<name>.<slot>" for each slot name (zeros before the first step).

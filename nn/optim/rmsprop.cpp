@@ -16,8 +16,7 @@ void RMSpropOptions::validate() const {
 }
 
 template <typename T>
-BasicRMSprop<T>::BasicRMSprop(std::vector<std::pair<std::string, Tensor>> named_params,
-                              const RMSpropOptions& options)
+BasicRMSprop<T>::BasicRMSprop(std::vector<std::pair<std::string, Tensor>> named_params, const RMSpropOptions& options)
     : Optimizer<T>(std::move(named_params)), options_(options) {
   options_.validate();
   state_.resize(this->params_.size());

@@ -16,12 +16,30 @@ namespace nn::optim {
 class RMSpropOptions {
  public:
   RMSpropOptions() = default;
-  RMSpropOptions& lr(double v) { lr_ = v; return *this; }
-  RMSpropOptions& alpha(double v) { alpha_ = v; return *this; }
-  RMSpropOptions& eps(double v) { eps_ = v; return *this; }
-  RMSpropOptions& weight_decay(double v) { weight_decay_ = v; return *this; }
-  RMSpropOptions& momentum(double v) { momentum_ = v; return *this; }
-  RMSpropOptions& centered(bool v) { centered_ = v; return *this; }
+  RMSpropOptions& lr(double v) {
+    lr_ = v;
+    return *this;
+  }
+  RMSpropOptions& alpha(double v) {
+    alpha_ = v;
+    return *this;
+  }
+  RMSpropOptions& eps(double v) {
+    eps_ = v;
+    return *this;
+  }
+  RMSpropOptions& weight_decay(double v) {
+    weight_decay_ = v;
+    return *this;
+  }
+  RMSpropOptions& momentum(double v) {
+    momentum_ = v;
+    return *this;
+  }
+  RMSpropOptions& centered(bool v) {
+    centered_ = v;
+    return *this;
+  }
   double lr() const { return lr_; }                      ///< default 1e-2
   double alpha() const { return alpha_; }                ///< default 0.99
   double eps() const { return eps_; }                    ///< default 1e-8
@@ -56,8 +74,7 @@ class BasicRMSprop : public Optimizer<T> {
   using Tensor = autograd::BasicTensor<T>;
 
   /// nn::Error for invalid options or parameters (see Optimizer).
-  explicit BasicRMSprop(std::vector<std::pair<std::string, Tensor>> named_params,
-                        const RMSpropOptions& options = {});
+  explicit BasicRMSprop(std::vector<std::pair<std::string, Tensor>> named_params, const RMSpropOptions& options = {});
   explicit BasicRMSprop(const std::vector<Tensor>& params, const RMSpropOptions& options = {});
 
   void step() override;

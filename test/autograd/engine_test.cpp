@@ -268,7 +268,7 @@ TEST(Engine, LongChainDestroyedWithoutBackwardAndWithAHandleInTheMiddle) {
       y = ag::tanh(y) + 0.1;
       if (i == 25000) middle = y;
     }
-    y = TensorD();       // tears down the upper half; the middle keeps the lower half
+    y = TensorD();  // tears down the upper half; the middle keeps the lower half
     ASSERT_TRUE(middle.requires_grad());
     middle.backward();  // the lower half is intact
     ASSERT_TRUE(x.has_grad());
@@ -306,42 +306,51 @@ TEST(Engine, WideDag) {
       expected_grad += k * (1.0 - std::tanh(0.25 * k) * std::tanh(0.25 * k));
     }
     if (std::abs(x.grad()(0, 0) - expected_grad) > 1e-8 * expected_grad) {
-      throw std::runtime_error("wide concat gradient " + std::to_string(x.grad()(0, 0)) + " != " +
-                               std::to_string(expected_grad));
+      throw std::runtime_error("wide concat gradient " + std::to_string(x.grad()(0, 0)) +
+                               " != " + std::to_string(expected_grad));
     }
   });
 }
 
 TEST(Engine, ShapeErrorMessagesNameTheOpAndBothShapes) {
   const TensorD a = TensorD::zeros(3, 5), b = TensorD::zeros(4, 2);
-  EXPECT_TRUE(starts_with(message_of<ag::ShapeError>([&] { ag::matmul(a, b); }),
-                          "matmul: a is [3 x 5] but b is [4 x 2]"));
+  EXPECT_TRUE(
+      starts_with(message_of<ag::ShapeError>([&] { ag::matmul(a, b); }), "matmul: a is [3 x 5] but b is [4 x 2]"));
   EXPECT_EQ(message_of<ag::ShapeError>([&] { ag::matmul(a, b); }),
             "matmul: a is [3 x 5] but b is [4 x 2]; a.cols must equal b.rows");
   const TensorD c = TensorD::zeros(3, 4), d = TensorD::zeros(2, 4);
-  for (const auto& [name, fn] : std::vector<std::pair<std::string, std::function<void()>>>{
-           {"add", [&] { ag::add(c, d); }},
-           {"sub", [&] { ag::sub(c, d); }},
-           {"mul", [&] { ag::mul(c, d); }},
-           {"div", [&] { ag::div(c, d); }}}) {
+  for (const auto& [name, fn] :
+       std::vector<std::pair<std::string, std::function<void()>>>{{"add", [&] { ag::add(c, d); }},
+                                                                  {"sub", [&] { ag::sub(c, d); }},
+                                                                  {"mul", [&] { ag::mul(c, d); }},
+                                                                  {"div", [&] { ag::div(c, d); }}}) {
     const std::string what = message_of<ag::ShapeError>(fn);
     EXPECT_TRUE(starts_with(what, name + ": a is [3 x 4] but b is [2 x 4]")) << what;
   }
   EXPECT_TRUE(starts_with(message_of<ag::ShapeError>([&] { ag::add(TensorD::zeros(3, 4), TensorD::zeros(3, 2)); }),
                           "add: a is [3 x 4] but b is [3 x 2]"));
-  EXPECT_TRUE(starts_with(message_of<ag::ShapeError>([&] { ag::concat_cols<double>({c, d}); }),
+  EXPECT_TRUE(starts_with(message_of<ag::ShapeError>([&] {
+                            ag::concat_cols<double>({c, d});
+                          }),
                           "concat_cols: part 0 is [3 x 4] but part 1 is [2 x 4]"));
-  EXPECT_TRUE(starts_with(message_of<ag::ShapeError>([&] { ag::concat_rows<double>({c, TensorD::zeros(3, 1)}); }),
+  EXPECT_TRUE(starts_with(message_of<ag::ShapeError>([&] {
+                            ag::concat_rows<double>({c, TensorD::zeros(3, 1)});
+                          }),
                           "concat_rows: part 0 is [3 x 4] but part 1 is [3 x 1]"));
   EXPECT_TRUE(starts_with(message_of<ag::ShapeError>([&] { (void)c.item(); }), "item: tensor is [3 x 4]"));
 }
 
 TEST(Engine, PickAndSliceIndexErrors) {
   const TensorD a = TensorD::zeros(2, 3);
-  EXPECT_TRUE(starts_with(message_of<ag::ValueError>([&] { ag::pick(a, {0}); }), "pick: 1 indices for a tensor with 2 rows"));
-  EXPECT_TRUE(starts_with(message_of<ag::ValueError>([&] { ag::pick(a, {0, 3}); }),
+  EXPECT_TRUE(
+      starts_with(message_of<ag::ValueError>([&] { ag::pick(a, {0}); }), "pick: 1 indices for a tensor with 2 rows"));
+  EXPECT_TRUE(starts_with(message_of<ag::ValueError>([&] {
+                            ag::pick(a, {0, 3});
+                          }),
                           "pick: index 3 in row 1 is outside [0, 3)"));
-  EXPECT_TRUE(starts_with(message_of<ag::ValueError>([&] { ag::pick(a, {-1, 0}); }),
+  EXPECT_TRUE(starts_with(message_of<ag::ValueError>([&] {
+                            ag::pick(a, {-1, 0});
+                          }),
                           "pick: index -1 in row 0 is outside [0, 3)"));
   EXPECT_TRUE(starts_with(message_of<ag::ValueError>([&] { ag::slice_cols(a, 2, 2); }),
                           "slice_cols: columns [2, 4) are outside a [2 x 3] tensor"));

@@ -19,8 +19,8 @@ namespace ag = autograd;
 using nlohmann::json;
 
 const json& golden() {
-  static const json cases = json::parse(msp_test::read_file(msp_test::reference_dir() / "torch_golden.json"))
-                                .at("cases");
+  static const json cases =
+      json::parse(msp_test::read_file(msp_test::reference_dir() / "torch_golden.json")).at("cases");
   return cases;
 }
 
@@ -71,8 +71,8 @@ struct Golden {
 };
 
 template <typename T>
-void check_unary_case(const json& c, const std::vector<std::pair<std::string, ag::BasicTensor<T> (*)(
-                                                                               const ag::BasicTensor<T>&)>>& ops,
+void check_unary_case(const json& c,
+                      const std::vector<std::pair<std::string, ag::BasicTensor<T> (*)(const ag::BasicTensor<T>&)>>& ops,
                       double tol) {
   const MatD up = matrix(c.at("upstream"));
   for (const auto& [name, op] : ops) {
@@ -88,7 +88,10 @@ void check_unary_case(const json& c, const std::vector<std::pair<std::string, ag
 
 template <typename T>
 std::vector<std::pair<std::string, ag::BasicTensor<T> (*)(const ag::BasicTensor<T>&)>> elementwise_ops() {
-  return {{"relu", &ag::relu<T>}, {"tanh", &ag::tanh<T>}, {"sigmoid", &ag::sigmoid<T>}, {"exp", &ag::exp<T>},
+  return {{"relu", &ag::relu<T>},
+          {"tanh", &ag::tanh<T>},
+          {"sigmoid", &ag::sigmoid<T>},
+          {"exp", &ag::exp<T>},
           {"log", &ag::log<T>}};
 }
 
@@ -103,7 +106,9 @@ TEST(TorchGolden, ElementwiseDouble) {
   check_unary_case<double>(c, elementwise_ops<double>(), 1e-12);
 }
 
-TEST(TorchGolden, ElementwiseFloat) { check_unary_case<float>(golden().at("elementwise"), elementwise_ops<float>(), 1e-5); }
+TEST(TorchGolden, ElementwiseFloat) {
+  check_unary_case<float>(golden().at("elementwise"), elementwise_ops<float>(), 1e-5);
+}
 
 TEST(TorchGolden, SoftmaxDouble) {
   const json& c = golden().at("softmax");
@@ -119,8 +124,7 @@ template <typename T>
 void check_linear(double tol) {
   using Tn = ag::BasicTensor<T>;
   const json& c = golden().at("linear");
-  const MatD x = matrix(c.at("x")), w = matrix(c.at("weight")), b = matrix(c.at("bias")),
-             up = matrix(c.at("upstream"));
+  const MatD x = matrix(c.at("x")), w = matrix(c.at("weight")), b = matrix(c.at("bias")), up = matrix(c.at("upstream"));
   {
     const ag::SparseMatrix<T> xs = x.cast<T>().sparseView();
     const Tn W = Tn::leaf(w.cast<T>(), true), B = Tn::leaf(b.cast<T>(), true);

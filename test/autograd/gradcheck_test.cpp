@@ -70,10 +70,9 @@ TEST(Gradcheck, ConvertsToBoolAndLeavesInputsUntouched) {
 TEST(Gradcheck, AMissingGradientFails) {
   // An op whose backward forgets one input: the numeric derivative is not 0.
   const auto forgetful = [](const std::vector<TensorD>& in) {
-    return TensorD::make_result("forgetful_mul", MatD(in[0].value().cwiseProduct(in[1].value())), {&in[0], &in[1]},
-                                [](const MatD& g, ag::BackwardContext<double>& ctx) {
-                                  ctx.accumulate(0, MatD(g.cwiseProduct(ctx.in(1))));
-                                });
+    return TensorD::make_result(
+        "forgetful_mul", MatD(in[0].value().cwiseProduct(in[1].value())), {&in[0], &in[1]},
+        [](const MatD& g, ag::BackwardContext<double>& ctx) { ctx.accumulate(0, MatD(g.cwiseProduct(ctx.in(1)))); });
   };
   const ag::GradcheckResult r =
       ag::gradcheck(forgetful, {param(MatD::Constant(1, 2, 0.5)), param(MatD::Constant(1, 2, 3.0))});
@@ -104,8 +103,8 @@ TEST(Gradcheck, SaysWhenTheFunctionValueIsNotFinite) {
   EXPECT_FALSE(r.ok);
   EXPECT_FALSE(r.value_finite);
   EXPECT_EQ(r.checked, 0u);
-  EXPECT_EQ(r.report.rfind("gradcheck: FAILED, the function value is not finite: output entry (0, 1) of [2 x 3] is ", 0),
-            0u)
+  EXPECT_EQ(
+      r.report.rfind("gradcheck: FAILED, the function value is not finite: output entry (0, 1) of [2 x 3] is ", 0), 0u)
       << r.report;
   EXPECT_NE(r.report.find("(2 of 6 entries are not finite)"), std::string::npos) << r.report;
 
@@ -119,17 +118,18 @@ TEST(Gradcheck, SaysWhenTheFunctionValueIsNotFinite) {
 
 TEST(Gradcheck, NamesAPerturbedPointWhereTheValueIsNotFinite) {
   // log at 1e-7 is finite, but x - eps with eps = 1e-6 is negative.
-  const ag::GradcheckResult r = ag::gradcheck([](const std::vector<TensorD>& in) { return ag::log(in[0]); },
-                                              {param(MatD::Constant(1, 2, 1e-7))});
+  const ag::GradcheckResult r =
+      ag::gradcheck([](const std::vector<TensorD>& in) { return ag::log(in[0]); }, {param(MatD::Constant(1, 2, 1e-7))});
   EXPECT_FALSE(r.ok);
   EXPECT_TRUE(r.value_finite);
   EXPECT_EQ(r.nonfinite_probes, 2u);
-  EXPECT_NE(r.report.find("the function value is not finite at 2 perturbed point(s), first at input 0 entry (0, 0) - eps"),
-            std::string::npos)
+  EXPECT_NE(
+      r.report.find("the function value is not finite at 2 perturbed point(s), first at input 0 entry (0, 0) - eps"),
+      std::string::npos)
       << r.report;
   // A finite function reports no such point.
-  const ag::GradcheckResult fine = ag::gradcheck([](const std::vector<TensorD>& in) { return ag::log(in[0]); },
-                                                 {param(MatD::Constant(1, 2, 0.5))});
+  const ag::GradcheckResult fine =
+      ag::gradcheck([](const std::vector<TensorD>& in) { return ag::log(in[0]); }, {param(MatD::Constant(1, 2, 0.5))});
   EXPECT_TRUE(fine.ok) << fine.report;
   EXPECT_EQ(fine.nonfinite_probes, 0u);
   EXPECT_EQ(fine.report.find("not finite"), std::string::npos) << fine.report;

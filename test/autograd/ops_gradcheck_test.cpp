@@ -40,7 +40,7 @@ struct ShapePair {
 
 // Same shapes, then every broadcast of a [B x N] batch, in both orders.
 const ShapePair kShapePairs[] = {
-    {3, 4, 3, 4},  // same
+    {3, 4, 3, 4},                // same
     {3, 4, 1, 4}, {1, 4, 3, 4},  // bias row
     {3, 4, 3, 1}, {3, 1, 3, 4},  // column
     {3, 4, 1, 1}, {1, 1, 3, 4},  // scalar tensor
@@ -122,12 +122,11 @@ TEST(OpsGradcheck, Matmul) {
 
 TEST(OpsGradcheck, Transpose) {
   Rng rng(5);
-  EXPECT_TRUE(gradcheck_ok([](const std::vector<TensorD>& in) { return ag::transpose(in[0]); },
-                           {param(random(rng, 3, 5))}));
+  EXPECT_TRUE(
+      gradcheck_ok([](const std::vector<TensorD>& in) { return ag::transpose(in[0]); }, {param(random(rng, 3, 5))}));
   // Transpose feeding a shape-sensitive op.
-  EXPECT_TRUE(gradcheck_ok(
-      [](const std::vector<TensorD>& in) { return ag::matmul(ag::transpose(in[0]), in[1]); },
-      {param(random(rng, 3, 5)), param(random(rng, 3, 2))}));
+  EXPECT_TRUE(gradcheck_ok([](const std::vector<TensorD>& in) { return ag::matmul(ag::transpose(in[0]), in[1]); },
+                           {param(random(rng, 3, 5)), param(random(rng, 3, 2))}));
 }
 
 TEST(OpsGradcheck, SumAndMeanAllAndPerDim) {
@@ -231,16 +230,22 @@ TEST(OpsGradcheck, ConcatColsAndRows) {
   Rng rng(10);
   const Fn cols = [](const std::vector<TensorD>& in) { return ag::concat_cols(in); };
   const Fn rows = [](const std::vector<TensorD>& in) { return ag::concat_rows(in); };
-  EXPECT_TRUE(gradcheck_ok(cols, {param(random(rng, 3, 2)), TensorD::constant(random(rng, 3, 1)),
-                                  param(random(rng, 3, 4))}));
-  EXPECT_TRUE(gradcheck_ok(rows, {param(random(rng, 2, 3)), param(random(rng, 1, 3)),
-                                  TensorD::constant(random(rng, 4, 3))}));
+  EXPECT_TRUE(
+      gradcheck_ok(cols, {param(random(rng, 3, 2)), TensorD::constant(random(rng, 3, 1)), param(random(rng, 3, 4))}));
+  EXPECT_TRUE(
+      gradcheck_ok(rows, {param(random(rng, 2, 3)), param(random(rng, 1, 3)), TensorD::constant(random(rng, 4, 3))}));
   // The same part twice, as a brace list (no <double>: the initializer_list
   // overloads deduce T from the parts).
-  EXPECT_TRUE(gradcheck_ok([](const std::vector<TensorD>& in) { return ag::concat_cols({in[0], in[0]}); },
-                           {param(random(rng, 2, 2))}));
-  EXPECT_TRUE(gradcheck_ok([](const std::vector<TensorD>& in) { return ag::concat_rows({in[0], in[1], in[0]}); },
-                           {param(random(rng, 2, 3)), param(random(rng, 1, 3))}));
+  EXPECT_TRUE(gradcheck_ok(
+      [](const std::vector<TensorD>& in) {
+        return ag::concat_cols({in[0], in[0]});
+      },
+      {param(random(rng, 2, 2))}));
+  EXPECT_TRUE(gradcheck_ok(
+      [](const std::vector<TensorD>& in) {
+        return ag::concat_rows({in[0], in[1], in[0]});
+      },
+      {param(random(rng, 2, 3)), param(random(rng, 1, 3))}));
   EXPECT_THROW(ag::concat_cols(std::vector<TensorD>{}), ag::ValueError);
 }
 
@@ -280,7 +285,9 @@ TEST(OpsGradcheck, Pick) {
       {param(x)}));
   // pick after log_softmax, the policy-gradient pattern.
   EXPECT_TRUE(gradcheck_ok(
-      [](const std::vector<TensorD>& in) { return ag::sum(ag::pick(ag::log_softmax(in[0]), {1, 1, 2, 0})); },
+      [](const std::vector<TensorD>& in) {
+        return ag::sum(ag::pick(ag::log_softmax(in[0]), {1, 1, 2, 0}));
+      },
       {param(x)}));
 }
 
@@ -307,15 +314,15 @@ TEST(OpsGradcheck, SmallMlpWithEveryKindOfEdge) {
   Rng rng(14);
   const Fn mlp = [](const std::vector<TensorD>& in) {
     const TensorD& x = in[0];
-    const TensorD h = ag::tanh(ag::matmul(x, ag::transpose(in[1])) + in[2]);    // bias row broadcast
-    const TensorD z = ag::concat_cols<double>({h, ag::sigmoid(h)});                         // h used twice
+    const TensorD h = ag::tanh(ag::matmul(x, ag::transpose(in[1])) + in[2]);  // bias row broadcast
+    const TensorD z = ag::concat_cols<double>({h, ag::sigmoid(h)});           // h used twice
     const TensorD logits = ag::matmul(z, in[3]);
     const TensorD lp = ag::log_softmax(logits);
     const TensorD value = ag::mean(ag::square(ag::slice_cols(logits, 0, 1) - 0.5));
     return ag::sum(ag::pick(lp, {0, 2})) * -1.0 + value + ag::mean(ag::exp(lp) * lp);
   };
-  EXPECT_TRUE(gradcheck_ok(mlp, {param(random(rng, 2, 3)), param(random(rng, 4, 3)), param(random(rng, 1, 4)),
-                                 param(random(rng, 8, 3))}));
+  EXPECT_TRUE(gradcheck_ok(
+      mlp, {param(random(rng, 2, 3)), param(random(rng, 4, 3)), param(random(rng, 1, 4)), param(random(rng, 8, 3))}));
 }
 
 // --- seeded random shapes -----------------------------------------------------
@@ -326,14 +333,10 @@ TEST(OpsGradcheck, RandomShapesAndBroadcasts) {
   Rng rng(20240611);
   using Unary = TensorD (*)(const TensorD&);
   const Unary unary[] = {
-      [](const TensorD& t) { return ag::tanh(t); },
-      [](const TensorD& t) { return ag::sigmoid(t); },
-      [](const TensorD& t) { return ag::square(t); },
-      [](const TensorD& t) { return ag::softmax(t); },
-      [](const TensorD& t) { return ag::log_softmax(t); },
-      [](const TensorD& t) { return ag::sum(t, 0); },
-      [](const TensorD& t) { return ag::mean(t, 1); },
-      [](const TensorD& t) { return ag::transpose(t); },
+      [](const TensorD& t) { return ag::tanh(t); },        [](const TensorD& t) { return ag::sigmoid(t); },
+      [](const TensorD& t) { return ag::square(t); },      [](const TensorD& t) { return ag::softmax(t); },
+      [](const TensorD& t) { return ag::log_softmax(t); }, [](const TensorD& t) { return ag::sum(t, 0); },
+      [](const TensorD& t) { return ag::mean(t, 1); },     [](const TensorD& t) { return ag::transpose(t); },
   };
   for (int trial = 0; trial < 40; ++trial) {
     const Eigen::Index r = 1 + rng.index(4), c = 1 + rng.index(4);

@@ -18,7 +18,7 @@ namespace {
 using namespace agt;
 namespace ag = autograd;
 
-using SpRow = ag::SparseMatrix<double>;    // row-major: observations
+using SpRow = ag::SparseMatrix<double>;     // row-major: observations
 using SpCol = Eigen::SparseMatrix<double>;  // column-major: sparse_solve's A
 
 template <typename Sp>
@@ -31,8 +31,8 @@ Sp sparse_from(Eigen::Index rows, Eigen::Index cols, const std::vector<Eigen::Tr
 
 /// A sparse batch where column 2 and column 7 are used by several rows.
 SpRow observation_batch() {
-  return sparse_from<SpRow>(3, 10, {{0, 2, 1.0}, {0, 7, 0.5}, {1, 2, -2.0}, {1, 4, 1.0}, {1, 7, 3.0},
-                                    {2, 2, 1.5}, {2, 9, -1.5}});
+  return sparse_from<SpRow>(
+      3, 10, {{0, 2, 1.0}, {0, 7, 0.5}, {1, 2, -2.0}, {1, 4, 1.0}, {1, 7, 3.0}, {2, 2, 1.5}, {2, 9, -1.5}});
 }
 
 // --- sparse_matmul -------------------------------------------------------------
@@ -67,8 +67,8 @@ TEST(SparseLinear, MatchesDenseAndPassesGradcheckWithBias) {
   const TensorD y = ag::sparse_linear(x, W, B);
   const MatD dense = (MatD(x) * w.transpose()).rowwise() + b.row(0);
   EXPECT_LT(max_abs_diff(y.value(), dense), 1e-15);
-  EXPECT_TRUE(gradcheck_ok([&x](const std::vector<TensorD>& in) { return ag::sparse_linear(x, in[0], in[1]); },
-                           {W, B}));
+  EXPECT_TRUE(
+      gradcheck_ok([&x](const std::vector<TensorD>& in) { return ag::sparse_linear(x, in[0], in[1]); }, {W, B}));
   // Only touched columns receive gradient; the rest are exactly zero.
   ag::sum(ag::sparse_linear(x, W, B)).backward();
   ASSERT_EQ(W.grad().rows(), 4);
@@ -86,12 +86,12 @@ TEST(SparseLinear, WithoutBias) {
   const TensorD W = param(random(rng, 5, 10));
   const TensorD y = ag::sparse_linear(x, W, TensorD());
   EXPECT_LT(max_abs_diff(y.value(), MatD(MatD(x) * W.value().transpose())), 1e-15);
-  EXPECT_TRUE(gradcheck_ok(
-      [&x](const std::vector<TensorD>& in) { return ag::sparse_linear(x, in[0], TensorD()); }, {W}));
+  EXPECT_TRUE(
+      gradcheck_ok([&x](const std::vector<TensorD>& in) { return ag::sparse_linear(x, in[0], TensorD()); }, {W}));
   // A constant bias: W still gets its gradient.
   const TensorD b = TensorD::constant(random(rng, 1, 5));
-  EXPECT_TRUE(gradcheck_ok(
-      [&x, &b](const std::vector<TensorD>& in) { return ag::tanh(ag::sparse_linear(x, in[0], b)); }, {W}));
+  EXPECT_TRUE(
+      gradcheck_ok([&x, &b](const std::vector<TensorD>& in) { return ag::tanh(ag::sparse_linear(x, in[0], b)); }, {W}));
 }
 
 TEST(SparseLinear, RepeatedColumnsAccumulateAcrossRowsAndCalls) {
@@ -137,7 +137,8 @@ SpCol spd_matrix() {
   std::vector<Eigen::Triplet<double>> t;
   const int n = 6;
   for (int i = 0; i < n; ++i) t.emplace_back(i, i, 4.0 + 0.5 * i);
-  const double off[][3] = {{0, 1, -1.0}, {1, 2, 0.7}, {2, 3, -0.4}, {3, 4, 1.1}, {4, 5, -0.9}, {0, 5, 0.3}, {1, 4, 0.6}};
+  const double off[][3] = {{0, 1, -1.0}, {1, 2, 0.7}, {2, 3, -0.4}, {3, 4, 1.1},
+                           {4, 5, -0.9}, {0, 5, 0.3}, {1, 4, 0.6}};
   for (const auto& e : off) {
     t.emplace_back(static_cast<int>(e[0]), static_cast<int>(e[1]), e[2]);
     t.emplace_back(static_cast<int>(e[1]), static_cast<int>(e[0]), e[2]);
@@ -147,8 +148,19 @@ SpCol spd_matrix() {
 
 /// A 5 x 5 non-symmetric, nonsingular A with one explicitly stored zero.
 SpCol nonsymmetric_matrix() {
-  return sparse_from<SpCol>(5, 5, {{0, 0, 3.0}, {0, 2, 1.0}, {1, 0, -2.0}, {1, 1, 2.5}, {2, 1, 1.5}, {2, 2, -4.0},
-                                   {2, 4, 0.5}, {3, 3, 2.0}, {3, 0, 0.8}, {4, 4, 1.2}, {4, 3, -0.6}, {1, 3, 0.0}});
+  return sparse_from<SpCol>(5, 5,
+                            {{0, 0, 3.0},
+                             {0, 2, 1.0},
+                             {1, 0, -2.0},
+                             {1, 1, 2.5},
+                             {2, 1, 1.5},
+                             {2, 2, -4.0},
+                             {2, 4, 0.5},
+                             {3, 3, 2.0},
+                             {3, 0, 0.8},
+                             {4, 4, 1.2},
+                             {4, 3, -0.6},
+                             {1, 3, 0.0}});
 }
 
 Eigen::MatrixXd dense_solve(const SpCol& a, const MatD& b) {

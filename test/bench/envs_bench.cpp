@@ -132,7 +132,8 @@ void BM_MazeBase_StepObserve(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations());
   state.counters["resets"] = static_cast<double>(resets);
-  state.counters["mean_nnz"] = static_cast<double>(nnz) / static_cast<double>(std::max<std::int64_t>(1, state.iterations()));
+  state.counters["mean_nnz"] =
+      static_cast<double>(nnz) / static_cast<double>(std::max<std::int64_t>(1, state.iterations()));
 }
 
 void BM_MazeBase_StepObserve_Virtual(benchmark::State& state) {

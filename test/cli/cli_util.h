@@ -9,9 +9,9 @@
 namespace msp_cli_test {
 
 struct Result {
-  int code = -1;       ///< exit code (or 128 + signal)
-  std::string out;     ///< stdout
-  std::string err;     ///< stderr
+  int code = -1;    ///< exit code (or 128 + signal)
+  std::string out;  ///< stdout
+  std::string err;  ///< stderr
 };
 
 /// The msp binary under test: $MSP_TEST_BINARY when set (CI points it at a

@@ -49,7 +49,8 @@ std::map<std::string, Line> lines_of(const std::string& toml) {
       origin = v.substr(hash + 4);
       v = v.substr(0, hash);
     }
-    if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front()) v = v.substr(1, v.size() - 2);
+    if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front())
+      v = v.substr(1, v.size() - 2);
     out[(table.empty() ? "" : table + ".") + line.substr(0, eq)] = {v, origin};
   }
   return out;
@@ -75,8 +76,9 @@ TEST(EnvDefaultsCli, PrintConfigShowsEachEnvironmentsDefaultsAndTheirOrigin) {
     const auto k = lines_of(p.out);
     const std::string env_origin = std::string("env default (") + r.env + ")";
     const std::pair<const char*, const char*> expect[] = {
-        {"target_max_steps", r.cap}, {"batch_size", r.batch},          {"network.features", r.features},
-        {"selfplay.t_max", r.t_max}, {"schedule.target_ratio", r.ratio}, {"selfplay.success_threshold", r.threshold}};
+        {"target_max_steps", r.cap},        {"batch_size", r.batch},
+        {"network.features", r.features},   {"selfplay.t_max", r.t_max},
+        {"schedule.target_ratio", r.ratio}, {"selfplay.success_threshold", r.threshold}};
     for (const auto& [key, value] : expect) {
       EXPECT_EQ(k.at(key).value, value) << r.env << " " << key;
       EXPECT_EQ(k.at(key).origin, env_origin) << r.env << " " << key;
@@ -137,8 +139,8 @@ TEST(EnvDefaultsCli, ListKeysShowsThePerEnvironmentDefaults) {
 TEST(EnvDefaultsCli, MountainCarRunWithNoOtherKeyHasGymsCap) {
   ScratchDir d("mcar");
   const auto run = d.path() / "run";
-  const auto r = run_msp("train -q --set env=mountaincar --set setting=no-selfplay --set target_episodes=3 --out " +
-                         q(run));
+  const auto r =
+      run_msp("train -q --set env=mountaincar --set setting=no-selfplay --set target_episodes=3 --out " + q(run));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(values_of(slurp(run / "config.toml")).at("target_max_steps"), "200");
   std::istringstream log(slurp(run / "log.jsonl"));
@@ -265,8 +267,8 @@ TEST(ControlConfigs, RunAtATinyBudgetWithTheirSettings) {
         EXPECT_EQ(k.at("selfplay.mode"), "repeat") << label;
       }
     }
-    const auto m = values_of(slurp(d.path() / "x" / "runs" / (mc ? "memory-reverse" : "memory-repeat") / "seed-1" /
-                                   "config.toml"));
+    const auto m = values_of(
+        slurp(d.path() / "x" / "runs" / (mc ? "memory-reverse" : "memory-repeat") / "seed-1" / "config.toml"));
     EXPECT_EQ(m.at("setting"), "memory") << name;
     EXPECT_EQ(m.at("selfplay.success_threshold"), mc ? "0.2" : "0.1") << name;
   }

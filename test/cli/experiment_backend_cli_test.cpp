@@ -60,11 +60,12 @@ struct FakeSlurm {
 // An sbatch that records its arguments, checks that every run folder has its
 // config.toml before it is called, and prints a job id.
 std::string recording_sbatch(const fs::path& dir, const std::string& job) {
-  return "echo \"$@\" >>'" + (dir / "sbatch.args").string() + "'\n" +
-         "for r in '" + (dir / "exp").string() + "'/runs/*/seed-*; do\n"
+  return "echo \"$@\" >>'" + (dir / "sbatch.args").string() + "'\n" + "for r in '" + (dir / "exp").string() +
+         "'/runs/*/seed-*; do\n"
          "  [ -f \"$r/config.toml\" ] || { echo \"sbatch: no $r/config.toml\" >&2; exit 9; }\n"
          "done\n"
-         "echo " + job + "\n";
+         "echo " +
+         job + "\n";
 }
 
 std::string submit(const fs::path& cfg, const fs::path& out, const std::string& extra = "") {
@@ -78,8 +79,8 @@ TEST(SlurmCli, LaysOutEveryRunAndSubmitsOneArrayWithItsJobScript) {
   fake.command("squeue", "exit 0\n");
   const auto cfg = write(d.path() / "exp.toml", kExperiment);
   PathGuard path(fake.bin);
-  const auto r = run_msp(submit(cfg, d.path() / "exp",
-                                "--sbatch-arg=--time=00:10:00 --sbatch-arg=--partition=short --max-parallel 3"));
+  const auto r = run_msp(
+      submit(cfg, d.path() / "exp", "--sbatch-arg=--time=00:10:00 --sbatch-arg=--partition=short --max-parallel 3"));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out, "4242\n");
   EXPECT_NE(r.err.find("submitted 4 of 4 runs"), std::string::npos) << r.err;
@@ -89,7 +90,8 @@ TEST(SlurmCli, LaysOutEveryRunAndSubmitsOneArrayWithItsJobScript) {
                            "train --quiet --resume \"$run\" --wait-for-lock\n", "  runs/memory/seed-2  # 3\n"}) {
     EXPECT_NE(script.find(line), std::string::npos) << line << "\n" << script;
   }
-  EXPECT_EQ(slurp(d.path() / "sbatch.args"), "--parsable " + fs::absolute(d.path() / "exp" / "slurm.sbatch").string() + "\n");
+  EXPECT_EQ(slurp(d.path() / "sbatch.args"),
+            "--parsable " + fs::absolute(d.path() / "exp" / "slurm.sbatch").string() + "\n");
   EXPECT_EQ(slurp(d.path() / "exp" / "slurm" / "jobs.txt"), "4242 0-3\n");
   for (const char* run : kRuns) EXPECT_TRUE(fs::exists(d.path() / "exp" / "runs" / run / "config.toml")) << run;
 
@@ -116,7 +118,8 @@ TEST(SlurmCli, ResubmitsOnlyRunsThatAreNeitherDoneNorUnderWay) {
   fake.command("squeue", "echo '7|2|PENDING|Priority|0|" + script + "'\necho '7|1|CANCELLED|None|0|" + script + "'\n");
   const auto r = run_msp(submit(cfg, exp));
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(slurp(exp / "slurm.sbatch").find("#SBATCH --array=1,3\n"), std::string::npos) << slurp(exp / "slurm.sbatch");
+  EXPECT_NE(slurp(exp / "slurm.sbatch").find("#SBATCH --array=1,3\n"), std::string::npos)
+      << slurp(exp / "slurm.sbatch");
   EXPECT_NE(r.err.find("1 runs of tiny are still queued or running"), std::string::npos) << r.err;
   // Nothing left to submit: no sbatch call, exit 0.
   for (const char* run : kRuns) write(exp / "runs" / run / "summary.json", "{\"target_episodes\": 600}\n");
@@ -181,7 +184,9 @@ TEST(SlurmCli, StatusCombinesRunFoldersWithTheQueue) {
   const std::string script = fs::absolute(exp / "slurm.sbatch").string();
   PathGuard path(fake.bin);
   ASSERT_EQ(run_msp(submit(cfg, exp)).code, 0);
-  auto task_out = [&](int task, const std::string& text) { write(exp / "slurm" / ("55_" + std::to_string(task) + ".out"), text); };
+  auto task_out = [&](int task, const std::string& text) {
+    write(exp / "slurm" / ("55_" + std::to_string(task) + ".out"), text);
+  };
 
   // 0 running, 1 queued, 2 done, 3 killed by the time limit.
   write(exp / "runs" / kRuns[2] / "summary.json", "{\"target_episodes\": 600}\n");
@@ -209,7 +214,8 @@ TEST(SlurmCli, StatusCombinesRunFoldersWithTheQueue) {
   write(exp / "runs" / kRuns[3] / "slurm.log",
         "2026-01-01T00:00:00Z task 55_3 started on n1 (restart 0)\n2026-01-01T00:01:00Z task 55_3 exit 3\n");
   task_out(3, "msp: training stopped: bob update 11: the loss is not finite\n");
-  fake.command("squeue", "echo '55|0|RUNNING|None|0|" + script + "'\n" + "echo '55|1|PENDING|Priority|0|" + script + "'\n");
+  fake.command("squeue",
+               "echo '55|0|RUNNING|None|0|" + script + "'\n" + "echo '55|1|PENDING|Priority|0|" + script + "'\n");
   r = run_msp("experiment status " + q(exp));
   EXPECT_EQ(r.code, 6) << r.out << r.err;
   EXPECT_NE(r.out.find("memory/seed-2       failed               160/600     3  55_3"), std::string::npos) << r.out;

@@ -37,7 +37,8 @@ std::map<std::string, std::string> keys_of(const std::string& toml) {
     if (eq == std::string::npos) continue;
     std::string v = line.substr(eq + 3);
     if (const auto hash = v.find("  # "); hash != std::string::npos) v = v.substr(0, hash);  // the origin
-    if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front()) v = v.substr(1, v.size() - 2);
+    if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front())
+      v = v.substr(1, v.size() - 2);
     out[(table.empty() ? "" : table + ".") + line.substr(0, eq)] = v;
   }
   return out;
@@ -101,7 +102,7 @@ TEST(PresetCli, FileKeyAndExplicitOverrides) {
   EXPECT_EQ(printed("--config " + q(f) + " --set loss.gamma=0.25").at("loss.gamma"), "0.25");
   const auto p = printed("--config " + q(f) + " --preset paper");
   EXPECT_EQ(p.at("preset"), "paper");
-  EXPECT_EQ(p.at("loss.gamma"), "0.5");  // the file's explicit key, over paper
+  EXPECT_EQ(p.at("loss.gamma"), "0.5");       // the file's explicit key, over paper
   EXPECT_EQ(p.at("network.features"), "10");  // Acrobot's own width: the paper preset leaves it
 
   // The printed configuration reads back to itself (every value; the

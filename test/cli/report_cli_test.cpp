@@ -43,7 +43,7 @@ struct HandRun {
   std::string setting;
   int seed;
   std::vector<double> rewards;
-  int steps_per_episode;  // env_steps grows by this per target episode
+  int steps_per_episode;                         // env_steps grows by this per target episode
   std::vector<std::pair<double, double>> moves;  // (start x0, end x0)
 };
 
@@ -84,8 +84,9 @@ void make_experiment(const fs::path& dir) {
   for (std::size_t i = 0; i < kRuns.size(); ++i) {
     const HandRun& r = kRuns[i];
     const std::string name = r.setting + "/seed-" + std::to_string(r.seed);
-    manifest += "    {\"name\": \"" + name + "\", \"setting\": \"" + r.setting + "\", \"seed\": " +
-                std::to_string(r.seed) + ", \"dir\": \"runs/" + name + "\"}" + (i + 1 < kRuns.size() ? ",\n" : "\n");
+    manifest += "    {\"name\": \"" + name + "\", \"setting\": \"" + r.setting +
+                "\", \"seed\": " + std::to_string(r.seed) + ", \"dir\": \"runs/" + name + "\"}" +
+                (i + 1 < kRuns.size() ? ",\n" : "\n");
   }
   manifest += "  ]\n}\n";
   write_file(dir / "experiment.json", manifest);
@@ -110,8 +111,8 @@ void make_experiment(const fs::path& dir) {
       }
       steps += r.steps_per_episode;
       log += "{\"kind\":\"target\",\"episode\":" + std::to_string(e + 1) + ",\"reward\":" + number(r.rewards[e]) +
-             ",\"steps\":" + std::to_string(r.steps_per_episode) + ",\"solved\":false,\"env_steps\":" +
-             std::to_string(steps) + "}\n";
+             ",\"steps\":" + std::to_string(r.steps_per_episode) +
+             ",\"solved\":false,\"env_steps\":" + std::to_string(steps) + "}\n";
       if (e % 2 == 1) {
         log += "{\"kind\":\"update\",\"agent\":\"bob\",\"update\":" + std::to_string(e / 2 + 1) +
                ",\"target_episodes\":" + std::to_string(e + 1) +
@@ -127,9 +128,10 @@ void make_experiment(const fs::path& dir) {
             ",0.0,1.0,0.0,0.0,0.0],\"end\":[" + number(r.moves[k].second) + ",0.0,1.0,0.0,0.0,0.0]}\n";
     }
     write_file(rd / "exploration.jsonl", ex);
-    write_file(rd / "summary.json", "{\n  \"target_episodes\": 6,\n  \"selfplay_episodes\": " + std::to_string(sp) +
-                                        ",\n  \"env_steps\": " + std::to_string(steps) +
-                                        ",\n  \"alice_updates\": 1,\n  \"bob_updates\": 3,\n  \"final_recent_reward\": -1.0\n}\n");
+    write_file(rd / "summary.json",
+               "{\n  \"target_episodes\": 6,\n  \"selfplay_episodes\": " + std::to_string(sp) +
+                   ",\n  \"env_steps\": " + std::to_string(steps) +
+                   ",\n  \"alice_updates\": 1,\n  \"bob_updates\": 3,\n  \"final_recent_reward\": -1.0\n}\n");
   }
 }
 
@@ -282,26 +284,32 @@ void make_constant_experiment(const fs::path& dir, const std::vector<std::string
   for (int i = 1; i <= seeds; ++i) seeds_list += (i > 1 ? ", " : "") + std::to_string(i);
   write_file(dir / "experiment.toml",
              "env = \"acrobot\"\n"
-             "target_episodes = " + std::to_string(episodes) + "\n"
-             "target_max_steps = 1000\n"
-             "batch_size = 1\n"
-             "\n[experiment]\n"
-             "name = \"synthetic-paper\"\n"
-             "settings = [" + settings_list + "]\n"
-             "seeds = [" + seeds_list + "]\n"
-             "\n[report]\n"
-             "window = 2000\n"
-             "checkpoints = [5000, 10000]\n"
-             "paper = \"acrobot\"\n"
-             "compare = \"baseline\"\n"
-             "solve_threshold = -750\n"
-             "solve_window = 100\n");
+             "target_episodes = " +
+                 std::to_string(episodes) +
+                 "\n"
+                 "target_max_steps = 1000\n"
+                 "batch_size = 1\n"
+                 "\n[experiment]\n"
+                 "name = \"synthetic-paper\"\n"
+                 "settings = [" +
+                 settings_list +
+                 "]\n"
+                 "seeds = [" +
+                 seeds_list +
+                 "]\n"
+                 "\n[report]\n"
+                 "window = 2000\n"
+                 "checkpoints = [5000, 10000]\n"
+                 "paper = \"acrobot\"\n"
+                 "compare = \"baseline\"\n"
+                 "solve_threshold = -750\n"
+                 "solve_window = 100\n");
   std::string manifest = "{\n  \"name\": \"synthetic-paper\",\n  \"runs\": [\n";
   for (std::size_t s = 0; s < settings.size(); ++s) {
     for (int seed = 1; seed <= seeds; ++seed) {
       const std::string name = settings[s] + "/seed-" + std::to_string(seed);
-      manifest += "    {\"name\": \"" + name + "\", \"setting\": \"" + settings[s] + "\", \"seed\": " +
-                  std::to_string(seed) + ", \"dir\": \"runs/" + name + "\"}" +
+      manifest += "    {\"name\": \"" + name + "\", \"setting\": \"" + settings[s] +
+                  "\", \"seed\": " + std::to_string(seed) + ", \"dir\": \"runs/" + name + "\"}" +
                   (s + 1 < settings.size() || seed < seeds ? ",\n" : "\n");
     }
   }
@@ -310,9 +318,8 @@ void make_constant_experiment(const fs::path& dir, const std::vector<std::string
   for (std::size_t s = 0; s < settings.size(); ++s) {
     for (int seed = 1; seed <= seeds; ++seed) {
       const fs::path rd = run_dir(dir, settings[s], seed);
-      const auto cfg = run_msp("train --print-config --set env=acrobot --set setting=" + settings[s] +
-                               " --set seed=" + std::to_string(seed) +
-                               " --set target_episodes=" + std::to_string(episodes) +
+      const auto cfg = run_msp("train --print-config --set env=acrobot --set setting=" + settings[s] + " --set seed=" +
+                               std::to_string(seed) + " --set target_episodes=" + std::to_string(episodes) +
                                " --set target_max_steps=1000 --set batch_size=1");
       ASSERT_EQ(cfg.code, 0) << cfg.err;
       write_file(rd / "config.toml", cfg.out);
@@ -322,10 +329,10 @@ void make_constant_experiment(const fs::path& dir, const std::vector<std::string
       for (int e = 0; e < episodes; ++e) {
         if (settings[s] != "no-selfplay" && e % 100 == 0) {
           const int k = e / 100;
-          log += "{\"kind\":\"selfplay\",\"episode\":" + std::to_string(k + 1) + ",\"tA\":" +
-                 std::to_string(k % 2 == 0 ? 1 : 9) + ",\"tB\":20,\"rA\":0.8,\"rB\":-2,\"success\":" +
-                 (k % 4 == 0 ? "true" : "false") + ",\"alice_stopped\":true,\"env_steps\":" + std::to_string(steps) +
-                 "}\n";
+          log += "{\"kind\":\"selfplay\",\"episode\":" + std::to_string(k + 1) +
+                 ",\"tA\":" + std::to_string(k % 2 == 0 ? 1 : 9) +
+                 ",\"tB\":20,\"rA\":0.8,\"rB\":-2,\"success\":" + (k % 4 == 0 ? "true" : "false") +
+                 ",\"alice_stopped\":true,\"env_steps\":" + std::to_string(steps) + "}\n";
         }
         steps += 1000;
         log += "{\"kind\":\"target\",\"episode\":" + std::to_string(e + 1) + ",\"reward\":" + reward +
@@ -361,12 +368,14 @@ TEST(ReportCli, PaperTablesDifferencesSolveRatesAndCurriculum) {
   EXPECT_EQ(md.find("-920.9"), std::string::npos);
   EXPECT_EQ(md.find("-998.6"), std::string::npos);
   // Differences from the paper: interval = range of the three seeds minus the paper's number.
-  expect_contains(md, "| 10K | no-selfplay | -826.31 | -800.00 | 26.31 | [-73.69, 126.31] | 0.46 | 0.693 | 309.65 | 3 |");
+  expect_contains(md,
+                  "| 10K | no-selfplay | -826.31 | -800.00 | 26.31 | [-73.69, 126.31] | 0.46 | 0.693 | 309.65 | 3 |");
   expect_contains(md, "| 10K | selfplay | -778.74 | -700.00 | 78.74 | [-71.26, 178.74] | 1.03 | 0.411 | 409.63 | 3 |");
   expect_contains(md, "| 10K | memory | -678.14 | -600.00 | 78.14 | [78.14, 78.14] | +inf | <0.001 | 0.00 | 3 |");
   expect_contains(md, "| 20K | memory | -778.31 | n/a |");
   // Peaks: the seed-mean curve is flat at the seeds' mean from episode 2000 on.
-  expect_contains(md, "| no-selfplay | -798.21 | -800.00 | 2K | [-900.00, -700.00] | -1.79 [-101.79, 98.21] | n/a | 3 |");
+  expect_contains(md,
+                  "| no-selfplay | -798.21 | -800.00 | 2K | [-900.00, -700.00] | -1.79 [-101.79, 98.21] | n/a | 3 |");
   expect_contains(md, "| memory | -568.80 | -600.00 | 2K | [-600.00, -600.00] | -31.20 [-31.20, -31.20] | n/a | 3 |");
 
   // compare = "baseline": each label minus the first, and no selfplay − memory pair.
@@ -381,8 +390,10 @@ TEST(ReportCli, PaperTablesDifferencesSolveRatesAndCurriculum) {
 
   // 7. The curriculum: 50 self-play episodes per seed and stretch.
   expect_contains(md, "## 7. The self-play curriculum");
-  expect_contains(md, "| 0–5K | 150 | 26.0 ± 0.0 | 0.0 ± 0.0 | 100.0 ± 0.0 | 1 / 5 / 9 | 20 / 20 / 20 | 0.800 ± 0.000 | -2.000 ± 0.000 | "
-                      "-700.0 ± 132.3 |");
+  expect_contains(md,
+                  "| 0–5K | 150 | 26.0 ± 0.0 | 0.0 ± 0.0 | 100.0 ± 0.0 | 1 / 5 / 9 | 20 / 20 / 20 | 0.800 ± 0.000 | "
+                  "-2.000 ± 0.000 | "
+                  "-700.0 ± 132.3 |");
   expect_contains(md, "| 5K–10K | 150 | 24.0 ± 0.0 |");
 }
 
@@ -396,8 +407,9 @@ TEST(ReportCli, PeakOfAThreeSeedMeanFromMoreSeeds) {
   make_constant_experiment(exp, {"memory"}, {{-900, -800, -700, -600}}, 2000);
   ASSERT_EQ(run_msp("report -q --no-figures " + q(exp)).code, 0);
   const std::string md = slurp(exp / "report.md");
-  const std::regex row(R"(\| memory \| -568\.80 \| -750\.00 \| 2K \| \[-[0-9.]+, -[0-9.]+\] \| -181\.20 \[[-0-9., ]+\] \| )"
-                       R"(-7([45][0-9])\.[0-9]{2} \[-800\.00, -700\.00\] \| 4 \|)");
+  const std::regex row(
+      R"(\| memory \| -568\.80 \| -750\.00 \| 2K \| \[-[0-9.]+, -[0-9.]+\] \| -181\.20 \[[-0-9., ]+\] \| )"
+      R"(-7([45][0-9])\.[0-9]{2} \[-800\.00, -700\.00\] \| 4 \|)");
   EXPECT_TRUE(std::regex_search(md, row)) << md.substr(md.find("### Peak"), 900);
   expect_contains(md, "| memory | 2 / 4 | 50% |");
 }
@@ -534,7 +546,8 @@ TEST(ReportCli, MalformedLogLineNamesFileAndLine) {
   const fs::path log = run_dir(exp, "selfplay", 1) / "log.jsonl";
   std::istringstream in(slurp(log));
   std::string out, line;
-  for (int n = 1; std::getline(in, line); ++n) out += (n == 3 ? std::string("{\"kind\":\"target\",\"episode\":") : line) + "\n";
+  for (int n = 1; std::getline(in, line); ++n)
+    out += (n == 3 ? std::string("{\"kind\":\"target\",\"episode\":") : line) + "\n";
   write_file(log, out);
   const auto r = run_msp("report " + q(exp));
   EXPECT_EQ(r.code, 2);
@@ -550,7 +563,8 @@ TEST(ReportCli, MalformedLogLineNamesFileAndLine) {
   EXPECT_NE(t.err.find("log.jsonl:"), std::string::npos) << t.err;
 
   // A target episode out of order.
-  write_file(log, good + "{\"kind\":\"target\",\"episode\":9,\"reward\":0,\"steps\":1,\"solved\":false,\"env_steps\":99}\n");
+  write_file(log,
+             good + "{\"kind\":\"target\",\"episode\":9,\"reward\":0,\"steps\":1,\"solved\":false,\"env_steps\":99}\n");
   const auto o = run_msp("report " + q(exp));
   EXPECT_EQ(o.code, 2);
   EXPECT_NE(o.err.find("target episode 9 where episode 7 was expected"), std::string::npos) << o.err;

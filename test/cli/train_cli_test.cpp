@@ -109,10 +109,9 @@ TEST(TrainCli, FolderFromAnOlderMspWithoutNewerKeysIsTheSameRun) {
   std::istringstream in(msp_test::read_file(run / "config.toml"));
   std::string older, line;
   int dropped = 0;
-  for (const char* key : {"preset", "reward_alignment", "duplicate_grid", "dummy_terminal_step",
-                          "return_normalization", "actor_gamma_weight"}) {
-    ASSERT_NE(msp_test::read_file(run / "config.toml").find(std::string("\n") + key + " = "), std::string::npos)
-        << key;
+  for (const char* key : {"preset", "reward_alignment", "duplicate_grid", "dummy_terminal_step", "return_normalization",
+                          "actor_gamma_weight"}) {
+    ASSERT_NE(msp_test::read_file(run / "config.toml").find(std::string("\n") + key + " = "), std::string::npos) << key;
   }
   // The whole [target] table is newer (reward_alignment, env_options).
   std::string table;
@@ -220,11 +219,11 @@ TEST(ExperimentCli, SecondProcessOnTheSameFolderIsRefused) {
 
 TEST(ExperimentCli, BadExperimentFilesExitTwo) {
   ScratchDir d("badexp");
-  for (const std::string& t : {std::string("env = \"acrobot\"\n"),
-                               std::string("[experiment]\nsettings = []\nseeds = [1]\n"),
-                               std::string("[experiment]\nsettings = [\"magic\"]\nseeds = [1]\n"),
-                               std::string("[experiment]\nsettings = [\"memory\"]\nseeds = [1, 1]\n"),
-                               std::string("[experiment]\nsettings = [\"memory\"]\nseeds = [1]\ncolour = 2\n")}) {
+  for (const std::string& t :
+       {std::string("env = \"acrobot\"\n"), std::string("[experiment]\nsettings = []\nseeds = [1]\n"),
+        std::string("[experiment]\nsettings = [\"magic\"]\nseeds = [1]\n"),
+        std::string("[experiment]\nsettings = [\"memory\"]\nseeds = [1, 1]\n"),
+        std::string("[experiment]\nsettings = [\"memory\"]\nseeds = [1]\ncolour = 2\n")}) {
     const auto f = write(d.path() / "e.toml", t);
     const auto r = run_msp("experiment -q " + q(f) + " --out " + q(d.path() / "o"));
     EXPECT_EQ(r.code, 2) << t << r.err;

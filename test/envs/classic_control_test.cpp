@@ -23,8 +23,7 @@ namespace {
 using nlohmann::json;
 
 const json& traces() {
-  static const json doc = json::parse(
-      msp_test::read_file(msp_test::reference_dir() / "classic_control_traces.json"));
+  static const json doc = json::parse(msp_test::read_file(msp_test::reference_dir() / "classic_control_traces.json"));
   return doc;
 }
 
@@ -59,8 +58,8 @@ void expect_one_step_bit_exact(const char* key, MakeState make_state, StateValue
       for (std::size_t i = 0; i < want_state.size(); ++i) {
         if (bits(got_state[i]) != bits(want_state[i])) {
           ++inexact;
-          ADD_FAILURE() << id << " step " << t << " state[" << i << "] = " << got_state[i]
-                        << " expected " << want_state[i];
+          ADD_FAILURE() << id << " step " << t << " state[" << i << "] = " << got_state[i] << " expected "
+                        << want_state[i];
         }
       }
       for (int i = 0; i < E::kObsDim; ++i) {
@@ -81,20 +80,35 @@ void expect_one_step_bit_exact(const char* key, MakeState make_state, StateValue
 
 TEST(ClassicControlTraces, AcrobotOneStepBitExact) {
   expect_one_step_bit_exact<envs::Acrobot>(
-      "acrobot", [](const std::vector<double>& v) { return envs::Acrobot::State{v.at(0), v.at(1), v.at(2), v.at(3)}; },
-      [](const envs::Acrobot::State& s) { return std::vector<double>{s.theta1, s.theta2, s.dtheta1, s.dtheta2}; });
+      "acrobot",
+      [](const std::vector<double>& v) {
+        return envs::Acrobot::State{v.at(0), v.at(1), v.at(2), v.at(3)};
+      },
+      [](const envs::Acrobot::State& s) {
+        return std::vector<double>{s.theta1, s.theta2, s.dtheta1, s.dtheta2};
+      });
 }
 
 TEST(ClassicControlTraces, CartPoleOneStepBitExact) {
   expect_one_step_bit_exact<envs::CartPole>(
-      "cartpole", [](const std::vector<double>& v) { return envs::CartPole::State{v.at(0), v.at(1), v.at(2), v.at(3)}; },
-      [](const envs::CartPole::State& s) { return std::vector<double>{s.x, s.x_dot, s.theta, s.theta_dot}; });
+      "cartpole",
+      [](const std::vector<double>& v) {
+        return envs::CartPole::State{v.at(0), v.at(1), v.at(2), v.at(3)};
+      },
+      [](const envs::CartPole::State& s) {
+        return std::vector<double>{s.x, s.x_dot, s.theta, s.theta_dot};
+      });
 }
 
 TEST(ClassicControlTraces, MountainCarOneStepBitExact) {
   expect_one_step_bit_exact<envs::MountainCar>(
-      "mountaincar", [](const std::vector<double>& v) { return envs::MountainCar::State{v.at(0), v.at(1)}; },
-      [](const envs::MountainCar::State& s) { return std::vector<double>{s.position, s.velocity}; });
+      "mountaincar",
+      [](const std::vector<double>& v) {
+        return envs::MountainCar::State{v.at(0), v.at(1)};
+      },
+      [](const envs::MountainCar::State& s) {
+        return std::vector<double>{s.position, s.velocity};
+      });
 }
 
 // ---------------------------------------------------------------------------
@@ -115,8 +129,8 @@ void expect_rollout_matches(const char* key, int episodes, long long steps) {
   for (const std::string& m : report.mismatches) ADD_FAILURE() << m;
   EXPECT_TRUE(report.ok());
   EXPECT_EQ(r.worst_deviation, 0.0) << "not bit-identical";
-  std::cout << "[ rollout  ] " << key << ": " << r.episodes << " episodes, " << r.steps
-            << " steps, worst deviation " << r.worst_deviation << "\n";
+  std::cout << "[ rollout  ] " << key << ": " << r.episodes << " episodes, " << r.steps << " steps, worst deviation "
+            << r.worst_deviation << "\n";
 }
 
 TEST(ClassicControlTraces, AcrobotFullRollout) { expect_rollout_matches("acrobot", 30, 8526); }

@@ -28,8 +28,8 @@ TEST_P(RegisteredEnv, PassesTheConformanceCheck) {
 
 TEST_P(RegisteredEnv, PassesWithAShortStepCapAndAnotherSeed) {
   // A cap of 7 makes every episode end by truncation, exercising that path.
-  const envs::ConformanceReport report = envs::check_conformance(
-      GetParam(), envs::EnvOptions{{"max_steps", "7"}}, envs::ConformanceOptions().seed(99).episodes(4));
+  const envs::ConformanceReport report = envs::check_conformance(GetParam(), envs::EnvOptions{{"max_steps", "7"}},
+                                                                 envs::ConformanceOptions().seed(99).episodes(4));
   EXPECT_TRUE(report.ok()) << report.summary();
 }
 
@@ -117,8 +117,7 @@ class FaultyAcrobot final : public envs::Env {
 
 envs::ConformanceReport check_faulty(Fault fault) {
   return envs::check_conformance_of(
-      "acrobot", [fault] { return std::make_unique<FaultyAcrobot>(fault); },
-      envs::ConformanceOptions().episodes(3));
+      "acrobot", [fault] { return std::make_unique<FaultyAcrobot>(fault); }, envs::ConformanceOptions().episodes(3));
 }
 
 void expect_flagged(Fault fault, const std::string& phrase) {
@@ -132,15 +131,9 @@ TEST(ConformanceCatches, NothingWhenTheWrapperIsFaithful) {
   EXPECT_TRUE(report.ok()) << report.summary();
 }
 
-TEST(ConformanceCatches, AcceptedInvalidActions) {
-  expect_flagged(Fault::AcceptsInvalidActions, "did not throw");
-}
-TEST(ConformanceCatches, ARestoreThatDoesNothing) {
-  expect_flagged(Fault::RestoreIsANoOp, "after restore differs");
-}
-TEST(ConformanceCatches, AResetThatIgnoresTheSeed) {
-  expect_flagged(Fault::ResetIgnoresTheSeed, "same seed");
-}
+TEST(ConformanceCatches, AcceptedInvalidActions) { expect_flagged(Fault::AcceptsInvalidActions, "did not throw"); }
+TEST(ConformanceCatches, ARestoreThatDoesNothing) { expect_flagged(Fault::RestoreIsANoOp, "after restore differs"); }
+TEST(ConformanceCatches, AResetThatIgnoresTheSeed) { expect_flagged(Fault::ResetIgnoresTheSeed, "same seed"); }
 TEST(ConformanceCatches, DoneInconsistentWithTheStepResult) {
   expect_flagged(Fault::DoneDisagreesWithStep, "done() is 0");
 }
@@ -152,13 +145,11 @@ TEST(ConformanceCatches, AWrongName) { expect_flagged(Fault::WrongName, "info().
 TEST(ConformanceCatches, AnInvalidActionMessageThatDoesNotNameTheAction) {
   expect_flagged(Fault::SilentInvalidActionMessage, "does not name the action");
 }
-TEST(ConformanceCatches, AStepCapThatDisagreesWithInfo) {
-  expect_flagged(Fault::TruncatesLate, "truncated is");
-}
+TEST(ConformanceCatches, AStepCapThatDisagreesWithInfo) { expect_flagged(Fault::TruncatesLate, "truncated is"); }
 
 TEST(ConformanceCatches, AFactoryThatThrows) {
-  const envs::ConformanceReport report = envs::check_conformance_of(
-      "acrobot", []() -> std::unique_ptr<envs::Env> { throw envs::Error("no env today"); });
+  const envs::ConformanceReport report =
+      envs::check_conformance_of("acrobot", []() -> std::unique_ptr<envs::Env> { throw envs::Error("no env today"); });
   ASSERT_FALSE(report.ok());
   EXPECT_NE(report.summary().find("no env today"), std::string::npos);
 }

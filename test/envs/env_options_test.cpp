@@ -94,7 +94,7 @@ TEST(LightKeyFarGoal, GoalAlwaysAcrossTheWallFromAgentAndSwitch) {
     EXPECT_LT((goal_c - line) * (agent_c - line), 0) << "seed " << seed;
     EXPECT_LT((goal_c - line) * (switch_c - line), 0) << "seed " << seed;
     EXPECT_EQ(g.side * (agent_c - line) > 0, true) << seed;
-    EXPECT_FALSE(far.is_over()) << seed;  // never starts on the goal
+    EXPECT_FALSE(far.is_over()) << seed;    // never starts on the goal
     EXPECT_FALSE(far.door_open()) << seed;  // the door starts closed, as in Python MazeBase
     const envs::MazeGeneration& ga = any.last_generation();
     if (ga.side * (across(ga, any.goal_x(), any.goal_y()) - ga.wall_line) > 0) ++goal_on_agent_side_by_default;

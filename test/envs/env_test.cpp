@@ -11,8 +11,8 @@
 
 namespace {
 
-using envs::ObsKind;
 using envs::Observation;
+using envs::ObsKind;
 
 Observation dense(std::initializer_list<double> v) {
   Observation o(ObsKind::Dense, static_cast<int>(v.size()), 0);

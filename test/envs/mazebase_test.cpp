@@ -66,7 +66,7 @@ TEST(MazeBase, InfoAndVocabulary) {
   EXPECT_EQ(info.max_obs_nnz, 3 * 100 + 10);
   EXPECT_EQ(info.num_actions, 11);
   EXPECT_EQ(info.max_steps, 0);
-  const std::vector<std::string> names = {"breadcrumb", "down",      "left",  "pass",          "push_down", "push_left",
+  const std::vector<std::string> names = {"breadcrumb", "down",    "left",  "pass",          "push_down", "push_left",
                                           "push_right", "push_up", "right", "toggle_switch", "up"};
   EXPECT_EQ(info.action_names, names);
   const auto& v = MazeBaseLightKey::vocabulary();
@@ -89,8 +89,8 @@ TEST(MazeBase, InfoAndVocabulary) {
 }
 
 TEST(MazeBase, OptionsFromEnvOptions) {
-  const auto o = MazeBaseOptions::from(envs::EnvOptions{{"width", "8"}, {"height", "8"}, {"max_steps", "50"},
-                                                        {"fix_door_features", "true"}});
+  const auto o = MazeBaseOptions::from(
+      envs::EnvOptions{{"width", "8"}, {"height", "8"}, {"max_steps", "50"}, {"fix_door_features", "true"}});
   EXPECT_EQ(o.width(), 8);
   EXPECT_EQ(o.height(), 8);
   EXPECT_EQ(o.max_steps(), 50);
@@ -598,7 +598,8 @@ TEST(MazeBase, GeneratedMapsKeepTheGenerationInvariants) {
     }
     if (side_len == 10) {
       // Measured on CPython 3.11 over 20,000 seeds (docs/environments.md, "MazeBase:
-      // generation, step by step"): 85% first-attempt success, 42% need the switch, 1.5% start on the goal, 8.4 blocks and 8.6 water.
+      // generation, step by step"): 85% first-attempt success, 42% need the switch, 1.5% start on the goal, 8.4 blocks
+      // and 8.6 water.
       EXPECT_NEAR(first_attempt / double(seeds), 0.85, 0.04);
       EXPECT_NEAR(needs_switch / double(seeds), 0.424, 0.05);
       EXPECT_NEAR(on_goal / double(seeds), 0.015, 0.012);
@@ -646,7 +647,8 @@ TEST(MazeBase, PassesTheGenericConformanceCheck) {
   const auto capped = [] { return std::make_unique<MazeBaseLightKey>(MazeBaseOptions().max_steps(40)); };
   expect_conformant(envs::check_conformance_of("mazebase-lightkey", capped, opts));
   const auto small = [] { return std::make_unique<MazeBaseLightKey>(MazeBaseOptions().width(8).height(8)); };
-  expect_conformant(envs::check_conformance_of("mazebase-lightkey", small, envs::ConformanceOptions().episodes(12).seed(7)));
+  expect_conformant(
+      envs::check_conformance_of("mazebase-lightkey", small, envs::ConformanceOptions().episodes(12).seed(7)));
 }
 
 }  // namespace

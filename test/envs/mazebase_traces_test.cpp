@@ -24,8 +24,8 @@ using envs_test::contains;
 using envs_test::obs_of;
 
 const nlohmann::json& doc() {
-  static const nlohmann::json d = nlohmann::json::parse(
-      msp_test::read_file(msp_test::reference_dir() / "mazebase_lightkey_traces.json"));
+  static const nlohmann::json d =
+      nlohmann::json::parse(msp_test::read_file(msp_test::reference_dir() / "mazebase_lightkey_traces.json"));
   return d;
 }
 
@@ -343,25 +343,36 @@ TEST(MazeBaseItems, ParseErrorsNameTheItemAndField) {
       {"x out of bounds", [](nlohmann::json& j) { j[7]["x"] = 10; }, {"items[7].x", "outside the 10x10 map"}},
       {"negative y", [](nlohmann::json& j) { j[8]["y"] = -1; }, {"items[8].y", "outside"}},
       {"item not an object", [](nlohmann::json& j) { j[1] = 3; }, {"items[1]", "expected an object"}},
-      {"duplicate agent", [&](nlohmann::json& j) { j.push_back(j[agent]); },
+      {"duplicate agent",
+       [&](nlohmann::json& j) { j.push_back(j[agent]); },
        {"items[" + std::to_string(base.size()) + "].type", "second SwitchesAgent",
         "items[" + std::to_string(agent) + "]"}},
       {"duplicate goal", [&](nlohmann::json& j) { j.push_back(j[goal]); }, {"second Goal"}},
       {"missing agent", [&](nlohmann::json& j) { j.erase(agent); }, {"no SwitchesAgent"}},
       {"missing door", [&](nlohmann::json& j) { j.erase(door); }, {"no Door"}},
-      {"switch state out of range", [&](nlohmann::json& j) { j[sw]["state"] = 2; },
+      {"switch state out of range",
+       [&](nlohmann::json& j) { j[sw]["state"] = 2; },
        {"items[" + std::to_string(sw) + "].state", "outside [0, 1]"}},
-      {"switch without state", [&](nlohmann::json& j) { j[sw].erase("state"); },
+      {"switch without state",
+       [&](nlohmann::json& j) { j[sw].erase("state"); },
        {"items[" + std::to_string(sw) + "].state: missing"}},
-      {"door isopen contradicts switch", [&](nlohmann::json& j) { j[door]["isopen"] = true; },
+      {"door isopen contradicts switch",
+       [&](nlohmann::json& j) { j[door]["isopen"] = true; },
        {"items[" + std::to_string(door) + "].isopen", "contradicts the switch"}},
-      {"door isopen not a bool", [&](nlohmann::json& j) { j[door]["isopen"] = "no"; },
+      {"door isopen not a bool",
+       [&](nlohmann::json& j) { j[door]["isopen"] = "no"; },
        {"items[" + std::to_string(door) + "].isopen", "expected a boolean"}},
-      {"goal id out of range", [&](nlohmann::json& j) { j[goal]["goal_id"] = 12; },
+      {"goal id out of range",
+       [&](nlohmann::json& j) { j[goal]["goal_id"] = 12; },
        {"items[" + std::to_string(goal) + "].goal_id", "outside [0, 9]"}},
-      {"agent speed", [&](nlohmann::json& j) { j[agent]["speed"] = 2; },
+      {"agent speed",
+       [&](nlohmann::json& j) { j[agent]["speed"] = 2; },
        {"items[" + std::to_string(agent) + "].speed"}},
-      {"agent on a block", [&](nlohmann::json& j) { j[agent]["x"] = 8; j[agent]["y"] = 0; },
+      {"agent on a block",
+       [&](nlohmann::json& j) {
+         j[agent]["x"] = 8;
+         j[agent]["y"] = 0;
+       },
        {"items[" + std::to_string(agent) + "]", "stands on a Block"}},
   };
   for (const Case& c : cases) {

@@ -21,8 +21,8 @@
 namespace {
 
 const nlohmann::json& mazebase_traces() {
-  static const nlohmann::json doc = nlohmann::json::parse(
-      msp_test::read_file(msp_test::reference_dir() / "mazebase_lightkey_traces.json"));
+  static const nlohmann::json doc =
+      nlohmann::json::parse(msp_test::read_file(msp_test::reference_dir() / "mazebase_lightkey_traces.json"));
   return doc;
 }
 

@@ -69,10 +69,9 @@ TEST(Registry, RegisterEnvAddsANameAndRejectsDuplicates) {
   EXPECT_THROW(envs::register_env("acrobot", "impostor",
                                   [](const envs::EnvOptions& o) { return std::make_unique<envs::MountainCar>(o); }),
                envs::Error);
-  EXPECT_THROW(envs::register_env("", "empty", [](const envs::EnvOptions& o) {
-                 return std::make_unique<envs::MountainCar>(o);
-               }),
-               envs::Error);
+  EXPECT_THROW(
+      envs::register_env("", "empty", [](const envs::EnvOptions& o) { return std::make_unique<envs::MountainCar>(o); }),
+      envs::Error);
   EXPECT_THROW(envs::register_env("registry-test-null", "no factory", envs::EnvFactory()), envs::Error);
 }
 

@@ -21,9 +21,7 @@ using envs_test::contains;
 using envs_test::TempFile;
 using nlohmann::json;
 
-std::filesystem::path trace_path() {
-  return msp_test::reference_dir() / "classic_control_traces.json";
-}
+std::filesystem::path trace_path() { return msp_test::reference_dir() / "classic_control_traces.json"; }
 
 const std::string& trace_text() {
   static const std::string text = msp_test::read_file(trace_path());

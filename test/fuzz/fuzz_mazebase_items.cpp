@@ -24,7 +24,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   try {
-    const auto opts = envs::MazeBaseOptions().width(static_cast<int>(w->get<long long>() % 1000))
+    const auto opts = envs::MazeBaseOptions()
+                          .width(static_cast<int>(w->get<long long>() % 1000))
                           .height(static_cast<int>(h->get<long long>() % 1000));
     envs::MazeBaseLightKey env(opts);
     env.load_items(*items);

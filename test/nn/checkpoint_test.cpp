@@ -14,8 +14,8 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <map>
 #include <limits>
+#include <map>
 #include <random>
 #include <sstream>
 #include <string>
@@ -529,8 +529,7 @@ TEST(CheckpointMismatch, VersionAndFormat) {
   fix_crc(b);  // as a future writer would
   EXPECT_TRUE(contains(load_error(b), "format version '2' is not supported (this build reads version 1)"));
 
-  EXPECT_TRUE(contains(load_error(crafted({{"msp.format", "other"}, {"msp.version", "1"}})),
-                       "not an msp checkpoint"));
+  EXPECT_TRUE(contains(load_error(crafted({{"msp.format", "other"}, {"msp.version", "1"}})), "not an msp checkpoint"));
   // A plain weights file is not a checkpoint.
   Net<float> net(1);
   EXPECT_TRUE(contains(load_error(st::serialize(st::module_tensors(net))), "not an msp checkpoint"));
@@ -548,8 +547,8 @@ TEST(CheckpointMismatch, MalformedContentWithAValidChecksum) {
   EXPECT_TRUE(contains(load_error(crafted(head_plus({{"colour.x", "1"}}))), "'colour.x': unknown key"));
   EXPECT_TRUE(contains(load_error(crafted(head_plus({{"counter.", "1"}}))), "'counter.': empty name"));
   EXPECT_TRUE(contains(load_error(crafted(head_plus({{"counter.c", "12x"}}))), "is not a 64-bit integer"));
-  EXPECT_TRUE(contains(load_error(crafted(head_plus({{"counter.c", "9223372036854775808"}}))),
-                       "is not a 64-bit integer"));
+  EXPECT_TRUE(
+      contains(load_error(crafted(head_plus({{"counter.c", "9223372036854775808"}}))), "is not a 64-bit integer"));
   EXPECT_TRUE(contains(load_error(crafted(head_plus({{"blob.b", "abc"}}))), "value is not lower-case hex"));
   EXPECT_TRUE(contains(load_error(crafted(head_plus({{"blob.b", "AB"}}))), "value is not lower-case hex"));
   EXPECT_TRUE(contains(load_error(crafted(head_plus({{"module.m", "-1"}}))), "is not a tensor count"));
@@ -557,8 +556,8 @@ TEST(CheckpointMismatch, MalformedContentWithAValidChecksum) {
   EXPECT_TRUE(contains(load_error(crafted(head_plus({{"optimizer.o", "0"}}))), "optimizer 'o' has no lr.o entry"));
   EXPECT_TRUE(contains(load_error(crafted(head_plus({{"lr.o", "0.1"}}))), "lr.o has no optimizer.o entry"));
   EXPECT_TRUE(contains(load_error(crafted(head_plus({{"optimizer.o", "0"}, {"lr.o", "fast"}}))), "is not a number"));
-  EXPECT_TRUE(contains(load_error(crafted(head_plus({{"module.m", "1"}}), {{"stray", one}})),
-                       "unexpected tensor 'stray'"));
+  EXPECT_TRUE(
+      contains(load_error(crafted(head_plus({{"module.m", "1"}}), {{"stray", one}})), "unexpected tensor 'stray'"));
   EXPECT_TRUE(contains(load_error(crafted(head_plus({{"module.m", "1"}}), {{"module/m/", one}})),
                        "unexpected tensor 'module/m/'"));
   EXPECT_TRUE(contains(load_error(crafted(head_plus({{"module.m", "1"}}), {{"module/n/w", one}})),
@@ -586,7 +585,8 @@ TEST(CheckpointApi, NameRules) {
   ck.set_counter("c", 2);  // setters replace
   EXPECT_EQ(ck.counter("c"), 2);
   ck.set_meta("bad", "\xff");
-  EXPECT_TRUE(contains(restore_error([&] { ck.to_bytes(); }), "the value of __metadata__ key 'meta.bad' is not valid UTF-8"));
+  EXPECT_TRUE(
+      contains(restore_error([&] { ck.to_bytes(); }), "the value of __metadata__ key 'meta.bad' is not valid UTF-8"));
 }
 
 // --- files ---------------------------------------------------------------------------
@@ -671,8 +671,8 @@ TEST(CheckpointLatest, SkipsInvalidAndPicksTheNewestGood) {
   write_bytes(flipped, b);
   save_step(200);
   fs::rename(dir.file("ckpt-200.safetensors"), dir.file(".ckpt-200.safetensors.tmp.1.0"));  // hidden: ignored
-  fs::create_directory(dir.file("ckpt-300.safetensors"));                                    // not a file: ignored
-  write_bytes(dir.file("notes.txt"), {'h', 'i'});                                            // other suffix
+  fs::create_directory(dir.file("ckpt-300.safetensors"));                                   // not a file: ignored
+  write_bytes(dir.file("notes.txt"), {'h', 'i'});                                           // other suffix
 
   const nn::LatestCheckpoint latest = nn::find_latest_checkpoint(dir.path().string());
   ASSERT_TRUE(latest.checkpoint.has_value());

@@ -21,8 +21,7 @@ using nlohmann::json;
 
 /// test/data/reference/torch_golden.json, parsed once.
 inline const json& golden() {
-  static const json doc =
-      json::parse(msp_test::read_file(msp_test::reference_dir() / "torch_golden.json"));
+  static const json doc = json::parse(msp_test::read_file(msp_test::reference_dir() / "torch_golden.json"));
   return doc;
 }
 
@@ -74,9 +73,7 @@ constexpr double golden_tol() {
 }
 
 /// |a - b| <= tol max(1, |b|).
-inline bool tolerance_ok(double a, double b, double tol) {
-  return std::abs(a - b) <= tol * std::max(1.0, std::abs(b));
-}
+inline bool tolerance_ok(double a, double b, double tol) { return std::abs(a - b) <= tol * std::max(1.0, std::abs(b)); }
 
 /// Compares two matrices entry by entry; the message names the worst entry.
 template <typename A, typename B>

@@ -40,8 +40,8 @@ TYPED_TEST_SUITE(Golden, Precisions);
 TEST(GoldenFile, EveryCaseIsCovered) {
   std::set<std::string> names;
   for (const auto& [name, value] : nn_test::golden().at("cases").items()) names.insert(name);
-  const std::set<std::string> covered{"linear", "elementwise", "softmax", "categorical", "losses",
-                                      "lstm",   "optim",       "reinforce_reference_loss"};
+  const std::set<std::string> covered{"linear", "elementwise", "softmax", "categorical",
+                                      "losses", "lstm",        "optim",   "reinforce_reference_loss"};
   EXPECT_EQ(names, covered);
 }
 
@@ -283,7 +283,8 @@ TYPED_TEST(Golden, OptimRuns) {
     ASSERT_EQ(after.size(), 12u);
     for (std::size_t k = 0; k < after.size(); ++k) {
       opt->zero_grad();
-      Tensor f = autograd::add(autograd::sum(autograd::mul(A, autograd::mul(p, p))), autograd::sum(autograd::mul(C, p)));
+      Tensor f =
+          autograd::add(autograd::sum(autograd::mul(A, autograd::mul(p, p))), autograd::sum(autograd::mul(C, p)));
       f.backward();
       opt->step();
       EXPECT_TRUE(near(p.value(), mat<double>(after[k]), TestFixture::tol)) << "after step " << k + 1;

@@ -128,8 +128,11 @@ TEST(Gradcheck, CategoricalLogProbAndEntropy) {
   auto entropy = [](const std::vector<TensorD>& in) { return nn::CategoricalD(in[0]).entropy(); };
   auto probs = [](const std::vector<TensorD>& in) { return nn::CategoricalD(in[0]).probs(); };
   const std::vector<TensorD> logits{leaf(random(rng, 3, 5, 2.0))};
-  for (const auto& [name, fn] : std::vector<std::pair<std::string, std::function<TensorD(const std::vector<TensorD>&)>>>{
-           {"log_prob", log_prob}, {"entropy", entropy}, {"probs", probs},
+  for (const auto& [name, fn] :
+       std::vector<std::pair<std::string, std::function<TensorD(const std::vector<TensorD>&)>>>{
+           {"log_prob", log_prob},
+           {"entropy", entropy},
+           {"probs", probs},
            {"functional::entropy", [](const std::vector<TensorD>& in) { return nn::functional::entropy(in[0]); }},
            {"entropy_from_log_probs",
             [](const std::vector<TensorD>& in) { return nn::functional::entropy_from_log_probs(in[0]); }}}) {

@@ -99,8 +99,8 @@ TEST(Module, RejectsBadNames) {
 TEST(Module, ParameterPathErrors) {
   std::mt19937_64 rng(2);
   Agent agent(rng);
-  for (const std::string bad : {"nope", "actor", "actor.nope", "nope.weight", "actor.weight.x", "", ".weight",
-                                "actor.", "memory.weight_ih"}) {
+  for (const std::string bad :
+       {"nope", "actor", "actor.nope", "nope.weight", "actor.weight.x", "", ".weight", "actor.", "memory.weight_ih"}) {
     SCOPED_TRACE(bad);
     EXPECT_TRUE(throws_nn_error([&] { (void)agent.parameter(bad); }, "no parameter named"));
   }
@@ -320,8 +320,7 @@ TEST(Sequential, NamesForwardAndAccess) {
   EXPECT_EQ(seq.size(), 4u);
 
   const TensorD x = TensorD::constant(MatD::Random(5, 4));
-  const TensorD manual =
-      autograd::tanh(seq.at<nn::LinearD>(2).forward(autograd::relu(first.forward(x))));
+  const TensorD manual = autograd::tanh(seq.at<nn::LinearD>(2).forward(autograd::relu(first.forward(x))));
   EXPECT_EQ(seq.forward(x).value(), manual.value());
   autograd::sum(seq.forward(x)).backward();
   EXPECT_TRUE(seq.parameter("2.bias").has_grad());

@@ -124,7 +124,8 @@ void compare_with_reference(const Problem& prob, nn::optim::Optimizer<double>& o
     prob.backward(p);
     opt.step();
     const MatD g = prob.grad(ref_p);
-    for (Eigen::Index i = 0; i < ref_p.size(); ++i) refs[static_cast<std::size_t>(i)].step(ref_p.data()[i], g.data()[i]);
+    for (Eigen::Index i = 0; i < ref_p.size(); ++i)
+      refs[static_cast<std::size_t>(i)].step(ref_p.data()[i], g.data()[i]);
     ASSERT_TRUE(nn_test::near(p.value(), ref_p, 1e-12)) << "after step " << k + 1;
   }
 }
@@ -180,8 +181,7 @@ TEST(RMSprop, EveryOptionMatchesPyTorchFormula) {
       {nn::optim::RMSpropOptions().lr(3e-3).alpha(0.97).eps(1e-6), {3e-3, 0.97, 1e-6, 0.0, 0.0, false}},
       {nn::optim::RMSpropOptions().momentum(0.8), {1e-2, 0.99, 1e-8, 0.0, 0.8, false}},
       {nn::optim::RMSpropOptions().centered(true).weight_decay(0.1), {1e-2, 0.99, 1e-8, 0.1, 0.0, true}},
-      {nn::optim::RMSpropOptions().lr(0.02).centered(true).momentum(0.5).alpha(0.9),
-       {0.02, 0.9, 1e-8, 0.0, 0.5, true}},
+      {nn::optim::RMSpropOptions().lr(0.02).centered(true).momentum(0.5).alpha(0.9), {0.02, 0.9, 1e-8, 0.0, 0.5, true}},
   };
   for (std::size_t i = 0; i < cases.size(); ++i) {
     SCOPED_TRACE(i);
@@ -435,7 +435,8 @@ TEST(Optimizer, FitsALinearRegression) {
   for (int which = 0; which < 2; ++which) {
     nn::LinearD model(3, 1, rng);
     std::unique_ptr<nn::optim::Optimizer<double>> opt;
-    if (which == 0) opt = std::make_unique<nn::optim::AdamD>(model.named_parameters(), nn::optim::AdamOptions().lr(0.05));
+    if (which == 0)
+      opt = std::make_unique<nn::optim::AdamD>(model.named_parameters(), nn::optim::AdamOptions().lr(0.05));
     if (which == 1) opt = std::make_unique<nn::optim::RMSpropD>(model.named_parameters());
     const double initial = nn::functional::mse_loss(model.forward(x), y).item();
     for (int k = 0; k < 400; ++k) {

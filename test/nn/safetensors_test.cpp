@@ -108,12 +108,13 @@ Bytes hand_built_f32_file() {
   const std::string header =
       R"({"__metadata__":{"format":"pt"},"weight":{"dtype":"F32","shape":[1,2],"data_offsets":[0,8]},)"
       R"("bias":{"dtype":"F32","shape":[1],"data_offsets":[8,12]}})"
-      "   ";  // 149 bytes of JSON + 3 spaces = 152
+      "   ";                                          // 149 bytes of JSON + 3 spaces = 152
   const std::string length("\x98\0\0\0\0\0\0\0", 8);  // 152, u64 little-endian
-  const std::string data("\x00\x00\x80\x3f"   // 1.0f
-                         "\x00\x00\x00\xc0"   // -2.0f
-                         "\x00\x00\x00\x3f",  // 0.5f
-                         12);
+  const std::string data(
+      "\x00\x00\x80\x3f"   // 1.0f
+      "\x00\x00\x00\xc0"   // -2.0f
+      "\x00\x00\x00\x3f",  // 0.5f
+      12);
   const std::string file = length + header + data;
   return Bytes(file.begin(), file.end());
 }
@@ -123,8 +124,8 @@ TEST(SafetensorsFormat, SerializeWritesTheHandBuiltBytes) {
   w << 1.0f, -2.0f;
   autograd::Matrix<float> b(1, 1);
   b << 0.5f;
-  const Bytes bytes = st::serialize({{"weight", st::Tensor::matrix(w)}, {"bias", st::Tensor::vector(b)}},
-                                    {{"format", "pt"}});
+  const Bytes bytes =
+      st::serialize({{"weight", st::Tensor::matrix(w)}, {"bias", st::Tensor::vector(b)}}, {{"format", "pt"}});
   EXPECT_EQ(bytes, hand_built_f32_file());
 }
 
@@ -148,8 +149,8 @@ TEST(SafetensorsFormat, ParsesTheHandBuiltBytes) {
 TEST(SafetensorsFormat, F64ScalarWithoutMetadataMatchesHandBuiltBytes) {
   const std::string header = R"({"x":{"dtype":"F64","shape":[],"data_offsets":[0,8]}})"
                              "   ";  // 53 + 3 = 56
-  const std::string file = std::string("\x38\0\0\0\0\0\0\0", 8) + header +
-                           std::string("\x00\x00\x00\x00\x00\x00\xf8\x3f", 8);  // 1.5
+  const std::string file =
+      std::string("\x38\0\0\0\0\0\0\0", 8) + header + std::string("\x00\x00\x00\x00\x00\x00\xf8\x3f", 8);  // 1.5
   const Bytes expected(file.begin(), file.end());
   EXPECT_EQ(st::serialize({{"x", st::Tensor::scalar(1.5)}}), expected);
   const st::File f = st::parse(expected, "hand");
@@ -177,8 +178,8 @@ TEST(SafetensorsFormat, ParsesAnyKeyOrderAndWhitespace) {
 TEST(SafetensorsFormat, HeaderIsPaddedToEightBytes) {
   std::mt19937_64 rng(3);
   for (int len = 1; len <= 16; ++len) {
-    const Bytes b = st::serialize({{std::string(static_cast<std::size_t>(len), 'n'),
-                                    st::Tensor::matrix(random_matrix<float>(1, 1, rng))}});
+    const Bytes b = st::serialize(
+        {{std::string(static_cast<std::size_t>(len), 'n'), st::Tensor::matrix(random_matrix<float>(1, 1, rng))}});
     std::uint64_t n = 0;
     for (int i = 0; i < 8; ++i) n |= std::uint64_t{b[static_cast<std::size_t>(i)]} << (8 * i);
     EXPECT_EQ(n % 8, 0u) << len;
@@ -239,15 +240,16 @@ TEST(SafetensorsTensor, VectorNeedsOneRow) {
 
 TEST(SafetensorsSerialize, RejectsBadNames) {
   const st::Tensor t = st::Tensor::scalar(1.0f);
-  EXPECT_TRUE(contains([&] {
-    try {
-      st::serialize({{"a", t}, {"a", t}});
-    } catch (const nn::SafetensorsError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  }(),
-              "duplicate tensor name 'a'"));
+  EXPECT_TRUE(contains(
+      [&] {
+        try {
+          st::serialize({{"a", t}, {"a", t}});
+        } catch (const nn::SafetensorsError& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      }(),
+      "duplicate tensor name 'a'"));
   EXPECT_THROW(st::serialize({{"", t}}), nn::SafetensorsError);
   EXPECT_THROW(st::serialize({{"__metadata__", t}}), nn::SafetensorsError);
   EXPECT_THROW(st::serialize({{"bad \xff utf8", t}}), nn::SafetensorsError);
@@ -266,9 +268,9 @@ TEST(SafetensorsValidation, ShortFile) {
 
 TEST(SafetensorsValidation, HeaderLength) {
   EXPECT_TRUE(contains(parse_error({0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, '{', '}'}),
-              "header length 18446744073709551615 (file bytes 0..8) exceeds the limit of 100000000"));
+                       "header length 18446744073709551615 (file bytes 0..8) exceeds the limit of 100000000"));
   EXPECT_TRUE(contains(parse_error({100, 0, 0, 0, 0, 0, 0, 0, '{', '}'}),
-              "header length 100 (file bytes 0..8) exceeds the 2 bytes after the length field"));
+                       "header length 100 (file bytes 0..8) exceeds the 2 bytes after the length field"));
   EXPECT_TRUE(contains(parse_error({0, 0, 0, 0, 0, 0, 0, 0}), "does not start with '{'"));
   EXPECT_TRUE(contains(parse_error(make_file(" {}", {})), "does not start with '{'"));
 }
@@ -288,82 +290,81 @@ TEST(SafetensorsValidation, NotJson) {
   EXPECT_TRUE(contains(parse_error(make_file("{\"a\"://c\n{}}", {})), "header is not valid JSON"));
   // Deep nesting stops at the first level the format does not have.
   EXPECT_TRUE(contains(parse_error(make_file("{\"a\":" + std::string(100000, '['), {})),
-              "tensor 'a': expected an object, found an array"));
+                       "tensor 'a': expected an object, found an array"));
 }
 
 TEST(SafetensorsValidation, EntryFields) {
   auto entry = [](const std::string& fields) { return make_file("{\"t\":{" + fields + "}}", kFour); };
   EXPECT_TRUE(contains(parse_error(entry(R"("dtype":"F32","shape":[1])")), "tensor 't': missing field 'data_offsets'"));
   EXPECT_TRUE(contains(parse_error(entry(R"("dtype":"F32","dtype":"F32","shape":[1],"data_offsets":[0,4])")),
-              "tensor 't': duplicate field 'dtype'"));
+                       "tensor 't': duplicate field 'dtype'"));
   EXPECT_TRUE(contains(parse_error(entry(R"("dtype":"F32","shape":[1],"data_offsets":[0,4],"x":1)")),
-              "tensor 't': unknown field 'x'"));
+                       "tensor 't': unknown field 'x'"));
   EXPECT_TRUE(contains(parse_error(entry(R"("dtype":32,"shape":[1],"data_offsets":[0,4])")),
-              "tensor 't' field 'dtype': expected a string, found a number"));
+                       "tensor 't' field 'dtype': expected a string, found a number"));
   EXPECT_TRUE(contains(parse_error(entry(R"("dtype":"F32","shape":[-1],"data_offsets":[0,4])")),
-              "tensor 't' field 'shape' must hold non-negative integers, found a negative number"));
-  EXPECT_TRUE(contains(parse_error(entry(R"("dtype":"F32","shape":[1.5],"data_offsets":[0,4])")),
-              "found 1.5"));
+                       "tensor 't' field 'shape' must hold non-negative integers, found a negative number"));
+  EXPECT_TRUE(contains(parse_error(entry(R"("dtype":"F32","shape":[1.5],"data_offsets":[0,4])")), "found 1.5"));
   EXPECT_TRUE(contains(parse_error(entry(R"("dtype":"F32","shape":[1],"data_offsets":[0,18446744073709551616])")),
-              "field 'data_offsets' must hold non-negative integers below 2^64"));
+                       "field 'data_offsets' must hold non-negative integers below 2^64"));
   EXPECT_TRUE(contains(parse_error(entry(R"("dtype":"F32","shape":[1,1,1],"data_offsets":[0,4])")),
-              "has more than 2 entries; only tensors of rank 0, 1 and 2 are supported"));
+                       "has more than 2 entries; only tensors of rank 0, 1 and 2 are supported"));
   EXPECT_TRUE(contains(parse_error(entry(R"("dtype":"F32","shape":[1],"data_offsets":[0,4,4])")),
-              "must have exactly 2 entries"));
-  EXPECT_TRUE(contains(parse_error(entry(R"("dtype":"F32","shape":[1],"data_offsets":[4])")),
-              "must have exactly 2 entries"));
+                       "must have exactly 2 entries"));
+  EXPECT_TRUE(
+      contains(parse_error(entry(R"("dtype":"F32","shape":[1],"data_offsets":[4])")), "must have exactly 2 entries"));
   EXPECT_TRUE(contains(parse_error(entry(R"("dtype":"F32","shape":[[1]],"data_offsets":[0,4])")),
-              "expected a non-negative integer, found an array"));
-  EXPECT_TRUE(contains(parse_error(entry(R"("dtype":"F32","shape":null,"data_offsets":[0,4])")),
-              "found null"));
+                       "expected a non-negative integer, found an array"));
+  EXPECT_TRUE(contains(parse_error(entry(R"("dtype":"F32","shape":null,"data_offsets":[0,4])")), "found null"));
 }
 
 TEST(SafetensorsValidation, Dtypes) {
   EXPECT_TRUE(contains(parse_error(make_file(R"({"h":{"dtype":"F16","shape":[2],"data_offsets":[0,4]}})", kFour)),
-              "tensor 'h': dtype 'F16' is not supported (only F32 and F64)"));
+                       "tensor 'h': dtype 'F16' is not supported (only F32 and F64)"));
   EXPECT_TRUE(contains(parse_error(make_file(R"({"h":{"dtype":"f32","shape":[1],"data_offsets":[0,4]}})", kFour)),
-              "tensor 'h': unknown dtype 'f32'"));
+                       "tensor 'h': unknown dtype 'f32'"));
 }
 
 TEST(SafetensorsValidation, OffsetsAndSizes) {
   EXPECT_TRUE(contains(parse_error(make_file(R"({"t":{"dtype":"F32","shape":[1],"data_offsets":[4,0]}})", kFour)),
-              "tensor 't': data_offsets [4, 0] end before begin"));
+                       "tensor 't': data_offsets [4, 0] end before begin"));
   const Bytes far = make_file(R"({"t":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})", kFour);
-  EXPECT_TRUE(contains(parse_error(far), "tensor 't': data_offsets [0, 8] reach file byte 62 + 8, past the end of "
-                                          "the 4-byte data buffer (file size 66; truncated?)"));
+  EXPECT_TRUE(contains(parse_error(far),
+                       "tensor 't': data_offsets [0, 8] reach file byte 62 + 8, past the end of "
+                       "the 4-byte data buffer (file size 66; truncated?)"));
   EXPECT_TRUE(contains(parse_error(make_file(R"({"t":{"dtype":"F64","shape":[1],"data_offsets":[0,4]}})", kFour)),
-              "data_offsets [0, 4] span 4 bytes, but shape [1] of F64 needs 8"));
-  EXPECT_TRUE(contains(parse_error(make_file(R"({"t":{"dtype":"F32","shape":[4294967296,4294967296],"data_offsets":[0,4]}})",
-                                    kFour)),
-              "has more elements than fit in 64 bits"));
-  EXPECT_TRUE(contains(parse_error(make_file(R"({"t":{"dtype":"F64","shape":[4611686018427387904,2],"data_offsets":[0,4]}})",
-                                    kFour)),
-              "needs more bytes than fit in 64 bits"));
-  EXPECT_TRUE(contains(parse_error(make_file(R"({"t":{"dtype":"F32","shape":[0,18446744073709551615],"data_offsets":[0,0]}})",
-                                    {})),
-              "has a dimension too large to index"));
+                       "data_offsets [0, 4] span 4 bytes, but shape [1] of F64 needs 8"));
+  EXPECT_TRUE(contains(
+      parse_error(make_file(R"({"t":{"dtype":"F32","shape":[4294967296,4294967296],"data_offsets":[0,4]}})", kFour)),
+      "has more elements than fit in 64 bits"));
+  EXPECT_TRUE(contains(
+      parse_error(make_file(R"({"t":{"dtype":"F64","shape":[4611686018427387904,2],"data_offsets":[0,4]}})", kFour)),
+      "needs more bytes than fit in 64 bits"));
+  EXPECT_TRUE(contains(
+      parse_error(make_file(R"({"t":{"dtype":"F32","shape":[0,18446744073709551615],"data_offsets":[0,0]}})", {})),
+      "has a dimension too large to index"));
 }
 
 TEST(SafetensorsValidation, TensorsMustTileTheBuffer) {
   const Bytes twelve(12, 0);
   EXPECT_TRUE(contains(parse_error(make_file(R"({"a":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},)"
-                                    R"("b":{"dtype":"F32","shape":[2],"data_offsets":[4,12]}})",
-                                    twelve)),
-              "tensor 'b': data_offsets begin at buffer byte 4 (file byte "));
+                                             R"("b":{"dtype":"F32","shape":[2],"data_offsets":[4,12]}})",
+                                             twelve)),
+                       "tensor 'b': data_offsets begin at buffer byte 4 (file byte "));
   EXPECT_TRUE(contains(parse_error(make_file(R"({"a":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},)"
-                                    R"("b":{"dtype":"F32","shape":[2],"data_offsets":[4,12]}})",
-                                    twelve)),
-              "(overlap)"));
+                                             R"("b":{"dtype":"F32","shape":[2],"data_offsets":[4,12]}})",
+                                             twelve)),
+                       "(overlap)"));
   EXPECT_TRUE(contains(parse_error(make_file(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},)"
-                                    R"("b":{"dtype":"F32","shape":[1],"data_offsets":[8,12]}})",
-                                    twelve)),
-              "tensor 'b': data_offsets begin at buffer byte 8"));
+                                             R"("b":{"dtype":"F32","shape":[1],"data_offsets":[8,12]}})",
+                                             twelve)),
+                       "tensor 'b': data_offsets begin at buffer byte 8"));
   EXPECT_TRUE(contains(parse_error(make_file(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},)"
-                                    R"("b":{"dtype":"F32","shape":[1],"data_offsets":[8,12]}})",
-                                    twelve)),
-              "(a gap)"));
+                                             R"("b":{"dtype":"F32","shape":[1],"data_offsets":[8,12]}})",
+                                             twelve)),
+                       "(a gap)"));
   EXPECT_TRUE(contains(parse_error(make_file(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})", Bytes(8, 0))),
-              "the tensors cover 4 of the 8 data bytes; file bytes 66..70 belong to no tensor"));
+                       "the tensors cover 4 of the 8 data bytes; file bytes 66..70 belong to no tensor"));
   // Zero-sized tensors may sit anywhere a tensor boundary is.
   const st::File f = st::parse(make_file(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},)"
                                          R"("e":{"dtype":"F32","shape":[0,3],"data_offsets":[4,4]}})",
@@ -374,15 +375,15 @@ TEST(SafetensorsValidation, TensorsMustTileTheBuffer) {
 
 TEST(SafetensorsValidation, DuplicatesAndMetadata) {
   EXPECT_TRUE(contains(parse_error(make_file(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},)"
-                                    R"("a":{"dtype":"F32","shape":[0],"data_offsets":[4,4]}})",
-                                    kFour)),
-              "duplicate tensor name 'a'"));
-  EXPECT_TRUE(contains(parse_error(make_file(R"({"__metadata__":{"k":"v","k":"w"}})", {})),
-              "duplicate __metadata__ key 'k'"));
-  EXPECT_TRUE(contains(parse_error(make_file(R"({"__metadata__":{},"__metadata__":{}})", {})),
-              "__metadata__ appears twice"));
+                                             R"("a":{"dtype":"F32","shape":[0],"data_offsets":[4,4]}})",
+                                             kFour)),
+                       "duplicate tensor name 'a'"));
+  EXPECT_TRUE(
+      contains(parse_error(make_file(R"({"__metadata__":{"k":"v","k":"w"}})", {})), "duplicate __metadata__ key 'k'"));
+  EXPECT_TRUE(
+      contains(parse_error(make_file(R"({"__metadata__":{},"__metadata__":{}})", {})), "__metadata__ appears twice"));
   EXPECT_TRUE(contains(parse_error(make_file(R"({"__metadata__":{"k":1}})", {})),
-              "__metadata__ key 'k': expected a string value, found a number"));
+                       "__metadata__ key 'k': expected a string value, found a number"));
   EXPECT_TRUE(contains(parse_error(make_file(R"({"__metadata__":"x"})", {})), "expected an object, found a string"));
 }
 
@@ -571,7 +572,8 @@ TEST(SafetensorsModules, LoadWeightsCastsLikeLoadStateDict) {
   nn::save_weights(f, dir.file("f.safetensors"));
   nn::load_weights(back, dir.file("f.safetensors"));
   for (std::size_t i = 0; i < pd.size(); ++i) {
-    EXPECT_TRUE(bit_equal(back.named_parameters()[i].second.value(), pf[i].second.value().template cast<double>().eval()));
+    EXPECT_TRUE(
+        bit_equal(back.named_parameters()[i].second.value(), pf[i].second.value().template cast<double>().eval()));
   }
 }
 
@@ -581,7 +583,8 @@ TEST(SafetensorsModules, LoadsRowsGivenAsOneOrTwoDimensions) {
   WeightsNet<float> a(1), b(2);
   st::NamedTensors tensors;
   for (const auto& [name, p] : a.named_parameters()) {
-    tensors.emplace_back(name, name == "scale" ? st::Tensor::vector<float>(p.value()) : st::Tensor::matrix<float>(p.value()));
+    tensors.emplace_back(name,
+                         name == "scale" ? st::Tensor::vector<float>(p.value()) : st::Tensor::matrix<float>(p.value()));
   }
   st::save(dir.file("x.safetensors"), tensors);
   nn::load_weights(b, dir.file("x.safetensors"));

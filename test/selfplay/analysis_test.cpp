@@ -193,7 +193,8 @@ TEST(Bootstrap, CoversTheTrueMeanAboutAsOftenAsItSays) {
   for (int t = 0; t < trials; ++t) {
     std::vector<double> x(30);
     for (double& v : x) v = 1.0 + 2.0 * std::sqrt(-2.0 * std::log(unit())) * std::cos(2 * std::numbers::pi * unit());
-    const Interval ci = bootstrap_ci(x, Statistic::Mean, BootstrapOptions().resamples(2000).seed(static_cast<std::uint64_t>(t)));
+    const Interval ci =
+        bootstrap_ci(x, Statistic::Mean, BootstrapOptions().resamples(2000).seed(static_cast<std::uint64_t>(t)));
     if (ci.lo <= 1.0 && 1.0 <= ci.hi) ++covered;
   }
   const double rate = static_cast<double>(covered) / trials;
@@ -371,7 +372,7 @@ TEST(Pca, SparseMatchesDenseOnBothPaths) {
   const int dim = 80;  // columns 60-79 are never one
   const auto rows = patterned_rows(400, 3);
   const Pca dense = fit_pca(densify(rows, dim), 2);
-  const Pca direct = fit_pca_sparse(rows, dim, 2);                                  // m <= max_dense
+  const Pca direct = fit_pca_sparse(rows, dim, 2);                                      // m <= max_dense
   const Pca iterative = fit_pca_sparse(rows, dim, 2, SparsePcaOptions().max_dense(0));  // subspace iteration
   EXPECT_TRUE(iterative.converged);
   for (const Pca* p : {&direct, &iterative}) {
@@ -395,10 +396,10 @@ TEST(Pca, SparseMatchesDenseOnBothPaths) {
 }
 
 TEST(Pca, SparseRejectsBadRows) {
-  EXPECT_THROW(fit_pca_sparse({{0, 1}, {5}}, 4, 1), AnalysisError);     // index outside [0, dim)
-  EXPECT_THROW(fit_pca_sparse({{1, 0}, {2}}, 4, 1), AnalysisError);     // unsorted
-  EXPECT_THROW(fit_pca_sparse({{0, 1}}, 4, 1), AnalysisError);          // one row
-  EXPECT_THROW(fit_pca_sparse({{0}, {0}}, 4, 2), AnalysisError);        // one column ever one, k = 2
+  EXPECT_THROW(fit_pca_sparse({{0, 1}, {5}}, 4, 1), AnalysisError);  // index outside [0, dim)
+  EXPECT_THROW(fit_pca_sparse({{1, 0}, {2}}, 4, 1), AnalysisError);  // unsorted
+  EXPECT_THROW(fit_pca_sparse({{0, 1}}, 4, 1), AnalysisError);       // one row
+  EXPECT_THROW(fit_pca_sparse({{0}, {0}}, 4, 2), AnalysisError);     // one column ever one, k = 2
   const Pca p = fit_pca_sparse({{0}, {1}, {0, 1}, {}}, 3, 2);
   // Two independent fair 0/1 columns: covariance 0.25 I.
   EXPECT_NEAR(p.variance(0), 0.25, 1e-12);

@@ -24,7 +24,7 @@ using selfplay::StepBuffer;
 
 struct Batch {
   StepBuffer steps;
-  StepBuffer encode;  // [s0 ; sT] per episode
+  StepBuffer encode;           // [s0 ; sT] per episode
   std::vector<Mat> summaries;  // detached summary per episode (rollout values)
 };
 
@@ -37,8 +37,8 @@ Batch rollout(const std::string& env_name, Agent<double>& agent, EpisodicMemory<
   auto env = envs::make(env_name, opts);
   envs::Rng env_rng(seed);
   std::mt19937_64 rng(seed + 1);
-  Batch b{StepBuffer(env->info().obs_kind, env->info().obs_dim), StepBuffer(env->info().obs_kind, env->info().obs_dim),
-          {}};
+  Batch b{
+      StepBuffer(env->info().obs_kind, env->info().obs_dim), StepBuffer(env->info().obs_kind, env->info().obs_dim), {}};
   envs::Observation obs = env->make_observation(), s0 = env->make_observation();
   std::vector<double> enc(static_cast<std::size_t>(agent.spec().features));
   for (int e = 0; e < episodes; ++e) {
@@ -123,19 +123,26 @@ TensorD stepwise_loss(Agent<double>& agent, const Batch& b, EpisodicMemory<doubl
     for (int t = starts[static_cast<std::size_t>(e)]; t < starts[static_cast<std::size_t>(e) + 1]; ++t) {
       TensorD h = agent.features.forward(input_row(b.steps, t, agent.spec().duplicate_obs));
       switch (agent.spec().activation) {
-        case selfplay::Activation::Relu: h = autograd::relu(h); break;
-        case selfplay::Activation::Tanh: h = autograd::tanh(h); break;
-        case selfplay::Activation::ReluTanh: h = autograd::relu(autograd::tanh(h)); break;
+        case selfplay::Activation::Relu:
+          h = autograd::relu(h);
+          break;
+        case selfplay::Activation::Tanh:
+          h = autograd::tanh(h);
+          break;
+        case selfplay::Activation::ReluTanh:
+          h = autograd::relu(autograd::tanh(h));
+          break;
       }
       if (m.defined()) h = autograd::concat_cols(std::vector<TensorD>{h, m});
       const TensorD logits = agent.actor.forward(h);
       const TensorD v = agent.critic.forward(h);
       const double g = returns[static_cast<std::size_t>(t)];
       const double adv = g - v.item();
-      const TensorD logp = autograd::pick(autograd::log_softmax(logits), {b.steps.actions()[static_cast<std::size_t>(t)]});
-      TensorD term = -(logp * adv) + nn::functional::smooth_l1_loss(v, TensorD::scalar(g),
-                                                                     nn::functional::Reduction::Sum) *
-                                         o.critic_lambda;
+      const TensorD logp =
+          autograd::pick(autograd::log_softmax(logits), {b.steps.actions()[static_cast<std::size_t>(t)]});
+      TensorD term =
+          -(logp * adv) +
+          nn::functional::smooth_l1_loss(v, TensorD::scalar(g), nn::functional::Reduction::Sum) * o.critic_lambda;
       if (o.entropy_beta != 0) term = term - autograd::sum(nn::functional::entropy(logits)) * o.entropy_beta;
       total = total + term;
     }

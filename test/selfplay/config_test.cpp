@@ -131,8 +131,11 @@ TEST(EnvDefaults, OverrideOrderIsEnvPresetFileSet) {
   EXPECT_EQ(c.batch_size, 1);  // the preset is not about batch sizes
   EXPECT_EQ(c.origins.at("batch_size"), "env default (acrobot)");
   // preset < file < --set, whatever the order the keys are written in.
-  c = resolve_config({{"network.features", "20"}, {"batch_size", "4"}, {"preset", "reference-code"},
-                      {"env", "acrobot"}, {"network.features", "30"}},
+  c = resolve_config({{"network.features", "20"},
+                      {"batch_size", "4"},
+                      {"preset", "reference-code"},
+                      {"env", "acrobot"},
+                      {"network.features", "30"}},
                      {"file a.toml", "file a.toml", "file a.toml", "file a.toml", "--set"});
   EXPECT_EQ(c.features, 30);
   EXPECT_EQ(c.origins.at("network.features"), "--set");

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -13,7 +14,6 @@
 #include <random>
 #include <sstream>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "autograd/gradcheck.h"
@@ -56,10 +56,10 @@ double max_abs_diff(const MatF& a, const MatF& b) { return (a - b).cwiseAbs().ma
 
 struct Role {
   const char* name;
-  bool goal;         // the step has a goal g
-  bool goal_input;   // the network reads one (false: [s] alone)
-  bool alice;        // STOP and the memory's encodings
-  bool memory;       // heads see [h ; m]
+  bool goal;        // the step has a goal g
+  bool goal_input;  // the network reads one (false: [s] alone)
+  bool alice;       // STOP and the memory's encodings
+  bool memory;      // heads see [h ; m]
 };
 
 // Every network a setting builds: no-selfplay Bob on [s ; 0] or [s], Bob in
@@ -134,8 +134,8 @@ TEST(RolloutEqualsTape, LogitsProbabilitiesAndEncodingsOfEveryNetwork) {
           tuples.add_step(g, &s, 0);
         }
       }
-      const auto out = agent.forward_batch(
-          steps, role.memory ? autograd::Tensor::constant(memory_rows) : autograd::Tensor());
+      const auto out =
+          agent.forward_batch(steps, role.memory ? autograd::Tensor::constant(memory_rows) : autograd::Tensor());
       const MatF probs = autograd::softmax(out.logits).value();
       for (int t = 0; t < n; ++t) {
         EXPECT_LT(max_abs_diff(out.logits.value().row(t), rollout_logits[static_cast<std::size_t>(t)]), 1e-5)
@@ -157,8 +157,9 @@ TEST(RolloutEqualsTape, LstmStepEqualsLSTMCell) {
   for (int H : {1, 7, 50}) {
     nn::BasicLSTMCell<float> cell(H, H, rng);
     MatF x = random_mat(rng, 1, H, 2.0f), h = random_mat(rng, 1, H), c = random_mat(rng, 1, H, 3.0f);
-    const auto s = cell.forward(autograd::Tensor::constant(x),
-                                nn::BasicLSTMState<float>{autograd::Tensor::constant(h), autograd::Tensor::constant(c)});
+    const auto s =
+        cell.forward(autograd::Tensor::constant(x),
+                     nn::BasicLSTMState<float>{autograd::Tensor::constant(h), autograd::Tensor::constant(c)});
     std::vector<float> gates(static_cast<std::size_t>(4 * H));
     selfplay::kernels::lstm_step(cell.parameter("weight_ih").value(), cell.parameter("weight_hh").value(),
                                  cell.parameter("bias_ih").value(), cell.parameter("bias_hh").value(), x.data(),

@@ -95,7 +95,8 @@ TEST(ActorCriticLoss, MseCriticAndBatchNormalisedAdvantage) {
       selfplay::actor_critic_loss(TensorD::constant(h.logits), TensorD::constant(h.values), h.actions, h.returns, o);
   std::vector<double> adv(3);
   double mean = 0;
-  for (int i = 0; i < 3; ++i) mean += (adv[static_cast<std::size_t>(i)] = h.returns[static_cast<std::size_t>(i)] - h.values(i, 0)) / 3;
+  for (int i = 0; i < 3; ++i)
+    mean += (adv[static_cast<std::size_t>(i)] = h.returns[static_cast<std::size_t>(i)] - h.values(i, 0)) / 3;
   double var = 0;
   for (double a : adv) var += (a - mean) * (a - mean) / 3;
   double actor = 0, critic = 0;
@@ -123,9 +124,9 @@ TEST(ActorCriticLoss, GradcheckThroughLogits) {
 
 TEST(ActorCriticLoss, RejectsMismatchedSizes) {
   Hand h;
-  EXPECT_THROW(selfplay::actor_critic_loss(TensorD::constant(h.logits), TensorD::constant(h.values), {0, 1},
-                                           h.returns, {}),
-               selfplay::Error);
+  EXPECT_THROW(
+      selfplay::actor_critic_loss(TensorD::constant(h.logits), TensorD::constant(h.values), {0, 1}, h.returns, {}),
+      selfplay::Error);
 }
 
 }  // namespace

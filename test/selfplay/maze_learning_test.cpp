@@ -74,8 +74,7 @@ TEST(MazeLearning, TargetRewardRisesAboveRandomPolicy) {
   const double se = std::sqrt(std::pow(stddev(trained.r, n - kWindow, n), 2) / kWindow +
                               std::pow(stddev(random, 0, random.size()), 2) / kWindow);
   std::printf("maze learning: random policy %.3f, trained (last %lld) %.3f, first %lld %.3f, se %.3f\n", rand,
-              static_cast<long long>(kWindow), late, static_cast<long long>(kWindow), mean(trained.r, 0, kWindow),
-              se);
+              static_cast<long long>(kWindow), late, static_cast<long long>(kWindow), mean(trained.r, 0, kWindow), se);
   EXPECT_GT(late - rand, 5 * se) << "random " << rand << " trained " << late;
   EXPECT_GT(late - mean(trained.r, 0, kWindow), 5 * se);
 }

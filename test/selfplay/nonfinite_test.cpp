@@ -66,8 +66,6 @@ TEST(NonFinite, AGradientOverflowUnderAFiniteLossStopsAtThatUpdate) {
   EXPECT_NE(m.find("bob update 1: the gradient norm is not finite"), std::string::npos) << m;
 }
 
-TEST(NonFinite, ANormalLearningRateFinishes) {
-  EXPECT_EQ(stop_message(tiny("adam", "1e-3")), "(the run finished)");
-}
+TEST(NonFinite, ANormalLearningRateFinishes) { EXPECT_EQ(stop_message(tiny("adam", "1e-3")), "(the run finished)"); }
 
 }  // namespace

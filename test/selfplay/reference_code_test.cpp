@@ -208,9 +208,9 @@ TEST(ReferencePreset, LossEqualsTorchGolden) {
   paper.return_normalization = selfplay::ReturnNorm::None;
   paper.actor_gamma_weight = false;
   const auto out2 = agent.forward_batch(steps, TensorD());
-  EXPECT_GT(std::abs(selfplay::update_loss(paper, steps, out2.logits, out2.values).total.item() -
-                     c.at("loss").get<double>()),
-            0.1);
+  EXPECT_GT(
+      std::abs(selfplay::update_loss(paper, steps, out2.logits, out2.values).total.item() - c.at("loss").get<double>()),
+      0.1);
 }
 
 // ---------------------------------------------------------------------------

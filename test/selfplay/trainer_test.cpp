@@ -2,9 +2,9 @@
 // that is real (a corridor where reward is to the right).
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cstdio>
 #include <filesystem>
-#include <unistd.h>
 #include <mutex>
 #include <numeric>
 #include <sstream>

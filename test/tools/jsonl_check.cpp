@@ -62,8 +62,8 @@ int main(int argc, char** argv) {
       const auto j = nlohmann::json::parse(text.begin() + static_cast<std::ptrdiff_t>(begin),
                                            text.begin() + static_cast<std::ptrdiff_t>(end), nullptr, false);
       if (!j.is_object()) {
-        std::cout << arg << ":" << line << ": not a JSON object: " << text.substr(begin, std::min<std::size_t>(80, end - begin))
-                  << "\n";
+        std::cout << arg << ":" << line
+                  << ": not a JSON object: " << text.substr(begin, std::min<std::size_t>(80, end - begin)) << "\n";
         ++bad;
       }
       ++lines;
