@@ -72,6 +72,7 @@ CommandResult run_command(const std::vector<std::string>& argv) {
   ::unlink(out_name);
   ::unlink(err_name);
   std::vector<char*> args;
+  args.reserve(argv.size() + 1);
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
   const pid_t pid = ::fork();
@@ -106,7 +107,7 @@ fs::path find_on_path(const std::string& name) {
   std::string dir;
   while (std::getline(ss, dir, ':')) {
     if (dir.empty()) continue;
-    const fs::path p = fs::path(dir) / name;
+    fs::path p = fs::path(dir) / name;
     if (::access(p.c_str(), X_OK) == 0 && !fs::is_directory(p)) return p;
   }
   return {};
@@ -147,7 +148,7 @@ std::string array_spec(const std::vector<std::size_t>& idx) {
 
 fs::path self_exe() {
   std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  fs::path p = fs::read_symlink("/proc/self/exe", ec);
   if (ec) throw IoError("cannot find the msp binary (/proc/self/exe): " + ec.message());
   return p;
 }

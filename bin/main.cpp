@@ -12,7 +12,9 @@
 #include "bin/run_dir.h"
 #include "selfplay/config.h"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run(int argc, char** argv) {
   // Keeps freed memory in the process (Note [malloc tuning] in
   // autograd/allocator.cpp); GLIBC_TUNABLES, when set, wins.
   autograd::tune_allocator();
@@ -50,4 +52,19 @@ int main(int argc, char** argv) {
     return msp_cli::kBadInput;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Setting up the command line can throw too (CLI11 rejects a malformed
+  // option table): nothing may escape main without a message.
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "msp: error: " << e.what() << "\n";
+  } catch (...) {
+    std::cerr << "msp: error: an exception of unknown type\n";
+  }
+  return msp_cli::kBadInput;
 }

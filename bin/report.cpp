@@ -559,7 +559,7 @@ void Reporter::section_paper(std::string& md) {
     for (const Group& g : groups_) {
       const auto v = values_at(g, c);
       if (v.empty()) {
-        row.push_back("n/a");
+        row.emplace_back("n/a");
         continue;
       }
       const sp::MeanStd ms = sp::mean_std(v);

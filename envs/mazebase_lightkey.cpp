@@ -10,7 +10,6 @@ namespace envs {
 
 namespace {
 
-constexpr double kGoalReward = MazeBaseLightKey::kGoalReward;
 constexpr int kSwitchStates = 2;  // LightKey's switch_states
 
 // Note [map ids]: every generated or loaded map gets a process-wide unique
@@ -243,7 +242,7 @@ const std::vector<std::string>& MazeBaseLightKey::vocabulary() {
       w.emplace_back(s);
     }
     for (int i = 0; i < 10; ++i) w.push_back("goal_id" + std::to_string(i));
-    w.push_back("open");
+    w.emplace_back("open");
     for (int i = 0; i < 10; ++i) w.push_back("state" + std::to_string(i));
     return w;
   }();

@@ -339,8 +339,8 @@ void Trainer::window_begin_batch() {
   window_preceding_ = window_count_;
   for (int i = 0; i < window_count_; ++i) {
     const int slot = (window_head_ - window_count_ + i + W) % W;
-    encode_buf_.add_step(window_tuples_[static_cast<std::size_t>(2 * slot)],
-                         &window_tuples_[static_cast<std::size_t>(2 * slot + 1)], 0);
+    encode_buf_.add_step(window_tuples_[2 * static_cast<std::size_t>(slot)],
+                         &window_tuples_[2 * static_cast<std::size_t>(slot) + 1], 0);
   }
 }
 
@@ -352,8 +352,8 @@ void Trainer::window_before_episode() {
   if (!window_enc_fresh_) {
     for (int slot = 0; slot < W; ++slot) {
       if (slot >= window_count_ && window_count_ < W) continue;  // never written
-      alice_->encode(window_tuples_[static_cast<std::size_t>(2 * slot)],
-                     window_tuples_[static_cast<std::size_t>(2 * slot + 1)], window_enc_.data() + slot * F);
+      alice_->encode(window_tuples_[2 * static_cast<std::size_t>(slot)],
+                     window_tuples_[2 * static_cast<std::size_t>(slot) + 1], window_enc_.data() + slot * F);
     }
     window_enc_fresh_ = true;
   }
@@ -759,7 +759,7 @@ void Trainer::save_checkpoint(const std::filesystem::path& path,
     for (int i = 0; i < window_count_; ++i) {
       const int slot = (window_head_ - window_count_ + i + W) % W;
       for (int j = 0; j < 2; ++j) {
-        const envs::Observation& o = window_tuples_[static_cast<std::size_t>(2 * slot + j)];
+        const envs::Observation& o = window_tuples_[2 * static_cast<std::size_t>(slot) + static_cast<std::size_t>(j)];
         if (o.kind() == envs::ObsKind::Dense) {
           w.put_span(o.values().data(), o.values().size());
         } else {
