@@ -12,6 +12,7 @@ packages=(
   gnuplot-nox
   clang libclang-rt-14-dev   # libFuzzer + the sanitizer runtimes (scripts/fuzz.sh)
   clang-format clang-tidy    # scripts/check-format.sh, scripts/check-tidy.sh
+  python3                    # scripts/check-anchors.sh (standard library only)
 )
 
 missing=()
