@@ -30,7 +30,7 @@ const char* kExperiment =
     "[network]\nfeatures = 8\n"
     "[experiment]\nname = \"tiny\"\nsettings = [\"no-selfplay\", \"memory\"]\nseeds = [1, 2]\n";
 
-const char* kRuns[] = {"no-selfplay/seed-1", "no-selfplay/seed-2", "memory/seed-1", "memory/seed-2"};
+const char* kBackendRuns[] = {"no-selfplay/seed-1", "no-selfplay/seed-2", "memory/seed-1", "memory/seed-2"};
 
 // PATH set to `dir` (then /usr/bin:/bin unless `only`) for the guard's lifetime.
 class PathGuard {
@@ -93,7 +93,7 @@ TEST(SlurmCli, LaysOutEveryRunAndSubmitsOneArrayWithItsJobScript) {
   EXPECT_EQ(slurp(d.path() / "sbatch.args"),
             "--parsable " + fs::absolute(d.path() / "exp" / "slurm.sbatch").string() + "\n");
   EXPECT_EQ(slurp(d.path() / "exp" / "slurm" / "jobs.txt"), "4242 0-3\n");
-  for (const char* run : kRuns) EXPECT_TRUE(fs::exists(d.path() / "exp" / "runs" / run / "config.toml")) << run;
+  for (const char* run : kBackendRuns) EXPECT_TRUE(fs::exists(d.path() / "exp" / "runs" / run / "config.toml")) << run;
 
   // The user's own --cpus-per-task replaces the default of one.
   const auto r2 = run_msp(submit(cfg, d.path() / "exp", "--sbatch-arg=--cpus-per-task=4"));
@@ -114,7 +114,7 @@ TEST(SlurmCli, ResubmitsOnlyRunsThatAreNeitherDoneNorUnderWay) {
   fake.command("squeue", "exit 0\n");
   ASSERT_EQ(run_msp(submit(cfg, exp)).code, 0);
   // Run 0 finished, run 2 still queued in job 7: only 1 and 3 go again.
-  write(exp / "runs" / kRuns[0] / "summary.json", "{\"target_episodes\": 600}\n");
+  write(exp / "runs" / kBackendRuns[0] / "summary.json", "{\"target_episodes\": 600}\n");
   fake.command("squeue", "echo '7|2|PENDING|Priority|0|" + script + "'\necho '7|1|CANCELLED|None|0|" + script + "'\n");
   const auto r = run_msp(submit(cfg, exp));
   ASSERT_EQ(r.code, 0) << r.err;
@@ -122,7 +122,7 @@ TEST(SlurmCli, ResubmitsOnlyRunsThatAreNeitherDoneNorUnderWay) {
       << slurp(exp / "slurm.sbatch");
   EXPECT_NE(r.err.find("1 runs of tiny are still queued or running"), std::string::npos) << r.err;
   // Nothing left to submit: no sbatch call, exit 0.
-  for (const char* run : kRuns) write(exp / "runs" / run / "summary.json", "{\"target_episodes\": 600}\n");
+  for (const char* run : kBackendRuns) write(exp / "runs" / run / "summary.json", "{\"target_episodes\": 600}\n");
   fake.command("sbatch", "echo called >&2; exit 1\n");
   const auto none = run_msp(submit(cfg, exp));
   EXPECT_EQ(none.code, 0) << none.err;
@@ -189,9 +189,9 @@ TEST(SlurmCli, StatusCombinesRunFoldersWithTheQueue) {
   };
 
   // 0 running, 1 queued, 2 done, 3 killed by the time limit.
-  write(exp / "runs" / kRuns[2] / "summary.json", "{\"target_episodes\": 600}\n");
-  write(exp / "runs" / kRuns[3] / "log.jsonl", "{\"kind\":\"update\",\"target_episodes\":160}\n");
-  write(exp / "runs" / kRuns[3] / "slurm.log", "2026-01-01T00:00:00Z task 55_3 started on n1 (restart 0)\n");
+  write(exp / "runs" / kBackendRuns[2] / "summary.json", "{\"target_episodes\": 600}\n");
+  write(exp / "runs" / kBackendRuns[3] / "log.jsonl", "{\"kind\":\"update\",\"target_episodes\":160}\n");
+  write(exp / "runs" / kBackendRuns[3] / "slurm.log", "2026-01-01T00:00:00Z task 55_3 started on n1 (restart 0)\n");
   task_out(3, "slurmstepd: error: *** JOB 58 ON n1 CANCELLED AT 2026-01-01T01:00:00 DUE TO TIME LIMIT ***\n");
   fake.command("squeue", "echo '55|0|RUNNING|None|0|" + script + "'\n" + "echo '55|1|PENDING|Priority|0|" + script +
                              "'\n" + "echo '55|3|TIMEOUT|TimeLimit|0|" + script + "'\n" +
@@ -211,7 +211,7 @@ TEST(SlurmCli, StatusCombinesRunFoldersWithTheQueue) {
 
   // Task 3 ended with exit 3 and Slurm has forgotten it: the exit code comes
   // from the run folder's slurm.log, the reason from the task's output.
-  write(exp / "runs" / kRuns[3] / "slurm.log",
+  write(exp / "runs" / kBackendRuns[3] / "slurm.log",
         "2026-01-01T00:00:00Z task 55_3 started on n1 (restart 0)\n2026-01-01T00:01:00Z task 55_3 exit 3\n");
   task_out(3, "msp: training stopped: bob update 11: the loss is not finite\n");
   fake.command("squeue",
@@ -222,16 +222,16 @@ TEST(SlurmCli, StatusCombinesRunFoldersWithTheQueue) {
   EXPECT_NE(r.out.find("the loss is not finite"), std::string::npos) << r.out;
 
   // Nothing failed, some under way: 5. Everything done: 0.
-  write(exp / "runs" / kRuns[3] / "summary.json", "{\"target_episodes\": 600}\n");
+  write(exp / "runs" / kBackendRuns[3] / "summary.json", "{\"target_episodes\": 600}\n");
   EXPECT_EQ(run_msp("experiment status -q " + q(exp)).code, 5);
-  for (const char* run : kRuns) write(exp / "runs" / run / "summary.json", "{\"target_episodes\": 600}\n");
+  for (const char* run : kBackendRuns) write(exp / "runs" / run / "summary.json", "{\"target_episodes\": 600}\n");
   r = run_msp("experiment status " + q(exp));
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("4 done"), std::string::npos) << r.err;
 
   // No squeue reachable: states from the folders alone, said so.
   fake.command("squeue", "echo 'squeue: error: Unable to contact slurm controller' >&2; exit 1\n");
-  fs::remove(exp / "runs" / kRuns[1] / "summary.json");
+  fs::remove(exp / "runs" / kBackendRuns[1] / "summary.json");
   r = run_msp("experiment status " + q(exp));
   EXPECT_EQ(r.code, 6) << r.err;
   EXPECT_NE(r.err.find("Unable to contact slurm controller"), std::string::npos) << r.err;
@@ -249,7 +249,7 @@ TEST(ExperimentCli, StatusOfALocalExperimentFromItsFolders) {
   EXPECT_NE(r.out.find("600/600"), std::string::npos) << r.out;
 
   // A run whose folder lock is held is running; once let go, unfinished, failed.
-  const fs::path busy = exp / "runs" / kRuns[1];
+  const fs::path busy = exp / "runs" / kBackendRuns[1];
   fs::remove(busy / "summary.json");
   const int fd = ::open((busy / ".lock").c_str(), O_RDWR | O_CREAT, 0644);
   ASSERT_GE(fd, 0);

@@ -7,29 +7,13 @@
 
 #include "envs/registry.h"
 #include "selfplay/trainer.h"
+#include "selfplay_test_util.h"
 
 namespace {
 
 using selfplay::Config;
 
-struct Recorder : selfplay::Observer {
-  std::vector<selfplay::TargetRecord> target;
-  std::vector<selfplay::SelfPlayRecord> selfplay;
-  std::vector<selfplay::UpdateRecord> updates;
-  std::ostringstream log;
-  void on_target(const selfplay::TargetRecord& r) override {
-    target.push_back(r);
-    log << selfplay::to_json_line(r) << '\n';
-  }
-  void on_selfplay(const selfplay::SelfPlayRecord& r) override {
-    selfplay.push_back(r);
-    log << selfplay::to_json_line(r) << '\n';
-  }
-  void on_update(const selfplay::UpdateRecord& r) override {
-    updates.push_back(r);
-    log << selfplay::to_json_line(r) << '\n';
-  }
-};
+using selfplay_test::Recorder;
 
 Config mountaincar(selfplay::Setting setting) {
   Config c = selfplay::resolve_config({{"env", "mountaincar"}});

@@ -29,6 +29,7 @@
 #include "selfplay/loss.h"
 #include "selfplay/memory.h"
 #include "selfplay/trainer.h"
+#include "selfplay_test_util.h"
 
 namespace {
 
@@ -567,11 +568,7 @@ TEST(LearnedMemory, ConfigKeysAndRejections) {
 // ---------------------------------------------------------------------------
 // The reference code's two switches (docs/deviations.md).
 
-envs::Observation dense_obs(const std::vector<double>& v) {
-  envs::Observation o(envs::ObsKind::Dense, static_cast<int>(v.size()), 0);
-  std::copy(v.begin(), v.end(), o.values().begin());
-  return o;
-}
+using selfplay_test::dense_obs;
 
 // memory.write_after_update: at batch 1 the memory holds the last episode
 // encoded with the weights after its update; without it, with the weights

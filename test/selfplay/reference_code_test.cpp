@@ -23,6 +23,7 @@
 #include "selfplay/loss.h"
 #include "selfplay/records.h"
 #include "selfplay/trainer.h"
+#include "selfplay_test_util.h"
 #include "support/reference_data.h"
 
 namespace {
@@ -50,11 +51,7 @@ double max_abs_diff(const Mat& a, const Mat& b) {
   return (a - b).cwiseAbs().maxCoeff();
 }
 
-envs::Observation dense_obs(const std::vector<double>& v) {
-  envs::Observation o(envs::ObsKind::Dense, static_cast<int>(v.size()), 0);
-  std::copy(v.begin(), v.end(), o.values().begin());
-  return o;
-}
+using selfplay_test::dense_obs;
 
 envs::Observation sparse_obs(int dim, const std::vector<std::int32_t>& ones) {
   envs::Observation o(envs::ObsKind::SparseBinary, dim, static_cast<int>(ones.size()));

@@ -11,6 +11,7 @@
 
 #include "envs/registry.h"
 #include "selfplay/trainer.h"
+#include "selfplay_test_util.h"
 
 namespace {
 
@@ -70,24 +71,7 @@ void register_corridor() {
   });
 }
 
-struct Recorder : selfplay::Observer {
-  std::vector<selfplay::TargetRecord> target;
-  std::vector<selfplay::SelfPlayRecord> selfplay;
-  std::vector<selfplay::UpdateRecord> updates;
-  std::ostringstream log;
-  void on_target(const selfplay::TargetRecord& r) override {
-    target.push_back(r);
-    log << selfplay::to_json_line(r) << '\n';
-  }
-  void on_selfplay(const selfplay::SelfPlayRecord& r) override {
-    selfplay.push_back(r);
-    log << selfplay::to_json_line(r) << '\n';
-  }
-  void on_update(const selfplay::UpdateRecord& r) override {
-    updates.push_back(r);
-    log << selfplay::to_json_line(r) << '\n';
-  }
-};
+using selfplay_test::Recorder;
 
 selfplay::Config corridor_config() {
   register_corridor();
