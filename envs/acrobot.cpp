@@ -24,6 +24,11 @@ Acrobot::Acrobot(const EnvOptions& options)
   // [-9 pi, 9 pi] after any step (only an explicit set_state can exceed it).
   info_.obs_low = -acrobot_detail::kMaxVel2;
   info_.obs_high = acrobot_detail::kMaxVel2;
+  // gym's observation_space: [1, 1, 1, 1, 4 pi, 9 pi] and its negative.
+  using acrobot_detail::kMaxVel1;
+  using acrobot_detail::kMaxVel2;
+  info_.obs_low_per_dim = {-1.0, -1.0, -1.0, -1.0, -kMaxVel1, -kMaxVel2};
+  info_.obs_high_per_dim = {1.0, 1.0, 1.0, 1.0, kMaxVel1, kMaxVel2};
   info_.position_dims = {0, 1, 2, 3};  // cos/sin of both angles, not the velocities
 }
 

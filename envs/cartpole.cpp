@@ -17,6 +17,13 @@ CartPole::CartPole(const EnvOptions& options)
   // Upstream's observation space bounds the velocities by float max only.
   info_.obs_low = std::numeric_limits<double>::lowest();
   info_.obs_high = std::numeric_limits<double>::max();
+  // Per entry: none bounded. gym's observation_space gives x +-4.8 and theta
+  // +-0.42 rad (twice the termination thresholds), but nothing stops the
+  // cart there: a caller that steps on after the terminal step (self-play
+  // does) sees any x and theta, so declaring upstream's bounds would be
+  // false. The velocities are bounded by float max only, upstream too.
+  info_.obs_low_per_dim.assign(kObsDim, std::numeric_limits<double>::lowest());
+  info_.obs_high_per_dim.assign(kObsDim, std::numeric_limits<double>::max());
   info_.position_dims = {0, 2};  // x and theta, not their velocities
 }
 

@@ -1,5 +1,6 @@
 #include "envs/conformance.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -118,6 +119,7 @@ class ConformanceChecker {
     if (info.obs_kind == ObsKind::Dense && !(info.obs_low <= info.obs_high)) {
       fail("info().obs_low exceeds info().obs_high");
     }
+    per_dim_bounds_problems(info);
     if (info.max_steps < 0) fail("info().max_steps is negative");
     if (!playable) return false;
     const Observation obs = env.make_observation();
@@ -128,6 +130,33 @@ class ConformanceChecker {
     return true;
   }
 
+  // The per-entry bounds: both empty, or (dense only) obs_dim values each,
+  // low <= high, inside the scalar [obs_low, obs_high].
+  void per_dim_bounds_problems(const EnvInfo& info) {
+    const auto& lo = info.obs_low_per_dim;
+    const auto& hi = info.obs_high_per_dim;
+    if (lo.empty() && hi.empty()) return;
+    if (info.obs_kind != ObsKind::Dense) {
+      fail("info().obs_low_per_dim / obs_high_per_dim are set on a sparse observation");
+      return;
+    }
+    const auto dim = static_cast<std::size_t>(std::max(info.obs_dim, 0));
+    if (lo.size() != dim || hi.size() != dim) {
+      fail("info().obs_low_per_dim has " + std::to_string(lo.size()) + " and obs_high_per_dim " +
+           std::to_string(hi.size()) + " values; both must have obs_dim = " + std::to_string(info.obs_dim));
+      return;
+    }
+    for (std::size_t i = 0; i < dim; ++i) {
+      if (!(lo[i] <= hi[i]) || lo[i] < info.obs_low || hi[i] > info.obs_high) {
+        std::ostringstream s;
+        s.precision(17);
+        s << "info(): entry " << i << "'s bounds [" << lo[i] << ", " << hi[i] << "] are reversed or outside ["
+          << info.obs_low << ", " << info.obs_high << "]";
+        fail(s.str());
+      }
+    }
+  }
+
   // "" when `obs` keeps the contract, else what is wrong.
   std::string observation_problem(const EnvInfo& info, const Observation& obs) const {
     if (obs.kind() != info.obs_kind || obs.dim() != info.obs_dim) return "kind or size changed";
@@ -136,12 +165,14 @@ class ConformanceChecker {
       if (static_cast<int>(v.size()) != info.obs_dim) {
         return "has " + std::to_string(v.size()) + " values, expected " + std::to_string(info.obs_dim);
       }
+      const bool per_dim = info.obs_low_per_dim.size() == v.size() && info.obs_high_per_dim.size() == v.size();
       for (std::size_t i = 0; i < v.size(); ++i) {
-        if (!std::isfinite(v[i]) || v[i] < info.obs_low || v[i] > info.obs_high) {
+        const double lo = per_dim ? info.obs_low_per_dim[i] : info.obs_low;
+        const double hi = per_dim ? info.obs_high_per_dim[i] : info.obs_high;
+        if (!std::isfinite(v[i]) || v[i] < lo || v[i] > hi) {
           std::ostringstream s;
           s.precision(17);
-          s << "value " << i << " = " << v[i] << " is outside [" << info.obs_low << ", " << info.obs_high
-            << "] or not finite";
+          s << "value " << i << " = " << v[i] << " is outside [" << lo << ", " << hi << "] or not finite";
           return s.str();
         }
       }

@@ -78,9 +78,12 @@ struct ConformanceReport {
 
 /// Checks the registered environment `name` built with `options`:
 /// - EnvInfo sanity (name, actions and their names, observation kind/size,
-///   sparse nnz bound, obs_low <= obs_high) and make_observation() matching it;
+///   sparse nnz bound, obs_low <= obs_high; per-entry bounds, if any, dense
+///   only, obs_dim of each, low <= high, inside [obs_low, obs_high]) and
+///   make_observation() matching it;
 /// - every observation: the right kind and size; dense values finite and
-///   within [obs_low, obs_high]; sparse indices strictly increasing, inside
+///   within each entry's bounds (obs_low_per_dim / obs_high_per_dim, or
+///   [obs_low, obs_high] when there are none); sparse indices strictly increasing, inside
 ///   [0, obs_dim), at most max_obs_nnz of them;
 /// - done() equal to StepResult::done() after each step, and false after
 ///   reset in at least one episode (an episode may be over at reset);

@@ -147,6 +147,14 @@ struct EnvInfo {
   int max_steps = 0;      ///< step cap (0 = none)
   double obs_low = 0.0;   ///< lower bound of every dense observation entry
   double obs_high = 0.0;  ///< upper bound of every dense observation entry
+  /// Dense only: each entry's own bounds (gym's `observation_space.low` /
+  /// `.high`), obs_dim values each, inside [obs_low, obs_high]; an entry
+  /// without a bound holds std::numeric_limits<double>::lowest() / max().
+  /// Empty (sparse environments, or a dense one that declares none): every
+  /// entry has only the scalar bounds above. Self-play's `normalized`
+  /// success test divides each entry's difference by high - low.
+  std::vector<double> obs_low_per_dim;
+  std::vector<double> obs_high_per_dim;  ///< see obs_low_per_dim
   /// Dense only: the entries that give the configuration (positions,
   /// angles), not its rates of change, ascending; empty when the
   /// environment declares none. Self-play's `positions` success test.

@@ -24,6 +24,9 @@ MountainCar::MountainCar(const EnvOptions& options)
   // [-0.07, 0.07]; one bound covers both.
   info_.obs_low = mountaincar_detail::kMinPosition;
   info_.obs_high = mountaincar_detail::kMaxPosition;
+  // gym's observation_space: position [-1.2, 0.6], velocity [-0.07, 0.07].
+  info_.obs_low_per_dim = {mountaincar_detail::kMinPosition, -mountaincar_detail::kMaxSpeed};
+  info_.obs_high_per_dim = {mountaincar_detail::kMaxPosition, mountaincar_detail::kMaxSpeed};
   info_.position_dims = {0};  // the position, not the velocity
 }
 

@@ -65,6 +65,9 @@ enum class Fault {
   ResetIgnoresTheSeed,
   DoneDisagreesWithStep,
   ObservationOutOfRange,
+  EntryOutOfItsBounds,
+  PerEntryBoundsOfTheWrongSize,
+  PerEntryBoundsOutsideTheScalarOnes,
   EmptyRender,
   WrongName,
   SilentInvalidActionMessage,
@@ -77,7 +80,15 @@ class FaultyAcrobot final : public envs::Env {
  public:
   explicit FaultyAcrobot(Fault fault) : fault_(fault), inner_(envs::EnvOptions{{"max_steps", "50"}}) {
     info_ = inner_.info();
-    if (fault_ == Fault::ObservationOutOfRange) info_.obs_high = 0.5;
+    if (fault_ == Fault::ObservationOutOfRange) {
+      info_.obs_high = 0.5;  // the scalar bound alone
+      info_.obs_low_per_dim.clear();
+      info_.obs_high_per_dim.clear();
+    }
+    // cos(theta1) starts near 1: outside [-1, 0.5] on the first observation.
+    if (fault_ == Fault::EntryOutOfItsBounds) info_.obs_high_per_dim[0] = 0.5;
+    if (fault_ == Fault::PerEntryBoundsOfTheWrongSize) info_.obs_low_per_dim.pop_back();
+    if (fault_ == Fault::PerEntryBoundsOutsideTheScalarOnes) info_.obs_high_per_dim[5] = 2 * info_.obs_high;
     if (fault_ == Fault::WrongName) info_.name = "acrobat";
     if (fault_ == Fault::TruncatesLate) info_.max_steps = 40;
   }
@@ -139,6 +150,16 @@ TEST(ConformanceCatches, DoneInconsistentWithTheStepResult) {
 }
 TEST(ConformanceCatches, ObservationsOutsideTheDeclaredBounds) {
   expect_flagged(Fault::ObservationOutOfRange, "is outside");
+}
+TEST(ConformanceCatches, AnEntryOutsideItsOwnBounds) {
+  expect_flagged(Fault::EntryOutOfItsBounds, "value 0 = ");
+  expect_flagged(Fault::EntryOutOfItsBounds, "is outside [-1, 0.5]");
+}
+TEST(ConformanceCatches, PerEntryBoundsOfTheWrongSize) {
+  expect_flagged(Fault::PerEntryBoundsOfTheWrongSize, "both must have obs_dim = 6");
+}
+TEST(ConformanceCatches, PerEntryBoundsOutsideTheScalarOnes) {
+  expect_flagged(Fault::PerEntryBoundsOutsideTheScalarOnes, "entry 5's bounds");
 }
 TEST(ConformanceCatches, AnEmptyRendering) { expect_flagged(Fault::EmptyRender, "render() is empty"); }
 TEST(ConformanceCatches, AWrongName) { expect_flagged(Fault::WrongName, "info().name"); }

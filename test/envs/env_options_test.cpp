@@ -5,6 +5,7 @@
 // new rewards and placements are checked by value.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 #include "envs/mazebase_lightkey.h"
@@ -136,6 +137,25 @@ TEST(PositionDims, ClassicControlDeclareTheirConfigurationEntries) {
   EXPECT_EQ(envs::make("cartpole")->info().position_dims, (std::vector<int>{0, 2}));
   EXPECT_EQ(envs::make("mountaincar")->info().position_dims, (std::vector<int>{0}));
   EXPECT_TRUE(envs::make("mazebase-lightkey")->info().position_dims.empty());
+}
+
+// gym 0.10.5's observation_space.low / .high, entry by entry.
+TEST(PerDimBounds, ClassicControlDeclareGymsObservationSpace) {
+  const double pi = 3.14159265358979323846;
+  const envs::EnvInfo mc = envs::make("mountaincar")->info();
+  EXPECT_EQ(mc.obs_low_per_dim, (std::vector<double>{-1.2, -0.07}));
+  EXPECT_EQ(mc.obs_high_per_dim, (std::vector<double>{0.6, 0.07}));
+  const envs::EnvInfo ac = envs::make("acrobot")->info();
+  EXPECT_EQ(ac.obs_low_per_dim, (std::vector<double>{-1, -1, -1, -1, -4 * pi, -9 * pi}));
+  EXPECT_EQ(ac.obs_high_per_dim, (std::vector<double>{1, 1, 1, 1, 4 * pi, 9 * pi}));
+  // CartPole: nothing bounds an entry once the caller steps past the end.
+  const envs::EnvInfo cp = envs::make("cartpole")->info();
+  EXPECT_EQ(cp.obs_low_per_dim, std::vector<double>(4, std::numeric_limits<double>::lowest()));
+  EXPECT_EQ(cp.obs_high_per_dim, std::vector<double>(4, std::numeric_limits<double>::max()));
+  // Sparse: none (the 0/1 bounds are the scalar ones).
+  const envs::EnvInfo mb = envs::make("mazebase-lightkey")->info();
+  EXPECT_TRUE(mb.obs_low_per_dim.empty());
+  EXPECT_TRUE(mb.obs_high_per_dim.empty());
 }
 
 }  // namespace
