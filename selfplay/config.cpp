@@ -52,8 +52,8 @@ constexpr std::array<std::pair<ReturnNorm, const char*>, 2> kReturnNorm{
     {{ReturnNorm::None, "none"}, {ReturnNorm::Episode, "episode"}}};
 constexpr std::array<std::pair<RewardAlignment, const char*>, 2> kAlignment{
     {{RewardAlignment::Aligned, "aligned"}, {RewardAlignment::Reference, "reference"}}};
-constexpr std::array<std::pair<SuccessTest, const char*>, 2> kSuccessTest{
-    {{SuccessTest::All, "all"}, {SuccessTest::Positions, "positions"}}};
+constexpr std::array<std::pair<SuccessTest, const char*>, 3> kSuccessTest{
+    {{SuccessTest::All, "all"}, {SuccessTest::Positions, "positions"}, {SuccessTest::Normalized, "normalized"}}};
 constexpr std::array<std::pair<AliceDivisor, const char*>, 2> kAliceDivisor{
     {{AliceDivisor::Batch, "batch"}, {AliceDivisor::SelfplayEpisodes, "selfplay-episodes"}}};
 constexpr std::array<std::pair<Preset, const char*>, 2> kPreset{
@@ -246,6 +246,7 @@ const std::vector<Field>& fields() {
     f.push_back(enum_field("selfplay.mode", &Config::mode, &parse_selfplay_mode));
     f.push_back(double_field("selfplay.success_threshold", &Config::success_threshold));
     f.push_back(enum_field("selfplay.success_test", &Config::success_test, &parse_success_test));
+    f.push_back(bool_field("selfplay.success_at_start", &Config::success_at_start));
     f.push_back(bool_field("selfplay.dummy_terminal_step", &Config::dummy_terminal_step));
     f.push_back(enum_field("memory.kind", &Config::memory, &parse_memory_kind));
     f.push_back(int_field("memory.k", &Config::memory_k));

@@ -70,7 +70,11 @@ enum class RewardAlignment { Aligned, Reference };
 /// over the entries the environment declares as its configuration
 /// (EnvInfo::position_dims: Acrobot's four angle cosines and sines,
 /// CartPole's x and theta, MountainCar's position), velocities left out.
-enum class SuccessTest { All, Positions };
+/// `Normalized`: over every entry, each difference divided by that entry's
+/// range (EnvInfo::obs_high_per_dim - obs_low_per_dim), so the threshold is
+/// a fraction of the observation space; needs finite per-entry bounds
+/// (MountainCar, Acrobot; not CartPole, whose entries are unbounded).
+enum class SuccessTest { All, Positions, Normalized };
 /// Mixed schedule: what Alice's loss is divided by. `Batch`: batch_size, as
 /// Bob's and as the original asymmetric self-play's one gradient batch;
 /// `SelfplayEpisodes`: the number of her own (self-play) episodes in it.
@@ -179,8 +183,16 @@ struct Config {
   /// Continuous envs: Bob succeeds when ||obs - target|| < threshold
   /// (environment default: 0.1; MountainCar 0.2, the original's).
   double success_threshold = 0.1;
-  /// Which observation entries the success distance covers (dense envs).
+  /// Which observation entries the success distance covers, and in which
+  /// units (dense envs).
   SuccessTest success_test = SuccessTest::All;
+  /// Whether Bob's success test also runs on his start state, before his
+  /// first action, so that a task Alice left where it began counts as
+  /// solved at tB = 0 (msp's protocol, docs/selfplay.md, One self-play
+  /// episode; the original's MazeBase code). false: it runs only after each
+  /// of Bob's actions, so a success has tB >= 1 (the original's rllab
+  /// MountainCar and SwimmerGather, docs/deviations.md).
+  bool success_at_start = true;
   /// B3 (docs/reference-code.md, Self-play episode): after Bob's turn each agent takes one
   /// extra sampled action on (end, end) that carries its terminal reward and
   /// enters the loss; off: rA / rB go to each agent's last real action.

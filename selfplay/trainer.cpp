@@ -61,6 +61,20 @@ double position_distance(const envs::Observation& a, const envs::Observation& b,
   return std::sqrt(s);
 }
 
+double normalized_distance(const envs::Observation& a, const envs::Observation& b, const std::vector<double>& range) {
+  if (a.kind() != envs::ObsKind::Dense || b.kind() != envs::ObsKind::Dense || a.values().size() != range.size() ||
+      b.values().size() != range.size()) {
+    throw Error("normalized_distance: the observations must be dense with " + std::to_string(range.size()) +
+                " values, one per range");
+  }
+  double s = 0.0;
+  for (std::size_t i = 0; i < range.size(); ++i) {
+    const double d = (a.values()[i] - b.values()[i]) / range[i];
+    s += d * d;
+  }
+  return std::sqrt(s);
+}
+
 namespace {
 
 std::unique_ptr<nn::optim::Optimizer<float>> make_optimizer(
@@ -200,6 +214,7 @@ std::string resume_fingerprint(const Config& c) {
                                            "memory.write_after_update",
                                            "target.env_options",
                                            "selfplay.success_test",
+                                           "selfplay.success_at_start",
                                            "schedule.mixed_alice_divisor"};
   static const std::map<std::string, std::string> defaults = [] {
     std::map<std::string, std::string> d;
@@ -273,6 +288,28 @@ Trainer::Trainer(const Config& config)
           config_.env + " does not");
     }
     success_dims_ = info.position_dims;
+  }
+  if (config_.success_test == SuccessTest::Normalized) {
+    if (info.obs_kind != envs::ObsKind::Dense) {
+      throw ConfigError("selfplay.success_test: normalized needs a dense environment; " + config_.env +
+                        "'s observations are sparse 0/1 and its success test is exact equality");
+    }
+    if (info.obs_low_per_dim.size() != static_cast<std::size_t>(info.obs_dim) ||
+        info.obs_high_per_dim.size() != static_cast<std::size_t>(info.obs_dim)) {
+      throw ConfigError("selfplay.success_test: normalized needs per-entry observation bounds; " + config_.env +
+                        " declares none");
+    }
+    for (int i = 0; i < info.obs_dim; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const double range = info.obs_high_per_dim[k] - info.obs_low_per_dim[k];
+      if (!std::isfinite(range) || !(range > 0)) {
+        throw ConfigError(
+            "selfplay.success_test: normalized needs a finite, non-empty range for every "
+            "observation entry; " +
+            config_.env + "'s entry " + std::to_string(i) + " is unbounded or empty");
+      }
+      success_range_.push_back(range);
+    }
   }
   // Python MazeBase's reset() keeps the last reward (envs/mazebase_lightkey.h).
   target_env_stale_reward_ = config_.env.rfind("mazebase", 0) == 0;
@@ -432,6 +469,7 @@ void Trainer::selfplay_episode(Observer& observer) {
   const bool dense = env.info().obs_kind == envs::ObsKind::Dense;
   auto reached = [&](const envs::Observation& a, const envs::Observation& b) {
     if (!dense) return envs::equal(a, b);
+    if (!success_range_.empty()) return normalized_distance(a, b, success_range_) < config_.success_threshold;
     if (success_dims_.empty()) return envs::distance(a, b) < config_.success_threshold;
     return position_distance(a, b, success_dims_) < config_.success_threshold;
   };
@@ -476,7 +514,12 @@ void Trainer::selfplay_episode(Observer& observer) {
   bool success = false;
   env.observe(obs_);
   while (true) {
-    if (reached(obs_, *target)) {
+    // Note [success at start]: with selfplay.success_at_start = false the
+    // test is skipped on Bob's start state, as the original's rllab envs
+    // test only after a Bob step. A failure at tB = 0 (Alice used all of
+    // t_max) then has rA = rB = 0 and no Bob step in the buffer, as a
+    // tB = 0 success has by default.
+    if ((tB > 0 || config_.success_at_start) && reached(obs_, *target)) {
       success = true;
       break;
     }

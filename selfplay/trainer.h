@@ -174,10 +174,19 @@ class Trainer {
   // The observation entries Bob's success distance covers; empty: all
   // (selfplay.success_test).
   std::vector<int> success_dims_;
+  // selfplay.success_test = normalized: each entry's range (high - low);
+  // empty otherwise.
+  std::vector<double> success_range_;
 };
 
 /// The Euclidean distance between two dense observations over the entries
 /// `dims` only (selfplay.success_test = positions).
 double position_distance(const envs::Observation& a, const envs::Observation& b, const std::vector<int>& dims);
+
+/// The Euclidean distance between two dense observations with entry i's
+/// difference divided by `range[i]` (selfplay.success_test = normalized:
+/// the ranges are EnvInfo::obs_high_per_dim - obs_low_per_dim). Throws
+/// Error unless both are dense with range.size() values.
+double normalized_distance(const envs::Observation& a, const envs::Observation& b, const std::vector<double>& range);
 
 }  // namespace selfplay
