@@ -271,6 +271,22 @@ TEST(ControlConfigs, RunAtATinyBudgetWithTheirSettings) {
         slurp(d.path() / "x" / "runs" / (mc ? "memory-reverse" : "memory-repeat") / "seed-1" / "config.toml"));
     EXPECT_EQ(m.at("setting"), "memory") << name;
     EXPECT_EQ(m.at("selfplay.success_threshold"), mc ? "0.2" : "0.1") << name;
+    if (!mc) continue;
+    // MountainCar's variants of Bob's success test, on the original's settings.
+    for (const std::string label :
+         {"selfplay-repeat-aftertest", "selfplay-reverse-aftertest", "selfplay-repeat-norm", "selfplay-reverse-norm"}) {
+      const auto k = values_of(slurp(d.path() / "x" / "runs" / label / "seed-1" / "config.toml"));
+      ASSERT_FALSE(k.empty()) << label;
+      const bool norm = label.find("-norm") != std::string::npos;
+      EXPECT_EQ(k.at("selfplay.mode"), label.find("repeat") != std::string::npos ? "repeat" : "reverse") << label;
+      EXPECT_EQ(k.at("schedule.kind"), "mixed") << label;
+      EXPECT_EQ(k.at("selfplay.reward_scale"), "0.01") << label;
+      EXPECT_EQ(k.at("selfplay.success_at_start"), "false") << label;
+      EXPECT_EQ(k.at("selfplay.success_test"), norm ? "normalized" : "all") << label;
+      EXPECT_EQ(k.at("selfplay.success_threshold"), norm ? "0.087" : "0.2") << label;
+    }
+    const auto def = values_of(slurp(d.path() / "x" / "runs" / "selfplay-repeat" / "seed-1" / "config.toml"));
+    EXPECT_EQ(def.at("selfplay.success_at_start"), "true");
   }
 }
 
