@@ -222,7 +222,7 @@ TEST(NormalizedSuccessTest, UsesTheEnvironmentsBoundsAndRefusesWhereItHasNone) {
   };
   refused("cartpole", "cartpole's entry 0 is unbounded");
   refused("mazebase-lightkey", "sparse 0/1");
-  (void)still_config();                     // registers test-still
+  (void)still_config();                    // registers test-still
   refused("test-still", "declares none");  // dense, scalar bounds only
 }
 
