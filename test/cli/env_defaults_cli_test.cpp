@@ -156,6 +156,20 @@ TEST(EnvDefaultsCli, MountainCarRunWithNoOtherKeyHasGymsCap) {
   EXPECT_EQ(targets, 3);
 }
 
+// The lines of a config file that configure runs: neither comments nor blank
+// lines nor the [report] table (which only chooses what `msp report` prints).
+std::string run_lines(const std::string& toml) {
+  std::istringstream in(toml);
+  std::string line, out;
+  bool report = false;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line[0] == '[') report = line == "[report]";
+    if (report || line.empty() || line[0] == '#') continue;
+    out += line + "\n";
+  }
+  return out;
+}
+
 // `key = N` on its own line of `text` becomes `key = value`.
 void replace_line(std::string& text, const std::string& key, const std::string& value) {
   const std::regex re("(^|\n)" + key + " = [^\n]*");
@@ -177,7 +191,7 @@ TEST(EnvDefaultsCli, ConfigsWithoutTheDefaultKeysGiveTheSameLogsAsBefore) {
     std::string after = slurp(msp_cli_test::source_dir() / "configs" / name);
     ASSERT_FALSE(after.empty()) << name;
     if (name.rfind("paper-", 0) == 0) {
-      EXPECT_LT(after.size(), before.size()) << name << " is not shorter";
+      EXPECT_LT(run_lines(after).size(), run_lines(before).size()) << name << " is not shorter";
     }
     ScratchDir d("before-after");
     for (std::string* t : {&before, &after}) {
