@@ -9,10 +9,12 @@ set ylabel 'PC2'
 set title 'paper-acrobot: Alice''s start -> end states (joint PCA)'
 set terminal pngcairo size 960,600 noenhanced font 'Sans,11'
 set output 'exploration_pca.png'
-plot 'exploration_pca.dat' index 0 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60d95f02' title 'selfplay (750 of 1500 pairs)', \
+plot 'exploration_pca.dat' index 0 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60d95f02' title 'selfplay (1000 of 10000 pairs)', \
      '' index 0 using 1:2 with points pt 7 ps 0.4 lc rgb '#60d95f02' notitle, \
-     'exploration_pca.dat' index 1 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#607570b3' title 'memory (750 of 1500 pairs)', \
-     '' index 1 using 1:2 with points pt 7 ps 0.4 lc rgb '#607570b3' notitle
+     'exploration_pca.dat' index 1 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#607570b3' title 'memory (1000 of 10000 pairs)', \
+     '' index 1 using 1:2 with points pt 7 ps 0.4 lc rgb '#607570b3' notitle, \
+     'exploration_pca.dat' index 2 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60e7298a' title 'memory-learned (1000 of 10000 pairs)', \
+     '' index 2 using 1:2 with points pt 7 ps 0.4 lc rgb '#60e7298a' notitle
 set terminal svg size 960,600 noenhanced font 'Sans,11' background rgb 'white'
 set output 'exploration_pca.svg'
 replot
