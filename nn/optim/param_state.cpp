@@ -86,8 +86,12 @@ void import_state(const char* who, const std::vector<std::pair<std::string, auto
     require(step.rows() == 1 && step.cols() == 1, who,
             "state entry '" + name + ".step' is " + shape_str(step.rows(), step.cols()) + ", expected [1 x 1]");
     const double s = static_cast<double>(step(0, 0));
-    require(std::isfinite(s) && s >= 0.0 && s == std::floor(s), who,
-            "state entry '" + name + ".step' is " + std::to_string(s) + ", expected a non-negative integer");
+    // Below 2^53 every integer is exact in a double and fits std::int64_t;
+    // a larger value would make the conversion below undefined (found by
+    // fuzz_checkpoint: a mutated checkpoint with a step of 2.1e20).
+    constexpr double kMaxStep = 9007199254740992.0;  // 2^53
+    require(std::isfinite(s) && s >= 0.0 && s == std::floor(s) && s < kMaxStep, who,
+            "state entry '" + name + ".step' is " + std::to_string(s) + ", expected a non-negative integer below 2^53");
     fresh[i].step = static_cast<std::int64_t>(s);
     for (const std::string& slot : slot_names) {
       const std::string key = name + "." + slot;

@@ -311,6 +311,12 @@ TEST(OptimizerState, LoadStateRejectsBadEntriesAndChangesNothing) {
   s[0].second(0, 0) = 2.5;
   expect_error(s, "non-negative integer");
   s = good;
+  s[0].second(0, 0) = 2.1e20;  // an integer, but beyond std::int64_t (fuzz_checkpoint's finding)
+  expect_error(s, "below 2^53");
+  s = good;
+  s[0].second(0, 0) = 9007199254740992.0;  // 2^53 itself
+  expect_error(s, "below 2^53");
+  s = good;
   s.push_back(good[1]);
   expect_error(s, "more than once");
   // An optimizer with other slots (amsgrad) refuses the plain Adam state.
