@@ -48,6 +48,7 @@ struct StartOptions {
   bool wait = false;                     ///< slurm: wait() after start()
   int max_parallel = 0;                  ///< slurm: at most this many tasks at once (0: no limit)
   std::vector<std::string> sbatch_args;  ///< slurm: passed to sbatch as #SBATCH lines
+  std::size_t selected = 0;              ///< runs chosen by --only (0: the whole experiment)
 };
 
 /// Exit codes of `msp experiment status` (README.md): every run done;

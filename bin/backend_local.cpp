@@ -29,7 +29,7 @@ class LocalBackend : public Backend {
     std::atomic<int> done{0};
     std::mutex error_mu;
     std::exception_ptr first_error;
-    const std::size_t n = e.runs.size();
+    const std::size_t n = o.selected > 0 ? o.selected : e.runs.size();
     const std::size_t skipped = n - todo.size();
 
     auto worker = [&] {
@@ -63,7 +63,8 @@ class LocalBackend : public Backend {
     printer.finish();
     if (first_error) std::rethrow_exception(first_error);
     if (!o.quiet) {
-      std::cerr << fmt::format("msp: experiment {} finished: {} runs ({} already done) in {}\n", e.name, n, skipped,
+      std::cerr << fmt::format("msp: experiment {} finished: {} runs{} ({} already done) in {}\n", e.name, n,
+                               o.selected > 0 ? fmt::format(" of {} (--only)", e.runs.size()) : "", skipped,
                                plan.dir.string());
     }
   }

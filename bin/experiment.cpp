@@ -1,5 +1,6 @@
 #include "bin/experiment.h"
 
+#include <algorithm>
 #include <fstream>
 #include <optional>
 #include <set>
@@ -253,14 +254,14 @@ std::string manifest(const Experiment& e) {
   return j.dump(2) + "\n";
 }
 
-// Whether two experiments have the same runs: names, folders and resolved
-// configurations (Note [experiment identity]).
-bool same_runs(const Experiment& a, const Experiment& b) {
-  if (a.runs.size() != b.runs.size()) return false;
-  for (std::size_t i = 0; i < a.runs.size(); ++i) {
-    const ExperimentRun& x = a.runs[i];
-    const ExperimentRun& y = b.runs[i];
-    if (x.name != y.name || x.dir != y.dir || x.config.to_key_values() != y.config.to_key_values()) return false;
+// Whether `now` keeps every run of `before`: the same name, folder and
+// resolved configuration (Note [experiment identity]). `now` may add runs
+// (labels or seeds), never drop or change one.
+bool keeps_runs(const Experiment& before, const Experiment& now) {
+  for (const ExperimentRun& x : before.runs) {
+    const auto y =
+        std::find_if(now.runs.begin(), now.runs.end(), [&](const ExperimentRun& r) { return r.name == x.name; });
+    if (y == now.runs.end() || x.dir != y->dir || x.config.to_key_values() != y->config.to_key_values()) return false;
   }
   return true;
 }
@@ -279,11 +280,13 @@ Plan plan_experiment(const Experiment& e, const fs::path& dir) {
     // Note [experiment identity]: what must match is the runs the file
     // means (their names, folders and resolved configurations), not its
     // text: a file that lost keys now set by environment defaults, or gained
-    // a comment, still resumes its folder. The copy is then replaced by the
-    // current file, whose [report] table `msp report` reads.
-    if (!same_runs(load_experiment(copy), e)) {
+    // a comment, still resumes its folder, and so does one that adds labels
+    // or seeds (a study grows). The copy is then replaced by the current
+    // file, whose [report] table `msp report` reads.
+    if (!keeps_runs(load_experiment(copy), e)) {
       throw Exit{kBadInput, "experiment: " + dir.string() + " holds another experiment (" + copy.string() +
-                                " resolves to other runs than " + e.source.string() + "); use another --out folder"};
+                                " has runs that " + e.source.string() +
+                                " drops or configures otherwise); use another --out folder"};
     }
     replace_copy = true;
   }

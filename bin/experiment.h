@@ -98,7 +98,8 @@ struct Plan {
 };
 
 /// Lays `e` out in `dir` (created if missing): DIR/experiment.toml (written,
-/// or checked to hold the same text: Exit 2 if another experiment's),
+/// or replaced by `e`'s text when `e` keeps every run of the copy, adding
+/// labels or seeds at most: Exit 2 if another experiment's),
 /// DIR/experiment.json, and every run folder with its config.toml (a run
 /// folder whose config.toml means another configuration is ConfigFileError
 /// naming the run, checked for all runs before any folder is written).

@@ -1,11 +1,14 @@
 // `msp experiment FILE.toml`: a grid of settings x seeds, one run folder
 // each, run on local cores or as a Slurm job array (bin/backend.h);
 // `msp experiment status DIR`: where each run stands.
+#include <algorithm>
 #include <iostream>
 #include <memory>
 #include <optional>
 
 #include <fmt/core.h>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "bin/backend.h"
 #include "bin/commands.h"
@@ -23,8 +26,18 @@ struct ExperimentArgs {
   std::string file;
   std::string out;
   std::string backend = "local";
+  std::vector<std::string> only;  ///< labels to run (empty: all)
   StartOptions start;
 };
+
+// The file's labels in their order, each once: "a, b, c".
+std::string setting_labels(const Experiment& e) {
+  std::vector<std::string> seen;
+  for (const auto& r : e.runs) {
+    if (std::find(seen.begin(), seen.end(), r.setting) == seen.end()) seen.push_back(r.setting);
+  }
+  return fmt::format("{}", fmt::join(seen, ", "));
+}
 
 void run_experiment(const ExperimentArgs& a) {
   if (a.file.empty()) throw Exit{kBadInput, "experiment: an experiment FILE is required (see msp experiment --help)"};
@@ -37,6 +50,20 @@ void run_experiment(const ExperimentArgs& a) {
     throw Exit{kBadInput, "experiment: --jobs is for --backend local (Slurm: --max-parallel)"};
   }
   const Experiment e = load_experiment(a.file);
+  // --only picks labels of the file; the folder is still laid out and checked
+  // for the whole file, so that later runs of it (with or without --only)
+  // resume the same folder.
+  std::vector<bool> selected(e.runs.size(), a.only.empty());
+  for (const std::string& label : a.only) {
+    bool found = false;
+    for (std::size_t i = 0; i < e.runs.size(); ++i) {
+      if (e.runs[i].setting == label) selected[i] = found = true;
+    }
+    if (!found) {
+      throw Exit{kBadInput, "experiment: --only " + label + ": no such label in " + a.file +
+                                " (its labels: " + setting_labels(e) + ")"};
+    }
+  }
   backend->check_ready();
   const fs::path dir = a.out.empty() ? fs::path("runs") / e.name : fs::path(a.out);
   {
@@ -63,6 +90,7 @@ void run_experiment(const ExperimentArgs& a) {
   std::vector<std::size_t> todo;
   std::size_t underway = 0, done = 0;
   for (std::size_t i = 0; i < e.runs.size(); ++i) {
+    if (!selected[i]) continue;
     const RunStateKind k = states.empty()
                                ? (run_finished(plan.run_dir(i)) ? RunStateKind::Done : RunStateKind::Unstarted)
                                : states[i].kind;
@@ -86,10 +114,12 @@ void run_experiment(const ExperimentArgs& a) {
                                underway > 0 ? ", the rest under way" : "");
     }
   }
-  backend->start(plan, todo, a.start);
+  StartOptions start = a.start;
+  if (!a.only.empty()) start.selected = static_cast<std::size_t>(std::count(selected.begin(), selected.end(), true));
+  backend->start(plan, todo, start);
   lock.reset();
   if (a.start.wait) {
-    const int code = backend->wait(plan, a.start);
+    const int code = backend->wait(plan, start);
     if (code != 0) throw Exit{code, ""};
   }
 }
@@ -156,6 +186,9 @@ void add_experiment_command(CLI::App& app) {
   cmd->add_option("--out,-o", args->out, "Experiment folder (default: runs/<experiment name>)");
   cmd->add_option("--backend", args->backend, "Where the runs execute: local (this machine) or slurm (a job array)")
       ->capture_default_str();
+  cmd->add_option("--only", args->only,
+                  "Run only the runs of this label (repeatable); the folder is laid out for the whole file")
+      ->allow_extra_args(false);
   cmd->add_option("--jobs,-j", args->start.jobs, "local: runs in parallel (default: all cores)");
   cmd->add_option("--sbatch-arg", args->start.sbatch_args,
                   "slurm: one sbatch option for the job script, e.g. --sbatch-arg=--time=02:00:00 (repeatable)")
@@ -170,6 +203,7 @@ void add_experiment_command(CLI::App& app) {
       "  msp experiment configs/demo.toml --out runs/demo\n"
       "  msp experiment configs/paper-mazebase.toml -j 2\n"
       "  msp experiment configs/demo.toml --out runs/demo --backend slurm --sbatch-arg=--time=01:00:00\n"
+      "  msp experiment configs/control-mountaincar.toml --only selfplay-repeat-norm --only no-selfplay\n"
       "  msp experiment status runs/demo\n"
       "  msp report runs/demo\n"
       "Started again on the same folder, it skips finished runs and resumes unfinished ones exactly\n"

@@ -239,7 +239,7 @@ TEST(EnvDefaultsCli, AnExperimentFolderStillRefusesAnotherConfiguration) {
   const auto other = write(d.path() / "other.toml", "target_max_steps = 50\n" + text);
   const auto r = run_msp("experiment -q " + q(other) + " --out " + q(d.path() / "x"));
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("resolves to other runs"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("configures otherwise"), std::string::npos) << r.err;
 }
 
 // The positive-control experiments run as written (a tiny budget, one seed)

@@ -274,6 +274,74 @@ TEST(ExperimentCli, StatusOfALocalExperimentFromItsFolders) {
   EXPECT_EQ(run_msp("experiment status -q " + q(exp)).code, 0);
 }
 
+TEST(ExperimentCli, OnlyRunsTheGivenLabelsOfAFolderLaidOutForTheWholeFile) {
+  ScratchDir d("local_only");
+  const auto cfg = write(d.path() / "exp.toml", kExperiment);
+  const fs::path exp = d.path() / "exp";
+  auto r = run_msp("experiment " + q(cfg) + " --out " + q(exp) + " --only memory -j 2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("finished: 2 runs of 4 (--only) (0 already done)"), std::string::npos) << r.err;
+  for (const char* run : kBackendRuns) {
+    const bool memory = std::string(run).rfind("memory/", 0) == 0;
+    EXPECT_TRUE(fs::exists(exp / "runs" / run / "config.toml")) << run;
+    EXPECT_EQ(fs::exists(exp / "runs" / run / "summary.json"), memory) << run;
+  }
+  // An unknown label names the file's labels, and nothing is run.
+  r = run_msp("experiment " + q(cfg) + " --out " + q(exp) + " --only memory --only selfplay");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--only selfplay: no such label"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("its labels: no-selfplay, memory)"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(exp / "runs" / kBackendRuns[0] / "summary.json"));
+  // The whole file then runs what --only left.
+  r = run_msp("experiment " + q(cfg) + " --out " + q(exp));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("finished: 4 runs (2 already done)"), std::string::npos) << r.err;
+  EXPECT_EQ(run_msp("experiment status -q " + q(exp)).code, 0);
+}
+
+TEST(ExperimentCli, AFileThatAddsALabelResumesItsFolderOneThatChangesARunIsRefused) {
+  ScratchDir d("local_grow");
+  const std::string base =
+      "env = \"mazebase-lightkey\"\ntarget_episodes = 600\nbatch_size = 16\ncheckpoint_every = 2\n"
+      "[network]\nfeatures = 8\n[experiment]\nname = \"tiny\"\nseeds = [1]\n";
+  const fs::path exp = d.path() / "exp";
+  const auto small = write(d.path() / "small.toml", base + "settings = [\"no-selfplay\"]\n");
+  ASSERT_EQ(run_msp("experiment -q " + q(small) + " --out " + q(exp)).code, 0);
+  const std::string first_log = slurp(exp / "runs" / "no-selfplay" / "seed-1" / "log.jsonl");
+  // A new label: only its run runs, the first is left as it was.
+  const auto grown = write(d.path() / "grown.toml", base + "settings = [\"no-selfplay\", \"memory\"]\n");
+  auto r = run_msp("experiment " + q(grown) + " --out " + q(exp));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("finished: 2 runs (1 already done)"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(exp / "runs" / "no-selfplay" / "seed-1" / "log.jsonl"), first_log);
+  EXPECT_EQ(slurp(exp / "experiment.toml"), slurp(grown));
+  // Dropping a run, or changing one, is another experiment.
+  r = run_msp("experiment " + q(small) + " --out " + q(exp));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("holds another experiment"), std::string::npos) << r.err;
+  const auto changed =
+      write(d.path() / "changed.toml", base +
+                                           "settings = [\"no-selfplay\", \"memory\"]\n[experiment.set.no-selfplay]\n"
+                                           "setting = \"no-selfplay\"\n\"loss.entropy_beta\" = 0.5\n");
+  r = run_msp("experiment " + q(changed) + " --out " + q(exp));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("holds another experiment"), std::string::npos) << r.err;
+}
+
+TEST(SlurmCli, OnlySubmitsTheGivenLabels) {
+  ScratchDir d("slurm_only");
+  FakeSlurm fake(d.path());
+  fake.command("sbatch", recording_sbatch(d.path(), "11"));
+  fake.command("squeue", "exit 0\n");
+  const auto cfg = write(d.path() / "exp.toml", kExperiment);
+  PathGuard path(fake.bin);
+  const auto r = run_msp(submit(cfg, d.path() / "exp", "--only no-selfplay"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("submitted 2 of 4 runs"), std::string::npos) << r.err;
+  EXPECT_NE(slurp(d.path() / "exp" / "slurm.sbatch").find("#SBATCH --array=0-1\n"), std::string::npos)
+      << slurp(d.path() / "exp" / "slurm.sbatch");
+}
+
 TEST(ExperimentCli, StatusAndFileArgumentsAreCheckedWithExitTwo) {
   ScratchDir d("status_args");
   auto r = run_msp("experiment status " + q(d.path()));
