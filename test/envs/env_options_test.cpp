@@ -5,8 +5,11 @@
 // new rewards and placements are checked by value.
 #include <gtest/gtest.h>
 
+#include <deque>
 #include <limits>
+#include <map>
 #include <random>
+#include <tuple>
 
 #include "envs/mazebase_lightkey.h"
 #include "envs/mountaincar.h"
@@ -109,6 +112,79 @@ TEST(LightKeyFarGoal, GoalAlwaysAcrossTheWallFromAgentAndSwitch) {
   // (docs/environments.md); the far option never.
   EXPECT_GT(goal_on_agent_side_by_default, kSeeds / 3);
   EXPECT_GT(same_wall_and_goal, kSeeds / 2);
+}
+
+// The fewest steps to the goal from the start of `env`, moving and toggling
+// the switch only (no pushes), or -1 when the goal cannot be reached in
+// `cap` steps: a breadth-first search over (agent cell, switch state)
+// through the environment's own step (snapshot and restore).
+int fewest_steps_to_goal(envs::MazeBaseLightKey& env, int cap) {
+  const std::vector<std::string>& names = envs::MazeBaseLightKey::actions();
+  std::vector<int> moves;
+  for (int a = 0; a < static_cast<int>(names.size()); ++a) {
+    if (names[a] == "up" || names[a] == "down" || names[a] == "left" || names[a] == "right" ||
+        names[a] == "toggle_switch") {
+      moves.push_back(a);
+    }
+  }
+  using Key = std::tuple<int, int, int>;
+  std::map<Key, int> seen;
+  std::deque<std::pair<envs::Snapshot, int>> frontier;
+  frontier.emplace_back(env.snapshot(), 0);
+  seen[{env.agent_x(), env.agent_y(), env.switch_state()}] = 0;
+  while (!frontier.empty()) {
+    auto [snap, depth] = frontier.front();
+    frontier.pop_front();
+    if (depth == cap) continue;
+    for (const int a : moves) {
+      env.restore(snap);
+      env.step(a);
+      if (env.is_over()) return depth + 1;
+      const Key k{env.agent_x(), env.agent_y(), env.switch_state()};
+      if (seen.emplace(k, depth + 1).second) frontier.emplace_back(env.snapshot(), depth + 1);
+    }
+  }
+  return -1;
+}
+
+// The far-goal target tasks can be solved within the controls' caps: the 6x6
+// maps without blocks or water (the -small labels, 40 steps) and the default
+// 10x10 maps (50 steps; blocks could wall the goal in, but in 300 of 300 maps
+// here none did: 10.9 and 18.2 steps at best on average, 19 and 38 at most).
+// A policy could reach a mean return near 1 - 0.1 x those, far above the
+// -4 and -5 of a policy that never finds the goal.
+TEST(LightKeyFarGoal, TheTargetTasksAreSolvableWithinTheControlsCaps) {
+  using envs::MazeBaseOptions;
+  struct Case {
+    MazeBaseOptions options;
+    int cap;
+    double min_solvable;
+  };
+  const Case cases[] = {
+      {MazeBaseOptions().goal_side(MazeBaseOptions::GoalSide::Far).width(6).height(6).block_pct(0).water_pct(0), 40,
+       1.0},
+      {MazeBaseOptions().goal_side(MazeBaseOptions::GoalSide::Far), 50, 0.98},
+  };
+  for (const Case& c : cases) {
+    envs::MazeBaseLightKey env(c.options);
+    constexpr int kMaps = 300;
+    int solvable = 0, steps = 0, longest = 0;
+    for (int seed = 0; seed < kMaps; ++seed) {
+      envs::Rng rng(static_cast<std::uint64_t>(seed) + 1000);
+      env.reset(rng);
+      ASSERT_FALSE(env.door_open()) << seed;
+      const int n = fewest_steps_to_goal(env, c.cap);
+      if (n < 0) continue;
+      ++solvable;
+      steps += n;
+      longest = std::max(longest, n);
+      EXPECT_GE(n, 3) << "seed " << seed << ": the switch, the door and the goal take at least 3 steps";
+    }
+    EXPECT_GE(solvable, c.min_solvable * kMaps) << c.options.width() << "x" << c.options.height();
+    std::printf("far goal %dx%d: %d of %d maps solvable within %d steps, mean fewest steps %.2f, longest %d\n",
+                c.options.width(), c.options.height(), solvable, kMaps, c.cap,
+                static_cast<double>(steps) / std::max(1, solvable), longest);
+  }
 }
 
 TEST(LightKeyFarGoal, OptionParsesAndDefaultIsAny) {
