@@ -301,6 +301,66 @@ TEST(ControlConfigs, RunAtATinyBudgetWithTheirSettings) {
     }
     const auto def = values_of(slurp(d.path() / "x" / "runs" / "selfplay-repeat" / "seed-1" / "config.toml"));
     EXPECT_EQ(def.at("selfplay.success_at_start"), "true");
+    // The repeat-mode variants of the normalised test: one cause each.
+    struct Variant {
+      const char* label;
+      const char* key;
+      const char* value;
+    };
+    for (const Variant& v : {Variant{"selfplay-repeat-norm-c10x", "selfplay.reward_scale", "0.1"},
+                             Variant{"selfplay-repeat-norm-c100x", "selfplay.reward_scale", "1.0"},
+                             Variant{"selfplay-repeat-norm-tmax100", "selfplay.t_max", "100"},
+                             Variant{"selfplay-repeat-norm-alternate", "schedule.kind", "alternate"},
+                             Variant{"selfplay-repeat-tight", "selfplay.success_threshold", "0.02"},
+                             Variant{"selfplay-reverse-tight", "selfplay.success_threshold", "0.02"},
+                             Variant{"memory-repeat-tight", "memory.grad", "detach"},
+                             Variant{"memory-learned-repeat-tight", "memory.grad", "window"}}) {
+      const auto k = values_of(slurp(d.path() / "x" / "runs" / v.label / "seed-1" / "config.toml"));
+      ASSERT_FALSE(k.empty()) << v.label;
+      EXPECT_EQ(k.at(v.key), v.value) << v.label;
+      EXPECT_EQ(k.at("selfplay.success_test"), "normalized") << v.label;
+      EXPECT_EQ(k.at("selfplay.success_at_start"), "false") << v.label;
+      EXPECT_EQ(k.at("selfplay.mode"), std::string(v.label).find("reverse") != std::string::npos ? "reverse" : "repeat")
+          << v.label;
+    }
+  }
+}
+
+// The Light Key -small labels play the original README's map; the memory
+// question's file runs exactly control-mountaincar's runs (its seeds 1-10
+// can be copied in).
+TEST(ControlConfigs, SmallLightKeyAndTheMemoryFileResolveAsTheirCommentsSay) {
+  ScratchDir d("control-extra");
+  for (const std::string name : {"control-lightkey", "control-mountaincar", "control-mountaincar-memory"}) {
+    std::string text = slurp(msp_cli_test::source_dir() / "configs" / (name + ".toml"));
+    ASSERT_FALSE(text.empty()) << name;
+    replace_line(text, "target_episodes", "2");
+    replace_line(text, "seeds", "[1]");
+    const auto f = write(d.path() / (name + ".toml"), text);
+    const std::string only =
+        name == "control-lightkey"
+            ? " --only no-selfplay-small --only selfplay-reverse-small"
+            : " --only selfplay-repeat-tight --only memory-repeat-tight --only memory-learned-repeat-tight";
+    const auto r = run_msp("experiment -q -j 2 " + q(f) + " --out " + q(d.path() / name) + only);
+    ASSERT_EQ(r.code, 0) << name << ": " << r.err;
+  }
+  for (const std::string label : {"no-selfplay-small", "selfplay-reverse-small"}) {
+    const auto k = values_of(slurp(d.path() / "control-lightkey" / "runs" / label / "seed-1" / "config.toml"));
+    ASSERT_FALSE(k.empty()) << label;
+    EXPECT_EQ(k.at("env_options"), "width=6;height=6;block_pct=0;water_pct=0") << label;
+    EXPECT_EQ(k.at("target.env_options"), "goal_side=far") << label;
+    EXPECT_EQ(k.at("target_max_steps"), "40") << label;
+    EXPECT_EQ(k.at("selfplay.t_max"), "40") << label;
+  }
+  for (const std::string label : {"selfplay-repeat-tight", "memory-repeat-tight", "memory-learned-repeat-tight"}) {
+    const auto a = values_of(slurp(d.path() / "control-mountaincar" / "runs" / label / "seed-1" / "config.toml"));
+    const auto b =
+        values_of(slurp(d.path() / "control-mountaincar-memory" / "runs" / label / "seed-1" / "config.toml"));
+    ASSERT_FALSE(a.empty()) << label;
+    EXPECT_EQ(a, b) << label;
+    EXPECT_EQ(slurp(d.path() / "control-mountaincar" / "runs" / label / "seed-1" / "log.jsonl"),
+              slurp(d.path() / "control-mountaincar-memory" / "runs" / label / "seed-1" / "log.jsonl"))
+        << label;
   }
 }
 
