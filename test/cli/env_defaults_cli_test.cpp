@@ -326,20 +326,23 @@ TEST(ControlConfigs, RunAtATinyBudgetWithTheirSettings) {
   }
 }
 
-// The Light Key -small labels play the original README's map; the memory
-// question's file runs exactly control-mountaincar's runs (its seeds 1-10
-// can be copied in).
-TEST(ControlConfigs, SmallLightKeyAndTheMemoryFileResolveAsTheirCommentsSay) {
+// The Light Key -small labels play the original README's map; the two
+// memory-question files run exactly control-mountaincar's and
+// control-lightkey's runs of their shared labels (those runs can be copied in).
+TEST(ControlConfigs, SmallLightKeyAndTheMemoryFilesResolveAsTheirCommentsSay) {
   ScratchDir d("control-extra");
-  for (const std::string name : {"control-lightkey", "control-mountaincar", "control-mountaincar-memory"}) {
+  for (const std::string name :
+       {"control-lightkey", "control-lightkey-small", "control-mountaincar", "control-mountaincar-memory"}) {
     std::string text = slurp(msp_cli_test::source_dir() / "configs" / (name + ".toml"));
     ASSERT_FALSE(text.empty()) << name;
     replace_line(text, "target_episodes", "2");
     replace_line(text, "seeds", "[1]");
     const auto f = write(d.path() / (name + ".toml"), text);
     const std::string only =
-        name == "control-lightkey"
-            ? " --only no-selfplay-small --only selfplay-reverse-small"
+        name == "control-lightkey" ? " --only no-selfplay-small --only selfplay-reverse-small"
+        : name == "control-lightkey-small"
+            ? " --only no-selfplay-small --only selfplay-reverse-small --only memory-repeat-small"
+              " --only memory-learned-repeat-small"
             : " --only selfplay-repeat-tight --only memory-repeat-tight --only memory-learned-repeat-tight";
     const auto r = run_msp("experiment -q -j 2 " + q(f) + " --out " + q(d.path() / name) + only);
     ASSERT_EQ(r.code, 0) << name << ": " << r.err;
@@ -351,6 +354,24 @@ TEST(ControlConfigs, SmallLightKeyAndTheMemoryFileResolveAsTheirCommentsSay) {
     EXPECT_EQ(k.at("target.env_options"), "goal_side=far") << label;
     EXPECT_EQ(k.at("target_max_steps"), "40") << label;
     EXPECT_EQ(k.at("selfplay.t_max"), "40") << label;
+    EXPECT_EQ(values_of(slurp(d.path() / "control-lightkey-small" / "runs" / label / "seed-1" / "config.toml")), k)
+        << label;
+    EXPECT_EQ(slurp(d.path() / "control-lightkey" / "runs" / label / "seed-1" / "log.jsonl"),
+              slurp(d.path() / "control-lightkey-small" / "runs" / label / "seed-1" / "log.jsonl"))
+        << label;
+  }
+  for (const std::string label : {"memory-repeat-small", "memory-learned-repeat-small"}) {
+    const auto k = values_of(slurp(d.path() / "control-lightkey-small" / "runs" / label / "seed-1" / "config.toml"));
+    ASSERT_FALSE(k.empty()) << label;
+    EXPECT_EQ(k.at("setting"), "memory") << label;
+    EXPECT_EQ(k.at("selfplay.mode"), "repeat") << label;
+    EXPECT_EQ(k.at("memory.grad"), label == "memory-repeat-small" ? "detach" : "window") << label;
+    EXPECT_EQ(k.at("env_options"), "width=6;height=6;block_pct=0;water_pct=0") << label;
+    EXPECT_EQ(k.at("target.env_options"), "goal_side=far") << label;
+    EXPECT_EQ(k.at("target_max_steps"), "40") << label;
+    EXPECT_EQ(k.at("selfplay.t_max"), "40") << label;
+    EXPECT_EQ(k.at("alice.optim.kind"), "rmsprop") << label;
+    EXPECT_EQ(k.at("schedule.mixed_target_prob"), "0.2") << label;
   }
   for (const std::string label : {"selfplay-repeat-tight", "memory-repeat-tight", "memory-learned-repeat-tight"}) {
     const auto a = values_of(slurp(d.path() / "control-mountaincar" / "runs" / label / "seed-1" / "config.toml"));
