@@ -175,6 +175,8 @@ std::string md_table(const std::vector<std::string>& header, const std::string& 
 struct RunData {
   const ExperimentRun* run = nullptr;
   bool finished = false;
+  bool left_out = false;        ///< unfinished and left out (--finished-only): its log was not read
+  std::int64_t left_out_n = 0;  ///< the target episodes it had logged when left out
   RunLog log;
   Exploration exploration;
   std::int64_t n() const { return static_cast<std::int64_t>(log.reward.size()); }
@@ -383,6 +385,13 @@ void Reporter::load() {
     const fs::path dir = opt_.dir / r.run->dir;
     r.finished = fs::exists(dir / "summary.json");
     r.log = read_run_log(dir / "log.jsonl", !r.finished);
+    if (opt_.finished_only && !r.finished) {
+      // Counted for the runs table only: none of its episodes enter a table or figure.
+      r.left_out = r.log.exists;
+      r.left_out_n = r.n();
+      r.log = RunLog{};
+      continue;
+    }
     if (r.run->config.selfplay_enabled()) r.exploration = read_exploration(dir / "exploration.jsonl");
     if (r.finished && r.n() != r.run->config.target_episodes) {
       warnings_.push_back(fmt::format("{} is marked finished (summary.json) but its log has {} of {} target episodes.",
@@ -411,6 +420,11 @@ void Reporter::load() {
     scale = std::max(scale, std::fabs(m));
   }
   if (horizon_ < 0) {
+    if (opt_.finished_only) {
+      throw ReportInputError("report: no run in " + opt_.dir.string() +
+                             " has finished (no summary.json) and --finished-only leaves the others out; "
+                             "report without --finished-only, or finish runs with `msp experiment`");
+    }
     throw ReportInputError("report: no run in " + opt_.dir.string() +
                            " has finished a target episode yet (every log.jsonl is missing or has no \"target\" line); "
                            "start or resume the experiment with `msp experiment`");
@@ -440,6 +454,10 @@ void Reporter::section_runs(std::string& md) {
     std::string status;
     if (r.finished) {
       status = "finished";
+    } else if (r.left_out) {
+      status = fmt::format("incomplete ({:.0f}%), left out",
+                           100.0 * static_cast<double>(r.left_out_n) / static_cast<double>(total));
+      unfinished.push_back(fmt::format("{} ({} of {} target episodes, left out)", r.run->name, r.left_out_n, total));
     } else if (!r.log.exists) {
       status = "not started";
       unfinished.push_back(r.run->name + " (not started)");
@@ -449,8 +467,9 @@ void Reporter::section_runs(std::string& md) {
     }
     double last = 0.0;
     const bool has_last = sp::window_mean(r.log.reward, r.n(), exp_.report.window, last);
-    rows.push_back({r.run->name, status, fmt::format("{} / {}", r.n(), total), std::to_string(r.log.selfplay_episodes),
-                    std::to_string(r.log.last_env_steps), has_last ? fmt_.reward(last) : "n/a"});
+    rows.push_back({r.run->name, status, fmt::format("{} / {}", r.left_out ? r.left_out_n : r.n(), total),
+                    r.left_out ? "n/a" : std::to_string(r.log.selfplay_episodes), std::to_string(r.log.last_env_steps),
+                    has_last ? fmt_.reward(last) : "n/a"});
   }
   md += md_table({"run", "status", "target episodes", "self-play episodes", "env steps", "last-window mean"}, "llrrrr",
                  rows);
@@ -460,9 +479,13 @@ void Reporter::section_runs(std::string& md) {
   } else {
     md += fmt::format("**Incomplete experiment: {} of {} runs have not finished:** ", unfinished.size(), runs_.size());
     for (std::size_t i = 0; i < unfinished.size(); ++i) md += (i ? ", " : "") + unfinished[i];
-    md +=
-        ". Every table uses what each run has logged so far; a value a run has not reached is n/a. "
-        "Resume with `msp experiment` on the same file and folder, then run `msp report` again.\n\n";
+    md += opt_.finished_only
+              ? ". With --finished-only every table and figure uses the finished runs alone: an unfinished run "
+                "counts as not started. Resume with `msp experiment` on the same file and folder, then run "
+                "`msp report` again.\n\n"
+              : ". Every table uses what each run has logged so far; a value a run has not reached is n/a. "
+                "Resume with `msp experiment` on the same file and folder, then run `msp report` again "
+                "(or `msp report --finished-only` to leave the unfinished runs out).\n\n";
   }
   for (const RunData& r : runs_) {
     if (r.log.partial_tail) {

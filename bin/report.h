@@ -19,6 +19,10 @@ struct ReportOptions {
   int resamples = 10000;            ///< bootstrap resamples
   std::uint64_t seed = 20180611;    ///< bootstrap and permutation seed
   bool per_seed = false;            ///< draw each seed's running mean under the seed mean (reward_episodes)
+  /// Leave every unfinished run out of the tables and figures (listed as
+  /// left out in the runs table), so a stopped or running seed does not cut
+  /// every comparison to its length.
+  bool finished_only = false;
 };
 
 struct ReportSummary {

@@ -22,6 +22,7 @@ struct ReportArgs {
   std::uint64_t seed = 20180611;
   bool quiet = false;
   bool per_seed = false;
+  bool finished_only = false;
 };
 
 void run_report(const ReportArgs& a) {
@@ -32,6 +33,7 @@ void run_report(const ReportArgs& a) {
   o.resamples = a.resamples;
   o.seed = a.seed;
   o.per_seed = a.per_seed;
+  o.finished_only = a.finished_only;
   ReportSummary s;
   try {
     s = write_report(o);
@@ -63,11 +65,15 @@ void add_report_command(CLI::App& app) {
       ->check(CLI::Range(100, 10000000));
   cmd->add_option("--seed", args->seed, "Seed of the bootstrap and permutation tests")->capture_default_str();
   cmd->add_flag("--per-seed", args->per_seed, "Also draw every seed's curve (thin lines) in the reward figure");
+  cmd->add_flag("--finished-only", args->finished_only,
+                "Leave unfinished runs out of every table and figure (a partial run otherwise cuts every comparison "
+                "to its length)");
   cmd->add_flag("--quiet,-q", args->quiet, "Print nothing on success");
   cmd->footer(
       "Examples:\n"
       "  msp experiment configs/demo.toml --out runs/demo && msp report runs/demo\n"
       "  msp report runs/demo --no-figures      # tables only; figures/ gets the .dat and .gp files\n"
+      "  msp report runs/demo --finished-only   # while seeds still run: compare the finished ones\n"
       "Writes DIR/report.md and DIR/figures/*.{png,svg,dat,gp}. The experiment file's [report] table sets\n"
       "window, checkpoints, threshold, paper, compare, baseline, solve_threshold and solve_window\n"
       "(see docs/report.md). Works on an unfinished experiment.\n"

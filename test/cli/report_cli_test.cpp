@@ -520,6 +520,48 @@ TEST(ReportCli, UnfinishedExperimentSaysHowFarRunsGot) {
   EXPECT_NE(r.err.find("2 of 4 runs unfinished"), std::string::npos) << r.err;
 }
 
+// --finished-only: a stopped seed is listed and left out, so the comparisons
+// keep the finished runs' full length; every table after the runs table is
+// the report of the same folder without that run.
+TEST(ReportCli, FinishedOnlyLeavesAnUnfinishedRunOut) {
+  ScratchDir scratch("report");
+  const fs::path a = scratch.path() / "a", b = scratch.path() / "b";
+  make_experiment(a);
+  make_experiment(b);
+  const fs::path sp2 = run_dir(a, "selfplay", 2);
+  fs::remove(sp2 / "summary.json");
+  std::string log = slurp(sp2 / "log.jsonl");
+  std::size_t pos = 0;
+  for (int seen = 0; seen < 3; ++seen) pos = log.find("\"kind\":\"target\"", pos) + 1;
+  write_file(sp2 / "log.jsonl", log.substr(0, log.find('\n', pos) + 1) + "{\"kind\":\"target\",\"epis");
+  fs::remove_all(run_dir(b, "selfplay", 2));
+
+  const auto ra = run_msp("report --no-figures --finished-only " + q(a));
+  ASSERT_EQ(ra.code, 0) << ra.err;
+  const auto rb = run_msp("report --no-figures " + q(b));
+  ASSERT_EQ(rb.code, 0) << rb.err;
+  const std::string ma = slurp(a / "report.md"), mb = slurp(b / "report.md");
+  expect_contains(ma, "| selfplay/seed-2 | incomplete (50%), left out | 3 / 6 | n/a |");
+  expect_contains(ma, "selfplay/seed-2 (3 of 6 target episodes, left out)");
+  expect_contains(ma, "With --finished-only every table and figure uses the finished runs alone");
+  expect_contains(ma, "horizon H = 6 target episodes");
+  EXPECT_EQ(ma.find("still being written"), std::string::npos) << ma;
+  const std::size_t ta = ma.find("## 1."), tb = mb.find("## 1.");
+  ASSERT_NE(ta, std::string::npos);
+  ASSERT_NE(tb, std::string::npos);
+  EXPECT_EQ(ma.substr(ta), mb.substr(tb));
+  // Without the flag the stopped seed cuts every comparison to its 3 episodes.
+  ASSERT_EQ(run_msp("report --no-figures " + q(a)).code, 0);
+  expect_contains(slurp(a / "report.md"), "horizon H = 3 target episodes");
+  // Nothing finished: a clear error, not an empty report.
+  for (const auto& run : {run_dir(a, "no-selfplay", 1), run_dir(a, "no-selfplay", 2), run_dir(a, "selfplay", 1)}) {
+    fs::remove(run / "summary.json");
+  }
+  const auto none = run_msp("report --no-figures --finished-only " + q(a));
+  EXPECT_EQ(none.code, 2);
+  EXPECT_NE(none.err.find("--finished-only leaves the others out"), std::string::npos) << none.err;
+}
+
 TEST(ReportCli, NoFiguresWritesScriptsOnly) {
   ScratchDir scratch("report");
   const fs::path exp = scratch.path() / "exp";
