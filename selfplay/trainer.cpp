@@ -932,6 +932,13 @@ std::map<std::string, std::int64_t> Trainer::load_checkpoint(const nn::Checkpoin
     const std::int64_t seen = r.get<std::int64_t>();
     const std::uint64_t n = r.get<std::uint64_t>();
     if (n > static_cast<std::uint64_t>(reservoir_.capacity())) r.fail("more pairs than the reservoir holds");
+    // Algorithm R keeps every episode until the reservoir is full, then
+    // exactly `capacity` of them: any other count is a damaged checkpoint.
+    const std::int64_t cap = std::max(reservoir_.capacity(), 0);
+    if (seen < 0 || (cap == 0 && seen != 0) || n != static_cast<std::uint64_t>(std::min<std::int64_t>(seen, cap))) {
+      r.fail("holds " + std::to_string(n) + " pairs after " + std::to_string(seen) + " episodes seen, not min(seen, " +
+             std::to_string(cap) + ")");
+    }
     std::vector<Reservoir::Pair> pairs(static_cast<std::size_t>(n));
     for (auto& pr : pairs) {
       pr.episode = r.get<std::int64_t>();

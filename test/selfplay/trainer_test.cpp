@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <mutex>
 #include <numeric>
@@ -265,6 +266,48 @@ TEST(Trainer, RefusesCheckpointOfAnotherConfig) {
   selfplay::Trainer other(c);
   EXPECT_THROW(other.load_checkpoint(ck), selfplay::Error);
   std::filesystem::remove(ck);
+}
+
+// The reservoir section must hold min(seen, capacity) pairs (algorithm R):
+// a checkpoint whose count of episodes seen was damaged is refused, naming
+// the section, instead of resuming a reservoir that samples wrongly.
+TEST(Trainer, RefusesAReservoirWhosePairCountDoesNotMatchTheEpisodesSeen) {
+  selfplay::Config c = maze_config(selfplay::Setting::SelfPlay);
+  c.target_episodes = 16;
+  c.reservoir_size = 1000;  // not full: it holds every episode seen
+  selfplay::Trainer t(c);
+  Recorder r;
+  t.run(r);
+  const std::int64_t seen = t.reservoir().seen();
+  ASSERT_GT(seen, 0);
+  ASSERT_EQ(static_cast<std::int64_t>(t.reservoir().pairs().size()), seen);
+  const auto path =
+      std::filesystem::temp_directory_path() / ("msp_ckres_" + std::to_string(::getpid()) + ".safetensors");
+  t.save_checkpoint(path);
+  const nn::Checkpoint good = nn::Checkpoint::load(path.string());
+  std::filesystem::remove(path);
+  {
+    selfplay::Trainer back(c);
+    EXPECT_NO_THROW(back.load_checkpoint(good));
+    EXPECT_EQ(back.reservoir().seen(), seen);
+  }
+  for (const std::int64_t bad : {seen + 1, seen - 1, std::int64_t{-1}}) {
+    nn::Checkpoint ck = nn::Checkpoint::from_bytes(good.to_bytes(), "copy");
+    std::string blob = ck.blob("reservoir");
+    ASSERT_GE(blob.size(), sizeof(bad));
+    std::int64_t was = 0;
+    std::memcpy(&was, blob.data(), sizeof(was));
+    ASSERT_EQ(was, seen) << "the section starts with the count of episodes seen";
+    std::memcpy(blob.data(), &bad, sizeof(bad));
+    ck.set_blob("reservoir", blob);
+    selfplay::Trainer back(c);
+    try {
+      back.load_checkpoint(ck);
+      ADD_FAILURE() << "seen = " << bad << " was accepted";
+    } catch (const selfplay::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("section reservoir is malformed"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(Trainer, RejectsInvalidConfig) {
