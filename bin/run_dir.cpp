@@ -90,8 +90,11 @@ constexpr std::size_t kRecentWindow = 1000;
 // Collects the JSON lines of one batch and keeps the recent rewards.
 class BatchLog : public selfplay::Observer {
  public:
-  /// `recent`: the last target rewards of earlier sessions (resume), oldest first.
-  explicit BatchLog(std::deque<double> recent = {}) : recent_(std::move(recent)) {
+  /// `recent`: the last target rewards of earlier sessions (resume), oldest
+  /// first; `update_every`: write updates N, 2N, ... of each agent
+  /// (log.update_every).
+  explicit BatchLog(std::deque<double> recent, int update_every)
+      : recent_(std::move(recent)), update_every_(update_every) {
     for (double r : recent_) recent_sum_ += r;
   }
   void on_target(const selfplay::TargetRecord& r) override {
@@ -110,6 +113,9 @@ class BatchLog : public selfplay::Observer {
     pending_ += '\n';
   }
   void on_update(const selfplay::UpdateRecord& r) override {
+    // By the record's own count, so a resumed run thins exactly as an
+    // uninterrupted one.
+    if (r.update % update_every_ != 0) return;
     pending_ += selfplay::to_json_line(r);
     pending_ += '\n';
   }
@@ -130,6 +136,7 @@ class BatchLog : public selfplay::Observer {
   std::string pending_;
   std::deque<double> recent_;
   double recent_sum_ = 0.0;
+  int update_every_ = 1;
   std::int64_t session_episodes_ = 0;
 };
 
@@ -324,7 +331,8 @@ std::int64_t logged_target_episodes(const fs::path& dir) {
   in.seekg(size - len);
   in.read(buf.data(), len);
   if (!in) return 0;
-  // The last update record (every batch ends with one) carries the count.
+  // The last update record (every batch ends with one, unless log.update_every
+  // thins them) or target record ("episode") carries the count.
   std::size_t end = buf.rfind('\n');
   while (end != std::string::npos && end > 0) {
     const std::size_t k = buf.rfind('\n', end - 1);
@@ -334,6 +342,10 @@ std::int64_t logged_target_episodes(const fs::path& dir) {
                                          buf.begin() + static_cast<std::ptrdiff_t>(end), nullptr, false);
     if (j.is_object() && j.contains("target_episodes") && j["target_episodes"].is_number_integer()) {
       return j["target_episodes"].get<std::int64_t>();
+    }
+    if (j.is_object() && j.contains("kind") && j["kind"] == "target" && j.contains("episode") &&
+        j["episode"].is_number_integer()) {
+      return j["episode"].get<std::int64_t>();
     }
     if (k == std::string::npos) break;
     end = k;
@@ -414,7 +426,7 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
   AppendFile log(dir / "log.jsonl", log_bytes);
   AppendFile timing(dir / "timing.jsonl", complete_lines_size(dir / "timing.jsonl"));
 
-  BatchLog batch_log(last_target_rewards(dir / "log.jsonl", log_bytes, kRecentWindow));
+  BatchLog batch_log(last_target_rewards(dir / "log.jsonl", log_bytes, kRecentWindow), config.log_update_every);
   const FaultInjection fault = fault_injection_from_env();
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };

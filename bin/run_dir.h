@@ -116,8 +116,8 @@ class FileLock {
 bool run_locked(const std::filesystem::path& dir);
 
 /// How far a run folder's log has come: the target episodes of its last
-/// update record (0 if none), read from the end of log.jsonl; the
-/// summary's figure once the run finished.
+/// update or target record (0 if none in the last 64 KiB), read from the end
+/// of log.jsonl; the summary's figure once the run finished.
 std::int64_t logged_target_episodes(const std::filesystem::path& dir);
 
 /// The last complete, non-empty line of a text file ("" if none), read

@@ -133,6 +133,7 @@ void Config::validate() const {
           "schedule.target_ratio", "must be at least 1 with the alternate schedule, or no target episode is ever run");
   require(mixed_target_prob > 0 && mixed_target_prob <= 1, "schedule.mixed_target_prob", "must be in (0, 1]");
   require(reservoir_size >= 0, "log.reservoir_size", "must be non-negative");
+  require(log_update_every >= 1, "log.update_every", "must be at least 1 (1 = every update)");
   require(checkpoint_every >= 0, "checkpoint_every", "must be non-negative");
 }
 
@@ -268,6 +269,7 @@ const std::vector<Field>& fields() {
     f.push_back(double_field("schedule.mixed_target_prob", &Config::mixed_target_prob));
     f.push_back(enum_field("schedule.mixed_alice_divisor", &Config::mixed_alice_divisor, &parse_alice_divisor));
     f.push_back(int_field("log.reservoir_size", &Config::reservoir_size));
+    f.push_back(int_field("log.update_every", &Config::log_update_every));
     f.push_back(int_field("checkpoint_every", &Config::checkpoint_every));
     return f;
   }();

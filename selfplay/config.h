@@ -241,6 +241,10 @@ struct Config {
   // --- logging (docs/selfplay.md, What is logged) --------------------------------------
   /// Reservoir of Alice's (s0, sT) pairs for the exploration analysis.
   int reservoir_size = 2000;
+  /// Write every N-th update record of each agent (updates N, 2N, ...) to the
+  /// log; 1 = every one. Read only by the command line's log writer: the
+  /// training is the same whatever N (docs/selfplay.md, What is logged).
+  int log_update_every = 1;
   /// Checkpoint every this many updates of Bob (0 = only at the end).
   int checkpoint_every = 0;
 

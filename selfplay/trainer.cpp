@@ -215,7 +215,8 @@ std::string resume_fingerprint(const Config& c) {
                                            "target.env_options",
                                            "selfplay.success_test",
                                            "selfplay.success_at_start",
-                                           "schedule.mixed_alice_divisor"};
+                                           "schedule.mixed_alice_divisor",
+                                           "log.update_every"};
   static const std::map<std::string, std::string> defaults = [] {
     std::map<std::string, std::string> d;
     for (const auto& [k, v] : Config{}.to_key_values()) d[k] = v;

@@ -238,6 +238,23 @@ TEST(SlurmCli, StatusCombinesRunFoldersWithTheQueue) {
   EXPECT_NE(r.out.find("no-selfplay/seed-2  unstarted"), std::string::npos) << r.out;
 }
 
+// With log.update_every thinning the update lines away, the status of an
+// unfinished run still reads how far it got, from its target lines.
+TEST(ExperimentCli, StatusReadsHowFarAThinnedLogGot) {
+  ScratchDir d("thin_status");
+  std::string text = kExperiment;
+  text.insert(text.find("[experiment]"), "[log]\nupdate_every = 1000000\n");
+  const auto cfg = write(d.path() / "exp.toml", text);
+  const fs::path exp = d.path() / "exp";
+  ASSERT_EQ(run_msp("experiment -q " + q(cfg) + " --out " + q(exp) + " -j 2").code, 0);
+  const fs::path run = exp / "runs" / kBackendRuns[0];
+  EXPECT_EQ(slurp(run / "log.jsonl").find("\"kind\":\"update\""), std::string::npos);
+  fs::remove(run / "summary.json");
+  const auto r = run_msp("experiment status " + q(exp));
+  EXPECT_NE(r.out.find("600/600"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(std::string(kBackendRuns[0]) + "  failed"), std::string::npos) << r.out;
+}
+
 TEST(ExperimentCli, StatusOfALocalExperimentFromItsFolders) {
   ScratchDir d("local_status");
   const auto cfg = write(d.path() / "exp.toml", kExperiment);

@@ -168,6 +168,49 @@ TEST(TrainCli, KilledAndResumedRunsWriteIdenticalLogs) {
   EXPECT_EQ(msp_test::read_file(d.path() / "killed" / "log.jsonl"), whole);
 }
 
+// log.update_every = N keeps updates N, 2N, ... of each agent and changes
+// nothing else: the log is the every-update log without the other update
+// lines, and a killed and resumed run writes it byte for byte.
+TEST(TrainCli, LogUpdateEveryThinsOnlyTheUpdateLines) {
+  ScratchDir d("thin");
+  const auto all_cfg = write(d.path() / "all.toml", kTiny);
+  const auto thin_cfg = write(d.path() / "thin.toml", std::string(kTiny) + "[log]\nupdate_every = 3\n");
+  ASSERT_EQ(run_msp("train -q --config " + q(all_cfg) + " --out " + q(d.path() / "all")).code, 0);
+  ASSERT_EQ(run_msp("train -q --config " + q(thin_cfg) + " --out " + q(d.path() / "thin")).code, 0);
+  std::istringstream all(msp_test::read_file(d.path() / "all" / "log.jsonl"));
+  std::string expected, line;
+  int dropped = 0, kept = 0;
+  while (std::getline(all, line)) {
+    if (line.find("\"kind\":\"update\"") != std::string::npos) {
+      const auto at = line.find("\"update\":");
+      ASSERT_NE(at, std::string::npos) << line;
+      if (std::stoll(line.substr(at + 9)) % 3 != 0) {
+        ++dropped;
+        continue;
+      }
+      ++kept;
+    }
+    expected += line + "\n";
+  }
+  EXPECT_GT(kept, 0);
+  EXPECT_GT(dropped, kept);
+  EXPECT_EQ(msp_test::read_file(d.path() / "thin" / "log.jsonl"), expected);
+  EXPECT_EQ(msp_test::read_file(d.path() / "thin" / "summary.json"),
+            msp_test::read_file(d.path() / "all" / "summary.json"));
+  EXPECT_NE(msp_test::read_file(d.path() / "thin" / "config.toml").find("update_every = 3"), std::string::npos);
+
+  const std::string args = "train -q --config " + q(thin_cfg) + " --out " + q(d.path() / "killed");
+  std::mt19937 rng(7);
+  for (int k = 0; k < 4; ++k) run_and_kill(args, 50 + static_cast<int>(rng() % 300));
+  const bool started = fs::exists(d.path() / "killed" / "config.toml");
+  const auto r = run_msp(started ? "train -q --resume " + q(d.path() / "killed") : args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(msp_test::read_file(d.path() / "killed" / "log.jsonl"), expected);
+
+  EXPECT_EQ(run_msp("train -q --config " + q(all_cfg) + " --set log.update_every=0 --out " + q(d.path() / "zero")).code,
+            2);
+}
+
 const char* kTinyExperiment =
     "env = \"mazebase-lightkey\"\n"
     "target_episodes = 600\n"
