@@ -256,6 +256,10 @@ TEST(ControlConfigs, RunAtATinyBudgetWithTheirSettings) {
     const auto f = write(d.path() / "c.toml", text);
     const auto r = run_msp("experiment -q -j 2 " + q(f) + " --out " + q(d.path() / "x"));
     ASSERT_EQ(r.code, 0) << name << ": " << r.err;
+    // ... and report, with their [report] tables (comparisons, thresholds).
+    const auto rep = run_msp("report -q --no-figures --resamples 200 " + q(d.path() / "x"));
+    ASSERT_EQ(rep.code, 0) << name << ": " << rep.err;
+    EXPECT_NE(slurp(d.path() / "x" / "report.md").find("selfplay-repeat − no-selfplay"), std::string::npos) << name;
     const bool mc = name == "control-mountaincar";
     for (const std::string label : {"no-selfplay", "selfplay-repeat", "selfplay-reverse", "no-selfplay-paper",
                                     "selfplay-repeat-paper", "selfplay-reverse-paper"}) {
@@ -346,6 +350,8 @@ TEST(ControlConfigs, SmallLightKeyAndTheMemoryFilesResolveAsTheirCommentsSay) {
             : " --only selfplay-repeat-tight --only memory-repeat-tight --only memory-learned-repeat-tight";
     const auto r = run_msp("experiment -q -j 2 " + q(f) + " --out " + q(d.path() / name) + only);
     ASSERT_EQ(r.code, 0) << name << ": " << r.err;
+    const auto rep = run_msp("report -q --no-figures --resamples 200 " + q(d.path() / name));
+    ASSERT_EQ(rep.code, 0) << name << ": " << rep.err;
   }
   for (const std::string label : {"no-selfplay-small", "selfplay-reverse-small"}) {
     const auto k = values_of(slurp(d.path() / "control-lightkey" / "runs" / label / "seed-1" / "config.toml"));
@@ -360,6 +366,9 @@ TEST(ControlConfigs, SmallLightKeyAndTheMemoryFilesResolveAsTheirCommentsSay) {
               slurp(d.path() / "control-lightkey-small" / "runs" / label / "seed-1" / "log.jsonl"))
         << label;
   }
+  // The 6x6 file's own threshold, above that map's floor of -4.0.
+  EXPECT_NE(slurp(d.path() / "control-lightkey-small" / "report.md").find("reaches -2.000 (report.solve_threshold"),
+            std::string::npos);
   for (const std::string label : {"memory-repeat-small", "memory-learned-repeat-small"}) {
     const auto k = values_of(slurp(d.path() / "control-lightkey-small" / "runs" / label / "seed-1" / "config.toml"));
     ASSERT_FALSE(k.empty()) << label;
