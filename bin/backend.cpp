@@ -1,6 +1,7 @@
 #include "bin/backend.h"
 
 #include <filesystem>
+#include <fstream>
 
 #include "bin/commands.h"
 #include "bin/run_dir.h"
@@ -21,6 +22,8 @@ const char* to_string(RunStateKind k) {
       return "failed";
     case RunStateKind::Unstarted:
       return "unstarted";
+    case RunStateKind::Damaged:
+      return "damaged";
   }
   return "?";
 }
@@ -35,15 +38,66 @@ std::unique_ptr<Backend> backend_of(const fs::path& dir) {
   return fs::exists(dir / "slurm.sbatch") ? make_slurm_backend() : make_local_backend();
 }
 
+namespace {
+
+bool regular_or_missing(const fs::path& p) {
+  std::error_code ec;
+  const auto st = fs::symlink_status(p, ec);
+  return !fs::exists(st) || fs::is_regular_file(st);
+}
+
+// Why the run folder is damaged, or "" (Note [a resume never extends a log],
+// run_dir.cpp; the checks a resume or a report would fail on, made ahead).
+std::string damage(const fs::path& dir, const selfplay::Config& config, bool finished) {
+  std::error_code ec;
+  if (!fs::exists(fs::symlink_status(dir, ec))) return "";
+  const bool has_log = fs::exists(fs::symlink_status(dir / "log.jsonl", ec));
+  const std::string why = run_config_mismatch(dir, config);
+  if (!why.empty() && (why != "it has no config.toml" || has_log || finished)) {
+    return why + ": not a run of its label; move it away or delete it";
+  }
+  for (const char* f : {"log.jsonl", "summary.json", "exploration.jsonl", "timing.jsonl"}) {
+    if (!regular_or_missing(dir / f)) return std::string(f) + " is not a regular file";
+  }
+  if (finished) {
+    const auto n = summary_target_episodes(dir);
+    if (!n || *n != config.target_episodes) {
+      return "its summary.json does not read back as a finished run of " + std::to_string(config.target_episodes) +
+             " target episodes; start the run over";
+    }
+    if (!has_log) return "finished (summary.json) but log.jsonl is missing; start the run over";
+    if (const std::int64_t logged = log_target_episodes(dir); logged != *n) {
+      return "finished (summary.json) but log.jsonl ends at target episode " + std::to_string(logged) + " of " +
+             std::to_string(*n) + "; start the run over";
+    }
+    if (config.selfplay_enabled() && !fs::exists(dir / "exploration.jsonl")) {
+      return "finished (summary.json) but exploration.jsonl is missing; start the run over";
+    }
+    return "";
+  }
+  return checkpoint_damage(dir, config);
+}
+
+}  // namespace
+
 RunState folder_state(const Plan& plan, std::size_t i) {
   const fs::path dir = plan.run_dir(i);
   RunState s;
   s.total_episodes = plan.experiment.runs[i].config.target_episodes;
   s.episodes = logged_target_episodes(dir);
   s.last_line = last_line(dir / "log.jsonl");
-  if (run_finished(dir)) {
+  const bool finished = run_finished(dir);
+  const bool running = !finished && run_locked(dir);
+  if (!running) {
+    if (std::string why = damage(dir, plan.experiment.runs[i].config, finished); !why.empty()) {
+      s.kind = RunStateKind::Damaged;
+      s.detail = std::move(why);
+      return s;
+    }
+  }
+  if (finished) {
     s.kind = RunStateKind::Done;
-  } else if (run_locked(dir)) {
+  } else if (running) {
     s.kind = RunStateKind::Running;
   } else if (fs::exists(dir / "log.jsonl")) {
     s.kind = RunStateKind::Failed;
@@ -54,8 +108,28 @@ RunState folder_state(const Plan& plan, std::size_t i) {
   return s;
 }
 
+void write_local_runs(const Plan& plan, const std::vector<std::size_t>& todo) {
+  std::string text;
+  for (std::size_t i : todo) text += plan.experiment.runs[i].name + "\n";
+  write_text_atomically(plan.dir / ".local-runs", text);
+}
+
+std::vector<std::string> live_local_runs(const Plan& plan) {
+  std::vector<std::string> out;
+  if (!run_locked(plan.dir)) return out;  // DIR/.lock: no live `msp experiment`
+  std::ifstream in(plan.dir / ".local-runs");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (!line.empty()) out.push_back(line);
+  }
+  return out;
+}
+
 int status_exit_code(const std::vector<RunState>& states) {
   bool active = false;
+  for (const auto& s : states) {
+    if (s.kind == RunStateKind::Damaged) return kStatusDamaged;
+  }
   for (const auto& s : states) {
     if (s.kind == RunStateKind::Failed || s.kind == RunStateKind::Unstarted) return kStatusNeedsResubmission;
     if (s.kind == RunStateKind::Running || s.kind == RunStateKind::Queued) active = true;

@@ -25,9 +25,10 @@ enum class RunStateKind {
   Queued,     ///< waiting in the engine's queue
   Failed,     ///< started, not finished, nothing running or queued for it
   Unstarted,  ///< nothing written yet (bar config.toml) and nothing queued
+  Damaged,    ///< its files disagree with its label or its checkpoint: a person must recover it (detail says how)
 };
 
-/// "done", "running", "queued", "failed", "unstarted".
+/// "done", "running", "queued", "failed", "unstarted", "damaged".
 const char* to_string(RunStateKind k);
 
 /// One run's state.
@@ -57,6 +58,8 @@ struct StartOptions {
 inline constexpr int kStatusAllDone = 0;
 inline constexpr int kStatusInProgress = 5;
 inline constexpr int kStatusNeedsResubmission = 6;
+/// Some run is damaged (RunStateKind::Damaged): starting again cannot finish it.
+inline constexpr int kStatusDamaged = 7;
 
 /// The status exit code for a set of run states.
 int status_exit_code(const std::vector<RunState>& states);
@@ -93,8 +96,27 @@ std::unique_ptr<Backend> make_backend(const std::string& name);
 std::unique_ptr<Backend> backend_of(const std::filesystem::path& dir);
 
 /// A run's state from its folder alone: done, running (its lock is held),
-/// failed (it has a log), unstarted; episodes and last line from the log.
+/// failed (it has a log), unstarted, or damaged (its config.toml is not its
+/// label's, a file is missing or not a regular file, its log is shorter
+/// than its newest valid checkpoint accounts for); episodes and last line
+/// from the log.
 RunState folder_state(const Plan& plan, std::size_t run);
+
+/// Note [local experiment liveness]: while a local `msp experiment` runs, it
+/// holds DIR/.lock and lists in DIR/.local-runs the runs it will still run;
+/// `status` shows those that have not started yet as queued (by that
+/// process) rather than unstarted or failed. The list is ignored once the
+/// lock is free (its writer is gone).
+void write_local_runs(const Plan& plan, const std::vector<std::size_t>& todo);
+
+/// The runs a live local `msp experiment` on `plan.dir` will run (empty when
+/// none holds the folder's lock).
+std::vector<std::string> live_local_runs(const Plan& plan);
+
+/// ConfigFileError if the Slurm job script cannot carry the experiment folder
+/// `dir` (a control character or a backslash in its path) or an
+/// --sbatch-arg (a control character): Note [job script quoting].
+void check_slurm_inputs(const std::filesystem::path& dir, const std::vector<std::string>& sbatch_args);
 
 /// This machine's cores (bin/backend_local.cpp).
 std::unique_ptr<Backend> make_local_backend();

@@ -1,5 +1,7 @@
 // The local backend: runs on this machine's cores, a pool of threads each
 // taking the next run (the runner `msp experiment` always had).
+#include <signal.h>
+
 #include <algorithm>
 #include <atomic>
 #include <exception>
@@ -31,6 +33,7 @@ class LocalBackend : public Backend {
     std::exception_ptr first_error;
     const std::size_t n = o.selected > 0 ? o.selected : e.runs.size();
     const std::size_t skipped = n - todo.size();
+    write_local_runs(plan, todo);  // Note [local experiment liveness] (backend.h)
 
     auto worker = [&] {
       for (;;) {
@@ -38,7 +41,7 @@ class LocalBackend : public Backend {
         if (k >= todo.size()) return;
         {
           std::lock_guard<std::mutex> l(error_mu);
-          if (first_error) return;
+          if (first_error || stop_requested() != 0) return;
         }
         const ExperimentRun& r = e.runs[todo[k]];
         RunOptions opts;
@@ -61,6 +64,12 @@ class LocalBackend : public Backend {
     for (int t = 0; t < std::min<int>(jobs, static_cast<int>(todo.size())); ++t) threads.emplace_back(worker);
     for (auto& t : threads) t.join();
     printer.finish();
+    if (const int sig = stop_requested(); sig != 0) {
+      throw Interrupted(sig, std::string(sig == SIGINT ? "SIGINT" : "SIGTERM") + ": experiment " + e.name +
+                                 " stopped, each unfinished run at a batch boundary with its checkpoint; `msp "
+                                 "experiment` on " +
+                                 plan.dir.string() + " again resumes them exactly");
+    }
     if (first_error) std::rethrow_exception(first_error);
     if (!o.quiet) {
       std::cerr << fmt::format("msp: experiment {} finished: {} runs{} ({} already done) in {}\n", e.name, n,
@@ -70,8 +79,18 @@ class LocalBackend : public Backend {
   }
 
   std::vector<RunState> states(const Plan& plan) override {
+    // Note [local experiment liveness] (backend.h).
+    const std::vector<std::string> live = live_local_runs(plan);
     std::vector<RunState> out;
-    for (std::size_t i = 0; i < plan.experiment.runs.size(); ++i) out.push_back(folder_state(plan, i));
+    for (std::size_t i = 0; i < plan.experiment.runs.size(); ++i) {
+      RunState s = folder_state(plan, i);
+      const bool pending = s.kind == RunStateKind::Unstarted || s.kind == RunStateKind::Failed;
+      if (pending && std::find(live.begin(), live.end(), plan.experiment.runs[i].name) != live.end()) {
+        s.kind = RunStateKind::Queued;
+        s.detail = "waiting for a core of the running msp experiment";
+      }
+      out.push_back(std::move(s));
+    }
     return out;
   }
 };

@@ -21,6 +21,8 @@
 
 #include "bin/backend.h"
 #include "bin/commands.h"
+#include "bin/config_file.h"
+#include "bin/names.h"
 #include "bin/progress.h"
 #include "bin/run_dir.h"
 
@@ -122,17 +124,6 @@ std::string first_line(const std::string& text) {
   return "";
 }
 
-// A word for bash, in single quotes when it needs any.
-std::string sh_quote(const std::string& s) {
-  const bool plain = !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || std::strchr("/._-+=:,@%", c) != nullptr;
-  });
-  if (plain) return s;
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
 // "0-3,5,7-8" for sorted indices.
 std::string array_spec(const std::vector<std::size_t>& idx) {
   std::string s;
@@ -166,26 +157,38 @@ bool has_option(const std::vector<std::string>& args, const std::string& long_na
   return false;
 }
 
+// Note [job script quoting]: every value a user chose reaches the script
+// escaped for where it lands: #SBATCH words by sbatch_word (sbatch's own
+// line parser), file name patterns by slurm_literal_pattern, bash words by
+// sh_quote, comments by comment_text; what has no escape (a control
+// character in an #SBATCH line) is refused before anything is written.
+// Names and labels are already plain (Note [one rule for names], names.h).
+// SlurmCli.HostileNamesAndPathsStayInTheirPlaceInTheJobScript parses a
+// script written for hostile paths back, line by line.
 std::string job_script(const Plan& plan, const std::vector<std::size_t>& todo, const StartOptions& o,
                        const fs::path& msp) {
   const Experiment& e = plan.experiment;
   const fs::path dir = fs::absolute(plan.dir).lexically_normal();
   std::string s = "#!/bin/bash\n";
-  s += fmt::format("# msp experiment \"{}\": {} runs, one Slurm array task per run (task i trains run i).\n", e.name,
-                   e.runs.size());
+  s += fmt::format("# msp experiment \"{}\": {} runs, one Slurm array task per run (task i trains run i).\n",
+                   comment_text(e.name), e.runs.size());
   s += "# Written by `msp experiment --backend slurm`, which submits it with `sbatch`; submitting it\n";
   s += "# again by hand runs the same array (tasks of finished runs exit at once). Each task holds\n";
   s += "# its run folder's lock: a requeued or duplicated task waits, then resumes or finds it done.\n";
   s += "# Exact resume (msp train --resume) makes preemption, --requeue and time limits safe.\n";
-  s += fmt::format("#SBATCH --job-name={}\n", sh_quote("msp-" + e.name));
+  s += fmt::format("#SBATCH --job-name={}\n", sbatch_word("msp-" + e.name, "experiment.name"));
   std::string array = array_spec(todo);
   if (o.max_parallel > 0) array += fmt::format("%{}", o.max_parallel);
   s += fmt::format("#SBATCH --array={}\n", array);
   s += "#SBATCH --ntasks=1\n";
   if (!has_option(o.sbatch_args, "--cpus-per-task", "-c")) s += "#SBATCH --cpus-per-task=1\n";
-  s += fmt::format("#SBATCH --output={}\n", (dir / "slurm" / "%A_%a.out").string());
+  s += fmt::format("#SBATCH --output={}\n",
+                   sbatch_word(slurm_literal_pattern((dir / "slurm").string(), "the experiment folder") + "/%A_%a.out",
+                               "the experiment folder"));
   s += "#SBATCH --open-mode=append\n";
   s += "#SBATCH --requeue\n";
+  check_slurm_inputs(dir, o.sbatch_args);
+  // The user's own sbatch options, as written, one line each.
   for (const auto& a : o.sbatch_args) s += "#SBATCH " + a + "\n";
   s += "\nset -u\n";
   s += "msp=" + sh_quote(msp.string()) + "\n";
@@ -472,6 +475,19 @@ class SlurmBackend : public Backend {
 };
 
 }  // namespace
+
+void check_slurm_inputs(const fs::path& dir, const std::vector<std::string>& sbatch_args) {
+  const fs::path abs = fs::absolute(dir).lexically_normal();
+  (void)sbatch_word(slurm_literal_pattern((abs / "slurm").string(), "--out"), "--out");
+  for (const auto& a : sbatch_args) {
+    for (char c : a) {
+      if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+        throw ConfigFileError("--sbatch-arg '" + excerpt(a, 60) +
+                              "' holds a control character, which an #SBATCH line cannot carry");
+      }
+    }
+  }
+}
 
 std::unique_ptr<Backend> make_slurm_backend() { return std::make_unique<SlurmBackend>(); }
 

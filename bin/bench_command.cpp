@@ -446,15 +446,17 @@ void add_bench_command(CLI::App& app) {
       ->check(CLI::IsMember({"train", "infer"}))
       ->capture_default_str();
   cmd->add_option("--seconds", args->seconds, "Minimum measured wall time (whole cycles)")
+      ->check(finite_number())
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
   cmd->add_option("--warmup", args->warmup, "Warm-up wall time, whole cycles, at least one (not measured)")
+      ->check(finite_number())
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
   cmd->add_option("--threads", args->threads, "Independent workers in parallel (worker i uses seed + i)")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
-  cmd->add_option("--seed", args->seed, "Seed of worker 0")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "Seed of worker 0")->check(non_negative_integer())->capture_default_str();
   cmd->add_flag("--json", args->json, "Print one JSON line");
   cmd->add_option("--set,-s", args->sets,
                   "Override one key of a trainer workload's config, e.g. --set memory.grad=window (repeatable)");

@@ -25,6 +25,12 @@ struct Exit {
   std::string message;
 };
 
+/// CLI11 validators every numeric flag uses with its range: a finite number
+/// (CLI::Range lets NaN through), and a non-negative integer for the
+/// unsigned options (CLI11 reads "-1" into a std::uint64_t as 2^64 - 1).
+const CLI::Validator& finite_number();
+const CLI::Validator& non_negative_integer();
+
 /// `msp env list | play | replay`.
 void add_env_commands(CLI::App& app);
 /// `msp train`: one run into a folder (bin/train_command.cpp).

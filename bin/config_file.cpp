@@ -9,6 +9,8 @@
 
 #include <fmt/core.h>
 
+#include "bin/names.h"
+
 namespace msp_cli {
 
 namespace {
@@ -62,31 +64,129 @@ std::string value_text(const toml::node& n, selfplay::FieldKind kind, const std:
   throw ConfigFileError(at + ": key '" + key + "' must be " + expected + ", not " + type_name(n));
 }
 
-void flatten(const toml::table& t, const std::string& prefix, const std::string& source, std::vector<Assignment>& out,
+// One flattened key: checked and appended to `out`.
+void add_leaf(const toml::node& node, const std::string& key, const std::string& at, std::vector<Assignment>& out,
+              const std::string& origin) {
+  selfplay::FieldKind kind;
+  try {
+    kind = selfplay::Config::field_kind(key);
+  } catch (const selfplay::ConfigError&) {
+    throw ConfigFileError(at + ": unknown key '" + excerpt(key) + "' (see `msp train --list-keys`)");
+  }
+  std::string value = value_text(node, kind, key, at);
+  try {
+    selfplay::Config scratch;  // checks the value here, where its line is known
+    scratch.set(key, value);
+  } catch (const selfplay::ConfigError& e) {
+    throw ConfigFileError(at + ": " + e.what());
+  }
+  out.push_back({key, std::move(value), origin});
+}
+
+// Note [no recursion an input controls]: tables are walked with an explicit
+// stack, depth first in each table's key order (as the recursive walk it
+// replaces did), and refused beyond kMaxTomlDepth levels.
+void flatten(const toml::table& root, const std::string& source, std::vector<Assignment>& out,
              const std::vector<std::string>& skip, const std::string& origin) {
-  for (const auto& [k, node] : t) {
-    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+  struct Frame {
+    const toml::table* table;
+    toml::table::const_iterator next;
+    std::string prefix;
+  };
+  std::vector<Frame> stack;
+  stack.push_back({&root, root.begin(), ""});
+  while (!stack.empty()) {
+    Frame& f = stack.back();
+    if (f.next == f.table->end()) {
+      stack.pop_back();
+      continue;
+    }
+    const auto& [k, node] = *f.next;
+    ++f.next;
+    const std::string key = f.prefix.empty() ? std::string(k.str()) : f.prefix + "." + std::string(k.str());
     if (std::find(skip.begin(), skip.end(), key) != skip.end()) continue;
     const std::string at = where(source, node.source());
     if (const toml::table* sub = node.as_table()) {
-      flatten(*sub, key, source, out, skip, origin);
+      if (stack.size() >= kMaxTomlDepth) {
+        throw ConfigFileError(at + ": tables nest deeper than " + std::to_string(kMaxTomlDepth) + " levels (key '" +
+                              excerpt(key) + "'); msp's keys are at most a few levels deep");
+      }
+      stack.push_back({sub, sub->begin(), key});
       continue;
     }
-    selfplay::FieldKind kind;
-    try {
-      kind = selfplay::Config::field_kind(key);
-    } catch (const selfplay::ConfigError&) {
-      throw ConfigFileError(at + ": unknown key '" + key + "' (see `msp train --list-keys`)");
-    }
-    std::string value = value_text(node, kind, key, at);
-    try {
-      selfplay::Config scratch;  // checks the value here, where its line is known
-      scratch.set(key, value);
-    } catch (const selfplay::ConfigError& e) {
-      throw ConfigFileError(at + ": " + e.what());
-    }
-    out.push_back({key, std::move(value), origin});
+    add_leaf(node, key, at, out, origin);
   }
+}
+
+// The longest dotted key (a.b.c: 3) in TOML text, outside strings and
+// comments, and its line; a float or a time (1.5, 07:32:00.99) counts 2.
+// toml++ builds and frees nested tables recursively, so this bound is
+// checked on the text before toml++ sees it (Note [no recursion an input
+// controls]).
+std::pair<std::size_t, std::size_t> longest_dotted_key(std::string_view t) {
+  std::size_t best = 0, best_line = 1, line = 1, chain = 0;
+  bool after_segment = false, after_dot = false;
+  auto segment = [&] {
+    chain = after_dot ? chain + 1 : 1;
+    after_dot = false;
+    after_segment = true;
+    if (chain > best) {
+      best = chain;
+      best_line = line;
+    }
+  };
+  auto reset = [&] { chain = 0, after_dot = after_segment = false; };
+  const auto bare = [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+  };
+  std::size_t i = 0;
+  while (i < t.size()) {
+    const char c = t[i];
+    if (c == '\n') {
+      ++line;
+      reset();
+      ++i;
+    } else if (c == '#') {
+      while (i < t.size() && t[i] != '\n') ++i;
+    } else if (c == ' ' || c == '\t') {
+      ++i;
+    } else if (c == '.') {
+      if (after_segment) {
+        after_dot = true;
+        after_segment = false;
+      } else {
+        reset();
+      }
+      ++i;
+    } else if (bare(c)) {
+      while (i < t.size() && bare(t[i])) ++i;
+      segment();
+    } else if (c == '"' || c == '\'') {
+      const bool multi = t.substr(i, 3) == std::string(3, c);
+      const std::string_view close = multi ? (c == '"' ? "\"\"\"" : "\'\'\'") : (c == '"' ? "\"" : "'");
+      i += multi ? 3 : 1;
+      while (i < t.size()) {
+        if (t[i] == '\n') {
+          ++line;
+          if (!multi) break;  // a malformed string: toml++ reports it
+        }
+        if (c == '"' && t[i] == '\\') {
+          i += 2;
+          continue;
+        }
+        if (t.substr(i, close.size()) == close) {
+          i += close.size();
+          break;
+        }
+        ++i;
+      }
+      segment();
+    } else {
+      reset();
+      ++i;
+    }
+  }
+  return {best, best_line};
 }
 
 }  // namespace
@@ -94,7 +194,7 @@ void flatten(const toml::table& t, const std::string& prefix, const std::string&
 std::vector<Assignment> toml_assignments(const toml::table& table, const std::string& source,
                                          const std::vector<std::string>& skip, const std::string& origin) {
   std::vector<Assignment> out;
-  flatten(table, "", source, out, skip, origin.empty() ? "file " + source : origin);
+  flatten(table, source, out, skip, origin.empty() ? "file " + source : origin);
   return out;
 }
 
@@ -117,8 +217,15 @@ toml::table parse_toml_file(const std::filesystem::path& path) {
   if (!in) throw ConfigFileError(path.string() + ": cannot be read");
   std::ostringstream ss;
   ss << in.rdbuf();
+  const std::string text = ss.str();
+  if (const auto [depth, line] = longest_dotted_key(text); depth > kMaxTomlDepth) {
+    throw ConfigFileError(
+        fmt::format("{}:{}: a dotted key of {} parts; msp reads keys of at most {} (its own are "
+                    "at most a few levels deep)",
+                    path.string(), line, depth, kMaxTomlDepth));
+  }
   try {
-    return toml::parse(ss.str(), path.string());
+    return toml::parse(text, path.string());
   } catch (const toml::parse_error& e) {
     throw ConfigFileError(
         fmt::format("{}:{}:{}: {}", path.string(), e.source().begin.line, e.source().begin.column, e.description()));
@@ -140,7 +247,7 @@ selfplay::Config load_config_file(const std::filesystem::path& path, const std::
 Assignment parse_override(const std::string& assignment, const std::string& what) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0) {
-    throw ConfigFileError(what + " " + assignment + ": expected key=value");
+    throw ConfigFileError(what + " " + excerpt(assignment) + ": expected key=value");
   }
   const std::string key = assignment.substr(0, eq);
   std::string value = assignment.substr(eq + 1);

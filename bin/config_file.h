@@ -19,6 +19,12 @@
 
 namespace msp_cli {
 
+/// The deepest nesting of TOML tables and the longest dotted key that msp
+/// reads (Note [no recursion an input controls], config_file.cpp); deeper
+/// input is a ConfigFileError (exit 2). msp's own keys are at most three
+/// levels deep ([experiment.set.LABEL] with `memory.kind` in it: five).
+inline constexpr std::size_t kMaxTomlDepth = 32;
+
 /// Bad configuration input (exit code 2).
 class ConfigFileError : public std::runtime_error {
  public:

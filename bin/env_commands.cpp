@@ -216,7 +216,9 @@ void add_env_commands(CLI::App& app) {
       "after each step; q quits, the episode restarts when it ends. Keys are read one at a time from a "
       "terminal, or from piped text");
   play->add_option("name", play_args->name, "Environment name (see `msp env list`)")->required();
-  play->add_option("--seed", play_args->seed, "Seed of the reset randomness")->capture_default_str();
+  play->add_option("--seed", play_args->seed, "Seed of the reset randomness")
+      ->check(non_negative_integer())
+      ->capture_default_str();
   play->add_option("--option,-o", play_args->options, "Environment option key=value (repeatable)")
       ->type_size(1)
       ->expected(1)

@@ -11,6 +11,7 @@
 
 #include "bin/commands.h"
 #include "bin/config_file.h"
+#include "bin/names.h"
 #include "bin/run_dir.h"
 
 namespace msp_cli {
@@ -117,7 +118,22 @@ Experiment load_experiment(const fs::path& path) {
   }
   const toml::table& ex = require_table(doc, "experiment", file);
   check_keys(ex, "experiment.", {"name", "settings", "seeds", "set"}, file);
-  e.name = ex["name"].value_or(path.stem().string());
+  if (const toml::node* n = ex.get("name")) {
+    const auto v = n->value<std::string>();
+    if (!v) throw ConfigFileError(at(file, *n) + ": experiment.name must be a string");
+    check_name(*v, "experiment.name", at(file, *n));
+    e.name = *v;
+  } else {
+    // The default name is the file's; a file name that is not a valid name
+    // must say its name (Note [one rule for names], names.h).
+    e.name = path.stem().string();
+    if (!valid_name(e.name)) {
+      throw ConfigFileError(
+          file + ": the file name '" + excerpt(e.name, 40) +
+          "' is not a valid experiment name (1 to 64 characters, an ASCII letter or digit first, then "
+          "letters, digits, '.', '_' or '-'); set experiment.name");
+    }
+  }
 
   // The base configuration: every other key of the file.
   const std::vector<Assignment> base = toml_assignments(doc, file, {"experiment", "report"});
@@ -138,6 +154,7 @@ Experiment load_experiment(const fs::path& path) {
   for (const auto& s : *settings) {
     const auto label = s.value<std::string>();
     if (!label) throw ConfigFileError(at(file, s) + ": experiment.settings entries must be strings");
+    check_name(*label, "experiment.settings entry", at(file, s));
     if (!labels.insert(*label).second)
       throw ConfigFileError(at(file, s) + ": setting '" + *label + "' is listed twice");
     // A label is a setting name, or a custom label whose [experiment.set.LABEL]
@@ -182,6 +199,15 @@ Experiment load_experiment(const fs::path& path) {
         throw ConfigFileError(file + ": run " + r.name + ": " + err.what());
       }
       e.runs.push_back(std::move(r));
+    }
+  }
+
+  if (per_setting != nullptr) {
+    for (const auto& [k, n] : *per_setting) {
+      if (labels.count(std::string(k.str())) == 0) {
+        throw ConfigFileError(at(file, n) + ": [experiment.set." + excerpt(k.str(), 40) +
+                              "] names no label of experiment.settings (a typo?)");
+      }
     }
   }
 
@@ -268,6 +294,16 @@ bool keeps_runs(const Experiment& before, const Experiment& now) {
 
 }  // namespace
 
+void check_runs_inside(const Experiment& e, const fs::path& dir) {
+  for (const auto& r : e.runs) {
+    if (!inside(dir, dir / r.dir)) {
+      throw ConfigFileError("run " + r.name + ": its folder " + excerpt((dir / r.dir).string(), 200) +
+                            " resolves outside the experiment folder " + excerpt(dir.string(), 200) +
+                            " (a symbolic link?); msp writes runs only inside it");
+    }
+  }
+}
+
 Plan plan_experiment(const Experiment& e, const fs::path& dir) {
   {
     std::error_code ec;
@@ -290,20 +326,18 @@ Plan plan_experiment(const Experiment& e, const fs::path& dir) {
     }
     replace_copy = true;
   }
-  // Every existing run folder must mean its run's configuration before
-  // anything is written (a half-laid-out folder helps nobody).
+  // Every run folder must lie inside DIR, symlinks resolved, and every
+  // existing one must mean its run's configuration, before anything is
+  // written (a half-laid-out folder helps nobody).
+  check_runs_inside(e, dir);
   for (const auto& r : e.runs) {
     const fs::path cfg = dir / r.dir / "config.toml";
-    if (!fs::exists(cfg)) continue;
-    bool same = false;
-    try {
-      same = read_all(cfg) == to_toml(r.config) || load_config_file(cfg).to_key_values() == r.config.to_key_values();
-    } catch (const std::exception&) {
-      same = false;
-    }
-    if (!same) {
+    std::error_code ec;
+    if (!fs::exists(fs::symlink_status(cfg, ec))) continue;
+    const std::string why = run_config_mismatch(dir / r.dir, r.config);
+    if (!why.empty()) {
       throw Exit{kBadInput, "experiment: run " + r.name + ": " + (dir / r.dir).string() +
-                                " holds a run with a different configuration (" + cfg.string() +
+                                " holds a run with a different configuration (" + why + ", " + cfg.string() +
                                 "); use another --out folder or delete that run folder"};
     }
   }

@@ -88,6 +88,10 @@ Experiment load_experiment(const std::filesystem::path& path);
 /// Reads the experiment stored in a folder by `msp experiment`.
 Experiment load_experiment_dir(const std::filesystem::path& dir);
 
+/// ConfigFileError unless every run folder of `e` lies inside `dir` once
+/// every symbolic link is resolved (names.h, inside()).
+void check_runs_inside(const Experiment& e, const std::filesystem::path& dir);
+
 /// An experiment laid out in its folder: every run's folder exists with its
 /// resolved config.toml, whichever backend will run it.
 struct Plan {

@@ -14,6 +14,7 @@
 #include "bin/commands.h"
 #include "bin/config_file.h"
 #include "bin/experiment.h"
+#include "bin/names.h"
 #include "bin/run_dir.h"
 
 namespace msp_cli {
@@ -66,6 +67,7 @@ void run_experiment(const ExperimentArgs& a) {
   }
   backend->check_ready();
   const fs::path dir = a.out.empty() ? fs::path("runs") / e.name : fs::path(a.out);
+  if (a.backend == "slurm") check_slurm_inputs(dir, a.start.sbatch_args);
   {
     std::error_code ec;
     fs::create_directories(dir, ec);
@@ -83,6 +85,7 @@ void run_experiment(const ExperimentArgs& a) {
     throw Exit{kBadInput, "experiment: " + dir.string() + " is in use by another msp experiment (lock " +
                               (dir / ".lock").string() + " is held)"};
   }
+  const StopOnSignals stop_on_signals;  // Note [stopping on a signal] (run_dir.h)
   const Plan plan = plan_experiment(e, dir);
   // Only what is neither finished nor on its way is started again.
   const std::vector<RunState> states =
@@ -137,6 +140,7 @@ void run_status(const StatusArgs& a) {
   Experiment e;
   try {
     e = load_experiment_dir(dir);
+    check_runs_inside(e, dir);
   } catch (const ConfigFileError& err) {
     throw Exit{kBadInput, std::string("experiment status: ") + err.what()};
   }
@@ -145,7 +149,7 @@ void run_status(const StatusArgs& a) {
   const std::vector<RunState> states = backend->states(plan);
   std::size_t width = 3;
   for (const auto& r : e.runs) width = std::max(width, r.name.size());
-  int counts[5] = {0, 0, 0, 0, 0};
+  int counts[6] = {0, 0, 0, 0, 0, 0};
   if (!a.quiet) {
     fmt::print("{:<{}}  {:<9}  {:>17}  {:>4}  {:<12}  {}\n", "run", width, "state", "target episodes", "exit", "job",
                "detail / last line");
@@ -155,7 +159,7 @@ void run_status(const StatusArgs& a) {
     ++counts[static_cast<int>(s.kind)];
     if (a.quiet) continue;
     std::string tail = s.detail;
-    if (s.kind != RunStateKind::Done && !s.last_line.empty()) {
+    if (s.kind != RunStateKind::Done && s.kind != RunStateKind::Damaged && !s.last_line.empty()) {
       std::string line = s.last_line;
       if (line.size() > 160) line = line.substr(0, 157) + "...";
       tail += (tail.empty() ? "" : "; ") + line;
@@ -166,8 +170,13 @@ void run_status(const StatusArgs& a) {
   }
   const int code = status_exit_code(states);
   std::cout << std::flush;
-  std::cerr << fmt::format("msp: {} ({}): {} runs: {} done, {} running, {} queued, {} failed, {} unstarted\n", e.name,
-                           backend->name(), states.size(), counts[0], counts[1], counts[2], counts[3], counts[4]);
+  std::cerr << fmt::format("msp: {} ({}): {} runs: {} done, {} running, {} queued, {} failed, {} unstarted{}\n", e.name,
+                           backend->name(), states.size(), counts[0], counts[1], counts[2], counts[3], counts[4],
+                           counts[5] > 0 ? fmt::format(", {} damaged", counts[5]) : "");
+  if (code == kStatusDamaged) {
+    std::cerr << "msp: a damaged run cannot be finished by starting the experiment again: its line says what is "
+                 "wrong and how to recover it\n";
+  }
   if (code == kStatusNeedsResubmission) {
     std::cerr << fmt::format("msp: to finish it, start it again: msp experiment {} --out {}{}\n",
                              (dir / "experiment.toml").string(), dir.string(),
@@ -189,7 +198,8 @@ void add_experiment_command(CLI::App& app) {
   cmd->add_option("--only", args->only,
                   "Run only the runs of this label (repeatable); the folder is laid out for the whole file")
       ->allow_extra_args(false);
-  cmd->add_option("--jobs,-j", args->start.jobs, "local: runs in parallel (default: all cores)");
+  cmd->add_option("--jobs,-j", args->start.jobs, "local: runs in parallel (default: all cores)")
+      ->check(CLI::Range(1, 4096));
   cmd->add_option("--sbatch-arg", args->start.sbatch_args,
                   "slurm: one sbatch option for the job script, e.g. --sbatch-arg=--time=02:00:00 (repeatable)")
       ->allow_extra_args(false);
@@ -208,9 +218,12 @@ void add_experiment_command(CLI::App& app) {
       "  msp report runs/demo\n"
       "Started again on the same folder, it skips finished runs and resumes unfinished ones exactly\n"
       "(Slurm: submits only the runs neither finished nor queued nor running; docs/cluster.md).\n"
+      "Ctrl-C (SIGINT) or SIGTERM stops every local run at its next batch boundary with a checkpoint; started\n"
+      "again, the experiment resumes them byte-identically (as after kill -9).\n"
       "Exit codes: 0 done (slurm: submitted), 2 bad input (or the folder is in use, no sbatch, sbatch refused\n"
-      "the script), 3 non-finite loss/gradient/parameter, 4 an output could not be written (unwritable folder,\n"
-      "full disk); with --wait, 5 and 6 as `status`.");
+      "the script, a damaged run folder), 3 non-finite loss/gradient/parameter, 4 an output could not be written\n"
+      "(unwritable folder, full disk); 130 / 143 stopped by SIGINT / SIGTERM (resumable); with --wait, 5, 6\n"
+      "and 7 as `status`.");
   cmd->callback([cmd, args] {
     if (cmd->got_subcommand("status")) return;
     run_experiment(*args);
@@ -224,8 +237,12 @@ void add_experiment_command(CLI::App& app) {
       "Per run: done / running / queued / failed / unstarted, target episodes logged, the exit code of its\n"
       "last process when known, its Slurm task, and the engine's state or the last line of its output.\n"
       "States come from the run folders and, for a Slurm experiment, from squeue where it is reachable.\n"
+      "A local experiment's runs that its live `msp experiment` has yet to start are queued.\n"
+      "A damaged run (its config.toml not its label's, a file missing or replaced, a log shorter than its\n"
+      "checkpoint accounts for) says what is wrong and how to recover it.\n"
       "Exit codes: 0 every run done, 5 some still running or queued (none failed), 6 some failed or never\n"
-      "started with nothing queued for them (start the experiment again to finish them), 2 bad input.");
+      "started with nothing queued for them (start the experiment again to finish them), 7 some run is\n"
+      "damaged (recover it by hand first), 2 bad input.");
   status->callback([sargs] { run_status(*sargs); });
 }
 

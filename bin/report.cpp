@@ -16,6 +16,7 @@
 #include "bin/experiment.h"
 #include "bin/plot.h"
 #include "bin/report_data.h"
+#include "bin/run_dir.h"
 #include "envs/registry.h"
 #include "selfplay/analysis.h"
 #include "selfplay/power.h"
@@ -300,15 +301,9 @@ struct Figure {
   std::string data;     ///< contents of NAME.dat
 };
 
-void write_text(const fs::path& p, const std::string& text) {
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    if (!out) throw ReportInputError("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, p);
-}
+// The run folder's atomic writer (fsync'ed, a temporary of its own per call):
+// a full disk is IoError, exit 4; two reports never share a temporary.
+void write_text(const fs::path& p, const std::string& text) { write_text_atomically(p, text); }
 
 void write_figure_files(const fs::path& figdir, const Figure& f) {
   write_text(figdir / (f.name + ".dat"), f.data);
@@ -378,11 +373,23 @@ class Reporter {
 
 void Reporter::load() {
   exp_ = load_experiment_dir(opt_.dir);
+  check_runs_inside(exp_, opt_.dir);
   runs_.resize(exp_.runs.size());
   for (std::size_t i = 0; i < exp_.runs.size(); ++i) {
     RunData& r = runs_[i];
     r.run = &exp_.runs[i];
     const fs::path dir = opt_.dir / r.run->dir;
+    // A run folder counts under its label only if it is that label's run
+    // (a folder copied in from another setting is refused, not counted).
+    std::error_code ec;
+    if (fs::exists(fs::symlink_status(dir, ec))) {
+      const std::string why = run_config_mismatch(dir, r.run->config);
+      if (!why.empty() && (why != "it has no config.toml" || fs::exists(dir / "log.jsonl"))) {
+        throw ReportInputError("run " + r.run->name + " (" + dir.string() + ") is not a run of label " +
+                               r.run->setting + ": " + why +
+                               "; msp report counts no run under a label whose configuration it does not have");
+      }
+    }
     r.finished = fs::exists(dir / "summary.json");
     r.log = read_run_log(dir / "log.jsonl", !r.finished);
     if (opt_.finished_only && !r.finished) {
@@ -1578,6 +1585,10 @@ ReportSummary Reporter::run() {
 }  // namespace
 
 ReportSummary write_report(const ReportOptions& options) {
+  // Two reports of one folder at once take turns (gnuplot writes each figure
+  // under its own name); every file is written through its own temporary.
+  std::optional<FileLock> lock;
+  if (fs::exists(options.dir / "experiment.toml")) lock.emplace(options.dir / ".report.lock", true);
   Reporter r(options);
   return r.run();
 }

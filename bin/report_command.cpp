@@ -63,7 +63,9 @@ void add_report_command(CLI::App& app) {
   cmd->add_option("--resamples", args->resamples, "Bootstrap resamples")
       ->capture_default_str()
       ->check(CLI::Range(100, 10000000));
-  cmd->add_option("--seed", args->seed, "Seed of the bootstrap and permutation tests")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "Seed of the bootstrap and permutation tests")
+      ->check(non_negative_integer())
+      ->capture_default_str();
   cmd->add_flag("--per-seed", args->per_seed, "Also draw every seed's curve (thin lines) in the reward figure");
   cmd->add_flag("--finished-only", args->finished_only,
                 "Leave unfinished runs out of every table and figure (a partial run otherwise cuts every comparison "

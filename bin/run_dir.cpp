@@ -1,17 +1,26 @@
 #include "bin/run_dir.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/file.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <regex>
 
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <optional>
 #include <span>
 #include <sstream>
@@ -45,7 +54,9 @@ namespace {
 class AppendFile {
  public:
   AppendFile(const fs::path& path, std::int64_t truncate_to) : path_(path) {
-    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+    // O_NOFOLLOW: a symbolic link in a log's place is never followed (and
+    // never truncated through); run_in_dir refuses one before this.
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
     if (fd_ < 0) io_error("cannot open", path);
     if (::ftruncate(fd_, truncate_to) != 0) io_error("cannot truncate", path);
     if (::lseek(fd_, truncate_to, SEEK_SET) < 0) io_error("cannot seek", path);
@@ -260,7 +271,187 @@ fs::path checkpoint_path(const fs::path& dir, std::int64_t batch) {
   return dir / "checkpoints" / ("ckpt-" + std::to_string(batch) + ".safetensors");
 }
 
+// Note [a resume never extends a log]
+// A checkpoint records the log's byte offset when it was written; resume
+// truncates the log back to it. A log shorter than that offset (deleted,
+// truncated by hand or by a tool, replaced by a folder) cannot be made whole
+// again: ftruncate would pad it with NUL bytes and the run would finish
+// "done" and corrupt. So the log must reach the offset and have a line end
+// just before it; otherwise the run is damaged (DamagedRunError, exit 2),
+// and the message says which older checkpoint, if any, still fits.
+std::string log_misfit(const fs::path& log, std::int64_t offset) {
+  struct stat st {};
+  if (::lstat(log.c_str(), &st) != 0) {
+    return offset == 0 ? "" : log.filename().string() + " is missing";
+  }
+  if (S_ISLNK(st.st_mode)) return log.filename().string() + " is a symbolic link, not a file";
+  if (!S_ISREG(st.st_mode)) return log.filename().string() + " is not a regular file";
+  if (st.st_size < offset) {
+    return log.filename().string() + " has " + std::to_string(st.st_size) + " bytes, fewer than the " +
+           std::to_string(offset) + " that";
+  }
+  if (offset > 0) {
+    std::ifstream in(log, std::ios::binary);
+    in.seekg(offset - 1);
+    char c = 0;
+    if (!in.get(c)) io_error("cannot read", log);
+    if (c != '\n') return log.filename().string() + " has no line end at byte " + std::to_string(offset) + ", where";
+  }
+  return "";
+}
+
+struct CheckpointFile {
+  std::int64_t batch = 0;
+  fs::path path;
+};
+
+// The ckpt-<batch>.safetensors files of a run folder, by batch ascending.
+std::vector<CheckpointFile> checkpoint_files(const fs::path& dir) {
+  std::vector<CheckpointFile> out;
+  std::error_code ec;
+  static const std::regex name("ckpt-([0-9]{1,18})\\.safetensors");
+  for (fs::directory_iterator it(dir / "checkpoints", ec), end; !ec && it != end; it.increment(ec)) {
+    std::smatch m;
+    const std::string f = it->path().filename().string();
+    if (std::regex_match(f, m, name)) out.push_back({std::stoll(m[1]), it->path()});
+  }
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.batch < b.batch; });
+  return out;
+}
+
+// Removes what interrupted atomic writes left in the run folder and its
+// checkpoints/ (".<name>.tmp.<pid>.<n>", nn::safetensors::write_file_atomically).
+// The caller holds the run folder's lock, so no writer of ours is alive.
+void remove_stale_temporaries(const fs::path& dir) {
+  for (const fs::path& d : {dir, dir / "checkpoints"}) {
+    std::error_code ec;
+    for (fs::directory_iterator it(d, ec), end; !ec && it != end; it.increment(ec)) {
+      const std::string f = it->path().filename().string();
+      if (f.size() > 1 && f[0] == '.' && f.find(".tmp.") != std::string::npos && it->is_regular_file(ec)) {
+        std::error_code rm;
+        fs::remove(it->path(), rm);
+      }
+    }
+  }
+}
+
+[[noreturn]] void throw_damaged(const fs::path& dir, const std::string& misfit, const nn::Checkpoint& newest,
+                                const selfplay::Config& config) {
+  std::string advice;
+  const fs::path newest_path(newest.source());
+  std::vector<std::string> newer;
+  const auto files = checkpoint_files(dir);
+  for (auto it = files.rbegin(); it != files.rend(); ++it) {
+    if (it->path.filename() == newest_path.filename()) {
+      newer.push_back(it->path.filename().string());
+      continue;
+    }
+    if (newer.empty()) continue;  // newer than the newest valid one: damaged itself
+    try {
+      selfplay::Trainer probe(config);
+      const auto extra = probe.load_checkpoint(it->path);
+      const auto off = extra.find("log_bytes");
+      if (off != extra.end() && log_misfit(dir / "log.jsonl", off->second).empty()) {
+        std::string list;
+        for (const auto& n : newer) list += (list.empty() ? "" : ", ") + n;
+        advice = "; or resume from " + it->path.filename().string() +
+                 ", whose offset fits: delete the checkpoints after it (" + list +
+                 ") and run `msp train --resume` again";
+        break;
+      }
+    } catch (const std::exception&) {
+    }
+    newer.push_back(it->path.filename().string());
+  }
+  throw DamagedRunError("run " + dir.string() + " is damaged: " + misfit + " its checkpoint " +
+                        newest_path.filename().string() +
+                        " accounts for; msp does not resume it (that would invent the missing lines). To recover: "
+                        "start the run over (delete its log.jsonl, timing.jsonl and checkpoints/, keep config.toml)" +
+                        advice);
+}
+
+// The bytes this process may still allocate: /proc/meminfo's MemAvailable,
+// or less under an address-space or data limit (ulimit -v, -d); 0 if
+// unknown.
+double available_memory_bytes() {
+  double have = 0;
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  double kb = 0;
+  std::string unit;
+  while (in >> key >> kb >> unit) {
+    if (key == "MemAvailable:") {
+      have = kb * 1024.0;
+      break;
+    }
+  }
+  for (const int res : {RLIMIT_AS, RLIMIT_DATA}) {
+    rlimit rl{};
+    if (::getrlimit(res, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY) {
+      const double lim = static_cast<double>(rl.rlim_cur);
+      have = have > 0 ? std::min(have, lim) : lim;
+    }
+  }
+  return have;
+}
+
+std::string gigabytes(double bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f GB", bytes / 1e9);
+  return buf;
+}
+
+// Note [memory estimate]: a configuration whose batch, network or reservoir
+// cannot fit is refused before anything is allocated, with both figures,
+// rather than growing until the kernel or std::bad_alloc stops it.
+void check_memory(const selfplay::Config& config) {
+  const double need = selfplay::estimate_peak_bytes(config);
+  const double have = available_memory_bytes();
+  if (have > 0 && need > have) {
+    throw ConfigFileError("this configuration needs about " + gigabytes(need) + " of memory (batch_size " +
+                          std::to_string(config.batch_size) + " x a step cap of " +
+                          std::to_string(std::max(config.target_max_steps, config.t_max)) + ", network.features " +
+                          std::to_string(config.features) + ", log.reservoir_size " +
+                          std::to_string(config.reservoir_size) + "); this machine has " + gigabytes(have) +
+                          " available; lower one of them");
+  }
+}
+
+// Note [stopping on a signal] (run_dir.h).
+std::atomic<int> g_stop_signal{0};
+std::atomic<int> g_stop_guards{0};
+struct sigaction g_previous_int {
+}, g_previous_term{};
+
+extern "C" void on_stop_signal(int sig) {
+  if (g_stop_signal.load() != 0) {  // the second one: end now
+    ::signal(sig, SIG_DFL);
+    ::raise(sig);
+    return;
+  }
+  g_stop_signal.store(sig);
+  static const char msg[] = "\nmsp: stopping at the next batch boundary (a second Ctrl-C ends msp at once)\n";
+  (void)!::write(2, msg, sizeof msg - 1);
+}
 }  // namespace
+
+StopOnSignals::StopOnSignals() {
+  if (g_stop_guards.fetch_add(1) > 0) return;
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;
+  ::sigaction(SIGINT, &sa, &g_previous_int);
+  ::sigaction(SIGTERM, &sa, &g_previous_term);
+}
+
+StopOnSignals::~StopOnSignals() {
+  if (g_stop_guards.fetch_sub(1) > 1) return;
+  ::sigaction(SIGINT, &g_previous_int, nullptr);
+  ::sigaction(SIGTERM, &g_previous_term, nullptr);
+}
+
+int stop_requested() { return g_stop_signal.load(); }
 
 FileLock::FileLock(const fs::path& path, bool wait) {
   fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
@@ -314,14 +505,24 @@ std::string last_line(const fs::path& file) {
   return "";
 }
 
+std::optional<std::int64_t> summary_target_episodes(const fs::path& dir) {
+  std::ifstream in(dir / "summary.json");
+  if (!in) return std::nullopt;
+  const auto j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_object() && j.contains("target_episodes") && j["target_episodes"].is_number_integer()) {
+    return j["target_episodes"].get<std::int64_t>();
+  }
+  return std::nullopt;
+}
+
 std::int64_t logged_target_episodes(const fs::path& dir) {
   if (run_finished(dir)) {
-    std::ifstream in(dir / "summary.json");
-    const auto j = nlohmann::json::parse(in, nullptr, false);
-    if (j.is_object() && j.contains("target_episodes") && j["target_episodes"].is_number_integer()) {
-      return j["target_episodes"].get<std::int64_t>();
-    }
+    if (const auto n = summary_target_episodes(dir)) return *n;
   }
+  return log_target_episodes(dir);
+}
+
+std::int64_t log_target_episodes(const fs::path& dir) {
   std::ifstream in(dir / "log.jsonl", std::ios::binary);
   if (!in) return 0;
   in.seekg(0, std::ios::end);
@@ -364,25 +565,68 @@ void write_text_atomically(const fs::path& p, const std::string& text) {
   }
 }
 
+std::string run_config_mismatch(const fs::path& dir, const selfplay::Config& config) {
+  const fs::path config_path = dir / "config.toml";
+  std::error_code ec;
+  const auto st = fs::symlink_status(config_path, ec);
+  if (ec || !fs::exists(st)) return "it has no config.toml";
+  if (!fs::is_regular_file(st)) return "its config.toml is not a regular file";
+  // The text differs also when the folder was written by an older msp
+  // that lacked keys added since (each at its default, which reproduces
+  // the older behaviour); what must match is the configuration it means.
+  try {
+    if (read_text(config_path) == to_toml(config)) return "";
+    if (load_config_file(config_path).to_key_values() == config.to_key_values()) return "";
+  } catch (const std::exception& e) {
+    return std::string("its config.toml does not read back (") + e.what() + ")";
+  }
+  return "its config.toml holds a different configuration";
+}
+
 void prepare_run_dir(const fs::path& dir, const selfplay::Config& config) {
-  const std::string resolved = to_toml(config);
   {
     std::error_code ec;
     fs::create_directories(dir / "checkpoints", ec);
     if (ec) throw IoError("cannot create the run folder " + (dir / "checkpoints").string() + ": " + ec.message());
   }
   const fs::path config_path = dir / "config.toml";
-  if (fs::exists(config_path)) {
-    // The text differs also when the folder was written by an older msp
-    // that lacked keys added since (each at its default, which reproduces
-    // the older behaviour); what must match is the configuration it means.
-    if (read_text(config_path) != resolved && load_config_file(config_path).to_key_values() != config.to_key_values()) {
-      throw ConfigFileError(dir.string() + " holds a run with a different configuration (" + config_path.string() +
+  std::error_code ec;
+  if (fs::exists(fs::symlink_status(config_path, ec))) {
+    const std::string why = run_config_mismatch(dir, config);
+    if (!why.empty()) {
+      throw ConfigFileError(dir.string() + " holds a run with a different configuration (" + why +
                             "); use another --out folder or delete it");
     }
   } else {
-    write_text_atomically(config_path, resolved);
+    write_text_atomically(config_path, to_toml(config));
   }
+}
+
+std::string checkpoint_damage(const fs::path& dir, const selfplay::Config& config) {
+  std::error_code ec;
+  const auto st = fs::symlink_status(dir / "checkpoints", ec);
+  if (!fs::exists(st)) return "";
+  if (!fs::is_directory(st)) return "checkpoints is not a folder";
+  nn::LatestCheckpoint latest;
+  try {
+    latest = nn::find_latest_checkpoint((dir / "checkpoints").string());
+  } catch (const std::exception& e) {
+    return std::string("its checkpoints cannot be read (") + e.what() + ")";
+  }
+  if (!latest.checkpoint) return "";
+  std::map<std::string, std::int64_t> extra;
+  try {
+    selfplay::Trainer probe(config);
+    extra = probe.load_checkpoint(*latest.checkpoint);
+  } catch (const std::exception& e) {
+    return std::string("its newest valid checkpoint does not resume its configuration (") + e.what() + ")";
+  }
+  const auto it = extra.find("log_bytes");
+  if (it == extra.end()) return "its newest valid checkpoint has no log offset";
+  const std::string misfit = log_misfit(dir / "log.jsonl", it->second);
+  if (misfit.empty()) return "";
+  return misfit + " its checkpoint " + fs::path(latest.checkpoint->source()).filename().string() +
+         " accounts for; `msp train --resume " + dir.string() + "` says how to recover";
 }
 
 bool run_finished(const fs::path& dir) { return fs::exists(dir / "summary.json"); }
@@ -409,6 +653,8 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
   prepare_run_dir(dir, config);
   if (run_finished(dir)) return RunStatus::AlreadyFinished;
 
+  remove_stale_temporaries(dir);
+  check_memory(config);
   selfplay::Trainer trainer(config);
   std::int64_t log_bytes = 0;
   const nn::LatestCheckpoint latest = nn::find_latest_checkpoint((dir / "checkpoints").string());
@@ -422,6 +668,36 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
       throw std::runtime_error("checkpoint " + latest.checkpoint->source() + " has no log offset");
     }
     log_bytes = it->second;
+    // Note [a resume never extends a log].
+    const std::string misfit = log_misfit(dir / "log.jsonl", log_bytes);
+    if (!misfit.empty()) throw_damaged(dir, misfit, *latest.checkpoint, config);
+  } else {
+    struct stat st {};
+    if (::lstat((dir / "log.jsonl").c_str(), &st) == 0 && S_ISLNK(st.st_mode)) {
+      throw DamagedRunError("run " + dir.string() +
+                            " is damaged: log.jsonl is a symbolic link, not a file; msp "
+                            "writes no log through a link (delete it to start the run)");
+    }
+  }
+  // Checkpoints of earlier sessions count towards keep_checkpoints: the
+  // valid one resumed from and the newest before it stay; older ones go.
+  std::deque<fs::path> kept;
+  {
+    const std::string resumed = latest.checkpoint ? fs::path(latest.checkpoint->source()).filename().string() : "";
+    std::vector<fs::path> older;  // up to and including the one resumed from
+    bool seen = resumed.empty();
+    for (const auto& f : checkpoint_files(dir)) {
+      if (!seen) older.push_back(f.path);
+      if (f.path.filename() == resumed) seen = true;
+    }
+    if (!resumed.empty()) {
+      while (static_cast<int>(older.size()) > std::max(1, options.keep_checkpoints)) {
+        std::error_code ec;
+        fs::remove(older.front(), ec);
+        older.erase(older.begin());
+      }
+      kept.assign(older.begin(), older.end());
+    }
   }
   AppendFile log(dir / "log.jsonl", log_bytes);
   AppendFile timing(dir / "timing.jsonl", complete_lines_size(dir / "timing.jsonl"));
@@ -432,7 +708,6 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   const int every = config.checkpoint_every > 0 ? config.checkpoint_every : options.default_checkpoint_every;
   std::int64_t last_checkpoint_update = trainer.progress().bob_updates;
-  std::deque<fs::path> kept;
 
   auto checkpoint = [&](selfplay::Trainer& t) {
     log.append(batch_log.take());
@@ -454,6 +729,7 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
     j["env_steps"] = t.progress().env_steps;
     j["elapsed_s"] = elapsed();
     timing.append(j.dump() + "\n");
+    kept.erase(std::remove(kept.begin(), kept.end(), p), kept.end());  // re-written after a resume
     kept.push_back(p);
     while (static_cast<int>(kept.size()) > options.keep_checkpoints) {
       std::error_code ec;
@@ -481,10 +757,18 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
     if (fault.batch > 0 && t.progress().batches == fault.batch) poison(t, fault);
     if (t.progress().bob_updates - last_checkpoint_update >= every) checkpoint(t);
     report(t);
-    return true;
+    return stop_requested() == 0;
   });
   checkpoint(trainer);
   report(trainer);
+  if (const int sig = stop_requested(); sig != 0 && !trainer.finished()) {
+    timing.sync();
+    throw Interrupted(sig, std::string(sig == SIGINT ? "SIGINT" : "SIGTERM") + ": " + dir.string() +
+                               " stopped at batch " + std::to_string(trainer.progress().batches) + " (" +
+                               std::to_string(trainer.progress().target_episodes) +
+                               " target episodes), its checkpoint written; `msp train --resume " + dir.string() +
+                               "` continues it exactly");
+  }
 
   // Alice's (s0, sT) reservoir for the exploration analysis (docs/selfplay.md, Exploration analysis).
   {

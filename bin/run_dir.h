@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -34,6 +35,42 @@ class IoError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+/// A run folder whose files disagree with what its checkpoint accounts for
+/// (a log shorter than the checkpoint's offset, a file replaced by a folder
+/// or a symbolic link): resuming it would have to invent what is missing, so
+/// msp refuses, naming the run and how to recover (exit 2).
+class DamagedRunError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// SIGINT or SIGTERM stopped a run at a batch boundary, after its checkpoint
+/// was written: the run resumes exactly (`msp train --resume`). `signal` is
+/// the signal's number; msp exits 128 + signal.
+class Interrupted : public std::runtime_error {
+ public:
+  Interrupted(int signal, const std::string& what) : std::runtime_error(what), signal(signal) {}
+  int signal;
+};
+
+/// Note [stopping on a signal]
+/// While it lives, SIGINT and SIGTERM (Ctrl-C, `kill`, scancel, a Slurm time
+/// limit) only set a flag: a training run sees it at its next batch
+/// boundary, writes its log and a checkpoint, and throws Interrupted. A second
+/// signal of either kind ends msp at once (as kill -9 would, which resumes
+/// exactly as well). Installed by the commands that train; nested guards are
+/// allowed.
+class StopOnSignals {
+ public:
+  StopOnSignals();
+  ~StopOnSignals();
+  StopOnSignals(const StopOnSignals&) = delete;
+  StopOnSignals& operator=(const StopOnSignals&) = delete;
+};
+
+/// The signal that asked this process to stop (0: none).
+int stop_requested();
 
 /// Live progress of one run, for progress displays.
 struct RunProgress {
@@ -69,12 +106,16 @@ enum class RunStatus { Finished, AlreadyFinished };
 /// from scratch; a folder with checkpoints continues from the newest valid
 /// one (a damaged newest checkpoint is skipped with a warning), truncating
 /// the log to what that checkpoint had seen, so the finished log is
-/// byte-identical to an uninterrupted run's. A folder whose config.toml
+/// byte-identical to an uninterrupted run's. A log shorter than that (or
+/// missing) is never extended: DamagedRunError (exit 2). Temporaries of
+/// interrupted writes are removed on start, and checkpoints beyond
+/// `keep_checkpoints` are pruned across sessions. A folder whose config.toml
 /// differs from `config` is refused. Throws selfplay::NonFiniteError (exit
 /// 3; also when a checkpoint would hold a non-finite parameter, which is then
-/// not written), ConfigFileError / selfplay::ConfigError (exit 2), or IoError
-/// naming the path (exit 4). A failed log append is rolled back to the last
-/// complete line first.
+/// not written), ConfigFileError / selfplay::ConfigError (exit 2), IoError
+/// naming the path (exit 4), or Interrupted once a StopOnSignals guard saw
+/// SIGINT / SIGTERM. A failed log append is rolled back to the last complete
+/// line first.
 RunStatus run_in_dir(const std::filesystem::path& dir, const selfplay::Config& config, const RunOptions& options);
 
 /// Creates the run folder `dir` with its resolved config.toml, or checks
@@ -82,9 +123,22 @@ RunStatus run_in_dir(const std::filesystem::path& dir, const selfplay::Config& c
 /// not (exit 2), IoError if the folder cannot be written. Takes no lock.
 void prepare_run_dir(const std::filesystem::path& dir, const selfplay::Config& config);
 
+/// Why the run folder `dir` does not hold a run of `config` ("it has no
+/// config.toml", "its config.toml holds a different configuration", ...), or
+/// "" when its config.toml means `config` (an older msp's file lacking keys
+/// added since, each at its default, means the same run).
+std::string run_config_mismatch(const std::filesystem::path& dir, const selfplay::Config& config);
+
 /// Writes `text` to `p` through an fsync'ed temporary renamed over it: `p`
 /// holds the old content or the new, complete and durable. IoError on failure.
 void write_text_atomically(const std::filesystem::path& p, const std::string& text);
+
+/// Why resuming the unfinished run in `dir` would be refused as damaged
+/// (its log shorter than its newest valid checkpoint accounts for, or
+/// missing, or not a file; checkpoints/ not a folder), or "" if it would
+/// not. Loads that checkpoint (CRC-checked) into a scratch trainer of
+/// `config`.
+std::string checkpoint_damage(const std::filesystem::path& dir, const selfplay::Config& config);
 
 /// Whether `dir` holds a finished run (its summary.json exists).
 bool run_finished(const std::filesystem::path& dir);
@@ -119,6 +173,14 @@ bool run_locked(const std::filesystem::path& dir);
 /// update or target record (0 if none in the last 64 KiB), read from the end
 /// of log.jsonl; the summary's figure once the run finished.
 std::int64_t logged_target_episodes(const std::filesystem::path& dir);
+
+/// The target episodes of the last update or target record of log.jsonl
+/// alone (0 if none in its last 64 KiB), finished or not.
+std::int64_t log_target_episodes(const std::filesystem::path& dir);
+
+/// summary.json's "target_episodes", or nullopt when the file is missing or
+/// does not read back.
+std::optional<std::int64_t> summary_target_episodes(const std::filesystem::path& dir);
 
 /// The last complete, non-empty line of a text file ("" if none), read
 /// from its last 64 KiB.

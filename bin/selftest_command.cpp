@@ -122,7 +122,7 @@ int run_selftest(std::uint64_t seed) {
 void add_selftest_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("selftest", "Gradient-check every autograd op on random inputs");
   auto seed = std::make_shared<std::uint64_t>(1);
-  cmd->add_option("--seed", *seed, "Seed of the random inputs")->capture_default_str();
+  cmd->add_option("--seed", *seed, "Seed of the random inputs")->check(non_negative_integer())->capture_default_str();
   cmd->footer("Example:\n  msp selftest --seed 7\nExit code 0 when every check passes, 1 otherwise.");
   cmd->callback([seed] {
     const int rc = run_selftest(*seed);

@@ -87,6 +87,7 @@ void run_train(const TrainArgs& a) {
     std::cout << to_toml(config);
     return;
   }
+  const StopOnSignals stop_on_signals;  // Note [stopping on a signal] (run_dir.h)
   ProgressPrinter printer(a.quiet);
   RunOptions opts;
   opts.label = config.env + " " + selfplay::to_string(config.setting) + " seed " + std::to_string(config.seed);
@@ -129,8 +130,11 @@ void add_train_command(CLI::App& app) {
       "  msp train --preset reference-code --set env=acrobot --out runs/ref   # the reference code's quirks\n"
       "  msp train --resume runs/one         # after an interruption: continues exactly\n"
       "The folder gets config.toml (resolved), log.jsonl, timing.jsonl, checkpoints/, summary.json.\n"
-      "Exit codes: 0 done, 2 bad input, 3 non-finite loss/gradient/parameter,\n"
-      "4 an output could not be written (unwritable folder, full disk).");
+      "Ctrl-C (SIGINT) or SIGTERM stops at the next batch boundary with a checkpoint; --resume then\n"
+      "continues byte-identically, as it does after kill -9 or a power cut (a second Ctrl-C ends msp at once).\n"
+      "Exit codes: 0 done, 2 bad input (also a damaged run folder: a log shorter than its checkpoint),\n"
+      "3 non-finite loss/gradient/parameter, 4 an output could not be written (unwritable folder, full disk,\n"
+      "file size limit), 130 / 143 stopped by SIGINT / SIGTERM (resumable).");
   cmd->callback([args] { run_train(*args); });
 }
 

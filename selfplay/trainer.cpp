@@ -52,6 +52,31 @@ std::unique_ptr<envs::Env> make_env(const Config& c, bool target) {
 
 }  // namespace
 
+double estimate_peak_bytes(const Config& config) {
+  config.validate();
+  const auto env = make_env(config, true);
+  const envs::EnvInfo& info = env->info();
+  const bool sparse = info.obs_kind == envs::ObsKind::SparseBinary;
+  const double dup = config.duplicate_grid ? 2.0 : 1.0;
+  const double F = config.features, A = info.num_actions;
+  // An agent's first layer sees [s ; g]; Alice's also the memory summary.
+  const double D = 2.0 * dup * info.obs_dim + F;
+  // Value, gradient, two optimizer moments and the sparse path's transposed
+  // copy of the first layer (Agent's w1_t_), in float; the LSTM memory's
+  // 4F x 2F gates alike.
+  const double params = 2.0 * (D * F + F * (A + 2) + 4.0 * F * 2.0 * F) * 5.0 * 4.0;
+  // One step: its stored observation pair, then at update time the input
+  // rows and about a dozen F-wide activations and gradients.
+  const double obs = sparse ? 2.0 * dup * info.max_obs_nnz * 8.0 : 2.0 * info.obs_dim * 8.0;
+  const double per_step = 2.0 * obs + 12.0 * F * 4.0 + 8.0 * A * 4.0 + 64.0;
+  const double steps = static_cast<double>(config.batch_size) *
+                       std::max<double>(config.target_max_steps, config.selfplay_enabled() ? config.t_max : 0);
+  const double pair = sparse ? 2.0 * info.max_obs_nnz * 4.0 : 2.0 * info.obs_dim * 8.0;
+  const double reservoir = static_cast<double>(config.reservoir_size) * (pair + 64.0);
+  const double memory = static_cast<double>(std::max(config.memory_k, config.memory_window)) * F * 4.0 * 8.0;
+  return params + steps * per_step + reservoir + memory;
+}
+
 double position_distance(const envs::Observation& a, const envs::Observation& b, const std::vector<int>& dims) {
   double s = 0.0;
   for (const int i : dims) {

@@ -75,6 +75,16 @@ struct Progress {
   int phase = 0;             ///< alternate: 0 = self-play batch next, 1..n = target batch
 };
 
+/// A rough upper bound of the bytes a Trainer of `config` holds at its peak
+/// (docs/reliability.md, "Resource limits"): both agents' parameters with
+/// their gradients and optimizer moments, one batch of episodes at the
+/// longest (batch_size x the step cap) with its update-time activations,
+/// the memory, and the exploration reservoir. Builds the two environments to
+/// learn their sizes, nothing else; callers compare it with the memory the
+/// machine has before a Trainer allocates any of it. ConfigError for a
+/// config a Trainer would refuse.
+double estimate_peak_bytes(const Config& config);
+
 class Trainer {
  public:
   /// Validates the config, builds both environments (with their own step

@@ -1,8 +1,10 @@
 #include "cli/cli_util.h"
 
+#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdlib>
 #include <fstream>
 #include <random>
@@ -38,6 +40,61 @@ Result run_msp(const std::string& args, const std::string& input) {
   } else if (WIFSIGNALED(status)) {
     r.code = 128 + WTERMSIG(status);
   }
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+namespace {
+
+[[noreturn]] void exec_msp(const std::vector<std::string>& args) {
+  std::vector<char*> argv{const_cast<char*>(msp_binary())};
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  ::execv(msp_binary(), argv.data());
+  ::_exit(127);
+}
+
+void redirect(int fd, const std::filesystem::path& p, int flags) {
+  const int f = ::open(p.c_str(), flags, 0644);
+  if (f >= 0) ::dup2(f, fd);
+}
+
+}  // namespace
+
+int spawn_msp(const std::vector<std::string>& args, const std::filesystem::path& out,
+              const std::filesystem::path& err) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    redirect(0, "/dev/null", O_RDONLY);
+    redirect(1, out, O_WRONLY | O_CREAT | O_TRUNC);
+    redirect(2, err, O_WRONLY | O_CREAT | O_TRUNC);
+    exec_msp(args);
+  }
+  return pid;
+}
+
+int wait_exit(int pid) {
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return -1;
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+Result run_msp_argv(const std::vector<std::string>& args, const std::filesystem::path& cwd) {
+  ScratchDir io("io");
+  const auto out = io.path() / "out", err = io.path() / "err";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    if (!cwd.empty() && ::chdir(cwd.c_str()) != 0) ::_exit(126);
+    redirect(0, "/dev/null", O_RDONLY);
+    redirect(1, out, O_WRONLY | O_CREAT | O_TRUNC);
+    redirect(2, err, O_WRONLY | O_CREAT | O_TRUNC);
+    exec_msp(args);
+  }
+  Result r;
+  r.code = wait_exit(pid);
   r.out = slurp(out);
   r.err = slurp(err);
   return r;

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace msp_cli_test {
 
@@ -21,6 +22,17 @@ const char* msp_binary();
 /// Runs `msp ARGS` (a shell-quoted argument string) with stdin from `input`
 /// (empty: /dev/null) in the current directory.
 Result run_msp(const std::string& args, const std::string& input = "");
+
+/// Runs msp with exactly these arguments (no shell: any byte but NUL is safe
+/// in them), stdin from /dev/null, in `cwd` (empty: the current directory).
+Result run_msp_argv(const std::vector<std::string>& args, const std::filesystem::path& cwd = {});
+
+/// Starts msp with these arguments in the background, stdout and stderr to
+/// the files `out` and `err`; returns its pid.
+int spawn_msp(const std::vector<std::string>& args, const std::filesystem::path& out, const std::filesystem::path& err);
+
+/// Waits for the child `pid`: its exit code, or 128 + the signal that ended it.
+int wait_exit(int pid);
 
 /// A fresh scratch folder under the system temp directory, removed on destruction.
 class ScratchDir {

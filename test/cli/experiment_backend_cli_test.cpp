@@ -8,6 +8,8 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <string>
 
@@ -68,6 +70,14 @@ std::string recording_sbatch(const fs::path& dir, const std::string& job) {
          job + "\n";
 }
 
+// What a finished run folder holds besides config.toml (its log, Alice's
+// pairs, the summary last), so that status sees it done, not damaged.
+void fake_done(const fs::path& run) {
+  write(run / "log.jsonl", "{\"kind\":\"target\",\"episode\":600}\n");
+  write(run / "exploration.jsonl", "");
+  write(run / "summary.json", "{\"target_episodes\": 600}\n");
+}
+
 std::string submit(const fs::path& cfg, const fs::path& out, const std::string& extra = "") {
   return "experiment " + q(cfg) + " --out " + q(out) + " --backend slurm " + extra;
 }
@@ -114,7 +124,7 @@ TEST(SlurmCli, ResubmitsOnlyRunsThatAreNeitherDoneNorUnderWay) {
   fake.command("squeue", "exit 0\n");
   ASSERT_EQ(run_msp(submit(cfg, exp)).code, 0);
   // Run 0 finished, run 2 still queued in job 7: only 1 and 3 go again.
-  write(exp / "runs" / kBackendRuns[0] / "summary.json", "{\"target_episodes\": 600}\n");
+  fake_done(exp / "runs" / kBackendRuns[0]);
   fake.command("squeue", "echo '7|2|PENDING|Priority|0|" + script + "'\necho '7|1|CANCELLED|None|0|" + script + "'\n");
   const auto r = run_msp(submit(cfg, exp));
   ASSERT_EQ(r.code, 0) << r.err;
@@ -122,7 +132,7 @@ TEST(SlurmCli, ResubmitsOnlyRunsThatAreNeitherDoneNorUnderWay) {
       << slurp(exp / "slurm.sbatch");
   EXPECT_NE(r.err.find("1 runs of tiny are still queued or running"), std::string::npos) << r.err;
   // Nothing left to submit: no sbatch call, exit 0.
-  for (const char* run : kBackendRuns) write(exp / "runs" / run / "summary.json", "{\"target_episodes\": 600}\n");
+  for (const char* run : kBackendRuns) fake_done(exp / "runs" / run);
   fake.command("sbatch", "echo called >&2; exit 1\n");
   const auto none = run_msp(submit(cfg, exp));
   EXPECT_EQ(none.code, 0) << none.err;
@@ -189,7 +199,7 @@ TEST(SlurmCli, StatusCombinesRunFoldersWithTheQueue) {
   };
 
   // 0 running, 1 queued, 2 done, 3 killed by the time limit.
-  write(exp / "runs" / kBackendRuns[2] / "summary.json", "{\"target_episodes\": 600}\n");
+  fake_done(exp / "runs" / kBackendRuns[2]);
   write(exp / "runs" / kBackendRuns[3] / "log.jsonl", "{\"kind\":\"update\",\"target_episodes\":160}\n");
   write(exp / "runs" / kBackendRuns[3] / "slurm.log", "2026-01-01T00:00:00Z task 55_3 started on n1 (restart 0)\n");
   task_out(3, "slurmstepd: error: *** JOB 58 ON n1 CANCELLED AT 2026-01-01T01:00:00 DUE TO TIME LIMIT ***\n");
@@ -222,16 +232,17 @@ TEST(SlurmCli, StatusCombinesRunFoldersWithTheQueue) {
   EXPECT_NE(r.out.find("the loss is not finite"), std::string::npos) << r.out;
 
   // Nothing failed, some under way: 5. Everything done: 0.
-  write(exp / "runs" / kBackendRuns[3] / "summary.json", "{\"target_episodes\": 600}\n");
+  fake_done(exp / "runs" / kBackendRuns[3]);
   EXPECT_EQ(run_msp("experiment status -q " + q(exp)).code, 5);
-  for (const char* run : kBackendRuns) write(exp / "runs" / run / "summary.json", "{\"target_episodes\": 600}\n");
+  for (const char* run : kBackendRuns) fake_done(exp / "runs" / run);
   r = run_msp("experiment status " + q(exp));
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("4 done"), std::string::npos) << r.err;
 
   // No squeue reachable: states from the folders alone, said so.
   fake.command("squeue", "echo 'squeue: error: Unable to contact slurm controller' >&2; exit 1\n");
-  fs::remove(exp / "runs" / kBackendRuns[1] / "summary.json");
+  for (const char* f : {"summary.json", "log.jsonl", "exploration.jsonl"})
+    fs::remove(exp / "runs" / kBackendRuns[1] / f);
   r = run_msp("experiment status " + q(exp));
   EXPECT_EQ(r.code, 6) << r.err;
   EXPECT_NE(r.err.find("Unable to contact slurm controller"), std::string::npos) << r.err;
@@ -377,3 +388,225 @@ TEST(ExperimentCli, StatusAndFileArgumentsAreCheckedWithExitTwo) {
 }
 
 }  // namespace
+
+namespace hostile {
+
+// `s` as a TOML basic string: quotes, backslashes and control characters
+// escaped (\uXXXX), so that the file says exactly `s`.
+std::string toml_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20 || u == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", u);
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+// The words sbatch reads from what follows "#SBATCH" on a line
+// (src/sbatch/opt.c, _get_argument): a backslash takes the next character
+// literally, quotes group, an unescaped '#' ends the line, white space
+// separates words.
+std::vector<std::string> sbatch_words(const std::string& rest) {
+  std::vector<std::string> words;
+  std::string w;
+  bool in_word = false, escape = false;
+  char quote = 0;
+  for (const char c : rest) {
+    if (escape) {
+      w += c;
+      escape = false;
+      in_word = true;
+    } else if (c == '\\') {
+      escape = in_word = true;
+    } else if (quote != 0) {
+      if (c == quote) {
+        quote = 0;
+      } else {
+        w += c;
+      }
+    } else if (c == '"' || c == '\'') {
+      quote = c;
+      in_word = true;
+    } else if (c == '#') {
+      break;
+    } else if (c == ' ' || c == '\t') {
+      if (in_word) words.push_back(w);
+      w.clear();
+      in_word = false;
+    } else {
+      w += c;
+      in_word = true;
+    }
+  }
+  if (in_word) words.push_back(w);
+  return words;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::string line;
+  for (const char c : text) {
+    if (c == '\n') {
+      out.push_back(line);
+      line.clear();
+    } else {
+      line += c;
+    }
+  }
+  return out;
+}
+
+std::string experiment_named(const std::string& name, const std::string& label = "no-selfplay") {
+  return std::string("env = \"mazebase-lightkey\"\ntarget_episodes = 16\nbatch_size = 16\n[network]\nfeatures = 8\n") +
+         "[experiment]\nname = " + toml_string(name) + "\nsettings = [" + toml_string(label) + "]\nseeds = [1]\n" +
+         (label == "no-selfplay" ? "" : "[experiment.set." + toml_string(label) + "]\nsetting = \"no-selfplay\"\n");
+}
+
+}  // namespace hostile
+
+// Note [job script quoting] (bin/backend_slurm.cpp): no name can put a line of
+// its own into the job script, and a hostile --out path lands in it as the
+// very path, read back as sbatch and bash read it.
+TEST(SlurmCli, HostileNamesAndPathsStayInTheirPlaceInTheJobScript) {
+  using hostile::experiment_named;
+  ScratchDir d("slurm_hostile");
+  FakeSlurm fake(d.path());
+  fake.command("sbatch", "echo 77\n");
+  fake.command("squeue", "exit 0\n");
+  PathGuard path(fake.bin);
+  const fs::path pwned = d.path() / "PWNED";
+
+  // Names and labels: refused where the file is read, naming the key;
+  // nothing is laid out and no script is written.
+  std::vector<std::string> bad = {"x\ntouch " + pwned.string(),
+                                  "x$(touch " + pwned.string() + ")",
+                                  "../../X",
+                                  "/tmp/x",
+                                  "",
+                                  "a/",
+                                  "./a",
+                                  ".",
+                                  "..",
+                                  "a b",
+                                  "-rf",
+                                  "x;y",
+                                  "x'y",
+                                  std::string(65, 'a'),
+                                  "\xc3\xa9t\xc3\xa9",
+                                  "a\\b",
+                                  "*"};
+  for (int c = 1; c < 0x20; ++c) bad.push_back("a" + std::string(1, static_cast<char>(c)) + "b");
+  bad.push_back("a\x7f");
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    for (const bool as_label : {false, true}) {
+      const auto cfg =
+          write(d.path() / "bad.toml", as_label ? experiment_named("ok", bad[i]) : experiment_named(bad[i]));
+      const fs::path out = d.path() / ("out-" + std::to_string(i) + (as_label ? "-label" : "-name"));
+      const auto r =
+          msp_cli_test::run_msp_argv({"experiment", cfg.string(), "--out", out.string(), "--backend", "slurm"});
+      EXPECT_EQ(r.code, 2) << i << (as_label ? " label " : " name ") << r.err;
+      EXPECT_NE(r.err.find(as_label ? "experiment.settings" : "experiment.name"), std::string::npos) << r.err;
+      EXPECT_NE(r.err.find("not a valid name"), std::string::npos) << r.err;
+      EXPECT_FALSE(fs::exists(out / "slurm.sbatch")) << i;
+      EXPECT_FALSE(fs::exists(out / "runs")) << i;
+      EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line, control characters escaped: " << r.err;
+    }
+  }
+  // Without experiment.name the file's name is the default: a hostile one
+  // must be given a name.
+  {
+    const auto cfg = write(d.path() / "a b.toml",
+                           "env = \"acrobot\"\n[experiment]\nsettings = [\"no-selfplay\"]\n"
+                           "seeds = [1]\n");
+    const auto r = msp_cli_test::run_msp_argv({"experiment", cfg.string(), "--backend", "slurm"}, d.path());
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("set experiment.name"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(d.path() / "runs")) << "the default --out must not be laid out";
+  }
+
+  // A hostile --out: every character a shell, sbatch or Slurm's file name
+  // patterns would read as syntax.
+  const fs::path out = d.path() / ("we ird 'q' \"dq\" $(touch " + pwned.string() + ") `touch " + pwned.string() +
+                                   "` #h %A %% ;s & | < > * ? ~ !x {a,b} \\t");
+  // ... except the backslash, which no Slurm pattern escapes: refused.
+  {
+    const auto cfg = write(d.path() / "ok.toml", experiment_named("ok"));
+    const auto r =
+        msp_cli_test::run_msp_argv({"experiment", cfg.string(), "--out", out.string(), "--backend", "slurm"});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("backslash"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << "nothing laid out";
+    // A newline in --out, or in an --sbatch-arg, has no escape in an #SBATCH line.
+    const fs::path nl = d.path() / "new\nline";
+    const auto rn =
+        msp_cli_test::run_msp_argv({"experiment", cfg.string(), "--out", nl.string(), "--backend", "slurm"});
+    EXPECT_EQ(rn.code, 2) << rn.err;
+    EXPECT_NE(rn.err.find("control character"), std::string::npos) << rn.err;
+    EXPECT_FALSE(fs::exists(nl));
+    const auto ra =
+        msp_cli_test::run_msp_argv({"experiment", cfg.string(), "--out", (d.path() / "sa").string(), "--backend",
+                                    "slurm", "--sbatch-arg=--time=1\ntouch " + pwned.string()});
+    EXPECT_EQ(ra.code, 2) << ra.err;
+    EXPECT_FALSE(fs::exists(d.path() / "sa" / "slurm.sbatch"));
+  }
+  const fs::path weird = out.parent_path() / out.filename().string().substr(0, out.filename().string().size() - 3);
+  const auto cfg = write(d.path() / "ok.toml", experiment_named("ok"));
+  const auto r = msp_cli_test::run_msp_argv(
+      {"experiment", cfg.string(), "--out", weird.string(), "--backend", "slurm", "--sbatch-arg=--time=00:10:00"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string script = slurp(weird / "slurm.sbatch");
+  const std::string abs = fs::absolute(weird).lexically_normal().string();
+  std::string pattern;
+  for (const char c : abs + "/slurm") pattern += c == '%' ? std::string("%%") : std::string(1, c);
+  pattern += "/%A_%a.out";
+
+  // Every line is what msp meant: the header, comments, #SBATCH lines of one
+  // word each, and the bash body, whose values bash reads back exactly.
+  const std::vector<std::string> want_sbatch = {"--job-name=msp-ok", "--array=0",           "--ntasks=1",
+                                                "--cpus-per-task=1", "--output=" + pattern, "--open-mode=append",
+                                                "--requeue",         "--time=00:10:00"};
+  std::vector<std::string> got_sbatch;
+  const auto lines = hostile::lines_of(script);
+  ASSERT_FALSE(lines.empty());
+  EXPECT_EQ(lines[0], "#!/bin/bash");
+  std::size_t body = 0;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const std::string& l = lines[i];
+    if (l.rfind("#SBATCH ", 0) == 0) {
+      const auto words = hostile::sbatch_words(l.substr(8));
+      ASSERT_EQ(words.size(), 1u) << l;
+      got_sbatch.push_back(words[0]);
+    } else if (l.rfind("# ", 0) == 0) {
+      EXPECT_EQ(got_sbatch.size(), 0u) << "comments come before the #SBATCH lines: " << l;
+    } else {
+      body = i;
+      break;
+    }
+  }
+  EXPECT_EQ(got_sbatch, want_sbatch);
+  ASSERT_GT(body, 0u);
+  EXPECT_EQ(lines[body], "");
+  EXPECT_EQ(lines[body + 1], "set -u");
+  // The assignments, through bash itself: msp, experiment and the run list.
+  std::string assignments;
+  for (std::size_t i = body + 1; i < lines.size() && lines[i].rfind("task=", 0) != 0; ++i)
+    assignments += lines[i] + "\n";
+  write(d.path() / "assign.sh",
+        assignments + "printf '%s\\n' \"$msp\" \"$experiment\" \"${#runs[@]}\" \"${runs[@]}\"\n");
+  const std::string values_file = (d.path() / "values").string();
+  const int rc = std::system(("cd '" + d.path().string() + "' && bash assign.sh >'" + values_file + "'").c_str());
+  ASSERT_EQ(rc, 0);
+  EXPECT_EQ(slurp(values_file), std::string(fs::canonical(msp_cli_test::msp_binary()).string()) + "\n" + abs +
+                                    "\n1\nruns/no-selfplay/seed-1\n");
+  EXPECT_FALSE(fs::exists(pwned)) << "a command of the path ran";
+  EXPECT_FALSE(fs::exists(d.path() / "PWNED2"));
+}
