@@ -51,10 +51,14 @@ build="${MSP_FUZZ_BUILD:-$root/build-fuzz}"
 # six random-generator states, as text, are most of it); below that length
 # every checkpoint is cut short and fails the safetensors length check, and
 # Checkpoint::from_bytes and Trainer::load_checkpoint are never reached. The
-# text inputs are small; longer ones would only slow the run down.
+# configuration and trace loaders take 256 KB: a 16 KB cap kept TOML nested
+# 9,000 deep (18 KB) out of reach, and the stack overflow it caused in the
+# flattener went unfound (docs/reliability.md, "Hostile input"). libFuzzer
+# grows lengths gradually (-len_control), so most inputs stay small.
 max_len() {
   case "$1" in
     fuzz_checkpoint) echo 81920 ;;
+    fuzz_config | fuzz_trace) echo 262144 ;;
     *) echo 16384 ;;
   esac
 }

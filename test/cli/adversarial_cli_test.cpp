@@ -336,6 +336,13 @@ TEST_F(Adversarial, DeeplyNestedTomlIsBadInputNotACrash) {
       EXPECT_LT(r.err.size(), 400u);
     }
   }
+  // The fuzzer's regression inputs for the configuration loaders.
+  for (const auto& entry : fs::directory_iterator(msp_cli_test::source_dir() / "test/fuzz/regressions/fuzz_config")) {
+    const auto r = run_msp("train -q --config " + q(entry.path()) + " --out " + q(dir_.path() / "reg"));
+    EXPECT_EQ(r.code, 2) << entry.path() << ": " << r.err.substr(0, 300);
+    const auto x = run_msp("experiment -q " + q(entry.path()) + " --out " + q(dir_.path() / "reg-exp"));
+    EXPECT_EQ(x.code, 2) << entry.path() << ": " << x.err.substr(0, 300);
+  }
   // msp's own deepest keys still read: [experiment.set.LABEL] with a dotted key.
   const auto ok =
       write(dir_.path() / "ok.toml", std::string(kTiny) +

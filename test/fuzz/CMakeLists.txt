@@ -38,7 +38,7 @@ foreach(t fuzz_checkpoint fuzz_config fuzz_trace fuzz_mazebase_items)
   if(EXISTS "${PROJECT_SOURCE_DIR}/test/fuzz/regressions/${t}")
     list(APPEND _dirs "${PROJECT_SOURCE_DIR}/test/fuzz/regressions/${t}")
   endif()
-  add_test(NAME fuzz_replay.${t} COMMAND ${t} -runs=0 -max_len=81920 -rss_limit_mb=2048 ${_dirs})
+  add_test(NAME fuzz_replay.${t} COMMAND ${t} -runs=0 -max_len=1048576 -rss_limit_mb=2048 ${_dirs})
   set_tests_properties(fuzz_replay.${t} PROPERTIES LABELS fuzz
                        ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 endforeach()
