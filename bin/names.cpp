@@ -96,17 +96,26 @@ std::string sh_quote(std::string_view s) {
 }
 
 std::string sbatch_word(std::string_view s, const std::string& what) {
-  std::string out;
+  bool plain = !s.empty();
   for (char c : s) {
     const auto u = static_cast<unsigned char>(c);
     if (u < 0x20 || u == 0x7f) {
       throw ConfigFileError(what + " '" + excerpt(s, 60) +
                             "' holds a control character, which an #SBATCH line of the job script cannot carry");
     }
-    if (!(alnum(c) || std::strchr("/._-+=:,@", c) != nullptr)) out += '\\';
+    plain = plain && (alnum(c) || std::strchr("/._-+=:,@%", c) != nullptr);
+  }
+  if (plain) return std::string(s);
+  // Note [sbatch quoting]: Slurm 22.05 (Debian 12) does not take a backslash
+  // as an escape outside quotes, newer sbatch does; both group a double-
+  // quoted word, with \" and \\ as escapes inside it, white space and '#'
+  // included (checked against the real sbatch by scripts/check-slurm.sh).
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
     out += c;
   }
-  return out;
+  return out + "\"";
 }
 
 std::string slurm_literal_pattern(std::string_view s, const std::string& what) {

@@ -51,11 +51,11 @@ bool inside(const std::filesystem::path& root, const std::filesystem::path& p);
 std::string sh_quote(std::string_view s);
 
 /// A word for an #SBATCH line as sbatch reads it (src/sbatch/opt.c,
-/// _get_argument: a backslash escapes the next character, quotes group, an
-/// unescaped '#' starts a comment, white space separates words): every
-/// character but letters, digits and "/._-+=:,@" escaped with a backslash.
-/// An #SBATCH line is one line, so a control character (newline included)
-/// has no escape: ConfigFileError naming `what`.
+/// _get_argument): unchanged when it holds only letters, digits and
+/// "/._-+=:,@%", else in double quotes with '"' and '\\' escaped by a
+/// backslash (Note [sbatch quoting]). An #SBATCH line is one line, so a
+/// control character (newline included) has no escape: ConfigFileError
+/// naming `what`.
 std::string sbatch_word(std::string_view s, const std::string& what);
 
 /// A Slurm file name pattern that means the literal path `s`: every '%'

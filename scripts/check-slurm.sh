@@ -10,7 +10,10 @@
 #    locally with `msp experiment -j 2`.
 # 2. Cluster up; the same experiment with `--backend slurm --wait`: every
 #    run folder's log.jsonl, exploration.jsonl, summary.json and config.toml
-#    must be byte-identical to the reference; `status` exits 0; cluster down.
+#    must be byte-identical to the reference; `status` exits 0; then a tiny
+#    experiment whose --out holds spaces, quotes, $(...), backticks, # and %
+#    must finish with its task output inside that folder and run nothing of
+#    the name; cluster down.
 # 3. Cluster up again; the experiment submitted into a new folder; `status`
 #    exits 5 while it is under way; part-way through, one running task is
 #    requeued (scontrol requeue) and another cancelled (scancel); `status`
@@ -109,6 +112,18 @@ t1=$(date +%s%N)
 echo "check-slurm: submitted and waited for job $(cat "$work/job1"): $(( (t1 - t0) / 1000000 )) ms"
 same "$work/slurm1"
 status_is 0 "$work/slurm1"
+# A hostile experiment folder (Note [job script quoting], bin/backend_slurm.cpp):
+# sbatch must read the script's #SBATCH --output as the very path, and no
+# command of the path may run.
+printf 'env = "acrobot"\ntarget_episodes = 20\n[experiment]\nname = "hostile"\nsettings = ["no-selfplay"]\nseeds = [1]\n' \
+  >"$work/hostile.toml"
+hostile="$work/we ird 'q' \"dq\" \$(touch $work/PWNED) \`touch $work/PWNED\` #h %A %% ;s"
+"$msp" experiment -q "$work/hostile.toml" --out "$hostile" --backend slurm --wait >/dev/null ||
+  fail "the experiment in a hostile folder exited $?"
+[ -e "$hostile/runs/no-selfplay/seed-1/summary.json" ] || fail "the run in the hostile folder did not finish"
+compgen -G "$hostile/slurm/*_0.out" >/dev/null || fail "Slurm's task output is not in the hostile folder: $(ls "$hostile/slurm")"
+[ ! -e "$work/PWNED" ] || fail "a command of the folder name ran"
+echo "check-slurm: a hostile --out: run finished, task output in its folder, nothing ran"
 stop_cluster
 
 echo "== Slurm: requeue, cancel, resubmit =="
