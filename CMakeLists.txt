@@ -126,12 +126,15 @@ function(msp_layer name)
   install(EXPORT msp-${name}-targets NAMESPACE msp:: DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/msp")
 endfunction()
 
-# Layers: autograd <- nn <- selfplay -> envs; bin on top of everything.
+# Layers: io <- nn; autograd <- nn <- selfplay -> envs; selfplay, io <- experiments <- reports <- bin.
+add_subdirectory(io)
 add_subdirectory(autograd)
 add_subdirectory(nn)
 add_subdirectory(envs)
 add_subdirectory(selfplay)
 if(NOT MSP_LIBRARIES_ONLY)
+  add_subdirectory(experiments)
+  add_subdirectory(reports)
   add_subdirectory(bin)
 endif()
 

@@ -54,12 +54,12 @@
 #include <fmt/core.h>
 
 #include "bin/commands.h"
-#include "bin/config_file.h"
 #include "envs/acrobot.h"
 #include "envs/env.h"
 #include "envs/mazebase_lightkey.h"
 #include "envs/random.h"
 #include "envs/registry.h"
+#include "experiments/config_file.h"
 #include "selfplay/agent.h"
 #include "selfplay/config.h"
 #include "selfplay/memory.h"
@@ -115,11 +115,11 @@ selfplay::Config workload_config(const std::string& workload, std::uint64_t seed
     c.target_ratio = 4;
     c.target_max_steps = 50;
   }
-  for (const auto& s : sets) apply_override(s, c);
+  for (const auto& s : sets) experiments::apply_override(s, c);
   try {
     c.validate();
   } catch (const selfplay::ConfigError& e) {
-    throw ConfigFileError(e.what());
+    throw experiments::ConfigFileError(e.what());
   }
   return c;
 }
@@ -309,14 +309,14 @@ class MazeWorker final : public Worker {
 
 std::unique_ptr<Worker> make_worker(const BenchArgs& a, std::uint64_t seed) {
   if (a.workload.rfind("env-", 0) == 0 && !a.sets.empty()) {
-    throw ConfigFileError("bench: --set applies to the trainer workloads, not " + a.workload);
+    throw experiments::ConfigFileError("bench: --set applies to the trainer workloads, not " + a.workload);
   }
   if (a.workload == "env-acrobot") return std::make_unique<AcrobotWorker>(seed);
   if (a.workload == "env-mazebase") return std::make_unique<MazeWorker>(seed);
   const selfplay::Config c = workload_config(a.workload, seed, a.sets);
   if (a.mode == "infer") {
     if (c.memory_grad == selfplay::MemoryGrad::Window) {
-      throw ConfigFileError(
+      throw experiments::ConfigFileError(
           "bench: --mode infer plays the rollout through EpisodicMemory::write, which "
           "memory.grad = window does not use; measure it with --mode train");
     }

@@ -1,5 +1,5 @@
 // `msp experiment FILE.toml`: a grid of settings x seeds, one run folder
-// each, run on local cores or as a Slurm job array (bin/backend.h);
+// each, run on local cores or as a Slurm job array (experiments/runner.h);
 // `msp experiment status DIR`: where each run stands.
 #include <algorithm>
 #include <iostream>
@@ -10,185 +10,67 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
-#include "bin/backend.h"
 #include "bin/commands.h"
-#include "bin/config_file.h"
-#include "bin/experiment.h"
-#include "bin/names.h"
-#include "bin/run_dir.h"
+#include "experiments/runner.h"
 
 namespace msp_cli {
 
 namespace fs = std::filesystem;
+using experiments::RunState;
+using experiments::RunStateKind;
 
 namespace {
-
-struct ExperimentArgs {
-  std::string file;
-  std::string out;
-  std::string backend = "local";
-  std::vector<std::string> only;  ///< labels to run (empty: all)
-  StartOptions start;
-};
-
-// The file's labels in their order, each once: "a, b, c".
-std::string setting_labels(const Experiment& e) {
-  std::vector<std::string> seen;
-  for (const auto& r : e.runs) {
-    if (std::find(seen.begin(), seen.end(), r.setting) == seen.end()) seen.push_back(r.setting);
-  }
-  return fmt::format("{}", fmt::join(seen, ", "));
-}
-
-void run_experiment(const ExperimentArgs& a) {
-  if (a.file.empty()) throw Exit{kBadInput, "experiment: an experiment FILE is required (see msp experiment --help)"};
-  if (!fs::is_regular_file(a.file)) throw Exit{kBadInput, "experiment: " + a.file + ": no such file"};
-  const std::unique_ptr<Backend> backend = make_backend(a.backend);
-  if (a.backend != "slurm" && (!a.start.sbatch_args.empty() || a.start.max_parallel > 0)) {
-    throw Exit{kBadInput, "experiment: --sbatch-arg and --max-parallel need --backend slurm"};
-  }
-  if (a.backend != "local" && a.start.jobs > 0) {
-    throw Exit{kBadInput, "experiment: --jobs is for --backend local (Slurm: --max-parallel)"};
-  }
-  const Experiment e = load_experiment(a.file);
-  // --only picks labels of the file; the folder is still laid out and checked
-  // for the whole file, so that later runs of it (with or without --only)
-  // resume the same folder.
-  std::vector<bool> selected(e.runs.size(), a.only.empty());
-  for (const std::string& label : a.only) {
-    bool found = false;
-    for (std::size_t i = 0; i < e.runs.size(); ++i) {
-      if (e.runs[i].setting == label) selected[i] = found = true;
-    }
-    if (!found) {
-      throw Exit{kBadInput, "experiment: --only " + label + ": no such label in " + a.file +
-                                " (its labels: " + setting_labels(e) + ")"};
-    }
-  }
-  backend->check_ready();
-  const fs::path dir = a.out.empty() ? fs::path("runs") / e.name : fs::path(a.out);
-  if (a.backend == "slurm") check_slurm_inputs(dir, a.start.sbatch_args);
-  {
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (ec) throw IoError("cannot create the experiment folder " + dir.string() + ": " + ec.message());
-  }
-  // Note [experiment lock]
-  // Two `msp experiment` processes laying out or running the same folder
-  // would interleave their writes: the first holds DIR/.lock (an flock the
-  // kernel drops when the holder dies, even by SIGKILL) while it plans and
-  // runs (local) or submits (Slurm), but not while it waits for a Slurm
-  // array, so that a resubmission can go on meanwhile. Each run folder has
-  // its own lock too (Note [run folder lock], run_dir.h).
-  std::optional<FileLock> lock(std::in_place, dir / ".lock", false);
-  if (!lock->held()) {
-    throw Exit{kBadInput, "experiment: " + dir.string() + " is in use by another msp experiment (lock " +
-                              (dir / ".lock").string() + " is held)"};
-  }
-  const StopOnSignals stop_on_signals;  // Note [stopping on a signal] (run_dir.h)
-  const Plan plan = plan_experiment(e, dir);
-  // Only what is neither finished nor on its way is started again.
-  const std::vector<RunState> states =
-      a.backend == "local" && !fs::exists(dir / "slurm.sbatch") ? std::vector<RunState>{} : backend->states(plan);
-  std::vector<std::size_t> todo;
-  std::size_t underway = 0, done = 0;
-  for (std::size_t i = 0; i < e.runs.size(); ++i) {
-    if (!selected[i]) continue;
-    const RunStateKind k = states.empty()
-                               ? (run_finished(plan.run_dir(i)) ? RunStateKind::Done : RunStateKind::Unstarted)
-                               : states[i].kind;
-    if (k == RunStateKind::Done) {
-      ++done;
-      continue;
-    }
-    if (k == RunStateKind::Running || k == RunStateKind::Queued) {
-      ++underway;
-      continue;
-    }
-    todo.push_back(i);
-  }
-  if (!a.start.quiet && a.backend == "slurm") {
-    if (underway > 0) {
-      std::cerr << fmt::format("msp: {} runs of {} are still queued or running: not submitted again\n", underway,
-                               e.name);
-    }
-    if (todo.empty()) {
-      std::cerr << fmt::format("msp: nothing to submit: {} of {} runs done{}\n", done, e.runs.size(),
-                               underway > 0 ? ", the rest under way" : "");
-    }
-  }
-  StartOptions start = a.start;
-  if (!a.only.empty()) start.selected = static_cast<std::size_t>(std::count(selected.begin(), selected.end(), true));
-  backend->start(plan, todo, start);
-  lock.reset();
-  if (a.start.wait) {
-    const int code = backend->wait(plan, start);
-    if (code != 0) throw Exit{code, ""};
-  }
-}
 
 struct StatusArgs {
   std::string dir;
   bool quiet = false;
 };
 
-void run_status(const StatusArgs& a) {
-  const fs::path dir = a.dir;
-  if (!fs::exists(dir / "experiment.toml")) {
-    throw Exit{kBadInput, "experiment status: " + dir.string() + " is not an experiment folder (no experiment.toml)"};
-  }
-  Experiment e;
-  try {
-    e = load_experiment_dir(dir);
-    check_runs_inside(e, dir);
-  } catch (const ConfigFileError& err) {
-    throw Exit{kBadInput, std::string("experiment status: ") + err.what()};
-  }
-  const Plan plan{e, dir};
-  const std::unique_ptr<Backend> backend = backend_of(dir);
-  const std::vector<RunState> states = backend->states(plan);
+void print_states(const experiments::ExperimentStatus& st) {
   std::size_t width = 3;
-  for (const auto& r : e.runs) width = std::max(width, r.name.size());
-  int counts[6] = {0, 0, 0, 0, 0, 0};
-  if (!a.quiet) {
-    fmt::print("{:<{}}  {:<9}  {:>17}  {:>4}  {:<12}  {}\n", "run", width, "state", "target episodes", "exit", "job",
-               "detail / last line");
-  }
-  for (std::size_t i = 0; i < states.size(); ++i) {
-    const RunState& s = states[i];
-    ++counts[static_cast<int>(s.kind)];
-    if (a.quiet) continue;
+  for (const auto& r : st.experiment.runs) width = std::max(width, r.name.size());
+  fmt::print("{:<{}}  {:<9}  {:>17}  {:>4}  {:<12}  {}\n", "run", width, "state", "target episodes", "exit", "job",
+             "detail / last line");
+  for (std::size_t i = 0; i < st.states.size(); ++i) {
+    const RunState& s = st.states[i];
     std::string tail = s.detail;
     if (s.kind != RunStateKind::Done && s.kind != RunStateKind::Damaged && !s.last_line.empty()) {
       std::string line = s.last_line;
       if (line.size() > 160) line = line.substr(0, 157) + "...";
       tail += (tail.empty() ? "" : "; ") + line;
     }
-    fmt::print("{:<{}}  {:<9}  {:>17}  {:>4}  {:<12}  {}\n", e.runs[i].name, width, to_string(s.kind),
+    fmt::print("{:<{}}  {:<9}  {:>17}  {:>4}  {:<12}  {}\n", st.experiment.runs[i].name, width, to_string(s.kind),
                fmt::format("{}/{}", s.episodes, s.total_episodes), s.exit_code ? std::to_string(*s.exit_code) : "-",
                s.job.empty() ? "-" : s.job, tail);
   }
-  const int code = status_exit_code(states);
+}
+
+void run_status(const StatusArgs& a) {
+  const fs::path dir = a.dir;
+  const experiments::ExperimentStatus st = experiments::experiment_status(dir);
+  if (!a.quiet) print_states(st);
+  int counts[6] = {0, 0, 0, 0, 0, 0};
+  for (const RunState& s : st.states) ++counts[static_cast<int>(s.kind)];
   std::cout << std::flush;
-  std::cerr << fmt::format("msp: {} ({}): {} runs: {} done, {} running, {} queued, {} failed, {} unstarted{}\n", e.name,
-                           backend->name(), states.size(), counts[0], counts[1], counts[2], counts[3], counts[4],
-                           counts[5] > 0 ? fmt::format(", {} damaged", counts[5]) : "");
-  if (code == kStatusDamaged) {
+  std::cerr << fmt::format("msp: {} ({}): {} runs: {} done, {} running, {} queued, {} failed, {} unstarted{}\n",
+                           st.experiment.name, st.backend, st.states.size(), counts[0], counts[1], counts[2], counts[3],
+                           counts[4], counts[5] > 0 ? fmt::format(", {} damaged", counts[5]) : "");
+  if (st.code == experiments::kStatusDamaged) {
     std::cerr << "msp: a damaged run cannot be finished by starting the experiment again: its line says what is "
                  "wrong and how to recover it\n";
   }
-  if (code == kStatusNeedsResubmission) {
+  if (st.code == experiments::kStatusNeedsResubmission) {
     std::cerr << fmt::format("msp: to finish it, start it again: msp experiment {} --out {}{}\n",
                              (dir / "experiment.toml").string(), dir.string(),
-                             std::string(backend->name()) == "slurm" ? " --backend slurm" : "");
+                             st.backend == "slurm" ? " --backend slurm" : "");
   }
-  if (code != 0) throw Exit{code, ""};
+  if (st.code != 0) throw Exit{st.code, ""};
 }
 
 }  // namespace
 
 void add_experiment_command(CLI::App& app) {
-  auto args = std::make_shared<ExperimentArgs>();
+  auto args = std::make_shared<experiments::ExperimentRequest>();
   auto* cmd = app.add_subcommand("experiment", "Run a grid of settings x seeds, locally or on Slurm, resumable");
   // Not ->required(): `msp experiment status DIR` has no FILE (checked in run_experiment).
   cmd->add_option("file", args->file, "Experiment TOML file (see configs/)");
@@ -226,7 +108,8 @@ void add_experiment_command(CLI::App& app) {
       "and 7 as `status`.");
   cmd->callback([cmd, args] {
     if (cmd->got_subcommand("status")) return;
-    run_experiment(*args);
+    const int code = experiments::run_experiment(*args);
+    if (code != 0) throw Exit{code, ""};
   });
 
   auto sargs = std::make_shared<StatusArgs>();

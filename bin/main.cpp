@@ -14,8 +14,9 @@
 
 #include "autograd/allocator.h"
 #include "bin/commands.h"
-#include "bin/names.h"
-#include "bin/run_dir.h"
+#include "experiments/error.h"
+#include "experiments/names.h"
+#include "io/error.h"
 #include "selfplay/config.h"
 
 namespace msp_cli {
@@ -26,7 +27,7 @@ const CLI::Validator& finite_number() {
         double x = 0;
         const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), x);
         if (ec != std::errc() || p != s.data() + s.size() || !std::isfinite(x)) {
-          return "'" + excerpt(s, 40) + "' is not a finite number";
+          return "'" + experiments::excerpt(s, 40) + "' is not a finite number";
         }
         return std::string();
       },
@@ -40,7 +41,7 @@ const CLI::Validator& non_negative_integer() {
         std::uint64_t x = 0;
         const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), x);
         if (ec != std::errc() || p != s.data() + s.size()) {
-          return "'" + excerpt(s, 40) + "' is not an integer in [0, 2^64)";
+          return "'" + experiments::excerpt(s, 40) + "' is not an integer in [0, 2^64)";
         }
         return std::string();
       },
@@ -81,7 +82,9 @@ int run_command(CLI::App& app, int argc, char** argv) {
   msp_cli::add_env_commands(app);
   msp_cli::add_selftest_command(app);
   msp_cli::add_bench_command(app);
-  using msp_cli::one_line;
+  using experiments::one_line;
+  // Note [exit codes]: every error type maps to its exit code here, and only
+  // here (README.md, docs/reliability.md "Exit codes").
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -100,10 +103,13 @@ int run_command(CLI::App& app, int argc, char** argv) {
   } catch (const selfplay::NonFiniteError& e) {
     std::cerr << "msp: training stopped: " << one_line(e.what()) << "\n";
     return msp_cli::kNonFinite;
-  } catch (const msp_cli::Interrupted& e) {
+  } catch (const experiments::Interrupted& e) {
     std::cerr << "msp: " << one_line(e.what()) << "\n";
     return 128 + e.signal;
-  } catch (const msp_cli::IoError& e) {
+  } catch (const experiments::IoError& e) {
+    std::cerr << "msp: cannot write: " << one_line(e.what()) << "\n";
+    return msp_cli::kIoError;
+  } catch (const io::Error& e) {
     std::cerr << "msp: cannot write: " << one_line(e.what()) << "\n";
     return msp_cli::kIoError;
   } catch (const std::filesystem::filesystem_error& e) {

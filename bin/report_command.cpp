@@ -5,10 +5,10 @@
 #include <fmt/core.h>
 
 #include "bin/commands.h"
-#include "bin/config_file.h"
-#include "bin/plot.h"
-#include "bin/report.h"
-#include "bin/report_data.h"
+#include "experiments/error.h"
+#include "experiments/names.h"
+#include "reports/error.h"
+#include "reports/report.h"
 
 namespace msp_cli {
 
@@ -26,7 +26,7 @@ struct ReportArgs {
 };
 
 void run_report(const ReportArgs& a) {
-  ReportOptions o;
+  reports::ReportOptions o;
   o.dir = a.dir;
   o.figures = !a.no_figures;
   o.gnuplot = a.gnuplot;
@@ -34,16 +34,14 @@ void run_report(const ReportArgs& a) {
   o.seed = a.seed;
   o.per_seed = a.per_seed;
   o.finished_only = a.finished_only;
-  ReportSummary s;
+  reports::ReportSummary s;
   try {
-    s = write_report(o);
-  } catch (const ConfigFileError& e) {
+    s = reports::write_report(o);
+  } catch (const reports::PlotError& e) {
+    std::cerr << "msp: report: " << experiments::one_line(e.what()) << "\n";
+    throw Exit{kBadInput, "report: the tables were written to " + (o.dir / "report.md").string() + " without figures"};
+  } catch (const experiments::InputError& e) {
     throw Exit{kBadInput, std::string("report: ") + e.what()};
-  } catch (const ReportInputError& e) {
-    throw Exit{kBadInput, std::string("report: ") + e.what()};
-  } catch (const PlotError& e) {
-    throw Exit{kBadInput, std::string("report: ") + e.what() + "\nmsp: report: the tables were written to " +
-                              (o.dir / "report.md").string() + " without figures"};
   }
   if (!a.quiet) {
     std::cerr << fmt::format(

@@ -6,15 +6,28 @@
 #include <fmt/core.h>
 
 #include "bin/commands.h"
-#include "bin/config_file.h"
-#include "bin/progress.h"
-#include "bin/run_dir.h"
 #include "envs/registry.h"
+#include "experiments/config_file.h"
+#include "experiments/progress.h"
+#include "experiments/run_folder.h"
 #include "selfplay/config.h"
 
 namespace msp_cli {
 
 namespace {
+
+using experiments::Assignment;
+using experiments::ConfigFileError;
+using experiments::load_config_file;
+using experiments::parse_override;
+using experiments::ProgressPrinter;
+using experiments::read_run_config;
+using experiments::resolve;
+using experiments::RunOptions;
+using experiments::RunProgress;
+using experiments::RunStatus;
+using experiments::StopOnSignals;
+using experiments::to_toml;
 
 struct TrainArgs {
   std::string config;

@@ -29,7 +29,7 @@ install(FILES "${PROJECT_BINARY_DIR}/mspConfig.cmake" "${PROJECT_BINARY_DIR}/msp
 # temporary prefix, /usr/local and the .deb's /usr.
 set(MSP_PC_DIR "${CMAKE_INSTALL_LIBDIR}/pkgconfig")
 file(RELATIVE_PATH MSP_PC_TO_PREFIX "/prefix/${MSP_PC_DIR}" "/prefix")
-foreach(_pc msp msp-autograd msp-nn msp-envs msp-selfplay)
+foreach(_pc msp msp-io msp-autograd msp-nn msp-envs msp-selfplay)
   configure_file("${CMAKE_CURRENT_LIST_DIR}/pkgconfig/${_pc}.pc.in" "${PROJECT_BINARY_DIR}/pkgconfig/${_pc}.pc" @ONLY)
   install(FILES "${PROJECT_BINARY_DIR}/pkgconfig/${_pc}.pc" DESTINATION "${MSP_PC_DIR}")
 endforeach()

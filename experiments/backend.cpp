@@ -1,12 +1,14 @@
-#include "bin/backend.h"
+#include "experiments/backend.h"
 
 #include <filesystem>
 #include <fstream>
 
-#include "bin/commands.h"
-#include "bin/run_dir.h"
+#include "experiments/error.h"
+#include "experiments/run_folder.h"
+#include "experiments/run_log.h"
+#include "io/file.h"
 
-namespace msp_cli {
+namespace experiments {
 
 namespace fs = std::filesystem;
 
@@ -31,7 +33,7 @@ const char* to_string(RunStateKind k) {
 std::unique_ptr<Backend> make_backend(const std::string& name) {
   if (name == "local") return make_local_backend();
   if (name == "slurm") return make_slurm_backend();
-  throw Exit{kBadInput, "experiment: unknown --backend '" + name + "' (allowed: local, slurm)"};
+  throw InputError("experiment: unknown --backend '" + name + "' (allowed: local, slurm)");
 }
 
 std::unique_ptr<Backend> backend_of(const fs::path& dir) {
@@ -85,7 +87,7 @@ RunState folder_state(const Plan& plan, std::size_t i) {
   RunState s;
   s.total_episodes = plan.experiment.runs[i].config.target_episodes;
   s.episodes = logged_target_episodes(dir);
-  s.last_line = last_line(dir / "log.jsonl");
+  s.last_line = io::last_line(dir / "log.jsonl");
   const bool finished = run_finished(dir);
   const bool running = !finished && run_locked(dir);
   if (!running) {
@@ -111,7 +113,7 @@ RunState folder_state(const Plan& plan, std::size_t i) {
 void write_local_runs(const Plan& plan, const std::vector<std::size_t>& todo) {
   std::string text;
   for (std::size_t i : todo) text += plan.experiment.runs[i].name + "\n";
-  write_text_atomically(plan.dir / ".local-runs", text);
+  io::write_text_atomically(plan.dir / ".local-runs", text);
 }
 
 std::vector<std::string> live_local_runs(const Plan& plan) {
@@ -137,4 +139,4 @@ int status_exit_code(const std::vector<RunState>& states) {
   return active ? kStatusInProgress : kStatusAllDone;
 }
 
-}  // namespace msp_cli
+}  // namespace experiments

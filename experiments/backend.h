@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "bin/experiment.h"
+#include "experiments/experiment.h"
 
-namespace msp_cli {
+namespace experiments {
 
 /// What a run is doing, as far as its folder and its engine can tell.
 enum class RunStateKind {
@@ -123,4 +123,4 @@ std::unique_ptr<Backend> make_local_backend();
 /// A Slurm job array per submission (bin/backend_slurm.cpp, docs/cluster.md).
 std::unique_ptr<Backend> make_slurm_backend();
 
-}  // namespace msp_cli
+}  // namespace experiments

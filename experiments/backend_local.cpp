@@ -11,11 +11,11 @@
 
 #include <fmt/core.h>
 
-#include "bin/backend.h"
-#include "bin/progress.h"
-#include "bin/run_dir.h"
+#include "experiments/backend.h"
+#include "experiments/progress.h"
+#include "experiments/run_folder.h"
 
-namespace msp_cli {
+namespace experiments {
 
 namespace {
 
@@ -99,4 +99,4 @@ class LocalBackend : public Backend {
 
 std::unique_ptr<Backend> make_local_backend() { return std::make_unique<LocalBackend>(); }
 
-}  // namespace msp_cli
+}  // namespace experiments

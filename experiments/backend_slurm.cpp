@@ -19,14 +19,16 @@
 
 #include <fmt/core.h>
 
-#include "bin/backend.h"
-#include "bin/commands.h"
-#include "bin/config_file.h"
-#include "bin/names.h"
-#include "bin/progress.h"
-#include "bin/run_dir.h"
+#include "experiments/backend.h"
+#include "experiments/config_file.h"
+#include "experiments/error.h"
+#include "experiments/names.h"
+#include "experiments/progress.h"
+#include "experiments/run_folder.h"
+#include "io/file.h"
+#include "io/process.h"
 
-namespace msp_cli {
+namespace experiments {
 
 namespace fs = std::filesystem;
 
@@ -43,77 +45,6 @@ namespace {
 // learns a task's exit code on clusters without accounting (sacct), and
 // Slurm's own output (msp's stderr, and slurmstepd's "CANCELLED ... DUE TO
 // TIME LIMIT") goes to DIR/slurm/<job>_<task>.out.
-
-struct CommandResult {
-  int code = -1;  ///< exit code, 128 + signal, or -1 if it could not start
-  std::string out, err;
-};
-
-std::string read_fd(int fd) {
-  std::string s;
-  char buf[4096];
-  ::lseek(fd, 0, SEEK_SET);
-  for (;;) {
-    const ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
-    s.append(buf, static_cast<std::size_t>(n));
-  }
-  return s;
-}
-
-// Runs argv (argv[0] an absolute path), stdout and stderr captured through
-// unlinked temporary files (no pipe to deadlock on).
-CommandResult run_command(const std::vector<std::string>& argv) {
-  CommandResult r;
-  char out_name[] = "/tmp/msp-cmd-out.XXXXXX";
-  char err_name[] = "/tmp/msp-cmd-err.XXXXXX";
-  const int out_fd = ::mkstemp(out_name);
-  const int err_fd = ::mkstemp(err_name);
-  if (out_fd < 0 || err_fd < 0) throw IoError(std::string("cannot create a temporary file: ") + std::strerror(errno));
-  ::unlink(out_name);
-  ::unlink(err_name);
-  std::vector<char*> args;
-  args.reserve(argv.size() + 1);
-  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int null = ::open("/dev/null", O_RDONLY);
-    if (null >= 0) ::dup2(null, 0);
-    ::dup2(out_fd, 1);
-    ::dup2(err_fd, 2);
-    ::execv(args[0], args.data());
-    ::_exit(127);
-  }
-  if (pid < 0) {
-    ::close(out_fd);
-    ::close(err_fd);
-    return r;
-  }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1;
-  r.out = read_fd(out_fd);
-  r.err = read_fd(err_fd);
-  ::close(out_fd);
-  ::close(err_fd);
-  return r;
-}
-
-// The first executable `name` on PATH, or empty.
-fs::path find_on_path(const std::string& name) {
-  const char* path = std::getenv("PATH");
-  std::stringstream ss(path != nullptr ? path : "");
-  std::string dir;
-  while (std::getline(ss, dir, ':')) {
-    if (dir.empty()) continue;
-    fs::path p = fs::path(dir) / name;
-    if (::access(p.c_str(), X_OK) == 0 && !fs::is_directory(p)) return p;
-  }
-  return {};
-}
 
 std::string first_line(const std::string& text) {
   std::stringstream ss(text);
@@ -135,13 +66,6 @@ std::string array_spec(const std::vector<std::size_t>& idx) {
     k = j + 1;
   }
   return s;
-}
-
-fs::path self_exe() {
-  std::error_code ec;
-  fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw IoError("cannot find the msp binary (/proc/self/exe): " + ec.message());
-  return p;
 }
 
 std::string user_name() {
@@ -237,15 +161,15 @@ bool running_state(const std::string& st) {
 // (queued, running, or ended within its MinJobAge), or nullopt when squeue
 // is missing or fails (`why` then says so).
 std::optional<std::vector<QueueEntry>> query_queue(const fs::path& script, std::string* why) {
-  const fs::path squeue = find_on_path("squeue");
+  const fs::path squeue = io::find_on_path("squeue");
   if (squeue.empty()) {
     *why = "no squeue on PATH";
     return std::nullopt;
   }
-  const CommandResult r =
-      run_command({squeue.string(), "--noheader", "--array", "--states=all", "--user=" + user_name(),
-                   "--Format=ArrayJobID:|,ArrayTaskID:|,State:|,Reason:|,exit_code:|,Command:|"});
-  if (r.code != 0) {
+  const io::CommandResult r =
+      io::run_command({squeue.string(), "--noheader", "--array", "--states=all", "--user=" + user_name(),
+                       "--Format=ArrayJobID:|,ArrayTaskID:|,State:|,Reason:|,exit_code:|,Command:|"});
+  if (r.code() != 0) {
     *why = "squeue failed: " + first_line(r.err + r.out);
     return std::nullopt;
   }
@@ -289,7 +213,7 @@ struct TaskRecord {
 };
 
 std::optional<TaskRecord> last_task(const fs::path& run_dir) {
-  const std::string line = last_line(run_dir / "slurm.log");
+  const std::string line = io::last_line(run_dir / "slurm.log");
   std::stringstream ss(line);
   std::string when, word, id, what;
   if (!(ss >> when >> word >> id >> what) || word != "task") return std::nullopt;
@@ -305,10 +229,9 @@ class SlurmBackend : public Backend {
   const char* name() const override { return "slurm"; }
 
   void check_ready() const override {
-    if (find_on_path("sbatch").empty()) {
-      throw Exit{
-          kBadInput,
-          "experiment: no sbatch on PATH: --backend slurm needs Slurm's client commands (or use --backend local)"};
+    if (io::find_on_path("sbatch").empty()) {
+      throw InputError(
+          "experiment: no sbatch on PATH: --backend slurm needs Slurm's client commands (or use --backend local)");
     }
   }
 
@@ -330,7 +253,7 @@ class SlurmBackend : public Backend {
       if (rec) {
         s.job = rec->id;
         s.exit_code = rec->exit_code;
-        const std::string out_line = last_line(plan.dir / "slurm" / (rec->id + ".out"));
+        const std::string out_line = io::last_line(plan.dir / "slurm" / (rec->id + ".out"));
         if (!out_line.empty()) s.last_line = out_line;
       }
       if (s.kind == RunStateKind::Done || !queue) {
@@ -376,34 +299,32 @@ class SlurmBackend : public Backend {
 
  private:
   void submit(const Plan& plan, const std::vector<std::size_t>& todo, const StartOptions& o, const fs::path& script) {
-    const fs::path sbatch = find_on_path("sbatch");
+    const fs::path sbatch = io::find_on_path("sbatch");
     if (sbatch.empty()) {
-      throw Exit{
-          kBadInput,
-          "experiment: no sbatch on PATH: --backend slurm needs Slurm's client commands (or use --backend local)"};
+      throw InputError(
+          "experiment: no sbatch on PATH: --backend slurm needs Slurm's client commands (or use --backend local)");
     }
     {
       std::error_code ec;
       fs::create_directories(plan.dir / "slurm", ec);
       if (ec) throw IoError("cannot create " + (plan.dir / "slurm").string() + ": " + ec.message());
     }
-    write_text_atomically(script, job_script(plan, todo, o, self_exe()));
+    io::write_text_atomically(script, job_script(plan, todo, o, io::self_executable()));
     fs::permissions(script, fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec,
                     fs::perm_options::add);
     const auto t0 = std::chrono::steady_clock::now();
-    const CommandResult r =
-        run_command({sbatch.string(), "--parsable", fs::absolute(script).lexically_normal().string()});
+    const io::CommandResult r =
+        io::run_command({sbatch.string(), "--parsable", fs::absolute(script).lexically_normal().string()});
     const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (r.code != 0) {
+    if (r.code() != 0) {
       const std::string why = first_line(r.err + r.out);
-      throw Exit{kBadInput, "experiment: sbatch refused " + script.string() + ": " +
-                                (why.empty() ? fmt::format("exit {}", r.code) : why)};
+      throw InputError("experiment: sbatch refused " + script.string() + ": " +
+                       (why.empty() ? fmt::format("exit {}", r.code()) : why));
     }
     std::string job = first_line(r.out);
     if (const auto semi = job.find(';'); semi != std::string::npos) job.resize(semi);  // "id;cluster"
     if (job.empty() || !std::all_of(job.begin(), job.end(), [](char c) { return c >= '0' && c <= '9'; })) {
-      throw Exit{kBadInput,
-                 "experiment: sbatch printed no job id for " + script.string() + ": '" + first_line(r.out) + "'"};
+      throw InputError("experiment: sbatch printed no job id for " + script.string() + ": '" + first_line(r.out) + "'");
     }
     {
       std::ofstream jobs(plan.dir / "slurm" / "jobs.txt", std::ios::app);
@@ -428,7 +349,7 @@ class SlurmBackend : public Backend {
       std::string why;
       const auto queue = query_queue(script, &why);
       if (!queue) {
-        if (++failures >= 30) throw Exit{kBadInput, "experiment: --wait: " + why};
+        if (++failures >= 30) throw InputError("experiment: --wait: " + why);
       } else {
         failures = 0;
       }
@@ -491,4 +412,4 @@ void check_slurm_inputs(const fs::path& dir, const std::vector<std::string>& sba
 
 std::unique_ptr<Backend> make_slurm_backend() { return std::make_unique<SlurmBackend>(); }
 
-}  // namespace msp_cli
+}  // namespace experiments

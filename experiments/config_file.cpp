@@ -1,4 +1,4 @@
-#include "bin/config_file.h"
+#include "experiments/config_file.h"
 
 #include <algorithm>
 #include <charconv>
@@ -9,9 +9,9 @@
 
 #include <fmt/core.h>
 
-#include "bin/names.h"
+#include "experiments/names.h"
 
-namespace msp_cli {
+namespace experiments {
 
 namespace {
 
@@ -316,4 +316,4 @@ std::string to_toml(const selfplay::Config& config) {
   return out.str();
 }
 
-}  // namespace msp_cli
+}  // namespace experiments

@@ -15,21 +15,16 @@
 
 #include <toml++/toml.h>
 
+#include "experiments/error.h"
 #include "selfplay/config.h"
 
-namespace msp_cli {
+namespace experiments {
 
 /// The deepest nesting of TOML tables and the longest dotted key that msp
 /// reads (Note [no recursion an input controls], config_file.cpp); deeper
 /// input is a ConfigFileError (exit 2). msp's own keys are at most three
 /// levels deep ([experiment.set.LABEL] with `memory.kind` in it: five).
 inline constexpr std::size_t kMaxTomlDepth = 32;
-
-/// Bad configuration input (exit code 2).
-class ConfigFileError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 /// One explicit `key = value` (the value as selfplay::Config::set takes it)
 /// and where it was written ("file configs/x.toml", "--set"): the origin
@@ -79,4 +74,4 @@ selfplay::Config load_config_file(const std::filesystem::path& path, const std::
 /// its origin in a comment (`# env default (acrobot)`, `# --set`, ...).
 std::string to_toml(const selfplay::Config& config);
 
-}  // namespace msp_cli
+}  // namespace experiments

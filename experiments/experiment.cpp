@@ -1,4 +1,4 @@
-#include "bin/experiment.h"
+#include "experiments/experiment.h"
 
 #include <algorithm>
 #include <fstream>
@@ -9,12 +9,13 @@
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
-#include "bin/commands.h"
-#include "bin/config_file.h"
-#include "bin/names.h"
-#include "bin/run_dir.h"
+#include "experiments/config_file.h"
+#include "experiments/error.h"
+#include "experiments/names.h"
+#include "experiments/run_folder.h"
+#include "io/file.h"
 
-namespace msp_cli {
+namespace experiments {
 
 namespace fs = std::filesystem;
 
@@ -320,9 +321,9 @@ Plan plan_experiment(const Experiment& e, const fs::path& dir) {
     // or seeds (a study grows). The copy is then replaced by the current
     // file, whose [report] table `msp report` reads.
     if (!keeps_runs(load_experiment(copy), e)) {
-      throw Exit{kBadInput, "experiment: " + dir.string() + " holds another experiment (" + copy.string() +
-                                " has runs that " + e.source.string() +
-                                " drops or configures otherwise); use another --out folder"};
+      throw InputError("experiment: " + dir.string() + " holds another experiment (" + copy.string() +
+                       " has runs that " + e.source.string() +
+                       " drops or configures otherwise); use another --out folder");
     }
     replace_copy = true;
   }
@@ -336,15 +337,15 @@ Plan plan_experiment(const Experiment& e, const fs::path& dir) {
     if (!fs::exists(fs::symlink_status(cfg, ec))) continue;
     const std::string why = run_config_mismatch(dir / r.dir, r.config);
     if (!why.empty()) {
-      throw Exit{kBadInput, "experiment: run " + r.name + ": " + (dir / r.dir).string() +
-                                " holds a run with a different configuration (" + why + ", " + cfg.string() +
-                                "); use another --out folder or delete that run folder"};
+      throw InputError("experiment: run " + r.name + ": " + (dir / r.dir).string() +
+                       " holds a run with a different configuration (" + why + ", " + cfg.string() +
+                       "); use another --out folder or delete that run folder");
     }
   }
-  if (replace_copy) write_text_atomically(copy, e.text);
-  write_text_atomically(dir / "experiment.json", manifest(e));
+  if (replace_copy) io::write_text_atomically(copy, e.text);
+  io::write_text_atomically(dir / "experiment.json", manifest(e));
   for (const auto& r : e.runs) prepare_run_dir(dir / r.dir, r.config);
   return Plan{e, dir};
 }
 
-}  // namespace msp_cli
+}  // namespace experiments

@@ -46,7 +46,7 @@
 
 #include "selfplay/config.h"
 
-namespace msp_cli {
+namespace experiments {
 
 struct ExperimentRun {
   std::string name;     ///< "<setting>/seed-<n>"
@@ -110,4 +110,4 @@ struct Plan {
 /// The caller holds DIR/.lock.
 Plan plan_experiment(const Experiment& e, const std::filesystem::path& dir);
 
-}  // namespace msp_cli
+}  // namespace experiments

@@ -1,4 +1,4 @@
-#include "bin/names.h"
+#include "experiments/names.h"
 
 #include <algorithm>
 #include <cstring>
@@ -6,9 +6,9 @@
 
 #include <fmt/core.h>
 
-#include "bin/config_file.h"
+#include "experiments/error.h"
 
-namespace msp_cli {
+namespace experiments {
 
 namespace fs = std::filesystem;
 
@@ -140,4 +140,4 @@ std::string comment_text(std::string_view s) {
   return out;
 }
 
-}  // namespace msp_cli
+}  // namespace experiments

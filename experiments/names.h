@@ -19,7 +19,7 @@
 #include <string>
 #include <string_view>
 
-namespace msp_cli {
+namespace experiments {
 
 /// The longest experiment name or label (Note [one rule for names]).
 inline constexpr std::size_t kMaxNameLength = 64;
@@ -68,4 +68,4 @@ std::string slurm_literal_pattern(std::string_view s, const std::string& what);
 /// replaced by '?', so that it can never end the comment.
 std::string comment_text(std::string_view s);
 
-}  // namespace msp_cli
+}  // namespace experiments

@@ -1,4 +1,4 @@
-#include "bin/progress.h"
+#include "experiments/progress.h"
 
 #include <unistd.h>
 
@@ -7,7 +7,7 @@
 
 #include <fmt/core.h>
 
-namespace msp_cli {
+namespace experiments {
 
 std::string format_duration(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
@@ -59,4 +59,4 @@ void ProgressPrinter::finish() {
   if (!quiet_ && tty_ && printed_) std::fprintf(stderr, "\n");
 }
 
-}  // namespace msp_cli
+}  // namespace experiments

@@ -7,9 +7,9 @@
 #include <mutex>
 #include <string>
 
-#include "bin/run_dir.h"
+#include "experiments/run_folder.h"
 
-namespace msp_cli {
+namespace experiments {
 
 class ProgressPrinter {
  public:
@@ -36,4 +36,4 @@ class ProgressPrinter {
 /// "1h02m", "3m07s", "12s".
 std::string format_duration(double seconds);
 
-}  // namespace msp_cli
+}  // namespace experiments

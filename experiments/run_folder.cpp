@@ -1,4 +1,4 @@
-#include "bin/run_dir.h"
+#include "experiments/run_folder.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -28,192 +28,19 @@
 
 #include <nlohmann/json.hpp>
 
-#include "bin/config_file.h"
+#include "experiments/config_file.h"
+#include "experiments/run_log.h"
+#include "io/file.h"
+#include "io/lock.h"
 #include "nn/checkpoint.h"
 #include "nn/safetensors.h"
 #include "selfplay/trainer.h"
 
-namespace msp_cli {
+namespace experiments {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-[[noreturn]] void io_error(const std::string& what, const fs::path& p) {
-  throw IoError(what + " " + p.string() + ": " + std::strerror(errno));
-}
-
-// Note [append-only logs]
-// A log is written in whole batches of lines, one write(2) each, after a
-// truncation to the last checkpoint's offset on resume; a crash leaves at
-// most a missing tail. A write that fails midway (full disk, file size
-// limit) is rolled back to the previous line end before the error is thrown,
-// so the file never keeps a torn line. (SIGKILL can in principle stop a
-// large write(2) at a page boundary; readers stop at an unterminated last
-// line and resume truncates it away.)
-class AppendFile {
- public:
-  AppendFile(const fs::path& path, std::int64_t truncate_to) : path_(path) {
-    // O_NOFOLLOW: a symbolic link in a log's place is never followed (and
-    // never truncated through); run_in_dir refuses one before this.
-    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
-    if (fd_ < 0) io_error("cannot open", path);
-    if (::ftruncate(fd_, truncate_to) != 0) io_error("cannot truncate", path);
-    if (::lseek(fd_, truncate_to, SEEK_SET) < 0) io_error("cannot seek", path);
-    size_ = truncate_to;
-  }
-  ~AppendFile() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  AppendFile(const AppendFile&) = delete;
-  AppendFile& operator=(const AppendFile&) = delete;
-
-  void append(const std::string& bytes) {
-    std::size_t done = 0;
-    while (done < bytes.size()) {
-      const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
-      if (n < 0) {
-        if (errno == EINTR) continue;
-        const int err = errno;
-        // Roll back to the last complete line (Note [append-only logs]).
-        if (::ftruncate(fd_, size_) == 0) (void)::lseek(fd_, size_, SEEK_SET);
-        errno = err;
-        io_error("cannot write", path_);
-      }
-      done += static_cast<std::size_t>(n);
-    }
-    size_ += static_cast<std::int64_t>(bytes.size());
-  }
-  void sync() {
-    if (::fsync(fd_) != 0) io_error("cannot sync", path_);
-  }
-  std::int64_t size() const { return size_; }
-
- private:
-  fs::path path_;
-  int fd_ = -1;
-  std::int64_t size_ = 0;
-};
-
-// The window of "recent" target rewards (summary.json, progress lines).
-constexpr std::size_t kRecentWindow = 1000;
-
-// Collects the JSON lines of one batch and keeps the recent rewards.
-class BatchLog : public selfplay::Observer {
- public:
-  /// `recent`: the last target rewards of earlier sessions (resume), oldest
-  /// first; `update_every`: write updates N, 2N, ... of each agent
-  /// (log.update_every).
-  explicit BatchLog(std::deque<double> recent, int update_every)
-      : recent_(std::move(recent)), update_every_(update_every) {
-    for (double r : recent_) recent_sum_ += r;
-  }
-  void on_target(const selfplay::TargetRecord& r) override {
-    pending_ += selfplay::to_json_line(r);
-    pending_ += '\n';
-    recent_.push_back(r.reward);
-    recent_sum_ += r.reward;
-    if (recent_.size() > kRecentWindow) {
-      recent_sum_ -= recent_.front();
-      recent_.pop_front();
-    }
-    ++session_episodes_;
-  }
-  void on_selfplay(const selfplay::SelfPlayRecord& r) override {
-    pending_ += selfplay::to_json_line(r);
-    pending_ += '\n';
-  }
-  void on_update(const selfplay::UpdateRecord& r) override {
-    // By the record's own count, so a resumed run thins exactly as an
-    // uninterrupted one.
-    if (r.update % update_every_ != 0) return;
-    pending_ += selfplay::to_json_line(r);
-    pending_ += '\n';
-  }
-  std::string take() { return std::exchange(pending_, {}); }
-  /// A running mean, for progress lines (its rounding depends on history).
-  double recent_mean() const { return recent_.empty() ? 0.0 : recent_sum_ / static_cast<double>(recent_.size()); }
-  /// The mean summed afresh in episode order: the same bytes whether or not
-  /// the run was interrupted (summary.json).
-  double exact_recent_mean() const {
-    if (recent_.empty()) return 0.0;
-    double s = 0.0;
-    for (double r : recent_) s += r;
-    return s / static_cast<double>(recent_.size());
-  }
-  std::int64_t session_episodes() const { return session_episodes_; }
-
- private:
-  std::string pending_;
-  std::deque<double> recent_;
-  double recent_sum_ = 0.0;
-  int update_every_ = 1;
-  std::int64_t session_episodes_ = 0;
-};
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) io_error("cannot read", p);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// The last `n` target rewards among the complete lines of log bytes [0, end),
-// oldest first, read backwards in chunks (a resumed run's recent window).
-std::deque<double> last_target_rewards(const fs::path& p, std::int64_t end, std::size_t n) {
-  std::deque<double> out;
-  if (end <= 0 || n == 0) return out;
-  std::ifstream in(p, std::ios::binary);
-  if (!in) io_error("cannot read", p);
-  constexpr std::int64_t kChunk = 1 << 16;
-  std::int64_t pos = end;
-  std::string tail;  // file bytes [pos, pos + tail.size()), ending at a line end
-  while (out.size() < n) {
-    // Take whole lines off the end of `tail` while their start is known.
-    while (out.size() < n && !tail.empty()) {
-      const std::size_t last = tail.size() - 1;  // the '\n' ending the last line
-      const std::size_t k = last == 0 ? std::string::npos : tail.rfind('\n', last - 1);
-      if (k == std::string::npos && pos > 0) break;  // its start is in the next chunk
-      const std::size_t begin = k == std::string::npos ? 0 : k + 1;
-      const auto j = nlohmann::json::parse(tail.begin() + static_cast<std::ptrdiff_t>(begin),
-                                           tail.begin() + static_cast<std::ptrdiff_t>(last), nullptr, false);
-      if (j.is_object() && j.value("kind", "") == "target" && j.contains("reward") && j["reward"].is_number()) {
-        out.push_front(j["reward"].get<double>());
-      }
-      tail.resize(begin);
-    }
-    if (pos == 0 || out.size() >= n) break;
-    const std::int64_t len = std::min(kChunk, pos);
-    pos -= len;
-    std::string chunk(static_cast<std::size_t>(len), '\0');
-    in.seekg(pos);
-    in.read(chunk.data(), len);
-    if (!in) io_error("cannot read", p);
-    tail = chunk + tail;
-  }
-  return out;
-}
-
-// The size of a file up to its last complete line (0 if it does not exist),
-// so an append never continues a line torn by a crash.
-std::int64_t complete_lines_size(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) return 0;
-  in.seekg(0, std::ios::end);
-  std::int64_t size = in.tellg();
-  while (size > 0) {
-    const std::int64_t len = std::min<std::int64_t>(4096, size);
-    std::string buf(static_cast<std::size_t>(len), '\0');
-    in.seekg(size - len);
-    in.read(buf.data(), len);
-    if (!in) io_error("cannot read", p);
-    const auto k = buf.rfind('\n');
-    if (k != std::string::npos) return size - len + static_cast<std::int64_t>(k) + 1;
-    size -= len;
-  }
-  return 0;
-}
 
 // Note [fault injection]
 // A testing aid, not a feature: MSP_TEST_POISON=<agent>:<batch> (agent alice
@@ -294,7 +121,7 @@ std::string log_misfit(const fs::path& log, std::int64_t offset) {
     std::ifstream in(log, std::ios::binary);
     in.seekg(offset - 1);
     char c = 0;
-    if (!in.get(c)) io_error("cannot read", log);
+    if (!in.get(c)) throw IoError("cannot read " + log.string() + ": " + io::errno_text(errno));
     if (c != '\n') return log.filename().string() + " has no line end at byte " + std::to_string(offset) + ", where";
   }
   return "";
@@ -327,7 +154,7 @@ void remove_stale_temporaries(const fs::path& dir) {
     std::error_code ec;
     for (fs::directory_iterator it(d, ec), end; !ec && it != end; it.increment(ec)) {
       const std::string f = it->path().filename().string();
-      if (f.size() > 1 && f[0] == '.' && f.find(".tmp.") != std::string::npos && it->is_regular_file(ec)) {
+      if (io::is_atomic_write_temporary(f) && it->is_regular_file(ec)) {
         std::error_code rm;
         fs::remove(it->path(), rm);
       }
@@ -417,7 +244,7 @@ void check_memory(const selfplay::Config& config) {
   }
 }
 
-// Note [stopping on a signal] (run_dir.h).
+// Note [stopping on a signal] (run_folder.h).
 std::atomic<int> g_stop_signal{0};
 std::atomic<int> g_stop_guards{0};
 struct sigaction g_previous_int {
@@ -453,118 +280,6 @@ StopOnSignals::~StopOnSignals() {
 
 int stop_requested() { return g_stop_signal.load(); }
 
-FileLock::FileLock(const fs::path& path, bool wait) {
-  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd_ < 0) io_error("cannot open", path);
-  for (;;) {
-    if (::flock(fd_, LOCK_EX | (wait ? 0 : LOCK_NB)) == 0) {
-      held_ = true;
-      return;
-    }
-    if (errno == EINTR) continue;
-    if (errno == EWOULDBLOCK) return;
-    io_error("cannot lock", path);
-  }
-}
-
-FileLock::~FileLock() {
-  if (fd_ >= 0) ::close(fd_);
-}
-
-bool run_locked(const fs::path& dir) {
-  const fs::path p = dir / ".lock";
-  const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return false;
-  const bool locked = ::flock(fd, LOCK_SH | LOCK_NB) != 0 && errno == EWOULDBLOCK;
-  ::close(fd);
-  return locked;
-}
-
-std::string last_line(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) return "";
-  in.seekg(0, std::ios::end);
-  const std::int64_t size = in.tellg();
-  const std::int64_t len = std::min<std::int64_t>(size, 1 << 16);
-  std::string buf(static_cast<std::size_t>(len), '\0');
-  in.seekg(size - len);
-  in.read(buf.data(), len);
-  if (!in) return "";
-  // Only complete lines: drop an unterminated tail.
-  const auto end = buf.rfind('\n');
-  if (end == std::string::npos) return "";
-  buf.resize(end);
-  while (!buf.empty()) {
-    const auto k = buf.rfind('\n');
-    std::string line = k == std::string::npos ? buf : buf.substr(k + 1);
-    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
-    if (!line.empty()) return line;
-    if (k == std::string::npos) break;
-    buf.resize(k);
-  }
-  return "";
-}
-
-std::optional<std::int64_t> summary_target_episodes(const fs::path& dir) {
-  std::ifstream in(dir / "summary.json");
-  if (!in) return std::nullopt;
-  const auto j = nlohmann::json::parse(in, nullptr, false);
-  if (j.is_object() && j.contains("target_episodes") && j["target_episodes"].is_number_integer()) {
-    return j["target_episodes"].get<std::int64_t>();
-  }
-  return std::nullopt;
-}
-
-std::int64_t logged_target_episodes(const fs::path& dir) {
-  if (run_finished(dir)) {
-    if (const auto n = summary_target_episodes(dir)) return *n;
-  }
-  return log_target_episodes(dir);
-}
-
-std::int64_t log_target_episodes(const fs::path& dir) {
-  std::ifstream in(dir / "log.jsonl", std::ios::binary);
-  if (!in) return 0;
-  in.seekg(0, std::ios::end);
-  const std::int64_t size = in.tellg();
-  const std::int64_t len = std::min<std::int64_t>(size, 1 << 16);
-  std::string buf(static_cast<std::size_t>(len), '\0');
-  in.seekg(size - len);
-  in.read(buf.data(), len);
-  if (!in) return 0;
-  // The last update record (every batch ends with one, unless log.update_every
-  // thins them) or target record ("episode") carries the count.
-  std::size_t end = buf.rfind('\n');
-  while (end != std::string::npos && end > 0) {
-    const std::size_t k = buf.rfind('\n', end - 1);
-    const std::size_t begin = k == std::string::npos ? 0 : k + 1;
-    if (k == std::string::npos && size > len) break;  // the line may start before the window
-    const auto j = nlohmann::json::parse(buf.begin() + static_cast<std::ptrdiff_t>(begin),
-                                         buf.begin() + static_cast<std::ptrdiff_t>(end), nullptr, false);
-    if (j.is_object() && j.contains("target_episodes") && j["target_episodes"].is_number_integer()) {
-      return j["target_episodes"].get<std::int64_t>();
-    }
-    if (j.is_object() && j.contains("kind") && j["kind"] == "target" && j.contains("episode") &&
-        j["episode"].is_number_integer()) {
-      return j["episode"].get<std::int64_t>();
-    }
-    if (k == std::string::npos) break;
-    end = k;
-  }
-  return 0;
-}
-
-// fsync'ed temporary + rename + directory fsync (nn's atomic writer): the
-// path holds the old content or the new, complete and durable.
-void write_text_atomically(const fs::path& p, const std::string& text) {
-  try {
-    nn::safetensors::write_file_atomically(p.string(),
-                                           std::span(reinterpret_cast<const unsigned char*>(text.data()), text.size()));
-  } catch (const nn::Error& e) {
-    throw IoError(e.what());
-  }
-}
-
 std::string run_config_mismatch(const fs::path& dir, const selfplay::Config& config) {
   const fs::path config_path = dir / "config.toml";
   std::error_code ec;
@@ -575,7 +290,7 @@ std::string run_config_mismatch(const fs::path& dir, const selfplay::Config& con
   // that lacked keys added since (each at its default, which reproduces
   // the older behaviour); what must match is the configuration it means.
   try {
-    if (read_text(config_path) == to_toml(config)) return "";
+    if (io::read_file(config_path) == to_toml(config)) return "";
     if (load_config_file(config_path).to_key_values() == config.to_key_values()) return "";
   } catch (const std::exception& e) {
     return std::string("its config.toml does not read back (") + e.what() + ")";
@@ -598,7 +313,7 @@ void prepare_run_dir(const fs::path& dir, const selfplay::Config& config) {
                             "); use another --out folder or delete it");
     }
   } else {
-    write_text_atomically(config_path, to_toml(config));
+    io::write_text_atomically(config_path, to_toml(config));
   }
 }
 
@@ -629,6 +344,15 @@ std::string checkpoint_damage(const fs::path& dir, const selfplay::Config& confi
          " accounts for; `msp train --resume " + dir.string() + "` says how to recover";
 }
 
+std::int64_t logged_target_episodes(const fs::path& dir) {
+  if (run_finished(dir)) {
+    if (const auto n = summary_target_episodes(dir)) return *n;
+  }
+  return log_target_episodes(dir);
+}
+
+bool run_locked(const fs::path& dir) { return io::is_locked(dir / ".lock"); }
+
 bool run_finished(const fs::path& dir) { return fs::exists(dir / "summary.json"); }
 
 selfplay::Config read_run_config(const fs::path& dir) { return load_config_file(dir / "config.toml"); }
@@ -641,7 +365,7 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
     if (ec) throw IoError("cannot create the run folder " + dir.string() + ": " + ec.message());
   }
   // Note [run folder lock] (run_dir.h).
-  std::optional<FileLock> lock(std::in_place, dir / ".lock", false);
+  std::optional<io::FileLock> lock(std::in_place, dir / ".lock", false);
   if (!lock->held()) {
     if (!options.wait_for_lock) {
       throw ConfigFileError(dir.string() + " is in use by another msp (lock " + (dir / ".lock").string() + " is held)");
@@ -699,8 +423,8 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
       kept.assign(older.begin(), older.end());
     }
   }
-  AppendFile log(dir / "log.jsonl", log_bytes);
-  AppendFile timing(dir / "timing.jsonl", complete_lines_size(dir / "timing.jsonl"));
+  io::AppendFile log(dir / "log.jsonl", log_bytes);
+  io::AppendFile timing(dir / "timing.jsonl", io::complete_lines_size(dir / "timing.jsonl"));
 
   BatchLog batch_log(last_target_rewards(dir / "log.jsonl", log_bytes, kRecentWindow), config.log_update_every);
   const FaultInjection fault = fault_injection_from_env();
@@ -785,7 +509,7 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
       }
       lines += j.dump() + "\n";
     }
-    write_text_atomically(dir / "exploration.jsonl", lines);
+    io::write_text_atomically(dir / "exploration.jsonl", lines);
   }
 
   nlohmann::ordered_json summary;
@@ -795,7 +519,7 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
   summary["alice_updates"] = trainer.progress().alice_updates;
   summary["bob_updates"] = trainer.progress().bob_updates;
   summary["final_recent_reward"] = batch_log.exact_recent_mean();
-  write_text_atomically(dir / "summary.json", summary.dump(2) + "\n");
+  io::write_text_atomically(dir / "summary.json", summary.dump(2) + "\n");
   nlohmann::ordered_json j;
   j["kind"] = "finished";
   j["elapsed_s"] = elapsed();
@@ -804,4 +528,4 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
   return RunStatus::Finished;
 }
 
-}  // namespace msp_cli
+}  // namespace experiments

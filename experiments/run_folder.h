@@ -23,36 +23,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "experiments/error.h"
 #include "selfplay/config.h"
 #include "selfplay/records.h"
 
-namespace msp_cli {
-
-/// An output file or folder could not be created or written (unwritable
-/// folder, full disk, file size limit, I/O error): exit code 4. What was
-/// written before stays valid (docs/reliability.md).
-class IoError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
-/// A run folder whose files disagree with what its checkpoint accounts for
-/// (a log shorter than the checkpoint's offset, a file replaced by a folder
-/// or a symbolic link): resuming it would have to invent what is missing, so
-/// msp refuses, naming the run and how to recover (exit 2).
-class DamagedRunError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
-/// SIGINT or SIGTERM stopped a run at a batch boundary, after its checkpoint
-/// was written: the run resumes exactly (`msp train --resume`). `signal` is
-/// the signal's number; msp exits 128 + signal.
-class Interrupted : public std::runtime_error {
- public:
-  Interrupted(int signal, const std::string& what) : std::runtime_error(what), signal(signal) {}
-  int signal;
-};
+namespace experiments {
 
 /// Note [stopping on a signal]
 /// While it lives, SIGINT and SIGTERM (Ctrl-C, `kill`, scancel, a Slurm time
@@ -129,10 +104,6 @@ void prepare_run_dir(const std::filesystem::path& dir, const selfplay::Config& c
 /// added since, each at its default, means the same run).
 std::string run_config_mismatch(const std::filesystem::path& dir, const selfplay::Config& config);
 
-/// Writes `text` to `p` through an fsync'ed temporary renamed over it: `p`
-/// holds the old content or the new, complete and durable. IoError on failure.
-void write_text_atomically(const std::filesystem::path& p, const std::string& text);
-
 /// Why resuming the unfinished run in `dir` would be refused as damaged
 /// (its log shorter than its newest valid checkpoint accounts for, or
 /// missing, or not a file; checkpoints/ not a folder), or "" if it would
@@ -143,27 +114,10 @@ std::string checkpoint_damage(const std::filesystem::path& dir, const selfplay::
 /// Whether `dir` holds a finished run (its summary.json exists).
 bool run_finished(const std::filesystem::path& dir);
 
-/// An exclusive flock(2) on a lock file, held for the object's lifetime;
-/// the kernel drops it when the holder dies, even by SIGKILL.
 /// Note [run folder lock]: a run folder is trained by at most one process at
 /// a time, whatever started it (`msp train`, a local `msp experiment`, a
-/// requeued or duplicated Slurm task); the lock is DIR/.lock of the run folder.
-class FileLock {
- public:
-  /// Takes the lock on `path` (created if missing). `wait`: block until it is
-  /// free; otherwise return with held() false if another process has it.
-  /// IoError if the file cannot be opened.
-  FileLock(const std::filesystem::path& path, bool wait);
-  ~FileLock();
-  FileLock(const FileLock&) = delete;
-  FileLock& operator=(const FileLock&) = delete;
-  /// Whether this object holds the lock.
-  bool held() const { return held_; }
-
- private:
-  int fd_ = -1;
-  bool held_ = false;
-};
+/// requeued or duplicated Slurm task); the lock is the io::FileLock on
+/// DIR/.lock of the run folder.
 
 /// Whether some process holds the lock of the run folder `dir` (false when
 /// the folder or its lock file does not exist).
@@ -174,19 +128,7 @@ bool run_locked(const std::filesystem::path& dir);
 /// of log.jsonl; the summary's figure once the run finished.
 std::int64_t logged_target_episodes(const std::filesystem::path& dir);
 
-/// The target episodes of the last update or target record of log.jsonl
-/// alone (0 if none in its last 64 KiB), finished or not.
-std::int64_t log_target_episodes(const std::filesystem::path& dir);
-
-/// summary.json's "target_episodes", or nullopt when the file is missing or
-/// does not read back.
-std::optional<std::int64_t> summary_target_episodes(const std::filesystem::path& dir);
-
-/// The last complete, non-empty line of a text file ("" if none), read
-/// from its last 64 KiB.
-std::string last_line(const std::filesystem::path& file);
-
 /// The resolved config stored in a run folder.
 selfplay::Config read_run_config(const std::filesystem::path& dir);
 
-}  // namespace msp_cli
+}  // namespace experiments

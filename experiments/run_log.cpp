@@ -1,12 +1,16 @@
-#include "bin/report_data.h"
+#include "experiments/run_log.h"
 
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <fstream>
 #include <limits>
 
 #include <nlohmann/json.hpp>
 
-namespace msp_cli {
+#include "io/error.h"
+
+namespace experiments {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -18,7 +22,7 @@ std::string at(const fs::path& path, std::int64_t line) { return path.string() +
 std::int64_t require_int(const json& j, const char* key, const fs::path& path, std::int64_t line, const char* kind) {
   const auto it = j.find(key);
   if (it == j.end() || !it->is_number_integer()) {
-    throw ReportInputError(at(path, line) + ": " + kind + " line has no integer \"" + key + "\"");
+    throw LogError(at(path, line) + ": " + kind + " line has no integer \"" + key + "\"");
   }
   return it->get<std::int64_t>();
 }
@@ -30,7 +34,7 @@ RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
   std::error_code ec;
   if (!fs::exists(path, ec)) return log;
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw ReportInputError("cannot read " + path.string());
+  if (!in) throw LogError("cannot read " + path.string());
   log.exists = true;
   std::string text;
   std::int64_t line = 0;
@@ -43,12 +47,12 @@ RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
         log.partial_tail = true;
         break;
       }
-      throw ReportInputError(at(path, line) + (j.is_discarded() ? ": not valid JSON" : ": not a JSON object") +
-                             (terminated ? "" : " (an unterminated last line of a finished run)"));
+      throw LogError(at(path, line) + (j.is_discarded() ? ": not valid JSON" : ": not a JSON object") +
+                     (terminated ? "" : " (an unterminated last line of a finished run)"));
     }
     const auto kind = j.find("kind");
     if (kind == j.end() || !kind->is_string()) {
-      throw ReportInputError(at(path, line) + ": the line has no string \"kind\"");
+      throw LogError(at(path, line) + ": the line has no string \"kind\"");
     }
     const auto steps = j.find("env_steps");
     if (steps != j.end() && steps->is_number_integer()) {
@@ -77,17 +81,17 @@ RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
       const std::int64_t episode = require_int(j, "episode", path, line, "a target");
       const auto expected = static_cast<std::int64_t>(log.reward.size()) + 1;
       if (episode != expected) {
-        throw ReportInputError(at(path, line) + ": target episode " + std::to_string(episode) + " where episode " +
-                               std::to_string(expected) + " was expected (target episodes must be consecutive from 1)");
+        throw LogError(at(path, line) + ": target episode " + std::to_string(episode) + " where episode " +
+                       std::to_string(expected) + " was expected (target episodes must be consecutive from 1)");
       }
       const auto reward = j.find("reward");
       if (reward == j.end() || !reward->is_number() || !std::isfinite(reward->get<double>())) {
-        throw ReportInputError(at(path, line) + ": a target line has no finite numeric \"reward\"");
+        throw LogError(at(path, line) + ": a target line has no finite numeric \"reward\"");
       }
       const std::int64_t es = require_int(j, "env_steps", path, line, "a target");
       if (!log.env_steps.empty() && es < log.env_steps.back()) {
-        throw ReportInputError(at(path, line) + ": env_steps " + std::to_string(es) +
-                               " is below the previous target line's " + std::to_string(log.env_steps.back()));
+        throw LogError(at(path, line) + ": env_steps " + std::to_string(es) + " is below the previous target line's " +
+                       std::to_string(log.env_steps.back()));
       }
       log.reward.push_back(reward->get<double>());
       log.env_steps.push_back(es);
@@ -101,7 +105,7 @@ Exploration read_exploration(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) return ex;
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw ReportInputError("cannot read " + path.string());
+  if (!in) throw LogError("cannot read " + path.string());
   ex.exists = true;
   std::string text;
   std::int64_t line = 0;
@@ -110,29 +114,29 @@ Exploration read_exploration(const fs::path& path) {
   while (std::getline(in, text)) {
     ++line;
     const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
-    if (j.is_discarded()) throw ReportInputError(at(path, line) + ": not valid JSON");
-    if (!j.is_object()) throw ReportInputError(at(path, line) + ": not a JSON object");
+    if (j.is_discarded()) throw LogError(at(path, line) + ": not valid JSON");
+    if (!j.is_object()) throw LogError(at(path, line) + ": not a JSON object");
     ExplorationPair p;
     p.episode = require_int(j, "episode", path, line, "an exploration");
     const bool sparse = j.contains("start_indices");
     if (kind_known && sparse != ex.sparse) {
-      throw ReportInputError(at(path, line) + ": mixes dense (\"start\") and sparse (\"start_indices\") observations");
+      throw LogError(at(path, line) + ": mixes dense (\"start\") and sparse (\"start_indices\") observations");
     }
     ex.sparse = sparse;
     kind_known = true;
     if (sparse) {
       for (const char* key : {"start_indices", "end_indices"}) {
         const auto it = j.find(key);
-        if (it == j.end() || !it->is_array()) throw ReportInputError(at(path, line) + ": no array \"" + key + "\"");
+        if (it == j.end() || !it->is_array()) throw LogError(at(path, line) + ": no array \"" + key + "\"");
         auto& dst = key[0] == 's' ? p.start_ones : p.end_ones;
         for (const auto& v : *it) {
           if (!v.is_number_integer() || v.get<std::int64_t>() < 0 ||
               v.get<std::int64_t>() > std::numeric_limits<std::int32_t>::max()) {
-            throw ReportInputError(at(path, line) + ": \"" + key + "\" must hold non-negative integers");
+            throw LogError(at(path, line) + ": \"" + key + "\" must hold non-negative integers");
           }
           const auto i = static_cast<std::int32_t>(v.get<std::int64_t>());
           if (!dst.empty() && i <= dst.back()) {
-            throw ReportInputError(at(path, line) + ": \"" + key + "\" must be sorted without repeats");
+            throw LogError(at(path, line) + ": \"" + key + "\" must be sorted without repeats");
           }
           dst.push_back(i);
         }
@@ -141,21 +145,20 @@ Exploration read_exploration(const fs::path& path) {
       for (const char* key : {"start", "end"}) {
         const auto it = j.find(key);
         if (it == j.end() || !it->is_array() || it->empty()) {
-          throw ReportInputError(at(path, line) + ": no non-empty array \"" + key + "\"");
+          throw LogError(at(path, line) + ": no non-empty array \"" + key + "\"");
         }
         auto& dst = key[0] == 's' ? p.start : p.end;
         for (const auto& v : *it) {
           if (!v.is_number() || !std::isfinite(v.get<double>())) {
-            throw ReportInputError(at(path, line) + ": \"" + key + "\" must hold finite numbers");
+            throw LogError(at(path, line) + ": \"" + key + "\" must hold finite numbers");
           }
           dst.push_back(v.get<double>());
         }
       }
       if (dense_dim == 0) dense_dim = p.start.size();
       if (p.start.size() != dense_dim || p.end.size() != dense_dim) {
-        throw ReportInputError(at(path, line) + ": observations of " + std::to_string(p.start.size()) + " and " +
-                               std::to_string(p.end.size()) + " values where earlier lines had " +
-                               std::to_string(dense_dim));
+        throw LogError(at(path, line) + ": observations of " + std::to_string(p.start.size()) + " and " +
+                       std::to_string(p.end.size()) + " values where earlier lines had " + std::to_string(dense_dim));
       }
     }
     ex.pairs.push_back(std::move(p));
@@ -163,4 +166,82 @@ Exploration read_exploration(const fs::path& path) {
   return ex;
 }
 
-}  // namespace msp_cli
+// The last `n` target rewards among the complete lines of log bytes [0, end),
+// oldest first, read backwards in chunks (a resumed run's recent window).
+std::deque<double> last_target_rewards(const fs::path& p, std::int64_t end, std::size_t n) {
+  std::deque<double> out;
+  if (end <= 0 || n == 0) return out;
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw IoError("cannot read " + p.string() + ": " + io::errno_text(errno));
+  constexpr std::int64_t kChunk = 1 << 16;
+  std::int64_t pos = end;
+  std::string tail;  // file bytes [pos, pos + tail.size()), ending at a line end
+  while (out.size() < n) {
+    // Take whole lines off the end of `tail` while their start is known.
+    while (out.size() < n && !tail.empty()) {
+      const std::size_t last = tail.size() - 1;  // the '\n' ending the last line
+      const std::size_t k = last == 0 ? std::string::npos : tail.rfind('\n', last - 1);
+      if (k == std::string::npos && pos > 0) break;  // its start is in the next chunk
+      const std::size_t begin = k == std::string::npos ? 0 : k + 1;
+      const auto j = nlohmann::json::parse(tail.begin() + static_cast<std::ptrdiff_t>(begin),
+                                           tail.begin() + static_cast<std::ptrdiff_t>(last), nullptr, false);
+      if (j.is_object() && j.value("kind", "") == "target" && j.contains("reward") && j["reward"].is_number()) {
+        out.push_front(j["reward"].get<double>());
+      }
+      tail.resize(begin);
+    }
+    if (pos == 0 || out.size() >= n) break;
+    const std::int64_t len = std::min(kChunk, pos);
+    pos -= len;
+    std::string chunk(static_cast<std::size_t>(len), '\0');
+    in.seekg(pos);
+    in.read(chunk.data(), len);
+    if (!in) throw IoError("cannot read " + p.string() + ": " + io::errno_text(errno));
+    tail = chunk + tail;
+  }
+  return out;
+}
+
+std::optional<std::int64_t> summary_target_episodes(const fs::path& dir) {
+  std::ifstream in(dir / "summary.json");
+  if (!in) return std::nullopt;
+  const auto j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_object() && j.contains("target_episodes") && j["target_episodes"].is_number_integer()) {
+    return j["target_episodes"].get<std::int64_t>();
+  }
+  return std::nullopt;
+}
+
+std::int64_t log_target_episodes(const fs::path& dir) {
+  std::ifstream in(dir / "log.jsonl", std::ios::binary);
+  if (!in) return 0;
+  in.seekg(0, std::ios::end);
+  const std::int64_t size = in.tellg();
+  const std::int64_t len = std::min<std::int64_t>(size, 1 << 16);
+  std::string buf(static_cast<std::size_t>(len), '\0');
+  in.seekg(size - len);
+  in.read(buf.data(), len);
+  if (!in) return 0;
+  // The last update record (every batch ends with one, unless log.update_every
+  // thins them) or target record ("episode") carries the count.
+  std::size_t end = buf.rfind('\n');
+  while (end != std::string::npos && end > 0) {
+    const std::size_t k = buf.rfind('\n', end - 1);
+    const std::size_t begin = k == std::string::npos ? 0 : k + 1;
+    if (k == std::string::npos && size > len) break;  // the line may start before the window
+    const auto j = nlohmann::json::parse(buf.begin() + static_cast<std::ptrdiff_t>(begin),
+                                         buf.begin() + static_cast<std::ptrdiff_t>(end), nullptr, false);
+    if (j.is_object() && j.contains("target_episodes") && j["target_episodes"].is_number_integer()) {
+      return j["target_episodes"].get<std::int64_t>();
+    }
+    if (j.is_object() && j.contains("kind") && j["kind"] == "target" && j.contains("episode") &&
+        j["episode"].is_number_integer()) {
+      return j["episode"].get<std::int64_t>();
+    }
+    if (k == std::string::npos) break;
+    end = k;
+  }
+  return 0;
+}
+
+}  // namespace experiments

@@ -1,22 +1,24 @@
 #pragma once
-/// Reading a run folder's records back for `msp report`: the target rewards
-/// and environment-step counts of log.jsonl, and Alice's (s0, sT) pairs of
-/// exploration.jsonl. A malformed line is a ReportInputError naming the file
-/// and the 1-based line number.
+/// A run's log, written and read in one place: BatchLog collects a batch's
+/// records as JSON lines (selfplay/records.h's encoding) for the run folder
+/// to append; read_run_log and read_exploration read log.jsonl and
+/// exploration.jsonl back for `msp report`; the tail readers tell `status`
+/// and a resume how far a log got. A malformed line is a LogError naming
+/// the file and the 1-based line number.
 
 #include <cstdint>
+#include <deque>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
-namespace msp_cli {
+#include "experiments/error.h"
+#include "selfplay/records.h"
 
-/// A run folder's files do not read back (exit code 2).
-class ReportInputError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+namespace experiments {
 
 /// One self-play episode of a log.jsonl, for the curriculum diagnostics.
 struct SelfPlayEntry {
@@ -67,9 +69,78 @@ struct Exploration {
 };
 
 /// Reads `path` ({"episode", "start", "end"} or {"episode", "start_indices",
-/// "end_indices"} per line). ReportInputError with file:line for a malformed
+/// "end_indices"} per line). LogError with file:line for a malformed
 /// line, mixed dense and sparse lines, dense vectors of different lengths, or
 /// indices that are negative, unsorted or repeated.
 Exploration read_exploration(const std::filesystem::path& path);
 
-}  // namespace msp_cli
+/// The window of "recent" target rewards (summary.json, progress lines).
+inline constexpr std::size_t kRecentWindow = 1000;
+
+/// Collects the JSON lines of one batch and keeps the recent target rewards.
+class BatchLog : public selfplay::Observer {
+ public:
+  /// `recent`: the last target rewards of earlier sessions (resume), oldest
+  /// first; `update_every`: write updates N, 2N, ... of each agent
+  /// (log.update_every).
+  explicit BatchLog(std::deque<double> recent, int update_every)
+      : recent_(std::move(recent)), update_every_(update_every) {
+    for (double r : recent_) recent_sum_ += r;
+  }
+  void on_target(const selfplay::TargetRecord& r) override {
+    pending_ += selfplay::to_json_line(r);
+    pending_ += '\n';
+    recent_.push_back(r.reward);
+    recent_sum_ += r.reward;
+    if (recent_.size() > kRecentWindow) {
+      recent_sum_ -= recent_.front();
+      recent_.pop_front();
+    }
+    ++session_episodes_;
+  }
+  void on_selfplay(const selfplay::SelfPlayRecord& r) override {
+    pending_ += selfplay::to_json_line(r);
+    pending_ += '\n';
+  }
+  void on_update(const selfplay::UpdateRecord& r) override {
+    // By the record's own count, so a resumed run thins exactly as an
+    // uninterrupted one.
+    if (r.update % update_every_ != 0) return;
+    pending_ += selfplay::to_json_line(r);
+    pending_ += '\n';
+  }
+  std::string take() { return std::exchange(pending_, {}); }
+  /// A running mean, for progress lines (its rounding depends on history).
+  double recent_mean() const { return recent_.empty() ? 0.0 : recent_sum_ / static_cast<double>(recent_.size()); }
+  /// The mean summed afresh in episode order: the same bytes whether or not
+  /// the run was interrupted (summary.json).
+  double exact_recent_mean() const {
+    if (recent_.empty()) return 0.0;
+    double s = 0.0;
+    for (double r : recent_) s += r;
+    return s / static_cast<double>(recent_.size());
+  }
+  std::int64_t session_episodes() const { return session_episodes_; }
+
+ private:
+  std::string pending_;
+  std::deque<double> recent_;
+  double recent_sum_ = 0.0;
+  int update_every_ = 1;
+  std::int64_t session_episodes_ = 0;
+};
+
+/// The last `n` target rewards among the complete lines of log bytes
+/// [0, end), oldest first, read backwards in chunks (a resumed run's recent
+/// window). IoError if the file cannot be read.
+std::deque<double> last_target_rewards(const std::filesystem::path& log, std::int64_t end, std::size_t n);
+
+/// The target episodes of the last update or target record of DIR/log.jsonl
+/// (0 if none in its last 64 KiB), finished or not.
+std::int64_t log_target_episodes(const std::filesystem::path& dir);
+
+/// DIR/summary.json's "target_episodes", or nullopt when the file is missing
+/// or does not read back.
+std::optional<std::int64_t> summary_target_episodes(const std::filesystem::path& dir);
+
+}  // namespace experiments

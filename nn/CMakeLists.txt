@@ -1,1 +1,1 @@
-msp_layer(nn msp::autograd nlohmann_json::nlohmann_json ZLIB::ZLIB)
+msp_layer(nn msp::autograd msp::io nlohmann_json::nlohmann_json ZLIB::ZLIB)

@@ -17,6 +17,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "io/file.h"
+
 namespace nn::safetensors {
 namespace {
 
@@ -323,26 +325,7 @@ std::uint64_t read_u64_le(const unsigned char* p) {
 std::string errno_text(int err) { return std::strerror(err); }
 
 // Closes a file descriptor on scope exit unless released.
-class Fd {
- public:
-  explicit Fd(int fd) : fd_(fd) {}
-  ~Fd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  Fd(const Fd&) = delete;
-  Fd& operator=(const Fd&) = delete;
-  int get() const { return fd_; }
-  // Closes now and reports close()'s error, which for a written file can be
-  // the first report of a failed write-back.
-  int close() {
-    const int rc = ::close(fd_);
-    fd_ = -1;
-    return rc;
-  }
-
- private:
-  int fd_;
-};
+using io::Fd;  // the ground floor's (io/file.h)
 
 }  // namespace
 
@@ -650,62 +633,11 @@ std::vector<unsigned char> read_file(const std::string& path) {
 }
 
 void write_file_atomically(const std::string& path, std::span<const unsigned char> bytes) {
-  namespace fs = std::filesystem;
-  const std::string prefix = "safetensors: " + in_quotes(path) + ": ";
-  const fs::path target(path);
-  const std::string name = target.filename().string();
-  if (name.empty() || name == "." || name == "..") throw SafetensorsError(prefix + "not a file path");
-  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-
-  static std::atomic<unsigned long> counter{0};
-  const fs::path tmp =
-      dir / ("." + name + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter.fetch_add(1)));
-  const std::string tmp_text = tmp.string();
-  auto fail = [&](const std::string& what, int err) {
-    ::unlink(tmp_text.c_str());
-    return SafetensorsError(prefix + what + " " + in_quotes(tmp_text) + ": " + errno_text(err));
-  };
-
-  Fd fd(::open(tmp_text.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666));
-  if (fd.get() < 0) {
-    const int err = errno;  // nothing was created, so nothing to unlink
-    throw SafetensorsError(prefix + "cannot create temporary file " + in_quotes(tmp_text) + ": " + errno_text(err));
-  }
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t put = ::write(fd.get(), bytes.data() + done, bytes.size() - done);
-    if (put < 0) {
-      const int err = errno;
-      if (err == EINTR) continue;
-      throw fail("write failed (" + std::to_string(done) + " of " + std::to_string(bytes.size()) + " bytes written) on",
-                 err);
-    }
-    done += static_cast<std::size_t>(put);
-  }
-  if (::fsync(fd.get()) != 0) {
-    const int err = errno;
-    throw fail("fsync failed on", err);
-  }
-  if (fd.close() != 0) {
-    const int err = errno;
-    throw fail("close failed on", err);
-  }
-  if (::rename(tmp_text.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    throw fail("cannot rename over it", err);
-  }
-
-  // Make the rename itself durable. Some file systems cannot fsync a
-  // directory (EINVAL); the rename is then as durable as they allow.
-  Fd dfd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
-  if (dfd.get() < 0) {
-    const int err = errno;
-    throw SafetensorsError(prefix + "written, but cannot open its directory to fsync it: " + errno_text(err));
-  }
-  if (::fsync(dfd.get()) != 0) {
-    const int err = errno;
-    if (err != EINVAL)
-      throw SafetensorsError(prefix + "written, but fsync of its directory failed: " + errno_text(err));
+  // The one atomic writer (Note [atomic writes], io/file.h), its errors as nn's.
+  try {
+    io::write_file_atomically(path, bytes);
+  } catch (const io::Error& e) {
+    throw SafetensorsError(std::string("safetensors: ") + e.what());
   }
 }
 

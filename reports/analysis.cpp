@@ -1,4 +1,4 @@
-#include "selfplay/analysis.h"
+#include "reports/analysis.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 
-namespace selfplay {
+namespace reports {
 
 namespace {
 
@@ -568,4 +568,4 @@ Pca fit_pca_sparse(const std::vector<std::vector<std::int32_t>>& rows, int dim, 
   return out;
 }
 
-}  // namespace selfplay
+}  // namespace reports

@@ -20,9 +20,9 @@
 
 #include <Eigen/Core>
 
-#include "selfplay/config.h"
+#include "reports/error.h"
 
-namespace selfplay {
+namespace reports {
 
 /// An argument a statistic cannot be computed from (empty sample, window < 1, ...).
 class AnalysisError : public Error {
@@ -285,4 +285,4 @@ class SparsePcaOptions {
 Pca fit_pca_sparse(const std::vector<std::vector<std::int32_t>>& rows, int dim, int k,
                    const SparsePcaOptions& options = {});
 
-}  // namespace selfplay
+}  // namespace reports

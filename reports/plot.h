@@ -8,13 +8,9 @@
 #include <stdexcept>
 #include <string>
 
-namespace msp_cli {
+#include "reports/error.h"
 
-/// gnuplot is missing, cannot be started, or failed on a script.
-class PlotError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+namespace reports {
 
 /// The absolute path of the gnuplot executable `program` names: a path (with
 /// a '/') is taken as given, a bare name is looked up on PATH. PlotError
@@ -30,4 +26,4 @@ void run_gnuplot(const std::filesystem::path& gnuplot, const std::filesystem::pa
 /// A gnuplot single-quoted string literal ('' stands for a quote inside).
 std::string gp_quote(const std::string& s);
 
-}  // namespace msp_cli
+}  // namespace reports

@@ -1,10 +1,10 @@
-#include "selfplay/power.h"
+#include "reports/power.h"
 
 #include <cmath>
 #include <limits>
 #include <string>
 
-namespace selfplay {
+namespace reports {
 
 namespace {
 
@@ -114,4 +114,4 @@ double minimum_detectable_shift(double s, std::int64_t n, const PowerOptions& op
          std::sqrt(static_cast<double>(n));
 }
 
-}  // namespace selfplay
+}  // namespace reports

@@ -12,9 +12,9 @@
 #include <cstdint>
 #include <span>
 
-#include "selfplay/analysis.h"
+#include "reports/analysis.h"
 
-namespace selfplay {
+namespace reports {
 
 /// The q-quantile of the standard normal distribution, 0 < q < 1, by bisection
 /// on std::erfc to 1e-15 (z = 1.959963984540054 for q = 0.975).
@@ -80,4 +80,4 @@ double minimum_detectable_difference(double sa, std::int64_t na, double sb, std:
 /// AnalysisError unless n >= 2, s >= 0 and the options are in (0, 1).
 double minimum_detectable_shift(double s, std::int64_t n, const PowerOptions& options = {});
 
-}  // namespace selfplay
+}  // namespace reports

@@ -1,4 +1,4 @@
-#include "bin/report.h"
+#include "reports/report.h"
 
 #include <algorithm>
 #include <cmath>
@@ -13,18 +13,32 @@
 
 #include <fmt/core.h>
 
-#include "bin/experiment.h"
-#include "bin/plot.h"
-#include "bin/report_data.h"
-#include "bin/run_dir.h"
 #include "envs/registry.h"
-#include "selfplay/analysis.h"
-#include "selfplay/power.h"
+#include "experiments/experiment.h"
+#include "experiments/run_folder.h"
+#include "experiments/run_log.h"
+#include "io/file.h"
+#include "io/lock.h"
+#include "reports/analysis.h"
+#include "reports/error.h"
+#include "reports/plot.h"
+#include "reports/power.h"
 
-namespace msp_cli {
+namespace reports {
 
 namespace fs = std::filesystem;
 namespace sp = selfplay;
+using experiments::check_runs_inside;
+using experiments::Experiment;
+using experiments::ExperimentRun;
+using experiments::Exploration;
+using experiments::ExplorationPair;
+using experiments::load_experiment_dir;
+using experiments::read_exploration;
+using experiments::read_run_log;
+using experiments::run_config_mismatch;
+using experiments::RunLog;
+using experiments::SelfPlayEntry;
 
 namespace {
 
@@ -122,7 +136,7 @@ struct Format {
   int reward_decimals = 3;
 
   std::string reward(double v) const { return fmt::format("{:.{}f}", v, reward_decimals); }
-  std::string reward_ms(const sp::MeanStd& m, std::size_t of) const {
+  std::string reward_ms(const MeanStd& m, std::size_t of) const {
     std::string s = m.n > 1 ? fmt::format("{} ± {}", reward(m.mean), reward(m.std)) : reward(m.mean);
     if (m.n < of)
       s += fmt::format(" ({}/{} seeds)", m.n, of);
@@ -130,7 +144,7 @@ struct Format {
       s += " (1 seed)";
     return s;
   }
-  std::string reward_ci(const sp::Interval& ci) const { return fmt::format("[{}, {}]", reward(ci.lo), reward(ci.hi)); }
+  std::string reward_ci(const Interval& ci) const { return fmt::format("[{}, {}]", reward(ci.lo), reward(ci.hi)); }
 };
 
 int decimals_for(double scale) { return scale >= 100.0 ? 1 : scale >= 10.0 ? 2 : 3; }
@@ -222,25 +236,25 @@ envs::EnvOptions parse_env_options(const std::string& text) {
 
 struct Comparison {
   std::string label;  ///< "b − a"
-  sp::Interval diff;
-  std::optional<sp::WelchResult> welch;
-  sp::PermutationResult perm;
+  Interval diff;
+  std::optional<WelchResult> welch;
+  PermutationResult perm;
   std::optional<double> mde;  ///< smallest difference detectable at 80% power, alpha 0.05
 };
 
 /// stat(b) - stat(a): bootstrap CI, Welch (when both have >= 2 seeds), permutation test, and the minimum
 /// detectable difference of a Welch test with these seed counts and spreads.
 Comparison compare(const std::string& b_label, const std::vector<double>& b, const std::string& a_label,
-                   const std::vector<double>& a, const sp::BootstrapOptions& boot) {
+                   const std::vector<double>& a, const BootstrapOptions& boot) {
   Comparison c;
   c.label = b_label + " − " + a_label;
-  c.diff = sp::bootstrap_difference_ci(b, a, sp::Statistic::Mean, boot);
+  c.diff = bootstrap_difference_ci(b, a, Statistic::Mean, boot);
   if (a.size() >= 2 && b.size() >= 2) {
-    c.welch = sp::welch_t_test(b, a);
-    c.mde = sp::minimum_detectable_difference(sp::mean_std(b).std, static_cast<std::int64_t>(b.size()),
-                                              sp::mean_std(a).std, static_cast<std::int64_t>(a.size()));
+    c.welch = welch_t_test(b, a);
+    c.mde = minimum_detectable_difference(mean_std(b).std, static_cast<std::int64_t>(b.size()), mean_std(a).std,
+                                          static_cast<std::int64_t>(a.size()));
   }
-  c.perm = sp::permutation_test(b, a, sp::PermutationOptions().seed(boot.seed()));
+  c.perm = permutation_test(b, a, PermutationOptions().seed(boot.seed()));
   return c;
 }
 
@@ -269,7 +283,7 @@ using LabelledValues = std::vector<std::pair<std::string, std::vector<double>>>;
 using Pairs = std::vector<std::pair<std::string, std::string>>;
 
 /// The comparisons `pairs` selects among the labels of `values` that have values.
-std::string comparison_table(const LabelledValues& values, const Pairs& pairs, const sp::BootstrapOptions& boot,
+std::string comparison_table(const LabelledValues& values, const Pairs& pairs, const BootstrapOptions& boot,
                              const std::function<std::string(double)>& num) {
   const auto find = [&](const std::string& label) -> const std::vector<double>* {
     for (const auto& [l, v] : values) {
@@ -303,7 +317,7 @@ struct Figure {
 
 // The run folder's atomic writer (fsync'ed, a temporary of its own per call):
 // a full disk is IoError, exit 4; two reports never share a temporary.
-void write_text(const fs::path& p, const std::string& text) { write_text_atomically(p, text); }
+void write_text(const fs::path& p, const std::string& text) { io::write_text_atomically(p, text); }
 
 void write_figure_files(const fs::path& figdir, const Figure& f) {
   write_text(figdir / (f.name + ".dat"), f.data);
@@ -366,7 +380,7 @@ class Reporter {
   Format fmt_;
   std::int64_t horizon_ = 0;  ///< the fewest target episodes any started run has reached
   std::vector<Figure> figures_;
-  sp::BootstrapOptions boot_;
+  BootstrapOptions boot_;
   Pairs pairs_;  ///< the comparisons every comparison table prints (report.compare)
   std::vector<std::string> warnings_;
 };
@@ -423,7 +437,7 @@ void Reporter::load() {
     if (r.n() == 0) continue;
     horizon_ = horizon_ < 0 ? r.n() : std::min(horizon_, r.n());
     double m = 0.0;
-    sp::window_mean(r.log.reward, r.n(), exp_.report.window, m);
+    window_mean(r.log.reward, r.n(), exp_.report.window, m);
     scale = std::max(scale, std::fabs(m));
   }
   if (horizon_ < 0) {
@@ -437,7 +451,7 @@ void Reporter::load() {
                            "start or resume the experiment with `msp experiment`");
   }
   fmt_.reward_decimals = decimals_for(scale);
-  boot_ = sp::BootstrapOptions().resamples(opt_.resamples).seed(opt_.seed);
+  boot_ = BootstrapOptions().resamples(opt_.resamples).seed(opt_.seed);
   if (exp_.report.compare == "pairs") {
     pairs_ = exp_.report.pairs;
   } else if (exp_.report.compare == "baseline") {
@@ -473,7 +487,7 @@ void Reporter::section_runs(std::string& md) {
       unfinished.push_back(fmt::format("{} ({} of {} target episodes)", r.run->name, r.n(), total));
     }
     double last = 0.0;
-    const bool has_last = sp::window_mean(r.log.reward, r.n(), exp_.report.window, last);
+    const bool has_last = window_mean(r.log.reward, r.n(), exp_.report.window, last);
     rows.push_back({r.run->name, status, fmt::format("{} / {}", r.left_out ? r.left_out_n : r.n(), total),
                     r.left_out ? "n/a" : std::to_string(r.log.selfplay_episodes), std::to_string(r.log.last_env_steps),
                     has_last ? fmt_.reward(last) : "n/a"});
@@ -538,9 +552,9 @@ void Reporter::section_checkpoints(std::string& md) {
       std::vector<double> vals;
       for (const RunData* r : g.runs) {
         double v = 0.0;
-        if (sp::window_mean(r->log.reward, c, w, v)) vals.push_back(v);
+        if (window_mean(r->log.reward, c, w, v)) vals.push_back(v);
       }
-      row.push_back(vals.empty() ? "n/a" : fmt_.reward_ms(sp::mean_std(vals), g.runs.size()));
+      row.push_back(vals.empty() ? "n/a" : fmt_.reward_ms(mean_std(vals), g.runs.size()));
     }
     rows.push_back(std::move(row));
   }
@@ -574,7 +588,7 @@ void Reporter::section_paper(std::string& md) {
     std::vector<double> v;
     for (const RunData* r : g.runs) {
       double m = 0.0;
-      if (r->n() >= c && sp::window_mean(r->log.reward, c, w, m)) v.push_back(m);
+      if (r->n() >= c && window_mean(r->log.reward, c, w, m)) v.push_back(m);
     }
     return v;
   };
@@ -592,7 +606,7 @@ void Reporter::section_paper(std::string& md) {
         row.emplace_back("n/a");
         continue;
       }
-      const sp::MeanStd ms = sp::mean_std(v);
+      const MeanStd ms = mean_std(v);
       std::string cell = ms.n > 1 ? fmt::format("{} ± {}", num(ms.mean), num(ms.std)) : num(ms.mean);
       if (ms.n < g.runs.size()) cell += fmt::format(" ({}/{} seeds)", ms.n, g.runs.size());
       row.push_back(cell);
@@ -621,16 +635,16 @@ void Reporter::section_paper(std::string& md) {
         diffs.push_back(std::move(row));
         continue;
       }
-      const sp::MeanStd ms = sp::mean_std(v);
-      const sp::Interval ci = sp::bootstrap_ci(v, sp::Statistic::Mean, boot_);
+      const MeanStd ms = mean_std(v);
+      const Interval ci = bootstrap_ci(v, Statistic::Mean, boot_);
       row.push_back(num(ms.mean));
       row.push_back(num(ms.mean - *pv));
       row.push_back(fmt::format("[{}, {}]", num(ci.lo - *pv), num(ci.hi - *pv)));
       if (v.size() >= 2) {
-        const sp::OneSampleTResult t = sp::one_sample_t_test(v, *pv);
+        const OneSampleTResult t = one_sample_t_test(v, *pv);
         row.push_back(fmt_t(t.t));
         row.push_back(fmt_p(t.p));
-        row.push_back(num(sp::minimum_detectable_shift(ms.std, static_cast<std::int64_t>(v.size()))));
+        row.push_back(num(minimum_detectable_shift(ms.std, static_cast<std::int64_t>(v.size()))));
       } else {
         row.insert(row.end(), {"n/a", "n/a", "n/a"});
       }
@@ -680,7 +694,7 @@ void Reporter::section_paper_peaks(std::string& md, const PaperTable& p) {
     std::int64_t shortest = -1;
     for (const RunData* r : g.runs) {
       if (r->n() < w) continue;
-      curves.push_back(sp::running_mean(r->log.reward, w));
+      curves.push_back(running_mean(r->log.reward, w));
       shortest = shortest < 0 ? r->n() : std::min(shortest, r->n());
     }
     if (curves.empty()) {
@@ -720,7 +734,7 @@ void Reporter::section_paper_peaks(std::string& md, const PaperTable& p) {
       boot.push_back(peak_of(pick));
     }
     std::sort(boot.begin(), boot.end());
-    const double lo = sp::quantile_sorted(boot, 0.025), hi = sp::quantile_sorted(boot, 0.975);
+    const double lo = quantile_sorted(boot, 0.025), hi = quantile_sorted(boot, 0.975);
     // What a curve of the paper's seed count would peak at: random subsets of
     // p.seeds of our seeds, without replacement.
     std::string subset = "n/a";
@@ -735,8 +749,8 @@ void Reporter::section_paper_peaks(std::string& md, const PaperTable& p) {
         sub.push_back(peak_of(std::vector<std::size_t>(idx.begin(), idx.begin() + p.seeds)));
       }
       std::sort(sub.begin(), sub.end());
-      subset = fmt::format("{} [{}, {}]", num(sp::mean_std(sub).mean), num(sp::quantile_sorted(sub, 0.025)),
-                           num(sp::quantile_sorted(sub, 0.975)));
+      subset = fmt::format("{} [{}, {}]", num(mean_std(sub).mean), num(quantile_sorted(sub, 0.025)),
+                           num(quantile_sorted(sub, 0.975)));
     }
     rows.push_back({g.label, has_paper ? num(paper_peak) : "n/a", num(peak), short_count(at),
                     fmt::format("[{}, {}]", num(lo), num(hi)),
@@ -771,7 +785,7 @@ void Reporter::section_solve(std::string& md) {
     std::string per_seed;
     int solved = 0;
     for (const RunData* r : g.started()) {
-      const sp::Crossing c = sp::first_crossing(r->log.reward, w, thr, horizon_);
+      const Crossing c = first_crossing(r->log.reward, w, thr, horizon_);
       v.push_back(c.reached ? 1.0 : 0.0);
       solved += c.reached ? 1 : 0;
       per_seed += (per_seed.empty() ? "" : ", ") + (c.reached ? std::to_string(c.episode) : std::string("—"));
@@ -781,7 +795,7 @@ void Reporter::section_solve(std::string& md) {
       rows.push_back({g.label, "0 / 0", "n/a", "n/a", ""});
       continue;
     }
-    const sp::Interval ci = sp::wilson_interval(solved, static_cast<std::int64_t>(v.size()));
+    const Interval ci = wilson_interval(solved, static_cast<std::int64_t>(v.size()));
     rows.push_back({g.label, fmt::format("{} / {}", solved, v.size()), fmt::format("{:.0f}%", 100.0 * ci.estimate),
                     fmt::format("[{:.0f}%, {:.0f}%]", 100.0 * ci.lo, 100.0 * ci.hi), per_seed});
   }
@@ -828,12 +842,12 @@ void Reporter::section_curriculum(std::string& md) {
     const auto steps = [](double v) {
       return v == std::floor(v) ? fmt::format("{:.0f}", v) : fmt::format("{:.1f}", v);
     };
-    return fmt::format("{} / {} / {}", steps(sp::quantile_sorted(x, 0.1)), steps(sp::quantile_sorted(x, 0.5)),
-                       steps(sp::quantile_sorted(x, 0.9)));
+    return fmt::format("{} / {} / {}", steps(quantile_sorted(x, 0.1)), steps(quantile_sorted(x, 0.5)),
+                       steps(quantile_sorted(x, 0.9)));
   };
   const auto ms_cell = [](const std::vector<double>& v, int decimals, double scale) {
     if (v.empty()) return std::string("n/a");
-    const sp::MeanStd m = sp::mean_std(v);
+    const MeanStd m = mean_std(v);
     return m.n > 1 ? fmt::format("{} ± {}", fixed(scale * m.mean, decimals), fixed(scale * m.std, decimals))
                    : fixed(scale * m.mean, decimals);
   };
@@ -870,7 +884,7 @@ void Reporter::section_curriculum(std::string& md) {
           episodes += n;
         }
         double m = 0.0;
-        if (r->n() >= hi && sp::window_mean(r->log.reward, hi, hi - lo, m)) target.push_back(m);
+        if (r->n() >= hi && window_mean(r->log.reward, hi, hi - lo, m)) target.push_back(m);
       }
       any = any || episodes > 0;
       const int rd = fmt_.reward_decimals;
@@ -918,7 +932,7 @@ void Reporter::section_curriculum(std::string& md) {
           }
         }
         if (succ.empty()) continue;
-        const sp::MeanStd a = sp::mean_std(succ), t = sp::mean_std(trivial);
+        const MeanStd a = mean_std(succ), t = mean_std(trivial);
         body += fmt::format("{} {:.6g} {:.6g} {:.6g} {}\n", hi, 100.0 * a.mean, 100.0 * a.std, 100.0 * t.mean, a.n);
         drawn = true;
       }
@@ -988,7 +1002,7 @@ void Reporter::section_curves(std::string& md) {
     std::vector<std::vector<double>> rm;
     std::int64_t shortest = usable.front()->n(), longest = 0;
     for (const RunData* r : usable) {
-      rm.push_back(sp::running_mean(r->log.reward, w));
+      rm.push_back(running_mean(r->log.reward, w));
       shortest = std::min(shortest, r->n());
       longest = std::max(longest, r->n());
     }
@@ -1005,7 +1019,7 @@ void Reporter::section_curves(std::string& md) {
       std::vector<double> v;
       v.reserve(rm.size());
       for (const auto& c : rm) v.push_back(c[static_cast<std::size_t>(i - 1)]);
-      const sp::MeanStd ms = sp::mean_std(v);
+      const MeanStd ms = mean_std(v);
       body += fmt::format("{} {:.10g} {:.10g} {}\n", i, ms.mean, ms.std, ms.n);
       if (i == shortest) break;
     }
@@ -1052,13 +1066,13 @@ void Reporter::section_curves(std::string& md) {
     std::vector<double> grid(kGrid);
     for (int i = 0; i < kGrid; ++i) grid[static_cast<std::size_t>(i)] = lo + (hi - lo) * i / (kGrid - 1);
     std::vector<std::vector<double>> at;
-    for (std::size_t s = 0; s < usable.size(); ++s) at.push_back(sp::interpolate_linear(xs[s], ys[s], grid));
+    for (std::size_t s = 0; s < usable.size(); ++s) at.push_back(interpolate_linear(xs[s], ys[s], grid));
     std::string sbody = "# env_steps mean std seeds\n";
     for (int i = 0; i < kGrid; ++i) {
       std::vector<double> v;
       v.reserve(at.size());
       for (const auto& a : at) v.push_back(a[static_cast<std::size_t>(i)]);
-      const sp::MeanStd ms = sp::mean_std(v);
+      const MeanStd ms = mean_std(v);
       sbody += fmt::format("{:.10g} {:.10g} {:.10g} {}\n", grid[static_cast<std::size_t>(i)], ms.mean, ms.std, ms.n);
     }
     const int sb = st_data.add_block(g.label, sbody);
@@ -1146,7 +1160,7 @@ void Reporter::section_threshold(std::string& md) {
     int reached = 0;
     std::vector<double> steps_at;
     for (const RunData* r : g.started()) {
-      const sp::Crossing c = sp::first_crossing(r->log.reward, w, thr, horizon_);
+      const Crossing c = first_crossing(r->log.reward, w, thr, horizon_);
       v.push_back(static_cast<double>(c.episode));
       if (c.reached) {
         ++reached;
@@ -1161,8 +1175,8 @@ void Reporter::section_threshold(std::string& md) {
       rows.push_back({g.label, "0 / 0", "0", "n/a", "n/a", "n/a", "n/a"});
       continue;
     }
-    const sp::MeanStd ms = sp::mean_std(v);
-    const sp::Interval ci = sp::bootstrap_ci(v, sp::Statistic::Mean, boot_);
+    const MeanStd ms = mean_std(v);
+    const Interval ci = bootstrap_ci(v, Statistic::Mean, boot_);
     std::string seeds;
     for (std::size_t i = 0; i < per_seed.size(); ++i) seeds += (i ? ", " : "") + per_seed[i];
     rows.push_back(
@@ -1170,7 +1184,7 @@ void Reporter::section_threshold(std::string& md) {
          std::to_string(v.size() - static_cast<std::size_t>(reached)),
          ms.n > 1 ? fmt::format("{} ± {}", fmt_episodes(ms.mean), fmt_episodes(ms.std)) : fmt_episodes(ms.mean),
          fmt::format("[{}, {}]", fmt_episodes(ci.lo), fmt_episodes(ci.hi)), seeds,
-         steps_at.empty() ? "n/a" : fmt::format("{:.0f}", sp::mean_std(steps_at).mean)});
+         steps_at.empty() ? "n/a" : fmt::format("{:.0f}", mean_std(steps_at).mean)});
   }
   md += fmt::format("Threshold {} (report.threshold), window k = {}, horizon H = {} target episodes.\n\n",
                     fmt_.reward(thr), w, horizon_);
@@ -1207,7 +1221,7 @@ void Reporter::section_final(std::string& md) {
     std::string per_seed;
     for (const RunData* r : g.started()) {
       double m = 0.0;
-      sp::window_mean(r->log.reward, horizon_, w, m);
+      window_mean(r->log.reward, horizon_, w, m);
       v.push_back(m);
       per_seed += (per_seed.empty() ? "" : ", ") + fmt_.reward(m);
     }
@@ -1216,10 +1230,10 @@ void Reporter::section_final(std::string& md) {
       rows.push_back({g.label, "0", "n/a", "n/a", "n/a", "n/a"});
       continue;
     }
-    const sp::MeanStd ms = sp::mean_std(v);
-    const sp::Interval ci = sp::bootstrap_ci(v, sp::Statistic::Mean, boot_);
+    const MeanStd ms = mean_std(v);
+    const Interval ci = bootstrap_ci(v, Statistic::Mean, boot_);
     rows.push_back({g.label, std::to_string(v.size()), fmt_.reward_ms(ms, v.size()), fmt_.reward_ci(ci),
-                    fmt_.reward(sp::interquartile_mean(v)), per_seed});
+                    fmt_.reward(interquartile_mean(v)), per_seed});
   }
   md += fmt::format("Mean target reward over target episodes {}..{} (the last window before the horizon H = {}).\n\n",
                     std::max<std::int64_t>(1, horizon_ - w + 1), horizon_, horizon_);
@@ -1272,7 +1286,7 @@ void Reporter::section_exploration(std::string& md) {
     return;
   }
   // Every start and end observation of every run, for one joint PCA.
-  sp::Pca pca;
+  Pca pca;
   std::size_t points = 0;
   if (sparse) {
     int dim = 0;
@@ -1292,7 +1306,7 @@ void Reporter::section_exploration(std::string& md) {
       }
     }
     points = rows.size();
-    pca = sp::fit_pca_sparse(rows, dim, 2);
+    pca = fit_pca_sparse(rows, dim, 2);
   } else {
     const std::size_t dim = ex.front().run->exploration.pairs.front().start.size();
     for (const ExRun& e : ex) points += 2 * e.run->exploration.pairs.size();
@@ -1313,7 +1327,7 @@ void Reporter::section_exploration(std::string& md) {
         x.row(row++) = Eigen::Map<const Eigen::VectorXd>(p.end.data(), static_cast<Eigen::Index>(dim)).transpose();
       }
     }
-    pca = sp::fit_pca(x, 2);
+    pca = fit_pca(x, 2);
   }
   const auto project = [&](const ExplorationPair& p, bool end) -> Eigen::VectorXd {
     if (sparse) return pca.project_indices(end ? p.end_ones : p.start_ones);
@@ -1369,17 +1383,17 @@ void Reporter::section_exploration(std::string& md) {
   double largest_pca = 0.0, largest_raw = 0.0;
   for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
     if (pca_d[gi].empty()) continue;
-    largest_pca = std::max(largest_pca, std::fabs(sp::mean_std(pca_d[gi]).mean));
-    largest_raw = std::max(largest_raw, std::fabs(sp::mean_std(raw_d[gi]).mean));
+    largest_pca = std::max(largest_pca, std::fabs(mean_std(pca_d[gi]).mean));
+    largest_raw = std::max(largest_raw, std::fabs(mean_std(raw_d[gi]).mean));
   }
   const int dp = significant_decimals(largest_pca), dr = significant_decimals(largest_raw);
   const auto fmt_dist = [dp](double v) { return fixed(v, dp); };
   for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
     if (pca_d[gi].empty()) continue;
     const Group& g = groups_[gi];
-    const sp::MeanStd a = sp::mean_std(pca_d[gi]), b = sp::mean_std(raw_d[gi]);
-    const sp::Interval ci = sp::bootstrap_ci(pca_d[gi], sp::Statistic::Mean, boot_);
-    const auto ms = [](const sp::MeanStd& m, int d) {
+    const MeanStd a = mean_std(pca_d[gi]), b = mean_std(raw_d[gi]);
+    const Interval ci = bootstrap_ci(pca_d[gi], Statistic::Mean, boot_);
+    const auto ms = [](const MeanStd& m, int d) {
       return m.n > 1 ? fmt::format("{} ± {}", fixed(m.mean, d), fixed(m.std, d)) : fixed(m.mean, d) + " (1 run)";
     };
     std::vector<std::string> row{g.label,
@@ -1428,7 +1442,7 @@ void Reporter::section_exploration(std::string& md) {
     std::vector<double> sp_means;
     for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
       if (!pca_d[gi].empty() && groups_[gi].setting == sp::Setting::SelfPlay)
-        sp_means.push_back(sp::mean_std(pca_d[gi]).mean);
+        sp_means.push_back(mean_std(pca_d[gi]).mean);
     }
     if (sp_means.size() == 1 && sp_means.front() > 0.0) {
       for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
@@ -1436,7 +1450,7 @@ void Reporter::section_exploration(std::string& md) {
         md += fmt::format(
             "- Ratio of mean PCA distances, {} / self-play: ours {:.2f}, the paper's {:.2f} "
             "(0.1079 / 0.0192).\n",
-            groups_[gi].label, sp::mean_std(pca_d[gi]).mean / sp_means.front(), 0.1079 / 0.0192);
+            groups_[gi].label, mean_std(pca_d[gi]).mean / sp_means.front(), 0.1079 / 0.0192);
       }
       md += "\n";
     }
@@ -1587,10 +1601,10 @@ ReportSummary Reporter::run() {
 ReportSummary write_report(const ReportOptions& options) {
   // Two reports of one folder at once take turns (gnuplot writes each figure
   // under its own name); every file is written through its own temporary.
-  std::optional<FileLock> lock;
+  std::optional<io::FileLock> lock;
   if (fs::exists(options.dir / "experiment.toml")) lock.emplace(options.dir / ".report.lock", true);
   Reporter r(options);
   return r.run();
 }
 
-}  // namespace msp_cli
+}  // namespace reports

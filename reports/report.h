@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace msp_cli {
+namespace reports {
 
 struct ReportOptions {
   std::filesystem::path dir;        ///< the experiment folder
@@ -39,4 +39,4 @@ struct ReportSummary {
 /// or failing; report.md is still written, with links to the scripts).
 ReportSummary write_report(const ReportOptions& options);
 
-}  // namespace msp_cli
+}  // namespace reports

@@ -19,11 +19,16 @@ endfunction()
 msp_test(autograd msp::autograd nlohmann_json::nlohmann_json)
 msp_test(nn msp::nn nlohmann_json::nlohmann_json)
 msp_test(envs msp::envs nlohmann_json::nlohmann_json)
+msp_test(io msp::io)
 msp_test(selfplay msp::selfplay nlohmann_json::nlohmann_json)
 # Stand-alone in a unity build (MSP_UNITY): it replaces the global operator new/delete.
 set_source_files_properties(selfplay/allocation_test.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
-# Stand-alone in a unity build: its `using namespace selfplay` would reach the files merged after it.
-set_source_files_properties(selfplay/analysis_test.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+if(NOT MSP_LIBRARIES_ONLY)
+  msp_test(experiments msp::experiments nlohmann_json::nlohmann_json)
+  msp_test(reports msp::reports nlohmann_json::nlohmann_json)
+  # Stand-alone in a unity build: its `using namespace reports` would reach the files merged after it.
+  set_source_files_properties(reports/analysis_test.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+endif()
 
 # Command-line tests: run the built `msp` binary (MSP_BINARY) in scratch folders.
 file(GLOB _cli_src CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp")

@@ -224,7 +224,9 @@ TEST_F(Adversarial, EveryFileOfARunFolderDamagedEveryWay) {
     SCOPED_TRACE(c.file + " " + c.how);
     const fs::path run = unfinished_copy("case" + std::to_string(n++));
     const fs::path f = run / c.file;
-    if (c.how == "shorten") fs::resize_file(f, fs::file_size(f) / 2);
+    // Half of each file; config.toml to its first line's comment (its length
+    // varies with the scratch folder's name, named in the origins).
+    if (c.how == "shorten") fs::resize_file(f, c.file == "config.toml" ? 40 : fs::file_size(f) / 2);
     if (c.how == "remove" || c.how == "folder" || c.how == "file") fs::remove_all(f);
     if (c.how == "folder") fs::create_directory(f);
     if (c.how == "file") write(f, "not a folder\n");

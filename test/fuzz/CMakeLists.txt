@@ -11,12 +11,9 @@ endfunction()
 msp_fuzz_target(fuzz_checkpoint)
 target_link_libraries(fuzz_checkpoint PRIVATE msp::selfplay msp::nn ZLIB::ZLIB)
 
-# bin/ is an executable, not a library: compile the two loaders in, and the
-# run-folder code that experiment.cpp's planning calls.
-msp_fuzz_target(fuzz_config "${PROJECT_SOURCE_DIR}/bin/config_file.cpp" "${PROJECT_SOURCE_DIR}/bin/experiment.cpp"
-                "${PROJECT_SOURCE_DIR}/bin/run_dir.cpp")
-target_link_libraries(fuzz_config PRIVATE msp::selfplay fmt::fmt tomlplusplus::tomlplusplus
-                      nlohmann_json::nlohmann_json)
+# The configuration loaders, from the experiments library.
+msp_fuzz_target(fuzz_config)
+target_link_libraries(fuzz_config PRIVATE msp::experiments)
 
 msp_fuzz_target(fuzz_trace)
 target_link_libraries(fuzz_trace PRIVATE msp::envs)

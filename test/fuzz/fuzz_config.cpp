@@ -3,26 +3,26 @@
 // load_experiment (`msp experiment FILE`, every run validated) and
 // apply_override (`msp train --set`, one per input line containing '=').
 //
-// Allowed outcomes: success or msp_cli::ConfigFileError (selfplay::ConfigError
+// Allowed outcomes: success or experiments::ConfigFileError (selfplay::ConfigError
 // from --set is wrapped in it too). Anything else is a finding.
 
 #include <cstdint>
 #include <string>
 
-#include "bin/config_file.h"
-#include "bin/experiment.h"
+#include "experiments/config_file.h"
+#include "experiments/experiment.h"
 #include "fuzz/fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static msp_fuzz::InputFile file("fuzz_config.toml");
   const auto& path = file.write(data, size);
   try {
-    msp_cli::load_config_file(path);
-  } catch (const msp_cli::ConfigFileError&) {
+    experiments::load_config_file(path);
+  } catch (const experiments::ConfigFileError&) {
   }
   try {
-    msp_cli::load_experiment(path);
-  } catch (const msp_cli::ConfigFileError&) {
+    experiments::load_experiment(path);
+  } catch (const experiments::ConfigFileError&) {
   }
   const std::string text(reinterpret_cast<const char*>(data), size);
   selfplay::Config config;
@@ -33,8 +33,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::string line = text.substr(begin, end - begin);
     if (line.find('=') != std::string::npos) {
       try {
-        msp_cli::apply_override(line, config);
-      } catch (const msp_cli::ConfigFileError&) {
+        experiments::apply_override(line, config);
+      } catch (const experiments::ConfigFileError&) {
       }
     }
     begin = end + 1;

@@ -1,4 +1,4 @@
-// selfplay/analysis.h: the statistics and the PCA behind `msp report`, checked
+// reports/analysis.h: the statistics and the PCA behind `msp report`, checked
 // against values computed by hand, closed forms, and brute force.
 #include <gtest/gtest.h>
 
@@ -7,11 +7,11 @@
 #include <random>
 #include <vector>
 
-#include "selfplay/analysis.h"
+#include "reports/analysis.h"
 
 namespace {
 
-using namespace selfplay;
+using namespace reports;
 
 // ---------------------------------------------------------------------------
 // Descriptive statistics and curves

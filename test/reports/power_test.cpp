@@ -1,4 +1,4 @@
-// selfplay/power.h: quantiles, the one-sample t-test, the Wilson interval and
+// reports/power.h: quantiles, the one-sample t-test, the Wilson interval and
 // the minimum detectable effect, against values computed independently with
 // mpmath (30 digits; the script is in each test's comment) and, for the
 // power formula, against a simulation of the test it describes.
@@ -8,12 +8,12 @@
 #include <random>
 #include <vector>
 
-#include "selfplay/analysis.h"
-#include "selfplay/power.h"
+#include "reports/analysis.h"
+#include "reports/power.h"
 
 namespace {
 
-namespace sp = selfplay;
+namespace sp = reports;
 
 TEST(Power, QuantilesMatchTables) {
   EXPECT_NEAR(sp::normal_quantile(0.975), 1.9599639845400536, 1e-12);
