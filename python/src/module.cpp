@@ -1,0 +1,10 @@
+// The extension module msp._msp. Each topic binds itself (bindings.h); the
+// Python package msp (python/msp/) is the interface users import.
+#include "bindings.h"
+
+PYBIND11_MODULE(_msp, m) {
+  m.doc() = "msp's C++ core (envs/) for the msp package; import msp, not this module";
+  msp_python::bind_errors(m);
+  msp_python::bind_envs(m);
+  msp_python::bind_vector(m);
+}
