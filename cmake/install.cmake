@@ -50,5 +50,8 @@ set(CPACK_DEBIAN_PACKAGE_SECTION "science")
 # of the libraries' public dependencies, hence the -dev packages.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "libeigen3-dev (>= 3.4), libsuitesparse-dev, nlohmann-json3-dev (>= 3), zlib1g-dev, pkg-config")
+if(TARGET _msp)  # the Python module (python/CMakeLists.txt)
+  string(APPEND CPACK_DEBIAN_PACKAGE_DEPENDS ", ${MSP_DEB_PYTHON_DEPENDS}")
+endif()
 set(CPACK_GENERATOR "DEB")
 include(CPack)

@@ -37,13 +37,21 @@ pybind11_add_module(_msp MODULE NO_EXTRAS src/module.cpp src/envs.cpp src/vector
 target_include_directories(_msp PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_link_libraries(_msp PRIVATE msp::envs nlohmann_json::nlohmann_json)
 set(MSP_PYTHON_BUILD_DIR "${PROJECT_BINARY_DIR}/python" CACHE INTERNAL "The importable msp package of this build")
+set(MSP_PYTHON_EXECUTABLE "${Python_EXECUTABLE}" CACHE INTERNAL "The interpreter the msp module is built for")
+# The .deb's extra dependencies (cmake/install.cmake): the interpreter whose
+# ABI the extension has, and numpy, which the package imports.
+math(EXPR _py_next_minor "${Python_VERSION_MINOR} + 1")
+set(MSP_DEB_PYTHON_DEPENDS
+    "python3 (>= ${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}), python3 (<< ${Python_VERSION_MAJOR}.${_py_next_minor}), python3-numpy"
+    CACHE INTERNAL "")
 set_target_properties(_msp PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${MSP_PYTHON_BUILD_DIR}/msp")
 
-# The pure-Python files, copied beside the extension (configure_file re-runs
-# the configure when one changes).
+# The pure-Python files, linked beside the extension (an edit shows at once;
+# a new file needs a re-configure, which CONFIGURE_DEPENDS triggers).
 file(GLOB _py_files CONFIGURE_DEPENDS RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}/msp" "${CMAKE_CURRENT_SOURCE_DIR}/msp/*.py")
+file(MAKE_DIRECTORY "${MSP_PYTHON_BUILD_DIR}/msp")
 foreach(_f ${_py_files})
-  configure_file("msp/${_f}" "${MSP_PYTHON_BUILD_DIR}/msp/${_f}" COPYONLY)
+  file(CREATE_LINK "${CMAKE_CURRENT_SOURCE_DIR}/msp/${_f}" "${MSP_PYTHON_BUILD_DIR}/msp/${_f}" COPY_ON_ERROR SYMBOLIC)
 endforeach()
 
 configure_file(msp/_version.py.in "${MSP_PYTHON_BUILD_DIR}/msp/_version.py" @ONLY)

@@ -48,6 +48,11 @@ endif()
 add_executable(jsonl_check tools/jsonl_check.cpp)
 target_link_libraries(jsonl_check PRIVATE nlohmann_json::nlohmann_json)
 
+# The pytest suites of the Python module (test/python/, docs/python.md).
+if(TARGET _msp)
+  add_subdirectory(python)
+endif()
+
 if(MSP_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

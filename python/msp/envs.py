@@ -189,6 +189,10 @@ class Env(_msp.EnvCore):
             self.observation_space.seed(seed)
         return obs, {}
 
+    def observe(self) -> Any:
+        """The current observation, as ``reset`` and ``step`` return it (a fresh array)."""
+        return self._observe()
+
     def render(self) -> str | None:
         """The text drawing of the state when ``render_mode="ansi"``, else None (gymnasium's convention)."""
         if self.render_mode is None:
@@ -265,9 +269,6 @@ class MazeBaseEnv(Env):
         """MazeBase's ``display()`` output, byte for byte (ANSI colours included)."""
         return self._display()
 
-    def observe(self) -> Any:
-        """The current observation (as ``step`` would return it)."""
-        return self._observe()
 
 
 def make(name: str, *, render_mode: str | None = None, **options: Any) -> Env:

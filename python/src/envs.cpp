@@ -110,7 +110,10 @@ long long action_value(py::handle action, const std::string& env) {
   PyObject* o = action.ptr();
   py::object index;
   if (!PyLong_Check(o)) {
-    if (PyFloat_Check(o) || !PyIndex_Check(o)) {
+    // numpy's bool_ still converts through __index__ (deprecated); like
+    // gymnasium's Discrete.contains, it is not an action.
+    static PyObject* numpy_bool = py::object(py::module_::import("numpy").attr("bool_")).release().ptr();
+    if (PyFloat_Check(o) || !PyIndex_Check(o) || PyObject_TypeCheck(o, reinterpret_cast<PyTypeObject*>(numpy_bool))) {
       throw py::type_error(env + ": step: the action must be an integer (int or a numpy integer), got " +
                            Py_TYPE(o)->tp_name);
     }

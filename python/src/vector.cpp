@@ -408,10 +408,20 @@ class VectorCore {
   // while the GIL is released) after checking their type, shape and range:
   // a bad batch leaves every environment untouched.
   void convert_actions(py::handle actions) {
-    py::array arr = py::array::ensure(actions);
-    if (!arr) {
-      throw py::type_error(name_ + ": step: the actions must be an array of " + std::to_string(num_envs()) +
-                           " integers, got " + Py_TYPE(actions.ptr())->tp_name);
+    // numpy.asarray rather than py::array::ensure: an exception raised by
+    // the caller's __array__ (a ConcurrentUse among them) reaches the caller
+    // as itself instead of being replaced.
+    static PyObject* asarray = py::object(py::module_::import("numpy").attr("asarray")).release().ptr();
+    py::array arr;
+    if (py::isinstance<py::array>(actions)) {
+      arr = py::reinterpret_borrow<py::array>(actions);
+    } else {
+      py::object converted = py::reinterpret_borrow<py::object>(asarray)(actions);
+      if (!py::isinstance<py::array>(converted)) {
+        throw py::type_error(name_ + ": step: the actions must be an array of " + std::to_string(num_envs()) +
+                             " integers, got " + Py_TYPE(actions.ptr())->tp_name);
+      }
+      arr = py::reinterpret_steal<py::array>(converted.release());
     }
     const char kind = arr.dtype().kind();
     if (kind != 'i' && kind != 'u') {
