@@ -11,6 +11,7 @@
 
 #include <atomic>
 #include <cstring>
+#include <exception>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -68,6 +69,13 @@ class BusyGuard {
  private:
   std::atomic<bool>& flag_;
 };
+
+/// Sets the Python error for a C++ exception the way the module's pybind11
+/// translators do (bind_errors), for entry points outside pybind11.
+void set_python_error(const std::exception_ptr& error);
+
+/// A new 1-D numpy array of `n` entries of `dtype` (a new reference).
+PyObject* new_vector(const py::dtype& dtype, py::ssize_t n);
 
 /// How an environment's observation reaches Python.
 enum class ObsMode {

@@ -87,16 +87,72 @@ py::dict info_dict(const envs::EnvInfo& info, const std::string& registry_name, 
   return d;
 }
 
+namespace {
+/// The Python types of bind_errors, for set_python_error.
+struct ErrorTypes {
+  PyObject* env_error = nullptr;
+  PyObject* closed = nullptr;
+  PyObject* reset_needed = nullptr;
+  PyObject* concurrent = nullptr;
+  PyObject* invalid_action = nullptr;
+  PyObject* invalid_option = nullptr;
+  PyObject* parse_error = nullptr;
+};
+ErrorTypes error_types;
+}  // namespace
+
 void bind_errors(py::module_& m) {
   // pybind11 tries the most recently registered translator first, so the
   // base class envs::Error comes first and its subclasses after it.
   auto& env_error = py::register_exception<envs::Error>(m, "EnvError", PyExc_RuntimeError);
-  py::register_exception<ClosedEnv>(m, "ClosedEnvError", env_error);
-  py::register_exception<ResetNeeded>(m, "ResetNeeded", env_error);
-  py::register_exception<ConcurrentUse>(m, "ConcurrentUseError", env_error);
-  py::register_exception<envs::InvalidAction>(m, "InvalidAction", PyExc_ValueError);
-  py::register_exception<envs::InvalidOption>(m, "InvalidOption", PyExc_ValueError);
-  py::register_exception<envs::ParseError>(m, "ParseError", PyExc_ValueError);
+  error_types.env_error = env_error.ptr();
+  error_types.closed = py::register_exception<ClosedEnv>(m, "ClosedEnvError", env_error).ptr();
+  error_types.reset_needed = py::register_exception<ResetNeeded>(m, "ResetNeeded", env_error).ptr();
+  error_types.concurrent = py::register_exception<ConcurrentUse>(m, "ConcurrentUseError", env_error).ptr();
+  error_types.invalid_action =
+      py::register_exception<envs::InvalidAction>(m, "InvalidAction", PyExc_ValueError).ptr();
+  error_types.invalid_option =
+      py::register_exception<envs::InvalidOption>(m, "InvalidOption", PyExc_ValueError).ptr();
+  error_types.parse_error = py::register_exception<envs::ParseError>(m, "ParseError", PyExc_ValueError).ptr();
+}
+
+void set_python_error(const std::exception_ptr& error) {
+  try {
+    std::rethrow_exception(error);
+  } catch (py::error_already_set& e) {
+    e.restore();
+  } catch (const py::builtin_exception& e) {
+    e.set_error();
+  } catch (const ClosedEnv& e) {
+    PyErr_SetString(error_types.closed, e.what());
+  } catch (const ResetNeeded& e) {
+    PyErr_SetString(error_types.reset_needed, e.what());
+  } catch (const ConcurrentUse& e) {
+    PyErr_SetString(error_types.concurrent, e.what());
+  } catch (const envs::InvalidAction& e) {
+    PyErr_SetString(error_types.invalid_action, e.what());
+  } catch (const envs::InvalidOption& e) {
+    PyErr_SetString(error_types.invalid_option, e.what());
+  } catch (const envs::ParseError& e) {
+    PyErr_SetString(error_types.parse_error, e.what());
+  } catch (const envs::Error& e) {
+    PyErr_SetString(error_types.env_error, e.what());
+  } catch (const std::bad_alloc&) {
+    PyErr_NoMemory();
+  } catch (const std::exception& e) {
+    PyErr_SetString(PyExc_RuntimeError, e.what());
+  } catch (...) {
+    PyErr_SetString(PyExc_RuntimeError, "unknown C++ exception");
+  }
+}
+
+PyObject* new_vector(const py::dtype& dtype, py::ssize_t n) {
+  auto& api = py::detail::npy_api::get();
+  Py_intptr_t dim = n;
+  Py_INCREF(dtype.ptr());  // PyArray_NewFromDescr steals the descriptor
+  PyObject* out = api.PyArray_NewFromDescr_(api.PyArray_Type_, dtype.ptr(), 1, &dim, nullptr, nullptr, 0, nullptr);
+  if (out == nullptr) throw py::error_already_set();
+  return out;
 }
 
 namespace {
@@ -200,14 +256,26 @@ class EnvCore {
     obs_ = env_->make_observation();
   }
 
-  py::object step(py::handle action) {
+  /// (obs, reward, terminated, truncated, info) as a new reference.
+  PyObject* step(PyObject* action) {
     BusyGuard guard(busy_, "step");
     const long long a = action_value(action, info_.name);
     envs::Env& e = env("step");
     if (!ready_) throw ResetNeeded(info_.name + ": step() before reset(); call reset() first");
     if (a < 0 || a >= info_.num_actions) throw_invalid_action(info_, a, "step: ");
     const envs::StepResult r = e.step(static_cast<int>(a));
-    return py::make_tuple(observe_unlocked(e), r.reward, r.terminal, r.truncated, py::dict());
+    py::object obs = observe_unlocked(e);
+    py::object reward = py::reinterpret_steal<py::object>(PyFloat_FromDouble(r.reward));
+    py::object info = py::reinterpret_steal<py::object>(PyDict_New());
+    if (!reward || !info) throw py::error_already_set();
+    PyObject* out = PyTuple_New(5);
+    if (out == nullptr) throw py::error_already_set();
+    PyTuple_SET_ITEM(out, 0, obs.release().ptr());
+    PyTuple_SET_ITEM(out, 1, reward.release().ptr());
+    PyTuple_SET_ITEM(out, 2, py::bool_(r.terminal).release().ptr());
+    PyTuple_SET_ITEM(out, 3, py::bool_(r.truncated).release().ptr());
+    PyTuple_SET_ITEM(out, 4, info.release().ptr());
+    return out;
   }
 
   py::object reset(py::handle seed) {
@@ -374,7 +442,7 @@ class EnvCore {
 
   py::object observe_unlocked(const envs::Env& e) {
     e.observe(obs_);
-    py::array out(dtype_, py::array::ShapeContainer{static_cast<py::ssize_t>(width_)});
+    auto out = py::reinterpret_steal<py::array>(new_vector(dtype_, width_));
     write_row(obs_, mode_, width_, out.mutable_data());
     return out;
   }
@@ -392,6 +460,24 @@ class EnvCore {
   std::atomic<bool> busy_{false};
 };
 
+// Note [raw step]: step() is the call a Python loop makes millions of times,
+// so it is a plain METH_O method of the class (PyDescr_NewMethod) rather
+// than a pybind11 function: pybind11's dispatcher (overload records,
+// argument loaders, the return caster) costs about as much as the
+// environment's step itself. Everything else goes through pybind11.
+PyObject* env_step_entry(PyObject* self, PyObject* action) {
+  try {
+    return py::cast<EnvCore&>(py::handle(self)).step(action);
+  } catch (...) {
+    set_python_error(std::current_exception());
+    return nullptr;
+  }
+}
+
+PyMethodDef env_step_def = {
+    "step", env_step_entry, METH_O,
+    "step(action) -> (observation, reward, terminated, truncated, info): applies one action (an integer)."};
+
 }  // namespace
 
 void bind_envs(py::module_& m) {
@@ -401,10 +487,9 @@ void bind_envs(py::module_& m) {
   m.def("mazebase_vocabulary", &envs::MazeBaseLightKey::vocabulary,
         "The 78 MazeBase feature words in channel order.");
 
-  py::class_<EnvCore>(m, "EnvCore", "The C++ half of msp.Env (python/msp/envs.py); use msp.make.")
-      .def(py::init<const std::string&, const std::map<std::string, std::string>&, const std::string&>(),
+  py::class_<EnvCore> core(m, "EnvCore", "The C++ half of msp.Env (python/msp/envs.py); use msp.make.");
+  core.def(py::init<const std::string&, const std::map<std::string, std::string>&, const std::string&>(),
            py::arg("name"), py::arg("options"), py::arg("obs_mode") = "dense")
-      .def("step", &EnvCore::step, py::arg("action"))
       .def("_reset", &EnvCore::reset, py::arg("seed"))
       .def("_observe", &EnvCore::observe)
       .def("_close", &EnvCore::close)
@@ -417,6 +502,10 @@ void bind_envs(py::module_& m) {
       .def("_items", &EnvCore::items)
       .def("_maze_state", &EnvCore::maze_state)
       .def("_display", &EnvCore::display);
+  // Note [raw step]
+  PyObject* step = PyDescr_NewMethod(reinterpret_cast<PyTypeObject*>(core.ptr()), &env_step_def);
+  if (step == nullptr) throw py::error_already_set();
+  core.attr("step") = py::reinterpret_steal<py::object>(step);
 }
 
 }  // namespace msp_python
