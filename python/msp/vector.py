@@ -131,16 +131,16 @@ class VectorEnv:
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
         """Steps every environment with ``actions`` (num_envs integers)."""
-        obs, rewards, terminated, truncated, final_obs, final_mask = self._core._step(actions)
-        infos: dict[str, Any] = {}
-        if self.autoreset_mode == "same_step" and final_mask.any():
-            ended = final_mask.copy()
-            finals = np.full(self.num_envs, None, dtype=object)
-            for i in np.flatnonzero(ended):
-                finals[i] = final_obs[i].copy()
-            infos = {"final_obs": finals, "_final_obs": ended, "final_info": {}, "_final_info": ended.copy()}
-        if self.copy:
-            return obs.copy(), rewards.copy(), terminated.copy(), truncated.copy(), infos
+        obs, rewards, terminated, truncated, ended = self._core._step(actions, self.copy)
+        if not ended:
+            return obs, rewards, terminated, truncated, {}
+        # same-step: gymnasium's final_obs (an object array, None where no episode ended) and final_info
+        mask = self._core._final_mask().copy()
+        final_obs = self._core._final_obs()
+        finals = np.full(self.num_envs, None, dtype=object)
+        for i in np.flatnonzero(mask):
+            finals[i] = final_obs[i].copy()
+        infos = {"final_obs": finals, "_final_obs": mask, "final_info": {}, "_final_info": mask.copy()}
         return obs, rewards, terminated, truncated, infos
 
     def close(self) -> None:

@@ -323,10 +323,12 @@ class VectorCore {
     return obs_;
   }
 
-  /// Steps every environment with `actions` (num_envs integers). Returns the
-  /// internal buffers (obs, rewards, terminated, truncated, final_obs,
-  /// final_mask); msp.vector copies them unless copy=False.
-  py::tuple step(py::handle actions) {
+  /// Steps every environment with `actions` (num_envs integers). Returns
+  /// (obs, rewards, terminated, truncated, ended): fresh copies of the
+  /// buffers, or the buffers themselves when `copy` is false; `ended` is
+  /// whether a same-step reset happened (final_obs() and final_mask() then
+  /// say where).
+  py::tuple step(py::handle actions, bool copy) {
     check_fork();
     BusyGuard guard(busy_, "step");
     check_open("step");
@@ -334,8 +336,18 @@ class VectorCore {
     if (!ready_) throw ResetNeeded(name_ + ": step() before reset(); call reset() first");
     const std::int64_t* a = actions_.data();
     run([&](int b, int e, int task) { batch_->step(b, e, task, a, same_step_, out_); });
-    return py::make_tuple(obs_, rewards_, terminated_, truncated_, final_obs_, final_mask_);
+    bool ended = false;
+    if (same_step_) {
+      for (int i = 0; i < num_envs() && !ended; ++i) ended = out_.final_mask[i];
+    }
+    if (!copy) return py::make_tuple(obs_, rewards_, terminated_, truncated_, ended);
+    return py::make_tuple(copy_of(obs_), copy_of(rewards_), copy_of(terminated_), copy_of(truncated_), ended);
   }
+
+  /// The same-step final observations (rows where final_mask() is set are
+  /// valid) and their mask, as the internal buffers.
+  py::array final_obs() const { return final_obs_; }
+  py::array final_mask() const { return final_mask_; }
 
   void close() {
     BusyGuard guard(busy_, "close");
@@ -349,6 +361,12 @@ class VectorCore {
   py::dict info() const { return info_dict(info_, name_, mode_); }
 
  private:
+  static py::object copy_of(const py::array& a) {
+    PyObject* c = py::detail::npy_api::get().PyArray_NewCopy_(a.ptr(), 0 /* NPY_CORDER */);
+    if (c == nullptr) throw py::error_already_set();
+    return py::reinterpret_steal<py::object>(c);
+  }
+
   template <class E>
   std::unique_ptr<Batch> make_batch() {
     return std::make_unique<TypedBatch<E>>(envs_, rngs_, autoreset_, mode_, width_, threads_);
@@ -485,7 +503,9 @@ void bind_vector(py::module_& m) {
            py::arg("name"), py::arg("options"), py::arg("num_envs"), py::arg("num_threads") = 1,
            py::arg("autoreset_mode") = "next_step", py::arg("obs_mode") = "dense")
       .def("_reset", &VectorCore::reset, py::arg("seeds"))
-      .def("_step", &VectorCore::step, py::arg("actions"))
+      .def("_step", &VectorCore::step, py::arg("actions"), py::arg("copy"))
+      .def("_final_obs", &VectorCore::final_obs)
+      .def("_final_mask", &VectorCore::final_mask)
       .def("_close", &VectorCore::close)
       .def_property_readonly("closed", &VectorCore::closed)
       .def_property_readonly("num_envs", &VectorCore::num_envs)
