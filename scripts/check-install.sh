@@ -9,6 +9,8 @@
 #      GoogleTest and Google Benchmark are hidden from find_package;
 #   4. `cpack -G DEB`, `dpkg -i`, the examples against /usr, `dpkg -r`, and
 #      no file of the package left behind.
+# In 1 and 4, when the build has the Python module, `import msp` from the
+# installed package (test/python/test_install.py asserts msp.__file__).
 # Reuses the build (default build/, e.g. the Release build of
 # scripts/run-tests.sh); nothing of msp is recompiled. Step 4 needs root (or
 # passwordless sudo) and refuses to run if a package named msp is installed.
@@ -55,6 +57,21 @@ build_examples() {
   done
 }
 
+# check_python LABEL MODULE_DIR [PYTHONPATH]: test/python/test_install.py with
+# the build's interpreter: `import msp` must load MODULE_DIR's package, and it
+# must work. No bytecode is written (the .deb's files must stay its own).
+python_exe="$(sed -n 's/^MSP_PYTHON_EXECUTABLE:INTERNAL=//p' "$build/CMakeCache.txt")"
+python_dir="$(sed -n 's/^MSP_PYTHON_INSTALL_DIR:STRING=//p' "$build/CMakeCache.txt")"
+check_python() {
+  local label="$1" dir="$2" path="${3:-}"
+  if [ -z "$python_exe" ]; then echo "python ($label): this build has no Python module; not checked"; return; fi
+  [ -f "$dir/__init__.py" ] && compgen -G "$dir/_msp*.so" >/dev/null || fail "$label: no msp Python package in $dir"
+  (cd "$work" && env -u PYTHONPATH ${path:+PYTHONPATH="$path"} MSP_EXPECT_MODULE_DIR="$dir" PYTHONDONTWRITEBYTECODE=1 \
+     "$python_exe" -m pytest -q -p no:cacheprovider "$root/test/python/test_install.py") >"$work/python-$label.log" 2>&1 \
+    || { cat "$work/python-$label.log"; fail "import msp from $dir ($label)"; }
+  echo "python ($label): import msp from $dir: ok"
+}
+
 echo "== 1. cmake --install into a temporary prefix; the examples against it"
 prefix="$work/prefix"
 cmake --install "$build" --prefix "$prefix" >"$work/install.log"
@@ -66,6 +83,7 @@ for f in bin/msp lib/cmake/msp/mspConfig.cmake lib/cmake/msp/mspConfigVersion.cm
 done
 "$prefix/bin/msp" --version
 build_examples prefix "$prefix"
+check_python prefix "$prefix/$python_dir/msp" "$prefix/$python_dir"
 
 # The README's program and CMakeLists.txt ("Using msp as a library"), verbatim.
 readme="$work/readme"
@@ -172,6 +190,7 @@ deb_installed=1
 /usr/bin/msp --version
 pkg-config --exists --print-errors msp
 build_examples deb ""
+check_python deb "/usr/$python_dir/msp"
 "${sudo_cmd[@]}" dpkg -r msp >"$work/dpkg-r.log" 2>&1 || { cat "$work/dpkg-r.log"; fail "dpkg -r msp"; }
 deb_installed=0
 if dpkg-query -W -f='${Status}' msp 2>/dev/null | grep -q "installed"; then fail "msp still installed after dpkg -r"; fi

@@ -13,6 +13,8 @@ packages=(
   clang libclang-rt-14-dev   # libFuzzer + the sanitizer runtimes (scripts/fuzz.sh)
   clang-format clang-tidy    # scripts/check-format.sh, scripts/check-tidy.sh
   python3                    # scripts/check-anchors.sh (standard library only)
+  python3-dev pybind11-dev   # the msp Python module (python/, docs/python.md)
+  python3-numpy python3-pytest python3-pandas   # its tests (test/python/) and docs/python.md
 )
 
 missing=()

@@ -6,7 +6,8 @@ Measured, interleaved over --rounds rounds (medians reported):
   cpp            `msp bench --workload env-acrobot` (the C++ step + observation, random actions, cap 1000)
   msp.make       one env through msp.Env.step in a Python loop (the same work, cap 1000)
   msp.vector     N envs per msp.vector step (N = 1, 16, 256; 1 and 2 threads), next-step autoreset
-  numpy loop     N numpy Acrobots, one env per call, the way gymnasium's SyncVectorEnv loops
+  numpy loop     N numpy Acrobots, one env per call, the way gymnasium 1.0's SyncVectorEnv.step loops
+                 (next-step autoreset, observations stacked into one array, results copied; no wrappers)
   numpy batch    one numpy step over all N envs at once (arrays of shape (N,))
 
 The numpy Acrobot is written here from the equations of docs/environments.md
@@ -209,16 +210,26 @@ def numpy_loop(n: int):
     calls = max(1, 256 // n)
     pool = [rng.integers(3, size=n).tolist() for _ in range(calls)]
     done = [False] * n
+    obs_out = np.zeros((n, 6))
+    rewards = np.zeros(n)
+    terms = np.zeros(n, dtype=bool)
+    truncs = np.zeros(n, dtype=bool)
 
-    def cycle():  # gymnasium 1.0's SyncVectorEnv loop: next-step autoreset, one env per call
+    def cycle():
+        # gymnasium 1.0's SyncVectorEnv.step: one env per call with next-step autoreset, the
+        # observations concatenated into one array, the results copied out (no wrappers here).
         for actions in pool:
+            observations = []
             for i, env in enumerate(envs):
                 if done[i]:
-                    env.reset()
-                    done[i] = False
+                    o = env.reset()
+                    rewards[i], terms[i], truncs[i] = 0.0, False, False
                 else:
-                    _, _, term, trunc, _ = env.step(actions[i])
-                    done[i] = term or trunc
+                    o, rewards[i], terms[i], truncs[i], _ = env.step(actions[i])
+                observations.append(o)
+                done[i] = bool(terms[i] or truncs[i])
+            np.stack(observations, out=obs_out)
+            obs_out.copy(), rewards.copy(), terms.copy(), truncs.copy()
     return cycle, calls * n
 
 
