@@ -44,7 +44,7 @@ if [ ! -f "$build/compile_commands.json" ]; then
   exit 2
 fi
 if [ "$#" -gt 0 ]; then files=("$@"); else
-  mapfile -t files < <(git ls-files -- 'autograd/*.cpp' 'nn/*.cpp' 'envs/*.cpp' 'selfplay/*.cpp' 'bin/*.cpp')
+  mapfile -t files < <(git ls-files -- 'autograd/*.cpp' 'nn/*.cpp' 'envs/*.cpp' 'selfplay/*.cpp' 'bin/*.cpp' 'python/src/*.cpp')
 fi
 
 out="$(mktemp -d)"

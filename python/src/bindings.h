@@ -10,9 +10,9 @@
 #include <pybind11/pybind11.h>
 
 #include <atomic>
+#include <cstdint>
 #include <cstring>
 #include <exception>
-#include <cstdint>
 #include <map>
 #include <memory>
 #include <string>

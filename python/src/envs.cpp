@@ -56,8 +56,7 @@ std::uint64_t to_seed(py::handle seed) {
   const unsigned long long v = PyLong_AsUnsignedLongLong(index.ptr());
   if (v == static_cast<unsigned long long>(-1) && PyErr_Occurred()) {
     PyErr_Clear();
-    throw py::value_error("seed must be a non-negative integer below 2**64, got " +
-                          py::str(index).cast<std::string>());
+    throw py::value_error("seed must be a non-negative integer below 2**64, got " + py::str(index).cast<std::string>());
   }
   return static_cast<std::uint64_t>(v);
 }
@@ -109,10 +108,8 @@ void bind_errors(py::module_& m) {
   error_types.closed = py::register_exception<ClosedEnv>(m, "ClosedEnvError", env_error).ptr();
   error_types.reset_needed = py::register_exception<ResetNeeded>(m, "ResetNeeded", env_error).ptr();
   error_types.concurrent = py::register_exception<ConcurrentUse>(m, "ConcurrentUseError", env_error).ptr();
-  error_types.invalid_action =
-      py::register_exception<envs::InvalidAction>(m, "InvalidAction", PyExc_ValueError).ptr();
-  error_types.invalid_option =
-      py::register_exception<envs::InvalidOption>(m, "InvalidOption", PyExc_ValueError).ptr();
+  error_types.invalid_action = py::register_exception<envs::InvalidAction>(m, "InvalidAction", PyExc_ValueError).ptr();
+  error_types.invalid_option = py::register_exception<envs::InvalidOption>(m, "InvalidOption", PyExc_ValueError).ptr();
   error_types.parse_error = py::register_exception<envs::ParseError>(m, "ParseError", PyExc_ValueError).ptr();
 }
 
@@ -345,8 +342,7 @@ class EnvCore {
     if (arr.ndim() != 1 || arr.shape(0) != dim) {
       std::string shape;
       for (py::ssize_t i = 0; i < arr.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(arr.shape(i));
-      throw py::value_error(info_.name + ": state must have shape (" + std::to_string(dim) + ",), got (" + shape +
-                            ")");
+      throw py::value_error(info_.name + ": state must have shape (" + std::to_string(dim) + ",), got (" + shape + ")");
     }
     const double* v = arr.data();
     for (int i = 0; i < dim; ++i) {
@@ -402,8 +398,8 @@ class EnvCore {
     d["steps"] = mb.steps_taken();
     d["generation_attempts"] = mb.generation_attempts();
     const envs::MazeGeneration& g = mb.last_generation();
-    d["wall"] = py::dict(py::arg("dim") = g.wall_dim, py::arg("line") = g.wall_line,
-                         py::arg("opening") = g.wall_opening);
+    d["wall"] =
+        py::dict(py::arg("dim") = g.wall_dim, py::arg("line") = g.wall_line, py::arg("opening") = g.wall_opening);
     d["side"] = g.side;
     return d;
   }
@@ -484,8 +480,7 @@ void bind_envs(py::module_& m) {
   m.def("env_names", &envs::names, "The registered environment names (msp env list), sorted.");
   m.def("env_description", &envs::description, py::arg("name"), "The one-line description of an environment.");
   m.def("env_options_help", &envs::options_help, py::arg("name"), "The one-line summary of an environment's options.");
-  m.def("mazebase_vocabulary", &envs::MazeBaseLightKey::vocabulary,
-        "The 78 MazeBase feature words in channel order.");
+  m.def("mazebase_vocabulary", &envs::MazeBaseLightKey::vocabulary, "The 78 MazeBase feature words in channel order.");
 
   py::class_<EnvCore> core(m, "EnvCore", "The C++ half of msp.Env (python/msp/envs.py); use msp.make.");
   core.def(py::init<const std::string&, const std::map<std::string, std::string>&, const std::string&>(),

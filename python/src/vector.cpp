@@ -225,8 +225,8 @@ class TypedBatch final : public Batch {
 
 class VectorCore {
  public:
-  VectorCore(const std::string& name, const std::map<std::string, std::string>& options, int num_envs,
-             int num_threads, const std::string& autoreset_mode, const std::string& obs_mode)
+  VectorCore(const std::string& name, const std::map<std::string, std::string>& options, int num_envs, int num_threads,
+             const std::string& autoreset_mode, const std::string& obs_mode)
       : name_(name) {
     if (num_envs < 1) throw py::value_error("num_envs must be at least 1, got " + std::to_string(num_envs));
     if (num_threads < 1) throw py::value_error("num_threads must be at least 1, got " + std::to_string(num_threads));
@@ -449,8 +449,8 @@ class VectorCore {
     if (arr.ndim() != 1 || arr.shape(0) != num_envs()) {
       std::string shape;
       for (py::ssize_t i = 0; i < arr.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(arr.shape(i));
-      throw py::value_error(name_ + ": step: the actions must have shape (" + std::to_string(num_envs()) +
-                            ",), got (" + shape + ")");
+      throw py::value_error(name_ + ": step: the actions must have shape (" + std::to_string(num_envs()) + ",), got (" +
+                            shape + ")");
     }
     auto ints = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(arr);
     if (!ints) throw py::error_already_set();
