@@ -318,6 +318,7 @@ class VectorCore {
         seeded_[i] = true;
       }
     }
+    check_forked_during_call();
     run([&](int b, int e, int task) { batch_->reset(b, e, task, out_); });
     ready_ = true;
     return obs_;
@@ -334,6 +335,7 @@ class VectorCore {
     check_open("step");
     convert_actions(actions);
     if (!ready_) throw ResetNeeded(name_ + ": step() before reset(); call reset() first");
+    check_forked_during_call();
     const std::int64_t* a = actions_.data();
     run([&](int b, int e, int task) { batch_->step(b, e, task, a, same_step_, out_); });
     bool ended = false;
@@ -393,6 +395,17 @@ class VectorCore {
     (void)pool_.release();  // Note [fork]: abandoned on purpose
     pid_ = getpid();
     if (threads_ > 1 && !closed_) pool_ = std::make_unique<Pool>(threads_);
+  }
+
+  // A callback run by this call (the actions' __array__, a seed's
+  // __index__) may itself fork: the child then continues this very call with
+  // the parent's pool. It is refused before any environment is touched; the
+  // child's next call starts a new pool (Note [fork]).
+  void check_forked_during_call() const {
+    if (getpid() != pid_) {
+      throw envs::Error(name_ +
+                        ": the process forked inside this call (from a callback); nothing was stepped, call again");
+    }
   }
 
   void release_pool() {

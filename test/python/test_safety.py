@@ -358,3 +358,42 @@ def test_fork_after_the_threads_started():
     assert os.waitstatus_to_exitcode(status) == 0
     np.testing.assert_array_equal(np.frombuffer(data, dtype=np.float64).reshape(want.shape), want)
     vec.step(np.ones(8, dtype=np.int64))  # and the parent's threads still work
+
+
+def test_fork_inside_a_step_is_refused_in_the_child():
+    # The actions' __array__ forks while the step holds the environment: the parent's step goes on,
+    # the child's is refused before any environment is touched, and the child's next step works.
+    vec = msp.vector.make("cartpole", 4, seed=0, num_threads=2)
+    vec.reset()
+    forks = []
+
+    class ForkingActions:
+        def __array__(self, dtype=None):
+            forks.append(os.fork())
+            return np.ones(4, dtype=np.int64)
+
+    try:
+        vec.step(ForkingActions())
+        outcome = "stepped"
+    except BaseException as e:  # noqa: BLE001 - the child must reach os._exit whatever happens
+        outcome = e
+    if forks and forks[0] == 0:
+        code = 3
+        try:
+            if isinstance(outcome, msp.EnvError) and "forked inside this call" in str(outcome):
+                vec.step(np.ones(4, dtype=np.int64))
+                code = 0
+        finally:
+            os._exit(code)
+    assert outcome == "stepped"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        done, status = os.waitpid(forks[0], os.WNOHANG)
+        if done:
+            break
+        time.sleep(0.05)
+    else:
+        os.kill(forks[0], 9)
+        os.waitpid(forks[0], 0)
+        pytest.fail("the forked child hung")
+    assert os.waitstatus_to_exitcode(status) == 0
