@@ -67,7 +67,7 @@ check_python() {
   if [ -z "$python_exe" ]; then echo "python ($label): this build has no Python module; not checked"; return; fi
   [ -f "$dir/__init__.py" ] && compgen -G "$dir/_msp*.so" >/dev/null || fail "$label: no msp Python package in $dir"
   (cd "$work" && env -u PYTHONPATH ${path:+PYTHONPATH="$path"} MSP_EXPECT_MODULE_DIR="$dir" PYTHONDONTWRITEBYTECODE=1 \
-     "$python_exe" -m pytest -q -p no:cacheprovider "$root/test/python/test_install.py") >"$work/python-$label.log" 2>&1 \
+     "$python_exe" -m pytest -q -p no:cacheprovider -p no:hypothesispytest "$root/test/python/test_install.py") >"$work/python-$label.log" 2>&1 \
     || { cat "$work/python-$label.log"; fail "import msp from $dir ($label)"; }
   echo "python ($label): import msp from $dir: ok"
 }

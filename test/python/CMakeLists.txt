@@ -14,21 +14,25 @@ endif()
 set(_py_env "PYTHONPATH=${MSP_PYTHON_BUILD_DIR}" "MSP_EXPECT_MODULE_DIR=${MSP_PYTHON_BUILD_DIR}/msp"
             "PYTHONDONTWRITEBYTECODE=1")
 # Note [python under ASan]: a sanitized extension loaded into an
-# uninstrumented interpreter needs the ASan runtime first in the process
-# (LD_PRELOAD). CPython's own allocations at exit are not leaks of ours, so
+# uninstrumented interpreter needs the ASan runtime first in the process,
+# and libstdc++ loaded with it (ASan's __cxa_throw interceptor must find the
+# real one when it starts; python3 itself does not link libstdc++): both go
+# in LD_PRELOAD. CPython's own allocations at exit are not leaks of ours, so
 # LeakSanitizer is off for these tests; every other ASan and UBSan check
 # stays on.
 if(MSP_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   execute_process(COMMAND "${CMAKE_CXX_COMPILER}" -print-file-name=libasan.so OUTPUT_VARIABLE _asan_rt
                   OUTPUT_STRIP_TRAILING_WHITESPACE)
-  list(APPEND _py_env "LD_PRELOAD=${_asan_rt}" "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1"
+  execute_process(COMMAND "${CMAKE_CXX_COMPILER}" -print-file-name=libstdc++.so OUTPUT_VARIABLE _stdcxx
+                  OUTPUT_STRIP_TRAILING_WHITESPACE)
+  list(APPEND _py_env "LD_PRELOAD=${_asan_rt} ${_stdcxx}" "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1"
        "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 endif()
 
 file(GLOB _py_suites CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.py")
 foreach(_suite ${_py_suites})
   get_filename_component(_name "${_suite}" NAME_WE)
-  add_test(NAME "python.${_name}" COMMAND "${MSP_PYTHON_EXECUTABLE}" -m pytest -q -p no:cacheprovider "${_suite}"
+  add_test(NAME "python.${_name}" COMMAND "${MSP_PYTHON_EXECUTABLE}" -m pytest -q -p no:cacheprovider -p no:hypothesispytest "${_suite}"
            WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
   set_tests_properties("python.${_name}" PROPERTIES LABELS python ENVIRONMENT "${_py_env}")
 endforeach()
