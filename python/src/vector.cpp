@@ -4,8 +4,8 @@
 // allocated once, with the GIL released and the environments split over a
 // small pool of threads.
 
+#include <pthread.h>
 #include <pybind11/stl.h>
-#include <unistd.h>
 
 #include <condition_variable>
 #include <exception>
@@ -24,6 +24,14 @@
 
 namespace msp_python {
 namespace {
+
+// ---- Forks ----
+
+// How many times this process is a fork child of the process that loaded the
+// module (counted by a pthread_atfork child handler; getpid() would be a
+// system call on every step, as glibc no longer caches it).
+std::atomic<std::uint64_t> fork_count{0};
+void count_fork() { fork_count.fetch_add(1, std::memory_order_relaxed); }
 
 // ---- A fixed pool of worker threads ----
 
@@ -282,7 +290,7 @@ class VectorCore {
       out_.rewards[i] = 0.0;
       out_.terminated[i] = out_.truncated[i] = out_.final_mask[i] = false;
     }
-    pid_ = getpid();
+    forks_ = fork_count.load(std::memory_order_relaxed);
     if (threads_ > 1) pool_ = std::make_unique<Pool>(threads_);
   }
 
@@ -386,14 +394,14 @@ class VectorCore {
   // thread of the parent was inside a step or reset at the fork, the copy
   // is half-stepped and the busy flag is set: the child is refused.
   void check_fork() {
-    if (getpid() == pid_) return;
+    if (fork_count.load(std::memory_order_relaxed) == forks_) return;
     if (busy_.load()) {
       throw envs::Error(name_ +
                         ": this process was forked while another thread was stepping this vector environment; its "
                         "copy in the child is incomplete: make a new one in the child");
     }
     (void)pool_.release();  // Note [fork]: abandoned on purpose
-    pid_ = getpid();
+    forks_ = fork_count.load(std::memory_order_relaxed);
     if (threads_ > 1 && !closed_) pool_ = std::make_unique<Pool>(threads_);
   }
 
@@ -402,14 +410,14 @@ class VectorCore {
   // the parent's pool. It is refused before any environment is touched; the
   // child's next call starts a new pool (Note [fork]).
   void check_forked_during_call() const {
-    if (getpid() != pid_) {
+    if (fork_count.load(std::memory_order_relaxed) != forks_) {
       throw envs::Error(name_ +
                         ": the process forked inside this call (from a callback); nothing was stepped, call again");
     }
   }
 
   void release_pool() {
-    if (getpid() != pid_) {
+    if (fork_count.load(std::memory_order_relaxed) != forks_) {
       (void)pool_.release();  // Note [fork]
     } else {
       pool_.reset();
@@ -496,7 +504,7 @@ class VectorCore {
   std::vector<bool> autoreset_;
   std::unique_ptr<Batch> batch_;
   std::unique_ptr<Pool> pool_;
-  pid_t pid_ = 0;
+  std::uint64_t forks_ = 0;  // fork_count when pool_ was started
   std::vector<std::int64_t> actions_;
   py::array obs_, final_obs_;
   py::array_t<double> rewards_;
@@ -510,6 +518,9 @@ class VectorCore {
 }  // namespace
 
 void bind_vector(py::module_& m) {
+  // Note [fork]: the child handler counts forks for check_fork.
+  static const int atfork = pthread_atfork(nullptr, nullptr, count_fork);
+  if (atfork != 0) throw std::runtime_error("msp._msp: pthread_atfork failed");
   py::class_<VectorCore>(m, "VectorCore", "The C++ half of msp.vector.VectorEnv; use msp.vector.make.")
       .def(py::init<const std::string&, const std::map<std::string, std::string>&, int, int, const std::string&,
                     const std::string&>(),
