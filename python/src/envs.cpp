@@ -461,9 +461,23 @@ class EnvCore {
 // than a pybind11 function: pybind11's dispatcher (overload records,
 // argument loaders, the return caster) costs about as much as the
 // environment's step itself. Everything else goes through pybind11.
+//
+// The C++ object is read from pybind11's instance record when it has the
+// simple layout (one pybind11 base, as msp.Env's classes have): the method
+// descriptor has already checked that self is an EnvCore, and py::cast's
+// type lookup would hash the type's name on every call. Anything else takes
+// py::cast.
+EnvCore& env_core_of(PyObject* self) {
+  auto* inst = reinterpret_cast<py::detail::instance*>(self);
+  if (inst->simple_layout && inst->simple_holder_constructed && inst->simple_value_holder[0] != nullptr) {
+    return *static_cast<EnvCore*>(inst->simple_value_holder[0]);
+  }
+  return py::cast<EnvCore&>(py::handle(self));
+}
+
 PyObject* env_step_entry(PyObject* self, PyObject* action) {
   try {
-    return py::cast<EnvCore&>(py::handle(self)).step(action);
+    return env_core_of(self).step(action);
   } catch (...) {
     set_python_error(std::current_exception());
     return nullptr;

@@ -397,3 +397,14 @@ def test_fork_inside_a_step_is_refused_in_the_child():
         os.waitpid(forks[0], 0)
         pytest.fail("the forked child hung")
     assert os.waitstatus_to_exitcode(status) == 0
+
+
+def test_step_on_an_object_that_is_not_an_environment():
+    class NotInitialised(msp._msp.EnvCore):
+        def __init__(self):  # never calls EnvCore.__init__: no C++ environment behind it
+            pass
+
+    with pytest.raises((TypeError, RuntimeError)):
+        NotInitialised().step(0)
+    with pytest.raises(TypeError):
+        msp._msp.EnvCore.step(object(), 0)
