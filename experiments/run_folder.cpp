@@ -476,16 +476,18 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
     options.on_progress(p);
   };
 
+  bool asked_to_stop = false;
   trainer.run(batch_log, [&](selfplay::Trainer& t) {
     log.append(batch_log.take());
     if (fault.batch > 0 && t.progress().batches == fault.batch) poison(t, fault);
     if (t.progress().bob_updates - last_checkpoint_update >= every) checkpoint(t);
     report(t);
-    return stop_requested() == 0;
+    if (options.should_stop && options.should_stop()) asked_to_stop = true;
+    return stop_requested() == 0 && !asked_to_stop;
   });
   checkpoint(trainer);
   report(trainer);
-  if (const int sig = stop_requested(); sig != 0 && !trainer.finished()) {
+  if (const int sig = asked_to_stop ? SIGINT : stop_requested(); sig != 0 && !trainer.finished()) {
     timing.sync();
     throw Interrupted(sig, std::string(sig == SIGINT ? "SIGINT" : "SIGTERM") + ": " + dir.string() +
                                " stopped at batch " + std::to_string(trainer.progress().batches) + " (" +

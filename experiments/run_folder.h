@@ -64,6 +64,11 @@ struct RunOptions {
   /// Called after every batch with the current progress (throttling is the
   /// callee's business); may be empty.
   std::function<void(const RunProgress&)> on_progress;
+  /// Asked after every batch, beside the signal flag (Note [stopping on a
+  /// signal]): true stops the run at this batch boundary with a checkpoint,
+  /// as SIGINT does (Interrupted with SIGINT's number). An embedding program
+  /// (the Python module's Ctrl-C) sets it; may be empty.
+  std::function<bool()> should_stop;
   /// When another process holds the run folder's lock: wait for it (true;
   /// a duplicated Slurm task then finds the run finished, or resumes it if
   /// the holder died) or refuse at once with ConfigFileError (false).

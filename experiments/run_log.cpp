@@ -29,18 +29,41 @@ std::int64_t require_int(const json& j, const char* key, const fs::path& path, s
 
 }  // namespace
 
+struct LogLineReader::Impl {
+  std::ifstream in;
+};
+
+LogLineReader::LogLineReader(const fs::path& path) : path_(path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return;
+  impl_ = new Impl{std::ifstream(path, std::ios::binary)};
+  if (!impl_->in) {
+    delete impl_;
+    impl_ = nullptr;
+    throw LogError("cannot read " + path.string());
+  }
+  exists_ = true;
+}
+
+LogLineReader::~LogLineReader() { delete impl_; }
+
+bool LogLineReader::next(std::string& line) {
+  if (impl_ == nullptr || !std::getline(impl_->in, line)) return false;
+  ++line_;
+  terminated_ = !impl_->in.eof();
+  return true;
+}
+
 RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
   RunLog log;
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return log;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw LogError("cannot read " + path.string());
+  LogLineReader reader(path);
+  if (!reader.exists()) return log;
   log.exists = true;
   std::string text;
   std::int64_t line = 0;
-  while (std::getline(in, text)) {
-    ++line;
-    const bool terminated = !in.eof();
+  while (reader.next(text)) {
+    line = reader.line_number();
+    const bool terminated = reader.terminated();
     json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
     if (j.is_discarded() || !j.is_object()) {
       if (!terminated && allow_partial_tail) {

@@ -20,6 +20,38 @@
 
 namespace experiments {
 
+/// Note [one log reader]: every reader of a run's log (report, status,
+/// --finished-only, the Python module) reads its text through this class,
+/// whatever the file's format, one line at a time.
+class LogLineReader {
+ public:
+  /// Opens `path` (a log.jsonl). LogError if it exists but cannot be read;
+  /// a missing file reads as empty (exists() false).
+  explicit LogLineReader(const std::filesystem::path& path);
+  LogLineReader(const LogLineReader&) = delete;
+  LogLineReader& operator=(const LogLineReader&) = delete;
+  ~LogLineReader();
+  /// The next line without its '\n'; false at the end. A last line with no
+  /// '\n' (a run being written, or torn by a crash) is returned too, with
+  /// terminated() false.
+  bool next(std::string& line);
+  /// Whether the line next() returned last ended in '\n'.
+  bool terminated() const { return terminated_; }
+  /// Whether the file exists.
+  bool exists() const { return exists_; }
+  /// 1-based number of the line next() returned last.
+  std::int64_t line_number() const { return line_; }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  struct Impl;
+  std::filesystem::path path_;
+  Impl* impl_ = nullptr;
+  bool exists_ = false;
+  bool terminated_ = true;
+  std::int64_t line_ = 0;
+};
+
 /// One self-play episode of a log.jsonl, for the curriculum diagnostics.
 struct SelfPlayEntry {
   std::int64_t target_before = 0;  ///< target episodes the log had recorded before this line
