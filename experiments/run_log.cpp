@@ -29,6 +29,8 @@ std::int64_t require_int(const json& j, const char* key, const fs::path& path, s
 
 }  // namespace
 
+fs::path run_log_path(const fs::path& dir) { return dir / "log.jsonl"; }
+
 struct LogLineReader::Impl {
   std::ifstream in;
 };

@@ -20,6 +20,9 @@
 
 namespace experiments {
 
+/// The log file of the run folder `dir` (DIR/log.jsonl).
+std::filesystem::path run_log_path(const std::filesystem::path& dir);
+
 /// Note [one log reader]: every reader of a run's log (report, status,
 /// --finished-only, the Python module) reads its text through this class,
 /// whatever the file's format, one line at a time.
