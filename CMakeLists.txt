@@ -91,6 +91,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SuiteSparse REQUIRED COMPONENTS CHOLMOD UMFPACK)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(zstd 1.5 REQUIRED)  # Debian: libzstd-dev (its CMake package)
 if(NOT MSP_LIBRARIES_ONLY)  # the command line's own dependencies
   find_package(CLI11 REQUIRED)
   find_package(fmt REQUIRED)

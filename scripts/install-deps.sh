@@ -9,12 +9,14 @@ packages=(
   libeigen3-dev libsuitesparse-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libfmt-dev zlib1g-dev
+  libzstd-dev zstd           # compressed run logs and checkpoints (io/zstd.h); the zstd tool reads them
   gnuplot-nox
   clang libclang-rt-14-dev   # libFuzzer + the sanitizer runtimes (scripts/fuzz.sh)
   clang-format clang-tidy    # scripts/check-format.sh, scripts/check-tidy.sh
   python3                    # scripts/check-anchors.sh (standard library only)
   python3-dev pybind11-dev   # the msp Python module (python/, docs/python.md)
   python3-numpy python3-pytest python3-pandas   # its tests (test/python/) and docs/python.md
+  python3-zstandard          # pandas reads log.jsonl.zst (docs/report.md)
 )
 
 missing=()
