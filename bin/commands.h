@@ -39,6 +39,8 @@ void add_train_command(CLI::App& app);
 void add_experiment_command(CLI::App& app);
 /// `msp report`: an experiment's tables and figures (bin/report_command.cpp).
 void add_report_command(CLI::App& app);
+/// `msp log cat | check | compress` (bin/log_command.cpp).
+void add_log_command(CLI::App& app);
 /// `msp selftest`: the autograd gradient-check self-test.
 void add_selftest_command(CLI::App& app);
 /// `msp bench`: steps per second of a workload (bin/bench_command.cpp).

@@ -53,12 +53,14 @@ bool regular_or_missing(const fs::path& p) {
 std::string damage(const fs::path& dir, const selfplay::Config& config, bool finished) {
   std::error_code ec;
   if (!fs::exists(fs::symlink_status(dir, ec))) return "";
-  const bool has_log = fs::exists(fs::symlink_status(dir / "log.jsonl", ec));
+  const fs::path log = run_log_path(dir);
+  const bool has_log = fs::exists(fs::symlink_status(log, ec));
   const std::string why = run_config_mismatch(dir, config);
   if (!why.empty() && (why != "it has no config.toml" || has_log || finished)) {
     return why + ": not a run of its label; move it away or delete it";
   }
-  for (const char* f : {"log.jsonl", "summary.json", "exploration.jsonl", "timing.jsonl"}) {
+  for (const char* f :
+       {"log.jsonl", "log.jsonl.zst", "summary.json", "exploration.jsonl", "exploration.jsonl.zst", "timing.jsonl"}) {
     if (!regular_or_missing(dir / f)) return std::string(f) + " is not a regular file";
   }
   if (finished) {
@@ -67,13 +69,13 @@ std::string damage(const fs::path& dir, const selfplay::Config& config, bool fin
       return "its summary.json does not read back as a finished run of " + std::to_string(config.target_episodes) +
              " target episodes; start the run over";
     }
-    if (!has_log) return "finished (summary.json) but log.jsonl is missing; start the run over";
+    if (!has_log) return "finished (summary.json) but its log is missing; start the run over";
     if (const std::int64_t logged = log_target_episodes(dir); logged != *n) {
-      return "finished (summary.json) but log.jsonl ends at target episode " + std::to_string(logged) + " of " +
-             std::to_string(*n) + "; start the run over";
+      return "finished (summary.json) but " + log.filename().string() + " ends at target episode " +
+             std::to_string(logged) + " of " + std::to_string(*n) + "; start the run over";
     }
-    if (config.selfplay_enabled() && !fs::exists(dir / "exploration.jsonl")) {
-      return "finished (summary.json) but exploration.jsonl is missing; start the run over";
+    if (config.selfplay_enabled() && !fs::exists(run_exploration_path(dir))) {
+      return "finished (summary.json) but its exploration pairs are missing; start the run over";
     }
     return "";
   }
@@ -87,7 +89,7 @@ RunState folder_state(const Plan& plan, std::size_t i) {
   RunState s;
   s.total_episodes = plan.experiment.runs[i].config.target_episodes;
   s.episodes = logged_target_episodes(dir);
-  s.last_line = io::last_line(dir / "log.jsonl");
+  s.last_line = log_last_line(run_log_path(dir));
   const bool finished = run_finished(dir);
   const bool running = !finished && run_locked(dir);
   if (!running) {
@@ -101,7 +103,7 @@ RunState folder_state(const Plan& plan, std::size_t i) {
     s.kind = RunStateKind::Done;
   } else if (running) {
     s.kind = RunStateKind::Running;
-  } else if (fs::exists(dir / "log.jsonl")) {
+  } else if (fs::exists(run_log_path(dir))) {
     s.kind = RunStateKind::Failed;
     s.detail = "stopped";
   } else {

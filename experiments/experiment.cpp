@@ -288,7 +288,8 @@ bool keeps_runs(const Experiment& before, const Experiment& now) {
   for (const ExperimentRun& x : before.runs) {
     const auto y =
         std::find_if(now.runs.begin(), now.runs.end(), [&](const ExperimentRun& r) { return r.name == x.name; });
-    if (y == now.runs.end() || x.dir != y->dir || x.config.to_key_values() != y->config.to_key_values()) return false;
+    if (y == now.runs.end() || x.dir != y->dir || x.config.identity_key_values() != y->config.identity_key_values())
+      return false;
   }
   return true;
 }

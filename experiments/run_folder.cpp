@@ -32,6 +32,7 @@
 #include "experiments/run_log.h"
 #include "io/file.h"
 #include "io/lock.h"
+#include "io/zstd.h"
 #include "nn/checkpoint.h"
 #include "nn/safetensors.h"
 #include "selfplay/trainer.h"
@@ -117,7 +118,15 @@ std::string log_misfit(const fs::path& log, std::int64_t offset) {
     return log.filename().string() + " has " + std::to_string(st.st_size) + " bytes, fewer than the " +
            std::to_string(offset) + " that";
   }
-  if (offset > 0) {
+  if (offset > 0 && io::is_zstd_file(log)) {
+    // The offset must end a frame: the frames from the start reach it exactly.
+    std::ifstream in(log, std::ios::binary);
+    std::string head(static_cast<std::size_t>(offset), '\0');
+    if (!in.read(head.data(), offset)) throw IoError("cannot read " + log.string() + ": " + io::errno_text(errno));
+    if (io::walk_frames(head).complete != offset) {
+      return log.filename().string() + " has no frame boundary at byte " + std::to_string(offset) + ", where";
+    }
+  } else if (offset > 0) {
     std::ifstream in(log, std::ios::binary);
     in.seekg(offset - 1);
     char c = 0;
@@ -125,6 +134,11 @@ std::string log_misfit(const fs::path& log, std::int64_t offset) {
     if (c != '\n') return log.filename().string() + " has no line end at byte " + std::to_string(offset) + ", where";
   }
   return "";
+}
+
+bool is_link(const fs::path& p) {
+  struct stat st {};
+  return ::lstat(p.c_str(), &st) == 0 && S_ISLNK(st.st_mode);
 }
 
 struct CheckpointFile {
@@ -149,7 +163,7 @@ std::vector<CheckpointFile> checkpoint_files(const fs::path& dir) {
 // Removes what interrupted atomic writes left in the run folder and its
 // checkpoints/ (".<name>.tmp.<pid>.<n>", nn::safetensors::write_file_atomically).
 // The caller holds the run folder's lock, so no writer of ours is alive.
-void remove_stale_temporaries(const fs::path& dir) {
+void remove_temporaries(const fs::path& dir) {
   for (const fs::path& d : {dir, dir / "checkpoints"}) {
     std::error_code ec;
     for (fs::directory_iterator it(d, ec), end; !ec && it != end; it.increment(ec)) {
@@ -178,7 +192,7 @@ void remove_stale_temporaries(const fs::path& dir) {
       selfplay::Trainer probe(config);
       const auto extra = probe.load_checkpoint(it->path);
       const auto off = extra.find("log_bytes");
-      if (off != extra.end() && log_misfit(dir / "log.jsonl", off->second).empty()) {
+      if (off != extra.end() && log_misfit(run_log_path(dir), off->second).empty()) {
         std::string list;
         for (const auto& n : newer) list += (list.empty() ? "" : ", ") + n;
         advice = "; or resume from " + it->path.filename().string() +
@@ -193,7 +207,7 @@ void remove_stale_temporaries(const fs::path& dir) {
   throw DamagedRunError("run " + dir.string() + " is damaged: " + misfit + " its checkpoint " +
                         newest_path.filename().string() +
                         " accounts for; msp does not resume it (that would invent the missing lines). To recover: "
-                        "start the run over (delete its log.jsonl, timing.jsonl and checkpoints/, keep config.toml)" +
+                        "start the run over (delete its log, timing.jsonl and checkpoints/, keep config.toml)" +
                         advice);
 }
 
@@ -312,6 +326,12 @@ void prepare_run_dir(const fs::path& dir, const selfplay::Config& config) {
       throw ConfigFileError(dir.string() + " holds a run with a different configuration (" + why +
                             "); use another --out folder or delete it");
     }
+    // The same run, recorded otherwise (Note [run identity]): config.toml
+    // takes the new log.* and checkpoint.keep, which apply from now on.
+    const std::string text = to_toml(config);
+    if (io::read_file(config_path) != text && load_config_file(config_path).to_key_values() != config.to_key_values()) {
+      io::write_text_atomically(config_path, text);
+    }
   } else {
     io::write_text_atomically(config_path, to_toml(config));
   }
@@ -338,7 +358,7 @@ std::string checkpoint_damage(const fs::path& dir, const selfplay::Config& confi
   }
   const auto it = extra.find("log_bytes");
   if (it == extra.end()) return "its newest valid checkpoint has no log offset";
-  const std::string misfit = log_misfit(dir / "log.jsonl", it->second);
+  const std::string misfit = log_misfit(run_log_path(dir), it->second);
   if (misfit.empty()) return "";
   return misfit + " its checkpoint " + fs::path(latest.checkpoint->source()).filename().string() +
          " accounts for; `msp train --resume " + dir.string() + "` says how to recover";
@@ -353,9 +373,241 @@ std::int64_t logged_target_episodes(const fs::path& dir) {
 
 bool run_locked(const fs::path& dir) { return io::is_locked(dir / ".lock"); }
 
+void remove_stale_temporaries(const fs::path& dir) { remove_temporaries(dir); }
+
 bool run_finished(const fs::path& dir) { return fs::exists(dir / "summary.json"); }
 
 selfplay::Config read_run_config(const fs::path& dir) { return load_config_file(dir / "config.toml"); }
+
+namespace {
+
+// The recent window of target rewards as a checkpoint keeps it: raw doubles.
+std::string encode_recent(const std::deque<double>& recent) {
+  std::string out(recent.size() * sizeof(double), '\0');
+  std::size_t k = 0;
+  for (double r : recent) {
+    std::memcpy(out.data() + k, &r, sizeof r);
+    k += sizeof r;
+  }
+  return out;
+}
+
+std::deque<double> decode_recent(const std::string& bytes) {
+  if (bytes.size() % sizeof(double) != 0 || bytes.size() / sizeof(double) > kRecentWindow) {
+    throw InputError("checkpoint: run.recent_rewards holds " + std::to_string(bytes.size()) + " bytes, not up to " +
+                     std::to_string(kRecentWindow) + " doubles");
+  }
+  std::deque<double> out;
+  for (std::size_t k = 0; k < bytes.size(); k += sizeof(double)) {
+    double r = 0;
+    std::memcpy(&r, bytes.data() + k, sizeof r);
+    out.push_back(r);
+  }
+  return out;
+}
+
+// Note [run sessions]: one process's turn at a run folder, from taking its
+// lock to the summary: resume (the newest valid checkpoint, the log cut back
+// to its offset and checked, older checkpoints pruned), the batches with
+// their log and checkpoints, and the end (Alice's pairs, the summary).
+class RunSession {
+ public:
+  RunSession(const fs::path& dir, const selfplay::Config& config, const RunOptions& options)
+      : dir_(dir), config_(config), options_(options), trainer_(config) {}
+
+  void resume();
+  void train();
+  void finish();
+
+ private:
+  void prune_older(const nn::LatestCheckpoint& latest);
+  void checkpoint(bool scheduled);
+  void progress_line();
+  double elapsed() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
+
+  fs::path dir_;
+  const selfplay::Config& config_;
+  const RunOptions& options_;
+  selfplay::Trainer trainer_;
+  selfplay::LogFormat format_ = selfplay::LogFormat::Zstd;
+  std::optional<LogWriter> log_;
+  std::optional<io::AppendFile> timing_;
+  std::optional<BatchLog> batch_log_;
+  std::deque<fs::path> kept_;
+  std::int64_t last_checkpoint_update_ = 0;
+  bool asked_to_stop_ = false;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+void RunSession::resume() {
+  format_ = run_log_format(dir_, config_.log_format);
+  const fs::path log_path = log_file(dir_, format_);
+  std::int64_t offset = 0;
+  std::string pending;
+  std::optional<std::deque<double>> recent;
+  const nn::LatestCheckpoint latest = nn::find_latest_checkpoint((dir_ / "checkpoints").string());
+  for (const auto& skipped : latest.skipped) {
+    std::cerr << "msp: warning: skipping damaged checkpoint " << skipped.path << ": " << skipped.reason << "\n";
+  }
+  if (latest.checkpoint) {
+    const auto extra = trainer_.load_checkpoint(*latest.checkpoint);
+    const auto it = extra.find("log_bytes");
+    if (it == extra.end()) throw InputError("checkpoint " + latest.checkpoint->source() + " has no log offset");
+    offset = it->second;
+    // Note [a resume never extends a log].
+    const std::string misfit = log_misfit(log_path, offset);
+    if (!misfit.empty()) throw_damaged(dir_, misfit, *latest.checkpoint, config_);
+    if (latest.checkpoint->has_blob("run.log_pending")) pending = latest.checkpoint->blob("run.log_pending");
+    if (latest.checkpoint->has_blob("run.recent_rewards")) {
+      recent = decode_recent(latest.checkpoint->blob("run.recent_rewards"));
+    }
+  } else if (is_link(log_path)) {
+    throw DamagedRunError("run " + dir_.string() + " is damaged: " + log_path.filename().string() +
+                          " is a symbolic link, not a file; msp writes no log through a link (delete it to start "
+                          "the run)");
+  }
+  prune_older(latest);
+  log_.emplace(log_path, format_, offset, std::move(pending));
+  timing_.emplace(dir_ / "timing.jsonl", io::complete_lines_size(dir_ / "timing.jsonl"));
+  // A checkpoint keeps the recent rewards; one written before it did reads
+  // them back from its (plain) log.
+  batch_log_.emplace(recent ? *recent : last_target_rewards(log_path, offset, kRecentWindow), config_.log_update_every,
+                     config_.log_selfplay_every);
+  last_checkpoint_update_ = trainer_.progress().bob_updates;
+}
+
+// Checkpoints of earlier sessions count towards checkpoint.keep: the valid
+// one resumed from and the newest before it stay; older ones go.
+void RunSession::prune_older(const nn::LatestCheckpoint& latest) {
+  if (!latest.checkpoint) return;
+  const std::string resumed = fs::path(latest.checkpoint->source()).filename().string();
+  std::vector<fs::path> older;  // up to and including the one resumed from
+  for (const auto& f : checkpoint_files(dir_)) {
+    older.push_back(f.path);
+    if (f.path.filename() == resumed) break;
+  }
+  while (static_cast<int>(older.size()) > std::max(1, config_.checkpoint_keep)) {
+    std::error_code ec;
+    fs::remove(older.front(), ec);
+    older.erase(older.begin());
+  }
+  kept_.assign(older.begin(), older.end());
+}
+
+// A scheduled checkpoint (or the last) ends a frame of the log; a stop
+// between them keeps the text pending in the checkpoint instead (Note
+// [compressed logs], run_log.h).
+void RunSession::checkpoint(bool scheduled) {
+  log_->add(batch_log_->take());
+  if (scheduled) {
+    log_->flush_and_sync();
+  } else {
+    log_->sync();
+  }
+  const fs::path p = checkpoint_path(dir_, trainer_.progress().batches);
+  // Note [no poisoned checkpoint]: the trainer stops at the update that
+  // produced a non-finite value, so this should never fire; it is the last
+  // guard that keeps a bad state from replacing the last good checkpoint.
+  check_finite_state(trainer_);
+  std::map<std::string, std::string> blobs{{"recent_rewards", encode_recent(batch_log_->recent())},
+                                           {"log_format", selfplay::to_string(format_)}};
+  if (!log_->pending().empty()) blobs["log_pending"] = log_->pending();
+  try {
+    trainer_.save_checkpoint(p, {{"log_bytes", log_->offset()}}, blobs);
+  } catch (const nn::Error& e) {
+    throw IoError(e.what());
+  }
+  nlohmann::ordered_json j;
+  j["kind"] = "checkpoint";
+  j["batches"] = trainer_.progress().batches;
+  j["target_episodes"] = trainer_.progress().target_episodes;
+  j["env_steps"] = trainer_.progress().env_steps;
+  j["elapsed_s"] = elapsed();
+  timing_->append(j.dump() + "\n");
+  kept_.erase(std::remove(kept_.begin(), kept_.end(), p), kept_.end());  // re-written after a resume
+  kept_.push_back(p);
+  while (static_cast<int>(kept_.size()) > config_.checkpoint_keep) {
+    std::error_code ec;
+    fs::remove(kept_.front(), ec);
+    kept_.pop_front();
+  }
+  last_checkpoint_update_ = trainer_.progress().bob_updates;
+}
+
+void RunSession::progress_line() {
+  if (!options_.on_progress) return;
+  RunProgress p;
+  p.label = options_.label;
+  p.target_episodes = trainer_.progress().target_episodes;
+  p.total_episodes = trainer_.config().target_episodes;
+  p.env_steps = trainer_.progress().env_steps;
+  p.recent_reward = batch_log_->recent_mean();
+  p.elapsed_s = elapsed();
+  p.episodes_this_session = batch_log_->session_episodes();
+  options_.on_progress(p);
+}
+
+void RunSession::train() {
+  const FaultInjection fault = fault_injection_from_env();
+  const std::int64_t every =
+      config_.checkpoint_every > 0 ? config_.checkpoint_every : options_.default_checkpoint_every;
+  trainer_.run(*batch_log_, [&](selfplay::Trainer& t) {
+    log_->add(batch_log_->take());
+    if (fault.batch > 0 && t.progress().batches == fault.batch) poison(t, fault);
+    // On multiples of `every` Bob updates: the same checkpoints (and so the
+    // same frame boundaries) whichever checkpoint a run resumed from.
+    if (t.progress().bob_updates / every > last_checkpoint_update_ / every) checkpoint(true);
+    progress_line();
+    if (options_.should_stop && options_.should_stop()) asked_to_stop_ = true;
+    return stop_requested() == 0 && !asked_to_stop_;
+  });
+  const int sig = asked_to_stop_ ? SIGINT : stop_requested();
+  const bool stopped = sig != 0 && !trainer_.finished();
+  checkpoint(!stopped);
+  progress_line();
+  if (stopped) {
+    timing_->sync();
+    throw Interrupted(sig, std::string(sig == SIGINT ? "SIGINT" : "SIGTERM") + ": " + dir_.string() +
+                               " stopped at batch " + std::to_string(trainer_.progress().batches) + " (" +
+                               std::to_string(trainer_.progress().target_episodes) +
+                               " target episodes), its checkpoint written; `msp train --resume " + dir_.string() +
+                               "` continues it exactly");
+  }
+}
+
+// Alice's (s0, sT) reservoir for the exploration analysis (docs/selfplay.md,
+// Exploration analysis), then the summary, written last.
+void RunSession::finish() {
+  std::string lines;
+  for (const auto& pr : trainer_.reservoir().pairs()) {
+    nlohmann::ordered_json j;
+    j["episode"] = pr.episode;
+    if (!pr.start.empty()) {
+      j["start"] = pr.start;
+      j["end"] = pr.end;
+    } else {
+      j["start_indices"] = pr.start_idx;
+      j["end_indices"] = pr.end_idx;
+    }
+    lines += j.dump() + "\n";
+  }
+  io::write_text_atomically(exploration_file(dir_, format_), encode_log_text(lines, format_));
+  nlohmann::ordered_json summary;
+  summary["target_episodes"] = trainer_.progress().target_episodes;
+  summary["selfplay_episodes"] = trainer_.progress().selfplay_episodes;
+  summary["env_steps"] = trainer_.progress().env_steps;
+  summary["alice_updates"] = trainer_.progress().alice_updates;
+  summary["bob_updates"] = trainer_.progress().bob_updates;
+  summary["final_recent_reward"] = batch_log_->exact_recent_mean();
+  io::write_text_atomically(dir_ / "summary.json", summary.dump(2) + "\n");
+  nlohmann::ordered_json j;
+  j["kind"] = "finished";
+  j["elapsed_s"] = elapsed();
+  timing_->append(j.dump() + "\n");
+  timing_->sync();
+}
+
+}  // namespace
 
 RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const RunOptions& options) {
   config.validate();
@@ -364,7 +616,7 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
     fs::create_directories(dir, ec);
     if (ec) throw IoError("cannot create the run folder " + dir.string() + ": " + ec.message());
   }
-  // Note [run folder lock] (run_dir.h).
+  // Note [run folder lock] (run_folder.h).
   std::optional<io::FileLock> lock(std::in_place, dir / ".lock", false);
   if (!lock->held()) {
     if (!options.wait_for_lock) {
@@ -376,157 +628,12 @@ RunStatus run_in_dir(const fs::path& dir, const selfplay::Config& config, const 
   }
   prepare_run_dir(dir, config);
   if (run_finished(dir)) return RunStatus::AlreadyFinished;
-
   remove_stale_temporaries(dir);
   check_memory(config);
-  selfplay::Trainer trainer(config);
-  std::int64_t log_bytes = 0;
-  const nn::LatestCheckpoint latest = nn::find_latest_checkpoint((dir / "checkpoints").string());
-  for (const auto& skipped : latest.skipped) {
-    std::cerr << "msp: warning: skipping damaged checkpoint " << skipped.path << ": " << skipped.reason << "\n";
-  }
-  if (latest.checkpoint) {
-    const auto extra = trainer.load_checkpoint(*latest.checkpoint);
-    const auto it = extra.find("log_bytes");
-    if (it == extra.end()) {
-      throw std::runtime_error("checkpoint " + latest.checkpoint->source() + " has no log offset");
-    }
-    log_bytes = it->second;
-    // Note [a resume never extends a log].
-    const std::string misfit = log_misfit(dir / "log.jsonl", log_bytes);
-    if (!misfit.empty()) throw_damaged(dir, misfit, *latest.checkpoint, config);
-  } else {
-    struct stat st {};
-    if (::lstat((dir / "log.jsonl").c_str(), &st) == 0 && S_ISLNK(st.st_mode)) {
-      throw DamagedRunError("run " + dir.string() +
-                            " is damaged: log.jsonl is a symbolic link, not a file; msp "
-                            "writes no log through a link (delete it to start the run)");
-    }
-  }
-  // Checkpoints of earlier sessions count towards keep_checkpoints: the
-  // valid one resumed from and the newest before it stay; older ones go.
-  std::deque<fs::path> kept;
-  {
-    const std::string resumed = latest.checkpoint ? fs::path(latest.checkpoint->source()).filename().string() : "";
-    std::vector<fs::path> older;  // up to and including the one resumed from
-    bool seen = resumed.empty();
-    for (const auto& f : checkpoint_files(dir)) {
-      if (!seen) older.push_back(f.path);
-      if (f.path.filename() == resumed) seen = true;
-    }
-    if (!resumed.empty()) {
-      while (static_cast<int>(older.size()) > std::max(1, options.keep_checkpoints)) {
-        std::error_code ec;
-        fs::remove(older.front(), ec);
-        older.erase(older.begin());
-      }
-      kept.assign(older.begin(), older.end());
-    }
-  }
-  io::AppendFile log(dir / "log.jsonl", log_bytes);
-  io::AppendFile timing(dir / "timing.jsonl", io::complete_lines_size(dir / "timing.jsonl"));
-
-  BatchLog batch_log(last_target_rewards(dir / "log.jsonl", log_bytes, kRecentWindow), config.log_update_every);
-  const FaultInjection fault = fault_injection_from_env();
-  const auto start = std::chrono::steady_clock::now();
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
-  const int every = config.checkpoint_every > 0 ? config.checkpoint_every : options.default_checkpoint_every;
-  std::int64_t last_checkpoint_update = trainer.progress().bob_updates;
-
-  auto checkpoint = [&](selfplay::Trainer& t) {
-    log.append(batch_log.take());
-    log.sync();
-    const fs::path p = checkpoint_path(dir, t.progress().batches);
-    // Note [no poisoned checkpoint]: the trainer stops at the update that
-    // produced a non-finite value, so this should never fire; it is the last
-    // guard that keeps a bad state from replacing the last good checkpoint.
-    check_finite_state(t);
-    try {
-      t.save_checkpoint(p, {{"log_bytes", log.size()}});
-    } catch (const nn::Error& e) {
-      throw IoError(e.what());
-    }
-    nlohmann::ordered_json j;
-    j["kind"] = "checkpoint";
-    j["batches"] = t.progress().batches;
-    j["target_episodes"] = t.progress().target_episodes;
-    j["env_steps"] = t.progress().env_steps;
-    j["elapsed_s"] = elapsed();
-    timing.append(j.dump() + "\n");
-    kept.erase(std::remove(kept.begin(), kept.end(), p), kept.end());  // re-written after a resume
-    kept.push_back(p);
-    while (static_cast<int>(kept.size()) > options.keep_checkpoints) {
-      std::error_code ec;
-      fs::remove(kept.front(), ec);
-      kept.pop_front();
-    }
-    last_checkpoint_update = t.progress().bob_updates;
-  };
-
-  auto report = [&](const selfplay::Trainer& t) {
-    if (!options.on_progress) return;
-    RunProgress p;
-    p.label = options.label;
-    p.target_episodes = t.progress().target_episodes;
-    p.total_episodes = t.config().target_episodes;
-    p.env_steps = t.progress().env_steps;
-    p.recent_reward = batch_log.recent_mean();
-    p.elapsed_s = elapsed();
-    p.episodes_this_session = batch_log.session_episodes();
-    options.on_progress(p);
-  };
-
-  bool asked_to_stop = false;
-  trainer.run(batch_log, [&](selfplay::Trainer& t) {
-    log.append(batch_log.take());
-    if (fault.batch > 0 && t.progress().batches == fault.batch) poison(t, fault);
-    if (t.progress().bob_updates - last_checkpoint_update >= every) checkpoint(t);
-    report(t);
-    if (options.should_stop && options.should_stop()) asked_to_stop = true;
-    return stop_requested() == 0 && !asked_to_stop;
-  });
-  checkpoint(trainer);
-  report(trainer);
-  if (const int sig = asked_to_stop ? SIGINT : stop_requested(); sig != 0 && !trainer.finished()) {
-    timing.sync();
-    throw Interrupted(sig, std::string(sig == SIGINT ? "SIGINT" : "SIGTERM") + ": " + dir.string() +
-                               " stopped at batch " + std::to_string(trainer.progress().batches) + " (" +
-                               std::to_string(trainer.progress().target_episodes) +
-                               " target episodes), its checkpoint written; `msp train --resume " + dir.string() +
-                               "` continues it exactly");
-  }
-
-  // Alice's (s0, sT) reservoir for the exploration analysis (docs/selfplay.md, Exploration analysis).
-  {
-    std::string lines;
-    for (const auto& pr : trainer.reservoir().pairs()) {
-      nlohmann::ordered_json j;
-      j["episode"] = pr.episode;
-      if (!pr.start.empty()) {
-        j["start"] = pr.start;
-        j["end"] = pr.end;
-      } else {
-        j["start_indices"] = pr.start_idx;
-        j["end_indices"] = pr.end_idx;
-      }
-      lines += j.dump() + "\n";
-    }
-    io::write_text_atomically(dir / "exploration.jsonl", lines);
-  }
-
-  nlohmann::ordered_json summary;
-  summary["target_episodes"] = trainer.progress().target_episodes;
-  summary["selfplay_episodes"] = trainer.progress().selfplay_episodes;
-  summary["env_steps"] = trainer.progress().env_steps;
-  summary["alice_updates"] = trainer.progress().alice_updates;
-  summary["bob_updates"] = trainer.progress().bob_updates;
-  summary["final_recent_reward"] = batch_log.exact_recent_mean();
-  io::write_text_atomically(dir / "summary.json", summary.dump(2) + "\n");
-  nlohmann::ordered_json j;
-  j["kind"] = "finished";
-  j["elapsed_s"] = elapsed();
-  timing.append(j.dump() + "\n");
-  timing.sync();
+  RunSession session(dir, config, options);
+  session.resume();
+  session.train();
+  session.finish();
   return RunStatus::Finished;
 }
 

@@ -116,6 +116,11 @@ std::string run_config_mismatch(const std::filesystem::path& dir, const selfplay
 /// `config`.
 std::string checkpoint_damage(const std::filesystem::path& dir, const selfplay::Config& config);
 
+/// Removes what interrupted atomic writes left in the run folder `dir` and
+/// its checkpoints/ (io::is_atomic_write_temporary). The caller holds the
+/// run folder's lock, so that no writer of ours is alive.
+void remove_stale_temporaries(const std::filesystem::path& dir);
+
 /// Whether `dir` holds a finished run (its summary.json exists).
 bool run_finished(const std::filesystem::path& dir);
 

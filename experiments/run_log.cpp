@@ -5,10 +5,12 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <memory>
 
 #include <nlohmann/json.hpp>
 
 #include "io/error.h"
+#include "io/zstd.h"
 
 namespace experiments {
 
@@ -29,20 +31,161 @@ std::int64_t require_int(const json& j, const char* key, const fs::path& path, s
 
 }  // namespace
 
-fs::path run_log_path(const fs::path& dir) { return dir / "log.jsonl"; }
+fs::path run_log_path(const fs::path& dir) {
+  std::error_code ec;
+  if (fs::exists(dir / "log.jsonl.zst", ec)) return dir / "log.jsonl.zst";
+  return dir / "log.jsonl";
+}
 
+fs::path run_exploration_path(const fs::path& dir) {
+  std::error_code ec;
+  if (fs::exists(dir / "exploration.jsonl.zst", ec)) return dir / "exploration.jsonl.zst";
+  return dir / "exploration.jsonl";
+}
+
+fs::path log_file(const fs::path& dir, selfplay::LogFormat format) {
+  return dir / (format == selfplay::LogFormat::Zstd ? "log.jsonl.zst" : "log.jsonl");
+}
+
+fs::path exploration_file(const fs::path& dir, selfplay::LogFormat format) {
+  return dir / (format == selfplay::LogFormat::Zstd ? "exploration.jsonl.zst" : "exploration.jsonl");
+}
+
+selfplay::LogFormat run_log_format(const fs::path& dir, selfplay::LogFormat wanted) {
+  std::error_code ec;
+  if (fs::exists(fs::symlink_status(dir / "log.jsonl.zst", ec))) return selfplay::LogFormat::Zstd;
+  if (fs::exists(fs::symlink_status(dir / "log.jsonl", ec))) return selfplay::LogFormat::Plain;
+  return wanted;
+}
+
+std::string encode_log_text(const std::string& text, selfplay::LogFormat format) {
+  if (format == selfplay::LogFormat::Plain) return text;
+  std::string out;
+  std::size_t begin = 0;
+  while (begin < text.size()) {
+    // Whole lines, at least 32 KiB of them (the last frame: what is left).
+    std::size_t end = std::min(text.size(), begin + kFrameText);
+    if (end < text.size()) {
+      const std::size_t nl = text.find('\n', end - 1);
+      end = nl == std::string::npos ? text.size() : nl + 1;
+    }
+    out += io::zstd_frame(std::string_view(text).substr(begin, end - begin), kLogLevel);
+    begin = end;
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+// Writing
+
+BatchLog::BatchLog(std::deque<double> recent, int update_every, int selfplay_every)
+    : recent_(std::move(recent)), update_every_(update_every), selfplay_every_(selfplay_every) {
+  for (double r : recent_) recent_sum_ += r;
+}
+
+void BatchLog::on_target(const selfplay::TargetRecord& r) {
+  pending_ += selfplay::to_json_line(r);
+  pending_ += '\n';
+  recent_.push_back(r.reward);
+  recent_sum_ += r.reward;
+  if (recent_.size() > kRecentWindow) {
+    recent_sum_ -= recent_.front();
+    recent_.pop_front();
+  }
+  ++session_episodes_;
+}
+
+void BatchLog::on_selfplay(const selfplay::SelfPlayRecord& r) {
+  if (r.episode % selfplay_every_ != 0) return;
+  pending_ += selfplay::to_json_line(r);
+  pending_ += '\n';
+}
+
+void BatchLog::on_update(const selfplay::UpdateRecord& r) {
+  if (r.update % update_every_ != 0) return;
+  pending_ += selfplay::to_json_line(r);
+  pending_ += '\n';
+}
+
+double BatchLog::exact_recent_mean() const {
+  if (recent_.empty()) return 0.0;
+  double s = 0.0;
+  for (double r : recent_) s += r;
+  return s / static_cast<double>(recent_.size());
+}
+
+LogWriter::LogWriter(const fs::path& path, selfplay::LogFormat format, std::int64_t offset, std::string pending)
+    : file_(path, offset), format_(format), pending_(std::move(pending)) {}
+
+void LogWriter::write_frame() {
+  if (pending_.empty()) return;
+  // Note [append-only files] (io/file.h): one write(2); a failure is rolled
+  // back to the previous frame and leaves the text pending.
+  file_.append(io::zstd_frame(pending_, kLogLevel));
+  pending_.clear();
+}
+
+void LogWriter::add(const std::string& lines) {
+  if (format_ == selfplay::LogFormat::Plain) {
+    if (!pending_.empty()) {
+      file_.append(pending_);
+      pending_.clear();
+    }
+    file_.append(lines);
+    return;
+  }
+  pending_ += lines;
+  if (pending_.size() >= kFrameText) write_frame();
+}
+
+void LogWriter::flush_and_sync() {
+  if (format_ == selfplay::LogFormat::Plain) {
+    if (!pending_.empty()) file_.append(pending_);
+    pending_.clear();
+  } else {
+    write_frame();
+  }
+  file_.sync();
+}
+
+void LogWriter::sync() { file_.sync(); }
+
+std::int64_t LogWriter::offset() const { return file_.size(); }
+
+// ---------------------------------------------------------------------------
+// Reading
+
+// Note [one log reader] (run_log.h): a plain file is read by lines; a
+// compressed one frame by frame (io::ZstdFileReader), its text split into
+// lines. A frame always ends at a line end, so every line of a compressed
+// log is terminated; a torn frame is not read.
 struct LogLineReader::Impl {
-  std::ifstream in;
+  std::ifstream plain;
+  std::unique_ptr<io::ZstdFileReader> zstd;
+  std::string text;     ///< decompressed text not yet handed out
+  std::size_t pos = 0;  ///< the next line's start in `text`
+  bool done = false;
 };
 
 LogLineReader::LogLineReader(const fs::path& path) : path_(path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) return;
-  impl_ = new Impl{std::ifstream(path, std::ios::binary)};
-  if (!impl_->in) {
+  impl_ = new Impl;
+  try {
+    if (io::is_zstd_file(path)) {
+      impl_->zstd = std::make_unique<io::ZstdFileReader>(path);
+    } else {
+      impl_->plain.open(path, std::ios::binary);
+      if (!impl_->plain) throw LogError("cannot read " + path.string());
+    }
+  } catch (const io::Error& e) {
     delete impl_;
     impl_ = nullptr;
-    throw LogError("cannot read " + path.string());
+    throw LogError(e.what());
+  } catch (...) {
+    delete impl_;
+    impl_ = nullptr;
+    throw;
   }
   exists_ = true;
 }
@@ -50,10 +193,43 @@ LogLineReader::LogLineReader(const fs::path& path) : path_(path) {
 LogLineReader::~LogLineReader() { delete impl_; }
 
 bool LogLineReader::next(std::string& line) {
-  if (impl_ == nullptr || !std::getline(impl_->in, line)) return false;
-  ++line_;
-  terminated_ = !impl_->in.eof();
-  return true;
+  if (impl_ == nullptr) return false;
+  Impl& m = *impl_;
+  if (!m.zstd) {
+    if (!std::getline(m.plain, line)) return false;
+    ++line_;
+    terminated_ = !m.plain.eof();
+    return true;
+  }
+  for (;;) {
+    const std::size_t nl = m.text.find('\n', m.pos);
+    if (nl != std::string::npos) {
+      line.assign(m.text, m.pos, nl - m.pos);
+      m.pos = nl + 1;
+      ++line_;
+      terminated_ = true;
+      return true;
+    }
+    if (m.done) break;
+    m.text.erase(0, m.pos);
+    m.pos = 0;
+    try {
+      if (!m.zstd->read(m.text)) {
+        m.done = true;
+        torn_tail_ = m.zstd->torn();
+      }
+    } catch (const io::Error& e) {
+      throw LogError(e.what());
+    }
+  }
+  if (m.pos < m.text.size()) {  // text after the last line end (a file of the zstd tool)
+    line.assign(m.text, m.pos, std::string::npos);
+    m.pos = m.text.size();
+    ++line_;
+    terminated_ = false;
+    return true;
+  }
+  return false;
 }
 
 RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
@@ -127,17 +303,15 @@ RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
 
 Exploration read_exploration(const fs::path& path) {
   Exploration ex;
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return ex;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw LogError("cannot read " + path.string());
+  LogLineReader reader(path);
+  if (!reader.exists()) return ex;
   ex.exists = true;
   std::string text;
   std::int64_t line = 0;
   std::size_t dense_dim = 0;
   bool kind_known = false;
-  while (std::getline(in, text)) {
-    ++line;
+  while (reader.next(text)) {
+    line = reader.line_number();
     const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
     if (j.is_discarded()) throw LogError(at(path, line) + ": not valid JSON");
     if (!j.is_object()) throw LogError(at(path, line) + ": not a JSON object");
@@ -237,23 +411,51 @@ std::optional<std::int64_t> summary_target_episodes(const fs::path& dir) {
   return std::nullopt;
 }
 
+LogTail log_tail(const fs::path& log) {
+  LogTail t;
+  std::error_code ec;
+  if (!fs::exists(log, ec)) return t;
+  if (io::is_zstd_file(log)) {
+    try {
+      t.text = io::zstd_tail_text(log, 1 << 16);
+    } catch (const io::Error&) {
+      return t;  // a damaged log: `msp log check` says what is wrong
+    }
+    t.whole_lines = true;
+    return t;
+  }
+  t.text = io::tail(log, 1 << 16);
+  t.whole_lines = static_cast<std::int64_t>(t.text.size()) == static_cast<std::int64_t>(fs::file_size(log, ec));
+  return t;
+}
+
+std::string log_last_line(const fs::path& log) {
+  if (!io::is_zstd_file(log)) return io::last_line(log);
+  std::string buf = log_tail(log).text;
+  const auto end = buf.rfind('\n');
+  if (end == std::string::npos) return "";
+  buf.resize(end);
+  while (!buf.empty()) {
+    const auto k = buf.rfind('\n');
+    std::string line = k == std::string::npos ? buf : buf.substr(k + 1);
+    if (!line.empty()) return line;
+    if (k == std::string::npos) break;
+    buf.resize(k);
+  }
+  return "";
+}
+
 std::int64_t log_target_episodes(const fs::path& dir) {
-  std::ifstream in(dir / "log.jsonl", std::ios::binary);
-  if (!in) return 0;
-  in.seekg(0, std::ios::end);
-  const std::int64_t size = in.tellg();
-  const std::int64_t len = std::min<std::int64_t>(size, 1 << 16);
-  std::string buf(static_cast<std::size_t>(len), '\0');
-  in.seekg(size - len);
-  in.read(buf.data(), len);
-  if (!in) return 0;
+  const LogTail tail = log_tail(run_log_path(dir));
+  const std::string& buf = tail.text;
+  if (buf.empty()) return 0;
   // The last update record (every batch ends with one, unless log.update_every
   // thins them) or target record ("episode") carries the count.
   std::size_t end = buf.rfind('\n');
   while (end != std::string::npos && end > 0) {
     const std::size_t k = buf.rfind('\n', end - 1);
     const std::size_t begin = k == std::string::npos ? 0 : k + 1;
-    if (k == std::string::npos && size > len) break;  // the line may start before the window
+    if (k == std::string::npos && !tail.whole_lines) break;  // the line may start before the window
     const auto j = nlohmann::json::parse(buf.begin() + static_cast<std::ptrdiff_t>(begin),
                                          buf.begin() + static_cast<std::ptrdiff_t>(end), nullptr, false);
     if (j.is_object() && j.contains("target_episodes") && j["target_episodes"].is_number_integer()) {

@@ -16,20 +16,27 @@
 #include <vector>
 
 #include "experiments/error.h"
+#include "io/file.h"
+#include "selfplay/config.h"
 #include "selfplay/records.h"
 
 namespace experiments {
 
-/// The log file of the run folder `dir` (DIR/log.jsonl).
+/// The log file of the run folder `dir`: DIR/log.jsonl.zst if it exists,
+/// else DIR/log.jsonl (which may not exist either).
 std::filesystem::path run_log_path(const std::filesystem::path& dir);
+/// The same for Alice's pairs: exploration.jsonl.zst or exploration.jsonl.
+std::filesystem::path run_exploration_path(const std::filesystem::path& dir);
 
 /// Note [one log reader]: every reader of a run's log (report, status,
 /// --finished-only, the Python module) reads its text through this class,
 /// whatever the file's format, one line at a time.
 class LogLineReader {
  public:
-  /// Opens `path` (a log.jsonl). LogError if it exists but cannot be read;
-  /// a missing file reads as empty (exists() false).
+  /// Opens `path`: plain JSON Lines, zstd frames (msp's compressed logs) or
+  /// one frame made by the `zstd` tool, told apart by the zstd magic number.
+  /// LogError if it exists but cannot be read; a missing file reads as empty
+  /// (exists() false).
   explicit LogLineReader(const std::filesystem::path& path);
   LogLineReader(const LogLineReader&) = delete;
   LogLineReader& operator=(const LogLineReader&) = delete;
@@ -38,8 +45,12 @@ class LogLineReader {
   /// '\n' (a run being written, or torn by a crash) is returned too, with
   /// terminated() false.
   bool next(std::string& line);
-  /// Whether the line next() returned last ended in '\n'.
+  /// Whether the line next() returned last ended in '\n' (always, in a
+  /// compressed log: a torn frame is not read at all, see torn_tail()).
   bool terminated() const { return terminated_; }
+  /// Compressed: whether bytes after the last complete frame were left
+  /// unread (a run being written, or a crash).
+  bool torn_tail() const { return torn_tail_; }
   /// Whether the file exists.
   bool exists() const { return exists_; }
   /// 1-based number of the line next() returned last.
@@ -52,6 +63,7 @@ class LogLineReader {
   Impl* impl_ = nullptr;
   bool exists_ = false;
   bool terminated_ = true;
+  bool torn_tail_ = false;
   std::int64_t line_ = 0;
 };
 
@@ -116,45 +128,23 @@ inline constexpr std::size_t kRecentWindow = 1000;
 class BatchLog : public selfplay::Observer {
  public:
   /// `recent`: the last target rewards of earlier sessions (resume), oldest
-  /// first; `update_every`: write updates N, 2N, ... of each agent
-  /// (log.update_every).
-  explicit BatchLog(std::deque<double> recent, int update_every)
-      : recent_(std::move(recent)), update_every_(update_every) {
-    for (double r : recent_) recent_sum_ += r;
-  }
-  void on_target(const selfplay::TargetRecord& r) override {
-    pending_ += selfplay::to_json_line(r);
-    pending_ += '\n';
-    recent_.push_back(r.reward);
-    recent_sum_ += r.reward;
-    if (recent_.size() > kRecentWindow) {
-      recent_sum_ -= recent_.front();
-      recent_.pop_front();
-    }
-    ++session_episodes_;
-  }
-  void on_selfplay(const selfplay::SelfPlayRecord& r) override {
-    pending_ += selfplay::to_json_line(r);
-    pending_ += '\n';
-  }
-  void on_update(const selfplay::UpdateRecord& r) override {
-    // By the record's own count, so a resumed run thins exactly as an
-    // uninterrupted one.
-    if (r.update % update_every_ != 0) return;
-    pending_ += selfplay::to_json_line(r);
-    pending_ += '\n';
-  }
+  /// first; `update_every` / `selfplay_every`: write updates N, 2N, ... of
+  /// each agent (log.update_every) and self-play episodes N, 2N, ...
+  /// (log.selfplay_every), by the record's own count, so that a resumed run
+  /// thins exactly as an uninterrupted one.
+  BatchLog(std::deque<double> recent, int update_every, int selfplay_every = 1);
+  void on_target(const selfplay::TargetRecord& r) override;
+  void on_selfplay(const selfplay::SelfPlayRecord& r) override;
+  void on_update(const selfplay::UpdateRecord& r) override;
+  /// The lines collected since the last take().
   std::string take() { return std::exchange(pending_, {}); }
   /// A running mean, for progress lines (its rounding depends on history).
   double recent_mean() const { return recent_.empty() ? 0.0 : recent_sum_ / static_cast<double>(recent_.size()); }
   /// The mean summed afresh in episode order: the same bytes whether or not
   /// the run was interrupted (summary.json).
-  double exact_recent_mean() const {
-    if (recent_.empty()) return 0.0;
-    double s = 0.0;
-    for (double r : recent_) s += r;
-    return s / static_cast<double>(recent_.size());
-  }
+  double exact_recent_mean() const;
+  /// The recent target rewards, oldest first (a checkpoint keeps them).
+  const std::deque<double>& recent() const { return recent_; }
   std::int64_t session_episodes() const { return session_episodes_; }
 
  private:
@@ -162,16 +152,88 @@ class BatchLog : public selfplay::Observer {
   std::deque<double> recent_;
   double recent_sum_ = 0.0;
   int update_every_ = 1;
+  int selfplay_every_ = 1;
   std::int64_t session_episodes_ = 0;
 };
 
-/// The last `n` target rewards among the complete lines of log bytes
-/// [0, end), oldest first, read backwards in chunks (a resumed run's recent
-/// window). IoError if the file cannot be read.
+/// Text collected up to 32 KiB before a frame is written (Note [compressed
+/// logs]).
+inline constexpr std::size_t kFrameText = 32 * 1024;
+/// The zstd level of log frames: measured at under 2% of a run's CPU time
+/// (docs/performance.md, "Compressed logs").
+inline constexpr int kLogLevel = 3;
+
+/// Note [compressed logs]: a run's log is written by one LogWriter. In the
+/// zstd format (log.jsonl.zst, the default) whole lines wait until 32 KiB of
+/// text are pending or a scheduled checkpoint comes, then go to disk as one
+/// zstd frame in one write(2) (io/zstd.h); never by time, so the compressed
+/// bytes are a function of the text and the checkpoint schedule alone, the
+/// same after kill and resume and on every backend. A checkpoint records the
+/// offset, a frame boundary, and, for a stop between scheduled checkpoints
+/// (SIGINT, SIGTERM), the text still pending, so that not even that stop
+/// moves a frame boundary. The plain format (log.jsonl) writes each batch's
+/// lines at once. Both decompress to the same text.
+class LogWriter {
+ public:
+  /// Opens `path` in `format` and truncates it to `offset` (what a
+  /// checkpoint recorded; 0 for a new run), with `pending` text to write
+  /// before anything added (what that checkpoint kept unframed).
+  LogWriter(const std::filesystem::path& path, selfplay::LogFormat format, std::int64_t offset,
+            std::string pending = {});
+  /// Adds whole lines; written when the format says (above). IoError when a
+  /// write fails: the file is rolled back to its last whole frame or line.
+  void add(const std::string& lines);
+  /// Writes everything pending (a frame, in the zstd format) and fsyncs:
+  /// what a scheduled checkpoint or the end of the run records.
+  void flush_and_sync();
+  /// fsync(2) of what is written, pending text left pending (a stop).
+  void sync();
+  /// The bytes on disk: a frame (or line) boundary.
+  std::int64_t offset() const;
+  /// The text added but not yet written.
+  const std::string& pending() const { return pending_; }
+  selfplay::LogFormat format() const { return format_; }
+
+ private:
+  void write_frame();
+  io::AppendFile file_;
+  selfplay::LogFormat format_;
+  std::string pending_;
+};
+
+/// The format of the log in run folder `dir`: the format of the file there
+/// (a folder keeps the format it was started in), else `wanted`.
+selfplay::LogFormat run_log_format(const std::filesystem::path& dir, selfplay::LogFormat wanted);
+
+/// DIR/log.jsonl.zst or DIR/log.jsonl, for a log of `format`.
+std::filesystem::path log_file(const std::filesystem::path& dir, selfplay::LogFormat format);
+/// DIR/exploration.jsonl.zst or DIR/exploration.jsonl.
+std::filesystem::path exploration_file(const std::filesystem::path& dir, selfplay::LogFormat format);
+
+/// `text` (whole lines) in `format`: as it is, or as zstd frames of up to
+/// 32 KiB of text each.
+std::string encode_log_text(const std::string& text, selfplay::LogFormat format);
+
+/// The last `n` target rewards among the complete lines of a plain log's
+/// bytes [0, end), oldest first, read backwards in chunks (the recent window
+/// of a run resumed from a checkpoint written before checkpoints kept it).
+/// IoError if the file cannot be read.
 std::deque<double> last_target_rewards(const std::filesystem::path& log, std::int64_t end, std::size_t n);
 
-/// The target episodes of the last update or target record of DIR/log.jsonl
-/// (0 if none in its last 64 KiB), finished or not.
+/// The end of a log's text (its last 64 KiB or so): `whole_lines` when it
+/// starts at a line start (a compressed log's tail is whole frames).
+struct LogTail {
+  std::string text;
+  bool whole_lines = false;
+};
+LogTail log_tail(const std::filesystem::path& log);
+
+/// The last complete, non-empty line of a log, plain or compressed ("" if
+/// none).
+std::string log_last_line(const std::filesystem::path& log);
+
+/// The target episodes of the last update or target record of the run's log
+/// (0 if none in its last 64 KiB of text), finished or not.
 std::int64_t log_target_episodes(const std::filesystem::path& dir);
 
 /// DIR/summary.json's "target_episodes", or nullopt when the file is missing

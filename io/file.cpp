@@ -7,9 +7,12 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 namespace io {
 
@@ -48,6 +51,33 @@ std::string read_file(const fs::path& path) {
   return ss.str();
 }
 
+int injected_write_error(const fs::path& path, std::int64_t new_size) {
+  struct Rule {
+    std::string text;
+    std::int64_t bytes = -1;
+  };
+  static const Rule rule = [] {
+    Rule r;
+    const char* v = std::getenv("MSP_TEST_FULL_DISK");
+    if (v == nullptr || *v == '\0') return r;
+    const std::string s(v);
+    const auto colon = s.rfind(':');
+    try {
+      if (colon == std::string::npos || colon == 0) throw std::invalid_argument(s);
+      std::size_t used = 0;
+      r.bytes = std::stoll(s.substr(colon + 1), &used);
+      if (used != s.size() - colon - 1 || r.bytes < 0) throw std::invalid_argument(s);
+      r.text = s.substr(0, colon);
+    } catch (const std::exception&) {
+      std::fprintf(stderr, "msp: warning: MSP_TEST_FULL_DISK=%s is not <text>:<bytes>; ignored\n", s.c_str());
+      r.bytes = -1;
+    }
+    return r;
+  }();
+  if (rule.bytes < 0 || path.string().find(rule.text) == std::string::npos) return 0;
+  return new_size > rule.bytes ? ENOSPC : 0;
+}
+
 bool is_atomic_write_temporary(const std::string& name) {
   return name.size() > 1 && name[0] == '.' && name.find(".tmp.") != std::string::npos;
 }
@@ -71,6 +101,9 @@ void write_file_atomically(const fs::path& path, std::span<const unsigned char> 
   if (fd.get() < 0) {
     const int err = errno;  // nothing was created, so nothing to unlink
     throw Error(prefix + "cannot create temporary file " + quoted(tmp_text) + ": " + errno_text(err));
+  }
+  if (const int err = injected_write_error(path, static_cast<std::int64_t>(bytes.size())); err != 0) {
+    throw fail("write failed (0 of " + std::to_string(bytes.size()) + " bytes written) on", err);
   }
   std::size_t done = 0;
   while (done < bytes.size()) {
@@ -125,6 +158,9 @@ AppendFile::AppendFile(const fs::path& path, std::int64_t truncate_to) : path_(p
 }
 
 void AppendFile::append(std::span<const char> bytes) {
+  if (const int err = injected_write_error(path_, size_ + static_cast<std::int64_t>(bytes.size())); err != 0) {
+    throw Error("cannot write " + path_.string() + ": " + errno_text(err));
+  }
   std::size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t n = ::write(fd_.get(), bytes.data() + done, bytes.size() - done);

@@ -82,6 +82,16 @@ class AppendFile {
   std::int64_t size_ = 0;
 };
 
+/// Note [write fault injection]: a testing aid, not a feature. With
+/// MSP_TEST_FULL_DISK=<text>:<bytes> in the environment, every write of this
+/// layer (AppendFile, write_file_atomically) to a path containing <text>
+/// fails with ENOSPC, as a full disk would, once that file would grow beyond
+/// <bytes>. Tests use it to fill a "disk" at a chosen write of a chosen file
+/// (docs/reliability.md); a malformed value is ignored with one warning.
+/// Returns the errno a write of `path` to `new_size` bytes must fail with
+/// (0: none).
+int injected_write_error(const std::filesystem::path& path, std::int64_t new_size);
+
 /// The size of a text file up to the end of its last complete line (0 if it
 /// does not exist), so that an append never continues a torn line.
 std::int64_t complete_lines_size(const std::filesystem::path& path);

@@ -56,6 +56,8 @@ constexpr std::array<std::pair<SuccessTest, const char*>, 3> kSuccessTest{
     {{SuccessTest::All, "all"}, {SuccessTest::Positions, "positions"}, {SuccessTest::Normalized, "normalized"}}};
 constexpr std::array<std::pair<AliceDivisor, const char*>, 2> kAliceDivisor{
     {{AliceDivisor::Batch, "batch"}, {AliceDivisor::SelfplayEpisodes, "selfplay-episodes"}}};
+constexpr std::array<std::pair<LogFormat, const char*>, 2> kLogFormat{
+    {{LogFormat::Zstd, "jsonl.zst"}, {LogFormat::Plain, "jsonl"}}};
 constexpr std::array<std::pair<Preset, const char*>, 2> kPreset{
     {{Preset::Paper, "paper"}, {Preset::ReferenceCode, "reference-code"}}};
 
@@ -90,6 +92,7 @@ std::string to_string(RewardAlignment v) { return name_of(v, kAlignment); }
 std::string to_string(Preset v) { return name_of(v, kPreset); }
 std::string to_string(SuccessTest v) { return name_of(v, kSuccessTest); }
 std::string to_string(AliceDivisor v) { return name_of(v, kAliceDivisor); }
+std::string to_string(LogFormat v) { return name_of(v, kLogFormat); }
 
 Setting parse_setting(const std::string& s, const std::string& f) { return parse_of(s, f, kSetting); }
 MemoryKind parse_memory_kind(const std::string& s, const std::string& f) { return parse_of(s, f, kMemory); }
@@ -107,6 +110,7 @@ RewardAlignment parse_reward_alignment(const std::string& s, const std::string& 
 Preset parse_preset(const std::string& s, const std::string& f) { return parse_of(s, f, kPreset); }
 SuccessTest parse_success_test(const std::string& s, const std::string& f) { return parse_of(s, f, kSuccessTest); }
 AliceDivisor parse_alice_divisor(const std::string& s, const std::string& f) { return parse_of(s, f, kAliceDivisor); }
+LogFormat parse_log_format(const std::string& s, const std::string& f) { return parse_of(s, f, kLogFormat); }
 
 void Config::validate() const {
   require(target_episodes >= 0, "target_episodes", "must be non-negative");
@@ -134,7 +138,9 @@ void Config::validate() const {
   require(mixed_target_prob > 0 && mixed_target_prob <= 1, "schedule.mixed_target_prob", "must be in (0, 1]");
   require(reservoir_size >= 0, "log.reservoir_size", "must be non-negative");
   require(log_update_every >= 1, "log.update_every", "must be at least 1 (1 = every update)");
+  require(log_selfplay_every >= 1, "log.selfplay_every", "must be at least 1 (1 = every self-play episode)");
   require(checkpoint_every >= 0, "checkpoint_every", "must be non-negative");
+  require(checkpoint_keep >= 1, "checkpoint.keep", "must be at least 1 (a run resumes from its newest checkpoint)");
 }
 
 namespace {
@@ -270,7 +276,10 @@ const std::vector<Field>& fields() {
     f.push_back(enum_field("schedule.mixed_alice_divisor", &Config::mixed_alice_divisor, &parse_alice_divisor));
     f.push_back(int_field("log.reservoir_size", &Config::reservoir_size));
     f.push_back(int_field("log.update_every", &Config::log_update_every));
+    f.push_back(int_field("log.selfplay_every", &Config::log_selfplay_every));
+    f.push_back(enum_field("log.format", &Config::log_format, parse_log_format));
     f.push_back(int_field("checkpoint_every", &Config::checkpoint_every));
+    f.push_back(int_field("checkpoint.keep", &Config::checkpoint_keep));
     return f;
   }();
   return table;
@@ -288,6 +297,22 @@ const Field& find_field(const std::string& key) {
 std::vector<std::pair<std::string, std::string>> Config::to_key_values() const {
   std::vector<std::pair<std::string, std::string>> kv;
   for (const Field& f : fields()) kv.emplace_back(f.key, f.get(*this));
+  return kv;
+}
+
+// Note [run identity]: what a run *is* is every key but those that only say
+// how it is recorded. A run folder, an experiment's copy of its file and a
+// checkpoint's fingerprint compare identities, so an experiment file that
+// thins its logs or keeps fewer checkpoints still resumes its folder.
+bool Config::is_identity_key(const std::string& key) {
+  return key != "log.format" && key != "log.update_every" && key != "log.selfplay_every" && key != "checkpoint.keep";
+}
+
+std::vector<std::pair<std::string, std::string>> Config::identity_key_values() const {
+  std::vector<std::pair<std::string, std::string>> kv;
+  for (const Field& f : fields()) {
+    if (is_identity_key(f.key)) kv.emplace_back(f.key, f.get(*this));
+  }
   return kv;
 }
 

@@ -82,6 +82,11 @@ enum class AliceDivisor { Batch, SelfplayEpisodes };
 /// Named sets of values (docs/selfplay.md, Presets): `Paper` = the defaults; `ReferenceCode` =
 /// every quirk of the paper's reference implementation (see apply_preset).
 enum class Preset { Paper, ReferenceCode };
+/// How a run's log and exploration pairs are stored (docs/report.md, "The
+/// log"): `Zstd` ("jsonl.zst"), JSON Lines as concatenated zstd frames, the
+/// default; `Plain` ("jsonl"), the text itself. Either decompresses to the
+/// same bytes.
+enum class LogFormat { Zstd, Plain };
 
 std::string to_string(Setting v);
 std::string to_string(MemoryKind v);
@@ -97,6 +102,7 @@ std::string to_string(RewardAlignment v);
 std::string to_string(Preset v);
 std::string to_string(SuccessTest v);
 std::string to_string(AliceDivisor v);
+std::string to_string(LogFormat v);
 
 /// Parse the names printed by to_string; ConfigError listing the allowed
 /// names otherwise. `field` names the config key in the message.
@@ -114,6 +120,7 @@ RewardAlignment parse_reward_alignment(const std::string& s, const std::string& 
 Preset parse_preset(const std::string& s, const std::string& field = "preset");
 SuccessTest parse_success_test(const std::string& s, const std::string& field = "selfplay.success_test");
 AliceDivisor parse_alice_divisor(const std::string& s, const std::string& field = "schedule.mixed_alice_divisor");
+LogFormat parse_log_format(const std::string& s, const std::string& field = "log.format");
 
 /// How a configuration value is written in a file: an integer, a number
 /// (integer or decimal), a string (names of enum values included), or a
@@ -245,8 +252,15 @@ struct Config {
   /// log; 1 = every one. Read only by the command line's log writer: the
   /// training is the same whatever N (docs/selfplay.md, What is logged).
   int log_update_every = 1;
+  /// Write every N-th self-play record (self-play episodes N, 2N, ...); 1 =
+  /// every one. Like log_update_every, read only by the log writer.
+  int log_selfplay_every = 1;
+  /// How the log is stored (a folder keeps the format it was started in).
+  LogFormat log_format = LogFormat::Zstd;
   /// Checkpoint every this many updates of Bob (0 = only at the end).
   int checkpoint_every = 0;
+  /// How many of a run's newest checkpoints are kept (older ones are deleted).
+  int checkpoint_keep = 2;
 
   /// Where each value came from, by key (to_key_values' keys): "env default
   /// (acrobot)", "preset paper", "file configs/x.toml", "--set", ... A key
@@ -263,6 +277,13 @@ struct Config {
   /// their shortest exact form: the resolved configuration of a run, and what
   /// a checkpoint compares to refuse a resume under another configuration.
   std::vector<std::pair<std::string, std::string>> to_key_values() const;
+  /// to_key_values() without the keys that are not part of a run's identity
+  /// (Note [run identity]): log.format, log.update_every, log.selfplay_every
+  /// and checkpoint.keep change what is written about a run, not the run;
+  /// an experiment file that changes them resumes its folder.
+  std::vector<std::pair<std::string, std::string>> identity_key_values() const;
+  /// Whether `key` is one of those (see identity_key_values()).
+  static bool is_identity_key(const std::string& key);
   /// Sets the field `key` (as printed by to_key_values) from text; ConfigError
   /// naming the key for an unknown key or a value that does not parse.
   /// `preset` applies that preset's values now (apply_preset); to put a

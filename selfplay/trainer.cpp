@@ -227,6 +227,23 @@ void set_py_state(envs::Rng& rng, const std::string& bytes, const char* what) {
 // Keys added after checkpoints were first written (the preset and the
 // reference-code switches) are left out while they hold their default, so a
 // checkpoint of an earlier msp still resumes under the same configuration.
+// A stored fingerprint without the lines of keys that are not part of a
+// run's identity (checkpoints written before Note [run identity] held
+// log.update_every when it was not 1).
+std::string identity_lines(const std::string& fingerprint) {
+  std::string out;
+  std::size_t begin = 0;
+  while (begin < fingerprint.size()) {
+    std::size_t end = fingerprint.find('\n', begin);
+    if (end == std::string::npos) end = fingerprint.size();
+    const std::string line = fingerprint.substr(begin, end - begin);
+    const auto eq = line.find('=');
+    if (eq == std::string::npos || Config::is_identity_key(line.substr(0, eq))) out += line + "\n";
+    begin = end + 1;
+  }
+  return out;
+}
+
 std::string resume_fingerprint(const Config& c) {
   static const std::set<std::string> later{"preset",
                                            "target.reward_alignment",
@@ -250,6 +267,10 @@ std::string resume_fingerprint(const Config& c) {
   std::string out;
   for (const auto& [k, v] : c.to_key_values()) {
     if (k == "target_episodes" || k == "checkpoint_every") continue;
+    // Note [run identity] (config.cpp): how a run is recorded is no part of
+    // it; log.update_every was (when not 1) until the identity said so, and
+    // load_checkpoint drops it from older fingerprints.
+    if (!Config::is_identity_key(k)) continue;
     if (later.count(k) && defaults.at(k) == v) continue;
     out += k + "=" + v + "\n";
   }
@@ -774,9 +795,10 @@ void Trainer::update_bob(Observer& observer) {
 // so the run's whole state is: both agents and optimizers, the memory (its
 // LSTM weights and its state), every random stream, the progress counters,
 // and the reservoir. The config is stored as text and compared on load.
-void Trainer::save_checkpoint(const std::filesystem::path& path,
-                              const std::map<std::string, std::int64_t>& extra) const {
+void Trainer::save_checkpoint(const std::filesystem::path& path, const std::map<std::string, std::int64_t>& extra,
+                              const std::map<std::string, std::string>& blobs) const {
   nn::Checkpoint ck;
+  for (const auto& [name, bytes] : blobs) ck.set_blob("run." + name, bytes);
   {
     ByteWriter w;
     w.put<std::uint64_t>(extra.size());
@@ -872,7 +894,7 @@ std::map<std::string, std::int64_t> Trainer::load_checkpoint(const nn::Checkpoin
     }
     r.finish();
   }
-  if (ck.meta("config") != resume_fingerprint(config_)) {
+  if (identity_lines(ck.meta("config")) != resume_fingerprint(config_)) {
     throw Error("checkpoint " + path +
                 " was written by a run with a different configuration; resume it with the configuration it "
                 "was written with");

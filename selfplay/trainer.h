@@ -115,7 +115,11 @@ class Trainer {
   /// Writes a checkpoint (both agents, both optimizers, memory, every RNG
   /// stream, counters, the reservoir and the config) atomically to `path`.
   /// `extra` counters (e.g. the command line's log offset) are stored too.
-  void save_checkpoint(const std::filesystem::path& path, const std::map<std::string, std::int64_t>& extra = {}) const;
+  /// `extra` and `blobs` are the caller's own counters and byte strings
+  /// (the run folder's log offset and pending text), stored beside the
+  /// trainer's state as blobs "extra" and "run.<name>".
+  void save_checkpoint(const std::filesystem::path& path, const std::map<std::string, std::int64_t>& extra = {},
+                       const std::map<std::string, std::string>& blobs = {}) const;
   /// Restores a checkpoint written by a trainer with the same config;
   /// nn::CheckpointError (or selfplay::Error for a config mismatch) naming
   /// the file otherwise.

@@ -34,13 +34,16 @@ using msp_cli_test::slurp;
 using msp_cli_test::write;
 
 // No self-play: batch k is Bob's update k; checkpoints after batches 3, 6,
-// ..., 24 and the last, 25; two are kept.
+// ..., 24 and the last, 25; two are kept. The plain log format, whose bytes
+// these tests cut and tear by hand (the compressed format's damage is in
+// log_cli_test.cpp).
 const char* kTiny =
     "env = \"mazebase-lightkey\"\n"
     "setting = \"no-selfplay\"\n"
     "target_episodes = 400\n"
     "batch_size = 16\n"
     "checkpoint_every = 3\n"
+    "log.format = \"jsonl\"\n"
     "[network]\nfeatures = 8\n";
 
 // Long enough (about a second or two) to be signalled while it trains.
@@ -50,6 +53,7 @@ const char* kLong =
     "target_episodes = 15000\n"
     "batch_size = 16\n"
     "checkpoint_every = 25\n"
+    "log.format = \"jsonl\"\n"
     "[network]\nfeatures = 8\n";
 
 std::vector<std::string> checkpoints(const fs::path& run) {

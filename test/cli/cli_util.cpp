@@ -1,5 +1,7 @@
 #include "cli/cli_util.h"
 
+#include "io/zstd.h"
+
 #include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -113,5 +115,23 @@ ScratchDir::~ScratchDir() {
 }
 
 std::filesystem::path source_dir() { return MSP_SOURCE_DIR; }
+
+namespace {
+
+std::string text_of(const std::filesystem::path& plain) {
+  const std::filesystem::path zst = plain.string() + ".zst";
+  if (std::filesystem::exists(zst)) return io::zstd_decompress(slurp(zst), zst.string());
+  return slurp(plain);
+}
+
+}  // namespace
+
+std::filesystem::path log_file(const std::filesystem::path& run) {
+  return std::filesystem::exists(run / "log.jsonl.zst") ? run / "log.jsonl.zst" : run / "log.jsonl";
+}
+
+std::string log_text(const std::filesystem::path& run) { return text_of(run / "log.jsonl"); }
+
+std::string exploration_text(const std::filesystem::path& run) { return text_of(run / "exploration.jsonl"); }
 
 }  // namespace msp_cli_test

@@ -57,6 +57,13 @@ inline std::filesystem::path write(const std::filesystem::path& p, const std::st
 /// The whole content of the file `p` (empty if it cannot be read).
 std::string slurp(const std::filesystem::path& p);
 
+/// A run folder's log (log.jsonl.zst, or log.jsonl) and its text,
+/// decompressed; "" when it has none.
+std::filesystem::path log_file(const std::filesystem::path& run);
+std::string log_text(const std::filesystem::path& run);
+/// The same for Alice's pairs (exploration.jsonl.zst or exploration.jsonl).
+std::string exploration_text(const std::filesystem::path& run);
+
 /// The repository root (for configs/).
 std::filesystem::path source_dir();
 

@@ -143,7 +143,7 @@ TEST(EnvDefaultsCli, MountainCarRunWithNoOtherKeyHasGymsCap) {
       run_msp("train -q --set env=mountaincar --set setting=no-selfplay --set target_episodes=3 --out " + q(run));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(values_of(slurp(run / "config.toml")).at("target_max_steps"), "200");
-  std::istringstream log(slurp(run / "log.jsonl"));
+  std::istringstream log(msp_cli_test::log_text(run));
   std::string line;
   int targets = 0;
   while (std::getline(log, line)) {
@@ -208,9 +208,9 @@ TEST(EnvDefaultsCli, ConfigsWithoutTheDefaultKeysGiveTheSameLogsAsBefore) {
     ASSERT_FALSE(manifest["runs"].empty()) << name;
     for (const auto& run : manifest["runs"]) {
       const fs::path rel = run["dir"].get<std::string>();
-      const std::string log_a = slurp(d.path() / "a" / rel / "log.jsonl");
+      const std::string log_a = msp_cli_test::log_text(d.path() / "a" / rel);
       EXPECT_FALSE(log_a.empty()) << name << " " << rel;
-      EXPECT_EQ(log_a, slurp(d.path() / "b" / rel / "log.jsonl")) << name << " " << rel;
+      EXPECT_EQ(log_a, msp_cli_test::log_text(d.path() / "b" / rel)) << name << " " << rel;
       EXPECT_EQ(values_of(slurp(d.path() / "a" / rel / "config.toml")),
                 values_of(slurp(d.path() / "b" / rel / "config.toml")))
           << name << " " << rel;
@@ -362,8 +362,8 @@ TEST(ControlConfigs, SmallLightKeyAndTheMemoryFilesResolveAsTheirCommentsSay) {
     EXPECT_EQ(k.at("selfplay.t_max"), "40") << label;
     EXPECT_EQ(values_of(slurp(d.path() / "control-lightkey-small" / "runs" / label / "seed-1" / "config.toml")), k)
         << label;
-    EXPECT_EQ(slurp(d.path() / "control-lightkey" / "runs" / label / "seed-1" / "log.jsonl"),
-              slurp(d.path() / "control-lightkey-small" / "runs" / label / "seed-1" / "log.jsonl"))
+    EXPECT_EQ(msp_cli_test::log_text(d.path() / "control-lightkey" / "runs" / label / "seed-1"),
+              msp_cli_test::log_text(d.path() / "control-lightkey-small" / "runs" / label / "seed-1"))
         << label;
   }
   // The 6x6 file's own threshold, above that map's floor of -4.0.
@@ -388,8 +388,8 @@ TEST(ControlConfigs, SmallLightKeyAndTheMemoryFilesResolveAsTheirCommentsSay) {
         values_of(slurp(d.path() / "control-mountaincar-memory" / "runs" / label / "seed-1" / "config.toml"));
     ASSERT_FALSE(a.empty()) << label;
     EXPECT_EQ(a, b) << label;
-    EXPECT_EQ(slurp(d.path() / "control-mountaincar" / "runs" / label / "seed-1" / "log.jsonl"),
-              slurp(d.path() / "control-mountaincar-memory" / "runs" / label / "seed-1" / "log.jsonl"))
+    EXPECT_EQ(msp_cli_test::log_text(d.path() / "control-mountaincar" / "runs" / label / "seed-1"),
+              msp_cli_test::log_text(d.path() / "control-mountaincar-memory" / "runs" / label / "seed-1"))
         << label;
   }
 }

@@ -259,7 +259,7 @@ TEST(ExperimentCli, StatusReadsHowFarAThinnedLogGot) {
   const fs::path exp = d.path() / "exp";
   ASSERT_EQ(run_msp("experiment -q " + q(cfg) + " --out " + q(exp) + " -j 2").code, 0);
   const fs::path run = exp / "runs" / kBackendRuns[0];
-  EXPECT_EQ(slurp(run / "log.jsonl").find("\"kind\":\"update\""), std::string::npos);
+  EXPECT_EQ(msp_cli_test::log_text(run).find("\"kind\":\"update\""), std::string::npos);
   fs::remove(run / "summary.json");
   const auto r = run_msp("experiment status " + q(exp));
   EXPECT_NE(r.out.find("600/600"), std::string::npos) << r.out;
@@ -335,13 +335,13 @@ TEST(ExperimentCli, AFileThatAddsALabelResumesItsFolderOneThatChangesARunIsRefus
   const fs::path exp = d.path() / "exp";
   const auto small = write(d.path() / "small.toml", base + "settings = [\"no-selfplay\"]\n");
   ASSERT_EQ(run_msp("experiment -q " + q(small) + " --out " + q(exp)).code, 0);
-  const std::string first_log = slurp(exp / "runs" / "no-selfplay" / "seed-1" / "log.jsonl");
+  const std::string first_log = msp_cli_test::log_text(exp / "runs" / "no-selfplay" / "seed-1");
   // A new label: only its run runs, the first is left as it was.
   const auto grown = write(d.path() / "grown.toml", base + "settings = [\"no-selfplay\", \"memory\"]\n");
   auto r = run_msp("experiment " + q(grown) + " --out " + q(exp));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("finished: 2 runs (1 already done)"), std::string::npos) << r.err;
-  EXPECT_EQ(slurp(exp / "runs" / "no-selfplay" / "seed-1" / "log.jsonl"), first_log);
+  EXPECT_EQ(msp_cli_test::log_text(exp / "runs" / "no-selfplay" / "seed-1"), first_log);
   EXPECT_EQ(slurp(exp / "experiment.toml"), slurp(grown));
   // Dropping a run, or changing one, is another experiment.
   r = run_msp("experiment " + q(small) + " --out " + q(exp));

@@ -40,6 +40,7 @@ const char* kTinyNoSelfplay =
     "target_episodes = 400\n"
     "batch_size = 16\n"
     "checkpoint_every = 3\n"
+    "log.format = \"jsonl\"\n"
     "[network]\nfeatures = 8\n";
 
 // Small checkpoints (Acrobot's 6 inputs), a log that grows by ~100 bytes an
@@ -51,6 +52,7 @@ const char* kAcrobot =
     "target_max_steps = 40\n"
     "batch_size = 8\n"
     "checkpoint_every = 4\n"
+    "log.format = \"jsonl\"\n"
     "[network]\nfeatures = 8\n";
 
 // The checkpoint batches in a run folder, ascending.

@@ -85,7 +85,8 @@ TEST(TrainCli, RunFolderHasEverything) {
   const auto cfg = write(d.path() / "tiny.toml", kTiny);
   const auto r = run_msp("train -q --config " + q(cfg) + " --out " + q(d.path() / "run"));
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* f : {"config.toml", "log.jsonl", "timing.jsonl", "summary.json", "exploration.jsonl"}) {
+  // The log and Alice's pairs compressed by default (log.format = "jsonl.zst").
+  for (const char* f : {"config.toml", "log.jsonl.zst", "timing.jsonl", "summary.json", "exploration.jsonl.zst"}) {
     EXPECT_TRUE(fs::exists(d.path() / "run" / f)) << f;
   }
   EXPECT_FALSE(fs::is_empty(d.path() / "run" / "checkpoints"));
@@ -155,7 +156,9 @@ TEST(TrainCli, KilledAndResumedRunsWriteIdenticalLogs) {
   ScratchDir d("kill");
   const auto cfg = write(d.path() / "tiny.toml", kTiny);
   ASSERT_EQ(run_msp("train -q --config " + q(cfg) + " --out " + q(d.path() / "whole")).code, 0);
-  const std::string whole = msp_test::read_file(d.path() / "whole" / "log.jsonl");
+  // The compressed bytes themselves (Note [compressed logs]).
+  const std::string whole = msp_test::read_file(d.path() / "whole" / "log.jsonl.zst");
+  ASSERT_FALSE(whole.empty());
   std::mt19937 rng(5);
   const std::string args = "train -q --config " + q(cfg) + " --out " + q(d.path() / "killed");
   for (int k = 0; k < 5; ++k) run_and_kill(args, 50 + static_cast<int>(rng() % 300));
@@ -165,7 +168,8 @@ TEST(TrainCli, KilledAndResumedRunsWriteIdenticalLogs) {
   const bool started = fs::exists(d.path() / "killed" / "config.toml");
   const auto r = run_msp(started ? "train -q --resume " + q(d.path() / "killed") : args);
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(msp_test::read_file(d.path() / "killed" / "log.jsonl"), whole);
+  EXPECT_EQ(msp_test::read_file(d.path() / "killed" / "log.jsonl.zst"), whole);
+  EXPECT_EQ(msp_cli_test::exploration_text(d.path() / "killed"), msp_cli_test::exploration_text(d.path() / "whole"));
 }
 
 // log.update_every = N keeps updates N, 2N, ... of each agent and changes
@@ -177,7 +181,7 @@ TEST(TrainCli, LogUpdateEveryThinsOnlyTheUpdateLines) {
   const auto thin_cfg = write(d.path() / "thin.toml", std::string(kTiny) + "[log]\nupdate_every = 3\n");
   ASSERT_EQ(run_msp("train -q --config " + q(all_cfg) + " --out " + q(d.path() / "all")).code, 0);
   ASSERT_EQ(run_msp("train -q --config " + q(thin_cfg) + " --out " + q(d.path() / "thin")).code, 0);
-  std::istringstream all(msp_test::read_file(d.path() / "all" / "log.jsonl"));
+  std::istringstream all(msp_cli_test::log_text(d.path() / "all"));
   std::string expected, line;
   int dropped = 0, kept = 0;
   while (std::getline(all, line)) {
@@ -194,7 +198,7 @@ TEST(TrainCli, LogUpdateEveryThinsOnlyTheUpdateLines) {
   }
   EXPECT_GT(kept, 0);
   EXPECT_GT(dropped, kept);
-  EXPECT_EQ(msp_test::read_file(d.path() / "thin" / "log.jsonl"), expected);
+  EXPECT_EQ(msp_cli_test::log_text(d.path() / "thin"), expected);
   EXPECT_EQ(msp_test::read_file(d.path() / "thin" / "summary.json"),
             msp_test::read_file(d.path() / "all" / "summary.json"));
   EXPECT_NE(msp_test::read_file(d.path() / "thin" / "config.toml").find("update_every = 3"), std::string::npos);
@@ -205,7 +209,7 @@ TEST(TrainCli, LogUpdateEveryThinsOnlyTheUpdateLines) {
   const bool started = fs::exists(d.path() / "killed" / "config.toml");
   const auto r = run_msp(started ? "train -q --resume " + q(d.path() / "killed") : args);
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(msp_test::read_file(d.path() / "killed" / "log.jsonl"), expected);
+  EXPECT_EQ(msp_cli_test::log_text(d.path() / "killed"), expected);
 
   EXPECT_EQ(run_msp("train -q --config " + q(all_cfg) + " --set log.update_every=0 --out " + q(d.path() / "zero")).code,
             2);
@@ -227,8 +231,8 @@ TEST(ExperimentCli, RunsTheGridAndResumesAfterAKill) {
   const auto r = run_msp("experiment -q " + q(cfg) + " --out " + q(d.path() / "b"));
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* run : {"no-selfplay/seed-1", "no-selfplay/seed-2", "memory/seed-1", "memory/seed-2"}) {
-    const auto la = msp_test::read_file(d.path() / "a" / "runs" / run / "log.jsonl");
-    const auto lb = msp_test::read_file(d.path() / "b" / "runs" / run / "log.jsonl");
+    const auto la = msp_test::read_file(d.path() / "a" / "runs" / run / "log.jsonl.zst");
+    const auto lb = msp_test::read_file(d.path() / "b" / "runs" / run / "log.jsonl.zst");
     EXPECT_FALSE(la.empty());
     EXPECT_EQ(la, lb) << run;
   }
