@@ -96,7 +96,8 @@ void check_finite_state(selfplay::Trainer& t) {
 }
 
 fs::path checkpoint_path(const fs::path& dir, std::int64_t batch) {
-  return dir / "checkpoints" / ("ckpt-" + std::to_string(batch) + ".safetensors");
+  // Note [compressed checkpoints] (nn/checkpoint.h): one zstd frame.
+  return dir / "checkpoints" / ("ckpt-" + std::to_string(batch) + ".safetensors.zst");
 }
 
 // Note [a resume never extends a log]
@@ -150,7 +151,7 @@ struct CheckpointFile {
 std::vector<CheckpointFile> checkpoint_files(const fs::path& dir) {
   std::vector<CheckpointFile> out;
   std::error_code ec;
-  static const std::regex name("ckpt-([0-9]{1,18})\\.safetensors");
+  static const std::regex name("ckpt-([0-9]{1,18})\\.safetensors(\\.zst)?");
   for (fs::directory_iterator it(dir / "checkpoints", ec), end; !ec && it != end; it.increment(ec)) {
     std::smatch m;
     const std::string f = it->path().filename().string();

@@ -11,6 +11,9 @@
 
 #include <zlib.h>
 
+#include "io/error.h"
+#include "io/zstd.h"
+
 namespace nn {
 namespace {
 
@@ -214,7 +217,14 @@ std::vector<unsigned char> Checkpoint::serialize_for(const std::string& target) 
 }
 
 void Checkpoint::save(const std::string& path) const {
-  const std::vector<unsigned char> bytes = serialize_for(path);
+  std::vector<unsigned char> bytes = serialize_for(path);
+  if (path.ends_with(".zst")) {
+    // Note [compressed checkpoints]: the safetensors bytes as one zstd frame;
+    // `zstd -d` gives the standard file back.
+    const std::string framed =
+        io::zstd_frame(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), kCompressionLevel);
+    bytes.assign(framed.begin(), framed.end());
+  }
   try {
     safetensors::write_file_atomically(path, bytes);
   } catch (const SafetensorsError& e) {
@@ -228,6 +238,16 @@ Checkpoint Checkpoint::load(const std::string& path) {
     bytes = safetensors::read_file(path);
   } catch (const SafetensorsError& e) {
     throw CheckpointError("checkpoint " + in_quotes(path) + ": " + inner(e, path));
+  }
+  if (io::starts_like_zstd(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()))) {
+    std::string text;
+    try {
+      text = io::zstd_decompress(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), path);
+    } catch (const io::Error& e) {
+      throw CheckpointError("checkpoint " + in_quotes(path) +
+                            ": not a whole zstd frame (truncated or corrupted?): " + e.what());
+    }
+    bytes.assign(text.begin(), text.end());
   }
   return from_bytes(bytes, path);
 }
@@ -474,7 +494,10 @@ LatestCheckpoint find_latest_checkpoint(const std::string& dir, const std::strin
   for (; it != fs::directory_iterator(); it.increment(ec)) {
     const std::string name = it->path().filename().string();
     std::error_code type_ec;
-    if (name.empty() || name[0] == '.' || !name.ends_with(suffix) || !it->is_regular_file(type_ec)) continue;
+    if (name.empty() || name[0] == '.' || !(name.ends_with(suffix) || name.ends_with(suffix + ".zst")) ||
+        !it->is_regular_file(type_ec)) {
+      continue;
+    }
     names.push_back(name);
   }
   if (ec) throw CheckpointError("find_latest_checkpoint: cannot list " + in_quotes(dir) + ": " + ec.message());

@@ -74,8 +74,13 @@ class Checkpoint {
   /// valid UTF-8 (checked on save).
   void set_meta(const std::string& name, std::string text);
 
+  /// The zstd level of a checkpoint saved to a path ending in ".zst".
+  static constexpr int kCompressionLevel = 3;
   /// Writes the checkpoint atomically (nn::safetensors::write_file_atomically):
-  /// `path` holds either its old content or the complete new file.
+  /// `path` holds either its old content or the complete new file. A path
+  /// ending in ".zst" gets the file as one zstd frame (Note [compressed
+  /// checkpoints]: `zstd -d` turns it into the safetensors file, which any
+  /// safetensors reader, PyTorch's included, opens); load() reads both.
   void save(const std::string& path) const;
   /// The file's bytes (what save() writes).
   std::vector<unsigned char> to_bytes() const;
@@ -151,7 +156,7 @@ struct LatestCheckpoint {
 };
 
 /// Finds the newest valid checkpoint among the regular files in `dir` whose
-/// names end in `suffix` (hidden files, such as the temporaries of
+/// names end in `suffix` or `suffix` + ".zst" (hidden files, such as the temporaries of
 /// interrupted writes, are ignored). "Newest" is the greatest file name in
 /// natural order — digit runs compare as numbers, so `ckpt-10` follows
 /// `ckpt-9` — so name checkpoints by step or episode. Candidates are tried

@@ -398,14 +398,14 @@ void Reporter::load() {
     std::error_code ec;
     if (fs::exists(fs::symlink_status(dir, ec))) {
       const std::string why = run_config_mismatch(dir, r.run->config);
-      if (!why.empty() && (why != "it has no config.toml" || fs::exists(dir / "log.jsonl"))) {
+      if (!why.empty() && (why != "it has no config.toml" || fs::exists(experiments::run_log_path(dir)))) {
         throw ReportInputError("run " + r.run->name + " (" + dir.string() + ") is not a run of label " +
                                r.run->setting + ": " + why +
                                "; msp report counts no run under a label whose configuration it does not have");
       }
     }
     r.finished = fs::exists(dir / "summary.json");
-    r.log = read_run_log(dir / "log.jsonl", !r.finished);
+    r.log = read_run_log(experiments::run_log_path(dir), !r.finished);
     if (opt_.finished_only && !r.finished) {
       // Counted for the runs table only: none of its episodes enter a table or figure.
       r.left_out = r.log.exists;
@@ -413,7 +413,7 @@ void Reporter::load() {
       r.log = RunLog{};
       continue;
     }
-    if (r.run->config.selfplay_enabled()) r.exploration = read_exploration(dir / "exploration.jsonl");
+    if (r.run->config.selfplay_enabled()) r.exploration = read_exploration(experiments::run_exploration_path(dir));
     if (r.finished && r.n() != r.run->config.target_episodes) {
       warnings_.push_back(fmt::format("{} is marked finished (summary.json) but its log has {} of {} target episodes.",
                                       r.run->name, r.n(), r.run->config.target_episodes));

@@ -808,10 +808,14 @@ void Trainer::save_checkpoint(const std::filesystem::path& path, const std::map<
     }
     ck.set_blob("extra", w.take());
   }
-  ck.add_module("alice", *alice_);
+  // Note [what a checkpoint leaves out]: without self-play Alice and the
+  // memory never act or learn, so they hold what the seed made; a resume
+  // makes them again (a checkpoint that has them, an older one, still loads).
+  const bool alice_learns = config_.selfplay_enabled();
+  if (alice_learns) ck.add_module("alice", *alice_);
   ck.add_module("bob", *bob_);
-  if (memory_->kind() == MemoryKind::Lstm) ck.add_module("memory", *memory_);
-  ck.add_optimizer("alice", *alice_opt_);
+  if (alice_learns && memory_->kind() == MemoryKind::Lstm) ck.add_module("memory", *memory_);
+  if (alice_learns) ck.add_optimizer("alice", *alice_opt_);
   ck.add_optimizer("bob", *bob_opt_);
   ck.set_counter("target_episodes", progress_.target_episodes);
   ck.set_counter("selfplay_episodes", progress_.selfplay_episodes);
@@ -899,10 +903,14 @@ std::map<std::string, std::int64_t> Trainer::load_checkpoint(const nn::Checkpoin
                 " was written by a run with a different configuration; resume it with the configuration it "
                 "was written with");
   }
-  ck.restore_module("alice", *alice_);
+  // Note [what a checkpoint leaves out] (save_checkpoint).
+  const bool alice_learns = config_.selfplay_enabled();
+  if (alice_learns || ck.has_module("alice")) ck.restore_module("alice", *alice_);
   ck.restore_module("bob", *bob_);
-  if (memory_->kind() == MemoryKind::Lstm) ck.restore_module("memory", *memory_);
-  ck.restore_optimizer("alice", *alice_opt_);
+  if (memory_->kind() == MemoryKind::Lstm && (alice_learns || ck.has_module("memory"))) {
+    ck.restore_module("memory", *memory_);
+  }
+  if (alice_learns || ck.has_optimizer("alice")) ck.restore_optimizer("alice", *alice_opt_);
   ck.restore_optimizer("bob", *bob_opt_);
   Progress p;
   p.target_episodes = ck.counter("target_episodes");

@@ -138,7 +138,7 @@ class Adversarial : public ::testing::Test {
 // Issue case 3: a log shorter than its checkpoint says is never extended.
 TEST_F(Adversarial, AResumeNeverExtendsALogShorterThanItsCheckpoint) {
   const std::string ref_log = slurp(reference() / "log.jsonl");
-  ASSERT_EQ(checkpoints(reference()), (std::vector<std::string>{"ckpt-24.safetensors", "ckpt-25.safetensors"}));
+  ASSERT_EQ(checkpoints(reference()), (std::vector<std::string>{"ckpt-24.safetensors.zst", "ckpt-25.safetensors.zst"}));
 
   // Truncated to half: neither kept checkpoint fits; refused, file untouched.
   {
@@ -167,9 +167,9 @@ TEST_F(Adversarial, AResumeNeverExtendsALogShorterThanItsCheckpoint) {
     fs::resize_file(run / "log.jsonl", offset_after_update(ref_log, 24));
     const auto r = run_msp("train -q --resume " + q(run));
     EXPECT_EQ(r.code, 2) << r.err;
-    EXPECT_NE(r.err.find("resume from ckpt-24.safetensors"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("(ckpt-25.safetensors)"), std::string::npos) << r.err;
-    fs::remove(run / "checkpoints" / "ckpt-25.safetensors");
+    EXPECT_NE(r.err.find("resume from ckpt-24.safetensors.zst"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("(ckpt-25.safetensors.zst)"), std::string::npos) << r.err;
+    fs::remove(run / "checkpoints" / "ckpt-25.safetensors.zst");
     const auto again = run_msp("train -q --resume " + q(run));
     ASSERT_EQ(again.code, 0) << again.err;
     expect_same_as_reference(run);
@@ -217,9 +217,9 @@ TEST_F(Adversarial, EveryFileOfARunFolderDamagedEveryWay) {
       {"timing.jsonl", "shorten", 0},
       {"timing.jsonl", "remove", 0},
       {"timing.jsonl", "folder", 4},
-      {"checkpoints/ckpt-25.safetensors", "shorten", 0},
-      {"checkpoints/ckpt-25.safetensors", "remove", 0},
-      {"checkpoints/ckpt-25.safetensors", "folder", 4},  // its re-write cannot replace a folder
+      {"checkpoints/ckpt-25.safetensors.zst", "shorten", 0},
+      {"checkpoints/ckpt-25.safetensors.zst", "remove", 0},
+      {"checkpoints/ckpt-25.safetensors.zst", "folder", 4},  // its re-write cannot replace a folder
       {"checkpoints", "remove", 0},
       {"checkpoints", "file", 4},
   };

@@ -58,7 +58,7 @@ const char* kAcrobot =
 // The checkpoint batches in a run folder, ascending.
 std::vector<int> checkpoint_batches(const fs::path& run) {
   std::vector<int> out;
-  const std::regex name("ckpt-([0-9]+)\\.safetensors");
+  const std::regex name("ckpt-([0-9]+)\\.safetensors(\\.zst)?");
   for (const auto& e : fs::directory_iterator(run / "checkpoints")) {
     std::smatch m;
     const std::string f = e.path().filename().string();
@@ -233,10 +233,11 @@ TEST_F(Reliability, FullDiskAtACheckpointLosesNothingAndResumes) {
   reference_log(kTinyNoSelfplay, "tiny");
   const auto run = dir_.path() / "full";
   const auto err = dir_.path() / "err.txt";
-  // A MazeBase checkpoint (15600 x 8 weights, Adam moments) is ~1.5 MB; the
-  // log stays far below 1 MB, so the first checkpoint write fails.
+  // A MazeBase checkpoint (Bob's 15600 x 8 weights and their Adam moments)
+  // is about 500 KB compressed; the log stays far below 200 KB, so the first
+  // checkpoint write fails.
   const int code = run_with_file_size_limit(
-      1024 * 1024, {"train", "-q", "--config", (dir_.path() / "tiny.toml").string(), "--out", run.string()}, err);
+      200 * 1024, {"train", "-q", "--config", (dir_.path() / "tiny.toml").string(), "--out", run.string()}, err);
   const std::string msg = msp_test::read_file(err);
   EXPECT_EQ(code, 4) << msg;
   EXPECT_NE(msg.find("ckpt-3.safetensors"), std::string::npos) << msg;
