@@ -11,6 +11,7 @@
 #include <fmt/ranges.h>
 
 #include "bin/commands.h"
+#include "experiments/disk.h"
 #include "experiments/runner.h"
 
 namespace msp_cli {
@@ -29,8 +30,8 @@ struct StatusArgs {
 void print_states(const experiments::ExperimentStatus& st) {
   std::size_t width = 3;
   for (const auto& r : st.experiment.runs) width = std::max(width, r.name.size());
-  fmt::print("{:<{}}  {:<9}  {:>17}  {:>4}  {:<12}  {}\n", "run", width, "state", "target episodes", "exit", "job",
-             "detail / last line");
+  fmt::print("{:<{}}  {:<9}  {:>17}  {:>9}  {:>4}  {:<12}  {}\n", "run", width, "state", "target episodes", "disk",
+             "exit", "job", "detail / last line");
   for (std::size_t i = 0; i < st.states.size(); ++i) {
     const RunState& s = st.states[i];
     std::string tail = s.detail;
@@ -39,8 +40,9 @@ void print_states(const experiments::ExperimentStatus& st) {
       if (line.size() > 160) line = line.substr(0, 157) + "...";
       tail += (tail.empty() ? "" : "; ") + line;
     }
-    fmt::print("{:<{}}  {:<9}  {:>17}  {:>4}  {:<12}  {}\n", st.experiment.runs[i].name, width, to_string(s.kind),
-               fmt::format("{}/{}", s.episodes, s.total_episodes), s.exit_code ? std::to_string(*s.exit_code) : "-",
+    fmt::print("{:<{}}  {:<9}  {:>17}  {:>9}  {:>4}  {:<12}  {}\n", st.experiment.runs[i].name, width,
+               to_string(s.kind), fmt::format("{}/{}", s.episodes, s.total_episodes),
+               s.bytes > 0 ? experiments::human_bytes(s.bytes) : "-", s.exit_code ? std::to_string(*s.exit_code) : "-",
                s.job.empty() ? "-" : s.job, tail);
   }
 }
@@ -90,6 +92,8 @@ void add_experiment_command(CLI::App& app) {
   cmd->add_flag("--wait", args->start.wait,
                 "slurm: after submitting, show progress until the array ends (exit code as `status`)");
   cmd->add_flag("--quiet,-q", args->start.quiet, "No progress display");
+  cmd->add_flag("--ignore-disk", args->ignore_disk,
+                "Start even when the runs would write more than the disk has free (the estimate is refused otherwise)");
   cmd->footer(
       "Examples:\n"
       "  msp experiment configs/demo.toml --out runs/demo\n"

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "experiments/disk.h"
 #include "experiments/error.h"
 #include "experiments/run_folder.h"
 #include "experiments/run_log.h"
@@ -90,6 +91,7 @@ RunState folder_state(const Plan& plan, std::size_t i) {
   s.total_episodes = plan.experiment.runs[i].config.target_episodes;
   s.episodes = logged_target_episodes(dir);
   s.last_line = log_last_line(run_log_path(dir));
+  s.bytes = folder_bytes(dir);
   const bool finished = run_finished(dir);
   const bool running = !finished && run_locked(dir);
   if (!running) {

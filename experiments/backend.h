@@ -40,6 +40,7 @@ struct RunState {
   std::string detail;               ///< e.g. the engine's state and reason: "PENDING (Priority)", "TIMEOUT"
   std::string last_line;            ///< the last line of its process's output, or of its log
   std::string job;                  ///< the engine's id of its last task, e.g. "4711_3" (Slurm)
+  std::int64_t bytes = 0;           ///< what its folder holds on disk
 };
 
 /// Knobs of how runs start; each backend reads those that concern it.

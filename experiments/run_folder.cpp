@@ -306,7 +306,7 @@ std::string run_config_mismatch(const fs::path& dir, const selfplay::Config& con
   // the older behaviour); what must match is the configuration it means.
   try {
     if (io::read_file(config_path) == to_toml(config)) return "";
-    if (load_config_file(config_path).to_key_values() == config.to_key_values()) return "";
+    if (load_config_file(config_path).identity_key_values() == config.identity_key_values()) return "";
   } catch (const std::exception& e) {
     return std::string("its config.toml does not read back (") + e.what() + ")";
   }
@@ -328,9 +328,12 @@ void prepare_run_dir(const fs::path& dir, const selfplay::Config& config) {
                             "); use another --out folder or delete it");
     }
     // The same run, recorded otherwise (Note [run identity]): config.toml
-    // takes the new log.* and checkpoint.keep, which apply from now on.
-    const std::string text = to_toml(config);
-    if (io::read_file(config_path) != text && load_config_file(config_path).to_key_values() != config.to_key_values()) {
+    // takes the new log.* and checkpoint.keep, which apply from now on, but
+    // the log format the folder keeps (a folder never changes format).
+    selfplay::Config kept = config;
+    kept.log_format = run_log_format(dir, config.log_format);
+    const std::string text = to_toml(kept);
+    if (io::read_file(config_path) != text && load_config_file(config_path).to_key_values() != kept.to_key_values()) {
       io::write_text_atomically(config_path, text);
     }
   } else {

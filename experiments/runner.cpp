@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "experiments/disk.h"
 #include "experiments/error.h"
 #include "experiments/run_folder.h"
 #include "io/lock.h"
@@ -107,6 +108,7 @@ int run_experiment(const ExperimentRequest& a) {
   const StopOnSignals stop_on_signals;  // Note [stopping on a signal] (run_folder.h)
   const Plan plan = plan_experiment(e, dir);
   const Todo todo = runs_to_start(plan, *backend, selected, a.backend == "local");
+  if (!a.ignore_disk) check_disk(estimate_disk(plan, todo.runs), dir);
   if (!a.start.quiet && a.backend == "slurm") {
     if (todo.underway > 0) {
       std::cerr << fmt::format("msp: {} runs of {} are still queued or running: not submitted again\n", todo.underway,

@@ -19,6 +19,7 @@ struct ExperimentRequest {
   std::string backend = "local";  ///< "local" or "slurm"
   std::vector<std::string> only;  ///< labels to run (empty: every run)
   StartOptions start;             ///< the backend's knobs
+  bool ignore_disk = false;       ///< start even if the estimate exceeds the free space (Note [disk check])
 };
 
 /// Note [experiment lock]: two `msp experiment` processes laying out or
@@ -31,6 +32,7 @@ struct ExperimentRequest {
 /// Loads the file, lays the experiment out in its folder (plan_experiment),
 /// and starts every selected run that is neither done nor under way: the
 /// local backend runs them to the end, the Slurm one submits them (and with
+/// a check first that the disk can hold what they will write, disk.h; and
 /// `start.wait` waits for the array). Returns the status code
 /// (kStatusAllDone, or after a wait status_exit_code()). InputError for a
 /// bad request (no such file or label, flags of the other backend, a folder

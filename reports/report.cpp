@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include <fmt/core.h>
+#include <fmt/ranges.h>
 
 #include "envs/registry.h"
 #include "experiments/experiment.h"
@@ -851,8 +852,25 @@ void Reporter::section_curriculum(std::string& md) {
     return m.n > 1 ? fmt::format("{} ± {}", fixed(scale * m.mean, decimals), fixed(scale * m.std, decimals))
                    : fixed(scale * m.mean, decimals);
   };
+  // Note [thinned self-play lines]: with log.selfplay_every = N a run logs
+  // self-play episodes N, 2N, ... only. Fractions, means and percentiles are
+  // then over that systematic sample, and the episode counts are of logged
+  // lines; the section says so, per setting.
+  const auto thinned_note = [](const Group& g) {
+    std::vector<std::string> parts;
+    for (const RunData* r : g.runs) {
+      const int every = r->run->config.log_selfplay_every;
+      if (every > 1) parts.push_back(fmt::format("{} (every {})", r->run->name, every));
+    }
+    if (parts.empty()) return std::string();
+    return fmt::format(
+        "*Thinned logs:* {} of {} runs logged only every N-th self-play episode (log.selfplay_every): {}. Their "
+        "rows rest on that sample, and \"self-play episodes\" counts its lines, not the episodes played.\n\n",
+        parts.size(), g.runs.size(), fmt::join(parts, ", "));
+  };
   for (const Group* g : sp_groups) {
     md += fmt::format("### {}\n\n", g->label);
+    md += thinned_note(*g);
     std::vector<std::vector<std::string>> rows;
     bool any = false;
     for (std::size_t b = 1; b < edges.size(); ++b) {

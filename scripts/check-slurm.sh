@@ -9,7 +9,8 @@
 #    3 settings x 2 seeds, the budget cut to a few thousand episodes) run
 #    locally with `msp experiment -j 2`.
 # 2. Cluster up; the same experiment with `--backend slurm --wait`: every
-#    run folder's log.jsonl, exploration.jsonl, summary.json and config.toml
+#    run folder's log.jsonl.zst, exploration.jsonl.zst (the compressed bytes:
+#    frames end at checkpoints and 32 KiB, never by time), summary.json and config.toml
 #    must be byte-identical to the reference; `status` exits 0; then a tiny
 #    experiment whose --out holds spaces, quotes, $(...), backticks, # and %
 #    must finish with its task output inside that folder and run nothing of
@@ -63,7 +64,7 @@ runs=(no-selfplay/seed-1 no-selfplay/seed-2 selfplay/seed-1 selfplay/seed-2 memo
 same() {
   local n=0 r f
   for r in "${runs[@]}"; do
-    for f in log.jsonl exploration.jsonl summary.json config.toml; do
+    for f in log.jsonl.zst exploration.jsonl.zst summary.json config.toml; do
       if ! cmp -s "$work/local/runs/$r/$f" "$1/runs/$r/$f"; then fail "$1/runs/$r/$f differs from the local run"; fi
       n=$((n + 1))
     done
@@ -89,7 +90,7 @@ pick_running() {
     for t in $(squeue -h -r -j "$job" -t RUNNING -o %K 2>/dev/null); do
       [ "$t" = "${1:-}" ] && continue
       local run="$work/slurm2/runs/${runs[$t]}"
-      if compgen -G "$run/checkpoints/*.safetensors" >/dev/null && [ ! -e "$run/summary.json" ]; then
+      if compgen -G "$run/checkpoints/*.safetensors*" >/dev/null && [ ! -e "$run/summary.json" ]; then
         echo "$t"
         return 0
       fi

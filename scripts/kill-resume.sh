@@ -18,9 +18,14 @@
 #   demo        msp experiment over configs/demo.toml's settings (3 settings,
 #               features 50, LSTM memory, batches of 64), budget cut to 1500
 #               episodes and one seed so that it fits in CI
-# Compared byte for byte with the reference: log.jsonl, exploration.jsonl,
-# summary.json, config.toml of every run, experiment.toml/.json. timing.jsonl
-# holds the wall-clock figures and is only checked for complete lines.
+# Compared byte for byte with the reference: the logs (log.jsonl.zst and
+# exploration.jsonl.zst, the default compressed format, in the experiment and
+# demo cases; log.jsonl and exploration.jsonl, log.format = "jsonl", in the
+# train case), summary.json, config.toml of every run, experiment.toml/.json;
+# and every finished run passes `msp log check`. timing.jsonl holds the
+# wall-clock figures and is only checked for complete lines. A compressed
+# file is checked as its text (jsonl_check reads the frames; bytes after the
+# last whole frame count as a torn tail, as an unterminated line does).
 # Exit 1 on any difference.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -42,6 +47,8 @@ batch_size = 16
 checkpoint_every = 3
 [network]
 features = 8
+[log]
+format = "jsonl"
 TOML
 
 cat >"$work/experiment.toml" <<'TOML'
@@ -70,7 +77,7 @@ failed=0
 # check_folder DIR: every JSON(L) file below DIR is well-formed.
 check_folder() {
   local out
-  mapfile -t files < <(find "$1" -name '*.jsonl' -o -name 'summary.json' -o -name 'experiment.json')
+  mapfile -t files < <(find "$1" -name '*.jsonl' -o -name '*.jsonl.zst' -o -name 'summary.json' -o -name 'experiment.json')
   [ "${#files[@]}" -eq 0 ] && return 0
   if ! out="$("$check" "${files[@]}")"; then
     echo "$out"
@@ -85,11 +92,19 @@ check_folder() {
 # compare REF OUT: the files that must be byte-identical, and no torn line.
 compare() {
   local ref="$1" out="$2" n=0
-  mapfile -t logs < <(find "$out" -name '*.jsonl')
+  mapfile -t logs < <(find "$out" -name '*.jsonl' -o -name '*.jsonl.zst')
   if ! "$check" --finished "${logs[@]}" >/dev/null; then
     echo "kill-resume: a finished folder has a torn or malformed line" >&2
     failed=1
   fi
+  local run
+  while IFS= read -r run; do
+    if ! "$msp" log check -q "$(dirname "$run")"; then
+      echo "kill-resume: msp log check fails on $(dirname "$run"):" >&2
+      "$msp" log check "$(dirname "$run")" >&2 || true
+      failed=1
+    fi
+  done < <(find "$out" -name summary.json)
   while IFS= read -r f; do
     n=$((n + 1))
     if ! cmp -s "$ref/$f" "$out/$f"; then
@@ -97,7 +112,8 @@ compare() {
       cmp "$ref/$f" "$out/$f" | head -3 >&2 || true
       failed=1
     fi
-  done < <(cd "$ref" && find . \( -name log.jsonl -o -name exploration.jsonl -o -name summary.json \
+  done < <(cd "$ref" && find . \( -name log.jsonl -o -name exploration.jsonl -o -name log.jsonl.zst \
+                                  -o -name exploration.jsonl.zst -o -name summary.json \
                                   -o -name config.toml -o -name experiment.toml -o -name experiment.json \) | sort)
   [ "$n" -gt 0 ] || failed=1
   compared=$((compared + n))
@@ -116,7 +132,10 @@ one_case() {
   t_end=$(date +%s%N)
   max_ms=$(( (t_end - t_start) / 1000000 ))
   [ "$max_ms" -ge 50 ] || max_ms=50
-  echo "== $name: reference run $max_ms ms; kills at random 0..$max_ms ms until $kills have hit"
+  local logs_made
+  logs_made="$(cd "$ref" && find . -name 'log.jsonl*' -printf '%f\n' | sort -u | tr '\n' ' ')"
+  [ -n "$logs_made" ] || { echo "kill-resume: the reference run of $name wrote no log" >&2; failed=1; }
+  echo "== $name: reference run $max_ms ms (logs: $logs_made); kills at random 0..$max_ms ms until $kills have hit"
   local out="$work/$name-killed-0"
   while [ "$hits" -lt "$kills" ] && [ "$starts" -lt $((kills * 4)) ]; do
     starts=$((starts + 1))

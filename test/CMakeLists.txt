@@ -51,7 +51,7 @@ endif()
 
 # A strict JSON / JSON Lines checker for scripts/kill-resume.sh.
 add_executable(jsonl_check tools/jsonl_check.cpp)
-target_link_libraries(jsonl_check PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(jsonl_check PRIVATE msp::io nlohmann_json::nlohmann_json)
 
 # The pytest suites of the Python module (test/python/, docs/python.md).
 if(TARGET _msp)

@@ -147,8 +147,8 @@ class Batch {
 template <class E>
 class TypedBatch final : public Batch {
  public:
-  TypedBatch(std::vector<std::unique_ptr<envs::Env>>& envs, std::vector<envs::Rng>& rngs, std::vector<bool>& autoreset,
-             ObsMode mode, int width, int tasks)
+  TypedBatch(std::vector<std::unique_ptr<envs::Env>>& envs, std::vector<envs::Rng>& rngs,
+             std::vector<std::uint8_t>& autoreset, ObsMode mode, int width, int tasks)
       : envs_(envs), rngs_(rngs), autoreset_(autoreset), mode_(mode), width_(width) {
     for (int t = 0; t < tasks; ++t) scratch_.push_back(envs_.front()->make_observation());
   }
@@ -162,7 +162,7 @@ class TypedBatch final : public Batch {
       out.terminated[i] = false;
       out.truncated[i] = false;
       out.final_mask[i] = false;
-      autoreset_[static_cast<std::size_t>(i)] = false;
+      autoreset_[static_cast<std::size_t>(i)] = 0;
     }
   }
 
@@ -178,7 +178,7 @@ class TypedBatch final : public Batch {
         out.rewards[i] = 0.0;
         out.terminated[i] = false;
         out.truncated[i] = false;
-        autoreset_[slot] = false;
+        autoreset_[slot] = 0;
         observe(env, task, row);
         continue;
       }
@@ -192,7 +192,7 @@ class TypedBatch final : public Batch {
         out.final_mask[i] = true;
         env.reset(rngs_[slot]);
       } else {
-        autoreset_[slot] = r.done();
+        autoreset_[slot] = r.done() ? 1 : 0;
       }
       observe(env, task, row);
     }
@@ -223,7 +223,7 @@ class TypedBatch final : public Batch {
 
   std::vector<std::unique_ptr<envs::Env>>& envs_;
   std::vector<envs::Rng>& rngs_;
-  std::vector<bool>& autoreset_;
+  std::vector<std::uint8_t>& autoreset_;  // Note [one byte per environment]
   ObsMode mode_;
   int width_;
   std::vector<envs::Observation> scratch_;  // one per task
@@ -253,7 +253,7 @@ class VectorCore {
     const py::dtype dtype = obs_dtype(info_, mode_);
     rngs_.resize(static_cast<std::size_t>(num_envs));
     seeded_.assign(static_cast<std::size_t>(num_envs), false);
-    autoreset_.assign(static_cast<std::size_t>(num_envs), false);
+    autoreset_.assign(static_cast<std::size_t>(num_envs), 0);
     threads_ = std::min(num_threads, num_envs);
 
     const envs::Env* first = envs_.front().get();
@@ -501,7 +501,12 @@ class VectorCore {
   std::vector<std::unique_ptr<envs::Env>> envs_;
   std::vector<envs::Rng> rngs_;
   std::vector<bool> seeded_;
-  std::vector<bool> autoreset_;
+  // Note [one byte per environment]: the worker threads write the flags of
+  // neighbouring environments at once, so each has a byte of its own; a
+  // std::vector<bool> packs 64 into a word, and two threads' read-modify-
+  // writes of one word lose each other's bits (a next-step reset skipped or
+  // repeated: the observations then differ with the thread count).
+  std::vector<std::uint8_t> autoreset_;
   std::unique_ptr<Batch> batch_;
   std::unique_ptr<Pool> pool_;
   std::uint64_t forks_ = 0;  // fork_count when pool_ was started

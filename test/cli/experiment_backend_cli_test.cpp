@@ -228,7 +228,13 @@ TEST(SlurmCli, StatusCombinesRunFoldersWithTheQueue) {
                "echo '55|0|RUNNING|None|0|" + script + "'\n" + "echo '55|1|PENDING|Priority|0|" + script + "'\n");
   r = run_msp("experiment status " + q(exp));
   EXPECT_EQ(r.code, 6) << r.out << r.err;
-  EXPECT_NE(r.out.find("memory/seed-2       failed               160/600     3  55_3"), std::string::npos) << r.out;
+  {
+    // run, state, episodes, the bytes its folder holds (a few KB here), exit code, task
+    const std::size_t row = r.out.find("memory/seed-2       failed               160/600  ");
+    ASSERT_NE(row, std::string::npos) << r.out;
+    const std::string line = r.out.substr(row, r.out.find('\n', row) - row);
+    EXPECT_NE(line.find(" KB     3  55_3"), std::string::npos) << line;
+  }
   EXPECT_NE(r.out.find("the loss is not finite"), std::string::npos) << r.out;
 
   // Nothing failed, some under way: 5. Everything done: 0.

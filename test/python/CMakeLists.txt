@@ -13,6 +13,10 @@ endif()
 
 set(_py_env "PYTHONPATH=${MSP_PYTHON_BUILD_DIR}" "MSP_EXPECT_MODULE_DIR=${MSP_PYTHON_BUILD_DIR}/msp"
             "PYTHONDONTWRITEBYTECODE=1")
+# The command line, for the suites that read what it writes (test_pandas_logs.py).
+if(TARGET msp)
+  list(APPEND _py_env "MSP_BINARY=$<TARGET_FILE:msp>")
+endif()
 # Note [python under ASan]: a sanitized extension loaded into an
 # uninstrumented interpreter needs the ASan runtime first in the process,
 # and libstdc++ loaded with it (ASan's __cxa_throw interceptor must find the

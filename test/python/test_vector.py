@@ -215,18 +215,24 @@ def test_mazebase_vector_dense_and_sparse_agree():
 
 
 def test_many_threads_and_envs_equal_one_thread():
-    runs = []
-    for threads in (1, 2, 3):
-        vec = msp.vector.make("mazebase-lightkey", 37, seed=100, num_threads=threads, max_steps=20, obs_mode="sparse")
-        obs, _ = vec.reset()
-        rng = np.random.default_rng(8)
-        out = [obs]
-        for _ in range(50):
-            out.append(vec.step(rng.integers(11, size=37))[0])
-        runs.append(np.stack(out))
-        assert vec.num_threads == threads
-    np.testing.assert_array_equal(runs[0], runs[1])
-    np.testing.assert_array_equal(runs[0], runs[2])
+    # Short episodes, so that most steps end or reset some environment: the
+    # threads then write neighbouring environments' autoreset flags at once
+    # (a packed flag array lost bits here; vector.cpp, Note [one byte per
+    # environment]). 37 environments: no thread count divides them evenly.
+    for mode, max_steps in (("sparse", 20), ("sparse", 3), ("dense", 2)):
+        runs = []
+        for threads in (1, 2, 3, 5):
+            vec = msp.vector.make("mazebase-lightkey", 37, seed=100, num_threads=threads, max_steps=max_steps,
+                                  obs_mode=mode)
+            obs, _ = vec.reset()
+            rng = np.random.default_rng(8)
+            out = [obs]
+            for _ in range(120):
+                out.append(vec.step(rng.integers(11, size=37))[0])
+            runs.append(np.stack(out))
+            assert vec.num_threads == threads
+        for other in runs[1:]:
+            np.testing.assert_array_equal(runs[0], other)
 
 
 def test_close_and_context_manager():

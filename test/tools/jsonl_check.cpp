@@ -4,10 +4,13 @@
 //   jsonl_check [--finished] FILE...
 //
 // A FILE ending in .jsonl must consist of lines that are each one JSON
-// object terminated by '\n'. Any other FILE must be one JSON document.
+// object terminated by '\n'; one ending in .jsonl.zst is read as its
+// decompressed text (io/zstd.h: whole frames, each checksum verified), and
+// bytes after its last complete frame are a torn tail as an unterminated
+// line is. Any other FILE must be one JSON document.
 // Missing files are skipped (a run killed early has not written them yet).
 // An unterminated last line of a .jsonl file (SIGKILL inside a multi-page
-// write(2), see Note [append-only logs] in bin/run_dir.cpp) is reported as
+// write(2), see Note [append-only files] in io/file.h) is reported as
 // "torn" on stdout and is an error only with --finished.
 // Exit: 0 fine, 1 a malformed line or document, 2 usage.
 
@@ -19,6 +22,9 @@
 #include <string>
 
 #include <nlohmann/json.hpp>
+
+#include "io/error.h"
+#include "io/zstd.h"
 
 int main(int argc, char** argv) {
   bool finished = false;
@@ -36,12 +42,31 @@ int main(int argc, char** argv) {
     }
     const std::filesystem::path p(arg);
     if (!std::filesystem::exists(p)) continue;
-    std::ifstream in(p, std::ios::binary);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    const std::string text = ss.str();
+    const bool compressed = arg.size() > 10 && arg.compare(arg.size() - 10, 10, ".jsonl.zst") == 0;
+    std::string text;
+    if (compressed) {
+      try {
+        io::ZstdFileReader reader(p);
+        while (reader.read(text)) {
+        }
+        if (reader.torn()) {
+          std::cout << arg << ": torn: bytes after the last complete zstd frame (at byte " << reader.complete_bytes()
+                    << ")\n";
+          if (finished) ++bad;
+        }
+      } catch (const std::exception& e) {
+        std::cout << arg << ": not a valid framed log: " << e.what() << "\n";
+        ++bad;
+        continue;
+      }
+    } else {
+      std::ifstream in(p, std::ios::binary);
+      std::ostringstream ss;
+      ss << in.rdbuf();
+      text = ss.str();
+    }
     ++files;
-    if (p.extension() != ".jsonl") {
+    if (!compressed && p.extension() != ".jsonl") {
       const auto j = nlohmann::json::parse(text, nullptr, false);
       if (j.is_discarded()) {
         std::cout << arg << ": not one valid JSON document (" << text.size() << " bytes)\n";
