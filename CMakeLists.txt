@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(msp VERSION 0.1.0 LANGUAGES CXX)
+project(msp VERSION 0.2.0 LANGUAGES CXX)
 
 # Note [floating point]: environments must stay bit-exact with their Python
 # originals (docs/environments.md, "Classic control: floating-point rules"),

@@ -3,7 +3,7 @@
 # CMake package (lib/cmake/msp/) and pkg-config files (lib/pkgconfig/) in the
 # prefix; `cpack -G DEB` wraps the same install in a Debian package.
 # A user's CMakeLists.txt needs only
-#   find_package(msp 0.1 REQUIRED COMPONENTS nn)
+#   find_package(msp 0.2 REQUIRED COMPONENTS nn)
 #   target_link_libraries(app PRIVATE msp::nn)
 # (see examples/ and the README, "Using msp as a library").
 include(CMakePackageConfigHelpers)
@@ -12,7 +12,7 @@ set(MSP_INSTALL_CMAKEDIR "${CMAKE_INSTALL_LIBDIR}/cmake/msp")
 configure_package_config_file("${CMAKE_CURRENT_LIST_DIR}/mspConfig.cmake.in"
                               "${PROJECT_BINARY_DIR}/mspConfig.cmake"
                               INSTALL_DESTINATION "${MSP_INSTALL_CMAKEDIR}")
-# 0.x: a minor version may break the API, so 0.1 accepts 0.1.* only.
+# 0.x: a minor version may break the API, so 0.2 accepts 0.2.* only.
 write_basic_package_version_file("${PROJECT_BINARY_DIR}/mspConfigVersion.cmake"
                                  VERSION "${PROJECT_VERSION}" COMPATIBILITY SameMinorVersion)
 # Note [installed FindSuiteSparse]: Debian 12's SuiteSparse (5.12) ships no
@@ -23,13 +23,18 @@ install(FILES "${PROJECT_BINARY_DIR}/mspConfig.cmake" "${PROJECT_BINARY_DIR}/msp
               "${CMAKE_CURRENT_LIST_DIR}/FindSuiteSparse.cmake"
         DESTINATION "${MSP_INSTALL_CMAKEDIR}")
 
-# pkg-config: one file per component (msp-autograd, msp-nn, msp-envs,
-# msp-selfplay) and msp.pc for all four. Note [relocatable pkg-config]: the
+# pkg-config: one file per component (msp-io, msp-autograd, msp-nn, msp-envs,
+# msp-selfplay, and with the command line's libraries msp-experiments and
+# msp-reports) and msp.pc for the libraries up to selfplay. Note [relocatable pkg-config]: the
 # files compute their prefix from ${pcfiledir}, so the same files serve a
 # temporary prefix, /usr/local and the .deb's /usr.
 set(MSP_PC_DIR "${CMAKE_INSTALL_LIBDIR}/pkgconfig")
 file(RELATIVE_PATH MSP_PC_TO_PREFIX "/prefix/${MSP_PC_DIR}" "/prefix")
-foreach(_pc msp msp-io msp-autograd msp-nn msp-envs msp-selfplay)
+set(_msp_pcs msp msp-io msp-autograd msp-nn msp-envs msp-selfplay)
+if(TARGET msp_experiments)
+  list(APPEND _msp_pcs msp-experiments msp-reports)
+endif()
+foreach(_pc ${_msp_pcs})
   configure_file("${CMAKE_CURRENT_LIST_DIR}/pkgconfig/${_pc}.pc.in" "${PROJECT_BINARY_DIR}/pkgconfig/${_pc}.pc" @ONLY)
   install(FILES "${PROJECT_BINARY_DIR}/pkgconfig/${_pc}.pc" DESTINATION "${MSP_PC_DIR}")
 endforeach()
@@ -49,7 +54,10 @@ set(CPACK_DEBIAN_PACKAGE_SECTION "science")
 # come from dpkg-shlibdeps; a library user also compiles against the headers
 # of the libraries' public dependencies, hence the -dev packages.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "libeigen3-dev (>= 3.4), libsuitesparse-dev, nlohmann-json3-dev (>= 3), zlib1g-dev, pkg-config")
+# libzstd-dev for msp::io; libfmt-dev and libtomlplusplus-dev for the
+# experiments component's users (its headers include toml++, its library fmt).
+set(CPACK_DEBIAN_PACKAGE_DEPENDS
+    "libeigen3-dev (>= 3.4), libsuitesparse-dev, nlohmann-json3-dev (>= 3), zlib1g-dev, libzstd-dev, libfmt-dev, libtomlplusplus-dev, pkg-config")
 if(TARGET _msp)  # the Python module (python/CMakeLists.txt)
   string(APPEND CPACK_DEBIAN_PACKAGE_DEPENDS ", ${MSP_DEB_PYTHON_DEPENDS}")
 endif()

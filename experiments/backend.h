@@ -1,7 +1,7 @@
 #pragma once
 /// Where an experiment's runs execute: on this machine's cores (local) or as
 /// a Slurm job array (slurm). Both work on the same laid-out folder
-/// (plan_experiment, experiment.h) and the same run folders (run_dir.h), so
+/// (plan_experiment, experiment.h) and the same run folders (run_folder.h), so
 /// `msp report` and `msp experiment status` need not know which ran it.
 ///
 /// A backend does two things: start runs, and tell a run's state. Adding an
@@ -119,9 +119,9 @@ std::vector<std::string> live_local_runs(const Plan& plan);
 /// --sbatch-arg (a control character): Note [job script quoting].
 void check_slurm_inputs(const std::filesystem::path& dir, const std::vector<std::string>& sbatch_args);
 
-/// This machine's cores (bin/backend_local.cpp).
+/// This machine's cores (backend_local.cpp).
 std::unique_ptr<Backend> make_local_backend();
-/// A Slurm job array per submission (bin/backend_slurm.cpp, docs/cluster.md).
+/// A Slurm job array per submission (backend_slurm.cpp, docs/cluster.md).
 std::unique_ptr<Backend> make_slurm_backend();
 
 }  // namespace experiments

@@ -32,10 +32,10 @@
 ///
 ///   DIR/experiment.toml            a copy of the experiment file
 ///   DIR/experiment.json            the runs: setting, seed, folder
-///   DIR/runs/<setting>/seed-<n>/   one run folder each (see run_dir.h)
+///   DIR/runs/<setting>/seed-<n>/   one run folder each (see run_folder.h)
 ///   DIR/.lock                      held while `msp experiment` runs or submits
 ///   DIR/slurm.sbatch, DIR/slurm/   the Slurm backend's job script, task
-///                                  outputs and job ids (bin/backend_slurm.cpp)
+///                                  outputs and job ids (backend_slurm.cpp)
 
 #include <cstdint>
 #include <filesystem>

@@ -14,7 +14,7 @@
 ///   DIR/summary.json         written when the run finished (last)
 ///   DIR/.lock                held (flock) while a process trains the run
 ///   DIR/slurm.log            one line per Slurm task start and exit (the
-///                            Slurm backend's job script, bin/backend_slurm.cpp)
+///                            Slurm backend's job script, backend_slurm.cpp)
 
 #include <cstdint>
 #include <filesystem>

@@ -159,9 +159,11 @@ class BatchLog : public selfplay::Observer {
 /// Text collected up to 32 KiB before a frame is written (Note [compressed
 /// logs]).
 inline constexpr std::size_t kFrameText = 32 * 1024;
-/// The zstd level of log frames: measured at under 2% of a run's CPU time
-/// (docs/performance.md, "Compressed logs").
-inline constexpr int kLogLevel = 3;
+/// The zstd level of log frames: 6, whose 32 KiB frames are 12% smaller
+/// than level 3's on a self-play log (the 6x6 Light Key control: 18.0 MB
+/// against 20.5 MB) for about 1.3% of that run's CPU time, compression and
+/// checkpoints together under 2% (docs/performance.md, "Compressed logs").
+inline constexpr int kLogLevel = 6;
 
 /// Note [compressed logs]: a run's log is written by one LogWriter. In the
 /// zstd format (log.jsonl.zst, the default) whole lines wait until 32 KiB of

@@ -74,8 +74,12 @@ class Checkpoint {
   /// valid UTF-8 (checked on save).
   void set_meta(const std::string& name, std::string text);
 
-  /// The zstd level of a checkpoint saved to a path ending in ".zst".
-  static constexpr int kCompressionLevel = 3;
+  /// The zstd level of a checkpoint saved to a path ending in ".zst": 1,
+  /// within 1.3% of level 3's size on msp's checkpoints (mostly float32
+  /// weights, whose random bits do not compress at any level) for two thirds
+  /// of its CPU time; a run writes dozens (docs/performance.md, "Compressed
+  /// logs").
+  static constexpr int kCompressionLevel = 1;
   /// Writes the checkpoint atomically (nn::safetensors::write_file_atomically):
   /// `path` holds either its old content or the complete new file. A path
   /// ending in ".zst" gets the file as one zstd frame (Note [compressed

@@ -4,7 +4,8 @@
 #      every project in examples/ configured with find_package(msp) alone,
 #      built and run (each checks its own result and exits non-zero on
 #      failure); the package's components, version check and errors;
-#   2. a program built with the pkg-config files alone, run;
+#   2. programs built with the pkg-config files alone, run (one of them over
+#      the experiments and reports components);
 #   3. a configure with MSP_LIBRARIES_ONLY=ON while CLI11, fmt, toml++,
 #      GoogleTest and Google Benchmark are hidden from find_package;
 #   4. `cpack -G DEB`, `dpkg -i`, the examples against /usr, `dpkg -r`, and
@@ -78,7 +79,9 @@ cmake --install "$build" --prefix "$prefix" >"$work/install.log"
 for f in bin/msp lib/cmake/msp/mspConfig.cmake lib/cmake/msp/mspConfigVersion.cmake \
          lib/cmake/msp/FindSuiteSparse.cmake lib/pkgconfig/msp.pc include/msp/nn/nn.h \
          include/msp/nn/optim/adam.h include/msp/autograd/allocator.h lib/libmsp_autograd.a \
-         lib/libmsp_nn.a lib/libmsp_envs.a lib/libmsp_selfplay.a; do
+         lib/libmsp_nn.a lib/libmsp_envs.a lib/libmsp_selfplay.a lib/libmsp_experiments.a lib/libmsp_reports.a \
+         lib/libmsp_io.a lib/pkgconfig/msp-experiments.pc include/msp/experiments/run_log.h \
+         include/msp/reports/report.h; do
   [ -e "$prefix/$f" ] || fail "cmake --install did not install $f"
 done
 "$prefix/bin/msp" --version
@@ -104,7 +107,7 @@ mkdir -p "$probe"
 cat >"$probe/CMakeLists.txt" <<'EOF'
 cmake_minimum_required(VERSION 3.25)
 project(probe LANGUAGES CXX)
-find_package(msp 0.1 REQUIRED COMPONENTS autograd)
+find_package(msp 0.2 REQUIRED COMPONENTS autograd)
 foreach(t msp::autograd)
   if(NOT TARGET ${t})
     message(FATAL_ERROR "${t} is missing")
@@ -119,7 +122,7 @@ get_target_property(_features msp::autograd INTERFACE_COMPILE_FEATURES)
 if(NOT "cxx_std_20" IN_LIST _features)
   message(FATAL_ERROR "msp::autograd does not require cxx_std_20 of its users: ${_features}")
 endif()
-find_package(msp 0.1 REQUIRED COMPONENTS selfplay)
+find_package(msp 0.2 REQUIRED COMPONENTS selfplay)
 foreach(t msp::nn msp::envs msp::selfplay)
   if(NOT TARGET ${t})
     message(FATAL_ERROR "COMPONENTS selfplay did not bring ${t}")
@@ -130,22 +133,33 @@ foreach(p CLI11 fmt tomlplusplus)
     message(FATAL_ERROR "find_package(msp) looked for ${p}, a dependency of the command line only")
   endif()
 endforeach()
-find_package(msp 0.2 QUIET)
+find_package(msp 0.3 QUIET COMPONENTS autograd)
 if(msp_FOUND)
-  message(FATAL_ERROR "msp 0.1 accepted a request for 0.2")
+  message(FATAL_ERROR "msp 0.2 accepted a request for 0.3")
 endif()
-find_package(msp 0.1 QUIET COMPONENTS autograd nosuchthing)
+find_package(msp 0.1 QUIET COMPONENTS autograd)
+if(msp_FOUND)
+  message(FATAL_ERROR "msp 0.2 accepted a request for 0.1 (0.x: a minor version may break the API)")
+endif()
+find_package(msp 0.2 REQUIRED COMPONENTS reports)
+foreach(t msp::experiments msp::reports msp::io)
+  if(NOT TARGET ${t})
+    message(FATAL_ERROR "COMPONENTS reports did not bring ${t}")
+  endif()
+endforeach()
+find_package(msp 0.2 QUIET COMPONENTS autograd nosuchthing)
 if(msp_FOUND)
   message(FATAL_ERROR "an unknown component was accepted")
 endif()
 EOF
 cmake -S "$probe" -B "$probe/build" -DCMAKE_PREFIX_PATH="$prefix" >"$probe.log" 2>&1 \
   || { cat "$probe.log"; fail "the CMake package's components or checks"; }
-echo "package probe: components, cxx_std_20, version 0.2 refused, unknown component refused: ok"
+echo "package probe: components, cxx_std_20, versions 0.1 and 0.3 refused, reports brings experiments, unknown component refused: ok"
 
 echo "== 2. a program built with pkg-config"
 export PKG_CONFIG_PATH="$prefix/lib/pkgconfig"
-pkg-config --exists --print-errors "msp >= 0.1" "msp-autograd = $(pkg-config --modversion msp)"
+pkg-config --exists --print-errors "msp >= 0.2" "msp-autograd = $(pkg-config --modversion msp)" \
+  "msp-reports = $(pkg-config --modversion msp)"
 # shellcheck disable=SC2046  # word splitting of the flags is intended
 c++ -std=c++20 -O2 $(pkg-config --cflags msp-autograd) "$root/examples/custom_op_gradcheck/main.cpp" \
     -o "$work/pc_custom_op" $(pkg-config --libs msp-autograd)
@@ -154,6 +168,11 @@ c++ -std=c++20 -O2 $(pkg-config --cflags msp-autograd) "$root/examples/custom_op
 c++ -std=c++20 -O2 $(pkg-config --cflags msp) "$root/examples/mlp_fit/main.cpp" -o "$work/pc_mlp_fit" \
     $(pkg-config --libs msp)
 "$work/pc_mlp_fit"
+# the experiments and reports components: toml++, fmt, nlohmann-json and zstd come through Requires
+# shellcheck disable=SC2046
+c++ -std=c++20 -O2 $(pkg-config --cflags msp-reports) "$root/examples/read_run/main.cpp" -o "$work/pc_read_run" \
+    $(pkg-config --libs msp-reports)
+"$work/pc_read_run"
 unset PKG_CONFIG_PATH
 
 echo "== 3. MSP_LIBRARIES_ONLY configures without the command line's dependencies"

@@ -2,7 +2,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(msp_example_custom_op_gradcheck LANGUAGES CXX)
 
-find_package(msp 0.1 REQUIRED COMPONENTS autograd)
+find_package(msp 0.2 REQUIRED COMPONENTS autograd)
 
 add_executable(custom_op_gradcheck main.cpp)
 # msp::autograd brings its headers, its dependencies and C++20.
