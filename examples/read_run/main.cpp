@@ -52,9 +52,7 @@ int main(int argc, char** argv) {
   const fs::path root =
       temporary ? fs::temp_directory_path() / ("msp-read-run-" + std::to_string(::getpid())) : fs::path(argv[1]);
   fs::create_directories(root);
-  {
-    std::ofstream(root / "read-run.toml") << kExperiment;
-  }
+  { std::ofstream(root / "read-run.toml") << kExperiment; }
 
   // 1. Run the grid on this machine's cores (what `msp experiment` does).
   experiments::ExperimentRequest request;

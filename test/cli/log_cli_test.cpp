@@ -295,9 +295,9 @@ TEST_F(LogCli, AnExperimentThatCannotFitIsRefusedUnlessIgnored) {
   EXPECT_NE(r.err.find("--ignore-disk"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(exp / "runs/no-selfplay/seed-1/log.jsonl.zst"));
   // --ignore-disk starts it (stopped at once here).
-  const int pid = msp_cli_test::spawn_msp({"experiment", "-q", cfg.string(), "--out", exp.string(), "--ignore-disk",
-                                           "-j", "1"},
-                                          dir_.path() / "out", dir_.path() / "err");
+  const int pid =
+      msp_cli_test::spawn_msp({"experiment", "-q", cfg.string(), "--out", exp.string(), "--ignore-disk", "-j", "1"},
+                              dir_.path() / "out", dir_.path() / "err");
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (!fs::exists(exp / "runs/no-selfplay/seed-1/checkpoints") && std::chrono::steady_clock::now() < until) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
