@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <memory>
 
@@ -21,12 +22,14 @@ namespace {
 
 std::string at(const fs::path& path, std::int64_t line) { return path.string() + ":" + std::to_string(line); }
 
-std::int64_t require_int(const json& j, const char* key, const fs::path& path, std::int64_t line, const char* kind) {
+// Json: nlohmann::json or nlohmann::ordered_json (for_each_log_line's lines).
+template <class Json>
+std::int64_t require_int(const Json& j, const char* key, const fs::path& path, std::int64_t line, const char* kind) {
   const auto it = j.find(key);
   if (it == j.end() || !it->is_number_integer()) {
     throw LogError(at(path, line) + ": " + kind + " line has no integer \"" + key + "\"");
   }
-  return it->get<std::int64_t>();
+  return it->template get<std::int64_t>();
 }
 
 }  // namespace
@@ -232,20 +235,21 @@ bool LogLineReader::next(std::string& line) {
   return false;
 }
 
-RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
-  RunLog log;
+LogLines for_each_log_line(const fs::path& path, bool allow_partial_tail,
+                           const std::function<void(const nlohmann::ordered_json&, std::int64_t)>& on_line) {
+  LogLines result;
   LogLineReader reader(path);
-  if (!reader.exists()) return log;
-  log.exists = true;
+  if (!reader.exists()) return result;
+  result.exists = true;
   std::string text;
-  std::int64_t line = 0;
   while (reader.next(text)) {
-    line = reader.line_number();
+    const std::int64_t line = reader.line_number();
     const bool terminated = reader.terminated();
-    json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
+    // ordered: a line's keys in the order they were written (msp.read_log's columns)
+    const auto j = nlohmann::ordered_json::parse(text, nullptr, /*allow_exceptions=*/false);
     if (j.is_discarded() || !j.is_object()) {
       if (!terminated && allow_partial_tail) {
-        log.partial_tail = true;
+        result.partial_tail = true;
         break;
       }
       throw LogError(at(path, line) + (j.is_discarded() ? ": not valid JSON" : ": not a JSON object") +
@@ -255,49 +259,61 @@ RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
     if (kind == j.end() || !kind->is_string()) {
       throw LogError(at(path, line) + ": the line has no string \"kind\"");
     }
-    const auto steps = j.find("env_steps");
-    if (steps != j.end() && steps->is_number_integer()) {
-      log.last_env_steps = std::max(log.last_env_steps, steps->get<std::int64_t>());
-    }
-    const std::string k = kind->get<std::string>();
-    if (k == "selfplay") {
-      ++log.selfplay_episodes;
-      const auto ta = j.find("tA"), tb = j.find("tB"), ra = j.find("rA"), rb = j.find("rB"), ok = j.find("success");
-      const bool complete = ta != j.end() && ta->is_number_integer() && tb != j.end() && tb->is_number_integer() &&
-                            ra != j.end() && ra->is_number() && rb != j.end() && rb->is_number() && ok != j.end() &&
-                            ok->is_boolean();
-      if (complete && std::isfinite(ra->get<double>()) && std::isfinite(rb->get<double>())) {
-        SelfPlayEntry e;
-        e.target_before = static_cast<std::int64_t>(log.reward.size());
-        e.tA = static_cast<std::int32_t>(ta->get<std::int64_t>());
-        e.tB = static_cast<std::int32_t>(tb->get<std::int64_t>());
-        e.rA = static_cast<float>(ra->get<double>());
-        e.rB = static_cast<float>(rb->get<double>());
-        e.success = ok->get<bool>();
-        const auto st = j.find("alice_stopped");
-        e.alice_stopped = st != j.end() && st->is_boolean() && st->get<bool>();
-        log.selfplay.push_back(e);
-      }
-    } else if (k == "target") {
-      const std::int64_t episode = require_int(j, "episode", path, line, "a target");
-      const auto expected = static_cast<std::int64_t>(log.reward.size()) + 1;
-      if (episode != expected) {
-        throw LogError(at(path, line) + ": target episode " + std::to_string(episode) + " where episode " +
-                       std::to_string(expected) + " was expected (target episodes must be consecutive from 1)");
-      }
-      const auto reward = j.find("reward");
-      if (reward == j.end() || !reward->is_number() || !std::isfinite(reward->get<double>())) {
-        throw LogError(at(path, line) + ": a target line has no finite numeric \"reward\"");
-      }
-      const std::int64_t es = require_int(j, "env_steps", path, line, "a target");
-      if (!log.env_steps.empty() && es < log.env_steps.back()) {
-        throw LogError(at(path, line) + ": env_steps " + std::to_string(es) + " is below the previous target line's " +
-                       std::to_string(log.env_steps.back()));
-      }
-      log.reward.push_back(reward->get<double>());
-      log.env_steps.push_back(es);
-    }
+    on_line(j, line);
   }
+  return result;
+}
+
+RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
+  RunLog log;
+  const LogLines lines =
+      for_each_log_line(path, allow_partial_tail, [&](const nlohmann::ordered_json& j, std::int64_t line) {
+        const auto kind = j.find("kind");
+        const auto steps = j.find("env_steps");
+        if (steps != j.end() && steps->is_number_integer()) {
+          log.last_env_steps = std::max(log.last_env_steps, steps->get<std::int64_t>());
+        }
+        const std::string k = kind->get<std::string>();
+        if (k == "selfplay") {
+          ++log.selfplay_episodes;
+          const auto ta = j.find("tA"), tb = j.find("tB"), ra = j.find("rA"), rb = j.find("rB"), ok = j.find("success");
+          const bool complete = ta != j.end() && ta->is_number_integer() && tb != j.end() && tb->is_number_integer() &&
+                                ra != j.end() && ra->is_number() && rb != j.end() && rb->is_number() && ok != j.end() &&
+                                ok->is_boolean();
+          if (complete && std::isfinite(ra->get<double>()) && std::isfinite(rb->get<double>())) {
+            SelfPlayEntry e;
+            e.target_before = static_cast<std::int64_t>(log.reward.size());
+            e.tA = static_cast<std::int32_t>(ta->get<std::int64_t>());
+            e.tB = static_cast<std::int32_t>(tb->get<std::int64_t>());
+            e.rA = static_cast<float>(ra->get<double>());
+            e.rB = static_cast<float>(rb->get<double>());
+            e.success = ok->get<bool>();
+            const auto st = j.find("alice_stopped");
+            e.alice_stopped = st != j.end() && st->is_boolean() && st->get<bool>();
+            log.selfplay.push_back(e);
+          }
+        } else if (k == "target") {
+          const std::int64_t episode = require_int(j, "episode", path, line, "a target");
+          const auto expected = static_cast<std::int64_t>(log.reward.size()) + 1;
+          if (episode != expected) {
+            throw LogError(at(path, line) + ": target episode " + std::to_string(episode) + " where episode " +
+                           std::to_string(expected) + " was expected (target episodes must be consecutive from 1)");
+          }
+          const auto reward = j.find("reward");
+          if (reward == j.end() || !reward->is_number() || !std::isfinite(reward->get<double>())) {
+            throw LogError(at(path, line) + ": a target line has no finite numeric \"reward\"");
+          }
+          const std::int64_t es = require_int(j, "env_steps", path, line, "a target");
+          if (!log.env_steps.empty() && es < log.env_steps.back()) {
+            throw LogError(at(path, line) + ": env_steps " + std::to_string(es) +
+                           " is below the previous target line's " + std::to_string(log.env_steps.back()));
+          }
+          log.reward.push_back(reward->get<double>());
+          log.env_steps.push_back(es);
+        }
+      });
+  log.exists = lines.exists;
+  log.partial_tail = lines.partial_tail;
   return log;
 }
 

@@ -9,11 +9,14 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include <nlohmann/json_fwd.hpp>
 
 #include "experiments/error.h"
 #include "io/file.h"
@@ -66,6 +69,23 @@ class LogLineReader {
   bool torn_tail_ = false;
   std::int64_t line_ = 0;
 };
+
+/// What for_each_log_line saw of a log file.
+struct LogLines {
+  bool exists = false;        ///< the file is there
+  bool partial_tail = false;  ///< an unterminated last line that does not parse was skipped
+};
+
+/// Calls `on_line` with every line of the log at `path` (LogLineReader:
+/// plain or compressed), in order, parsed, with its 1-based line number.
+/// Every line must be a JSON object with a string "kind": otherwise a
+/// LogError naming the file and the line, except that when
+/// `allow_partial_tail` (the run has not finished) an unterminated last line
+/// that does not parse is skipped: the run may be writing it right now.
+/// A line's keys keep the order they were written in (ordered_json).
+/// The one rule of read_run_log and of the Python module's msp.read_log.
+LogLines for_each_log_line(const std::filesystem::path& path, bool allow_partial_tail,
+                           const std::function<void(const nlohmann::ordered_json&, std::int64_t)>& on_line);
 
 /// One self-play episode of a log.jsonl, for the curriculum diagnostics.
 struct SelfPlayEntry {
