@@ -26,16 +26,31 @@ if(NOT pybind11_FOUND)
 endif()
 message(STATUS "msp Python module: built for ${Python_EXECUTABLE} (Python ${Python_VERSION}, pybind11 ${pybind11_VERSION})")
 
-# The extension links the static envs library, so that library is compiled
+# The extension links static libraries of ours, so those are compiled
 # position-independent (it changes no floating-point result: Note [floating
 # point] in the top CMakeLists.txt governs those).
-set_target_properties(msp_envs PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set(_msp_sources src/module.cpp src/envs.cpp src/vector.cpp)
+set(_msp_pic_layers msp_envs)
+# Note [python experiments]: msp.train and the run-folder readers
+# (src/experiments.cpp) bind the experiments and reports libraries, which
+# exist only when the command line's dependencies do (not under
+# MSP_LIBRARIES_ONLY); without them the module has the environments alone.
+if(TARGET msp_experiments AND TARGET msp_reports)
+  list(APPEND _msp_sources src/experiments.cpp)
+  list(APPEND _msp_pic_layers msp_io msp_autograd msp_nn msp_selfplay msp_experiments msp_reports)
+  set(_msp_has_experiments ON)
+endif()
+set_target_properties(${_msp_pic_layers} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # NO_EXTRAS: no LTO or stripping added behind our back; the build type's
 # flags (and -ffp-contract=off) are what the module is compiled with.
-pybind11_add_module(_msp MODULE NO_EXTRAS src/module.cpp src/envs.cpp src/vector.cpp)
+pybind11_add_module(_msp MODULE NO_EXTRAS ${_msp_sources})
 target_include_directories(_msp PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_link_libraries(_msp PRIVATE msp::envs nlohmann_json::nlohmann_json)
+if(_msp_has_experiments)
+  target_link_libraries(_msp PRIVATE msp::experiments msp::reports)
+  target_compile_definitions(_msp PRIVATE MSP_PYTHON_EXPERIMENTS=1)
+endif()
 set(MSP_PYTHON_BUILD_DIR "${PROJECT_BINARY_DIR}/python" CACHE INTERNAL "The importable msp package of this build")
 set(MSP_PYTHON_EXECUTABLE "${Python_EXECUTABLE}" CACHE INTERNAL "The interpreter the msp module is built for")
 # The .deb's extra dependencies (cmake/install.cmake): the interpreter whose

@@ -2,9 +2,9 @@
 /// Shared pieces of the `msp._msp` extension (docs/python.md).
 ///
 /// The extension is defined topic by topic: `bind_errors`, `bind_envs`
-/// (envs.cpp: one environment) and `bind_vector` (vector.cpp: a batch of
-/// them) each add their part to the module in module.cpp. A later topic (the
-/// experiments, the run readers) adds its own file and one line there.
+/// (envs.cpp: one environment), `bind_vector` (vector.cpp: a batch of
+/// them) and `bind_experiments` (experiments.cpp: training and the run
+/// readers) each add their part to the module in module.cpp.
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -45,6 +45,10 @@ void bind_errors(py::module_& m);
 void bind_envs(py::module_& m);
 /// msp._msp.VectorCore (vector.cpp).
 void bind_vector(py::module_& m);
+/// msp.train, the run and experiment folder readers and their exception
+/// types (experiments.cpp); only when the module links the experiments and
+/// reports libraries (Note [python experiments], python/CMakeLists.txt).
+void bind_experiments(py::module_& m);
 
 // Note [busy flag]: every entry point of an environment object (step, reset,
 // close, the state accessors) holds its busy flag for the whole call. A
