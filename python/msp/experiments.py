@@ -27,8 +27,8 @@ __all__ = [
 ]
 
 if not getattr(_msp, "has_experiments", False):  # Note [python experiments] (python/CMakeLists.txt)
-    _MISSING = ("this msp module was built without the experiments library (MSP_LIBRARIES_ONLY, or toml++ / fmt "
-                "missing): msp.train and the run readers are not available")
+    _MISSING = ("this msp module was built without the experiments library (configured with MSP_LIBRARIES_ONLY=ON): "
+                "msp.train and the run readers are not available")
 else:
     _MISSING = ""
 
