@@ -464,6 +464,9 @@ def test_ctrl_c_in_the_process_raises_keyboard_interrupt_and_resumes_exactly(lon
         if seen["train_running"]:
             os.kill(os.getpid(), signal.SIGINT)
 
+    # Python's own SIGINT handler, even where the test runner was started
+    # with SIGINT ignored (a background job), which Python then keeps
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
     train_running = threading.Event()
     train_running.set()
     t = threading.Thread(target=watch, daemon=True)
@@ -474,6 +477,7 @@ def test_ctrl_c_in_the_process_raises_keyboard_interrupt_and_resumes_exactly(lon
     finally:
         train_running.clear()
         t.join()
+        signal.signal(signal.SIGINT, old)
     assert seen == {"unfinished": True, "train_running": True}
     assert not (out / "summary.json").exists()
     assert first_checkpoint(out)
@@ -482,7 +486,8 @@ def test_ctrl_c_in_the_process_raises_keyboard_interrupt_and_resumes_exactly(lon
 
 
 CHILD = """
-import sys, msp
+import signal, sys, msp
+signal.signal(signal.SIGINT, signal.default_int_handler)  # also if started with SIGINT ignored
 config = {config!r}
 try:
     msp.train(config, out=sys.argv[1], quiet=True)
