@@ -86,6 +86,18 @@ def test_pandas_reads_the_compressed_log_as_the_plain_one(runs, name):
         assert target["episode"].iloc[-1] == 480
 
 
+def test_precise_float_reads_every_reward_exactly(runs):
+    # docs/report.md: with precise_float=True pandas parses each number as
+    # Python's json does (the shortest repr msp writes round-trips exactly).
+    import json
+
+    zst, plain = runs
+    exact = [json.loads(l)["reward"] for l in (plain / "log.jsonl").read_text().splitlines()
+             if l.startswith('{"kind":"target"')]
+    log = pd.read_json(zst / "log.jsonl.zst", lines=True, precise_float=True)
+    assert log[log["kind"] == "target"]["reward"].tolist() == exact
+
+
 def test_pandas_reads_a_log_compressed_by_the_zstd_tool(runs, tmp_path):
     zstd = shutil.which("zstd")
     if zstd is None:
