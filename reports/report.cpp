@@ -358,10 +358,14 @@ class Reporter {
  public:
   explicit Reporter(const ReportOptions& o) : opt_(o) {}
 
+  /// Loads the experiment, writes report.md and the figures' files, and
+  /// runs gnuplot on them (a PlotError after report.md is written).
   ReportSummary run();
 
  private:
   void load();
+  /// The report's title and its one-paragraph summary of the experiment.
+  void section_title(std::string& md);
   void section_runs(std::string& md);
   void section_checkpoints(std::string& md);
   void section_paper(std::string& md);
@@ -372,7 +376,17 @@ class Reporter {
   void section_threshold(std::string& md);
   void section_final(std::string& md);
   void section_exploration(std::string& md);
+  /// The closing section: the statistics every table uses, with references.
+  void section_method(std::string& md);
   std::string figure_markdown(const Figure& f) const;
+  /// Removes the figure files an earlier report wrote in `figdir`.
+  static void remove_old_figures(const fs::path& figdir);
+  /// Runs gnuplot on every figure's script, adding the PNG and SVG files to
+  /// `summary`; a PlotError when gnuplot is missing, fails, or writes nothing.
+  void draw_figures(const fs::path& figdir, ReportSummary& summary) const;
+  /// After a PlotError: every figure of `md` becomes links to its data and
+  /// script, and the report says, under its title, why none was drawn.
+  void link_scripts_instead(std::string& md, const PlotError& error);
 
   ReportOptions opt_;
   Experiment exp_;
@@ -1524,21 +1538,7 @@ std::string Reporter::figure_markdown(const Figure& f) const {
 ReportSummary Reporter::run() {
   load();
   std::string md;
-  md += "# Report: " + exp_.name + "\n\n";
-  {
-    std::vector<std::string> settings;
-    for (const Group& g : groups_) settings.push_back(g.label);
-    std::set<std::uint64_t> seeds;
-    for (const RunData& r : runs_) seeds.insert(r.run->seed);
-    std::string s, sd;
-    for (const auto& x : settings) s += (s.empty() ? "" : ", ") + x;
-    for (auto x : seeds) sd += (sd.empty() ? "" : ", ") + std::to_string(x);
-    md += fmt::format(
-        "Experiment `{}` in `{}`: environment `{}`, settings {} × seeds {} ({} runs), window k = {} "
-        "target episodes. Written by `msp report`; run it again to refresh (the output depends only on "
-        "the folder's contents). docs/report.md explains every section.\n\n",
-        exp_.name, opt_.dir.string(), exp_.runs.front().config.env, s, sd, runs_.size(), exp_.report.window);
-  }
+  section_title(md);
   section_runs(md);
   section_checkpoints(md);
   section_paper(md);
@@ -1548,6 +1548,47 @@ ReportSummary Reporter::run() {
   section_exploration(md);
   section_solve(md);
   section_curriculum(md);
+  section_method(md);
+
+  const fs::path figdir = opt_.dir / "figures";
+  fs::create_directories(figdir);
+  ReportSummary summary;
+  summary.runs = static_cast<int>(runs_.size());
+  for (const RunData& r : runs_) summary.unfinished_runs += r.finished ? 0 : 1;
+  remove_old_figures(figdir);
+  for (const Figure& f : figures_) write_figure_files(figdir, f);
+  std::optional<PlotError> plot_error;
+  if (opt_.figures) {
+    try {
+      draw_figures(figdir, summary);
+    } catch (const PlotError& e) {
+      plot_error = e;
+    }
+  }
+  if (plot_error) link_scripts_instead(md, *plot_error);
+  summary.report = opt_.dir / "report.md";
+  write_text(summary.report, md);
+  if (plot_error) throw *plot_error;
+  return summary;
+}
+
+void Reporter::section_title(std::string& md) {
+  md += "# Report: " + exp_.name + "\n\n";
+  std::vector<std::string> settings;
+  for (const Group& g : groups_) settings.push_back(g.label);
+  std::set<std::uint64_t> seeds;
+  for (const RunData& r : runs_) seeds.insert(r.run->seed);
+  std::string s, sd;
+  for (const auto& x : settings) s += (s.empty() ? "" : ", ") + x;
+  for (auto x : seeds) sd += (sd.empty() ? "" : ", ") + std::to_string(x);
+  md += fmt::format(
+      "Experiment `{}` in `{}`: environment `{}`, settings {} × seeds {} ({} runs), window k = {} "
+      "target episodes. Written by `msp report`; run it again to refresh (the output depends only on "
+      "the folder's contents). docs/report.md explains every section.\n\n",
+      exp_.name, opt_.dir.string(), exp_.runs.front().config.env, s, sd, runs_.size(), exp_.report.window);
+}
+
+void Reporter::section_method(std::string& md) {
   md += fmt::format(
       "## Method\n\n"
       "Statistics follow Agarwal et al., \"Deep Reinforcement Learning at the Edge of the Statistical Precipice\" "
@@ -1560,58 +1601,47 @@ ReportSummary Reporter::run() {
       "the observed seed spreads, (t(0.975, ν) + t(0.8, ν)) · SE (Welch's ν and SE for two settings). The standard "
       "deviation is the sample one (n − 1). See docs/report.md.\n",
       opt_.resamples, opt_.seed);
+}
 
-  const fs::path figdir = opt_.dir / "figures";
-  fs::create_directories(figdir);
-  ReportSummary summary;
-  summary.runs = static_cast<int>(runs_.size());
-  for (const RunData& r : runs_) summary.unfinished_runs += r.finished ? 0 : 1;
-  // Remove this command's own figure files from an earlier report, so a
-  // figure that is no longer drawn does not linger.
+void Reporter::remove_old_figures(const fs::path& figdir) {
+  // This command's own figure files from an earlier report go, so a figure
+  // that is no longer drawn does not linger.
   for (const char* stem : {"reward_episodes", "reward_env_steps", "exploration_pca", "selfplay_success"}) {
     for (const char* ext : {".png", ".svg", ".dat", ".gp"}) {
       std::error_code ec;
       fs::remove(figdir / (std::string(stem) + ext), ec);
     }
   }
-  for (const Figure& f : figures_) write_figure_files(figdir, f);
-  std::optional<PlotError> plot_error;
-  if (opt_.figures) {
-    try {
-      const fs::path gp = find_gnuplot(opt_.gnuplot);
-      for (const Figure& f : figures_) {
-        run_gnuplot(gp, figdir, f.name + ".gp");
-        for (const char* ext : {".png", ".svg"}) {
-          const fs::path out = figdir / (f.name + ext);
-          std::error_code ec;
-          if (!fs::exists(out, ec) || fs::file_size(out, ec) == 0) {
-            throw PlotError("gnuplot ran " + (figdir / (f.name + ".gp")).string() + " but wrote no " + out.string());
-          }
-          summary.figures.push_back(out);
-        }
+}
+
+void Reporter::draw_figures(const fs::path& figdir, ReportSummary& summary) const {
+  const fs::path gp = find_gnuplot(opt_.gnuplot);
+  for (const Figure& f : figures_) {
+    run_gnuplot(gp, figdir, f.name + ".gp");
+    for (const char* ext : {".png", ".svg"}) {
+      const fs::path out = figdir / (f.name + ext);
+      std::error_code ec;
+      if (!fs::exists(out, ec) || fs::file_size(out, ec) == 0) {
+        throw PlotError("gnuplot ran " + (figdir / (f.name + ".gp")).string() + " but wrote no " + out.string());
       }
-    } catch (const PlotError& e) {
-      plot_error = e;
+      summary.figures.push_back(out);
     }
   }
-  if (plot_error) {
-    // Keep the tables: rewrite the figure references as links to the scripts.
-    opt_.figures = false;
-    for (const Figure& f : figures_) {
-      std::string drawn = fmt::format(
-          "![{}](figures/{}.png)\n\n[SVG](figures/{}.svg) · [data](figures/{}.dat) · "
-          "[gnuplot script](figures/{}.gp)\n\n",
-          f.caption, f.name, f.name, f.name, f.name);
-      const std::string instead = figure_markdown(f);
-      const auto pos = md.find(drawn);
-      if (pos != std::string::npos) md.replace(pos, drawn.size(), instead);
-    }
-    md.insert(md.find("\n\n") + 2, "**Figures were not drawn:** " + std::string(plot_error->what()) + "\n\n");
+}
+
+void Reporter::link_scripts_instead(std::string& md, const PlotError& error) {
+  // Keep the tables: rewrite the figure references as links to the scripts.
+  opt_.figures = false;
+  for (const Figure& f : figures_) {
+    std::string drawn = fmt::format(
+        "![{}](figures/{}.png)\n\n[SVG](figures/{}.svg) · [data](figures/{}.dat) · "
+        "[gnuplot script](figures/{}.gp)\n\n",
+        f.caption, f.name, f.name, f.name, f.name);
+    const std::string instead = figure_markdown(f);
+    const auto pos = md.find(drawn);
+    if (pos != std::string::npos) md.replace(pos, drawn.size(), instead);
   }
-  summary.report = opt_.dir / "report.md";
-  write_text(summary.report, md);
-  if (plot_error) throw *plot_error;
-  return summary;
+  md.insert(md.find("\n\n") + 2, "**Figures were not drawn:** " + std::string(error.what()) + "\n\n");
 }
 
 }  // namespace
