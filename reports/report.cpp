@@ -351,6 +351,208 @@ struct DataFile {
 };
 
 // ---------------------------------------------------------------------------
+// Section 5's data: Alice's start and end states
+// ---------------------------------------------------------------------------
+
+/// A self-play or memory run with exploration pairs, and the index of its group.
+struct ExRun {
+  const RunData* run;
+  std::size_t group;
+};
+
+/// The runs section 5 measures, the ones it leaves out (each with why), and
+/// whether their observations are sparse 0/1 vectors.
+struct ExplorationRuns {
+  std::vector<ExRun> ex;
+  std::vector<std::string> skipped;
+  bool sparse = false;
+};
+
+/// The plane of one PCA fitted jointly over every start and end observation
+/// of the runs section 5 measures.
+struct ExplorationPlane {
+  Pca pca;
+  bool sparse = false;
+  std::size_t points = 0;  ///< the observations the PCA was fitted on
+
+  /// The pair's start (`end` false) or end state in the plane.
+  Eigen::VectorXd project(const ExplorationPair& p, bool end) const {
+    if (sparse) return pca.project_indices(end ? p.end_ones : p.start_ones);
+    const auto& v = end ? p.end : p.start;
+    return pca.project(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+  }
+};
+
+/// The start-to-end distance of a pair in the observation space itself (for
+/// 0/1 observations, the square root of the number of entries that differ).
+double raw_distance(const ExplorationPair& p, bool sparse) {
+  if (!sparse) {
+    double s = 0.0;
+    for (std::size_t i = 0; i < p.start.size(); ++i) s += (p.end[i] - p.start[i]) * (p.end[i] - p.start[i]);
+    return std::sqrt(s);
+  }
+  // Symmetric difference of the two index sets.
+  std::size_t common = 0, i = 0, j = 0;
+  while (i < p.start_ones.size() && j < p.end_ones.size()) {
+    if (p.start_ones[i] == p.end_ones[j]) {
+      ++common, ++i, ++j;
+    } else if (p.start_ones[i] < p.end_ones[j]) {
+      ++i;
+    } else {
+      ++j;
+    }
+  }
+  return std::sqrt(static_cast<double>(p.start_ones.size() + p.end_ones.size() - 2 * common));
+}
+
+/// The plane of sparse observations: their width is the environment's
+/// observation size, or the largest index seen when the environment cannot
+/// be made.
+ExplorationPlane fit_sparse_plane(const std::vector<ExRun>& ex) {
+  int dim = 0;
+  try {
+    const auto& c = ex.front().run->run->config;
+    dim = envs::make(c.env, parse_env_options(c.env_options))->info().obs_dim;
+  } catch (const std::exception&) {
+    dim = 0;  // fall back to the largest index seen
+  }
+  std::vector<std::vector<std::int32_t>> rows;
+  for (const ExRun& e : ex) {
+    for (const auto& p : e.run->exploration.pairs) {
+      rows.push_back(p.start_ones);
+      rows.push_back(p.end_ones);
+      for (std::int32_t i : p.start_ones) dim = std::max(dim, i + 1);
+      for (std::int32_t i : p.end_ones) dim = std::max(dim, i + 1);
+    }
+  }
+  ExplorationPlane plane;
+  plane.sparse = true;
+  plane.points = rows.size();
+  plane.pca = fit_pca_sparse(rows, dim, 2);
+  return plane;
+}
+
+/// The plane of dense observations; none when they have a single dimension.
+/// A run whose observations have another size than the first run's is a
+/// ReportInputError naming its file under `dir`.
+std::optional<ExplorationPlane> fit_dense_plane(const std::vector<ExRun>& ex, const fs::path& dir) {
+  const std::size_t dim = ex.front().run->exploration.pairs.front().start.size();
+  std::size_t points = 0;
+  for (const ExRun& e : ex) points += 2 * e.run->exploration.pairs.size();
+  if (dim < 2) return std::nullopt;
+  Eigen::MatrixXd x(static_cast<Eigen::Index>(points), static_cast<Eigen::Index>(dim));
+  Eigen::Index row = 0;
+  for (const ExRun& e : ex) {
+    for (const auto& p : e.run->exploration.pairs) {
+      if (p.start.size() != dim) {
+        throw ReportInputError("report: " + (dir / e.run->run->dir / "exploration.jsonl").string() + " has " +
+                               std::to_string(p.start.size()) + "-value observations where other runs have " +
+                               std::to_string(dim));
+      }
+      x.row(row++) = Eigen::Map<const Eigen::VectorXd>(p.start.data(), static_cast<Eigen::Index>(dim)).transpose();
+      x.row(row++) = Eigen::Map<const Eigen::VectorXd>(p.end.data(), static_cast<Eigen::Index>(dim)).transpose();
+    }
+  }
+  ExplorationPlane plane;
+  plane.points = points;
+  plane.pca = fit_pca(x, 2);
+  return plane;
+}
+
+/// Per group (indexed as the report's groups): each run's mean start-to-end
+/// distance in the plane and in the observation space, the pairs counted,
+/// and every pair (for the segment plot).
+struct ExplorationDistances {
+  std::vector<std::vector<double>> pca_d, raw_d;
+  std::vector<std::size_t> pairs_in;
+  std::vector<std::vector<const ExplorationPair*>> seg;
+};
+
+ExplorationDistances exploration_distances(const std::vector<ExRun>& ex, const ExplorationPlane& plane,
+                                           std::size_t groups) {
+  ExplorationDistances d;
+  d.pca_d.resize(groups);
+  d.raw_d.resize(groups);
+  d.pairs_in.assign(groups, 0);
+  d.seg.resize(groups);
+  for (const ExRun& e : ex) {
+    long double sp_sum = 0, raw_sum = 0;
+    for (const auto& p : e.run->exploration.pairs) {
+      sp_sum += (plane.project(p, true) - plane.project(p, false)).norm();
+      raw_sum += raw_distance(p, plane.sparse);
+      d.seg[e.group].push_back(&p);
+    }
+    const auto n = static_cast<long double>(e.run->exploration.pairs.size());
+    d.pca_d[e.group].push_back(static_cast<double>(sp_sum / n));
+    d.raw_d[e.group].push_back(static_cast<double>(raw_sum / n));
+    d.pairs_in[e.group] += e.run->exploration.pairs.size();
+  }
+  return d;
+}
+
+/// Section 5's table, its comparisons' values and its segment plot.
+struct ExplorationTable {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  LabelledValues values;  ///< per label, the per-run mean PCA distances
+  int decimals = 3;       ///< of a PCA distance: 4 significant digits of the largest mean
+  DataFile data;          ///< exploration_pca.dat
+  std::string plot;       ///< its plot command
+};
+
+/// "mean ± std" of distances, or the one run's value.
+std::string distance_ms(const MeanStd& m, int d) {
+  return m.n > 1 ? fmt::format("{} ± {}", fixed(m.mean, d), fixed(m.std, d)) : fixed(m.mean, d) + " (1 run)";
+}
+
+/// Adds group `gi`'s segments (start to end, at most 1000 of its pairs,
+/// evenly spaced) to the segment plot of `t`.
+void add_segments(ExplorationTable& t, const ExplorationPlane& plane, const std::vector<const ExplorationPair*>& all,
+                  const std::string& label, std::size_t gi) {
+  constexpr std::size_t kMaxSegments = 1000;
+  const std::size_t stride = (all.size() + kMaxSegments - 1) / kMaxSegments;
+  std::string body = "# start_pc1 start_pc2 delta_pc1 delta_pc2\n";
+  std::size_t drawn = 0;
+  for (std::size_t i = 0; i < all.size(); i += std::max<std::size_t>(1, stride)) {
+    const Eigen::VectorXd s = plane.project(*all[i], false), e = plane.project(*all[i], true);
+    body += fmt::format("{:.8g} {:.8g} {:.8g} {:.8g}\n", s(0), s(1), e(0) - s(0), e(1) - s(1));
+    ++drawn;
+  }
+  const int blk = t.data.add_block(label, body);
+  // Semi-transparent ('#AARRGGBB'), so settings that share start states stay visible.
+  t.plot += fmt::format(
+      "{}'exploration_pca.dat' index {} using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60{}' title {}, \\\n"
+      "     '' index {} using 1:2 with points pt 7 ps 0.4 lc rgb '#60{}' notitle",
+      t.plot.empty() ? "plot " : ", \\\n     ", blk, std::string(colour(gi)).substr(1),
+      gp_quote(fmt::format("{} ({} of {} pairs)", label, drawn, all.size())), blk, std::string(colour(gi)).substr(1));
+}
+
+/// Section 5's closing paragraph.
+std::string exploration_how_to(bool sparse, bool paper) {
+  return std::string(
+             "*How to read this:* the paper's section 5.2. Every (s0, sT) pair Alice produced (exploration.jsonl: a "
+             "uniform reservoir sample over the whole run) is projected with one PCA fitted jointly over the start "
+             "and end "
+             "observations of all self-play and memory runs (centred covariance, top two eigenvectors), so distances "
+             "of "
+             "different settings are in the same units. Per run we average the Euclidean start-to-end distance in "
+             "that "
+             "plane, then give the mean ± std over seeds. Larger means Alice proposes goals farther from where she "
+             "started. "
+             "\"raw distance\" is the same in the original observation space (for 0/1 observations: the square root "
+             "of the "
+             "number of differing entries), which does not depend on the PCA. ") +
+         (sparse ? "The observations are sparse 0/1 vectors (MazeBase); the PCA treats them as such (Note [sparse "
+                   "PCA] in selfplay/analysis.cpp), and the paper reports no MazeBase distances. "
+                 : "") +
+         (paper ? "The paper's numbers (0.0192 without memory, 0.1079 with LSTM memory) come from an unspecified PCA "
+                  "(which state vector, which runs and episodes are not stated), so compare "
+                  "the ratio between settings rather than the values."
+                : "") +
+         "\n\n";
+}
+
+// ---------------------------------------------------------------------------
 // The report
 // ---------------------------------------------------------------------------
 
@@ -376,6 +578,14 @@ class Reporter {
   void section_threshold(std::string& md);
   void section_final(std::string& md);
   void section_exploration(std::string& md);
+  /// The self-play and memory runs with exploration pairs, and the others
+  /// (with why); a ReportInputError when sparse and dense runs mix.
+  ExplorationRuns exploration_runs() const;
+  /// Section 5's table rows and segment plot, one row per setting measured.
+  ExplorationTable exploration_table(const ExplorationDistances& d, const ExplorationPlane& plane, bool paper) const;
+  /// The ratio of each memory label's mean PCA distance to the self-play
+  /// label's, beside the paper's (empty without exactly one self-play label).
+  std::string paper_distance_ratios(const ExplorationDistances& d) const;
   /// The closing section: the statistics every table uses, with references.
   void section_method(std::string& md);
   std::string figure_markdown(const Figure& f) const;
@@ -1283,214 +1493,39 @@ void Reporter::section_final(std::string& md) {
 
 void Reporter::section_exploration(std::string& md) {
   md += "## 5. Exploration: Alice's start and end states\n\n";
-  struct ExRun {
-    const RunData* run;
-    std::size_t group;
-  };
-  std::vector<ExRun> ex;
-  std::vector<std::string> skipped;
-  bool sparse = false, kind_known = false;
-  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-    const Group& g = groups_[gi];
-    if (g.setting == sp::Setting::NoSelfPlay) continue;
-    for (const RunData* r : g.runs) {
-      if (!r->exploration.exists) {
-        skipped.push_back(r->run->name + " (no exploration.jsonl: it is written when a run finishes)");
-        continue;
-      }
-      if (r->exploration.pairs.empty()) {
-        skipped.push_back(r->run->name + " (exploration.jsonl is empty)");
-        continue;
-      }
-      if (kind_known && r->exploration.sparse != sparse) {
-        throw ReportInputError("report: " + (opt_.dir / r->run->dir / "exploration.jsonl").string() +
-                               " mixes sparse and dense observations with other runs of the experiment");
-      }
-      sparse = r->exploration.sparse;
-      kind_known = true;
-      ex.push_back({r, gi});
-    }
-  }
-  if (ex.empty()) {
+  const ExplorationRuns runs = exploration_runs();
+  if (runs.ex.empty()) {
     md += "Not computed: no self-play or memory run has exploration data yet.\n";
-    for (const auto& s : skipped) md += "- " + s + "\n";
+    for (const auto& s : runs.skipped) md += "- " + s + "\n";
     md += "\n";
     return;
   }
   // Every start and end observation of every run, for one joint PCA.
-  Pca pca;
-  std::size_t points = 0;
-  if (sparse) {
-    int dim = 0;
-    try {
-      const auto& c = ex.front().run->run->config;
-      dim = envs::make(c.env, parse_env_options(c.env_options))->info().obs_dim;
-    } catch (const std::exception&) {
-      dim = 0;  // fall back to the largest index seen
-    }
-    std::vector<std::vector<std::int32_t>> rows;
-    for (const ExRun& e : ex) {
-      for (const auto& p : e.run->exploration.pairs) {
-        rows.push_back(p.start_ones);
-        rows.push_back(p.end_ones);
-        for (std::int32_t i : p.start_ones) dim = std::max(dim, i + 1);
-        for (std::int32_t i : p.end_ones) dim = std::max(dim, i + 1);
-      }
-    }
-    points = rows.size();
-    pca = fit_pca_sparse(rows, dim, 2);
-  } else {
-    const std::size_t dim = ex.front().run->exploration.pairs.front().start.size();
-    for (const ExRun& e : ex) points += 2 * e.run->exploration.pairs.size();
-    if (dim < 2) {
-      md += "Not computed: the observations have a single dimension.\n\n";
-      return;
-    }
-    Eigen::MatrixXd x(static_cast<Eigen::Index>(points), static_cast<Eigen::Index>(dim));
-    Eigen::Index row = 0;
-    for (const ExRun& e : ex) {
-      for (const auto& p : e.run->exploration.pairs) {
-        if (p.start.size() != dim) {
-          throw ReportInputError("report: " + (opt_.dir / e.run->run->dir / "exploration.jsonl").string() + " has " +
-                                 std::to_string(p.start.size()) + "-value observations where other runs have " +
-                                 std::to_string(dim));
-        }
-        x.row(row++) = Eigen::Map<const Eigen::VectorXd>(p.start.data(), static_cast<Eigen::Index>(dim)).transpose();
-        x.row(row++) = Eigen::Map<const Eigen::VectorXd>(p.end.data(), static_cast<Eigen::Index>(dim)).transpose();
-      }
-    }
-    pca = fit_pca(x, 2);
+  const std::optional<ExplorationPlane> plane =
+      runs.sparse ? fit_sparse_plane(runs.ex) : fit_dense_plane(runs.ex, opt_.dir);
+  if (!plane) {
+    md += "Not computed: the observations have a single dimension.\n\n";
+    return;
   }
-  const auto project = [&](const ExplorationPair& p, bool end) -> Eigen::VectorXd {
-    if (sparse) return pca.project_indices(end ? p.end_ones : p.start_ones);
-    const auto& v = end ? p.end : p.start;
-    return pca.project(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
-  };
-  const auto raw_distance = [&](const ExplorationPair& p) {
-    if (!sparse) {
-      double s = 0.0;
-      for (std::size_t i = 0; i < p.start.size(); ++i) s += (p.end[i] - p.start[i]) * (p.end[i] - p.start[i]);
-      return std::sqrt(s);
-    }
-    // Symmetric difference of the two index sets.
-    std::size_t common = 0, i = 0, j = 0;
-    while (i < p.start_ones.size() && j < p.end_ones.size()) {
-      if (p.start_ones[i] == p.end_ones[j]) {
-        ++common, ++i, ++j;
-      } else if (p.start_ones[i] < p.end_ones[j]) {
-        ++i;
-      } else {
-        ++j;
-      }
-    }
-    return std::sqrt(static_cast<double>(p.start_ones.size() + p.end_ones.size() - 2 * common));
-  };
-
-  std::vector<std::vector<double>> pca_d(groups_.size()), raw_d(groups_.size());
-  std::vector<std::size_t> pairs_in(groups_.size(), 0);
-  std::vector<std::vector<const ExplorationPair*>> seg(groups_.size());
-  for (const ExRun& e : ex) {
-    long double sp_sum = 0, raw_sum = 0;
-    for (const auto& p : e.run->exploration.pairs) {
-      sp_sum += (project(p, true) - project(p, false)).norm();
-      raw_sum += raw_distance(p);
-      seg[e.group].push_back(&p);
-    }
-    const auto n = static_cast<long double>(e.run->exploration.pairs.size());
-    pca_d[e.group].push_back(static_cast<double>(sp_sum / n));
-    raw_d[e.group].push_back(static_cast<double>(raw_sum / n));
-    pairs_in[e.group] += e.run->exploration.pairs.size();
-  }
-
+  const Pca& pca = plane->pca;
+  const ExplorationDistances d = exploration_distances(runs.ex, *plane, groups_.size());
   const bool paper = exp_.report.paper == "acrobot";
-  std::vector<std::string> header{
-      "setting", "runs", "pairs", "mean PCA distance ± std", "95% CI (bootstrap)", "mean raw distance ± std"};
-  if (paper) header.emplace_back("paper (Acrobot)");
-  std::vector<std::vector<std::string>> rows;
-  std::vector<std::pair<std::string, std::vector<double>>> values;
-  DataFile data;
-  std::string plot;
-  constexpr std::size_t kMaxSegments = 1000;
-  // Distances are shown with 4 significant digits of the largest mean.
-  double largest_pca = 0.0, largest_raw = 0.0;
-  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-    if (pca_d[gi].empty()) continue;
-    largest_pca = std::max(largest_pca, std::fabs(mean_std(pca_d[gi]).mean));
-    largest_raw = std::max(largest_raw, std::fabs(mean_std(raw_d[gi]).mean));
-  }
-  const int dp = significant_decimals(largest_pca), dr = significant_decimals(largest_raw);
-  const auto fmt_dist = [dp](double v) { return fixed(v, dp); };
-  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-    if (pca_d[gi].empty()) continue;
-    const Group& g = groups_[gi];
-    const MeanStd a = mean_std(pca_d[gi]), b = mean_std(raw_d[gi]);
-    const Interval ci = bootstrap_ci(pca_d[gi], Statistic::Mean, boot_);
-    const auto ms = [](const MeanStd& m, int d) {
-      return m.n > 1 ? fmt::format("{} ± {}", fixed(m.mean, d), fixed(m.std, d)) : fixed(m.mean, d) + " (1 run)";
-    };
-    std::vector<std::string> row{g.label,
-                                 std::to_string(pca_d[gi].size()),
-                                 std::to_string(pairs_in[gi]),
-                                 ms(a, dp),
-                                 fmt::format("[{}, {}]", fmt_dist(ci.lo), fmt_dist(ci.hi)),
-                                 ms(b, dr)};
-    if (paper) {
-      const auto pd = paper_distance(g.setting);
-      row.push_back(pd ? fmt::format("{:.4f}", *pd) : "n/a");
-    }
-    rows.push_back(std::move(row));
-    values.emplace_back(g.label, pca_d[gi]);
-    // The segment plot: at most kMaxSegments pairs per setting, evenly spaced.
-    const auto& all = seg[gi];
-    const std::size_t stride = (all.size() + kMaxSegments - 1) / kMaxSegments;
-    std::string body = "# start_pc1 start_pc2 delta_pc1 delta_pc2\n";
-    std::size_t drawn = 0;
-    for (std::size_t i = 0; i < all.size(); i += std::max<std::size_t>(1, stride)) {
-      const Eigen::VectorXd s = project(*all[i], false), e = project(*all[i], true);
-      body += fmt::format("{:.8g} {:.8g} {:.8g} {:.8g}\n", s(0), s(1), e(0) - s(0), e(1) - s(1));
-      ++drawn;
-    }
-    const int blk = data.add_block(g.label, body);
-    // Semi-transparent ('#AARRGGBB'), so settings that share start states stay visible.
-    plot += fmt::format(
-        "{}'exploration_pca.dat' index {} using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60{}' title {}, \\\n"
-        "     '' index {} using 1:2 with points pt 7 ps 0.4 lc rgb '#60{}' notitle",
-        plot.empty() ? "plot " : ", \\\n     ", blk, std::string(colour(gi)).substr(1),
-        gp_quote(fmt::format("{} ({} of {} pairs)", g.label, drawn, all.size())), blk,
-        std::string(colour(gi)).substr(1));
-  }
+  const ExplorationTable t = exploration_table(d, *plane, paper);
   md += fmt::format(
       "One PCA, fitted jointly over the {} start and end observations of {} run{} ({} observations), projects "
       "every state to 2-D; PC1 and PC2 explain {:.1f}% and {:.1f}% of their variance{}.\n\n",
-      points, ex.size(), ex.size() == 1 ? "" : "s",
-      sparse ? fmt::format("sparse 0/1 {}-wide", pca.mean.size()) : fmt::format("dense {}-D", pca.mean.size()),
+      plane->points, runs.ex.size(), runs.ex.size() == 1 ? "" : "s",
+      runs.sparse ? fmt::format("sparse 0/1 {}-wide", pca.mean.size()) : fmt::format("dense {}-D", pca.mean.size()),
       100.0 * pca.explained(0), 100.0 * pca.explained(1),
       pca.converged ? "" : " (the iterative PCA hit its iteration cap; components approximate)");
-  md += md_table(header, paper ? "lrrrrrr" : "lrrrrr", rows);
+  md += md_table(t.header, paper ? "lrrrrrr" : "lrrrrr", t.rows);
   md += "\n";
-  if (paper) {
-    // The paper's claim is the ratio (0.1079 / 0.0192 = 5.6x); ours per label
-    // of setting memory over the self-play labels' mean.
-    std::vector<double> sp_means;
-    for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-      if (!pca_d[gi].empty() && groups_[gi].setting == sp::Setting::SelfPlay)
-        sp_means.push_back(mean_std(pca_d[gi]).mean);
-    }
-    if (sp_means.size() == 1 && sp_means.front() > 0.0) {
-      for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-        if (pca_d[gi].empty() || groups_[gi].setting != sp::Setting::Memory) continue;
-        md += fmt::format(
-            "- Ratio of mean PCA distances, {} / self-play: ours {:.2f}, the paper's {:.2f} "
-            "(0.1079 / 0.0192).\n",
-            groups_[gi].label, mean_std(pca_d[gi]).mean / sp_means.front(), 0.1079 / 0.0192);
-      }
-      md += "\n";
-    }
-  }
-  const std::string cmp = comparison_table(values, pairs_, boot_, fmt_dist);
+  if (paper) md += paper_distance_ratios(d);
+  const int dp = t.decimals;
+  const std::string cmp = comparison_table(t.values, pairs_, boot_, [dp](double v) { return fixed(v, dp); });
   if (!cmp.empty()) md += "Differences of the per-run mean PCA distance:\n\n" + cmp + "\n";
-  for (const auto& s : skipped) md += "- Not included: " + s + "\n";
-  if (!skipped.empty()) md += "\n";
+  for (const auto& s : runs.skipped) md += "- Not included: " + s + "\n";
+  if (!runs.skipped.empty()) md += "\n";
   Figure f;
   f.name = "exploration_pca";
   f.caption = "Alice's start-to-end segments in the joint PCA plane";
@@ -1498,29 +1533,93 @@ void Reporter::section_exploration(std::string& md) {
             ": Alice's (s0, sT) pairs projected by one joint 2-D PCA; a segment from start (dot) to end per pair.";
   f.setup = "set key below\nset grid\nset size ratio -1\nset xlabel 'PC1'\nset ylabel 'PC2'\nset title " +
             gp_quote(exp_.name + ": Alice's start -> end states (joint PCA)") + "\n";
-  f.plot = plot;
-  f.data = data.text;
+  f.plot = t.plot;
+  f.data = t.data.text;
   md += figure_markdown(f);
   figures_.push_back(std::move(f));
-  md += std::string(
-            "*How to read this:* the paper's section 5.2. Every (s0, sT) pair Alice produced (exploration.jsonl: a "
-            "uniform reservoir sample over the whole run) is projected with one PCA fitted jointly over the start and "
-            "end "
-            "observations of all self-play and memory runs (centred covariance, top two eigenvectors), so distances of "
-            "different settings are in the same units. Per run we average the Euclidean start-to-end distance in that "
-            "plane, then give the mean ± std over seeds. Larger means Alice proposes goals farther from where she "
-            "started. "
-            "\"raw distance\" is the same in the original observation space (for 0/1 observations: the square root of "
-            "the "
-            "number of differing entries), which does not depend on the PCA. ") +
-        (sparse ? "The observations are sparse 0/1 vectors (MazeBase); the PCA treats them as such (Note [sparse PCA] "
-                  "in selfplay/analysis.cpp), and the paper reports no MazeBase distances. "
-                : "") +
-        (paper ? "The paper's numbers (0.0192 without memory, 0.1079 with LSTM memory) come from an unspecified PCA "
-                 "(which state vector, which runs and episodes are not stated), so compare "
-                 "the ratio between settings rather than the values."
-               : "") +
-        "\n\n";
+  md += exploration_how_to(runs.sparse, paper);
+}
+
+ExplorationRuns Reporter::exploration_runs() const {
+  ExplorationRuns out;
+  bool kind_known = false;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    const Group& g = groups_[gi];
+    if (g.setting == sp::Setting::NoSelfPlay) continue;
+    for (const RunData* r : g.runs) {
+      if (!r->exploration.exists) {
+        out.skipped.push_back(r->run->name + " (no exploration.jsonl: it is written when a run finishes)");
+        continue;
+      }
+      if (r->exploration.pairs.empty()) {
+        out.skipped.push_back(r->run->name + " (exploration.jsonl is empty)");
+        continue;
+      }
+      if (kind_known && r->exploration.sparse != out.sparse) {
+        throw ReportInputError("report: " + (opt_.dir / r->run->dir / "exploration.jsonl").string() +
+                               " mixes sparse and dense observations with other runs of the experiment");
+      }
+      out.sparse = r->exploration.sparse;
+      kind_known = true;
+      out.ex.push_back({r, gi});
+    }
+  }
+  return out;
+}
+
+ExplorationTable Reporter::exploration_table(const ExplorationDistances& d, const ExplorationPlane& plane,
+                                             bool paper) const {
+  ExplorationTable t;
+  t.header = {"setting", "runs", "pairs", "mean PCA distance ± std", "95% CI (bootstrap)", "mean raw distance ± std"};
+  if (paper) t.header.emplace_back("paper (Acrobot)");
+  // Distances are shown with 4 significant digits of the largest mean.
+  double largest_pca = 0.0, largest_raw = 0.0;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    if (d.pca_d[gi].empty()) continue;
+    largest_pca = std::max(largest_pca, std::fabs(mean_std(d.pca_d[gi]).mean));
+    largest_raw = std::max(largest_raw, std::fabs(mean_std(d.raw_d[gi]).mean));
+  }
+  const int dp = significant_decimals(largest_pca), dr = significant_decimals(largest_raw);
+  t.decimals = dp;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    if (d.pca_d[gi].empty()) continue;
+    const Group& g = groups_[gi];
+    const Interval ci = bootstrap_ci(d.pca_d[gi], Statistic::Mean, boot_);
+    std::vector<std::string> row{g.label,
+                                 std::to_string(d.pca_d[gi].size()),
+                                 std::to_string(d.pairs_in[gi]),
+                                 distance_ms(mean_std(d.pca_d[gi]), dp),
+                                 fmt::format("[{}, {}]", fixed(ci.lo, dp), fixed(ci.hi, dp)),
+                                 distance_ms(mean_std(d.raw_d[gi]), dr)};
+    if (paper) {
+      const auto pd = paper_distance(g.setting);
+      row.push_back(pd ? fmt::format("{:.4f}", *pd) : "n/a");
+    }
+    t.rows.push_back(std::move(row));
+    t.values.emplace_back(g.label, d.pca_d[gi]);
+    add_segments(t, plane, d.seg[gi], g.label, gi);
+  }
+  return t;
+}
+
+std::string Reporter::paper_distance_ratios(const ExplorationDistances& d) const {
+  // The paper's claim is the ratio (0.1079 / 0.0192 = 5.6x); ours per label
+  // of setting memory over the self-play labels' mean.
+  std::vector<double> sp_means;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    if (!d.pca_d[gi].empty() && groups_[gi].setting == sp::Setting::SelfPlay)
+      sp_means.push_back(mean_std(d.pca_d[gi]).mean);
+  }
+  if (sp_means.size() != 1 || !(sp_means.front() > 0.0)) return "";
+  std::string out;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    if (d.pca_d[gi].empty() || groups_[gi].setting != sp::Setting::Memory) continue;
+    out += fmt::format(
+        "- Ratio of mean PCA distances, {} / self-play: ours {:.2f}, the paper's {:.2f} "
+        "(0.1079 / 0.0192).\n",
+        groups_[gi].label, mean_std(d.pca_d[gi]).mean / sp_means.front(), 0.1079 / 0.0192);
+  }
+  return out + "\n";
 }
 
 std::string Reporter::figure_markdown(const Figure& f) const {
