@@ -351,6 +351,96 @@ struct DataFile {
 };
 
 // ---------------------------------------------------------------------------
+// Section 2's figures: reward curves
+// ---------------------------------------------------------------------------
+
+/// The points of the env-step grid each seed's curve is interpolated onto.
+constexpr int kCurveGrid = 500;
+
+/// Section 2's two figures as they are built, one setting at a time.
+struct CurveFigures {
+  DataFile ep_data;                ///< reward_episodes.dat
+  DataFile st_data;                ///< reward_env_steps.dat
+  std::string ep_plot, st_plot;    ///< their plot commands
+  std::vector<std::string> notes;  ///< what is not drawn (or only in part), and why
+};
+
+/// The seeds' running means from episode `w` to `shortest`, every
+/// `stride`-th (and the last): "episode mean std seeds" lines.
+std::string seed_mean_curve(const std::vector<std::vector<double>>& rm, std::int64_t w, std::int64_t shortest,
+                            std::int64_t stride) {
+  std::string body = "# target_episodes mean std seeds\n";
+  for (std::int64_t i = w;; i += stride) {
+    if (i > shortest) i = shortest;
+    std::vector<double> v;
+    v.reserve(rm.size());
+    for (const auto& c : rm) v.push_back(c[static_cast<std::size_t>(i - 1)]);
+    const MeanStd ms = mean_std(v);
+    body += fmt::format("{} {:.10g} {:.10g} {}\n", i, ms.mean, ms.std, ms.n);
+    if (i == shortest) break;
+  }
+  return body;
+}
+
+/// One seed's running mean `rm` on the points of seed_mean_curve.
+std::string seed_curve(const std::vector<double>& rm, std::int64_t w, std::int64_t shortest, std::int64_t stride) {
+  std::string sb = "# target_episodes running_mean\n";
+  for (std::int64_t i = w;; i += stride) {
+    if (i > shortest) i = shortest;
+    sb += fmt::format("{} {:.10g}\n", i, rm[static_cast<std::size_t>(i - 1)]);
+    if (i == shortest) break;
+  }
+  return sb;
+}
+
+/// The plot clause of a seed-mean line with its ±1 std band, data block
+/// `blk` of `file`, in colour `gi`.
+std::string band_plot(const std::string& plot, const char* file, int blk, std::size_t gi, const std::string& title) {
+  return fmt::format(
+      "{}'{}' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
+      "     '' index {} using 1:2 with lines lw 2 lc rgb '{}' title {}",
+      plot.empty() ? "plot " : ", \\\n     ", file, blk, colour(gi), blk, colour(gi), gp_quote(title));
+}
+
+/// Adds the seeds' running means `rm` of `usable` against all environment
+/// steps (each seed interpolated onto kCurveGrid points of the range every
+/// seed covers) to `c`, or a note when their ranges do not overlap.
+void add_env_step_curve(CurveFigures& c, std::size_t gi, const std::string& label,
+                        const std::vector<const RunData*>& usable, const std::vector<std::vector<double>>& rm,
+                        std::int64_t w, const std::string& title) {
+  double lo = -1e300, hi = 1e300;
+  std::vector<std::vector<double>> xs(usable.size()), ys(usable.size());
+  for (std::size_t s = 0; s < usable.size(); ++s) {
+    const RunData* r = usable[s];
+    for (std::int64_t i = w; i <= r->n(); ++i) {
+      xs[s].push_back(static_cast<double>(r->log.env_steps[static_cast<std::size_t>(i - 1)]));
+      ys[s].push_back(rm[s][static_cast<std::size_t>(i - 1)]);
+    }
+    lo = std::max(lo, xs[s].front());
+    hi = std::min(hi, xs[s].back());
+  }
+  if (!(lo < hi)) {
+    c.notes.push_back(
+        fmt::format("{}: the seeds' environment-step ranges do not overlap; not drawn against env steps.", label));
+    return;
+  }
+  std::vector<double> grid(kCurveGrid);
+  for (int i = 0; i < kCurveGrid; ++i) grid[static_cast<std::size_t>(i)] = lo + (hi - lo) * i / (kCurveGrid - 1);
+  std::vector<std::vector<double>> at;
+  for (std::size_t s = 0; s < usable.size(); ++s) at.push_back(interpolate_linear(xs[s], ys[s], grid));
+  std::string sbody = "# env_steps mean std seeds\n";
+  for (int i = 0; i < kCurveGrid; ++i) {
+    std::vector<double> v;
+    v.reserve(at.size());
+    for (const auto& a : at) v.push_back(a[static_cast<std::size_t>(i)]);
+    const MeanStd ms = mean_std(v);
+    sbody += fmt::format("{:.10g} {:.10g} {:.10g} {}\n", grid[static_cast<std::size_t>(i)], ms.mean, ms.std, ms.n);
+  }
+  const int sb = c.st_data.add_block(label, sbody);
+  c.st_plot += band_plot(c.st_plot, "reward_env_steps.dat", sb, gi, title);
+}
+
+// ---------------------------------------------------------------------------
 // Section 5's data: Alice's start and end states
 // ---------------------------------------------------------------------------
 
@@ -575,6 +665,11 @@ class Reporter {
   void section_solve(std::string& md);
   void section_curriculum(std::string& md);
   void section_curves(std::string& md);
+  /// Adds setting `gi`'s curves (against target episodes, and against all
+  /// environment steps) to `c`, or notes why they are not drawn.
+  void add_curves(std::size_t gi, CurveFigures& c) const;
+  /// Section 2's figures from `c`, and the report's references to them.
+  std::string curve_figures(const CurveFigures& c);
   void section_threshold(std::string& md);
   void section_final(std::string& md);
   void section_exploration(std::string& md);
@@ -1223,113 +1318,76 @@ void Reporter::section_curriculum(std::string& md) {
 void Reporter::section_curves(std::string& md) {
   const std::int64_t w = exp_.report.window;
   md += "## 2. Reward curves\n\n";
-  DataFile ep_data, st_data;
-  std::string ep_plot, st_plot;
-  std::vector<std::string> notes;
-  constexpr int kGrid = 500;
-  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-    const Group& g = groups_[gi];
-    std::vector<const RunData*> usable;
-    for (const RunData* r : g.runs) {
-      if (r->n() >= w) usable.push_back(r);
-    }
-    if (usable.empty()) {
-      notes.push_back(fmt::format("{}: no run has a full window of {} target episodes yet; not drawn.", g.label, w));
-      continue;
-    }
-    if (usable.size() < g.runs.size()) {
-      notes.push_back(
-          fmt::format("{}: {} of {} seeds have a full window and are drawn.", g.label, usable.size(), g.runs.size()));
-    }
-    std::vector<std::vector<double>> rm;
-    std::int64_t shortest = usable.front()->n(), longest = 0;
-    for (const RunData* r : usable) {
-      rm.push_back(running_mean(r->log.reward, w));
-      shortest = std::min(shortest, r->n());
-      longest = std::max(longest, r->n());
-    }
-    if (shortest < longest) {
-      notes.push_back(fmt::format("{}: seeds differ in length; the curve is cut to the shortest ({} target episodes).",
-                                  g.label, shortest));
-    }
-    // x = target episodes: every seed has every point up to the shortest.
-    const std::int64_t span = shortest - w + 1;
-    const std::int64_t stride = std::max<std::int64_t>(1, (span + 999) / 1000);
-    std::string body = "# target_episodes mean std seeds\n";
-    for (std::int64_t i = w;; i += stride) {
-      if (i > shortest) i = shortest;
-      std::vector<double> v;
-      v.reserve(rm.size());
-      for (const auto& c : rm) v.push_back(c[static_cast<std::size_t>(i - 1)]);
-      const MeanStd ms = mean_std(v);
-      body += fmt::format("{} {:.10g} {:.10g} {}\n", i, ms.mean, ms.std, ms.n);
-      if (i == shortest) break;
-    }
-    const int b = ep_data.add_block(g.label, body);
-    const std::string title = fmt::format("{} ({} seed{})", g.label, usable.size(), usable.size() == 1 ? "" : "s");
-    if (opt_.per_seed) {
-      // One thin line per seed under the mean: bimodal outcomes (a seed
-      // solves or never does) show as two bundles that a band would hide.
-      for (std::size_t s = 0; s < usable.size(); ++s) {
-        std::string sb = "# target_episodes running_mean\n";
-        for (std::int64_t i = w;; i += stride) {
-          if (i > shortest) i = shortest;
-          sb += fmt::format("{} {:.10g}\n", i, rm[s][static_cast<std::size_t>(i - 1)]);
-          if (i == shortest) break;
-        }
-        const int blk = ep_data.add_block(usable[s]->run->name, sb);
-        ep_plot += fmt::format("{}'reward_episodes.dat' index {} using 1:2 with lines lw 0.6 lc rgb '#80{}' notitle",
-                               ep_plot.empty() ? "plot " : ", \\\n     ", blk, std::string(colour(gi)).substr(1));
-      }
-    }
-    ep_plot += fmt::format(
-        "{}'reward_episodes.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
-        "     '' index {} using 1:2 with lines lw 2 lc rgb '{}' title {}",
-        ep_plot.empty() ? "plot " : ", \\\n     ", b, colour(gi), b, colour(gi), gp_quote(title));
+  CurveFigures c;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) add_curves(gi, c);
+  const std::string links = curve_figures(c);
+  md += links.empty() ? "No curve could be drawn.\n\n" : links;
+  for (const auto& n : c.notes) md += "- " + n + "\n";
+  if (!c.notes.empty()) md += "\n";
+  md += fmt::format(
+      "*How to read this:* each line is the running mean of the target reward over the last k = {} target "
+      "episodes, averaged over seeds; the band is ± one standard deviation over seeds. A curve starts at the first "
+      "full window (episode k). In the first figure the x-axis counts target episodes only (the paper's axis). In the "
+      "second it counts every environment step, self-play included, so the price of self-play in interaction is "
+      "visible: each seed's curve is interpolated linearly onto {} evenly spaced step counts spanning the range every "
+      "seed of the setting covers (never extrapolated), and the mean and standard deviation are taken at each.\n\n",
+      w, kCurveGrid);
+}
 
-    // x = all environment steps: interpolate every seed onto one grid over
-    // the range all seeds cover.
-    double lo = -1e300, hi = 1e300;
-    std::vector<std::vector<double>> xs(usable.size()), ys(usable.size());
-    for (std::size_t s = 0; s < usable.size(); ++s) {
-      const RunData* r = usable[s];
-      for (std::int64_t i = w; i <= r->n(); ++i) {
-        xs[s].push_back(static_cast<double>(r->log.env_steps[static_cast<std::size_t>(i - 1)]));
-        ys[s].push_back(rm[s][static_cast<std::size_t>(i - 1)]);
-      }
-      lo = std::max(lo, xs[s].front());
-      hi = std::min(hi, xs[s].back());
-    }
-    if (!(lo < hi)) {
-      notes.push_back(
-          fmt::format("{}: the seeds' environment-step ranges do not overlap; not drawn against env steps.", g.label));
-      continue;
-    }
-    std::vector<double> grid(kGrid);
-    for (int i = 0; i < kGrid; ++i) grid[static_cast<std::size_t>(i)] = lo + (hi - lo) * i / (kGrid - 1);
-    std::vector<std::vector<double>> at;
-    for (std::size_t s = 0; s < usable.size(); ++s) at.push_back(interpolate_linear(xs[s], ys[s], grid));
-    std::string sbody = "# env_steps mean std seeds\n";
-    for (int i = 0; i < kGrid; ++i) {
-      std::vector<double> v;
-      v.reserve(at.size());
-      for (const auto& a : at) v.push_back(a[static_cast<std::size_t>(i)]);
-      const MeanStd ms = mean_std(v);
-      sbody += fmt::format("{:.10g} {:.10g} {:.10g} {}\n", grid[static_cast<std::size_t>(i)], ms.mean, ms.std, ms.n);
-    }
-    const int sb = st_data.add_block(g.label, sbody);
-    st_plot += fmt::format(
-        "{}'reward_env_steps.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
-        "     '' index {} using 1:2 with lines lw 2 lc rgb '{}' title {}",
-        st_plot.empty() ? "plot " : ", \\\n     ", sb, colour(gi), sb, colour(gi), gp_quote(title));
+void Reporter::add_curves(std::size_t gi, CurveFigures& c) const {
+  const std::int64_t w = exp_.report.window;
+  const Group& g = groups_[gi];
+  std::vector<const RunData*> usable;
+  for (const RunData* r : g.runs) {
+    if (r->n() >= w) usable.push_back(r);
   }
+  if (usable.empty()) {
+    c.notes.push_back(fmt::format("{}: no run has a full window of {} target episodes yet; not drawn.", g.label, w));
+    return;
+  }
+  if (usable.size() < g.runs.size()) {
+    c.notes.push_back(
+        fmt::format("{}: {} of {} seeds have a full window and are drawn.", g.label, usable.size(), g.runs.size()));
+  }
+  std::vector<std::vector<double>> rm;
+  std::int64_t shortest = usable.front()->n(), longest = 0;
+  for (const RunData* r : usable) {
+    rm.push_back(running_mean(r->log.reward, w));
+    shortest = std::min(shortest, r->n());
+    longest = std::max(longest, r->n());
+  }
+  if (shortest < longest) {
+    c.notes.push_back(fmt::format("{}: seeds differ in length; the curve is cut to the shortest ({} target episodes).",
+                                  g.label, shortest));
+  }
+  // x = target episodes: every seed has every point up to the shortest.
+  const std::int64_t span = shortest - w + 1;
+  const std::int64_t stride = std::max<std::int64_t>(1, (span + 999) / 1000);
+  const int b = c.ep_data.add_block(g.label, seed_mean_curve(rm, w, shortest, stride));
+  const std::string title = fmt::format("{} ({} seed{})", g.label, usable.size(), usable.size() == 1 ? "" : "s");
+  if (opt_.per_seed) {
+    // One thin line per seed under the mean: bimodal outcomes (a seed
+    // solves or never does) show as two bundles that a band would hide.
+    for (std::size_t s = 0; s < usable.size(); ++s) {
+      const int blk = c.ep_data.add_block(usable[s]->run->name, seed_curve(rm[s], w, shortest, stride));
+      c.ep_plot += fmt::format("{}'reward_episodes.dat' index {} using 1:2 with lines lw 0.6 lc rgb '#80{}' notitle",
+                               c.ep_plot.empty() ? "plot " : ", \\\n     ", blk, std::string(colour(gi)).substr(1));
+    }
+  }
+  c.ep_plot += band_plot(c.ep_plot, "reward_episodes.dat", b, gi, title);
+  // x = all environment steps.
+  add_env_step_curve(c, gi, g.label, usable, rm, w, title);
+}
+
+std::string Reporter::curve_figures(const CurveFigures& c) {
+  const std::int64_t w = exp_.report.window;
   // Note [legend placement]: inside the plot a key of more than four
   // settings covers the curves; below it, in columns, it does not.
   const std::string key = groups_.size() > 4 ? "set key below maxrows 3 font ',9'\n" : "set key bottom right\n";
   const std::string common =
       key + "set grid\nset style fill transparent solid 0.2 noborder\nset ylabel 'target reward (running mean)'\n";
   std::string links;
-  if (ep_data.blocks > 0) {
+  if (c.ep_data.blocks > 0) {
     Figure f;
     f.name = "reward_episodes";
     f.caption = "target reward against target episodes";
@@ -1341,39 +1399,29 @@ void Reporter::section_curves(std::string& md) {
               gp_quote(fmt::format("{}: target reward, running mean over {} episodes (mean ± std over seeds)",
                                    exp_.name, w)) +
               "\n";
-    f.plot = ep_plot;
-    f.data = ep_data.text;
+    f.plot = c.ep_plot;
+    f.data = c.ep_data.text;
     links += figure_markdown(f);
     figures_.push_back(std::move(f));
   }
-  if (st_data.blocks > 0) {
+  if (c.st_data.blocks > 0) {
     Figure f;
     f.name = "reward_env_steps";
     f.caption = "target reward against all environment steps";
     f.about = fmt::format(
         "{}: running mean (k = {}) of the target reward against all environment steps (self-play "
         "included); each seed interpolated linearly onto a common {}-point grid.",
-        exp_.name, w, kGrid);
+        exp_.name, w, kCurveGrid);
     f.setup =
         common + "set xlabel 'environment steps (self-play included)'\nset format x '%.1s%c'\nset title " +
         gp_quote(fmt::format("{}: target reward against all environment steps (mean ± std over seeds)", exp_.name)) +
         "\n";
-    f.plot = st_plot;
-    f.data = st_data.text;
+    f.plot = c.st_plot;
+    f.data = c.st_data.text;
     links += figure_markdown(f);
     figures_.push_back(std::move(f));
   }
-  md += links.empty() ? "No curve could be drawn.\n\n" : links;
-  for (const auto& n : notes) md += "- " + n + "\n";
-  if (!notes.empty()) md += "\n";
-  md += fmt::format(
-      "*How to read this:* each line is the running mean of the target reward over the last k = {} target "
-      "episodes, averaged over seeds; the band is ± one standard deviation over seeds. A curve starts at the first "
-      "full window (episode k). In the first figure the x-axis counts target episodes only (the paper's axis). In the "
-      "second it counts every environment step, self-play included, so the price of self-play in interaction is "
-      "visible: each seed's curve is interpolated linearly onto {} evenly spaced step counts spanning the range every "
-      "seed of the setting covers (never extrapolated), and the mean and standard deviation are taken at each.\n\n",
-      w, kGrid);
+  return links;
 }
 
 void Reporter::section_threshold(std::string& md) {
