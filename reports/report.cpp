@@ -351,6 +351,133 @@ struct DataFile {
 };
 
 // ---------------------------------------------------------------------------
+// Section 7's data: the self-play curriculum
+// ---------------------------------------------------------------------------
+
+/// "p10 / p50 / p90" of step counts (sorts `x`): whole numbers unless a
+/// quantile falls between two.
+std::string step_quantiles(std::vector<double>& x) {
+  if (x.empty()) return "n/a";
+  std::sort(x.begin(), x.end());
+  const auto steps = [](double v) { return v == std::floor(v) ? fmt::format("{:.0f}", v) : fmt::format("{:.1f}", v); };
+  return fmt::format("{} / {} / {}", steps(quantile_sorted(x, 0.1)), steps(quantile_sorted(x, 0.5)),
+                     steps(quantile_sorted(x, 0.9)));
+}
+
+/// "mean ± std" over seeds of `scale` times the values, or the one value.
+std::string scaled_ms(const std::vector<double>& v, int decimals, double scale) {
+  if (v.empty()) return "n/a";
+  const MeanStd m = mean_std(v);
+  return m.n > 1 ? fmt::format("{} ± {}", fixed(scale * m.mean, decimals), fixed(scale * m.std, decimals))
+                 : fixed(scale * m.mean, decimals);
+}
+
+// Note [thinned self-play lines]: with log.selfplay_every = N a run logs
+// self-play episodes N, 2N, ... only. Fractions, means and percentiles are
+// then over that systematic sample, and the episode counts are of logged
+// lines; the section says so, per setting.
+std::string thinned_note(const Group& g) {
+  std::vector<std::string> parts;
+  for (const RunData* r : g.runs) {
+    const int every = r->run->config.log_selfplay_every;
+    if (every > 1) parts.push_back(fmt::format("{} (every {})", r->run->name, every));
+  }
+  if (parts.empty()) return std::string();
+  return fmt::format(
+      "*Thinned logs:* {} of {} runs logged only every N-th self-play episode (log.selfplay_every): {}. Their "
+      "rows rest on that sample, and \"self-play episodes\" counts its lines, not the episodes played.\n\n",
+      parts.size(), g.runs.size(), fmt::join(parts, ", "));
+}
+
+/// One run's self-play episodes in a stretch of training.
+struct SelfPlayCounts {
+  std::int64_t n = 0;          ///< self-play episodes
+  std::int64_t ok = 0;         ///< Bob succeeded
+  std::int64_t ok0 = 0;        ///< Bob succeeded at tB = 0
+  std::int64_t stopped = 0;    ///< Alice chose STOP
+  long double sa = 0, sb = 0;  ///< sums of rA and rB
+};
+
+/// The self-play episodes of `r` run after `lo` and before `hi` target
+/// episodes had finished (a self-play episode belongs to the bin of the
+/// target episodes finished when it ran: (lo, hi] counts those run after lo
+/// of them); their tA and tB are appended to `ta` and `tb` when given.
+SelfPlayCounts count_selfplay(const RunData& r, std::int64_t lo, std::int64_t hi, std::vector<double>* ta = nullptr,
+                              std::vector<double>* tb = nullptr) {
+  SelfPlayCounts c;
+  for (const SelfPlayEntry& e : r.log.selfplay) {
+    if (e.target_before < lo || e.target_before >= hi) continue;
+    ++c.n;
+    c.ok += e.success ? 1 : 0;
+    c.ok0 += e.success && e.tB == 0 ? 1 : 0;
+    c.stopped += e.alice_stopped ? 1 : 0;
+    c.sa += e.rA;
+    c.sb += e.rB;
+    if (ta != nullptr) ta->push_back(e.tA);
+    if (tb != nullptr) tb->push_back(e.tB);
+  }
+  return c;
+}
+
+/// The row of section 7's table for the target episodes (lo, hi] of a
+/// setting; `any` is set when the stretch has a self-play episode.
+std::vector<std::string> curriculum_row(const Group& g, std::int64_t lo, std::int64_t hi, int reward_decimals,
+                                        bool& any) {
+  std::vector<double> succ, trivial, stop, ra, rb, target, ta_all, tb_all;
+  std::int64_t episodes = 0;
+  for (const RunData* r : g.runs) {
+    const SelfPlayCounts c = count_selfplay(*r, lo, hi, &ta_all, &tb_all);
+    if (c.n > 0) {
+      succ.push_back(static_cast<double>(c.ok) / static_cast<double>(c.n));
+      trivial.push_back(static_cast<double>(c.ok0) / static_cast<double>(c.n));
+      stop.push_back(static_cast<double>(c.stopped) / static_cast<double>(c.n));
+      ra.push_back(static_cast<double>(c.sa / c.n));
+      rb.push_back(static_cast<double>(c.sb / c.n));
+      episodes += c.n;
+    }
+    double m = 0.0;
+    if (r->n() >= hi && window_mean(r->log.reward, hi, hi - lo, m)) target.push_back(m);
+  }
+  any = any || episodes > 0;
+  return {fmt::format("{}–{}", short_count(lo), short_count(hi)),
+          std::to_string(episodes),
+          scaled_ms(succ, 1, 100.0),
+          scaled_ms(trivial, 1, 100.0),
+          scaled_ms(stop, 1, 100.0),
+          step_quantiles(ta_all),
+          step_quantiles(tb_all),
+          scaled_ms(ra, 3, 1.0),
+          scaled_ms(rb, 3, 1.0),
+          scaled_ms(target, reward_decimals, 1.0)};
+}
+
+/// The data block of Bob's success rate over training for one setting: per
+/// 1/`bins` of the horizon, the mean and std over seeds of the success
+/// percentage and the mean of the percentage at tB = 0 (empty: no stretch
+/// has a self-play episode).
+std::string success_curve(const Group& g, std::int64_t horizon, int bins) {
+  std::string body = "# target_episodes_end success_mean success_std trivial_mean seeds\n";
+  bool drawn = false;
+  for (int b = 0; b < bins; ++b) {
+    const std::int64_t lo = horizon * b / bins, hi = horizon * (b + 1) / bins;
+    if (hi <= lo) continue;
+    std::vector<double> succ, trivial;
+    for (const RunData* r : g.runs) {
+      const SelfPlayCounts c = count_selfplay(*r, lo, hi);
+      if (c.n > 0) {
+        succ.push_back(static_cast<double>(c.ok) / static_cast<double>(c.n));
+        trivial.push_back(static_cast<double>(c.ok0) / static_cast<double>(c.n));
+      }
+    }
+    if (succ.empty()) continue;
+    const MeanStd a = mean_std(succ), t = mean_std(trivial);
+    body += fmt::format("{} {:.6g} {:.6g} {:.6g} {}\n", hi, 100.0 * a.mean, 100.0 * a.std, 100.0 * t.mean, a.n);
+    drawn = true;
+  }
+  return drawn ? body : std::string();
+}
+
+// ---------------------------------------------------------------------------
 // Section 2's figures: reward curves
 // ---------------------------------------------------------------------------
 
@@ -664,6 +791,12 @@ class Reporter {
   void section_paper_peaks(std::string& md, const PaperTable& p);
   void section_solve(std::string& md);
   void section_curriculum(std::string& md);
+  /// Section 7's stretches of training: 0, the report's checkpoints (the
+  /// quarters of H when none are set) below H, and H.
+  std::vector<std::int64_t> curriculum_edges() const;
+  /// The figure of Bob's success rate over training (none without a
+  /// self-play episode in the logs).
+  void selfplay_success_figure(std::string& md);
   void section_curves(std::string& md);
   /// Adds setting `gi`'s curves (against target episodes, and against all
   /// environment steps) to `c`, or notes why they are not drawn.
@@ -1143,91 +1276,14 @@ void Reporter::section_curriculum(std::string& md) {
   }
   if (sp_groups.empty()) return;
   md += "## 7. The self-play curriculum\n\n";
-  // Bins between checkpoints (the quarters of the run when none are set), cut at H.
-  std::vector<std::int64_t> edges{0};
-  {
-    std::vector<std::int64_t> cps = exp_.report.checkpoints;
-    if (cps.empty()) {
-      for (int q = 1; q <= 4; ++q) cps.push_back(std::max<std::int64_t>(1, horizon_ * q / 4));
-    }
-    for (std::int64_t c : cps) {
-      if (c > edges.back() && c < horizon_) edges.push_back(c);
-    }
-    if (edges.back() < horizon_) edges.push_back(horizon_);
-  }
-  const auto quantiles = [](std::vector<double>& x) {
-    if (x.empty()) return std::string("n/a");
-    std::sort(x.begin(), x.end());
-    // Step counts: whole numbers unless the quantile falls between two.
-    const auto steps = [](double v) {
-      return v == std::floor(v) ? fmt::format("{:.0f}", v) : fmt::format("{:.1f}", v);
-    };
-    return fmt::format("{} / {} / {}", steps(quantile_sorted(x, 0.1)), steps(quantile_sorted(x, 0.5)),
-                       steps(quantile_sorted(x, 0.9)));
-  };
-  const auto ms_cell = [](const std::vector<double>& v, int decimals, double scale) {
-    if (v.empty()) return std::string("n/a");
-    const MeanStd m = mean_std(v);
-    return m.n > 1 ? fmt::format("{} ± {}", fixed(scale * m.mean, decimals), fixed(scale * m.std, decimals))
-                   : fixed(scale * m.mean, decimals);
-  };
-  // Note [thinned self-play lines]: with log.selfplay_every = N a run logs
-  // self-play episodes N, 2N, ... only. Fractions, means and percentiles are
-  // then over that systematic sample, and the episode counts are of logged
-  // lines; the section says so, per setting.
-  const auto thinned_note = [](const Group& g) {
-    std::vector<std::string> parts;
-    for (const RunData* r : g.runs) {
-      const int every = r->run->config.log_selfplay_every;
-      if (every > 1) parts.push_back(fmt::format("{} (every {})", r->run->name, every));
-    }
-    if (parts.empty()) return std::string();
-    return fmt::format(
-        "*Thinned logs:* {} of {} runs logged only every N-th self-play episode (log.selfplay_every): {}. Their "
-        "rows rest on that sample, and \"self-play episodes\" counts its lines, not the episodes played.\n\n",
-        parts.size(), g.runs.size(), fmt::join(parts, ", "));
-  };
+  const std::vector<std::int64_t> edges = curriculum_edges();
   for (const Group* g : sp_groups) {
     md += fmt::format("### {}\n\n", g->label);
     md += thinned_note(*g);
     std::vector<std::vector<std::string>> rows;
     bool any = false;
     for (std::size_t b = 1; b < edges.size(); ++b) {
-      const std::int64_t lo = edges[b - 1], hi = edges[b];
-      std::vector<double> succ, trivial, stop, ra, rb, target, ta_all, tb_all;
-      std::int64_t episodes = 0;
-      for (const RunData* r : g->runs) {
-        std::int64_t n = 0, ok = 0, ok0 = 0, st = 0;
-        long double sa = 0, sb = 0;
-        for (const SelfPlayEntry& e : r->log.selfplay) {
-          // A self-play episode belongs to the bin of the target episodes
-          // finished when it ran: (lo, hi] counts those run after lo of them.
-          if (e.target_before < lo || e.target_before >= hi) continue;
-          ++n;
-          ok += e.success ? 1 : 0;
-          ok0 += e.success && e.tB == 0 ? 1 : 0;
-          st += e.alice_stopped ? 1 : 0;
-          sa += e.rA;
-          sb += e.rB;
-          ta_all.push_back(e.tA);
-          tb_all.push_back(e.tB);
-        }
-        if (n > 0) {
-          succ.push_back(static_cast<double>(ok) / static_cast<double>(n));
-          trivial.push_back(static_cast<double>(ok0) / static_cast<double>(n));
-          stop.push_back(static_cast<double>(st) / static_cast<double>(n));
-          ra.push_back(static_cast<double>(sa / n));
-          rb.push_back(static_cast<double>(sb / n));
-          episodes += n;
-        }
-        double m = 0.0;
-        if (r->n() >= hi && window_mean(r->log.reward, hi, hi - lo, m)) target.push_back(m);
-      }
-      any = any || episodes > 0;
-      const int rd = fmt_.reward_decimals;
-      rows.push_back({fmt::format("{}–{}", short_count(lo), short_count(hi)), std::to_string(episodes),
-                      ms_cell(succ, 1, 100.0), ms_cell(trivial, 1, 100.0), ms_cell(stop, 1, 100.0), quantiles(ta_all),
-                      quantiles(tb_all), ms_cell(ra, 3, 1.0), ms_cell(rb, 3, 1.0), ms_cell(target, rd, 1.0)});
+      rows.push_back(curriculum_row(*g, edges[b - 1], edges[b], fmt_.reward_decimals, any));
     }
     if (!any) {
       md +=
@@ -1240,65 +1296,7 @@ void Reporter::section_curriculum(std::string& md) {
                    "lrrrrrrrrr", rows);
     md += "\n";
   }
-  // The figure: Bob's success rate over training on a finer grid (40 equal
-  // stretches of the horizon), mean over seeds with a +-1 std band.
-  {
-    constexpr int kBins = 40;
-    DataFile data;
-    std::string plot;
-    for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-      const Group& g = groups_[gi];
-      if (g.setting == sp::Setting::NoSelfPlay) continue;
-      std::string body = "# target_episodes_end success_mean success_std trivial_mean seeds\n";
-      bool drawn = false;
-      for (int b = 0; b < kBins; ++b) {
-        const std::int64_t lo = horizon_ * b / kBins, hi = horizon_ * (b + 1) / kBins;
-        if (hi <= lo) continue;
-        std::vector<double> succ, trivial;
-        for (const RunData* r : g.runs) {
-          std::int64_t n = 0, ok = 0, ok0 = 0;
-          for (const SelfPlayEntry& e : r->log.selfplay) {
-            if (e.target_before < lo || e.target_before >= hi) continue;
-            ++n;
-            ok += e.success ? 1 : 0;
-            ok0 += e.success && e.tB == 0 ? 1 : 0;
-          }
-          if (n > 0) {
-            succ.push_back(static_cast<double>(ok) / static_cast<double>(n));
-            trivial.push_back(static_cast<double>(ok0) / static_cast<double>(n));
-          }
-        }
-        if (succ.empty()) continue;
-        const MeanStd a = mean_std(succ), t = mean_std(trivial);
-        body += fmt::format("{} {:.6g} {:.6g} {:.6g} {}\n", hi, 100.0 * a.mean, 100.0 * a.std, 100.0 * t.mean, a.n);
-        drawn = true;
-      }
-      if (!drawn) continue;
-      const int blk = data.add_block(g.label, body);
-      plot += fmt::format(
-          "{}'selfplay_success.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
-          "     '' index {} using 1:2 with linespoints pt 7 ps 0.5 lw 2 lc rgb '{}' title {}, \\\n"
-          "     '' index {} using 1:4 with lines dt 2 lw 1.5 lc rgb '{}' title {}",
-          plot.empty() ? "plot " : ", \\\n     ", blk, colour(gi), blk, colour(gi),
-          gp_quote(g.label + ": Bob succeeds"), blk, colour(gi), gp_quote(g.label + ": at tB = 0"));
-    }
-    if (data.blocks > 0) {
-      Figure f;
-      f.name = "selfplay_success";
-      f.caption = "Bob's self-play success rate over training";
-      f.about = exp_.name +
-                ": percentage of self-play episodes in which Bob reached Alice's end state (solid, band = "
-                "+-1 std over seeds) and in which he did so at tB = 0 (dashed), per 1/40 of the horizon.";
-      f.setup = std::string(groups_.size() > 4 ? "set key below maxrows 3 font ',9'\n" : "set key outside right\n") +
-                "set grid\nset style fill transparent solid 0.2 noborder\nset yrange [0:100]\n"
-                "set xlabel 'target episodes'\nset ylabel 'self-play episodes (%)'\nset title " +
-                gp_quote(exp_.name + ": Bob's self-play success (mean ± std over seeds)") + "\n";
-      f.plot = plot;
-      f.data = data.text;
-      md += figure_markdown(f);
-      figures_.push_back(std::move(f));
-    }
-  }
+  selfplay_success_figure(md);
   md +=
       "*How to read this:* one row per stretch of training, cut at the report's checkpoints and measured in "
       "target episodes (a self-play episode belongs to the stretch during which it ran). \"Bob success %\" is "
@@ -1313,6 +1311,55 @@ void Reporter::section_curriculum(std::string& md) {
       "reward per target episode of the same stretch: the scale the two kinds of reward train the shared "
       "policy with. When Bob almost never succeeds, tB = t_max − tA and Alice's reward is c · (t_max − 2 tA): she "
       "is paid for stopping early whatever the task, and self-play sets no curriculum.\n\n";
+}
+
+std::vector<std::int64_t> Reporter::curriculum_edges() const {
+  std::vector<std::int64_t> edges{0};
+  std::vector<std::int64_t> cps = exp_.report.checkpoints;
+  if (cps.empty()) {
+    for (int q = 1; q <= 4; ++q) cps.push_back(std::max<std::int64_t>(1, horizon_ * q / 4));
+  }
+  for (std::int64_t c : cps) {
+    if (c > edges.back() && c < horizon_) edges.push_back(c);
+  }
+  if (edges.back() < horizon_) edges.push_back(horizon_);
+  return edges;
+}
+
+void Reporter::selfplay_success_figure(std::string& md) {
+  // Bob's success rate over training on a finer grid (40 equal stretches of
+  // the horizon), mean over seeds with a +-1 std band.
+  constexpr int kBins = 40;
+  DataFile data;
+  std::string plot;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    const Group& g = groups_[gi];
+    if (g.setting == sp::Setting::NoSelfPlay) continue;
+    const std::string body = success_curve(g, horizon_, kBins);
+    if (body.empty()) continue;
+    const int blk = data.add_block(g.label, body);
+    plot += fmt::format(
+        "{}'selfplay_success.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
+        "     '' index {} using 1:2 with linespoints pt 7 ps 0.5 lw 2 lc rgb '{}' title {}, \\\n"
+        "     '' index {} using 1:4 with lines dt 2 lw 1.5 lc rgb '{}' title {}",
+        plot.empty() ? "plot " : ", \\\n     ", blk, colour(gi), blk, colour(gi), gp_quote(g.label + ": Bob succeeds"),
+        blk, colour(gi), gp_quote(g.label + ": at tB = 0"));
+  }
+  if (data.blocks == 0) return;
+  Figure f;
+  f.name = "selfplay_success";
+  f.caption = "Bob's self-play success rate over training";
+  f.about = exp_.name +
+            ": percentage of self-play episodes in which Bob reached Alice's end state (solid, band = "
+            "+-1 std over seeds) and in which he did so at tB = 0 (dashed), per 1/40 of the horizon.";
+  f.setup = std::string(groups_.size() > 4 ? "set key below maxrows 3 font ',9'\n" : "set key outside right\n") +
+            "set grid\nset style fill transparent solid 0.2 noborder\nset yrange [0:100]\n"
+            "set xlabel 'target episodes'\nset ylabel 'self-play episodes (%)'\nset title " +
+            gp_quote(exp_.name + ": Bob's self-play success (mean ± std over seeds)") + "\n";
+  f.plot = plot;
+  f.data = data.text;
+  md += figure_markdown(f);
+  figures_.push_back(std::move(f));
 }
 
 void Reporter::section_curves(std::string& md) {
