@@ -351,6 +351,97 @@ struct DataFile {
 };
 
 // ---------------------------------------------------------------------------
+// Section 1a's data: beside the paper
+// ---------------------------------------------------------------------------
+
+/// Per seed of `g` that has reached target episode `c`, its mean target
+/// reward over the `w` episodes ending there.
+std::vector<double> values_at(const Group& g, std::int64_t c, std::int64_t w) {
+  std::vector<double> v;
+  for (const RunData* r : g.runs) {
+    double m = 0.0;
+    if (r->n() >= c && window_mean(r->log.reward, c, w, m)) v.push_back(m);
+  }
+  return v;
+}
+
+/// The `w`-episode running means of a setting's seeds that have a full
+/// window, up to the shortest of them, and the peaks of their means.
+struct SeedCurves {
+  std::vector<std::vector<double>> curves;
+  std::int64_t shortest = -1;
+  /// Every (w / 100)-th episode from w to `shortest` (0-based), where the
+  /// resampled curves are evaluated: the running mean moves little between
+  /// grid points, and the cost stays resamples x seeds x grid points.
+  std::vector<std::size_t> grid;
+
+  /// The highest grid point of the mean of the curves `seeds` (repeats allowed).
+  double peak_of(const std::vector<std::size_t>& seeds) const {
+    double best = -std::numeric_limits<double>::infinity();
+    for (std::size_t gpt : grid) {
+      double sum = 0.0;  // at most a few dozen running means: double is exact enough, and fast
+      for (std::size_t s : seeds) sum += curves[s][gpt];
+      best = std::max(best, sum / static_cast<double>(seeds.size()));
+    }
+    return best;
+  }
+
+  /// The peaks of `resamples` mean curves of seeds drawn with replacement.
+  std::vector<double> resampled_peaks(std::mt19937_64& rng, int resamples) const {
+    const std::size_t n = curves.size();
+    std::vector<double> boot;
+    std::vector<std::size_t> pick(n);
+    for (int b = 0; b < resamples; ++b) {
+      for (auto& x : pick) x = static_cast<std::size_t>(rng() % n);
+      boot.push_back(peak_of(pick));
+    }
+    return boot;
+  }
+
+  /// The peaks of `draws` mean curves of `k` seeds drawn without replacement.
+  std::vector<double> subset_peaks(std::mt19937_64& rng, int draws, int k) const {
+    const std::size_t n = curves.size();
+    std::vector<double> sub;
+    std::vector<std::size_t> idx(n);
+    for (int b = 0; b < draws; ++b) {
+      for (std::size_t i = 0; i < n; ++i) idx[i] = i;
+      for (std::size_t i = 0; i < static_cast<std::size_t>(k); ++i) {
+        std::swap(idx[i], idx[i + static_cast<std::size_t>(rng() % (n - i))]);
+      }
+      sub.push_back(peak_of(std::vector<std::size_t>(idx.begin(), idx.begin() + k)));
+    }
+    return sub;
+  }
+};
+
+SeedCurves seed_curves(const Group& g, std::int64_t w) {
+  SeedCurves c;
+  for (const RunData* r : g.runs) {
+    if (r->n() < w) continue;
+    c.curves.push_back(running_mean(r->log.reward, w));
+    c.shortest = c.shortest < 0 ? r->n() : std::min(c.shortest, r->n());
+  }
+  const std::int64_t stride = std::max<std::int64_t>(1, w / 100);
+  for (std::int64_t i = w; i <= c.shortest; i += stride) c.grid.push_back(static_cast<std::size_t>(i - 1));
+  return c;
+}
+
+/// The peak of the full seed-mean curve (episodes w..shortest), and the
+/// episode where it is first reached.
+std::pair<double, std::int64_t> seed_mean_peak(const SeedCurves& c, std::int64_t w) {
+  const std::size_t n = c.curves.size();
+  double peak = -std::numeric_limits<double>::infinity();
+  std::int64_t at = w;
+  for (std::int64_t i = w; i <= c.shortest; ++i) {
+    long double sum = 0;
+    for (const auto& curve : c.curves) sum += curve[static_cast<std::size_t>(i - 1)];
+    const double m = static_cast<double>(sum / static_cast<long double>(n));
+    if (m > peak) peak = m, at = i;
+  }
+  return {peak, at};
+}
+
+// ---------------------------------------------------------------------------
 // Section 7's data: the self-play curriculum
 // ---------------------------------------------------------------------------
 
@@ -788,7 +879,13 @@ class Reporter {
   void section_runs(std::string& md);
   void section_checkpoints(std::string& md);
   void section_paper(std::string& md);
+  /// Section 1a's table: the paper's values and ours at its checkpoints.
+  std::vector<std::vector<std::string>> paper_rows(const PaperTable& p) const;
+  /// Section 1a's second table: ours minus the paper's, per checkpoint and label.
+  std::vector<std::vector<std::string>> paper_differences(const PaperTable& p) const;
   void section_paper_peaks(std::string& md, const PaperTable& p);
+  /// The row of the peaks table for setting `gi`.
+  std::vector<std::string> peak_row(const PaperTable& p, std::size_t gi) const;
   void section_solve(std::string& md);
   void section_curriculum(std::string& md);
   /// Section 7's stretches of training: 0, the report's checkpoints (the
@@ -1032,29 +1129,51 @@ void Reporter::section_paper(std::string& md) {
   const PaperTable* p = paper_table(exp_.report.paper);
   if (p == nullptr) return;
   const std::int64_t w = p->window;
-  const int d = p->decimals;
-  const auto num = [d](double v) { return fixed(v, d); };
   md += fmt::format("## 1a. Beside the paper: its {} ({})\n\n", p->table, p->env);
-  // Per-seed values with the paper's window at its checkpoints (a run that
-  // has not reached a checkpoint has no value there).
-  const auto values_at = [&](const Group& g, std::int64_t c) {
-    std::vector<double> v;
-    for (const RunData* r : g.runs) {
-      double m = 0.0;
-      if (r->n() >= c && window_mean(r->log.reward, c, w, m)) v.push_back(m);
-    }
-    return v;
-  };
   std::vector<std::string> header{"target episodes"};
   for (const auto& [setting, vals] : p->rows) header.push_back(std::string("paper: ") + paper_setting_name(setting));
   for (const Group& g : groups_) header.push_back("ours: " + g.label);
+  md += fmt::format(
+      "The paper's {} (arXiv 1805.11016; mean target reward over the last {} target episodes before each row, the "
+      "mean of {} seeds, no spread published) and ours at the same rows with the same window (mean ± std over "
+      "seeds).\n\n",
+      p->table, w, p->seeds);
+  md += md_table(header, std::string("l") + std::string(header.size() - 1, 'r'), paper_rows(*p));
+  md += "\n";
+  md += "Ours minus the paper's, per row and setting:\n\n";
+  md += md_table({"target episodes", "setting", "paper", "ours (mean)", "ours − paper", "95% CI (bootstrap)",
+                  "t (one-sample)", "p (one-sample t)", "smallest detectable (80% power)", "seeds"},
+                 "llrrrrrrrr", paper_differences(*p));
+  md += "\n";
+  if (exp_.report.window != w) {
+    md += fmt::format(
+        "Note: report.window is {} but this section uses the paper's window of {} target episodes, so "
+        "its values differ from section 1's.\n\n",
+        exp_.report.window, w);
+  }
+  md += fmt::format(
+      "*How to read this:* a label is compared with the paper's column of its setting (a label of setting `memory` "
+      "with the paper's memory-augmented self-play, whatever its memory options). \"ours − paper\" is the mean of our "
+      "seeds' {}-episode window means minus the paper's number; its 95% interval is the percentile bootstrap of our "
+      "mean ({} resamples, seeded) shifted by the paper's number, so it covers our seed-to-seed spread only: the paper "
+      "published no spread for its {} seeds. The test is the one-sample t-test of our per-seed values against the "
+      "paper's number (two-sided); \"smallest detectable\" is the difference from the paper's number that this "
+      "test would detect with 80% power at alpha 0.05, given our seeds' standard deviation: "
+      "(t(0.975, n−1) + t(0.8, n−1)) · s / √n. A difference smaller than that is one these seeds cannot "
+      "distinguish from none.\n\n",
+      w, opt_.resamples, p->seeds);
+  if (!p->peaks.empty()) section_paper_peaks(md, *p);
+}
+
+std::vector<std::vector<std::string>> Reporter::paper_rows(const PaperTable& p) const {
+  const auto num = [d = p.decimals](double v) { return fixed(v, d); };
   std::vector<std::vector<std::string>> rows;
-  for (std::size_t i = 0; i < p->checkpoints.size(); ++i) {
-    const std::int64_t c = p->checkpoints[i];
+  for (std::size_t i = 0; i < p.checkpoints.size(); ++i) {
+    const std::int64_t c = p.checkpoints[i];
     std::vector<std::string> row{short_count(c)};
-    for (const auto& [setting, vals] : p->rows) row.push_back(num(vals[i]));
+    for (const auto& [setting, vals] : p.rows) row.push_back(num(vals[i]));
     for (const Group& g : groups_) {
-      const auto v = values_at(g, c);
+      const auto v = values_at(g, c, p.window);
       if (v.empty()) {
         row.emplace_back("n/a");
         continue;
@@ -1066,22 +1185,18 @@ void Reporter::section_paper(std::string& md) {
     }
     rows.push_back(std::move(row));
   }
-  md += fmt::format(
-      "The paper's {} (arXiv 1805.11016; mean target reward over the last {} target episodes before each row, the "
-      "mean of {} seeds, no spread published) and ours at the same rows with the same window (mean ± std over "
-      "seeds).\n\n",
-      p->table, w, p->seeds);
-  md += md_table(header, std::string("l") + std::string(header.size() - 1, 'r'), rows);
-  md += "\n";
+  return rows;
+}
 
-  // The differences, one row per checkpoint and label.
+std::vector<std::vector<std::string>> Reporter::paper_differences(const PaperTable& p) const {
+  const auto num = [d = p.decimals](double v) { return fixed(v, d); };
   std::vector<std::vector<std::string>> diffs;
-  for (std::size_t i = 0; i < p->checkpoints.size(); ++i) {
-    const std::int64_t c = p->checkpoints[i];
+  for (std::size_t i = 0; i < p.checkpoints.size(); ++i) {
+    const std::int64_t c = p.checkpoints[i];
     for (const Group& g : groups_) {
-      const auto pv = paper_value(*p, g.setting, i);
+      const auto pv = paper_value(p, g.setting, i);
       if (!pv) continue;
-      const auto v = values_at(g, c);
+      const auto v = values_at(g, c, p.window);
       std::vector<std::string> row{short_count(c), g.label, num(*pv)};
       if (v.empty()) {
         row.insert(row.end(), {"n/a", "n/a", "n/a", "n/a", "n/a", "n/a", "0"});
@@ -1105,113 +1220,14 @@ void Reporter::section_paper(std::string& md) {
       diffs.push_back(std::move(row));
     }
   }
-  md += "Ours minus the paper's, per row and setting:\n\n";
-  md += md_table({"target episodes", "setting", "paper", "ours (mean)", "ours − paper", "95% CI (bootstrap)",
-                  "t (one-sample)", "p (one-sample t)", "smallest detectable (80% power)", "seeds"},
-                 "llrrrrrrrr", diffs);
-  md += "\n";
-  if (exp_.report.window != w) {
-    md += fmt::format(
-        "Note: report.window is {} but this section uses the paper's window of {} target episodes, so "
-        "its values differ from section 1's.\n\n",
-        exp_.report.window, w);
-  }
-  md += fmt::format(
-      "*How to read this:* a label is compared with the paper's column of its setting (a label of setting `memory` "
-      "with the paper's memory-augmented self-play, whatever its memory options). \"ours − paper\" is the mean of our "
-      "seeds' {}-episode window means minus the paper's number; its 95% interval is the percentile bootstrap of our "
-      "mean ({} resamples, seeded) shifted by the paper's number, so it covers our seed-to-seed spread only: the paper "
-      "published no spread for its {} seeds. The test is the one-sample t-test of our per-seed values against the "
-      "paper's number (two-sided); \"smallest detectable\" is the difference from the paper's number that this "
-      "test would detect with 80% power at alpha 0.05, given our seeds' standard deviation: "
-      "(t(0.975, n−1) + t(0.8, n−1)) · s / √n. A difference smaller than that is one these seeds cannot "
-      "distinguish from none.\n\n",
-      w, opt_.resamples, p->seeds);
-  if (!p->peaks.empty()) section_paper_peaks(md, *p);
+  return diffs;
 }
 
 void Reporter::section_paper_peaks(std::string& md, const PaperTable& p) {
   const std::int64_t w = p.window;
-  const int d = p.decimals;
-  const auto num = [d](double v) { return fixed(v, d); };
   md += fmt::format("### Peak of the seed-mean curve ({}, window {})\n\n", p.env, w);
   std::vector<std::vector<std::string>> rows;
-  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-    const Group& g = groups_[gi];
-    double paper_peak = 0.0;
-    bool has_paper = false;
-    for (const auto& [s, v] : p.peaks) {
-      if (s == g.setting) paper_peak = v, has_paper = true;
-    }
-    std::vector<std::vector<double>> curves;
-    std::int64_t shortest = -1;
-    for (const RunData* r : g.runs) {
-      if (r->n() < w) continue;
-      curves.push_back(running_mean(r->log.reward, w));
-      shortest = shortest < 0 ? r->n() : std::min(shortest, r->n());
-    }
-    if (curves.empty()) {
-      rows.push_back({g.label, has_paper ? num(paper_peak) : "n/a", "n/a", "n/a", "n/a", "n/a", "n/a", "0"});
-      continue;
-    }
-    const std::size_t n = curves.size();
-    // The full seed-mean curve, episodes w..shortest.
-    double peak = -std::numeric_limits<double>::infinity();
-    std::int64_t at = w;
-    for (std::int64_t i = w; i <= shortest; ++i) {
-      long double sum = 0;
-      for (const auto& c : curves) sum += c[static_cast<std::size_t>(i - 1)];
-      const double m = static_cast<double>(sum / static_cast<long double>(n));
-      if (m > peak) peak = m, at = i;
-    }
-    // Resampling on a grid of every (w / 100)-th episode: the running mean
-    // moves little between grid points, and the cost stays resamples x seeds x
-    // grid points.
-    const std::int64_t stride = std::max<std::int64_t>(1, w / 100);
-    std::vector<std::size_t> grid;
-    for (std::int64_t i = w; i <= shortest; i += stride) grid.push_back(static_cast<std::size_t>(i - 1));
-    const auto peak_of = [&](const std::vector<std::size_t>& seeds) {
-      double best = -std::numeric_limits<double>::infinity();
-      for (std::size_t gpt : grid) {
-        double sum = 0.0;  // at most a few dozen running means: double is exact enough, and fast
-        for (std::size_t s : seeds) sum += curves[s][gpt];
-        best = std::max(best, sum / static_cast<double>(seeds.size()));
-      }
-      return best;
-    };
-    std::mt19937_64 rng(opt_.seed + gi);
-    std::vector<double> boot;
-    std::vector<std::size_t> pick(n);
-    for (int b = 0; b < opt_.resamples; ++b) {
-      for (auto& x : pick) x = static_cast<std::size_t>(rng() % n);
-      boot.push_back(peak_of(pick));
-    }
-    std::sort(boot.begin(), boot.end());
-    const double lo = quantile_sorted(boot, 0.025), hi = quantile_sorted(boot, 0.975);
-    // What a curve of the paper's seed count would peak at: random subsets of
-    // p.seeds of our seeds, without replacement.
-    std::string subset = "n/a";
-    if (n > static_cast<std::size_t>(p.seeds)) {
-      std::vector<double> sub;
-      std::vector<std::size_t> idx(n);
-      for (int b = 0; b < std::min(opt_.resamples, 2000); ++b) {
-        for (std::size_t k = 0; k < n; ++k) idx[k] = k;
-        for (std::size_t k = 0; k < static_cast<std::size_t>(p.seeds); ++k) {
-          std::swap(idx[k], idx[k + static_cast<std::size_t>(rng() % (n - k))]);
-        }
-        sub.push_back(peak_of(std::vector<std::size_t>(idx.begin(), idx.begin() + p.seeds)));
-      }
-      std::sort(sub.begin(), sub.end());
-      subset = fmt::format("{} [{}, {}]", num(mean_std(sub).mean), num(quantile_sorted(sub, 0.025)),
-                           num(quantile_sorted(sub, 0.975)));
-    }
-    rows.push_back({g.label, has_paper ? num(paper_peak) : "n/a", num(peak), short_count(at),
-                    fmt::format("[{}, {}]", num(lo), num(hi)),
-                    has_paper
-                        ? fmt::format("{} [{}, {}]", num(peak - paper_peak), num(lo - paper_peak), num(hi - paper_peak))
-                        : "n/a",
-                    subset, std::to_string(n)});
-  }
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) rows.push_back(peak_row(p, gi));
   md += md_table({"setting", "paper's peak", "ours: peak", "at episode", "95% CI (bootstrap)", "ours − paper [95% CI]",
                   fmt::format("peak of a {}-seed mean [95% of subsets]", p.seeds), "seeds"},
                  "lrrrrrrr", rows);
@@ -1224,6 +1240,45 @@ void Reporter::section_paper_peaks(std::string& md, const PaperTable& p) {
       "column shows what a mean of the paper's {} seeds would peak at: the mean and the 2.5-97.5% range over random "
       "{}-seed subsets of ours (without replacement); compare the paper's peak with that column.\n\n",
       w, p.seeds, w, opt_.resamples, std::max<std::int64_t>(1, w / 100), p.seeds, p.seeds);
+}
+
+std::vector<std::string> Reporter::peak_row(const PaperTable& p, std::size_t gi) const {
+  const std::int64_t w = p.window;
+  const auto num = [d = p.decimals](double v) { return fixed(v, d); };
+  const Group& g = groups_[gi];
+  double paper_peak = 0.0;
+  bool has_paper = false;
+  for (const auto& [s, v] : p.peaks) {
+    if (s == g.setting) paper_peak = v, has_paper = true;
+  }
+  const SeedCurves curves = seed_curves(g, w);
+  if (curves.curves.empty()) {
+    return {g.label, has_paper ? num(paper_peak) : "n/a", "n/a", "n/a", "n/a", "n/a", "n/a", "0"};
+  }
+  const std::size_t n = curves.curves.size();
+  const auto [peak, at] = seed_mean_peak(curves, w);
+  std::mt19937_64 rng(opt_.seed + gi);
+  std::vector<double> boot = curves.resampled_peaks(rng, opt_.resamples);
+  std::sort(boot.begin(), boot.end());
+  const double lo = quantile_sorted(boot, 0.025), hi = quantile_sorted(boot, 0.975);
+  // What a curve of the paper's seed count would peak at: random subsets of
+  // p.seeds of our seeds, without replacement.
+  std::string subset = "n/a";
+  if (n > static_cast<std::size_t>(p.seeds)) {
+    std::vector<double> sub = curves.subset_peaks(rng, std::min(opt_.resamples, 2000), p.seeds);
+    std::sort(sub.begin(), sub.end());
+    subset = fmt::format("{} [{}, {}]", num(mean_std(sub).mean), num(quantile_sorted(sub, 0.025)),
+                         num(quantile_sorted(sub, 0.975)));
+  }
+  return {g.label,
+          has_paper ? num(paper_peak) : "n/a",
+          num(peak),
+          short_count(at),
+          fmt::format("[{}, {}]", num(lo), num(hi)),
+          has_paper ? fmt::format("{} [{}, {}]", num(peak - paper_peak), num(lo - paper_peak), num(hi - paper_peak))
+                    : "n/a",
+          subset,
+          std::to_string(n)};
 }
 
 void Reporter::section_solve(std::string& md) {
