@@ -106,6 +106,174 @@ void parse_report_comparisons(const toml::table& rt, const std::string& file, Ex
 
 }  // namespace
 
+namespace {
+
+/// experiment.name, or the file's stem when it is not set.
+std::string experiment_name(const toml::table& ex, const fs::path& path, const std::string& file) {
+  if (const toml::node* n = ex.get("name")) {
+    const auto v = n->value<std::string>();
+    if (!v) throw ConfigFileError(at(file, *n) + ": experiment.name must be a string");
+    check_name(*v, "experiment.name", at(file, *n));
+    return *v;
+  }
+  // The default name is the file's; a file name that is not a valid name
+  // must say its name (Note [one rule for names], names.h).
+  std::string name = path.stem().string();
+  if (!valid_name(name)) {
+    throw ConfigFileError(file + ": the file name '" + excerpt(name, 40) +
+                          "' is not a valid experiment name (1 to 64 characters, an ASCII letter or digit first, then "
+                          "letters, digits, '.', '_' or '-'); set experiment.name");
+  }
+  return name;
+}
+
+/// What [experiment] makes runs of: its settings (labels), its seeds and its
+/// per-label tables.
+struct RunLists {
+  const toml::array* settings = nullptr;
+  const toml::array* seeds = nullptr;
+  const toml::table* per_setting = nullptr;  ///< [experiment.set], or null when the file has none
+
+  /// [experiment.set.LABEL], or null.
+  const toml::node* own(const std::string& label) const {
+    return per_setting == nullptr ? nullptr : per_setting->get(label);
+  }
+};
+
+RunLists run_lists(const toml::table& ex, const std::string& file) {
+  RunLists l;
+  l.settings = ex["settings"].as_array();
+  if (l.settings == nullptr || l.settings->empty()) {
+    throw ConfigFileError(file + ": experiment.settings must be a non-empty array of setting names");
+  }
+  l.seeds = ex["seeds"].as_array();
+  if (l.seeds == nullptr || l.seeds->empty()) {
+    throw ConfigFileError(file + ": experiment.seeds must be a non-empty array of integers");
+  }
+  l.per_setting = ex["set"].as_table();
+  if (ex.get("set") != nullptr && l.per_setting == nullptr) {
+    throw ConfigFileError(file + ": experiment.set must be a table of per-setting tables");
+  }
+  return l;
+}
+
+/// The configuration of `label` (the settings entry `s`). A label is a
+/// setting name, or a custom label whose [experiment.set.LABEL] table sets
+/// `setting` (e.g. "memory-last-k"). The run's keys are the base keys, then
+/// the label's; the last `preset` among them is applied before all of them (a
+/// label's preset applies under the base keys too).
+selfplay::Config label_config(const RunLists& l, const toml::node& s, const std::string& label,
+                              const std::vector<Assignment>& base, const std::string& file) {
+  std::vector<Assignment> keys = base;
+  if (l.own(label) != nullptr) {
+    const toml::table* t = l.own(label)->as_table();
+    if (t == nullptr) throw ConfigFileError(file + ": experiment.set." + label + " must be a table");
+    const std::vector<Assignment> own =
+        toml_assignments(*t, file, {}, "file " + file + " [experiment.set." + label + "]");
+    keys.insert(keys.end(), own.begin(), own.end());
+  }
+  selfplay::Config c = resolve(keys, file + ": setting " + label);
+  if (l.own(label) == nullptr || l.own(label)->as_table()->get("setting") == nullptr) {
+    try {
+      c.setting = selfplay::parse_setting(label, "experiment.settings");
+    } catch (const selfplay::ConfigError& err) {
+      throw ConfigFileError(at(file, s) + ": " + err.what() + " (or give it a [experiment.set." + label +
+                            "] table with a `setting` key)");
+    }
+  }
+  return c;
+}
+
+/// Appends to `e` the runs of `label`, one per seed, each `c` with its seed.
+void add_label_runs(Experiment& e, const toml::array& seeds, const std::string& label, const selfplay::Config& c,
+                    const std::string& file) {
+  std::set<std::int64_t> seen;
+  for (const auto& sd : seeds) {
+    const auto seed = sd.value<std::int64_t>();
+    if (!seed || *seed < 0)
+      throw ConfigFileError(at(file, sd) + ": experiment.seeds entries must be non-negative integers");
+    if (!seen.insert(*seed).second)
+      throw ConfigFileError(at(file, sd) + ": seed " + std::to_string(*seed) + " is listed twice");
+    ExperimentRun r;
+    r.setting = label;
+    r.seed = static_cast<std::uint64_t>(*seed);
+    r.name = label + "/seed-" + std::to_string(*seed);
+    r.dir = fs::path("runs") / label / ("seed-" + std::to_string(*seed));
+    r.config = c;
+    r.config.seed = r.seed;
+    try {
+      r.config.validate();
+    } catch (const selfplay::ConfigError& err) {
+      throw ConfigFileError(file + ": run " + r.name + ": " + err.what());
+    }
+    e.runs.push_back(std::move(r));
+  }
+}
+
+/// Appends to `e` every run of the experiment, label by label, then refuses
+/// an [experiment.set.X] table whose X is no label.
+void add_runs(Experiment& e, const RunLists& l, const std::vector<Assignment>& base, const std::string& file) {
+  std::set<std::string> labels;
+  for (const auto& s : *l.settings) {
+    const auto label = s.value<std::string>();
+    if (!label) throw ConfigFileError(at(file, s) + ": experiment.settings entries must be strings");
+    check_name(*label, "experiment.settings entry", at(file, s));
+    if (!labels.insert(*label).second)
+      throw ConfigFileError(at(file, s) + ": setting '" + *label + "' is listed twice");
+    add_label_runs(e, *l.seeds, *label, label_config(l, s, *label, base, file), file);
+  }
+  if (l.per_setting != nullptr) {
+    for (const auto& [k, n] : *l.per_setting) {
+      if (labels.count(std::string(k.str())) == 0) {
+        throw ConfigFileError(at(file, n) + ": [experiment.set." + excerpt(k.str(), 40) +
+                              "] names no label of experiment.settings (a typo?)");
+      }
+    }
+  }
+}
+
+/// The [report] table, when the file has one (after the runs: its labels
+/// must be the experiment's own).
+void parse_report(const toml::table& doc, const std::string& file, Experiment& e) {
+  const toml::node* rn = doc.get("report");
+  if (rn == nullptr) return;
+  const toml::table* rt = rn->as_table();
+  if (rt == nullptr) throw ConfigFileError(at(file, *rn) + ": 'report' must be a table");
+  check_keys(*rt, "report.",
+             {"window", "checkpoints", "threshold", "paper", "compare", "baseline", "solve_threshold", "solve_window"},
+             file);
+  if (const toml::node* w = rt->get("window")) {
+    const auto v = w->value<std::int64_t>();
+    if (!v || *v < 1) throw ConfigFileError(at(file, *w) + ": report.window must be a positive integer");
+    e.report.window = *v;
+  }
+  if (const toml::node* c = rt->get("checkpoints")) {
+    const toml::array* a = c->as_array();
+    if (a == nullptr) throw ConfigFileError(at(file, *c) + ": report.checkpoints must be an array of integers");
+    for (const auto& x : *a) {
+      const auto v = x.value<std::int64_t>();
+      if (!v || *v < 1) throw ConfigFileError(at(file, x) + ": report.checkpoints entries must be positive integers");
+      e.report.checkpoints.push_back(*v);
+    }
+  }
+  if (const toml::node* t = rt->get("threshold")) {
+    const auto v = t->value<double>();
+    if (!v) throw ConfigFileError(at(file, *t) + ": report.threshold must be a number");
+    e.report.threshold = *v;
+    e.report.has_threshold = true;
+  }
+  if (const toml::node* p = rt->get("paper")) {
+    const auto v = p->value<std::string>();
+    if (!v || (*v != "mazebase" && *v != "acrobot" && *v != "none")) {
+      throw ConfigFileError(at(file, *p) + ": report.paper must be \"mazebase\", \"acrobot\" or \"none\"");
+    }
+    e.report.paper = *v == "none" ? "" : *v;
+  }
+  parse_report_comparisons(*rt, file, e);
+}
+
+}  // namespace
+
 Experiment load_experiment(const fs::path& path) {
   const std::string file = path.string();
   const toml::table doc = parse_toml_file(path);
@@ -119,135 +287,11 @@ Experiment load_experiment(const fs::path& path) {
   }
   const toml::table& ex = require_table(doc, "experiment", file);
   check_keys(ex, "experiment.", {"name", "settings", "seeds", "set"}, file);
-  if (const toml::node* n = ex.get("name")) {
-    const auto v = n->value<std::string>();
-    if (!v) throw ConfigFileError(at(file, *n) + ": experiment.name must be a string");
-    check_name(*v, "experiment.name", at(file, *n));
-    e.name = *v;
-  } else {
-    // The default name is the file's; a file name that is not a valid name
-    // must say its name (Note [one rule for names], names.h).
-    e.name = path.stem().string();
-    if (!valid_name(e.name)) {
-      throw ConfigFileError(
-          file + ": the file name '" + excerpt(e.name, 40) +
-          "' is not a valid experiment name (1 to 64 characters, an ASCII letter or digit first, then "
-          "letters, digits, '.', '_' or '-'); set experiment.name");
-    }
-  }
-
+  e.name = experiment_name(ex, path, file);
   // The base configuration: every other key of the file.
   const std::vector<Assignment> base = toml_assignments(doc, file, {"experiment", "report"});
-
-  const toml::array* settings = ex["settings"].as_array();
-  if (settings == nullptr || settings->empty()) {
-    throw ConfigFileError(file + ": experiment.settings must be a non-empty array of setting names");
-  }
-  const toml::array* seeds = ex["seeds"].as_array();
-  if (seeds == nullptr || seeds->empty()) {
-    throw ConfigFileError(file + ": experiment.seeds must be a non-empty array of integers");
-  }
-  const toml::table* per_setting = ex["set"].as_table();
-  if (ex.get("set") != nullptr && per_setting == nullptr) {
-    throw ConfigFileError(file + ": experiment.set must be a table of per-setting tables");
-  }
-  std::set<std::string> labels;
-  for (const auto& s : *settings) {
-    const auto label = s.value<std::string>();
-    if (!label) throw ConfigFileError(at(file, s) + ": experiment.settings entries must be strings");
-    check_name(*label, "experiment.settings entry", at(file, s));
-    if (!labels.insert(*label).second)
-      throw ConfigFileError(at(file, s) + ": setting '" + *label + "' is listed twice");
-    // A label is a setting name, or a custom label whose [experiment.set.LABEL]
-    // table sets `setting` (e.g. "memory-last-k"). The run's keys are the
-    // base keys, then the label's; the last `preset` among them is applied
-    // before all of them (a label's preset applies under the base keys too).
-    std::vector<Assignment> keys = base;
-    if (per_setting != nullptr && per_setting->get(*label) != nullptr) {
-      const toml::table* t = per_setting->get(*label)->as_table();
-      if (t == nullptr) throw ConfigFileError(file + ": experiment.set." + *label + " must be a table");
-      const std::vector<Assignment> own =
-          toml_assignments(*t, file, {}, "file " + file + " [experiment.set." + *label + "]");
-      keys.insert(keys.end(), own.begin(), own.end());
-    }
-    selfplay::Config c = resolve(keys, file + ": setting " + *label);
-    if (per_setting == nullptr || per_setting->get(*label) == nullptr ||
-        per_setting->get(*label)->as_table()->get("setting") == nullptr) {
-      try {
-        c.setting = selfplay::parse_setting(*label, "experiment.settings");
-      } catch (const selfplay::ConfigError& err) {
-        throw ConfigFileError(at(file, s) + ": " + err.what() + " (or give it a [experiment.set." + *label +
-                              "] table with a `setting` key)");
-      }
-    }
-    std::set<std::int64_t> seen;
-    for (const auto& sd : *seeds) {
-      const auto seed = sd.value<std::int64_t>();
-      if (!seed || *seed < 0)
-        throw ConfigFileError(at(file, sd) + ": experiment.seeds entries must be non-negative integers");
-      if (!seen.insert(*seed).second)
-        throw ConfigFileError(at(file, sd) + ": seed " + std::to_string(*seed) + " is listed twice");
-      ExperimentRun r;
-      r.setting = *label;
-      r.seed = static_cast<std::uint64_t>(*seed);
-      r.name = *label + "/seed-" + std::to_string(*seed);
-      r.dir = fs::path("runs") / *label / ("seed-" + std::to_string(*seed));
-      r.config = c;
-      r.config.seed = r.seed;
-      try {
-        r.config.validate();
-      } catch (const selfplay::ConfigError& err) {
-        throw ConfigFileError(file + ": run " + r.name + ": " + err.what());
-      }
-      e.runs.push_back(std::move(r));
-    }
-  }
-
-  if (per_setting != nullptr) {
-    for (const auto& [k, n] : *per_setting) {
-      if (labels.count(std::string(k.str())) == 0) {
-        throw ConfigFileError(at(file, n) + ": [experiment.set." + excerpt(k.str(), 40) +
-                              "] names no label of experiment.settings (a typo?)");
-      }
-    }
-  }
-
-  if (const toml::node* rn = doc.get("report")) {
-    const toml::table* rt = rn->as_table();
-    if (rt == nullptr) throw ConfigFileError(at(file, *rn) + ": 'report' must be a table");
-    check_keys(
-        *rt, "report.",
-        {"window", "checkpoints", "threshold", "paper", "compare", "baseline", "solve_threshold", "solve_window"},
-        file);
-    if (const toml::node* w = rt->get("window")) {
-      const auto v = w->value<std::int64_t>();
-      if (!v || *v < 1) throw ConfigFileError(at(file, *w) + ": report.window must be a positive integer");
-      e.report.window = *v;
-    }
-    if (const toml::node* c = rt->get("checkpoints")) {
-      const toml::array* a = c->as_array();
-      if (a == nullptr) throw ConfigFileError(at(file, *c) + ": report.checkpoints must be an array of integers");
-      for (const auto& x : *a) {
-        const auto v = x.value<std::int64_t>();
-        if (!v || *v < 1) throw ConfigFileError(at(file, x) + ": report.checkpoints entries must be positive integers");
-        e.report.checkpoints.push_back(*v);
-      }
-    }
-    if (const toml::node* t = rt->get("threshold")) {
-      const auto v = t->value<double>();
-      if (!v) throw ConfigFileError(at(file, *t) + ": report.threshold must be a number");
-      e.report.threshold = *v;
-      e.report.has_threshold = true;
-    }
-    if (const toml::node* p = rt->get("paper")) {
-      const auto v = p->value<std::string>();
-      if (!v || (*v != "mazebase" && *v != "acrobot" && *v != "none")) {
-        throw ConfigFileError(at(file, *p) + ": report.paper must be \"mazebase\", \"acrobot\" or \"none\"");
-      }
-      e.report.paper = *v == "none" ? "" : *v;
-    }
-    parse_report_comparisons(*rt, file, e);
-  }
+  add_runs(e, run_lists(ex, file), base, file);
+  parse_report(doc, file, e);
   return e;
 }
 
