@@ -288,75 +288,88 @@ WelchResult welch_t_test(std::span<const double> a, std::span<const double> b) {
   return r;
 }
 
-PermutationResult permutation_test(std::span<const double> a, std::span<const double> b,
-                                   const PermutationOptions& options) {
-  require_nonempty(a, "permutation_test", "a");
-  require_nonempty(b, "permutation_test", "b");
-  std::vector<double> pooled(a.begin(), a.end());
-  pooled.insert(pooled.end(), b.begin(), b.end());
-  const std::size_t na = a.size(), n = pooled.size();
+namespace {
+
+/// The two samples of a permutation test pooled, and the statistic of a
+/// relabelling: the absolute difference of the means of its two groups.
+struct PooledSamples {
+  std::vector<double> pooled;  ///< a's values, then b's
+  std::size_t na = 0;          ///< the first group's size
+  std::size_t n = 0;           ///< both groups'
   long double total = 0;
-  double scale = 1.0;
-  for (double v : pooled) {
-    total += v;
-    scale = std::max(scale, std::fabs(v));
+  double scale = 1.0;  ///< the largest magnitude, at least 1
+
+  PooledSamples(std::span<const double> a, std::span<const double> b) : pooled(a.begin(), a.end()) {
+    pooled.insert(pooled.end(), b.begin(), b.end());
+    na = a.size();
+    n = pooled.size();
+    for (double v : pooled) {
+      total += v;
+      scale = std::max(scale, std::fabs(v));
+    }
   }
-  const auto diff_of = [&](long double sum_a) {
+
+  /// |mean(a) - mean(b)| of the relabelling whose first group sums to `sum_a`.
+  double diff_of(long double sum_a) const {
     return std::fabs(
         static_cast<double>(sum_a / static_cast<long double>(na) - (total - sum_a) / static_cast<long double>(n - na)));
-  };
-  long double sum_a0 = 0;
-  for (double v : a) sum_a0 += v;
-  const double observed = diff_of(sum_a0);
-  // Relabellings tie with the observed split up to rounding of the sums.
-  const double tol = 1e-12 * scale;
+  }
+};
 
-  // C(n, na), stopping once it exceeds the exact limit.
+/// Whether C(n, na) is at most `limit` (computed only until it exceeds it).
+bool splits_at_most(std::size_t n, std::size_t na, std::int64_t limit) {
   std::int64_t splits = 1;
-  bool too_many = false;
   for (std::size_t i = 1; i <= na; ++i) {
     splits = splits * static_cast<std::int64_t>(n - na + i) / static_cast<std::int64_t>(i);
-    if (splits > options.max_exact()) {
-      too_many = true;
-      break;
-    }
+    if (splits > limit) return false;
   }
+  return true;
+}
 
-  PermutationResult r;
-  if (!too_many) {
-    std::vector<std::size_t> idx(na);
-    std::iota(idx.begin(), idx.end(), 0);
-    std::int64_t count = 0, at_max = 0, seen = 0;
-    double max_diff = -1.0;
-    for (;;) {
-      long double s = 0;
-      for (std::size_t i : idx) s += pooled[i];
-      const double d = diff_of(s);
-      ++seen;
-      if (d >= observed - tol) ++count;
-      if (d > max_diff + tol) {
-        max_diff = d;
-        at_max = 1;
-      } else if (d >= max_diff - tol) {
-        ++at_max;
-      }
-      // Next combination in lexicographic order.
-      std::size_t i = na;
-      while (i > 0 && idx[i - 1] == n - na + (i - 1)) --i;
-      if (i == 0) break;
-      ++idx[i - 1];
-      for (std::size_t j = i; j < na; ++j) idx[j] = idx[j - 1] + 1;
+/// The exact test: every relabelling, the first group's indices walked in
+/// lexicographic order; relabellings within `tol` of the observed difference
+/// count as ties.
+PermutationResult exact_permutation_test(const PooledSamples& ps, double observed, double tol) {
+  const std::size_t na = ps.na, n = ps.n;
+  std::vector<std::size_t> idx(na);
+  std::iota(idx.begin(), idx.end(), 0);
+  std::int64_t count = 0, at_max = 0, seen = 0;
+  double max_diff = -1.0;
+  for (;;) {
+    long double s = 0;
+    for (std::size_t i : idx) s += ps.pooled[i];
+    const double d = ps.diff_of(s);
+    ++seen;
+    if (d >= observed - tol) ++count;
+    if (d > max_diff + tol) {
+      max_diff = d;
+      at_max = 1;
+    } else if (d >= max_diff - tol) {
+      ++at_max;
     }
-    r.exact = true;
-    r.splits = seen;
-    r.p = static_cast<double>(count) / static_cast<double>(seen);
-    r.min_p = static_cast<double>(at_max) / static_cast<double>(seen);
-    return r;
+    // Next combination in lexicographic order.
+    std::size_t i = na;
+    while (i > 0 && idx[i - 1] == n - na + (i - 1)) --i;
+    if (i == 0) break;
+    ++idx[i - 1];
+    for (std::size_t j = i; j < na; ++j) idx[j] = idx[j - 1] + 1;
   }
+  PermutationResult r;
+  r.exact = true;
+  r.splits = seen;
+  r.p = static_cast<double>(count) / static_cast<double>(seen);
+  r.min_p = static_cast<double>(at_max) / static_cast<double>(seen);
+  return r;
+}
+
+/// The Monte Carlo test: options.resamples() seeded random relabellings.
+PermutationResult random_permutation_test(const PooledSamples& ps, double observed, double tol,
+                                          const PermutationOptions& options) {
   if (options.resamples() < 1) throw AnalysisError("permutation_test: resamples must be >= 1");
+  const std::size_t na = ps.na, n = ps.n;
   IndexDraw draw(options.seed());
   std::int64_t count = 0;
-  std::vector<double> v = pooled;
+  std::vector<double> v = ps.pooled;
   for (int rep = 0; rep < options.resamples(); ++rep) {
     // Partial Fisher-Yates: the first na slots are a uniform random subset.
     long double s = 0;
@@ -365,13 +378,30 @@ PermutationResult permutation_test(std::span<const double> a, std::span<const do
       std::swap(v[i], v[j]);
       s += v[i];
     }
-    if (diff_of(s) >= observed - tol) ++count;
+    if (ps.diff_of(s) >= observed - tol) ++count;
   }
+  PermutationResult r;
   r.exact = false;
   r.splits = options.resamples();
   r.p = static_cast<double>(count + 1) / static_cast<double>(options.resamples() + 1);
   r.min_p = 1.0 / static_cast<double>(options.resamples() + 1);
   return r;
+}
+
+}  // namespace
+
+PermutationResult permutation_test(std::span<const double> a, std::span<const double> b,
+                                   const PermutationOptions& options) {
+  require_nonempty(a, "permutation_test", "a");
+  require_nonempty(b, "permutation_test", "b");
+  const PooledSamples ps(a, b);
+  long double sum_a0 = 0;
+  for (double v : a) sum_a0 += v;
+  const double observed = ps.diff_of(sum_a0);
+  // Relabellings tie with the observed split up to rounding of the sums.
+  const double tol = 1e-12 * ps.scale;
+  if (splits_at_most(ps.n, ps.na, options.max_exact())) return exact_permutation_test(ps, observed, tol);
+  return random_permutation_test(ps, observed, tol, options);
 }
 
 double regularized_incomplete_beta(double a, double b, double x) {
