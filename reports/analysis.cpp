@@ -467,6 +467,137 @@ Pca fit_pca(const Eigen::MatrixXd& x, int k) {
 }
 
 // Note [sparse PCA]
+namespace {
+
+/// The columns of sparse 0/1 rows that are ever one, ascending, with the
+/// rows in their local numbers (0..m-1) and each column's mean.
+struct ActiveColumns {
+  std::vector<std::int32_t> active;
+  std::vector<std::vector<int>> rows;
+  Eigen::VectorXd mu;
+  int m() const { return static_cast<int>(active.size()); }
+};
+
+/// The active columns of `rows`; an AnalysisError for an index outside
+/// [0, dim) or a row whose indices are not sorted and distinct.
+ActiveColumns active_columns(const std::vector<std::vector<std::int32_t>>& rows, int dim) {
+  ActiveColumns c;
+  std::vector<int> local(static_cast<std::size_t>(dim), -1);
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    for (std::size_t j = 0; j < rows[r].size(); ++j) {
+      const std::int32_t i = rows[r][j];
+      if (i < 0 || i >= dim) {
+        throw AnalysisError("fit_pca_sparse: row " + std::to_string(r) + " has index " + std::to_string(i) +
+                            " outside [0, " + std::to_string(dim) + ")");
+      }
+      if (j > 0 && i <= rows[r][j - 1]) {
+        throw AnalysisError("fit_pca_sparse: row " + std::to_string(r) + "'s indices are not sorted and distinct");
+      }
+      if (local[static_cast<std::size_t>(i)] < 0) {
+        local[static_cast<std::size_t>(i)] = 0;
+        c.active.push_back(i);
+      }
+    }
+  }
+  std::sort(c.active.begin(), c.active.end());
+  const int m = c.m();
+  for (int j = 0; j < m; ++j) local[static_cast<std::size_t>(c.active[static_cast<std::size_t>(j)])] = j;
+  c.rows.resize(rows.size());
+  c.mu = Eigen::VectorXd::Zero(m);
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    c.rows[r].reserve(rows[r].size());
+    for (std::int32_t i : rows[r]) {
+      const int j = local[static_cast<std::size_t>(i)];
+      c.rows[r].push_back(j);
+      c.mu(j) += 1.0;
+    }
+  }
+  c.mu /= static_cast<double>(rows.size());
+  return c;
+}
+
+/// The top k eigenvectors (columns, by decreasing eigenvalue) and
+/// eigenvalues (clamped at 0) of the centred covariance of the active columns.
+struct TopEigen {
+  Eigen::MatrixXd vectors;
+  Eigen::VectorXd values;
+  bool converged = true;
+};
+
+/// TopEigen from the m x m covariance, exactly.
+TopEigen dense_top_eigen(const ActiveColumns& c, int k) {
+  const int m = c.m();
+  const double n = static_cast<double>(c.rows.size());
+  TopEigen out{Eigen::MatrixXd(m, k), Eigen::VectorXd(k)};
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(m, m);
+  for (const auto& r : c.rows) {
+    for (int i : r) {
+      for (int j : r) cov(i, j) += 1.0;
+    }
+  }
+  cov = cov / n - c.mu * c.mu.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(cov);
+  if (es.info() != Eigen::Success) throw AnalysisError("fit_pca_sparse: the eigen solver failed");
+  for (int j = 0; j < k; ++j) {
+    out.vectors.col(j) = es.eigenvectors().col(m - 1 - j);
+    out.values(j) = std::max(0.0, es.eigenvalues()(m - 1 - j));
+  }
+  return out;
+}
+
+/// TopEigen by block subspace iteration on the implicit covariance
+/// C v = X^T (X v) / n - mu (mu . v), with a Rayleigh-Ritz step each round,
+/// until ||C u - lambda u|| <= tolerance * lambda_1 or the iteration cap
+/// (then `converged` is false).
+TopEigen subspace_top_eigen(const ActiveColumns& c, int k, const SparsePcaOptions& options) {
+  const int m = c.m();
+  const double n = static_cast<double>(c.rows.size());
+  TopEigen out{Eigen::MatrixXd(m, k), Eigen::VectorXd(k), false};
+  const int p = std::min(m, k + std::max(0, options.oversampling()));
+  const auto apply = [&](const Eigen::MatrixXd& q) {
+    Eigen::MatrixXd z = Eigen::MatrixXd::Zero(m, q.cols());
+    Eigen::RowVectorXd s(q.cols());
+    for (const auto& r : c.rows) {
+      s.setZero();
+      for (int i : r) s += q.row(i);
+      for (int i : r) z.row(i) += s;
+    }
+    z /= n;
+    z -= c.mu * (c.mu.transpose() * q);
+    return z;
+  };
+  IndexDraw rng(options.seed());
+  Eigen::MatrixXd q(m, p);
+  for (Eigen::Index j = 0; j < q.cols(); ++j) {
+    for (Eigen::Index i = 0; i < q.rows(); ++i) q(i, j) = rng.symmetric_unit();
+  }
+  const Eigen::MatrixXd eye = Eigen::MatrixXd::Identity(m, p);
+  q = Eigen::HouseholderQR<Eigen::MatrixXd>(q).householderQ() * eye;
+  for (int it = 0; it < options.max_iterations(); ++it) {
+    const Eigen::MatrixXd z = apply(q);
+    Eigen::MatrixXd t = q.transpose() * z;
+    t = (t + t.transpose()).eval() / 2.0;
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(t);
+    if (es.info() != Eigen::Success) throw AnalysisError("fit_pca_sparse: the Ritz eigen solver failed");
+    // Ritz pairs by decreasing value.
+    const Eigen::MatrixXd v = es.eigenvectors().rowwise().reverse();
+    const Eigen::VectorXd theta = es.eigenvalues().reverse();
+    const Eigen::MatrixXd u = q * v, cu = z * v;
+    double worst = 0.0;
+    for (int j = 0; j < k; ++j) worst = std::max(worst, (cu.col(j) - theta(j) * u.col(j)).norm());
+    out.vectors = u.leftCols(k);
+    for (int j = 0; j < k; ++j) out.values(j) = std::max(0.0, theta(j));
+    if (theta(0) <= 0.0 || worst <= options.tolerance() * theta(0)) {
+      out.converged = true;
+      break;
+    }
+    q = Eigen::HouseholderQR<Eigen::MatrixXd>(cu).householderQ() * eye;
+  }
+  return out;
+}
+
+}  // namespace
+
 // MazeBase observations are 0/1 vectors of length 7 800 with ~40 ones, so the
 // dense covariance would be 7 800 x 7 800 (490 MB). Only the m columns that
 // are ever one can vary; every other column has zero variance and a zero
@@ -480,120 +611,27 @@ Pca fit_pca_sparse(const std::vector<std::vector<std::int32_t>>& rows, int dim, 
   if (rows.size() < 2)
     throw AnalysisError("fit_pca_sparse: needs at least 2 points, got " + std::to_string(rows.size()));
   check_k(k, dim, "fit_pca_sparse");
-  std::vector<int> local(static_cast<std::size_t>(dim), -1);
-  std::vector<std::int32_t> active;
-  for (std::size_t r = 0; r < rows.size(); ++r) {
-    for (std::size_t j = 0; j < rows[r].size(); ++j) {
-      const std::int32_t i = rows[r][j];
-      if (i < 0 || i >= dim) {
-        throw AnalysisError("fit_pca_sparse: row " + std::to_string(r) + " has index " + std::to_string(i) +
-                            " outside [0, " + std::to_string(dim) + ")");
-      }
-      if (j > 0 && i <= rows[r][j - 1]) {
-        throw AnalysisError("fit_pca_sparse: row " + std::to_string(r) + "'s indices are not sorted and distinct");
-      }
-      if (local[static_cast<std::size_t>(i)] < 0) {
-        local[static_cast<std::size_t>(i)] = 0;
-        active.push_back(i);
-      }
-    }
-  }
-  std::sort(active.begin(), active.end());
-  const int m = static_cast<int>(active.size());
+  const ActiveColumns c = active_columns(rows, dim);
+  const int m = c.m();
   if (m < k) {
     throw AnalysisError("fit_pca_sparse: only " + std::to_string(m) + " of the " + std::to_string(dim) +
                         " columns are ever one; k = " + std::to_string(k) + " components need at least that many");
   }
-  for (int j = 0; j < m; ++j) local[static_cast<std::size_t>(active[static_cast<std::size_t>(j)])] = j;
-  // Rows in local column numbers.
-  std::vector<std::vector<int>> lr(rows.size());
-  Eigen::VectorXd mu = Eigen::VectorXd::Zero(m);
-  for (std::size_t r = 0; r < rows.size(); ++r) {
-    lr[r].reserve(rows[r].size());
-    for (std::int32_t i : rows[r]) {
-      const int j = local[static_cast<std::size_t>(i)];
-      lr[r].push_back(j);
-      mu(j) += 1.0;
-    }
-  }
-  const double n = static_cast<double>(rows.size());
-  mu /= n;
-
-  Eigen::MatrixXd comps_local(m, k);
-  Eigen::VectorXd var(k);
-  bool converged = true;
-  if (m <= options.max_dense()) {
-    Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(m, m);
-    for (const auto& r : lr) {
-      for (int i : r) {
-        for (int j : r) cov(i, j) += 1.0;
-      }
-    }
-    cov = cov / n - mu * mu.transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(cov);
-    if (es.info() != Eigen::Success) throw AnalysisError("fit_pca_sparse: the eigen solver failed");
-    for (int j = 0; j < k; ++j) {
-      comps_local.col(j) = es.eigenvectors().col(m - 1 - j);
-      var(j) = std::max(0.0, es.eigenvalues()(m - 1 - j));
-    }
-  } else {
-    const int p = std::min(m, k + std::max(0, options.oversampling()));
-    const auto apply = [&](const Eigen::MatrixXd& q) {
-      Eigen::MatrixXd z = Eigen::MatrixXd::Zero(m, q.cols());
-      Eigen::RowVectorXd s(q.cols());
-      for (const auto& r : lr) {
-        s.setZero();
-        for (int i : r) s += q.row(i);
-        for (int i : r) z.row(i) += s;
-      }
-      z /= n;
-      z -= mu * (mu.transpose() * q);
-      return z;
-    };
-    IndexDraw rng(options.seed());
-    Eigen::MatrixXd q(m, p);
-    for (Eigen::Index j = 0; j < q.cols(); ++j) {
-      for (Eigen::Index i = 0; i < q.rows(); ++i) q(i, j) = rng.symmetric_unit();
-    }
-    const Eigen::MatrixXd eye = Eigen::MatrixXd::Identity(m, p);
-    q = Eigen::HouseholderQR<Eigen::MatrixXd>(q).householderQ() * eye;
-    converged = false;
-    for (int it = 0; it < options.max_iterations(); ++it) {
-      const Eigen::MatrixXd z = apply(q);
-      Eigen::MatrixXd t = q.transpose() * z;
-      t = (t + t.transpose()).eval() / 2.0;
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(t);
-      if (es.info() != Eigen::Success) throw AnalysisError("fit_pca_sparse: the Ritz eigen solver failed");
-      // Ritz pairs by decreasing value.
-      const Eigen::MatrixXd v = es.eigenvectors().rowwise().reverse();
-      const Eigen::VectorXd theta = es.eigenvalues().reverse();
-      const Eigen::MatrixXd u = q * v, cu = z * v;
-      double worst = 0.0;
-      for (int j = 0; j < k; ++j) worst = std::max(worst, (cu.col(j) - theta(j) * u.col(j)).norm());
-      comps_local = u.leftCols(k);
-      for (int j = 0; j < k; ++j) var(j) = std::max(0.0, theta(j));
-      if (theta(0) <= 0.0 || worst <= options.tolerance() * theta(0)) {
-        converged = true;
-        break;
-      }
-      q = Eigen::HouseholderQR<Eigen::MatrixXd>(cu).householderQ() * eye;
-    }
-  }
-
+  const TopEigen top = m <= options.max_dense() ? dense_top_eigen(c, k) : subspace_top_eigen(c, k, options);
   Pca out;
   out.samples = rows.size();
-  out.converged = converged;
+  out.converged = top.converged;
   out.mean = Eigen::VectorXd::Zero(dim);
   out.components = Eigen::MatrixXd::Zero(dim, k);
   for (int j = 0; j < m; ++j) {
-    const auto i = active[static_cast<std::size_t>(j)];
-    out.mean(i) = mu(j);
-    out.components.row(i) = comps_local.row(j);
+    const auto i = c.active[static_cast<std::size_t>(j)];
+    out.mean(i) = c.mu(j);
+    out.components.row(i) = top.vectors.row(j);
   }
   fix_signs(out.components);
-  out.variance = var;
+  out.variance = top.values;
   // A 0/1 column with mean p has variance p (1 - p).
-  out.total_variance = (mu.array() * (1.0 - mu.array())).sum();
+  out.total_variance = (c.mu.array() * (1.0 - c.mu.array())).sum();
   out.mean_coordinates = out.components.transpose() * out.mean;
   return out;
 }
