@@ -140,6 +140,8 @@ struct RunLists {
   }
 };
 
+/// The run lists of [experiment] `ex`; a ConfigFileError when one is missing,
+/// empty or of the wrong type.
 RunLists run_lists(const toml::table& ex, const std::string& file) {
   RunLists l;
   l.settings = ex["settings"].as_array();

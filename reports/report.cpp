@@ -414,6 +414,7 @@ struct SeedCurves {
   }
 };
 
+/// The curves of `g`'s seeds that have a full window of `w` target episodes.
 SeedCurves seed_curves(const Group& g, std::int64_t w) {
   SeedCurves c;
   for (const RunData* r : g.runs) {
@@ -776,6 +777,7 @@ struct ExplorationDistances {
   std::vector<std::vector<const ExplorationPair*>> seg;
 };
 
+/// The distances of every pair of `ex` in `plane`, per group (`groups` of them).
 ExplorationDistances exploration_distances(const std::vector<ExRun>& ex, const ExplorationPlane& plane,
                                            std::size_t groups) {
   ExplorationDistances d;
