@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 fs::path log_argument(const fs::path& run_or_file) {
   std::error_code ec;
   if (fs::is_directory(run_or_file, ec)) {
-    const fs::path log = run_log_path(run_or_file);
+    fs::path log = run_log_path(run_or_file);  // not const: returned by move
     if (!fs::exists(log, ec)) throw InputError(run_or_file.string() + " has no log (log.jsonl.zst or log.jsonl)");
     return log;
   }

@@ -158,7 +158,7 @@ class BatchLog : public selfplay::Observer {
 
 /// Text collected up to 32 KiB before a frame is written (Note [compressed
 /// logs]).
-inline constexpr std::size_t kFrameText = 32 * 1024;
+inline constexpr std::size_t kFrameText = std::size_t{32} * 1024;
 /// The zstd level of log frames: measured at under 2% of a run's CPU time
 /// (docs/performance.md, "Compressed logs").
 inline constexpr int kLogLevel = 3;

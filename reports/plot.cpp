@@ -30,7 +30,7 @@ fs::path find_gnuplot(const std::string& program) {
     if (!executable(p)) throw PlotError("gnuplot: " + p.string() + " is not an executable file; " + kInstallHint);
     return p;
   }
-  const fs::path p = io::find_on_path(program);
+  fs::path p = io::find_on_path(program);  // not const: returned by move
   if (!p.empty()) return p;
   throw PlotError("gnuplot: '" + program + "' was not found on PATH; " + kInstallHint);
 }
