@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Runs clang-tidy 14 with the repository's .clang-tidy over the libraries and
-# bin/ (every tracked .cpp of autograd/ nn/ envs/ selfplay/ bin/, and the
-# headers they include), with the compile commands of a configured build, on
-# all cores. Fails on any finding (WarningsAsErrors: '*').
+# bin/ (every tracked .cpp of autograd/ nn/ envs/ selfplay/ experiments/
+# reports/ bin/ python/src/, and the headers they include), with the compile
+# commands of a configured build, on all cores. Fails on any finding
+# (WarningsAsErrors: '*').
 #
 # Usage: scripts/check-tidy.sh [BUILD_DIR (default build/)] [FILE...]
 #        scripts/check-tidy.sh --self-test   show that the check fails on
@@ -12,6 +13,10 @@
 # some of its warning flags (-Wno-restrict, -Wno-subobject-linkage), and with
 # -Werror an unknown flag is an error; -Wno-unknown-warning-option silences
 # exactly that and nothing else.
+# Note [per-folder tidy rules]: a file is checked with the .clang-tidy nearest
+# to it, so experiments/ and reports/ add their function-size rule to the top
+# one (InheritParentConfig). --config-file would read the top file alone and
+# skip theirs; it is used only for the fixtures, which have no folder rule.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -44,7 +49,8 @@ if [ ! -f "$build/compile_commands.json" ]; then
   exit 2
 fi
 if [ "$#" -gt 0 ]; then files=("$@"); else
-  mapfile -t files < <(git ls-files -- 'autograd/*.cpp' 'nn/*.cpp' 'envs/*.cpp' 'selfplay/*.cpp' 'bin/*.cpp' 'python/src/*.cpp')
+  mapfile -t files < <(git ls-files -- 'autograd/*.cpp' 'nn/*.cpp' 'envs/*.cpp' 'selfplay/*.cpp' 'experiments/*.cpp' \
+                         'reports/*.cpp' 'bin/*.cpp' 'python/src/*.cpp')
 fi
 
 out="$(mktemp -d)"
@@ -53,8 +59,8 @@ start=$(date +%s)
 # One clang-tidy per file, $jobs at a time; each writes its findings to its own
 # file so that parallel output does not interleave.
 printf '%s\n' "${files[@]}" | xargs -P "$jobs" -I{} sh -c \
-  '"$1" --quiet -p "$2" --config-file="$3" --extra-arg=-Wno-unknown-warning-option "$4" \
-     >"$5/$(echo "$4" | tr / _).log" 2>&1 || echo "$4" >>"$5/failed"' _ "$tidy" "$build" "$config" {} "$out"
+  '"$1" --quiet -p "$2" --extra-arg=-Wno-unknown-warning-option "$3" \
+     >"$4/$(echo "$3" | tr / _).log" 2>&1 || echo "$3" >>"$4/failed"' _ "$tidy" "$build" {} "$out"
 elapsed=$(( $(date +%s) - start ))
 if [ -s "$out/failed" ]; then
   for f in $(sort "$out/failed"); do
