@@ -351,6 +351,518 @@ struct DataFile {
 };
 
 // ---------------------------------------------------------------------------
+// Section 1a's data: beside the paper
+// ---------------------------------------------------------------------------
+
+/// Per seed of `g` that has reached target episode `c`, its mean target
+/// reward over the `w` episodes ending there.
+std::vector<double> values_at(const Group& g, std::int64_t c, std::int64_t w) {
+  std::vector<double> v;
+  for (const RunData* r : g.runs) {
+    double m = 0.0;
+    if (r->n() >= c && window_mean(r->log.reward, c, w, m)) v.push_back(m);
+  }
+  return v;
+}
+
+/// The `w`-episode running means of a setting's seeds that have a full
+/// window, up to the shortest of them, and the peaks of their means.
+struct SeedCurves {
+  std::vector<std::vector<double>> curves;
+  std::int64_t shortest = -1;
+  /// Every (w / 100)-th episode from w to `shortest` (0-based), where the
+  /// resampled curves are evaluated: the running mean moves little between
+  /// grid points, and the cost stays resamples x seeds x grid points.
+  std::vector<std::size_t> grid;
+
+  /// The highest grid point of the mean of the curves `seeds` (repeats allowed).
+  double peak_of(const std::vector<std::size_t>& seeds) const {
+    double best = -std::numeric_limits<double>::infinity();
+    for (std::size_t gpt : grid) {
+      double sum = 0.0;  // at most a few dozen running means: double is exact enough, and fast
+      for (std::size_t s : seeds) sum += curves[s][gpt];
+      best = std::max(best, sum / static_cast<double>(seeds.size()));
+    }
+    return best;
+  }
+
+  /// The peaks of `resamples` mean curves of seeds drawn with replacement.
+  std::vector<double> resampled_peaks(std::mt19937_64& rng, int resamples) const {
+    const std::size_t n = curves.size();
+    std::vector<double> boot;
+    std::vector<std::size_t> pick(n);
+    for (int b = 0; b < resamples; ++b) {
+      for (auto& x : pick) x = static_cast<std::size_t>(rng() % n);
+      boot.push_back(peak_of(pick));
+    }
+    return boot;
+  }
+
+  /// The peaks of `draws` mean curves of `k` seeds drawn without replacement.
+  std::vector<double> subset_peaks(std::mt19937_64& rng, int draws, int k) const {
+    const std::size_t n = curves.size();
+    std::vector<double> sub;
+    std::vector<std::size_t> idx(n);
+    for (int b = 0; b < draws; ++b) {
+      for (std::size_t i = 0; i < n; ++i) idx[i] = i;
+      for (std::size_t i = 0; i < static_cast<std::size_t>(k); ++i) {
+        std::swap(idx[i], idx[i + static_cast<std::size_t>(rng() % (n - i))]);
+      }
+      sub.push_back(peak_of(std::vector<std::size_t>(idx.begin(), idx.begin() + k)));
+    }
+    return sub;
+  }
+};
+
+/// The curves of `g`'s seeds that have a full window of `w` target episodes.
+SeedCurves seed_curves(const Group& g, std::int64_t w) {
+  SeedCurves c;
+  for (const RunData* r : g.runs) {
+    if (r->n() < w) continue;
+    c.curves.push_back(running_mean(r->log.reward, w));
+    c.shortest = c.shortest < 0 ? r->n() : std::min(c.shortest, r->n());
+  }
+  const std::int64_t stride = std::max<std::int64_t>(1, w / 100);
+  for (std::int64_t i = w; i <= c.shortest; i += stride) c.grid.push_back(static_cast<std::size_t>(i - 1));
+  return c;
+}
+
+/// The peak of the full seed-mean curve (episodes w..shortest), and the
+/// episode where it is first reached.
+std::pair<double, std::int64_t> seed_mean_peak(const SeedCurves& c, std::int64_t w) {
+  const std::size_t n = c.curves.size();
+  double peak = -std::numeric_limits<double>::infinity();
+  std::int64_t at = w;
+  for (std::int64_t i = w; i <= c.shortest; ++i) {
+    long double sum = 0;
+    for (const auto& curve : c.curves) sum += curve[static_cast<std::size_t>(i - 1)];
+    const double m = static_cast<double>(sum / static_cast<long double>(n));
+    if (m > peak) peak = m, at = i;
+  }
+  return {peak, at};
+}
+
+// ---------------------------------------------------------------------------
+// Section 7's data: the self-play curriculum
+// ---------------------------------------------------------------------------
+
+/// "p10 / p50 / p90" of step counts (sorts `x`): whole numbers unless a
+/// quantile falls between two.
+std::string step_quantiles(std::vector<double>& x) {
+  if (x.empty()) return "n/a";
+  std::sort(x.begin(), x.end());
+  const auto steps = [](double v) { return v == std::floor(v) ? fmt::format("{:.0f}", v) : fmt::format("{:.1f}", v); };
+  return fmt::format("{} / {} / {}", steps(quantile_sorted(x, 0.1)), steps(quantile_sorted(x, 0.5)),
+                     steps(quantile_sorted(x, 0.9)));
+}
+
+/// "mean ± std" over seeds of `scale` times the values, or the one value.
+std::string scaled_ms(const std::vector<double>& v, int decimals, double scale) {
+  if (v.empty()) return "n/a";
+  const MeanStd m = mean_std(v);
+  return m.n > 1 ? fmt::format("{} ± {}", fixed(scale * m.mean, decimals), fixed(scale * m.std, decimals))
+                 : fixed(scale * m.mean, decimals);
+}
+
+// Note [thinned self-play lines]: with log.selfplay_every = N a run logs
+// self-play episodes N, 2N, ... only. Fractions, means and percentiles are
+// then over that systematic sample, and the episode counts are of logged
+// lines; the section says so, per setting.
+std::string thinned_note(const Group& g) {
+  std::vector<std::string> parts;
+  for (const RunData* r : g.runs) {
+    const int every = r->run->config.log_selfplay_every;
+    if (every > 1) parts.push_back(fmt::format("{} (every {})", r->run->name, every));
+  }
+  if (parts.empty()) return std::string();
+  return fmt::format(
+      "*Thinned logs:* {} of {} runs logged only every N-th self-play episode (log.selfplay_every): {}. Their "
+      "rows rest on that sample, and \"self-play episodes\" counts its lines, not the episodes played.\n\n",
+      parts.size(), g.runs.size(), fmt::join(parts, ", "));
+}
+
+/// One run's self-play episodes in a stretch of training.
+struct SelfPlayCounts {
+  std::int64_t n = 0;          ///< self-play episodes
+  std::int64_t ok = 0;         ///< Bob succeeded
+  std::int64_t ok0 = 0;        ///< Bob succeeded at tB = 0
+  std::int64_t stopped = 0;    ///< Alice chose STOP
+  long double sa = 0, sb = 0;  ///< sums of rA and rB
+};
+
+/// The self-play episodes of `r` run after `lo` and before `hi` target
+/// episodes had finished (a self-play episode belongs to the bin of the
+/// target episodes finished when it ran: (lo, hi] counts those run after lo
+/// of them); their tA and tB are appended to `ta` and `tb` when given.
+SelfPlayCounts count_selfplay(const RunData& r, std::int64_t lo, std::int64_t hi, std::vector<double>* ta = nullptr,
+                              std::vector<double>* tb = nullptr) {
+  SelfPlayCounts c;
+  for (const SelfPlayEntry& e : r.log.selfplay) {
+    if (e.target_before < lo || e.target_before >= hi) continue;
+    ++c.n;
+    c.ok += e.success ? 1 : 0;
+    c.ok0 += e.success && e.tB == 0 ? 1 : 0;
+    c.stopped += e.alice_stopped ? 1 : 0;
+    c.sa += e.rA;
+    c.sb += e.rB;
+    if (ta != nullptr) ta->push_back(e.tA);
+    if (tb != nullptr) tb->push_back(e.tB);
+  }
+  return c;
+}
+
+/// The row of section 7's table for the target episodes (lo, hi] of a
+/// setting; `any` is set when the stretch has a self-play episode.
+std::vector<std::string> curriculum_row(const Group& g, std::int64_t lo, std::int64_t hi, int reward_decimals,
+                                        bool& any) {
+  std::vector<double> succ, trivial, stop, ra, rb, target, ta_all, tb_all;
+  std::int64_t episodes = 0;
+  for (const RunData* r : g.runs) {
+    const SelfPlayCounts c = count_selfplay(*r, lo, hi, &ta_all, &tb_all);
+    if (c.n > 0) {
+      succ.push_back(static_cast<double>(c.ok) / static_cast<double>(c.n));
+      trivial.push_back(static_cast<double>(c.ok0) / static_cast<double>(c.n));
+      stop.push_back(static_cast<double>(c.stopped) / static_cast<double>(c.n));
+      ra.push_back(static_cast<double>(c.sa / c.n));
+      rb.push_back(static_cast<double>(c.sb / c.n));
+      episodes += c.n;
+    }
+    double m = 0.0;
+    if (r->n() >= hi && window_mean(r->log.reward, hi, hi - lo, m)) target.push_back(m);
+  }
+  any = any || episodes > 0;
+  return {fmt::format("{}–{}", short_count(lo), short_count(hi)),
+          std::to_string(episodes),
+          scaled_ms(succ, 1, 100.0),
+          scaled_ms(trivial, 1, 100.0),
+          scaled_ms(stop, 1, 100.0),
+          step_quantiles(ta_all),
+          step_quantiles(tb_all),
+          scaled_ms(ra, 3, 1.0),
+          scaled_ms(rb, 3, 1.0),
+          scaled_ms(target, reward_decimals, 1.0)};
+}
+
+/// The data block of Bob's success rate over training for one setting: per
+/// 1/`bins` of the horizon, the mean and std over seeds of the success
+/// percentage and the mean of the percentage at tB = 0 (empty: no stretch
+/// has a self-play episode).
+std::string success_curve(const Group& g, std::int64_t horizon, int bins) {
+  std::string body = "# target_episodes_end success_mean success_std trivial_mean seeds\n";
+  bool drawn = false;
+  for (int b = 0; b < bins; ++b) {
+    const std::int64_t lo = horizon * b / bins, hi = horizon * (b + 1) / bins;
+    if (hi <= lo) continue;
+    std::vector<double> succ, trivial;
+    for (const RunData* r : g.runs) {
+      const SelfPlayCounts c = count_selfplay(*r, lo, hi);
+      if (c.n > 0) {
+        succ.push_back(static_cast<double>(c.ok) / static_cast<double>(c.n));
+        trivial.push_back(static_cast<double>(c.ok0) / static_cast<double>(c.n));
+      }
+    }
+    if (succ.empty()) continue;
+    const MeanStd a = mean_std(succ), t = mean_std(trivial);
+    body += fmt::format("{} {:.6g} {:.6g} {:.6g} {}\n", hi, 100.0 * a.mean, 100.0 * a.std, 100.0 * t.mean, a.n);
+    drawn = true;
+  }
+  return drawn ? body : std::string();
+}
+
+// ---------------------------------------------------------------------------
+// Section 2's figures: reward curves
+// ---------------------------------------------------------------------------
+
+/// The points of the env-step grid each seed's curve is interpolated onto.
+constexpr int kCurveGrid = 500;
+
+/// Section 2's two figures as they are built, one setting at a time.
+struct CurveFigures {
+  DataFile ep_data;                ///< reward_episodes.dat
+  DataFile st_data;                ///< reward_env_steps.dat
+  std::string ep_plot, st_plot;    ///< their plot commands
+  std::vector<std::string> notes;  ///< what is not drawn (or only in part), and why
+};
+
+/// The seeds' running means from episode `w` to `shortest`, every
+/// `stride`-th (and the last): "episode mean std seeds" lines.
+std::string seed_mean_curve(const std::vector<std::vector<double>>& rm, std::int64_t w, std::int64_t shortest,
+                            std::int64_t stride) {
+  std::string body = "# target_episodes mean std seeds\n";
+  for (std::int64_t i = w;; i += stride) {
+    if (i > shortest) i = shortest;
+    std::vector<double> v;
+    v.reserve(rm.size());
+    for (const auto& c : rm) v.push_back(c[static_cast<std::size_t>(i - 1)]);
+    const MeanStd ms = mean_std(v);
+    body += fmt::format("{} {:.10g} {:.10g} {}\n", i, ms.mean, ms.std, ms.n);
+    if (i == shortest) break;
+  }
+  return body;
+}
+
+/// One seed's running mean `rm` on the points of seed_mean_curve.
+std::string seed_curve(const std::vector<double>& rm, std::int64_t w, std::int64_t shortest, std::int64_t stride) {
+  std::string sb = "# target_episodes running_mean\n";
+  for (std::int64_t i = w;; i += stride) {
+    if (i > shortest) i = shortest;
+    sb += fmt::format("{} {:.10g}\n", i, rm[static_cast<std::size_t>(i - 1)]);
+    if (i == shortest) break;
+  }
+  return sb;
+}
+
+/// The plot clause of a seed-mean line with its ±1 std band, data block
+/// `blk` of `file`, in colour `gi`.
+std::string band_plot(const std::string& plot, const char* file, int blk, std::size_t gi, const std::string& title) {
+  return fmt::format(
+      "{}'{}' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
+      "     '' index {} using 1:2 with lines lw 2 lc rgb '{}' title {}",
+      plot.empty() ? "plot " : ", \\\n     ", file, blk, colour(gi), blk, colour(gi), gp_quote(title));
+}
+
+/// Adds the seeds' running means `rm` of `usable` against all environment
+/// steps (each seed interpolated onto kCurveGrid points of the range every
+/// seed covers) to `c`, or a note when their ranges do not overlap.
+void add_env_step_curve(CurveFigures& c, std::size_t gi, const std::string& label,
+                        const std::vector<const RunData*>& usable, const std::vector<std::vector<double>>& rm,
+                        std::int64_t w, const std::string& title) {
+  double lo = -1e300, hi = 1e300;
+  std::vector<std::vector<double>> xs(usable.size()), ys(usable.size());
+  for (std::size_t s = 0; s < usable.size(); ++s) {
+    const RunData* r = usable[s];
+    for (std::int64_t i = w; i <= r->n(); ++i) {
+      xs[s].push_back(static_cast<double>(r->log.env_steps[static_cast<std::size_t>(i - 1)]));
+      ys[s].push_back(rm[s][static_cast<std::size_t>(i - 1)]);
+    }
+    lo = std::max(lo, xs[s].front());
+    hi = std::min(hi, xs[s].back());
+  }
+  if (!(lo < hi)) {
+    c.notes.push_back(
+        fmt::format("{}: the seeds' environment-step ranges do not overlap; not drawn against env steps.", label));
+    return;
+  }
+  std::vector<double> grid(kCurveGrid);
+  for (int i = 0; i < kCurveGrid; ++i) grid[static_cast<std::size_t>(i)] = lo + (hi - lo) * i / (kCurveGrid - 1);
+  std::vector<std::vector<double>> at;
+  for (std::size_t s = 0; s < usable.size(); ++s) at.push_back(interpolate_linear(xs[s], ys[s], grid));
+  std::string sbody = "# env_steps mean std seeds\n";
+  for (int i = 0; i < kCurveGrid; ++i) {
+    std::vector<double> v;
+    v.reserve(at.size());
+    for (const auto& a : at) v.push_back(a[static_cast<std::size_t>(i)]);
+    const MeanStd ms = mean_std(v);
+    sbody += fmt::format("{:.10g} {:.10g} {:.10g} {}\n", grid[static_cast<std::size_t>(i)], ms.mean, ms.std, ms.n);
+  }
+  const int sb = c.st_data.add_block(label, sbody);
+  c.st_plot += band_plot(c.st_plot, "reward_env_steps.dat", sb, gi, title);
+}
+
+// ---------------------------------------------------------------------------
+// Section 5's data: Alice's start and end states
+// ---------------------------------------------------------------------------
+
+/// A self-play or memory run with exploration pairs, and the index of its group.
+struct ExRun {
+  const RunData* run;
+  std::size_t group;
+};
+
+/// The runs section 5 measures, the ones it leaves out (each with why), and
+/// whether their observations are sparse 0/1 vectors.
+struct ExplorationRuns {
+  std::vector<ExRun> ex;
+  std::vector<std::string> skipped;
+  bool sparse = false;
+};
+
+/// The plane of one PCA fitted jointly over every start and end observation
+/// of the runs section 5 measures.
+struct ExplorationPlane {
+  Pca pca;
+  bool sparse = false;
+  std::size_t points = 0;  ///< the observations the PCA was fitted on
+
+  /// The pair's start (`end` false) or end state in the plane.
+  Eigen::VectorXd project(const ExplorationPair& p, bool end) const {
+    if (sparse) return pca.project_indices(end ? p.end_ones : p.start_ones);
+    const auto& v = end ? p.end : p.start;
+    return pca.project(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+  }
+};
+
+/// The start-to-end distance of a pair in the observation space itself (for
+/// 0/1 observations, the square root of the number of entries that differ).
+double raw_distance(const ExplorationPair& p, bool sparse) {
+  if (!sparse) {
+    double s = 0.0;
+    for (std::size_t i = 0; i < p.start.size(); ++i) s += (p.end[i] - p.start[i]) * (p.end[i] - p.start[i]);
+    return std::sqrt(s);
+  }
+  // Symmetric difference of the two index sets.
+  std::size_t common = 0, i = 0, j = 0;
+  while (i < p.start_ones.size() && j < p.end_ones.size()) {
+    if (p.start_ones[i] == p.end_ones[j]) {
+      ++common, ++i, ++j;
+    } else if (p.start_ones[i] < p.end_ones[j]) {
+      ++i;
+    } else {
+      ++j;
+    }
+  }
+  return std::sqrt(static_cast<double>(p.start_ones.size() + p.end_ones.size() - 2 * common));
+}
+
+/// The plane of sparse observations: their width is the environment's
+/// observation size, or the largest index seen when the environment cannot
+/// be made.
+ExplorationPlane fit_sparse_plane(const std::vector<ExRun>& ex) {
+  int dim = 0;
+  try {
+    const auto& c = ex.front().run->run->config;
+    dim = envs::make(c.env, parse_env_options(c.env_options))->info().obs_dim;
+  } catch (const std::exception&) {
+    dim = 0;  // fall back to the largest index seen
+  }
+  std::vector<std::vector<std::int32_t>> rows;
+  for (const ExRun& e : ex) {
+    for (const auto& p : e.run->exploration.pairs) {
+      rows.push_back(p.start_ones);
+      rows.push_back(p.end_ones);
+      for (std::int32_t i : p.start_ones) dim = std::max(dim, i + 1);
+      for (std::int32_t i : p.end_ones) dim = std::max(dim, i + 1);
+    }
+  }
+  ExplorationPlane plane;
+  plane.sparse = true;
+  plane.points = rows.size();
+  plane.pca = fit_pca_sparse(rows, dim, 2);
+  return plane;
+}
+
+/// The plane of dense observations; none when they have a single dimension.
+/// A run whose observations have another size than the first run's is a
+/// ReportInputError naming its file under `dir`.
+std::optional<ExplorationPlane> fit_dense_plane(const std::vector<ExRun>& ex, const fs::path& dir) {
+  const std::size_t dim = ex.front().run->exploration.pairs.front().start.size();
+  std::size_t points = 0;
+  for (const ExRun& e : ex) points += 2 * e.run->exploration.pairs.size();
+  if (dim < 2) return std::nullopt;
+  Eigen::MatrixXd x(static_cast<Eigen::Index>(points), static_cast<Eigen::Index>(dim));
+  Eigen::Index row = 0;
+  for (const ExRun& e : ex) {
+    for (const auto& p : e.run->exploration.pairs) {
+      if (p.start.size() != dim) {
+        throw ReportInputError("report: " + (dir / e.run->run->dir / "exploration.jsonl").string() + " has " +
+                               std::to_string(p.start.size()) + "-value observations where other runs have " +
+                               std::to_string(dim));
+      }
+      x.row(row++) = Eigen::Map<const Eigen::VectorXd>(p.start.data(), static_cast<Eigen::Index>(dim)).transpose();
+      x.row(row++) = Eigen::Map<const Eigen::VectorXd>(p.end.data(), static_cast<Eigen::Index>(dim)).transpose();
+    }
+  }
+  ExplorationPlane plane;
+  plane.points = points;
+  plane.pca = fit_pca(x, 2);
+  return plane;
+}
+
+/// Per group (indexed as the report's groups): each run's mean start-to-end
+/// distance in the plane and in the observation space, the pairs counted,
+/// and every pair (for the segment plot).
+struct ExplorationDistances {
+  std::vector<std::vector<double>> pca_d, raw_d;
+  std::vector<std::size_t> pairs_in;
+  std::vector<std::vector<const ExplorationPair*>> seg;
+};
+
+/// The distances of every pair of `ex` in `plane`, per group (`groups` of them).
+ExplorationDistances exploration_distances(const std::vector<ExRun>& ex, const ExplorationPlane& plane,
+                                           std::size_t groups) {
+  ExplorationDistances d;
+  d.pca_d.resize(groups);
+  d.raw_d.resize(groups);
+  d.pairs_in.assign(groups, 0);
+  d.seg.resize(groups);
+  for (const ExRun& e : ex) {
+    long double sp_sum = 0, raw_sum = 0;
+    for (const auto& p : e.run->exploration.pairs) {
+      sp_sum += (plane.project(p, true) - plane.project(p, false)).norm();
+      raw_sum += raw_distance(p, plane.sparse);
+      d.seg[e.group].push_back(&p);
+    }
+    const auto n = static_cast<long double>(e.run->exploration.pairs.size());
+    d.pca_d[e.group].push_back(static_cast<double>(sp_sum / n));
+    d.raw_d[e.group].push_back(static_cast<double>(raw_sum / n));
+    d.pairs_in[e.group] += e.run->exploration.pairs.size();
+  }
+  return d;
+}
+
+/// Section 5's table, its comparisons' values and its segment plot.
+struct ExplorationTable {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  LabelledValues values;  ///< per label, the per-run mean PCA distances
+  int decimals = 3;       ///< of a PCA distance: 4 significant digits of the largest mean
+  DataFile data;          ///< exploration_pca.dat
+  std::string plot;       ///< its plot command
+};
+
+/// "mean ± std" of distances, or the one run's value.
+std::string distance_ms(const MeanStd& m, int d) {
+  return m.n > 1 ? fmt::format("{} ± {}", fixed(m.mean, d), fixed(m.std, d)) : fixed(m.mean, d) + " (1 run)";
+}
+
+/// Adds group `gi`'s segments (start to end, at most 1000 of its pairs,
+/// evenly spaced) to the segment plot of `t`.
+void add_segments(ExplorationTable& t, const ExplorationPlane& plane, const std::vector<const ExplorationPair*>& all,
+                  const std::string& label, std::size_t gi) {
+  constexpr std::size_t kMaxSegments = 1000;
+  const std::size_t stride = (all.size() + kMaxSegments - 1) / kMaxSegments;
+  std::string body = "# start_pc1 start_pc2 delta_pc1 delta_pc2\n";
+  std::size_t drawn = 0;
+  for (std::size_t i = 0; i < all.size(); i += std::max<std::size_t>(1, stride)) {
+    const Eigen::VectorXd s = plane.project(*all[i], false), e = plane.project(*all[i], true);
+    body += fmt::format("{:.8g} {:.8g} {:.8g} {:.8g}\n", s(0), s(1), e(0) - s(0), e(1) - s(1));
+    ++drawn;
+  }
+  const int blk = t.data.add_block(label, body);
+  // Semi-transparent ('#AARRGGBB'), so settings that share start states stay visible.
+  t.plot += fmt::format(
+      "{}'exploration_pca.dat' index {} using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60{}' title {}, \\\n"
+      "     '' index {} using 1:2 with points pt 7 ps 0.4 lc rgb '#60{}' notitle",
+      t.plot.empty() ? "plot " : ", \\\n     ", blk, std::string(colour(gi)).substr(1),
+      gp_quote(fmt::format("{} ({} of {} pairs)", label, drawn, all.size())), blk, std::string(colour(gi)).substr(1));
+}
+
+/// Section 5's closing paragraph.
+std::string exploration_how_to(bool sparse, bool paper) {
+  return std::string(
+             "*How to read this:* the paper's section 5.2. Every (s0, sT) pair Alice produced (exploration.jsonl: a "
+             "uniform reservoir sample over the whole run) is projected with one PCA fitted jointly over the start "
+             "and end "
+             "observations of all self-play and memory runs (centred covariance, top two eigenvectors), so distances "
+             "of "
+             "different settings are in the same units. Per run we average the Euclidean start-to-end distance in "
+             "that "
+             "plane, then give the mean ± std over seeds. Larger means Alice proposes goals farther from where she "
+             "started. "
+             "\"raw distance\" is the same in the original observation space (for 0/1 observations: the square root "
+             "of the "
+             "number of differing entries), which does not depend on the PCA. ") +
+         (sparse ? "The observations are sparse 0/1 vectors (MazeBase); the PCA treats them as such (Note [sparse "
+                   "PCA] in selfplay/analysis.cpp), and the paper reports no MazeBase distances. "
+                 : "") +
+         (paper ? "The paper's numbers (0.0192 without memory, 0.1079 with LSTM memory) come from an unspecified PCA "
+                  "(which state vector, which runs and episodes are not stated), so compare "
+                  "the ratio between settings rather than the values."
+                : "") +
+         "\n\n";
+}
+
+// ---------------------------------------------------------------------------
 // The report
 // ---------------------------------------------------------------------------
 
@@ -358,21 +870,60 @@ class Reporter {
  public:
   explicit Reporter(const ReportOptions& o) : opt_(o) {}
 
+  /// Loads the experiment, writes report.md and the figures' files, and
+  /// runs gnuplot on them (a PlotError after report.md is written).
   ReportSummary run();
 
  private:
   void load();
+  /// The report's title and its one-paragraph summary of the experiment.
+  void section_title(std::string& md);
   void section_runs(std::string& md);
   void section_checkpoints(std::string& md);
   void section_paper(std::string& md);
+  /// Section 1a's table: the paper's values and ours at its checkpoints.
+  std::vector<std::vector<std::string>> paper_rows(const PaperTable& p) const;
+  /// Section 1a's second table: ours minus the paper's, per checkpoint and label.
+  std::vector<std::vector<std::string>> paper_differences(const PaperTable& p) const;
   void section_paper_peaks(std::string& md, const PaperTable& p);
+  /// The row of the peaks table for setting `gi`.
+  std::vector<std::string> peak_row(const PaperTable& p, std::size_t gi) const;
   void section_solve(std::string& md);
   void section_curriculum(std::string& md);
+  /// Section 7's stretches of training: 0, the report's checkpoints (the
+  /// quarters of H when none are set) below H, and H.
+  std::vector<std::int64_t> curriculum_edges() const;
+  /// The figure of Bob's success rate over training (none without a
+  /// self-play episode in the logs).
+  void selfplay_success_figure(std::string& md);
   void section_curves(std::string& md);
+  /// Adds setting `gi`'s curves (against target episodes, and against all
+  /// environment steps) to `c`, or notes why they are not drawn.
+  void add_curves(std::size_t gi, CurveFigures& c) const;
+  /// Section 2's figures from `c`, and the report's references to them.
+  std::string curve_figures(const CurveFigures& c);
   void section_threshold(std::string& md);
   void section_final(std::string& md);
   void section_exploration(std::string& md);
+  /// The self-play and memory runs with exploration pairs, and the others
+  /// (with why); a ReportInputError when sparse and dense runs mix.
+  ExplorationRuns exploration_runs() const;
+  /// Section 5's table rows and segment plot, one row per setting measured.
+  ExplorationTable exploration_table(const ExplorationDistances& d, const ExplorationPlane& plane, bool paper) const;
+  /// The ratio of each memory label's mean PCA distance to the self-play
+  /// label's, beside the paper's (empty without exactly one self-play label).
+  std::string paper_distance_ratios(const ExplorationDistances& d) const;
+  /// The closing section: the statistics every table uses, with references.
+  void section_method(std::string& md);
   std::string figure_markdown(const Figure& f) const;
+  /// Removes the figure files an earlier report wrote in `figdir`.
+  static void remove_old_figures(const fs::path& figdir);
+  /// Runs gnuplot on every figure's script, adding the PNG and SVG files to
+  /// `summary`; a PlotError when gnuplot is missing, fails, or writes nothing.
+  void draw_figures(const fs::path& figdir, ReportSummary& summary) const;
+  /// After a PlotError: every figure of `md` becomes links to its data and
+  /// script, and the report says, under its title, why none was drawn.
+  void link_scripts_instead(std::string& md, const PlotError& error);
 
   ReportOptions opt_;
   Experiment exp_;
@@ -580,29 +1131,51 @@ void Reporter::section_paper(std::string& md) {
   const PaperTable* p = paper_table(exp_.report.paper);
   if (p == nullptr) return;
   const std::int64_t w = p->window;
-  const int d = p->decimals;
-  const auto num = [d](double v) { return fixed(v, d); };
   md += fmt::format("## 1a. Beside the paper: its {} ({})\n\n", p->table, p->env);
-  // Per-seed values with the paper's window at its checkpoints (a run that
-  // has not reached a checkpoint has no value there).
-  const auto values_at = [&](const Group& g, std::int64_t c) {
-    std::vector<double> v;
-    for (const RunData* r : g.runs) {
-      double m = 0.0;
-      if (r->n() >= c && window_mean(r->log.reward, c, w, m)) v.push_back(m);
-    }
-    return v;
-  };
   std::vector<std::string> header{"target episodes"};
   for (const auto& [setting, vals] : p->rows) header.push_back(std::string("paper: ") + paper_setting_name(setting));
   for (const Group& g : groups_) header.push_back("ours: " + g.label);
+  md += fmt::format(
+      "The paper's {} (arXiv 1805.11016; mean target reward over the last {} target episodes before each row, the "
+      "mean of {} seeds, no spread published) and ours at the same rows with the same window (mean ± std over "
+      "seeds).\n\n",
+      p->table, w, p->seeds);
+  md += md_table(header, std::string("l") + std::string(header.size() - 1, 'r'), paper_rows(*p));
+  md += "\n";
+  md += "Ours minus the paper's, per row and setting:\n\n";
+  md += md_table({"target episodes", "setting", "paper", "ours (mean)", "ours − paper", "95% CI (bootstrap)",
+                  "t (one-sample)", "p (one-sample t)", "smallest detectable (80% power)", "seeds"},
+                 "llrrrrrrrr", paper_differences(*p));
+  md += "\n";
+  if (exp_.report.window != w) {
+    md += fmt::format(
+        "Note: report.window is {} but this section uses the paper's window of {} target episodes, so "
+        "its values differ from section 1's.\n\n",
+        exp_.report.window, w);
+  }
+  md += fmt::format(
+      "*How to read this:* a label is compared with the paper's column of its setting (a label of setting `memory` "
+      "with the paper's memory-augmented self-play, whatever its memory options). \"ours − paper\" is the mean of our "
+      "seeds' {}-episode window means minus the paper's number; its 95% interval is the percentile bootstrap of our "
+      "mean ({} resamples, seeded) shifted by the paper's number, so it covers our seed-to-seed spread only: the paper "
+      "published no spread for its {} seeds. The test is the one-sample t-test of our per-seed values against the "
+      "paper's number (two-sided); \"smallest detectable\" is the difference from the paper's number that this "
+      "test would detect with 80% power at alpha 0.05, given our seeds' standard deviation: "
+      "(t(0.975, n−1) + t(0.8, n−1)) · s / √n. A difference smaller than that is one these seeds cannot "
+      "distinguish from none.\n\n",
+      w, opt_.resamples, p->seeds);
+  if (!p->peaks.empty()) section_paper_peaks(md, *p);
+}
+
+std::vector<std::vector<std::string>> Reporter::paper_rows(const PaperTable& p) const {
+  const auto num = [d = p.decimals](double v) { return fixed(v, d); };
   std::vector<std::vector<std::string>> rows;
-  for (std::size_t i = 0; i < p->checkpoints.size(); ++i) {
-    const std::int64_t c = p->checkpoints[i];
+  for (std::size_t i = 0; i < p.checkpoints.size(); ++i) {
+    const std::int64_t c = p.checkpoints[i];
     std::vector<std::string> row{short_count(c)};
-    for (const auto& [setting, vals] : p->rows) row.push_back(num(vals[i]));
+    for (const auto& [setting, vals] : p.rows) row.push_back(num(vals[i]));
     for (const Group& g : groups_) {
-      const auto v = values_at(g, c);
+      const auto v = values_at(g, c, p.window);
       if (v.empty()) {
         row.emplace_back("n/a");
         continue;
@@ -614,22 +1187,18 @@ void Reporter::section_paper(std::string& md) {
     }
     rows.push_back(std::move(row));
   }
-  md += fmt::format(
-      "The paper's {} (arXiv 1805.11016; mean target reward over the last {} target episodes before each row, the "
-      "mean of {} seeds, no spread published) and ours at the same rows with the same window (mean ± std over "
-      "seeds).\n\n",
-      p->table, w, p->seeds);
-  md += md_table(header, std::string("l") + std::string(header.size() - 1, 'r'), rows);
-  md += "\n";
+  return rows;
+}
 
-  // The differences, one row per checkpoint and label.
+std::vector<std::vector<std::string>> Reporter::paper_differences(const PaperTable& p) const {
+  const auto num = [d = p.decimals](double v) { return fixed(v, d); };
   std::vector<std::vector<std::string>> diffs;
-  for (std::size_t i = 0; i < p->checkpoints.size(); ++i) {
-    const std::int64_t c = p->checkpoints[i];
+  for (std::size_t i = 0; i < p.checkpoints.size(); ++i) {
+    const std::int64_t c = p.checkpoints[i];
     for (const Group& g : groups_) {
-      const auto pv = paper_value(*p, g.setting, i);
+      const auto pv = paper_value(p, g.setting, i);
       if (!pv) continue;
-      const auto v = values_at(g, c);
+      const auto v = values_at(g, c, p.window);
       std::vector<std::string> row{short_count(c), g.label, num(*pv)};
       if (v.empty()) {
         row.insert(row.end(), {"n/a", "n/a", "n/a", "n/a", "n/a", "n/a", "0"});
@@ -653,113 +1222,14 @@ void Reporter::section_paper(std::string& md) {
       diffs.push_back(std::move(row));
     }
   }
-  md += "Ours minus the paper's, per row and setting:\n\n";
-  md += md_table({"target episodes", "setting", "paper", "ours (mean)", "ours − paper", "95% CI (bootstrap)",
-                  "t (one-sample)", "p (one-sample t)", "smallest detectable (80% power)", "seeds"},
-                 "llrrrrrrrr", diffs);
-  md += "\n";
-  if (exp_.report.window != w) {
-    md += fmt::format(
-        "Note: report.window is {} but this section uses the paper's window of {} target episodes, so "
-        "its values differ from section 1's.\n\n",
-        exp_.report.window, w);
-  }
-  md += fmt::format(
-      "*How to read this:* a label is compared with the paper's column of its setting (a label of setting `memory` "
-      "with the paper's memory-augmented self-play, whatever its memory options). \"ours − paper\" is the mean of our "
-      "seeds' {}-episode window means minus the paper's number; its 95% interval is the percentile bootstrap of our "
-      "mean ({} resamples, seeded) shifted by the paper's number, so it covers our seed-to-seed spread only: the paper "
-      "published no spread for its {} seeds. The test is the one-sample t-test of our per-seed values against the "
-      "paper's number (two-sided); \"smallest detectable\" is the difference from the paper's number that this "
-      "test would detect with 80% power at alpha 0.05, given our seeds' standard deviation: "
-      "(t(0.975, n−1) + t(0.8, n−1)) · s / √n. A difference smaller than that is one these seeds cannot "
-      "distinguish from none.\n\n",
-      w, opt_.resamples, p->seeds);
-  if (!p->peaks.empty()) section_paper_peaks(md, *p);
+  return diffs;
 }
 
 void Reporter::section_paper_peaks(std::string& md, const PaperTable& p) {
   const std::int64_t w = p.window;
-  const int d = p.decimals;
-  const auto num = [d](double v) { return fixed(v, d); };
   md += fmt::format("### Peak of the seed-mean curve ({}, window {})\n\n", p.env, w);
   std::vector<std::vector<std::string>> rows;
-  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-    const Group& g = groups_[gi];
-    double paper_peak = 0.0;
-    bool has_paper = false;
-    for (const auto& [s, v] : p.peaks) {
-      if (s == g.setting) paper_peak = v, has_paper = true;
-    }
-    std::vector<std::vector<double>> curves;
-    std::int64_t shortest = -1;
-    for (const RunData* r : g.runs) {
-      if (r->n() < w) continue;
-      curves.push_back(running_mean(r->log.reward, w));
-      shortest = shortest < 0 ? r->n() : std::min(shortest, r->n());
-    }
-    if (curves.empty()) {
-      rows.push_back({g.label, has_paper ? num(paper_peak) : "n/a", "n/a", "n/a", "n/a", "n/a", "n/a", "0"});
-      continue;
-    }
-    const std::size_t n = curves.size();
-    // The full seed-mean curve, episodes w..shortest.
-    double peak = -std::numeric_limits<double>::infinity();
-    std::int64_t at = w;
-    for (std::int64_t i = w; i <= shortest; ++i) {
-      long double sum = 0;
-      for (const auto& c : curves) sum += c[static_cast<std::size_t>(i - 1)];
-      const double m = static_cast<double>(sum / static_cast<long double>(n));
-      if (m > peak) peak = m, at = i;
-    }
-    // Resampling on a grid of every (w / 100)-th episode: the running mean
-    // moves little between grid points, and the cost stays resamples x seeds x
-    // grid points.
-    const std::int64_t stride = std::max<std::int64_t>(1, w / 100);
-    std::vector<std::size_t> grid;
-    for (std::int64_t i = w; i <= shortest; i += stride) grid.push_back(static_cast<std::size_t>(i - 1));
-    const auto peak_of = [&](const std::vector<std::size_t>& seeds) {
-      double best = -std::numeric_limits<double>::infinity();
-      for (std::size_t gpt : grid) {
-        double sum = 0.0;  // at most a few dozen running means: double is exact enough, and fast
-        for (std::size_t s : seeds) sum += curves[s][gpt];
-        best = std::max(best, sum / static_cast<double>(seeds.size()));
-      }
-      return best;
-    };
-    std::mt19937_64 rng(opt_.seed + gi);
-    std::vector<double> boot;
-    std::vector<std::size_t> pick(n);
-    for (int b = 0; b < opt_.resamples; ++b) {
-      for (auto& x : pick) x = static_cast<std::size_t>(rng() % n);
-      boot.push_back(peak_of(pick));
-    }
-    std::sort(boot.begin(), boot.end());
-    const double lo = quantile_sorted(boot, 0.025), hi = quantile_sorted(boot, 0.975);
-    // What a curve of the paper's seed count would peak at: random subsets of
-    // p.seeds of our seeds, without replacement.
-    std::string subset = "n/a";
-    if (n > static_cast<std::size_t>(p.seeds)) {
-      std::vector<double> sub;
-      std::vector<std::size_t> idx(n);
-      for (int b = 0; b < std::min(opt_.resamples, 2000); ++b) {
-        for (std::size_t k = 0; k < n; ++k) idx[k] = k;
-        for (std::size_t k = 0; k < static_cast<std::size_t>(p.seeds); ++k) {
-          std::swap(idx[k], idx[k + static_cast<std::size_t>(rng() % (n - k))]);
-        }
-        sub.push_back(peak_of(std::vector<std::size_t>(idx.begin(), idx.begin() + p.seeds)));
-      }
-      std::sort(sub.begin(), sub.end());
-      subset = fmt::format("{} [{}, {}]", num(mean_std(sub).mean), num(quantile_sorted(sub, 0.025)),
-                           num(quantile_sorted(sub, 0.975)));
-    }
-    rows.push_back({g.label, has_paper ? num(paper_peak) : "n/a", num(peak), short_count(at),
-                    fmt::format("[{}, {}]", num(lo), num(hi)),
-                    has_paper
-                        ? fmt::format("{} [{}, {}]", num(peak - paper_peak), num(lo - paper_peak), num(hi - paper_peak))
-                        : "n/a",
-                    subset, std::to_string(n)});
-  }
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) rows.push_back(peak_row(p, gi));
   md += md_table({"setting", "paper's peak", "ours: peak", "at episode", "95% CI (bootstrap)", "ours − paper [95% CI]",
                   fmt::format("peak of a {}-seed mean [95% of subsets]", p.seeds), "seeds"},
                  "lrrrrrrr", rows);
@@ -772,6 +1242,45 @@ void Reporter::section_paper_peaks(std::string& md, const PaperTable& p) {
       "column shows what a mean of the paper's {} seeds would peak at: the mean and the 2.5-97.5% range over random "
       "{}-seed subsets of ours (without replacement); compare the paper's peak with that column.\n\n",
       w, p.seeds, w, opt_.resamples, std::max<std::int64_t>(1, w / 100), p.seeds, p.seeds);
+}
+
+std::vector<std::string> Reporter::peak_row(const PaperTable& p, std::size_t gi) const {
+  const std::int64_t w = p.window;
+  const auto num = [d = p.decimals](double v) { return fixed(v, d); };
+  const Group& g = groups_[gi];
+  double paper_peak = 0.0;
+  bool has_paper = false;
+  for (const auto& [s, v] : p.peaks) {
+    if (s == g.setting) paper_peak = v, has_paper = true;
+  }
+  const SeedCurves curves = seed_curves(g, w);
+  if (curves.curves.empty()) {
+    return {g.label, has_paper ? num(paper_peak) : "n/a", "n/a", "n/a", "n/a", "n/a", "n/a", "0"};
+  }
+  const std::size_t n = curves.curves.size();
+  const auto [peak, at] = seed_mean_peak(curves, w);
+  std::mt19937_64 rng(opt_.seed + gi);
+  std::vector<double> boot = curves.resampled_peaks(rng, opt_.resamples);
+  std::sort(boot.begin(), boot.end());
+  const double lo = quantile_sorted(boot, 0.025), hi = quantile_sorted(boot, 0.975);
+  // What a curve of the paper's seed count would peak at: random subsets of
+  // p.seeds of our seeds, without replacement.
+  std::string subset = "n/a";
+  if (n > static_cast<std::size_t>(p.seeds)) {
+    std::vector<double> sub = curves.subset_peaks(rng, std::min(opt_.resamples, 2000), p.seeds);
+    std::sort(sub.begin(), sub.end());
+    subset = fmt::format("{} [{}, {}]", num(mean_std(sub).mean), num(quantile_sorted(sub, 0.025)),
+                         num(quantile_sorted(sub, 0.975)));
+  }
+  return {g.label,
+          has_paper ? num(paper_peak) : "n/a",
+          num(peak),
+          short_count(at),
+          fmt::format("[{}, {}]", num(lo), num(hi)),
+          has_paper ? fmt::format("{} [{}, {}]", num(peak - paper_peak), num(lo - paper_peak), num(hi - paper_peak))
+                    : "n/a",
+          subset,
+          std::to_string(n)};
 }
 
 void Reporter::section_solve(std::string& md) {
@@ -824,91 +1333,14 @@ void Reporter::section_curriculum(std::string& md) {
   }
   if (sp_groups.empty()) return;
   md += "## 7. The self-play curriculum\n\n";
-  // Bins between checkpoints (the quarters of the run when none are set), cut at H.
-  std::vector<std::int64_t> edges{0};
-  {
-    std::vector<std::int64_t> cps = exp_.report.checkpoints;
-    if (cps.empty()) {
-      for (int q = 1; q <= 4; ++q) cps.push_back(std::max<std::int64_t>(1, horizon_ * q / 4));
-    }
-    for (std::int64_t c : cps) {
-      if (c > edges.back() && c < horizon_) edges.push_back(c);
-    }
-    if (edges.back() < horizon_) edges.push_back(horizon_);
-  }
-  const auto quantiles = [](std::vector<double>& x) {
-    if (x.empty()) return std::string("n/a");
-    std::sort(x.begin(), x.end());
-    // Step counts: whole numbers unless the quantile falls between two.
-    const auto steps = [](double v) {
-      return v == std::floor(v) ? fmt::format("{:.0f}", v) : fmt::format("{:.1f}", v);
-    };
-    return fmt::format("{} / {} / {}", steps(quantile_sorted(x, 0.1)), steps(quantile_sorted(x, 0.5)),
-                       steps(quantile_sorted(x, 0.9)));
-  };
-  const auto ms_cell = [](const std::vector<double>& v, int decimals, double scale) {
-    if (v.empty()) return std::string("n/a");
-    const MeanStd m = mean_std(v);
-    return m.n > 1 ? fmt::format("{} ± {}", fixed(scale * m.mean, decimals), fixed(scale * m.std, decimals))
-                   : fixed(scale * m.mean, decimals);
-  };
-  // Note [thinned self-play lines]: with log.selfplay_every = N a run logs
-  // self-play episodes N, 2N, ... only. Fractions, means and percentiles are
-  // then over that systematic sample, and the episode counts are of logged
-  // lines; the section says so, per setting.
-  const auto thinned_note = [](const Group& g) {
-    std::vector<std::string> parts;
-    for (const RunData* r : g.runs) {
-      const int every = r->run->config.log_selfplay_every;
-      if (every > 1) parts.push_back(fmt::format("{} (every {})", r->run->name, every));
-    }
-    if (parts.empty()) return std::string();
-    return fmt::format(
-        "*Thinned logs:* {} of {} runs logged only every N-th self-play episode (log.selfplay_every): {}. Their "
-        "rows rest on that sample, and \"self-play episodes\" counts its lines, not the episodes played.\n\n",
-        parts.size(), g.runs.size(), fmt::join(parts, ", "));
-  };
+  const std::vector<std::int64_t> edges = curriculum_edges();
   for (const Group* g : sp_groups) {
     md += fmt::format("### {}\n\n", g->label);
     md += thinned_note(*g);
     std::vector<std::vector<std::string>> rows;
     bool any = false;
     for (std::size_t b = 1; b < edges.size(); ++b) {
-      const std::int64_t lo = edges[b - 1], hi = edges[b];
-      std::vector<double> succ, trivial, stop, ra, rb, target, ta_all, tb_all;
-      std::int64_t episodes = 0;
-      for (const RunData* r : g->runs) {
-        std::int64_t n = 0, ok = 0, ok0 = 0, st = 0;
-        long double sa = 0, sb = 0;
-        for (const SelfPlayEntry& e : r->log.selfplay) {
-          // A self-play episode belongs to the bin of the target episodes
-          // finished when it ran: (lo, hi] counts those run after lo of them.
-          if (e.target_before < lo || e.target_before >= hi) continue;
-          ++n;
-          ok += e.success ? 1 : 0;
-          ok0 += e.success && e.tB == 0 ? 1 : 0;
-          st += e.alice_stopped ? 1 : 0;
-          sa += e.rA;
-          sb += e.rB;
-          ta_all.push_back(e.tA);
-          tb_all.push_back(e.tB);
-        }
-        if (n > 0) {
-          succ.push_back(static_cast<double>(ok) / static_cast<double>(n));
-          trivial.push_back(static_cast<double>(ok0) / static_cast<double>(n));
-          stop.push_back(static_cast<double>(st) / static_cast<double>(n));
-          ra.push_back(static_cast<double>(sa / n));
-          rb.push_back(static_cast<double>(sb / n));
-          episodes += n;
-        }
-        double m = 0.0;
-        if (r->n() >= hi && window_mean(r->log.reward, hi, hi - lo, m)) target.push_back(m);
-      }
-      any = any || episodes > 0;
-      const int rd = fmt_.reward_decimals;
-      rows.push_back({fmt::format("{}–{}", short_count(lo), short_count(hi)), std::to_string(episodes),
-                      ms_cell(succ, 1, 100.0), ms_cell(trivial, 1, 100.0), ms_cell(stop, 1, 100.0), quantiles(ta_all),
-                      quantiles(tb_all), ms_cell(ra, 3, 1.0), ms_cell(rb, 3, 1.0), ms_cell(target, rd, 1.0)});
+      rows.push_back(curriculum_row(*g, edges[b - 1], edges[b], fmt_.reward_decimals, any));
     }
     if (!any) {
       md +=
@@ -921,65 +1353,7 @@ void Reporter::section_curriculum(std::string& md) {
                    "lrrrrrrrrr", rows);
     md += "\n";
   }
-  // The figure: Bob's success rate over training on a finer grid (40 equal
-  // stretches of the horizon), mean over seeds with a +-1 std band.
-  {
-    constexpr int kBins = 40;
-    DataFile data;
-    std::string plot;
-    for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-      const Group& g = groups_[gi];
-      if (g.setting == sp::Setting::NoSelfPlay) continue;
-      std::string body = "# target_episodes_end success_mean success_std trivial_mean seeds\n";
-      bool drawn = false;
-      for (int b = 0; b < kBins; ++b) {
-        const std::int64_t lo = horizon_ * b / kBins, hi = horizon_ * (b + 1) / kBins;
-        if (hi <= lo) continue;
-        std::vector<double> succ, trivial;
-        for (const RunData* r : g.runs) {
-          std::int64_t n = 0, ok = 0, ok0 = 0;
-          for (const SelfPlayEntry& e : r->log.selfplay) {
-            if (e.target_before < lo || e.target_before >= hi) continue;
-            ++n;
-            ok += e.success ? 1 : 0;
-            ok0 += e.success && e.tB == 0 ? 1 : 0;
-          }
-          if (n > 0) {
-            succ.push_back(static_cast<double>(ok) / static_cast<double>(n));
-            trivial.push_back(static_cast<double>(ok0) / static_cast<double>(n));
-          }
-        }
-        if (succ.empty()) continue;
-        const MeanStd a = mean_std(succ), t = mean_std(trivial);
-        body += fmt::format("{} {:.6g} {:.6g} {:.6g} {}\n", hi, 100.0 * a.mean, 100.0 * a.std, 100.0 * t.mean, a.n);
-        drawn = true;
-      }
-      if (!drawn) continue;
-      const int blk = data.add_block(g.label, body);
-      plot += fmt::format(
-          "{}'selfplay_success.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
-          "     '' index {} using 1:2 with linespoints pt 7 ps 0.5 lw 2 lc rgb '{}' title {}, \\\n"
-          "     '' index {} using 1:4 with lines dt 2 lw 1.5 lc rgb '{}' title {}",
-          plot.empty() ? "plot " : ", \\\n     ", blk, colour(gi), blk, colour(gi),
-          gp_quote(g.label + ": Bob succeeds"), blk, colour(gi), gp_quote(g.label + ": at tB = 0"));
-    }
-    if (data.blocks > 0) {
-      Figure f;
-      f.name = "selfplay_success";
-      f.caption = "Bob's self-play success rate over training";
-      f.about = exp_.name +
-                ": percentage of self-play episodes in which Bob reached Alice's end state (solid, band = "
-                "+-1 std over seeds) and in which he did so at tB = 0 (dashed), per 1/40 of the horizon.";
-      f.setup = std::string(groups_.size() > 4 ? "set key below maxrows 3 font ',9'\n" : "set key outside right\n") +
-                "set grid\nset style fill transparent solid 0.2 noborder\nset yrange [0:100]\n"
-                "set xlabel 'target episodes'\nset ylabel 'self-play episodes (%)'\nset title " +
-                gp_quote(exp_.name + ": Bob's self-play success (mean ± std over seeds)") + "\n";
-      f.plot = plot;
-      f.data = data.text;
-      md += figure_markdown(f);
-      figures_.push_back(std::move(f));
-    }
-  }
+  selfplay_success_figure(md);
   md +=
       "*How to read this:* one row per stretch of training, cut at the report's checkpoints and measured in "
       "target episodes (a self-play episode belongs to the stretch during which it ran). \"Bob success %\" is "
@@ -996,116 +1370,128 @@ void Reporter::section_curriculum(std::string& md) {
       "is paid for stopping early whatever the task, and self-play sets no curriculum.\n\n";
 }
 
+std::vector<std::int64_t> Reporter::curriculum_edges() const {
+  std::vector<std::int64_t> edges{0};
+  std::vector<std::int64_t> cps = exp_.report.checkpoints;
+  if (cps.empty()) {
+    for (int q = 1; q <= 4; ++q) cps.push_back(std::max<std::int64_t>(1, horizon_ * q / 4));
+  }
+  for (std::int64_t c : cps) {
+    if (c > edges.back() && c < horizon_) edges.push_back(c);
+  }
+  if (edges.back() < horizon_) edges.push_back(horizon_);
+  return edges;
+}
+
+void Reporter::selfplay_success_figure(std::string& md) {
+  // Bob's success rate over training on a finer grid (40 equal stretches of
+  // the horizon), mean over seeds with a +-1 std band.
+  constexpr int kBins = 40;
+  DataFile data;
+  std::string plot;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    const Group& g = groups_[gi];
+    if (g.setting == sp::Setting::NoSelfPlay) continue;
+    const std::string body = success_curve(g, horizon_, kBins);
+    if (body.empty()) continue;
+    const int blk = data.add_block(g.label, body);
+    plot += fmt::format(
+        "{}'selfplay_success.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
+        "     '' index {} using 1:2 with linespoints pt 7 ps 0.5 lw 2 lc rgb '{}' title {}, \\\n"
+        "     '' index {} using 1:4 with lines dt 2 lw 1.5 lc rgb '{}' title {}",
+        plot.empty() ? "plot " : ", \\\n     ", blk, colour(gi), blk, colour(gi), gp_quote(g.label + ": Bob succeeds"),
+        blk, colour(gi), gp_quote(g.label + ": at tB = 0"));
+  }
+  if (data.blocks == 0) return;
+  Figure f;
+  f.name = "selfplay_success";
+  f.caption = "Bob's self-play success rate over training";
+  f.about = exp_.name +
+            ": percentage of self-play episodes in which Bob reached Alice's end state (solid, band = "
+            "+-1 std over seeds) and in which he did so at tB = 0 (dashed), per 1/40 of the horizon.";
+  f.setup = std::string(groups_.size() > 4 ? "set key below maxrows 3 font ',9'\n" : "set key outside right\n") +
+            "set grid\nset style fill transparent solid 0.2 noborder\nset yrange [0:100]\n"
+            "set xlabel 'target episodes'\nset ylabel 'self-play episodes (%)'\nset title " +
+            gp_quote(exp_.name + ": Bob's self-play success (mean ± std over seeds)") + "\n";
+  f.plot = plot;
+  f.data = data.text;
+  md += figure_markdown(f);
+  figures_.push_back(std::move(f));
+}
+
 void Reporter::section_curves(std::string& md) {
   const std::int64_t w = exp_.report.window;
   md += "## 2. Reward curves\n\n";
-  DataFile ep_data, st_data;
-  std::string ep_plot, st_plot;
-  std::vector<std::string> notes;
-  constexpr int kGrid = 500;
-  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-    const Group& g = groups_[gi];
-    std::vector<const RunData*> usable;
-    for (const RunData* r : g.runs) {
-      if (r->n() >= w) usable.push_back(r);
-    }
-    if (usable.empty()) {
-      notes.push_back(fmt::format("{}: no run has a full window of {} target episodes yet; not drawn.", g.label, w));
-      continue;
-    }
-    if (usable.size() < g.runs.size()) {
-      notes.push_back(
-          fmt::format("{}: {} of {} seeds have a full window and are drawn.", g.label, usable.size(), g.runs.size()));
-    }
-    std::vector<std::vector<double>> rm;
-    std::int64_t shortest = usable.front()->n(), longest = 0;
-    for (const RunData* r : usable) {
-      rm.push_back(running_mean(r->log.reward, w));
-      shortest = std::min(shortest, r->n());
-      longest = std::max(longest, r->n());
-    }
-    if (shortest < longest) {
-      notes.push_back(fmt::format("{}: seeds differ in length; the curve is cut to the shortest ({} target episodes).",
-                                  g.label, shortest));
-    }
-    // x = target episodes: every seed has every point up to the shortest.
-    const std::int64_t span = shortest - w + 1;
-    const std::int64_t stride = std::max<std::int64_t>(1, (span + 999) / 1000);
-    std::string body = "# target_episodes mean std seeds\n";
-    for (std::int64_t i = w;; i += stride) {
-      if (i > shortest) i = shortest;
-      std::vector<double> v;
-      v.reserve(rm.size());
-      for (const auto& c : rm) v.push_back(c[static_cast<std::size_t>(i - 1)]);
-      const MeanStd ms = mean_std(v);
-      body += fmt::format("{} {:.10g} {:.10g} {}\n", i, ms.mean, ms.std, ms.n);
-      if (i == shortest) break;
-    }
-    const int b = ep_data.add_block(g.label, body);
-    const std::string title = fmt::format("{} ({} seed{})", g.label, usable.size(), usable.size() == 1 ? "" : "s");
-    if (opt_.per_seed) {
-      // One thin line per seed under the mean: bimodal outcomes (a seed
-      // solves or never does) show as two bundles that a band would hide.
-      for (std::size_t s = 0; s < usable.size(); ++s) {
-        std::string sb = "# target_episodes running_mean\n";
-        for (std::int64_t i = w;; i += stride) {
-          if (i > shortest) i = shortest;
-          sb += fmt::format("{} {:.10g}\n", i, rm[s][static_cast<std::size_t>(i - 1)]);
-          if (i == shortest) break;
-        }
-        const int blk = ep_data.add_block(usable[s]->run->name, sb);
-        ep_plot += fmt::format("{}'reward_episodes.dat' index {} using 1:2 with lines lw 0.6 lc rgb '#80{}' notitle",
-                               ep_plot.empty() ? "plot " : ", \\\n     ", blk, std::string(colour(gi)).substr(1));
-      }
-    }
-    ep_plot += fmt::format(
-        "{}'reward_episodes.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
-        "     '' index {} using 1:2 with lines lw 2 lc rgb '{}' title {}",
-        ep_plot.empty() ? "plot " : ", \\\n     ", b, colour(gi), b, colour(gi), gp_quote(title));
+  CurveFigures c;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) add_curves(gi, c);
+  const std::string links = curve_figures(c);
+  md += links.empty() ? "No curve could be drawn.\n\n" : links;
+  for (const auto& n : c.notes) md += "- " + n + "\n";
+  if (!c.notes.empty()) md += "\n";
+  md += fmt::format(
+      "*How to read this:* each line is the running mean of the target reward over the last k = {} target "
+      "episodes, averaged over seeds; the band is ± one standard deviation over seeds. A curve starts at the first "
+      "full window (episode k). In the first figure the x-axis counts target episodes only (the paper's axis). In the "
+      "second it counts every environment step, self-play included, so the price of self-play in interaction is "
+      "visible: each seed's curve is interpolated linearly onto {} evenly spaced step counts spanning the range every "
+      "seed of the setting covers (never extrapolated), and the mean and standard deviation are taken at each.\n\n",
+      w, kCurveGrid);
+}
 
-    // x = all environment steps: interpolate every seed onto one grid over
-    // the range all seeds cover.
-    double lo = -1e300, hi = 1e300;
-    std::vector<std::vector<double>> xs(usable.size()), ys(usable.size());
-    for (std::size_t s = 0; s < usable.size(); ++s) {
-      const RunData* r = usable[s];
-      for (std::int64_t i = w; i <= r->n(); ++i) {
-        xs[s].push_back(static_cast<double>(r->log.env_steps[static_cast<std::size_t>(i - 1)]));
-        ys[s].push_back(rm[s][static_cast<std::size_t>(i - 1)]);
-      }
-      lo = std::max(lo, xs[s].front());
-      hi = std::min(hi, xs[s].back());
-    }
-    if (!(lo < hi)) {
-      notes.push_back(
-          fmt::format("{}: the seeds' environment-step ranges do not overlap; not drawn against env steps.", g.label));
-      continue;
-    }
-    std::vector<double> grid(kGrid);
-    for (int i = 0; i < kGrid; ++i) grid[static_cast<std::size_t>(i)] = lo + (hi - lo) * i / (kGrid - 1);
-    std::vector<std::vector<double>> at;
-    for (std::size_t s = 0; s < usable.size(); ++s) at.push_back(interpolate_linear(xs[s], ys[s], grid));
-    std::string sbody = "# env_steps mean std seeds\n";
-    for (int i = 0; i < kGrid; ++i) {
-      std::vector<double> v;
-      v.reserve(at.size());
-      for (const auto& a : at) v.push_back(a[static_cast<std::size_t>(i)]);
-      const MeanStd ms = mean_std(v);
-      sbody += fmt::format("{:.10g} {:.10g} {:.10g} {}\n", grid[static_cast<std::size_t>(i)], ms.mean, ms.std, ms.n);
-    }
-    const int sb = st_data.add_block(g.label, sbody);
-    st_plot += fmt::format(
-        "{}'reward_env_steps.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
-        "     '' index {} using 1:2 with lines lw 2 lc rgb '{}' title {}",
-        st_plot.empty() ? "plot " : ", \\\n     ", sb, colour(gi), sb, colour(gi), gp_quote(title));
+void Reporter::add_curves(std::size_t gi, CurveFigures& c) const {
+  const std::int64_t w = exp_.report.window;
+  const Group& g = groups_[gi];
+  std::vector<const RunData*> usable;
+  for (const RunData* r : g.runs) {
+    if (r->n() >= w) usable.push_back(r);
   }
+  if (usable.empty()) {
+    c.notes.push_back(fmt::format("{}: no run has a full window of {} target episodes yet; not drawn.", g.label, w));
+    return;
+  }
+  if (usable.size() < g.runs.size()) {
+    c.notes.push_back(
+        fmt::format("{}: {} of {} seeds have a full window and are drawn.", g.label, usable.size(), g.runs.size()));
+  }
+  std::vector<std::vector<double>> rm;
+  std::int64_t shortest = usable.front()->n(), longest = 0;
+  for (const RunData* r : usable) {
+    rm.push_back(running_mean(r->log.reward, w));
+    shortest = std::min(shortest, r->n());
+    longest = std::max(longest, r->n());
+  }
+  if (shortest < longest) {
+    c.notes.push_back(fmt::format("{}: seeds differ in length; the curve is cut to the shortest ({} target episodes).",
+                                  g.label, shortest));
+  }
+  // x = target episodes: every seed has every point up to the shortest.
+  const std::int64_t span = shortest - w + 1;
+  const std::int64_t stride = std::max<std::int64_t>(1, (span + 999) / 1000);
+  const int b = c.ep_data.add_block(g.label, seed_mean_curve(rm, w, shortest, stride));
+  const std::string title = fmt::format("{} ({} seed{})", g.label, usable.size(), usable.size() == 1 ? "" : "s");
+  if (opt_.per_seed) {
+    // One thin line per seed under the mean: bimodal outcomes (a seed
+    // solves or never does) show as two bundles that a band would hide.
+    for (std::size_t s = 0; s < usable.size(); ++s) {
+      const int blk = c.ep_data.add_block(usable[s]->run->name, seed_curve(rm[s], w, shortest, stride));
+      c.ep_plot += fmt::format("{}'reward_episodes.dat' index {} using 1:2 with lines lw 0.6 lc rgb '#80{}' notitle",
+                               c.ep_plot.empty() ? "plot " : ", \\\n     ", blk, std::string(colour(gi)).substr(1));
+    }
+  }
+  c.ep_plot += band_plot(c.ep_plot, "reward_episodes.dat", b, gi, title);
+  // x = all environment steps.
+  add_env_step_curve(c, gi, g.label, usable, rm, w, title);
+}
+
+std::string Reporter::curve_figures(const CurveFigures& c) {
+  const std::int64_t w = exp_.report.window;
   // Note [legend placement]: inside the plot a key of more than four
   // settings covers the curves; below it, in columns, it does not.
   const std::string key = groups_.size() > 4 ? "set key below maxrows 3 font ',9'\n" : "set key bottom right\n";
   const std::string common =
       key + "set grid\nset style fill transparent solid 0.2 noborder\nset ylabel 'target reward (running mean)'\n";
   std::string links;
-  if (ep_data.blocks > 0) {
+  if (c.ep_data.blocks > 0) {
     Figure f;
     f.name = "reward_episodes";
     f.caption = "target reward against target episodes";
@@ -1117,39 +1503,29 @@ void Reporter::section_curves(std::string& md) {
               gp_quote(fmt::format("{}: target reward, running mean over {} episodes (mean ± std over seeds)",
                                    exp_.name, w)) +
               "\n";
-    f.plot = ep_plot;
-    f.data = ep_data.text;
+    f.plot = c.ep_plot;
+    f.data = c.ep_data.text;
     links += figure_markdown(f);
     figures_.push_back(std::move(f));
   }
-  if (st_data.blocks > 0) {
+  if (c.st_data.blocks > 0) {
     Figure f;
     f.name = "reward_env_steps";
     f.caption = "target reward against all environment steps";
     f.about = fmt::format(
         "{}: running mean (k = {}) of the target reward against all environment steps (self-play "
         "included); each seed interpolated linearly onto a common {}-point grid.",
-        exp_.name, w, kGrid);
+        exp_.name, w, kCurveGrid);
     f.setup =
         common + "set xlabel 'environment steps (self-play included)'\nset format x '%.1s%c'\nset title " +
         gp_quote(fmt::format("{}: target reward against all environment steps (mean ± std over seeds)", exp_.name)) +
         "\n";
-    f.plot = st_plot;
-    f.data = st_data.text;
+    f.plot = c.st_plot;
+    f.data = c.st_data.text;
     links += figure_markdown(f);
     figures_.push_back(std::move(f));
   }
-  md += links.empty() ? "No curve could be drawn.\n\n" : links;
-  for (const auto& n : notes) md += "- " + n + "\n";
-  if (!notes.empty()) md += "\n";
-  md += fmt::format(
-      "*How to read this:* each line is the running mean of the target reward over the last k = {} target "
-      "episodes, averaged over seeds; the band is ± one standard deviation over seeds. A curve starts at the first "
-      "full window (episode k). In the first figure the x-axis counts target episodes only (the paper's axis). In the "
-      "second it counts every environment step, self-play included, so the price of self-play in interaction is "
-      "visible: each seed's curve is interpolated linearly onto {} evenly spaced step counts spanning the range every "
-      "seed of the setting covers (never extrapolated), and the mean and standard deviation are taken at each.\n\n",
-      w, kGrid);
+  return links;
 }
 
 void Reporter::section_threshold(std::string& md) {
@@ -1269,214 +1645,39 @@ void Reporter::section_final(std::string& md) {
 
 void Reporter::section_exploration(std::string& md) {
   md += "## 5. Exploration: Alice's start and end states\n\n";
-  struct ExRun {
-    const RunData* run;
-    std::size_t group;
-  };
-  std::vector<ExRun> ex;
-  std::vector<std::string> skipped;
-  bool sparse = false, kind_known = false;
-  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-    const Group& g = groups_[gi];
-    if (g.setting == sp::Setting::NoSelfPlay) continue;
-    for (const RunData* r : g.runs) {
-      if (!r->exploration.exists) {
-        skipped.push_back(r->run->name + " (no exploration.jsonl: it is written when a run finishes)");
-        continue;
-      }
-      if (r->exploration.pairs.empty()) {
-        skipped.push_back(r->run->name + " (exploration.jsonl is empty)");
-        continue;
-      }
-      if (kind_known && r->exploration.sparse != sparse) {
-        throw ReportInputError("report: " + (opt_.dir / r->run->dir / "exploration.jsonl").string() +
-                               " mixes sparse and dense observations with other runs of the experiment");
-      }
-      sparse = r->exploration.sparse;
-      kind_known = true;
-      ex.push_back({r, gi});
-    }
-  }
-  if (ex.empty()) {
+  const ExplorationRuns runs = exploration_runs();
+  if (runs.ex.empty()) {
     md += "Not computed: no self-play or memory run has exploration data yet.\n";
-    for (const auto& s : skipped) md += "- " + s + "\n";
+    for (const auto& s : runs.skipped) md += "- " + s + "\n";
     md += "\n";
     return;
   }
   // Every start and end observation of every run, for one joint PCA.
-  Pca pca;
-  std::size_t points = 0;
-  if (sparse) {
-    int dim = 0;
-    try {
-      const auto& c = ex.front().run->run->config;
-      dim = envs::make(c.env, parse_env_options(c.env_options))->info().obs_dim;
-    } catch (const std::exception&) {
-      dim = 0;  // fall back to the largest index seen
-    }
-    std::vector<std::vector<std::int32_t>> rows;
-    for (const ExRun& e : ex) {
-      for (const auto& p : e.run->exploration.pairs) {
-        rows.push_back(p.start_ones);
-        rows.push_back(p.end_ones);
-        for (std::int32_t i : p.start_ones) dim = std::max(dim, i + 1);
-        for (std::int32_t i : p.end_ones) dim = std::max(dim, i + 1);
-      }
-    }
-    points = rows.size();
-    pca = fit_pca_sparse(rows, dim, 2);
-  } else {
-    const std::size_t dim = ex.front().run->exploration.pairs.front().start.size();
-    for (const ExRun& e : ex) points += 2 * e.run->exploration.pairs.size();
-    if (dim < 2) {
-      md += "Not computed: the observations have a single dimension.\n\n";
-      return;
-    }
-    Eigen::MatrixXd x(static_cast<Eigen::Index>(points), static_cast<Eigen::Index>(dim));
-    Eigen::Index row = 0;
-    for (const ExRun& e : ex) {
-      for (const auto& p : e.run->exploration.pairs) {
-        if (p.start.size() != dim) {
-          throw ReportInputError("report: " + (opt_.dir / e.run->run->dir / "exploration.jsonl").string() + " has " +
-                                 std::to_string(p.start.size()) + "-value observations where other runs have " +
-                                 std::to_string(dim));
-        }
-        x.row(row++) = Eigen::Map<const Eigen::VectorXd>(p.start.data(), static_cast<Eigen::Index>(dim)).transpose();
-        x.row(row++) = Eigen::Map<const Eigen::VectorXd>(p.end.data(), static_cast<Eigen::Index>(dim)).transpose();
-      }
-    }
-    pca = fit_pca(x, 2);
+  const std::optional<ExplorationPlane> plane =
+      runs.sparse ? fit_sparse_plane(runs.ex) : fit_dense_plane(runs.ex, opt_.dir);
+  if (!plane) {
+    md += "Not computed: the observations have a single dimension.\n\n";
+    return;
   }
-  const auto project = [&](const ExplorationPair& p, bool end) -> Eigen::VectorXd {
-    if (sparse) return pca.project_indices(end ? p.end_ones : p.start_ones);
-    const auto& v = end ? p.end : p.start;
-    return pca.project(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
-  };
-  const auto raw_distance = [&](const ExplorationPair& p) {
-    if (!sparse) {
-      double s = 0.0;
-      for (std::size_t i = 0; i < p.start.size(); ++i) s += (p.end[i] - p.start[i]) * (p.end[i] - p.start[i]);
-      return std::sqrt(s);
-    }
-    // Symmetric difference of the two index sets.
-    std::size_t common = 0, i = 0, j = 0;
-    while (i < p.start_ones.size() && j < p.end_ones.size()) {
-      if (p.start_ones[i] == p.end_ones[j]) {
-        ++common, ++i, ++j;
-      } else if (p.start_ones[i] < p.end_ones[j]) {
-        ++i;
-      } else {
-        ++j;
-      }
-    }
-    return std::sqrt(static_cast<double>(p.start_ones.size() + p.end_ones.size() - 2 * common));
-  };
-
-  std::vector<std::vector<double>> pca_d(groups_.size()), raw_d(groups_.size());
-  std::vector<std::size_t> pairs_in(groups_.size(), 0);
-  std::vector<std::vector<const ExplorationPair*>> seg(groups_.size());
-  for (const ExRun& e : ex) {
-    long double sp_sum = 0, raw_sum = 0;
-    for (const auto& p : e.run->exploration.pairs) {
-      sp_sum += (project(p, true) - project(p, false)).norm();
-      raw_sum += raw_distance(p);
-      seg[e.group].push_back(&p);
-    }
-    const auto n = static_cast<long double>(e.run->exploration.pairs.size());
-    pca_d[e.group].push_back(static_cast<double>(sp_sum / n));
-    raw_d[e.group].push_back(static_cast<double>(raw_sum / n));
-    pairs_in[e.group] += e.run->exploration.pairs.size();
-  }
-
+  const Pca& pca = plane->pca;
+  const ExplorationDistances d = exploration_distances(runs.ex, *plane, groups_.size());
   const bool paper = exp_.report.paper == "acrobot";
-  std::vector<std::string> header{
-      "setting", "runs", "pairs", "mean PCA distance ± std", "95% CI (bootstrap)", "mean raw distance ± std"};
-  if (paper) header.emplace_back("paper (Acrobot)");
-  std::vector<std::vector<std::string>> rows;
-  std::vector<std::pair<std::string, std::vector<double>>> values;
-  DataFile data;
-  std::string plot;
-  constexpr std::size_t kMaxSegments = 1000;
-  // Distances are shown with 4 significant digits of the largest mean.
-  double largest_pca = 0.0, largest_raw = 0.0;
-  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-    if (pca_d[gi].empty()) continue;
-    largest_pca = std::max(largest_pca, std::fabs(mean_std(pca_d[gi]).mean));
-    largest_raw = std::max(largest_raw, std::fabs(mean_std(raw_d[gi]).mean));
-  }
-  const int dp = significant_decimals(largest_pca), dr = significant_decimals(largest_raw);
-  const auto fmt_dist = [dp](double v) { return fixed(v, dp); };
-  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-    if (pca_d[gi].empty()) continue;
-    const Group& g = groups_[gi];
-    const MeanStd a = mean_std(pca_d[gi]), b = mean_std(raw_d[gi]);
-    const Interval ci = bootstrap_ci(pca_d[gi], Statistic::Mean, boot_);
-    const auto ms = [](const MeanStd& m, int d) {
-      return m.n > 1 ? fmt::format("{} ± {}", fixed(m.mean, d), fixed(m.std, d)) : fixed(m.mean, d) + " (1 run)";
-    };
-    std::vector<std::string> row{g.label,
-                                 std::to_string(pca_d[gi].size()),
-                                 std::to_string(pairs_in[gi]),
-                                 ms(a, dp),
-                                 fmt::format("[{}, {}]", fmt_dist(ci.lo), fmt_dist(ci.hi)),
-                                 ms(b, dr)};
-    if (paper) {
-      const auto pd = paper_distance(g.setting);
-      row.push_back(pd ? fmt::format("{:.4f}", *pd) : "n/a");
-    }
-    rows.push_back(std::move(row));
-    values.emplace_back(g.label, pca_d[gi]);
-    // The segment plot: at most kMaxSegments pairs per setting, evenly spaced.
-    const auto& all = seg[gi];
-    const std::size_t stride = (all.size() + kMaxSegments - 1) / kMaxSegments;
-    std::string body = "# start_pc1 start_pc2 delta_pc1 delta_pc2\n";
-    std::size_t drawn = 0;
-    for (std::size_t i = 0; i < all.size(); i += std::max<std::size_t>(1, stride)) {
-      const Eigen::VectorXd s = project(*all[i], false), e = project(*all[i], true);
-      body += fmt::format("{:.8g} {:.8g} {:.8g} {:.8g}\n", s(0), s(1), e(0) - s(0), e(1) - s(1));
-      ++drawn;
-    }
-    const int blk = data.add_block(g.label, body);
-    // Semi-transparent ('#AARRGGBB'), so settings that share start states stay visible.
-    plot += fmt::format(
-        "{}'exploration_pca.dat' index {} using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60{}' title {}, \\\n"
-        "     '' index {} using 1:2 with points pt 7 ps 0.4 lc rgb '#60{}' notitle",
-        plot.empty() ? "plot " : ", \\\n     ", blk, std::string(colour(gi)).substr(1),
-        gp_quote(fmt::format("{} ({} of {} pairs)", g.label, drawn, all.size())), blk,
-        std::string(colour(gi)).substr(1));
-  }
+  const ExplorationTable t = exploration_table(d, *plane, paper);
   md += fmt::format(
       "One PCA, fitted jointly over the {} start and end observations of {} run{} ({} observations), projects "
       "every state to 2-D; PC1 and PC2 explain {:.1f}% and {:.1f}% of their variance{}.\n\n",
-      points, ex.size(), ex.size() == 1 ? "" : "s",
-      sparse ? fmt::format("sparse 0/1 {}-wide", pca.mean.size()) : fmt::format("dense {}-D", pca.mean.size()),
+      plane->points, runs.ex.size(), runs.ex.size() == 1 ? "" : "s",
+      runs.sparse ? fmt::format("sparse 0/1 {}-wide", pca.mean.size()) : fmt::format("dense {}-D", pca.mean.size()),
       100.0 * pca.explained(0), 100.0 * pca.explained(1),
       pca.converged ? "" : " (the iterative PCA hit its iteration cap; components approximate)");
-  md += md_table(header, paper ? "lrrrrrr" : "lrrrrr", rows);
+  md += md_table(t.header, paper ? "lrrrrrr" : "lrrrrr", t.rows);
   md += "\n";
-  if (paper) {
-    // The paper's claim is the ratio (0.1079 / 0.0192 = 5.6x); ours per label
-    // of setting memory over the self-play labels' mean.
-    std::vector<double> sp_means;
-    for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-      if (!pca_d[gi].empty() && groups_[gi].setting == sp::Setting::SelfPlay)
-        sp_means.push_back(mean_std(pca_d[gi]).mean);
-    }
-    if (sp_means.size() == 1 && sp_means.front() > 0.0) {
-      for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-        if (pca_d[gi].empty() || groups_[gi].setting != sp::Setting::Memory) continue;
-        md += fmt::format(
-            "- Ratio of mean PCA distances, {} / self-play: ours {:.2f}, the paper's {:.2f} "
-            "(0.1079 / 0.0192).\n",
-            groups_[gi].label, mean_std(pca_d[gi]).mean / sp_means.front(), 0.1079 / 0.0192);
-      }
-      md += "\n";
-    }
-  }
-  const std::string cmp = comparison_table(values, pairs_, boot_, fmt_dist);
+  if (paper) md += paper_distance_ratios(d);
+  const int dp = t.decimals;
+  const std::string cmp = comparison_table(t.values, pairs_, boot_, [dp](double v) { return fixed(v, dp); });
   if (!cmp.empty()) md += "Differences of the per-run mean PCA distance:\n\n" + cmp + "\n";
-  for (const auto& s : skipped) md += "- Not included: " + s + "\n";
-  if (!skipped.empty()) md += "\n";
+  for (const auto& s : runs.skipped) md += "- Not included: " + s + "\n";
+  if (!runs.skipped.empty()) md += "\n";
   Figure f;
   f.name = "exploration_pca";
   f.caption = "Alice's start-to-end segments in the joint PCA plane";
@@ -1484,29 +1685,93 @@ void Reporter::section_exploration(std::string& md) {
             ": Alice's (s0, sT) pairs projected by one joint 2-D PCA; a segment from start (dot) to end per pair.";
   f.setup = "set key below\nset grid\nset size ratio -1\nset xlabel 'PC1'\nset ylabel 'PC2'\nset title " +
             gp_quote(exp_.name + ": Alice's start -> end states (joint PCA)") + "\n";
-  f.plot = plot;
-  f.data = data.text;
+  f.plot = t.plot;
+  f.data = t.data.text;
   md += figure_markdown(f);
   figures_.push_back(std::move(f));
-  md += std::string(
-            "*How to read this:* the paper's section 5.2. Every (s0, sT) pair Alice produced (exploration.jsonl: a "
-            "uniform reservoir sample over the whole run) is projected with one PCA fitted jointly over the start and "
-            "end "
-            "observations of all self-play and memory runs (centred covariance, top two eigenvectors), so distances of "
-            "different settings are in the same units. Per run we average the Euclidean start-to-end distance in that "
-            "plane, then give the mean ± std over seeds. Larger means Alice proposes goals farther from where she "
-            "started. "
-            "\"raw distance\" is the same in the original observation space (for 0/1 observations: the square root of "
-            "the "
-            "number of differing entries), which does not depend on the PCA. ") +
-        (sparse ? "The observations are sparse 0/1 vectors (MazeBase); the PCA treats them as such (Note [sparse PCA] "
-                  "in selfplay/analysis.cpp), and the paper reports no MazeBase distances. "
-                : "") +
-        (paper ? "The paper's numbers (0.0192 without memory, 0.1079 with LSTM memory) come from an unspecified PCA "
-                 "(which state vector, which runs and episodes are not stated), so compare "
-                 "the ratio between settings rather than the values."
-               : "") +
-        "\n\n";
+  md += exploration_how_to(runs.sparse, paper);
+}
+
+ExplorationRuns Reporter::exploration_runs() const {
+  ExplorationRuns out;
+  bool kind_known = false;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    const Group& g = groups_[gi];
+    if (g.setting == sp::Setting::NoSelfPlay) continue;
+    for (const RunData* r : g.runs) {
+      if (!r->exploration.exists) {
+        out.skipped.push_back(r->run->name + " (no exploration.jsonl: it is written when a run finishes)");
+        continue;
+      }
+      if (r->exploration.pairs.empty()) {
+        out.skipped.push_back(r->run->name + " (exploration.jsonl is empty)");
+        continue;
+      }
+      if (kind_known && r->exploration.sparse != out.sparse) {
+        throw ReportInputError("report: " + (opt_.dir / r->run->dir / "exploration.jsonl").string() +
+                               " mixes sparse and dense observations with other runs of the experiment");
+      }
+      out.sparse = r->exploration.sparse;
+      kind_known = true;
+      out.ex.push_back({r, gi});
+    }
+  }
+  return out;
+}
+
+ExplorationTable Reporter::exploration_table(const ExplorationDistances& d, const ExplorationPlane& plane,
+                                             bool paper) const {
+  ExplorationTable t;
+  t.header = {"setting", "runs", "pairs", "mean PCA distance ± std", "95% CI (bootstrap)", "mean raw distance ± std"};
+  if (paper) t.header.emplace_back("paper (Acrobot)");
+  // Distances are shown with 4 significant digits of the largest mean.
+  double largest_pca = 0.0, largest_raw = 0.0;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    if (d.pca_d[gi].empty()) continue;
+    largest_pca = std::max(largest_pca, std::fabs(mean_std(d.pca_d[gi]).mean));
+    largest_raw = std::max(largest_raw, std::fabs(mean_std(d.raw_d[gi]).mean));
+  }
+  const int dp = significant_decimals(largest_pca), dr = significant_decimals(largest_raw);
+  t.decimals = dp;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    if (d.pca_d[gi].empty()) continue;
+    const Group& g = groups_[gi];
+    const Interval ci = bootstrap_ci(d.pca_d[gi], Statistic::Mean, boot_);
+    std::vector<std::string> row{g.label,
+                                 std::to_string(d.pca_d[gi].size()),
+                                 std::to_string(d.pairs_in[gi]),
+                                 distance_ms(mean_std(d.pca_d[gi]), dp),
+                                 fmt::format("[{}, {}]", fixed(ci.lo, dp), fixed(ci.hi, dp)),
+                                 distance_ms(mean_std(d.raw_d[gi]), dr)};
+    if (paper) {
+      const auto pd = paper_distance(g.setting);
+      row.push_back(pd ? fmt::format("{:.4f}", *pd) : "n/a");
+    }
+    t.rows.push_back(std::move(row));
+    t.values.emplace_back(g.label, d.pca_d[gi]);
+    add_segments(t, plane, d.seg[gi], g.label, gi);
+  }
+  return t;
+}
+
+std::string Reporter::paper_distance_ratios(const ExplorationDistances& d) const {
+  // The paper's claim is the ratio (0.1079 / 0.0192 = 5.6x); ours per label
+  // of setting memory over the self-play labels' mean.
+  std::vector<double> sp_means;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    if (!d.pca_d[gi].empty() && groups_[gi].setting == sp::Setting::SelfPlay)
+      sp_means.push_back(mean_std(d.pca_d[gi]).mean);
+  }
+  if (sp_means.size() != 1 || !(sp_means.front() > 0.0)) return "";
+  std::string out;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    if (d.pca_d[gi].empty() || groups_[gi].setting != sp::Setting::Memory) continue;
+    out += fmt::format(
+        "- Ratio of mean PCA distances, {} / self-play: ours {:.2f}, the paper's {:.2f} "
+        "(0.1079 / 0.0192).\n",
+        groups_[gi].label, mean_std(d.pca_d[gi]).mean / sp_means.front(), 0.1079 / 0.0192);
+  }
+  return out + "\n";
 }
 
 std::string Reporter::figure_markdown(const Figure& f) const {
@@ -1524,21 +1789,7 @@ std::string Reporter::figure_markdown(const Figure& f) const {
 ReportSummary Reporter::run() {
   load();
   std::string md;
-  md += "# Report: " + exp_.name + "\n\n";
-  {
-    std::vector<std::string> settings;
-    for (const Group& g : groups_) settings.push_back(g.label);
-    std::set<std::uint64_t> seeds;
-    for (const RunData& r : runs_) seeds.insert(r.run->seed);
-    std::string s, sd;
-    for (const auto& x : settings) s += (s.empty() ? "" : ", ") + x;
-    for (auto x : seeds) sd += (sd.empty() ? "" : ", ") + std::to_string(x);
-    md += fmt::format(
-        "Experiment `{}` in `{}`: environment `{}`, settings {} × seeds {} ({} runs), window k = {} "
-        "target episodes. Written by `msp report`; run it again to refresh (the output depends only on "
-        "the folder's contents). docs/report.md explains every section.\n\n",
-        exp_.name, opt_.dir.string(), exp_.runs.front().config.env, s, sd, runs_.size(), exp_.report.window);
-  }
+  section_title(md);
   section_runs(md);
   section_checkpoints(md);
   section_paper(md);
@@ -1548,6 +1799,47 @@ ReportSummary Reporter::run() {
   section_exploration(md);
   section_solve(md);
   section_curriculum(md);
+  section_method(md);
+
+  const fs::path figdir = opt_.dir / "figures";
+  fs::create_directories(figdir);
+  ReportSummary summary;
+  summary.runs = static_cast<int>(runs_.size());
+  for (const RunData& r : runs_) summary.unfinished_runs += r.finished ? 0 : 1;
+  remove_old_figures(figdir);
+  for (const Figure& f : figures_) write_figure_files(figdir, f);
+  std::optional<PlotError> plot_error;
+  if (opt_.figures) {
+    try {
+      draw_figures(figdir, summary);
+    } catch (const PlotError& e) {
+      plot_error = e;
+    }
+  }
+  if (plot_error) link_scripts_instead(md, *plot_error);
+  summary.report = opt_.dir / "report.md";
+  write_text(summary.report, md);
+  if (plot_error) throw *plot_error;
+  return summary;
+}
+
+void Reporter::section_title(std::string& md) {
+  md += "# Report: " + exp_.name + "\n\n";
+  std::vector<std::string> settings;
+  for (const Group& g : groups_) settings.push_back(g.label);
+  std::set<std::uint64_t> seeds;
+  for (const RunData& r : runs_) seeds.insert(r.run->seed);
+  std::string s, sd;
+  for (const auto& x : settings) s += (s.empty() ? "" : ", ") + x;
+  for (auto x : seeds) sd += (sd.empty() ? "" : ", ") + std::to_string(x);
+  md += fmt::format(
+      "Experiment `{}` in `{}`: environment `{}`, settings {} × seeds {} ({} runs), window k = {} "
+      "target episodes. Written by `msp report`; run it again to refresh (the output depends only on "
+      "the folder's contents). docs/report.md explains every section.\n\n",
+      exp_.name, opt_.dir.string(), exp_.runs.front().config.env, s, sd, runs_.size(), exp_.report.window);
+}
+
+void Reporter::section_method(std::string& md) {
   md += fmt::format(
       "## Method\n\n"
       "Statistics follow Agarwal et al., \"Deep Reinforcement Learning at the Edge of the Statistical Precipice\" "
@@ -1560,58 +1852,47 @@ ReportSummary Reporter::run() {
       "the observed seed spreads, (t(0.975, ν) + t(0.8, ν)) · SE (Welch's ν and SE for two settings). The standard "
       "deviation is the sample one (n − 1). See docs/report.md.\n",
       opt_.resamples, opt_.seed);
+}
 
-  const fs::path figdir = opt_.dir / "figures";
-  fs::create_directories(figdir);
-  ReportSummary summary;
-  summary.runs = static_cast<int>(runs_.size());
-  for (const RunData& r : runs_) summary.unfinished_runs += r.finished ? 0 : 1;
-  // Remove this command's own figure files from an earlier report, so a
-  // figure that is no longer drawn does not linger.
+void Reporter::remove_old_figures(const fs::path& figdir) {
+  // This command's own figure files from an earlier report go, so a figure
+  // that is no longer drawn does not linger.
   for (const char* stem : {"reward_episodes", "reward_env_steps", "exploration_pca", "selfplay_success"}) {
     for (const char* ext : {".png", ".svg", ".dat", ".gp"}) {
       std::error_code ec;
       fs::remove(figdir / (std::string(stem) + ext), ec);
     }
   }
-  for (const Figure& f : figures_) write_figure_files(figdir, f);
-  std::optional<PlotError> plot_error;
-  if (opt_.figures) {
-    try {
-      const fs::path gp = find_gnuplot(opt_.gnuplot);
-      for (const Figure& f : figures_) {
-        run_gnuplot(gp, figdir, f.name + ".gp");
-        for (const char* ext : {".png", ".svg"}) {
-          const fs::path out = figdir / (f.name + ext);
-          std::error_code ec;
-          if (!fs::exists(out, ec) || fs::file_size(out, ec) == 0) {
-            throw PlotError("gnuplot ran " + (figdir / (f.name + ".gp")).string() + " but wrote no " + out.string());
-          }
-          summary.figures.push_back(out);
-        }
+}
+
+void Reporter::draw_figures(const fs::path& figdir, ReportSummary& summary) const {
+  const fs::path gp = find_gnuplot(opt_.gnuplot);
+  for (const Figure& f : figures_) {
+    run_gnuplot(gp, figdir, f.name + ".gp");
+    for (const char* ext : {".png", ".svg"}) {
+      const fs::path out = figdir / (f.name + ext);
+      std::error_code ec;
+      if (!fs::exists(out, ec) || fs::file_size(out, ec) == 0) {
+        throw PlotError("gnuplot ran " + (figdir / (f.name + ".gp")).string() + " but wrote no " + out.string());
       }
-    } catch (const PlotError& e) {
-      plot_error = e;
+      summary.figures.push_back(out);
     }
   }
-  if (plot_error) {
-    // Keep the tables: rewrite the figure references as links to the scripts.
-    opt_.figures = false;
-    for (const Figure& f : figures_) {
-      std::string drawn = fmt::format(
-          "![{}](figures/{}.png)\n\n[SVG](figures/{}.svg) · [data](figures/{}.dat) · "
-          "[gnuplot script](figures/{}.gp)\n\n",
-          f.caption, f.name, f.name, f.name, f.name);
-      const std::string instead = figure_markdown(f);
-      const auto pos = md.find(drawn);
-      if (pos != std::string::npos) md.replace(pos, drawn.size(), instead);
-    }
-    md.insert(md.find("\n\n") + 2, "**Figures were not drawn:** " + std::string(plot_error->what()) + "\n\n");
+}
+
+void Reporter::link_scripts_instead(std::string& md, const PlotError& error) {
+  // Keep the tables: rewrite the figure references as links to the scripts.
+  opt_.figures = false;
+  for (const Figure& f : figures_) {
+    std::string drawn = fmt::format(
+        "![{}](figures/{}.png)\n\n[SVG](figures/{}.svg) · [data](figures/{}.dat) · "
+        "[gnuplot script](figures/{}.gp)\n\n",
+        f.caption, f.name, f.name, f.name, f.name);
+    const std::string instead = figure_markdown(f);
+    const auto pos = md.find(drawn);
+    if (pos != std::string::npos) md.replace(pos, drawn.size(), instead);
   }
-  summary.report = opt_.dir / "report.md";
-  write_text(summary.report, md);
-  if (plot_error) throw *plot_error;
-  return summary;
+  md.insert(md.find("\n\n") + 2, "**Figures were not drawn:** " + std::string(error.what()) + "\n\n");
 }
 
 }  // namespace
