@@ -7,6 +7,9 @@
 /// result. Instantiated for float and double. Errors are nn::Error and name
 /// the function, the argument and the shapes.
 
+#include <utility>
+#include <vector>
+
 #include "autograd/sparse.h"
 #include "autograd/tensor.h"
 #include "nn/module.h"
@@ -66,6 +69,118 @@ autograd::BasicTensor<T> mse_loss(const autograd::BasicTensor<T>& input, const a
 template <typename T>
 autograd::BasicTensor<T> smooth_l1_loss(const autograd::BasicTensor<T>& input, const autograd::BasicTensor<T>& target,
                                         Reduction reduction = Reduction::Mean, double beta = 1.0);
+
+/// Huber loss, reduced (torch.nn.functional.huber_loss): with
+/// d = input - target, l(d) = 0.5 d^2 if |d| < delta, else
+/// delta (|d| - 0.5 delta); huber_loss = delta * smooth_l1_loss(beta = delta).
+/// dl/dd = d for |d| <= delta, delta sign(d) outside (PyTorch's backward);
+/// d/dinput = g dl/dd, d/dtarget = -g dl/dd, divided by N for Mean.
+/// nn::Error for mismatched shapes or delta <= 0 (PyTorch requires delta > 0).
+template <typename T>
+autograd::BasicTensor<T> huber_loss(const autograd::BasicTensor<T>& input, const autograd::BasicTensor<T>& target,
+                                    Reduction reduction = Reduction::Mean, double delta = 1.0);
+
+/// Options of cross_entropy (torch::nn::functional::CrossEntropyFuncOptions,
+/// without ignore_index). Not a template: one type for float and double.
+class CrossEntropyOptions {
+ public:
+  /// A rescaling weight per class (K entries); empty (the default) means 1.
+  CrossEntropyOptions& weight(std::vector<double> w) {
+    weight_ = std::move(w);
+    return *this;
+  }
+  const std::vector<double>& weight() const { return weight_; }
+  /// Label smoothing in [0, 1]: the target becomes (1 - s) one_hot + s / K.
+  CrossEntropyOptions& label_smoothing(double s) {
+    label_smoothing_ = s;
+    return *this;
+  }
+  double label_smoothing() const { return label_smoothing_; }
+  CrossEntropyOptions& reduction(Reduction r) {
+    reduction_ = r;
+    return *this;
+  }
+  Reduction reduction() const { return reduction_; }
+
+ private:
+  std::vector<double> weight_;
+  double label_smoothing_ = 0.0;
+  Reduction reduction_ = Reduction::Mean;
+};
+
+/// Cross entropy of logits input [N x K] against class indices target
+/// (N entries in [0, K)), torch.nn.functional.cross_entropy. With
+/// lp = log_softmax(input), w the class weights (1 without weight), s the
+/// label smoothing:
+///   l_i = (1 - s) (-w_{t_i} lp_{i,t_i}) + (s / K) (-sum_c w_c lp_{i,c}).
+/// None -> [N x 1] of l_i; Sum -> sum_i l_i; Mean -> sum_i l_i / sum_i w_{t_i}
+/// (PyTorch's weighted mean: N without weights). One op: with
+/// a_{ic} = (1 - s) w_{t_i} [c = t_i] + (s / K) w_c (divided by sum w_{t_i}
+/// for Mean), d/dinput_{ic} = g_i (softmax_{ic} sum_c' a_{ic'} - a_{ic}).
+/// nn::Error for a target of the wrong length or out of range, a weight of
+/// the wrong length, or a smoothing outside [0, 1].
+template <typename T>
+autograd::BasicTensor<T> cross_entropy(const autograd::BasicTensor<T>& input, const std::vector<int>& target,
+                                       const CrossEntropyOptions& options = {});
+
+/// Options of nll_loss (torch::nn::functional::NLLLossFuncOptions without
+/// ignore_index).
+class NLLLossOptions {
+ public:
+  /// A weight per class (K entries); empty (the default) means 1.
+  NLLLossOptions& weight(std::vector<double> w) {
+    weight_ = std::move(w);
+    return *this;
+  }
+  const std::vector<double>& weight() const { return weight_; }
+  NLLLossOptions& reduction(Reduction r) {
+    reduction_ = r;
+    return *this;
+  }
+  Reduction reduction() const { return reduction_; }
+
+ private:
+  std::vector<double> weight_;
+  Reduction reduction_ = Reduction::Mean;
+};
+
+/// Negative log-likelihood of log-probabilities input [N x K] at class
+/// indices target (torch.nn.functional.nll_loss): l_i = -w_{t_i} input_{i,t_i};
+/// None -> [N x 1], Sum, or Mean = sum_i l_i / sum_i w_{t_i}. One op:
+/// d/dinput_{i,t_i} = -g_i w_{t_i} (over sum w_{t_i} for Mean), 0 elsewhere.
+/// nn::Error as cross_entropy.
+template <typename T>
+autograd::BasicTensor<T> nll_loss(const autograd::BasicTensor<T>& input, const std::vector<int>& target,
+                                  const NLLLossOptions& options = {});
+
+/// Binary cross entropy of probabilities input in [0, 1] against target
+/// (torch.nn.functional.binary_cross_entropy):
+/// l = -w (t log p + (1 - t) log(1 - p)), each log clamped to >= -100 as
+/// PyTorch does; then reduced (Mean over all elements). `weight` is undefined
+/// (1) or broadcasts to input's shape ([1 x n], [B x 1], same shape); it is a
+/// constant. One elementwise op: d/dp = g w (p - t) / max(p (1 - p), 1e-12)
+/// (PyTorch's backward), d/dt = g w (log(1 - p) - log p) with the clamped logs.
+/// nn::Error for mismatched shapes or an input outside [0, 1].
+template <typename T>
+autograd::BasicTensor<T> binary_cross_entropy(const autograd::BasicTensor<T>& input,
+                                              const autograd::BasicTensor<T>& target,
+                                              Reduction reduction = Reduction::Mean,
+                                              const autograd::BasicTensor<T>& weight = {});
+
+/// Binary cross entropy of logits x against target t
+/// (torch.nn.functional.binary_cross_entropy_with_logits), in PyTorch's stable
+/// form with q = (pos_weight - 1) t + 1 (q = 1 without pos_weight):
+/// l = w ((1 - t) x + q (log1p(exp(-|x|)) + max(-x, 0))), then reduced.
+/// `weight` broadcasts to x's shape; `pos_weight` broadcasts to x's shape (a
+/// [1 x n] row: one per class); both are constants, undefined means none.
+/// One elementwise op: d/dx = g w ((1 - t) - q sigmoid(-x)) (= g w (sigmoid(x) - t)
+/// without pos_weight), d/dt = g w ((pos_weight - 1) softplus(-x) - x).
+template <typename T>
+autograd::BasicTensor<T> binary_cross_entropy_with_logits(const autograd::BasicTensor<T>& input,
+                                                          const autograd::BasicTensor<T>& target,
+                                                          Reduction reduction = Reduction::Mean,
+                                                          const autograd::BasicTensor<T>& weight = {},
+                                                          const autograd::BasicTensor<T>& pos_weight = {});
 
 /// Entropy of the softmax distribution of each row of `logits` [B x K]
 /// -> [B x 1]: H = -sum_j p_j log p_j with log p = log_softmax(logits)

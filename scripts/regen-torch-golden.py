@@ -7,7 +7,12 @@ the outputs with the installed torch in float64, and compares them with the
 committed values: it prints the worst absolute deviation of every case and
 exits 1 if any exceeds the tolerance (default 1e-12), 0 otherwise.
 
-    python3 scripts/regen-torch-golden.py [--file F] [--tol 1e-12] [--write OUT]
+    python3 scripts/regen-torch-golden.py [--file F] [--tol 1e-12] [--write OUT] [--add-missing]
+
+--add-missing first adds every case of INPUTS the file does not have yet
+(inputs drawn from a generator seeded with the file's seed plus the case's
+offset, outputs from its function) and rewrites --file, leaving every other
+case as it was, then checks as usual.
 
 --write OUT writes the recomputed file (same inputs, same layout: json.dumps
 with indent=1, which is byte for byte the committed file's layout) with the
@@ -206,6 +211,126 @@ def case_reinforce_reference_loss(c):
     return out
 
 
+# --------------------------------------------------------------------------
+# Cases added after the file was delivered (issue 30): their inputs are drawn
+# here from a torch.Generator seeded with the file's seed plus the case's
+# offset (INPUTS), so --add-missing can create them; their outputs come from
+# the case functions like every other case.
+
+REDUCTIONS = ("none", "mean", "sum")
+F = torch.nn.functional
+
+
+def _grads(loss, upstream, *leaves):
+    """Backward of loss (times upstream for reduction none); the leaves' grads."""
+    (loss if upstream is None else (loss * upstream).sum()).backward()
+    return [L(x.grad) if x.grad is not None else None for x in leaves]
+
+
+def inputs_class_losses(g):
+    n, k = 6, 4
+    return {"logits": L(2 * torch.randn(n, k, generator=g)),
+            "target": torch.randint(0, k, (n,), generator=g).tolist(),
+            "weight": L(0.5 + torch.rand(k, generator=g)),
+            "label_smoothing": 0.15,
+            "upstream": L(torch.randn(n, generator=g))}
+
+
+def case_class_losses(c):
+    # cross_entropy(logits, target) and nll_loss(logits, target) (the logits
+    # taken as log-probabilities) with and without the class weights and the
+    # label smoothing, each with reduction none, mean and sum. `loss` is the
+    # loss; `grad_input` the gradient of the loss (mean, sum) or of
+    # sum(loss * upstream) (none).
+    out = copy.deepcopy(c)
+    target = torch.tensor(c["target"], dtype=torch.long)
+    weight, s = t(c["weight"]), c["label_smoothing"]
+    variants = {
+        "cross_entropy": lambda x, r: F.cross_entropy(x, target, reduction=r),
+        "cross_entropy_weighted": lambda x, r: F.cross_entropy(x, target, weight=weight, reduction=r),
+        "cross_entropy_smoothed": lambda x, r: F.cross_entropy(x, target, reduction=r, label_smoothing=s),
+        "cross_entropy_weighted_smoothed":
+            lambda x, r: F.cross_entropy(x, target, weight=weight, reduction=r, label_smoothing=s),
+        "nll_loss": lambda x, r: F.nll_loss(x, target, reduction=r),
+        "nll_loss_weighted": lambda x, r: F.nll_loss(x, target, weight=weight, reduction=r),
+    }
+    out["results"] = {}
+    for name, fn in variants.items():
+        out["results"][name] = {}
+        for r in REDUCTIONS:
+            x = t(c["logits"], True)
+            loss = fn(x, r)
+            (gx,) = _grads(loss, t(c["upstream"]) if r == "none" else None, x)
+            out["results"][name][r] = {"loss": L(loss), "grad_input": gx}
+    return out
+
+
+def inputs_binary_losses(g):
+    n, k = 5, 3
+    return {"probs": L(torch.sigmoid(2 * torch.randn(n, k, generator=g))),
+            "logits": L(4 * torch.randn(n, k, generator=g)),
+            "target": L(torch.rand(n, k, generator=g)),
+            "weight": L(0.5 + torch.rand(1, k, generator=g)),
+            "pos_weight": L(0.5 + 2 * torch.rand(1, k, generator=g)),
+            "upstream": L(torch.randn(n, k, generator=g))}
+
+
+def case_binary_losses(c):
+    # binary_cross_entropy(probs, target) and
+    # binary_cross_entropy_with_logits(logits, target), plain and with the
+    # [1 x k] weight (and pos_weight for the logits form); soft targets in
+    # [0, 1]. Per reduction: loss, grad_input, grad_target (of the loss, or of
+    # sum(loss * upstream) for none).
+    out = copy.deepcopy(c)
+    w, pw = t(c["weight"]), t(c["pos_weight"])
+    variants = {
+        "binary_cross_entropy": ("probs", lambda x, y, r: F.binary_cross_entropy(x, y, reduction=r)),
+        "binary_cross_entropy_weighted":
+            ("probs", lambda x, y, r: F.binary_cross_entropy(x, y, weight=w, reduction=r)),
+        "binary_cross_entropy_with_logits":
+            ("logits", lambda x, y, r: F.binary_cross_entropy_with_logits(x, y, reduction=r)),
+        "binary_cross_entropy_with_logits_weighted":
+            ("logits", lambda x, y, r: F.binary_cross_entropy_with_logits(x, y, weight=w, pos_weight=pw,
+                                                                           reduction=r)),
+    }
+    out["results"] = {}
+    for name, (arg, fn) in variants.items():
+        out["results"][name] = {}
+        for r in REDUCTIONS:
+            x, y = t(c[arg], True), t(c["target"], True)
+            loss = fn(x, y, r)
+            gx, gy = _grads(loss, t(c["upstream"]) if r == "none" else None, x, y)
+            out["results"][name][r] = {"loss": L(loss), "grad_input": gx, "grad_target": gy}
+    return out
+
+
+def inputs_huber_loss(g):
+    n, k = 4, 5
+    return {"input": L(torch.randn(n, k, generator=g)), "target": L(torch.randn(n, k, generator=g)),
+            "delta": 0.7, "upstream": L(torch.randn(n, k, generator=g))}
+
+
+def case_huber_loss(c):
+    # huber_loss(input, target, delta) per reduction: loss, grad_input,
+    # grad_target (of the loss, or of sum(loss * upstream) for none).
+    out = copy.deepcopy(c)
+    out["results"] = {}
+    for r in REDUCTIONS:
+        x, y = t(c["input"], True), t(c["target"], True)
+        loss = F.huber_loss(x, y, reduction=r, delta=c["delta"])
+        gx, gy = _grads(loss, t(c["upstream"]) if r == "none" else None, x, y)
+        out["results"][r] = {"loss": L(loss), "grad_input": gx, "grad_target": gy}
+    return out
+
+
+# name -> (seed offset, input generator) of the cases --add-missing can create.
+INPUTS = {
+    "class_losses": (1, inputs_class_losses),
+    "binary_losses": (2, inputs_binary_losses),
+    "huber_loss": (3, inputs_huber_loss),
+}
+
+
 CASES = {
     "linear": case_linear,
     "elementwise": case_elementwise,
@@ -215,6 +340,9 @@ CASES = {
     "lstm": case_lstm,
     "optim": case_optim,
     "reinforce_reference_loss": case_reinforce_reference_loss,
+    "class_losses": case_class_losses,
+    "binary_losses": case_binary_losses,
+    "huber_loss": case_huber_loss,
 }
 
 
@@ -248,6 +376,9 @@ def main():
     ap.add_argument("--file", default=os.path.join(root, "test", "data", "reference", "torch_golden.json"))
     ap.add_argument("--tol", type=float, default=1e-12, help="largest absolute deviation accepted (1e-12)")
     ap.add_argument("--write", metavar="OUT", help="write the recomputed file to OUT")
+    ap.add_argument("--add-missing", action="store_true",
+                    help="add each case of INPUTS that the file lacks (inputs drawn from the file's seed plus the "
+                         "case's offset, outputs computed) and rewrite --file with every other case untouched")
     args = ap.parse_args()
     try:
         with open(args.file) as f:
@@ -255,6 +386,19 @@ def main():
     except (OSError, ValueError) as e:
         sys.stderr.write(f"regen-torch-golden: cannot read {args.file}: {e}\n")
         return 2
+    if args.add_missing:
+        added = [name for name in INPUTS if name not in golden["cases"]]
+        for name in added:
+            offset, make = INPUTS[name]
+            gen = torch.Generator().manual_seed(golden["seed"] + offset)
+            golden["cases"][name] = CASES[name](make(gen))
+        try:
+            with open(args.file, "w") as f:
+                f.write(json.dumps(golden, indent=1))
+        except OSError as e:
+            sys.stderr.write(f"regen-torch-golden: cannot write {args.file}: {e}\n")
+            return 4
+        print("added " + (", ".join(added) if added else "nothing (every case is there)") + f" to {args.file}")
     unknown = set(golden["cases"]) - set(CASES)
     if unknown:
         sys.stderr.write("regen-torch-golden: no recipe for case(s) " + ", ".join(sorted(unknown)) + "\n")
