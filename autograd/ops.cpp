@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <string>
+#include <tuple>
 
 #include "autograd/broadcast.h"
 
@@ -173,6 +174,196 @@ BasicTensor<T> mean(const BasicTensor<T>& a, int dim) {
     const Matrix<T>& x = ctx.in(0);
     ctx.accumulate(0, detail::expand(Matrix<T>(g / n), Shape{x.rows(), x.cols()}));
   });
+}
+
+// --- indices, max and min --------------------------------------------------
+
+namespace {
+
+// Whether v replaces the best value so far: larger (smaller) for max (min),
+// or the first NaN, which then stays (PyTorch propagates NaN).
+template <typename T>
+bool better(T v, T best, bool largest) {
+  if (std::isnan(best)) return false;
+  if (std::isnan(v)) return true;
+  return largest ? v > best : v < best;
+}
+
+template <typename T>
+Eigen::Index flat_extreme(const char* op, const Matrix<T>& x, bool largest) {
+  if (x.size() == 0) throw ValueError(std::string(op) + ": the tensor is empty " + shape_str(x.rows(), x.cols()));
+  Eigen::Index best = 0;
+  for (Eigen::Index k = 1; k < x.size(); ++k) {
+    if (better(x.data()[k], x.data()[best], largest)) best = k;
+  }
+  return best;
+}
+
+// The extreme's index along `dim`, one per column (dim 0) or row (dim 1),
+// as a [1 x n] / [m x 1] (keepdim) or row (not keepdim) matrix of T; its
+// values into `values` (same shape) when not null.
+template <typename T>
+Matrix<T> extremes_along(const char* op, const Matrix<T>& x, int dim, bool keepdim, bool largest, Matrix<T>* values) {
+  check_dim<T>(op, dim);
+  const Eigen::Index along = dim == 0 ? x.rows() : x.cols();
+  const Eigen::Index count = dim == 0 ? x.cols() : x.rows();
+  if (along == 0) {
+    throw ValueError(std::string(op) + ": cannot reduce an empty dimension of " + shape_str(x.rows(), x.cols()));
+  }
+  const bool column = dim == 1 && keepdim;
+  Matrix<T> idx(column ? count : 1, column ? 1 : count);
+  if (values != nullptr) values->resize(idx.rows(), idx.cols());
+  for (Eigen::Index k = 0; k < count; ++k) {
+    Eigen::Index best = 0;
+    for (Eigen::Index j = 1; j < along; ++j) {
+      const T v = dim == 0 ? x(j, k) : x(k, j);
+      const T b = dim == 0 ? x(best, k) : x(k, best);
+      if (better(v, b, largest)) best = j;
+    }
+    idx.data()[k] = static_cast<T>(best);
+    if (values != nullptr) values->data()[k] = dim == 0 ? x(best, k) : x(k, best);
+  }
+  return idx;
+}
+
+template <typename T>
+BasicTensor<T> extreme_all(const char* op, const BasicTensor<T>& a, bool largest) {
+  const Matrix<T>& x = a.value();
+  const T m = x.data()[flat_extreme(op, x, largest)];
+  return BasicTensor<T>::make_result(
+      op, Matrix<T>::Constant(1, 1, m), {&a}, [](const Matrix<T>& g, BackwardContext<T>& ctx) {
+        // Even over ties (PyTorch 1.13's evenly_distribute_backward).
+        const Matrix<T>& in = ctx.in(0);
+        const T v = ctx.out()(0, 0);
+        const Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> hit =
+            std::isnan(v) ? Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>(in.array().isNaN())
+                          : Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>(in.array() == v);
+        const T share = g(0, 0) / static_cast<T>(hit.count());
+        ctx.accumulate(0, Matrix<T>(hit.template cast<T>().matrix() * share));
+      });
+}
+
+template <typename T>
+std::tuple<BasicTensor<T>, BasicTensor<T>> extreme_along(const char* op, const BasicTensor<T>& a, int dim, bool keepdim,
+                                                         bool largest) {
+  Matrix<T> values;
+  Matrix<T> idx = extremes_along(op, a.value(), dim, keepdim, largest, &values);
+  std::vector<Eigen::Index> where;
+  where.reserve(static_cast<std::size_t>(idx.size()));
+  for (Eigen::Index k = 0; k < idx.size(); ++k) where.push_back(static_cast<Eigen::Index>(idx.data()[k]));
+  BasicTensor<T> v = BasicTensor<T>::make_result(
+      op, std::move(values), {&a}, [where = std::move(where), dim](const Matrix<T>& g, BackwardContext<T>& ctx) {
+        Matrix<T>& buf = ctx.buffer(0);
+        for (std::size_t k = 0; k < where.size(); ++k) {
+          const auto kk = static_cast<Eigen::Index>(k);
+          if (dim == 0) {
+            buf(where[k], kk) += g.data()[kk];
+          } else {
+            buf(kk, where[k]) += g.data()[kk];
+          }
+        }
+      });
+  return {std::move(v), BasicTensor<T>::constant(std::move(idx))};
+}
+
+}  // namespace
+
+template <typename T>
+BasicTensor<T> argmax(const BasicTensor<T>& a) {
+  return BasicTensor<T>::constant(Matrix<T>::Constant(1, 1, static_cast<T>(flat_extreme("argmax", a.value(), true))));
+}
+
+template <typename T>
+BasicTensor<T> argmax(const BasicTensor<T>& a, int dim, bool keepdim) {
+  return BasicTensor<T>::constant(extremes_along<T>("argmax", a.value(), dim, keepdim, true, nullptr));
+}
+
+template <typename T>
+BasicTensor<T> argmin(const BasicTensor<T>& a) {
+  return BasicTensor<T>::constant(Matrix<T>::Constant(1, 1, static_cast<T>(flat_extreme("argmin", a.value(), false))));
+}
+
+template <typename T>
+BasicTensor<T> argmin(const BasicTensor<T>& a, int dim, bool keepdim) {
+  return BasicTensor<T>::constant(extremes_along<T>("argmin", a.value(), dim, keepdim, false, nullptr));
+}
+
+template <typename T>
+BasicTensor<T> max(const BasicTensor<T>& a) {
+  return extreme_all("max", a, true);
+}
+
+template <typename T>
+BasicTensor<T> min(const BasicTensor<T>& a) {
+  return extreme_all("min", a, false);
+}
+
+template <typename T>
+std::tuple<BasicTensor<T>, BasicTensor<T>> max(const BasicTensor<T>& a, int dim, bool keepdim) {
+  return extreme_along("max_dim", a, dim, keepdim, true);
+}
+
+template <typename T>
+std::tuple<BasicTensor<T>, BasicTensor<T>> min(const BasicTensor<T>& a, int dim, bool keepdim) {
+  return extreme_along("min_dim", a, dim, keepdim, false);
+}
+
+// --- comparisons ----------------------------------------------------------------
+
+namespace {
+
+template <typename T, class Cmp>
+BasicTensor<T> compare(const char* op, const BasicTensor<T>& a, const BasicTensor<T>& b, Cmp cmp) {
+  const Shape s = detail::broadcast_shape(op, shape_of(a), shape_of(b));
+  Matrix<T> m(s.rows, s.cols);
+  const Matrix<T>& x = a.value();
+  const Matrix<T>& y = b.value();
+  for (Eigen::Index r = 0; r < s.rows; ++r) {
+    for (Eigen::Index c = 0; c < s.cols; ++c) {
+      const T u = x(x.rows() == 1 ? 0 : r, x.cols() == 1 ? 0 : c);
+      const T v = y(y.rows() == 1 ? 0 : r, y.cols() == 1 ? 0 : c);
+      m(r, c) = cmp(u, v) ? T(1) : T(0);
+    }
+  }
+  return BasicTensor<T>::constant(std::move(m));
+}
+
+template <typename T, class Cmp>
+BasicTensor<T> compare_scalar(const BasicTensor<T>& a, T s, Cmp cmp) {
+  return BasicTensor<T>::constant(a.value().unaryExpr([s, cmp](T u) { return cmp(u, s) ? T(1) : T(0); }));
+}
+
+}  // namespace
+
+#define MSP_AUTOGRAD_COMPARISON(name, expr)                                 \
+  template <typename T>                                                     \
+  BasicTensor<T> name(const BasicTensor<T>& a, const BasicTensor<T>& b) {   \
+    return compare(#name, a, b, [](T u, T v) { return expr; });             \
+  }                                                                         \
+  template <typename T>                                                     \
+  BasicTensor<T> name(const BasicTensor<T>& a, std::type_identity_t<T> s) { \
+    return compare_scalar(a, s, [](T u, T v) { return expr; });             \
+  }
+MSP_AUTOGRAD_COMPARISON(eq, u == v)
+MSP_AUTOGRAD_COMPARISON(ne, u != v)
+MSP_AUTOGRAD_COMPARISON(gt, u > v)
+MSP_AUTOGRAD_COMPARISON(lt, u < v)
+MSP_AUTOGRAD_COMPARISON(ge, u >= v)
+MSP_AUTOGRAD_COMPARISON(le, u <= v)
+#undef MSP_AUTOGRAD_COMPARISON
+
+template <typename T>
+BasicTensor<T> where(const BasicTensor<T>& mask, const BasicTensor<T>& a, const BasicTensor<T>& b) {
+  const Shape s =
+      detail::broadcast_shape("where", detail::broadcast_shape("where", shape_of(mask), shape_of(a)), shape_of(b));
+  Matrix<T> m = detail::expand(mask.value(), s);
+  Matrix<T> v = (m.array() != T(0)).select(detail::expand(a.value(), s), detail::expand(b.value(), s));
+  return BasicTensor<T>::make_result("where", std::move(v), {&a, &b},
+                                     [m = std::move(m)](const Matrix<T>& g, BackwardContext<T>& ctx) {
+                                       const auto on = m.array() != T(0);
+                                       if (ctx.wants(0)) ctx.accumulate(0, Matrix<T>(on.select(g, T(0))));
+                                       if (ctx.wants(1)) ctx.accumulate(1, Matrix<T>(on.select(T(0), g)));
+                                     });
 }
 
 // --- elementwise functions --------------------------------------------------
@@ -396,36 +587,57 @@ BasicTensor<T> pick(const BasicTensor<T>& a, const std::vector<int>& index) {
 // The macro argument is a type inside template argument lists, where
 // parentheses would not parse.
 // NOLINTBEGIN(bugprone-macro-parentheses)
-#define MSP_AUTOGRAD_INSTANTIATE(T)                                                      \
-  template BasicTensor<T> add(const BasicTensor<T>&, const BasicTensor<T>&);             \
-  template BasicTensor<T> sub(const BasicTensor<T>&, const BasicTensor<T>&);             \
-  template BasicTensor<T> mul(const BasicTensor<T>&, const BasicTensor<T>&);             \
-  template BasicTensor<T> div(const BasicTensor<T>&, const BasicTensor<T>&);             \
-  template BasicTensor<T> neg(const BasicTensor<T>&);                                    \
-  template BasicTensor<T> add_scalar(const BasicTensor<T>&, T);                          \
-  template BasicTensor<T> mul_scalar(const BasicTensor<T>&, T);                          \
-  template BasicTensor<T> rdiv_scalar(T, const BasicTensor<T>&);                         \
-  template BasicTensor<T> matmul(const BasicTensor<T>&, const BasicTensor<T>&);          \
-  template BasicTensor<T> transpose(const BasicTensor<T>&);                              \
-  template BasicTensor<T> sum(const BasicTensor<T>&);                                    \
-  template BasicTensor<T> sum(const BasicTensor<T>&, int);                               \
-  template BasicTensor<T> mean(const BasicTensor<T>&);                                   \
-  template BasicTensor<T> mean(const BasicTensor<T>&, int);                              \
-  template BasicTensor<T> relu(const BasicTensor<T>&);                                   \
-  template BasicTensor<T> tanh(const BasicTensor<T>&);                                   \
-  template BasicTensor<T> sigmoid(const BasicTensor<T>&);                                \
-  template BasicTensor<T> exp(const BasicTensor<T>&);                                    \
-  template BasicTensor<T> log(const BasicTensor<T>&);                                    \
-  template BasicTensor<T> clamp(const BasicTensor<T>&, T, T);                            \
-  template BasicTensor<T> pow(const BasicTensor<T>&, T);                                 \
-  template BasicTensor<T> square(const BasicTensor<T>&);                                 \
-  template BasicTensor<T> abs(const BasicTensor<T>&);                                    \
-  template BasicTensor<T> softmax(const BasicTensor<T>&);                                \
-  template BasicTensor<T> log_softmax(const BasicTensor<T>&);                            \
-  template BasicTensor<T> concat_cols(const std::vector<BasicTensor<T>>&);               \
-  template BasicTensor<T> concat_rows(const std::vector<BasicTensor<T>>&);               \
-  template BasicTensor<T> slice_cols(const BasicTensor<T>&, Eigen::Index, Eigen::Index); \
-  template BasicTensor<T> slice_rows(const BasicTensor<T>&, Eigen::Index, Eigen::Index); \
+#define MSP_AUTOGRAD_INSTANTIATE(T)                                                                   \
+  template BasicTensor<T> add(const BasicTensor<T>&, const BasicTensor<T>&);                          \
+  template BasicTensor<T> sub(const BasicTensor<T>&, const BasicTensor<T>&);                          \
+  template BasicTensor<T> mul(const BasicTensor<T>&, const BasicTensor<T>&);                          \
+  template BasicTensor<T> div(const BasicTensor<T>&, const BasicTensor<T>&);                          \
+  template BasicTensor<T> neg(const BasicTensor<T>&);                                                 \
+  template BasicTensor<T> add_scalar(const BasicTensor<T>&, T);                                       \
+  template BasicTensor<T> mul_scalar(const BasicTensor<T>&, T);                                       \
+  template BasicTensor<T> rdiv_scalar(T, const BasicTensor<T>&);                                      \
+  template BasicTensor<T> matmul(const BasicTensor<T>&, const BasicTensor<T>&);                       \
+  template BasicTensor<T> transpose(const BasicTensor<T>&);                                           \
+  template BasicTensor<T> sum(const BasicTensor<T>&);                                                 \
+  template BasicTensor<T> sum(const BasicTensor<T>&, int);                                            \
+  template BasicTensor<T> mean(const BasicTensor<T>&);                                                \
+  template BasicTensor<T> mean(const BasicTensor<T>&, int);                                           \
+  template BasicTensor<T> argmax(const BasicTensor<T>&);                                              \
+  template BasicTensor<T> argmax(const BasicTensor<T>&, int, bool);                                   \
+  template BasicTensor<T> argmin(const BasicTensor<T>&);                                              \
+  template BasicTensor<T> argmin(const BasicTensor<T>&, int, bool);                                   \
+  template BasicTensor<T> max(const BasicTensor<T>&);                                                 \
+  template BasicTensor<T> min(const BasicTensor<T>&);                                                 \
+  template std::tuple<BasicTensor<T>, BasicTensor<T>> max(const BasicTensor<T>&, int, bool);          \
+  template std::tuple<BasicTensor<T>, BasicTensor<T>> min(const BasicTensor<T>&, int, bool);          \
+  template BasicTensor<T> eq(const BasicTensor<T>&, const BasicTensor<T>&);                           \
+  template BasicTensor<T> ne(const BasicTensor<T>&, const BasicTensor<T>&);                           \
+  template BasicTensor<T> gt(const BasicTensor<T>&, const BasicTensor<T>&);                           \
+  template BasicTensor<T> lt(const BasicTensor<T>&, const BasicTensor<T>&);                           \
+  template BasicTensor<T> ge(const BasicTensor<T>&, const BasicTensor<T>&);                           \
+  template BasicTensor<T> le(const BasicTensor<T>&, const BasicTensor<T>&);                           \
+  template BasicTensor<T> eq(const BasicTensor<T>&, T);                                               \
+  template BasicTensor<T> ne(const BasicTensor<T>&, T);                                               \
+  template BasicTensor<T> gt(const BasicTensor<T>&, T);                                               \
+  template BasicTensor<T> lt(const BasicTensor<T>&, T);                                               \
+  template BasicTensor<T> ge(const BasicTensor<T>&, T);                                               \
+  template BasicTensor<T> le(const BasicTensor<T>&, T);                                               \
+  template BasicTensor<T> where(const BasicTensor<T>&, const BasicTensor<T>&, const BasicTensor<T>&); \
+  template BasicTensor<T> relu(const BasicTensor<T>&);                                                \
+  template BasicTensor<T> tanh(const BasicTensor<T>&);                                                \
+  template BasicTensor<T> sigmoid(const BasicTensor<T>&);                                             \
+  template BasicTensor<T> exp(const BasicTensor<T>&);                                                 \
+  template BasicTensor<T> log(const BasicTensor<T>&);                                                 \
+  template BasicTensor<T> clamp(const BasicTensor<T>&, T, T);                                         \
+  template BasicTensor<T> pow(const BasicTensor<T>&, T);                                              \
+  template BasicTensor<T> square(const BasicTensor<T>&);                                              \
+  template BasicTensor<T> abs(const BasicTensor<T>&);                                                 \
+  template BasicTensor<T> softmax(const BasicTensor<T>&);                                             \
+  template BasicTensor<T> log_softmax(const BasicTensor<T>&);                                         \
+  template BasicTensor<T> concat_cols(const std::vector<BasicTensor<T>>&);                            \
+  template BasicTensor<T> concat_rows(const std::vector<BasicTensor<T>>&);                            \
+  template BasicTensor<T> slice_cols(const BasicTensor<T>&, Eigen::Index, Eigen::Index);              \
+  template BasicTensor<T> slice_rows(const BasicTensor<T>&, Eigen::Index, Eigen::Index);              \
   template BasicTensor<T> pick(const BasicTensor<T>&, const std::vector<int>&);
 
 MSP_AUTOGRAD_INSTANTIATE(float)

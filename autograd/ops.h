@@ -15,6 +15,7 @@
 /// brace list, `concat_cols({a, b})`, without naming T.
 
 #include <initializer_list>
+#include <tuple>
 #include <type_traits>
 #include <vector>
 
@@ -146,6 +147,90 @@ BasicTensor<T> mean(const BasicTensor<T>& a);
 /// Mean over `dim` (0: per column -> [1 x n]; 1: per row -> [m x 1]).
 template <typename T>
 BasicTensor<T> mean(const BasicTensor<T>& a, int dim);
+
+// --- indices, max and min (PyTorch's argmax, max(dim), ...) -------------------
+//
+// Note [index tensors]: an index is returned as a constant tensor of T
+// holding whole numbers (exact in float up to 2^24), so that it combines with
+// the comparisons below: `mean(eq(argmax(logits, 1, true), labels))` is the
+// accuracy. Along a dim, keepdim = true gives PyTorch's keepdim shape ([1 x n]
+// for dim 0, [m x 1] for dim 1); keepdim = false gives PyTorch's 1-D result as
+// a row, msp's convention for 1-D values ([1 x n] for dim 0, [1 x m] for dim 1).
+// Ties resolve to the first index and NaN counts as the largest (and the
+// smallest) value, as in PyTorch.
+
+/// The flat row-major index of the largest entry -> [1 x 1] (torch.argmax(a)).
+/// No gradient. ValueError for an empty tensor.
+template <typename T>
+BasicTensor<T> argmax(const BasicTensor<T>& a);
+/// The index of the largest entry along `dim` (torch.argmax(a, dim, keepdim)):
+/// dim 0 -> one row index per column, dim 1 -> one column index per row;
+/// shapes as Note [index tensors]. No gradient. ValueError for another dim.
+template <typename T>
+BasicTensor<T> argmax(const BasicTensor<T>& a, int dim, bool keepdim = false);
+/// The flat index of the smallest entry -> [1 x 1] (torch.argmin(a)).
+template <typename T>
+BasicTensor<T> argmin(const BasicTensor<T>& a);
+/// The index of the smallest entry along `dim` (torch.argmin(a, dim, keepdim)).
+template <typename T>
+BasicTensor<T> argmin(const BasicTensor<T>& a, int dim, bool keepdim = false);
+/// The largest entry -> [1 x 1] (torch.max(a)). d/da = g / k at each of the
+/// k entries equal to the maximum (PyTorch 1.13 spreads the gradient evenly
+/// over ties), 0 elsewhere.
+template <typename T>
+BasicTensor<T> max(const BasicTensor<T>& a);
+/// The smallest entry -> [1 x 1] (torch.min(a)); gradient as max(a).
+template <typename T>
+BasicTensor<T> min(const BasicTensor<T>& a);
+/// (values, indices) of the largest entry along `dim` (torch.max(a, dim,
+/// keepdim)): `auto [v, i] = max(x, 1, true);`. values gets the gradient:
+/// d/da at the chosen index = g, 0 elsewhere; indices is a constant (Note
+/// [index tensors]).
+template <typename T>
+std::tuple<BasicTensor<T>, BasicTensor<T>> max(const BasicTensor<T>& a, int dim, bool keepdim = false);
+/// (values, indices) of the smallest entry along `dim` (torch.min(a, dim, keepdim)).
+template <typename T>
+std::tuple<BasicTensor<T>, BasicTensor<T>> min(const BasicTensor<T>& a, int dim, bool keepdim = false);
+
+// --- comparisons (masks, no gradient) ------------------------------------------
+
+/// 1 where a == b, else 0 (broadcasting; torch.eq). A constant: no gradient.
+template <typename T>
+BasicTensor<T> eq(const BasicTensor<T>& a, const BasicTensor<T>& b);
+/// 1 where a != b (torch.ne).
+template <typename T>
+BasicTensor<T> ne(const BasicTensor<T>& a, const BasicTensor<T>& b);
+/// 1 where a > b (torch.gt).
+template <typename T>
+BasicTensor<T> gt(const BasicTensor<T>& a, const BasicTensor<T>& b);
+/// 1 where a < b (torch.lt).
+template <typename T>
+BasicTensor<T> lt(const BasicTensor<T>& a, const BasicTensor<T>& b);
+/// 1 where a >= b (torch.ge).
+template <typename T>
+BasicTensor<T> ge(const BasicTensor<T>& a, const BasicTensor<T>& b);
+/// 1 where a <= b (torch.le).
+template <typename T>
+BasicTensor<T> le(const BasicTensor<T>& a, const BasicTensor<T>& b);
+/// The same against a scalar: `gt(x, 0)` (torch.gt(x, 0)).
+template <typename T>
+BasicTensor<T> eq(const BasicTensor<T>& a, std::type_identity_t<T> s);
+template <typename T>
+BasicTensor<T> ne(const BasicTensor<T>& a, std::type_identity_t<T> s);
+template <typename T>
+BasicTensor<T> gt(const BasicTensor<T>& a, std::type_identity_t<T> s);
+template <typename T>
+BasicTensor<T> lt(const BasicTensor<T>& a, std::type_identity_t<T> s);
+template <typename T>
+BasicTensor<T> ge(const BasicTensor<T>& a, std::type_identity_t<T> s);
+template <typename T>
+BasicTensor<T> le(const BasicTensor<T>& a, std::type_identity_t<T> s);
+
+/// a where mask is nonzero, else b (torch.where(mask, a, b)); mask, a and b
+/// broadcast together. d/da = g where mask, 0 elsewhere; d/db = g where not
+/// mask; both summed back to their shapes. mask gets no gradient.
+template <typename T>
+BasicTensor<T> where(const BasicTensor<T>& mask, const BasicTensor<T>& a, const BasicTensor<T>& b);
 
 // --- elementwise functions --------------------------------------------------
 

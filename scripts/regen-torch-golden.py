@@ -323,11 +323,63 @@ def case_huber_loss(c):
     return out
 
 
+def inputs_reductions_comparisons(g):
+    x = torch.randn(4, 5, generator=g)
+    y = torch.where(torch.rand(4, 5, generator=g) < 0.3, x, torch.randn(4, 5, generator=g))
+    return {"x": L(x), "y": L(y),
+            "ties": L(torch.randint(0, 3, (3, 4), generator=g).to(F64)),
+            "row": L(torch.randn(1, 5, generator=g)),
+            "mask": L((torch.rand(4, 5, generator=g) > 0.5).to(F64)),
+            "upstream": L(torch.randn(4, 5, generator=g)),
+            "upstream_dim0": L(torch.randn(5, generator=g)), "upstream_dim1": L(torch.randn(4, generator=g))}
+
+
+def case_reductions_comparisons(c):
+    # argmax/argmin of x (flat, and along dims 0 and 1 with keepdim), max/min
+    # of x and of ties (an integer-valued matrix with repeated values) with
+    # the gradient of the value, and along each dim the values, indices and
+    # the gradient of sum(values * upstream_dimD); the six comparisons of x
+    # with y, with row (broadcast) and with 0; where(mask, x, row) with the
+    # gradients of sum(result * upstream) for x and row.
+    out = copy.deepcopy(c)
+    x = t(c["x"])
+    r = {}
+    for fn in ("argmax", "argmin"):
+        op = getattr(torch, fn)
+        r[fn] = {"all": L(op(x)), "dim0": L(op(x, 0)), "dim1": L(op(x, 1)),
+                 "dim0_keepdim": L(op(x, 0, keepdim=True)), "dim1_keepdim": L(op(x, 1, keepdim=True))}
+        r[fn + "_ties"] = {"all": L(op(t(c["ties"]))), "dim0": L(op(t(c["ties"]), 0)),
+                           "dim1": L(op(t(c["ties"]), 1))}
+    for fn in ("max", "min"):
+        op = getattr(torch, fn)
+        for src in ("x", "ties"):
+            a = t(c[src], True)
+            v = op(a)
+            v.backward()
+            r[f"{fn}_{src}"] = {"value": L(v), "grad": L(a.grad)}
+        for dim in (0, 1):
+            a = t(c["x"], True)
+            v, i = op(a, dim)
+            (v * t(c[f"upstream_dim{dim}"])).sum().backward()
+            r[f"{fn}_dim{dim}"] = {"values": L(v), "indices": L(i), "grad": L(a.grad)}
+    y, row = t(c["y"]), t(c["row"])
+    for fn in ("eq", "ne", "gt", "lt", "ge", "le"):
+        op = getattr(torch, fn)
+        r[fn] = {"y": L(op(x, y).to(F64)), "row": L(op(x, row).to(F64)), "zero": L(op(x, 0.0).to(F64))}
+    a, b = t(c["x"], True), t(c["row"], True)
+    w = torch.where(t(c["mask"]) != 0, a, b)
+    (w * t(c["upstream"])).sum().backward()
+    r["where"] = {"y": L(w), "grad_a": L(a.grad), "grad_b": L(b.grad)}
+    out["results"] = r
+    return out
+
+
 # name -> (seed offset, input generator) of the cases --add-missing can create.
 INPUTS = {
     "class_losses": (1, inputs_class_losses),
     "binary_losses": (2, inputs_binary_losses),
     "huber_loss": (3, inputs_huber_loss),
+    "reductions_comparisons": (4, inputs_reductions_comparisons),
 }
 
 
@@ -343,6 +395,7 @@ CASES = {
     "class_losses": case_class_losses,
     "binary_losses": case_binary_losses,
     "huber_loss": case_huber_loss,
+    "reductions_comparisons": case_reductions_comparisons,
 }
 
 

@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <tuple>
+#include <type_traits>
 #include <vector>
 
 #include "autograd_test_util.h"
@@ -147,5 +149,75 @@ void check_linear(double tol) {
 
 TEST(TorchGolden, LinearDouble) { check_linear<double>(1e-12); }
 TEST(TorchGolden, LinearFloat) { check_linear<float>(1e-5); }
+
+// --- reductions_comparisons (added case) --------------------------------------------
+
+template <typename T>
+void check_reductions_comparisons(double tol) {
+  const json& c = golden().at("reductions_comparisons");
+  const json& r = c.at("results");
+  using TT = ag::BasicTensor<T>;
+  const TT x = TT::constant(matrix(c.at("x")).cast<T>());
+  const TT ties = TT::constant(matrix(c.at("ties")).cast<T>());
+  for (const std::string fn : {"argmax", "argmin"}) {
+    SCOPED_TRACE(fn);
+    const bool mx = fn == "argmax";
+    auto all = [mx](const TT& a) { return mx ? ag::argmax(a) : ag::argmin(a); };
+    auto along = [mx](const TT& a, int d, bool k) { return mx ? ag::argmax(a, d, k) : ag::argmin(a, d, k); };
+    const json& e = r.at(fn);
+    EXPECT_EQ(all(x).item(), e.at("all").get<double>());
+    EXPECT_TRUE(close(along(x, 0, false).value(), matrix(e.at("dim0")), 0.0));
+    EXPECT_TRUE(close(along(x, 1, false).value(), matrix(e.at("dim1")), 0.0));
+    EXPECT_TRUE(close(along(x, 0, true).value(), matrix(e.at("dim0_keepdim")), 0.0));
+    EXPECT_TRUE(close(along(x, 1, true).value(), matrix(e.at("dim1_keepdim")), 0.0));
+    const json& et = r.at(fn + "_ties");
+    EXPECT_EQ(all(ties).item(), et.at("all").get<double>());
+    EXPECT_TRUE(close(along(ties, 0, false).value(), matrix(et.at("dim0")), 0.0));
+    EXPECT_TRUE(close(along(ties, 1, false).value(), matrix(et.at("dim1")), 0.0));
+  }
+  for (const std::string fn : {"max", "min"}) {
+    SCOPED_TRACE(fn);
+    const bool mx = fn == "max";
+    for (const std::string src : {"x", "ties"}) {
+      TT a = TT::leaf(matrix(c.at(src)).cast<T>(), true);
+      TT v = mx ? ag::max(a) : ag::min(a);
+      EXPECT_TRUE(close(v.value(), matrix(json::array({r.at(fn + "_" + src).at("value")})), tol));
+      v.backward();
+      EXPECT_TRUE(close(a.grad(), matrix(r.at(fn + "_" + src).at("grad")), tol));
+    }
+    for (const int dim : {0, 1}) {
+      const json& e = r.at(fn + "_dim" + std::to_string(dim));
+      TT a = TT::leaf(matrix(c.at("x")).cast<T>(), true);
+      auto [v, i] = mx ? ag::max(a, dim) : ag::min(a, dim);
+      EXPECT_TRUE(close(v.value(), matrix(e.at("values")), tol));
+      EXPECT_TRUE(close(i.value(), matrix(e.at("indices")), 0.0));
+      v.backward(matrix(c.at("upstream_dim" + std::to_string(dim))).cast<T>());
+      EXPECT_TRUE(close(a.grad(), matrix(e.at("grad")), tol));
+    }
+  }
+  const TT y = TT::constant(matrix(c.at("y")).cast<T>());
+  const TT row = TT::constant(matrix(c.at("row")).cast<T>());
+  using Cmp = TT (*)(const TT&, const TT&);
+  using CmpS = TT (*)(const TT&, std::type_identity_t<T>);
+  const std::vector<std::tuple<std::string, Cmp, CmpS>> cmps{
+      {"eq", ag::eq<T>, ag::eq<T>}, {"ne", ag::ne<T>, ag::ne<T>}, {"gt", ag::gt<T>, ag::gt<T>},
+      {"lt", ag::lt<T>, ag::lt<T>}, {"ge", ag::ge<T>, ag::ge<T>}, {"le", ag::le<T>, ag::le<T>}};
+  for (const auto& [name, f, fs] : cmps) {
+    SCOPED_TRACE(name);
+    EXPECT_TRUE(close(f(x, y).value(), matrix(r.at(name).at("y")), 0.0));
+    EXPECT_TRUE(close(f(x, row).value(), matrix(r.at(name).at("row")), 0.0));
+    EXPECT_TRUE(close(fs(x, T(0)).value(), matrix(r.at(name).at("zero")), 0.0));
+  }
+  TT a = TT::leaf(matrix(c.at("x")).cast<T>(), true);
+  TT b = TT::leaf(matrix(c.at("row")).cast<T>(), true);
+  TT w = ag::where(TT::constant(matrix(c.at("mask")).cast<T>()), a, b);
+  EXPECT_TRUE(close(w.value(), matrix(r.at("where").at("y")), tol));
+  w.backward(matrix(c.at("upstream")).cast<T>());
+  EXPECT_TRUE(close(a.grad(), matrix(r.at("where").at("grad_a")), tol));
+  EXPECT_TRUE(close(b.grad(), matrix(r.at("where").at("grad_b")), tol));
+}
+
+TEST(TorchGolden, ReductionsAndComparisonsDouble) { check_reductions_comparisons<double>(1e-12); }
+TEST(TorchGolden, ReductionsAndComparisonsFloat) { check_reductions_comparisons<float>(1e-5); }
 
 }  // namespace

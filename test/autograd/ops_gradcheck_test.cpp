@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "autograd_test_util.h"
@@ -365,6 +367,89 @@ TEST(OpsGradcheck, RandomMatmulChains) {
     };
     EXPECT_TRUE(gradcheck_ok(f, {param(random(rng, m, k)), param(random(rng, k, n)), param(random(rng, n, p))}));
   }
+}
+
+// --- indices, max and min, comparisons, where ------------------------------------
+
+TEST(OpsGradcheck, MaxMinAllAndAlongDims) {
+  Rng rng(40);
+  const MatD x = random(rng, 4, 5, -2.0, 2.0);  // distinct entries: no ties
+  for (const bool keepdim : {false, true}) {
+    for (const int dim : {0, 1}) {
+      SCOPED_TRACE("dim " + std::to_string(dim) + (keepdim ? " keepdim" : ""));
+      EXPECT_TRUE(gradcheck_ok(
+          [&](const std::vector<TensorD>& in) { return std::get<0>(ag::max(in[0], dim, keepdim)); }, {param(x)}));
+      EXPECT_TRUE(gradcheck_ok(
+          [&](const std::vector<TensorD>& in) { return std::get<0>(ag::min(in[0], dim, keepdim)); }, {param(x)}));
+    }
+  }
+  EXPECT_TRUE(gradcheck_ok([](const std::vector<TensorD>& in) { return ag::max(in[0]); }, {param(x)}));
+  EXPECT_TRUE(gradcheck_ok([](const std::vector<TensorD>& in) { return ag::min(in[0]); }, {param(x)}));
+}
+
+TEST(OpsGradcheck, MaxMinShapesIndicesAndTies) {
+  const TensorD x = TensorD::constant(MatD{{1.0, 5.0, 5.0}, {7.0, -1.0, 0.0}});
+  const auto [v1, i1] = ag::max(x, 1, true);
+  EXPECT_TRUE(mat_eq(v1.value(), MatD{{5.0}, {7.0}}));
+  EXPECT_TRUE(mat_eq(i1.value(), MatD{{1.0}, {0.0}}));  // the first of a tie
+  const auto [v0, i0] = ag::min(x, 0);
+  EXPECT_TRUE(mat_eq(v0.value(), MatD{{1.0, -1.0, 0.0}}));
+  EXPECT_TRUE(mat_eq(i0.value(), MatD{{0.0, 1.0, 1.0}}));
+  EXPECT_FALSE(i0.requires_grad());
+  EXPECT_TRUE(mat_eq(ag::argmax(x, 1).value(), MatD{{1.0, 0.0}}));  // 1-D result as a row
+  EXPECT_TRUE(mat_eq(ag::argmax(x, 1, true).value(), MatD{{1.0}, {0.0}}));
+  EXPECT_TRUE(mat_eq(ag::argmin(x, 0, true).value(), MatD{{0.0, 1.0, 1.0}}));
+  EXPECT_EQ(ag::argmax(x).item(), 3.0);  // flat row-major index of 7
+  EXPECT_EQ(ag::argmin(x).item(), 4.0);
+  // The gradient of the maximum is shared evenly by tied entries.
+  TensorD t = param(MatD{{2.0, 2.0}, {1.0, 2.0}});
+  ag::max(t).backward();
+  EXPECT_TRUE(mat_eq(t.grad(), MatD{{1.0 / 3, 1.0 / 3}, {0.0, 1.0 / 3}}));
+  // NaN is the largest and the smallest value, as in PyTorch.
+  const TensorD n = TensorD::constant(MatD{{1.0, NAN, 3.0}});
+  EXPECT_EQ(ag::argmax(n).item(), 1.0);
+  EXPECT_EQ(ag::argmin(n).item(), 1.0);
+  EXPECT_THROW(ag::argmax(x, 2), ag::ValueError);
+  EXPECT_THROW(ag::max(TensorD::constant(MatD(0, 3))), ag::ValueError);
+}
+
+TEST(OpsGradcheck, ComparisonsAreConstantMasks) {
+  const TensorD a = param(MatD{{1.0, 2.0, 3.0}, {4.0, 5.0, 6.0}});
+  const TensorD row = TensorD::constant(MatD{{2.0, 2.0, 7.0}});
+  EXPECT_TRUE(mat_eq(ag::eq(a, row).value(), MatD{{0, 1, 0}, {0, 0, 0}}));
+  EXPECT_TRUE(mat_eq(ag::ne(a, row).value(), MatD{{1, 0, 1}, {1, 1, 1}}));
+  EXPECT_TRUE(mat_eq(ag::gt(a, row).value(), MatD{{0, 0, 0}, {1, 1, 0}}));
+  EXPECT_TRUE(mat_eq(ag::lt(a, row).value(), MatD{{1, 0, 1}, {0, 0, 1}}));
+  EXPECT_TRUE(mat_eq(ag::ge(a, row).value(), MatD{{0, 1, 0}, {1, 1, 0}}));
+  EXPECT_TRUE(mat_eq(ag::le(a, row).value(), MatD{{1, 1, 1}, {0, 0, 1}}));
+  EXPECT_TRUE(mat_eq(ag::gt(a, 3.0).value(), MatD{{0, 0, 0}, {1, 1, 1}}));
+  EXPECT_TRUE(mat_eq(ag::le(a, 2).value(), MatD{{1, 1, 0}, {0, 0, 0}}));
+  EXPECT_FALSE(ag::eq(a, a).requires_grad());
+  EXPECT_THROW(ag::eq(a, TensorD::constant(MatD::Zero(3, 2))), ag::ShapeError);
+  // The accuracy idiom: mean(eq(argmax(logits, 1, true), labels)).
+  const TensorD logits = TensorD::constant(MatD{{0.1, 2.0}, {3.0, -1.0}, {0.0, 0.5}});
+  const TensorD labels = TensorD::constant(MatD{{1.0}, {1.0}, {1.0}});
+  EXPECT_DOUBLE_EQ(ag::mean(ag::eq(ag::argmax(logits, 1, true), labels)).item(), 2.0 / 3.0);
+}
+
+TEST(OpsGradcheck, WhereBothBranchesAndBroadcasts) {
+  Rng rng(41);
+  const TensorD mask = TensorD::constant(MatD{{1, 0, 1, 0}, {0, 0, 1, 1}, {1, 1, 0, 0}});
+  const Fn f = [&mask](const std::vector<TensorD>& in) { return ag::where(mask, in[0], in[1]); };
+  EXPECT_TRUE(gradcheck_ok(f, {param(random(rng, 3, 4)), param(random(rng, 3, 4))}));
+  EXPECT_TRUE(gradcheck_ok(f, {param(random(rng, 3, 4)), param(random(rng, 1, 4))}));  // b a row
+  EXPECT_TRUE(gradcheck_ok(f, {param(random(rng, 3, 1)), param(random(rng, 1, 1))}));  // a column, b a scalar
+  // A column mask broadcast over rows.
+  const TensorD col = TensorD::constant(MatD{{1}, {0}});
+  const Fn g = [&col](const std::vector<TensorD>& in) { return ag::where(col, in[0], in[1]); };
+  EXPECT_TRUE(gradcheck_ok(g, {param(random(rng, 2, 3)), param(random(rng, 2, 3))}));
+  TensorD a = param(MatD{{1, 2}, {3, 4}});
+  TensorD b = param(MatD{{-1, -2}, {-3, -4}});
+  TensorD y = ag::where(TensorD::constant(MatD{{1, 0}, {0, 1}}), a, b);
+  EXPECT_TRUE(mat_eq(y.value(), MatD{{1, -2}, {-3, 4}}));
+  ag::sum(y).backward();
+  EXPECT_TRUE(mat_eq(a.grad(), MatD{{1, 0}, {0, 1}}));
+  EXPECT_TRUE(mat_eq(b.grad(), MatD{{0, 1}, {1, 0}}));
 }
 
 }  // namespace

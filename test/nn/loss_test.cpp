@@ -54,8 +54,7 @@ TEST(LossGradcheck, CrossEntropyEveryOption) {
         CrossEntropyOptions o = CrossEntropyOptions().reduction(r).label_smoothing(s);
         if (weighted) o.weight({0.5, 2.0, 1.0, 0.25});
         const auto res = autograd::gradcheck(
-            [&](const std::vector<TensorD>& in) { return nn::functional::cross_entropy(in[0], target, o); },
-            {leaf(x)});
+            [&](const std::vector<TensorD>& in) { return nn::functional::cross_entropy(in[0], target, o); }, {leaf(x)});
         EXPECT_TRUE(res) << res.report;
       }
     }
@@ -149,7 +148,8 @@ TEST(Losses, CrossEntropyIsNllOfLogSoftmax) {
     EXPECT_TRUE(near(ce.value(), nll.value(), 1e-14)) << name_of(r);
   }
   // Weighted mean: divided by the sum of the targets' weights, not by N.
-  const TensorD sum = nn::functional::cross_entropy(x, target, CrossEntropyOptions().weight(w).reduction(Reduction::Sum));
+  const TensorD sum =
+      nn::functional::cross_entropy(x, target, CrossEntropyOptions().weight(w).reduction(Reduction::Sum));
   const TensorD mean = nn::functional::cross_entropy(x, target, CrossEntropyOptions().weight(w));
   EXPECT_NEAR(mean.item(), sum.item() / (1.5 + 1.0 + 2.0 + 2.0 + 3.0 + 0.5), 1e-14);
 }
@@ -185,9 +185,9 @@ TEST(Losses, ArgumentErrors) {
   }
   const TensorD p = TensorD::constant(MatD::Constant(2, 3, 1.5));
   EXPECT_THROW(nn::functional::binary_cross_entropy(p, x), nn::Error);
-  EXPECT_THROW(nn::functional::binary_cross_entropy_with_logits(x, x, Reduction::Mean,
-                                                                TensorD::constant(MatD::Ones(1, 2))),
-               nn::Error);
+  EXPECT_THROW(
+      nn::functional::binary_cross_entropy_with_logits(x, x, Reduction::Mean, TensorD::constant(MatD::Ones(1, 2))),
+      nn::Error);
   EXPECT_THROW(nn::functional::huber_loss(x, x, Reduction::Mean, 0.0), nn::Error);
   EXPECT_THROW(nn::functional::huber_loss(x, TensorD::constant(MatD::Zero(3, 2))), nn::Error);
 }
