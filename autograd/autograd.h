@@ -4,7 +4,9 @@
 
 #include "autograd/allocator.h"
 #include "autograd/error.h"
+#include "autograd/factory.h"
 #include "autograd/gradcheck.h"
 #include "autograd/ops.h"
+#include "autograd/random.h"
 #include "autograd/sparse.h"
 #include "autograd/tensor.h"

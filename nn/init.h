@@ -29,6 +29,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "autograd/random.h"
 #include "autograd/tensor.h"
 #include "nn/module.h"
 
@@ -37,33 +38,8 @@ namespace nn::init {
 /// The seed of the default generator before any manual_seed() call.
 inline constexpr std::uint64_t kDefaultSeed = 5489u;
 
-/// A double uniform on [0, 1) made of 53 random bits from `rng` (one draw
-/// from a 64-bit engine, two from a 32-bit one). Unlike
-/// std::uniform_real_distribution its result is the same with every standard
-/// library. The engine's range must be [0, 2^k - 1].
-template <class URBG>
-double uniform01(URBG& rng) {
-  using R = typename URBG::result_type;
-  static_assert(std::is_unsigned_v<R>, "uniform01: the generator must produce unsigned integers");
-  static_assert(URBG::min() == 0, "uniform01: the generator's range must start at 0");
-  constexpr R range = URBG::max();
-  static_assert(range != 0 && (range & (range + 1)) == 0, "uniform01: the generator's range must be 2^k - 1");
-  constexpr int k = [] {  // bits per draw
-    int n = 0;
-    for (R r = range; r != 0; r >>= 1) ++n;
-    return n;
-  }();
-  // Concatenate the top bits of successive draws until 53 bits are collected.
-  std::uint64_t acc = 0;
-  int have = 0;
-  while (have < 53) {
-    const int need = k < 53 - have ? k : 53 - have;
-    const std::uint64_t draw = static_cast<std::uint64_t>(rng());
-    acc = (acc << need) | (draw >> (k - need));
-    have += need;
-  }
-  return static_cast<double>(acc) * 0x1.0p-53;
-}
+/// A double uniform on [0, 1) made of 53 random bits (autograd/random.h).
+using autograd::uniform01;
 
 /// Fills `tensor` with U(low, high) draws, row-major (torch.nn.init.uniform_).
 /// Each entry is low + (high - low) u with u from uniform01, rounded to T.

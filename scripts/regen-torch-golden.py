@@ -374,12 +374,30 @@ def case_reductions_comparisons(c):
     return out
 
 
+def inputs_factories(g):
+    # Arguments, not random numbers: ranges with fractional and negative
+    # steps, a count that is not a whole number of steps, and linspaces of
+    # odd and even lengths (the kernel counts down from `end` in the second half).
+    return {"arange": [[0, 5, 1], [1, 2.5, 0.5], [-1, 1, 0.3], [3, -2, -0.7], [0, 0.9, 0.1]],
+            "linspace": [[0, 1, 5], [-2, 3, 8], [1, -1, 7], [0.1, 0.7, 2], [2, 5, 1]]}
+
+
+def case_factories(c):
+    # torch.arange(start, end, step) and torch.linspace(start, end, steps) in
+    # float64 for each argument list.
+    out = copy.deepcopy(c)
+    out["results"] = {"arange": [L(torch.arange(a, b, s, dtype=F64)) for a, b, s in c["arange"]],
+                      "linspace": [L(torch.linspace(a, b, n, dtype=F64)) for a, b, n in c["linspace"]]}
+    return out
+
+
 # name -> (seed offset, input generator) of the cases --add-missing can create.
 INPUTS = {
     "class_losses": (1, inputs_class_losses),
     "binary_losses": (2, inputs_binary_losses),
     "huber_loss": (3, inputs_huber_loss),
     "reductions_comparisons": (4, inputs_reductions_comparisons),
+    "factories": (5, inputs_factories),
 }
 
 
@@ -396,6 +414,7 @@ CASES = {
     "binary_losses": case_binary_losses,
     "huber_loss": case_huber_loss,
     "reductions_comparisons": case_reductions_comparisons,
+    "factories": case_factories,
 }
 
 

@@ -1,5 +1,5 @@
 // docs/autograd.md lists every public op: each function template declared in
-// autograd/ops.h and autograd/sparse.h must appear there as `name(`, and
+// autograd/ops.h, autograd/sparse.h and autograd/factory.h must appear there as `name(`, and
 // every test the document names as gradchecking an op must exist.
 
 #include <gtest/gtest.h>
@@ -29,7 +29,10 @@ std::string slurp(const std::filesystem::path& p) {
 /// Names of the ops a header declares: `BasicTensor<T> name(` after a
 /// `template <typename T>` (operators are aliases of named ops, not counted).
 std::set<std::string> declared_ops(const std::string& header) {
-  static const std::regex decl(R"(template\s*<typename T>\s*(?:\n\s*)?BasicTensor<T>\s+([a-z_][a-z0-9_]*)\s*\()");
+  // `template <typename T = float>` and `template <typename T = float, class
+  // URBG>` are the factories' forms.
+  static const std::regex decl(
+      R"(template\s*<typename T(?: = float)?(?:, class URBG)?>\s*(?:\n\s*)?BasicTensor<T>\s+([a-z_][a-z0-9_]*)\s*\()");
   std::set<std::string> names;
   for (std::sregex_iterator it(header.begin(), header.end(), decl), end; it != end; ++it) names.insert((*it)[1]);
   return names;
@@ -38,7 +41,7 @@ std::set<std::string> declared_ops(const std::string& header) {
 TEST(AutogradDocs, ListsEveryPublicOp) {
   const std::string doc = slurp(source_dir() / "docs/autograd.md");
   std::set<std::string> ops;
-  for (const char* h : {"autograd/ops.h", "autograd/sparse.h"}) {
+  for (const char* h : {"autograd/ops.h", "autograd/sparse.h", "autograd/factory.h"}) {
     const std::set<std::string> found = declared_ops(slurp(source_dir() / h));
     EXPECT_FALSE(found.empty()) << "no op found in " << h << ": has the declaration style changed?";
     ops.insert(found.begin(), found.end());
@@ -57,7 +60,7 @@ TEST(AutogradDocs, EveryNamedTestExists) {
     if (entry.path().extension() == ".cpp") tests += slurp(entry.path());
   }
   static const std::regex named(
-      R"(`(OpsGradcheck|SparseMatmul|SparseLinear|SparseSolve|Gradcheck|Allocator)\.([A-Za-z0-9_]+)`)");
+      R"(`(OpsGradcheck|SparseMatmul|SparseLinear|SparseSolve|Gradcheck|Allocator|Factories|TorchGolden)\.([A-Za-z0-9_]+)`)");
   int count = 0;
   for (std::sregex_iterator it(doc.begin(), doc.end(), named), end; it != end; ++it, ++count) {
     const std::string test = "TEST(" + (*it)[1].str() + ", " + (*it)[2].str() + ")";
