@@ -81,14 +81,14 @@ BasicTensor<T> linspace(double start, double end, Eigen::Index steps, bool requi
   return detail::factory_result(std::move(v), requires_grad);
 }
 
-#define MSP_AUTOGRAD_FACTORY_INSTANTIATE(T)                                              \
-  template BasicTensor<T> zeros<T>(Eigen::Index, Eigen::Index, bool);                    \
-  template BasicTensor<T> ones<T>(Eigen::Index, Eigen::Index, bool);                     \
-  template BasicTensor<T> full<T>(Eigen::Index, Eigen::Index, T, bool);                  \
-  template BasicTensor<T> zeros_like(const BasicTensor<T>&, bool);                       \
-  template BasicTensor<T> ones_like(const BasicTensor<T>&, bool);                        \
-  template BasicTensor<T> arange<T>(double, double, double, bool);                       \
-  template BasicTensor<T> arange<T>(double);                                             \
+#define MSP_AUTOGRAD_FACTORY_INSTANTIATE(T)                             \
+  template BasicTensor<T> zeros<T>(Eigen::Index, Eigen::Index, bool);   \
+  template BasicTensor<T> ones<T>(Eigen::Index, Eigen::Index, bool);    \
+  template BasicTensor<T> full<T>(Eigen::Index, Eigen::Index, T, bool); \
+  template BasicTensor<T> zeros_like(const BasicTensor<T>&, bool);      \
+  template BasicTensor<T> ones_like(const BasicTensor<T>&, bool);       \
+  template BasicTensor<T> arange<T>(double, double, double, bool);      \
+  template BasicTensor<T> arange<T>(double);                            \
   template BasicTensor<T> linspace<T>(double, double, Eigen::Index, bool);
 
 MSP_AUTOGRAD_FACTORY_INSTANTIATE(float)

@@ -447,6 +447,117 @@ BasicTensor<T> abs(const BasicTensor<T>& a) {
       [](const Matrix<T>& g, BackwardContext<T>& ctx) { ctx.accumulate(0, g.cwiseProduct(ctx.in(0).cwiseSign())); });
 }
 
+template <typename T>
+BasicTensor<T> sqrt(const BasicTensor<T>& a) {
+  return BasicTensor<T>::make_result("sqrt", a.value().cwiseSqrt(), {&a},
+                                     [](const Matrix<T>& g, BackwardContext<T>& ctx) {
+                                       ctx.accumulate(0, (g.array() / (T(2) * ctx.out().array())).matrix());
+                                     });
+}
+
+template <typename T>
+BasicTensor<T> log1p(const BasicTensor<T>& a) {
+  return BasicTensor<T>::make_result("log1p", a.value().array().log1p().matrix(), {&a},
+                                     [](const Matrix<T>& g, BackwardContext<T>& ctx) {
+                                       ctx.accumulate(0, (g.array() / (T(1) + ctx.in(0).array())).matrix());
+                                     });
+}
+
+template <typename T>
+BasicTensor<T> expm1(const BasicTensor<T>& a) {
+  Matrix<T> y = a.value().unaryExpr([](T x) { return std::expm1(x); });
+  return BasicTensor<T>::make_result("expm1", std::move(y), {&a}, [](const Matrix<T>& g, BackwardContext<T>& ctx) {
+    ctx.accumulate(0, (g.array() * (ctx.out().array() + T(1))).matrix());
+  });
+}
+
+template <typename T>
+BasicTensor<T> softplus(const BasicTensor<T>& a, std::type_identity_t<T> beta, std::type_identity_t<T> threshold) {
+  if (!(beta > T(0))) throw ValueError("softplus: beta must be > 0, got " + std::to_string(beta));
+  // PyTorch's kernel: x beta > threshold ? x : log1p(exp(x beta)) / beta.
+  Matrix<T> y = a.value().unaryExpr(
+      [beta, threshold](T x) { return x * beta > threshold ? x : std::log1p(std::exp(x * beta)) / beta; });
+  return BasicTensor<T>::make_result("softplus", std::move(y), {&a},
+                                     [beta, threshold](const Matrix<T>& g, BackwardContext<T>& ctx) {
+                                       const Matrix<T>& x = ctx.in(0);
+                                       Matrix<T> d(x.rows(), x.cols());
+                                       for (Eigen::Index i = 0; i < x.size(); ++i) {
+                                         const T xb = x.data()[i] * beta;
+                                         const T z = std::exp(xb);
+                                         d.data()[i] = xb > threshold ? g.data()[i] : g.data()[i] * z / (z + T(1));
+                                       }
+                                       ctx.accumulate(0, d);
+                                     });
+}
+
+template <typename T>
+BasicTensor<T> gelu(const BasicTensor<T>& a, const char* approximate) {
+  const std::string mode = approximate == nullptr ? "" : approximate;
+  if (mode != "none" && mode != "tanh") {
+    throw ValueError("gelu: approximate must be \"none\" or \"tanh\", got \"" + mode + "\"");
+  }
+  const bool tanh_form = mode == "tanh";
+  // PyTorch's constants: kBeta = sqrt(2 / pi), kKappa = 0.044715.
+  constexpr double kBeta = 0.7978845608028654;
+  constexpr double kKappa = 0.044715;
+  constexpr double kSqrtHalf = 0.7071067811865476;
+  constexpr double kInvSqrt2Pi = 0.3989422804014327;
+  Matrix<T> y = a.value().unaryExpr([tanh_form](T x) {
+    if (tanh_form) {
+      const T inner = T(kBeta) * (x + T(kKappa) * x * x * x);
+      return T(0.5) * x * (T(1) + std::tanh(inner));
+    }
+    return x * T(0.5) * (T(1) + std::erf(x * T(kSqrtHalf)));
+  });
+  return BasicTensor<T>::make_result(
+      "gelu", std::move(y), {&a}, [tanh_form](const Matrix<T>& g, BackwardContext<T>& ctx) {
+        const Matrix<T>& x = ctx.in(0);
+        Matrix<T> d(x.rows(), x.cols());
+        for (Eigen::Index i = 0; i < x.size(); ++i) {
+          const T v = x.data()[i];
+          T dy;
+          if (tanh_form) {
+            // PyTorch's GeluBackward (approximate = "tanh").
+            const T x_sq = v * v;
+            const T inner = T(kBeta) * (v + T(kKappa) * x_sq * v);
+            const T t = std::tanh(inner);
+            const T left_derivative = T(0.5) * (T(1) + t);
+            const T right_derivative = T(0.5) * v * (T(1) - t * t) * T(kBeta) * (T(1) + T(3) * T(kKappa) * x_sq);
+            dy = left_derivative + right_derivative;
+          } else {
+            const T cdf = T(0.5) * (T(1) + std::erf(v * T(kSqrtHalf)));
+            const T pdf = T(kInvSqrt2Pi) * std::exp(T(-0.5) * v * v);
+            dy = cdf + v * pdf;
+          }
+          d.data()[i] = g.data()[i] * dy;
+        }
+        ctx.accumulate(0, d);
+      });
+}
+
+template <typename T>
+BasicTensor<T> leaky_relu(const BasicTensor<T>& a, std::type_identity_t<T> negative_slope) {
+  Matrix<T> y = a.value().unaryExpr([negative_slope](T x) { return x > T(0) ? x : x * negative_slope; });
+  return BasicTensor<T>::make_result("leaky_relu", std::move(y), {&a},
+                                     [negative_slope](const Matrix<T>& g, BackwardContext<T>& ctx) {
+                                       ctx.accumulate(0, (ctx.in(0).array() > T(0)).select(g, g * negative_slope));
+                                     });
+}
+
+template <typename T>
+BasicTensor<T> elu(const BasicTensor<T>& a, std::type_identity_t<T> alpha) {
+  Matrix<T> y = a.value().unaryExpr([alpha](T x) { return x > T(0) ? x : alpha * std::expm1(x); });
+  return BasicTensor<T>::make_result("elu", std::move(y), {&a}, [alpha](const Matrix<T>& g, BackwardContext<T>& ctx) {
+    const Matrix<T>& x = ctx.in(0);
+    Matrix<T> d(x.rows(), x.cols());
+    for (Eigen::Index i = 0; i < x.size(); ++i) {
+      const T v = x.data()[i];
+      d.data()[i] = v > T(0) ? g.data()[i] : g.data()[i] * alpha * std::exp(v);
+    }
+    ctx.accumulate(0, d);
+  });
+}
+
 // --- row-wise softmax ---------------------------------------------------------
 
 template <typename T>
@@ -632,6 +743,13 @@ BasicTensor<T> pick(const BasicTensor<T>& a, const std::vector<int>& index) {
   template BasicTensor<T> pow(const BasicTensor<T>&, T);                                              \
   template BasicTensor<T> square(const BasicTensor<T>&);                                              \
   template BasicTensor<T> abs(const BasicTensor<T>&);                                                 \
+  template BasicTensor<T> sqrt(const BasicTensor<T>&);                                                \
+  template BasicTensor<T> log1p(const BasicTensor<T>&);                                               \
+  template BasicTensor<T> expm1(const BasicTensor<T>&);                                               \
+  template BasicTensor<T> softplus(const BasicTensor<T>&, T, T);                                      \
+  template BasicTensor<T> gelu(const BasicTensor<T>&, const char*);                                   \
+  template BasicTensor<T> leaky_relu(const BasicTensor<T>&, T);                                       \
+  template BasicTensor<T> elu(const BasicTensor<T>&, T);                                              \
   template BasicTensor<T> softmax(const BasicTensor<T>&);                                             \
   template BasicTensor<T> log_softmax(const BasicTensor<T>&);                                         \
   template BasicTensor<T> concat_cols(const std::vector<BasicTensor<T>>&);                            \

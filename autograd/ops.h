@@ -262,6 +262,39 @@ BasicTensor<T> square(const BasicTensor<T>& a);
 template <typename T>
 BasicTensor<T> abs(const BasicTensor<T>& a);
 
+/// sqrt(a) (torch.sqrt). d/da = g / (2 y) (inf at a = 0, as PyTorch).
+template <typename T>
+BasicTensor<T> sqrt(const BasicTensor<T>& a);
+/// log(1 + a), accurate near 0 (torch.log1p). d/da = g / (1 + a).
+template <typename T>
+BasicTensor<T> log1p(const BasicTensor<T>& a);
+/// exp(a) - 1, accurate near 0 (torch.expm1). d/da = g (y + 1).
+template <typename T>
+BasicTensor<T> expm1(const BasicTensor<T>& a);
+/// log(1 + exp(beta a)) / beta, or a where beta a > threshold
+/// (torch.nn.functional.softplus). With z = exp(beta a):
+/// d/da = g z / (z + 1), or g where beta a > threshold.
+/// ValueError for beta <= 0 (PyTorch would divide by it).
+template <typename T>
+BasicTensor<T> softplus(const BasicTensor<T>& a, std::type_identity_t<T> beta = 1,
+                        std::type_identity_t<T> threshold = 20);
+/// The Gaussian error linear unit (torch.nn.functional.gelu).
+/// approximate "none": y = a Phi(a) = a (1 + erf(a / sqrt 2)) / 2,
+/// d/da = g (Phi(a) + a phi(a)) with phi(a) = exp(-a^2 / 2) / sqrt(2 pi);
+/// approximate "tanh": y = a (1 + tanh(u)) / 2 with u = sqrt(2 / pi) (a + 0.044715 a^3),
+/// d/da = g ((1 + tanh u) / 2 + a (1 - tanh^2 u) sqrt(2 / pi) (1 + 3 0.044715 a^2) / 2).
+/// ValueError for another `approximate`.
+template <typename T>
+BasicTensor<T> gelu(const BasicTensor<T>& a, const char* approximate = "none");
+/// a where a > 0, else negative_slope a (torch.nn.functional.leaky_relu).
+/// d/da = g where a > 0, else negative_slope g.
+template <typename T>
+BasicTensor<T> leaky_relu(const BasicTensor<T>& a, std::type_identity_t<T> negative_slope = T(0.01));
+/// a where a > 0, else alpha (exp(a) - 1) (torch.nn.functional.elu).
+/// d/da = g where a > 0, else g alpha exp(a).
+template <typename T>
+BasicTensor<T> elu(const BasicTensor<T>& a, std::type_identity_t<T> alpha = 1);
+
 // --- row-wise softmax ---------------------------------------------------------
 
 /// Softmax of each row, computed as exp(a - rowmax) / sum (stable).

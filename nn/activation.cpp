@@ -1,5 +1,8 @@
 #include "nn/activation.h"
 
+#include <string>
+#include <utility>
+
 #include "autograd/ops.h"
 
 namespace nn {
@@ -16,9 +19,61 @@ typename BasicTanh<T>::Tensor BasicTanh<T>::forward(const Tensor& x) const {
   return autograd::tanh(x);
 }
 
+template <typename T>
+typename BasicSigmoid<T>::Tensor BasicSigmoid<T>::forward(const Tensor& x) const {
+  if (!x.defined()) throw Error("Sigmoid::forward: x is an undefined tensor");
+  return autograd::sigmoid(x);
+}
+
+template <typename T>
+BasicSoftplus<T>::BasicSoftplus(double beta, double threshold) : beta_(beta), threshold_(threshold) {
+  if (!(beta > 0.0)) throw Error("Softplus: beta must be > 0, got " + std::to_string(beta));
+}
+
+template <typename T>
+typename BasicSoftplus<T>::Tensor BasicSoftplus<T>::forward(const Tensor& x) const {
+  if (!x.defined()) throw Error("Softplus::forward: x is an undefined tensor");
+  return autograd::softplus(x, static_cast<T>(beta_), static_cast<T>(threshold_));
+}
+
+template <typename T>
+BasicGELU<T>::BasicGELU(std::string approximate) : approximate_(std::move(approximate)) {
+  if (approximate_ != "none" && approximate_ != "tanh") {
+    throw Error("GELU: approximate must be \"none\" or \"tanh\", got \"" + approximate_ + "\"");
+  }
+}
+
+template <typename T>
+typename BasicGELU<T>::Tensor BasicGELU<T>::forward(const Tensor& x) const {
+  if (!x.defined()) throw Error("GELU::forward: x is an undefined tensor");
+  return autograd::gelu(x, approximate_.c_str());
+}
+
+template <typename T>
+typename BasicLeakyReLU<T>::Tensor BasicLeakyReLU<T>::forward(const Tensor& x) const {
+  if (!x.defined()) throw Error("LeakyReLU::forward: x is an undefined tensor");
+  return autograd::leaky_relu(x, static_cast<T>(negative_slope_));
+}
+
+template <typename T>
+typename BasicELU<T>::Tensor BasicELU<T>::forward(const Tensor& x) const {
+  if (!x.defined()) throw Error("ELU::forward: x is an undefined tensor");
+  return autograd::elu(x, static_cast<T>(alpha_));
+}
+
 template class BasicReLU<float>;
 template class BasicReLU<double>;
 template class BasicTanh<float>;
 template class BasicTanh<double>;
+template class BasicSigmoid<float>;
+template class BasicSigmoid<double>;
+template class BasicSoftplus<float>;
+template class BasicSoftplus<double>;
+template class BasicGELU<float>;
+template class BasicGELU<double>;
+template class BasicLeakyReLU<float>;
+template class BasicLeakyReLU<double>;
+template class BasicELU<float>;
+template class BasicELU<double>;
 
 }  // namespace nn

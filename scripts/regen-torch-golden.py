@@ -391,6 +391,43 @@ def case_factories(c):
     return out
 
 
+def inputs_activations(g):
+    return {"x": L(2 * torch.randn(3, 6, generator=g)),
+            "x_positive": L(0.1 + 3 * torch.rand(3, 6, generator=g)),
+            "x_wide": L(15 * torch.randn(3, 6, generator=g)),
+            "upstream": L(torch.randn(3, 6, generator=g))}
+
+
+ACTIVATIONS = {
+    # name: (input, function)
+    "sqrt": ("x_positive", torch.sqrt),
+    "log1p": ("x_positive", torch.log1p),
+    "expm1": ("x", torch.expm1),
+    "sigmoid": ("x_wide", torch.sigmoid),
+    "softplus": ("x_wide", F.softplus),
+    "softplus_beta2_threshold5": ("x_wide", lambda x: F.softplus(x, beta=2, threshold=5)),
+    "gelu": ("x", F.gelu),
+    "gelu_tanh": ("x", lambda x: F.gelu(x, approximate="tanh")),
+    "leaky_relu": ("x", F.leaky_relu),
+    "leaky_relu_0.2": ("x", lambda x: F.leaky_relu(x, 0.2)),
+    "elu": ("x", F.elu),
+    "elu_alpha0.5": ("x", lambda x: F.elu(x, alpha=0.5)),
+}
+
+
+def case_activations(c):
+    # Each function of ACTIVATIONS on its input: y and the gradient of
+    # sum(y * upstream).
+    out = copy.deepcopy(c)
+    out["results"] = {}
+    for name, (arg, fn) in ACTIVATIONS.items():
+        x = t(c[arg], True)
+        y = fn(x)
+        (y * t(c["upstream"])).sum().backward()
+        out["results"][name] = {"input": arg, "y": L(y), "grad_x": L(x.grad)}
+    return out
+
+
 # name -> (seed offset, input generator) of the cases --add-missing can create.
 INPUTS = {
     "class_losses": (1, inputs_class_losses),
@@ -398,6 +435,7 @@ INPUTS = {
     "huber_loss": (3, inputs_huber_loss),
     "reductions_comparisons": (4, inputs_reductions_comparisons),
     "factories": (5, inputs_factories),
+    "activations": (6, inputs_activations),
 }
 
 
@@ -415,6 +453,7 @@ CASES = {
     "huber_loss": case_huber_loss,
     "reductions_comparisons": case_reductions_comparisons,
     "factories": case_factories,
+    "activations": case_activations,
 }
 
 

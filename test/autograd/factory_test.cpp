@@ -45,9 +45,8 @@ TEST(Factories, ShapesValuesAndLeaves) {
 
 template <typename T>
 void check_ranges_against_torch(double arange_tol, double linspace_tol) {
-  const json c = json::parse(msp_test::read_file(msp_test::reference_dir() / "torch_golden.json"))
-                     .at("cases")
-                     .at("factories");
+  const json c =
+      json::parse(msp_test::read_file(msp_test::reference_dir() / "torch_golden.json")).at("cases").at("factories");
   const json& r = c.at("results");
   ASSERT_EQ(c.at("arange").size(), r.at("arange").size());
   for (std::size_t k = 0; k < c.at("arange").size(); ++k) {

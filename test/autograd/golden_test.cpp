@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <functional>
 #include <string>
 #include <tuple>
 #include <type_traits>
@@ -219,5 +220,40 @@ void check_reductions_comparisons(double tol) {
 
 TEST(TorchGolden, ReductionsAndComparisonsDouble) { check_reductions_comparisons<double>(1e-12); }
 TEST(TorchGolden, ReductionsAndComparisonsFloat) { check_reductions_comparisons<float>(1e-5); }
+
+// --- activations (added case) -----------------------------------------------------
+
+template <typename T>
+void check_activations(double tol) {
+  using TT = ag::BasicTensor<T>;
+  const json& c = golden().at("activations");
+  const std::vector<std::pair<std::string, std::function<TT(const TT&)>>> ops{
+      {"sqrt", [](const TT& x) { return ag::sqrt(x); }},
+      {"log1p", [](const TT& x) { return ag::log1p(x); }},
+      {"expm1", [](const TT& x) { return ag::expm1(x); }},
+      {"sigmoid", [](const TT& x) { return ag::sigmoid(x); }},
+      {"softplus", [](const TT& x) { return ag::softplus(x); }},
+      {"softplus_beta2_threshold5", [](const TT& x) { return ag::softplus(x, 2, 5); }},
+      {"gelu", [](const TT& x) { return ag::gelu(x); }},
+      {"gelu_tanh", [](const TT& x) { return ag::gelu(x, "tanh"); }},
+      {"leaky_relu", [](const TT& x) { return ag::leaky_relu(x); }},
+      {"leaky_relu_0.2", [](const TT& x) { return ag::leaky_relu(x, 0.2); }},
+      {"elu", [](const TT& x) { return ag::elu(x); }},
+      {"elu_alpha0.5", [](const TT& x) { return ag::elu(x, 0.5); }},
+  };
+  ASSERT_EQ(c.at("results").size(), ops.size());
+  for (const auto& [name, op] : ops) {
+    SCOPED_TRACE(name);
+    const json& r = c.at("results").at(name);
+    TT x = TT::leaf(matrix(c.at(r.at("input").get<std::string>())).cast<T>(), true);
+    TT y = op(x);
+    EXPECT_TRUE(close(y.value(), matrix(r.at("y")), tol));
+    y.backward(matrix(c.at("upstream")).cast<T>());
+    EXPECT_TRUE(close(x.grad(), matrix(r.at("grad_x")), tol));
+  }
+}
+
+TEST(TorchGolden, ActivationsDouble) { check_activations<double>(1e-12); }
+TEST(TorchGolden, ActivationsFloat) { check_activations<float>(1e-5); }
 
 }  // namespace

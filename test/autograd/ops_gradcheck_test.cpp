@@ -452,4 +452,37 @@ TEST(OpsGradcheck, WhereBothBranchesAndBroadcasts) {
   EXPECT_TRUE(mat_eq(b.grad(), MatD{{0, 1}, {1, 0}}));
 }
 
+TEST(OpsGradcheck, MoreUnaryFunctions) {
+  Rng rng(42);
+  // Away from the kinks at 0 (leaky_relu, elu) and from the softplus
+  // threshold (beta x = threshold).
+  const MatD x = random_away(rng, 3, 4, 0.2, 2.5);
+  const MatD pos = random(rng, 3, 4, 0.2, 3.0);
+  const MatD wide = random_away(rng, 3, 4, 0.5, 4.0) * 6.0;  // both sides of threshold 5 with beta 2
+  const std::vector<std::pair<const char*, std::pair<Fn, MatD>>> cases = {
+      {"sqrt", {[](const std::vector<TensorD>& in) { return ag::sqrt(in[0]); }, pos}},
+      {"log1p", {[](const std::vector<TensorD>& in) { return ag::log1p(in[0]); }, x.cwiseAbs() * 0.3}},
+      {"expm1", {[](const std::vector<TensorD>& in) { return ag::expm1(in[0]); }, x}},
+      {"softplus", {[](const std::vector<TensorD>& in) { return ag::softplus(in[0]); }, x}},
+      {"softplus beta 2 threshold 5",
+       {[](const std::vector<TensorD>& in) { return ag::softplus(in[0], 2.0, 5.0); }, wide}},
+      {"gelu", {[](const std::vector<TensorD>& in) { return ag::gelu(in[0]); }, x}},
+      {"gelu tanh", {[](const std::vector<TensorD>& in) { return ag::gelu(in[0], "tanh"); }, x}},
+      {"leaky_relu", {[](const std::vector<TensorD>& in) { return ag::leaky_relu(in[0]); }, x}},
+      {"leaky_relu 0.2", {[](const std::vector<TensorD>& in) { return ag::leaky_relu(in[0], 0.2); }, x}},
+      {"elu", {[](const std::vector<TensorD>& in) { return ag::elu(in[0]); }, x}},
+      {"elu alpha 0.5", {[](const std::vector<TensorD>& in) { return ag::elu(in[0], 0.5); }, x}},
+  };
+  for (const auto& [name, c] : cases) {
+    SCOPED_TRACE(name);
+    EXPECT_TRUE(gradcheck_ok(c.first, {param(c.second)}));
+  }
+  EXPECT_THROW(ag::softplus(param(x), 0.0), ag::ValueError);
+  EXPECT_THROW(ag::gelu(param(x), "erf"), ag::ValueError);
+  // The kinks take PyTorch's side: leaky_relu and elu use the negative branch at 0.
+  TensorD z = param(MatD::Zero(1, 2));
+  ag::sum(ag::leaky_relu(z, 0.25)).backward();
+  EXPECT_TRUE(mat_eq(z.grad(), MatD::Constant(1, 2, 0.25)));
+}
+
 }  // namespace
