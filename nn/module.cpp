@@ -1,5 +1,8 @@
 #include "nn/module.h"
 
+#include <mutex>
+#include <vector>
+
 namespace nn {
 
 template <typename T>
@@ -89,6 +92,65 @@ template <typename T>
 void BasicModule<T>::train(bool on) {
   training_ = on;
   for (auto& [n, m] : children_) m->train(on);
+}
+
+// Note [moving modules]
+// A child registered by reference is usually a member: moving the parent
+// (a derived class's implicit move constructor) first runs this base move
+// constructor, then move-constructs the members at their new addresses. The
+// base cannot see those addresses, so it leaves a relocation record {old
+// parent, new parent}; each member's own move constructor, which runs next,
+// finds the record whose new parent lists the member's old address as a
+// child and points that entry at itself. Children that are not members are
+// not moved (heap objects, external modules) and keep their address, which
+// stays correct. A record lives until either parent is destroyed; the list is
+// global (with a mutex), so a module destroyed on another thread still
+// removes its records.
+namespace {
+
+struct Relocation {
+  const void* old_parent;
+  void* new_parent;
+};
+
+std::mutex& relocation_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+std::vector<Relocation>& relocations() {
+  static std::vector<Relocation> r;
+  return r;
+}
+
+}  // namespace
+
+template <typename T>
+BasicModule<T>::BasicModule(BasicModule&& other)
+    : params_(std::move(other.params_)), children_(other.children_), training_(other.training_) {
+  other.params_.clear();
+  const std::lock_guard<std::mutex> lock(relocation_mutex());
+  // If this module is a member of a parent being moved, rebase the parent's entry.
+  for (auto it = relocations().rbegin(); it != relocations().rend(); ++it) {
+    auto* parent = static_cast<BasicModule*>(it->new_parent);
+    bool found = false;
+    for (auto& [n, m] : parent->children_) {
+      if (m == &other) {
+        m = this;
+        found = true;
+      }
+    }
+    if (found) break;
+  }
+  if (!children_.empty()) relocations().push_back(Relocation{&other, this});
+}
+
+template <typename T>
+BasicModule<T>::~BasicModule() {
+  const std::lock_guard<std::mutex> lock(relocation_mutex());
+  auto& r = relocations();
+  if (r.empty()) return;
+  std::erase_if(r, [this](const Relocation& x) { return x.old_parent == this || x.new_parent == this; });
 }
 
 template class BasicModule<float>;

@@ -28,11 +28,20 @@ class BasicModule {
   using Mat = autograd::Matrix<T>;
 
   BasicModule() = default;
-  virtual ~BasicModule() = default;
+  virtual ~BasicModule();
   // Parameters are shared handles: copying a module would silently alias
-  // its weights, so modules are neither copyable nor movable.
+  // its weights, so modules are not copyable.
   BasicModule(const BasicModule&) = delete;
   BasicModule& operator=(const BasicModule&) = delete;
+  /// Moves the parameters (the same tensors: an optimizer built on them keeps
+  /// working) and the children. Children that are members of the moved
+  /// module follow it (Note [moving modules]); children on the heap (a
+  /// Sequential's, a ModuleList's, a std::unique_ptr member's) stay where
+  /// they are. So `std::vector<nn::Linear>` and a vector of user modules
+  /// work. The moved-from module has no parameters. Not assignable.
+  // Not noexcept: it records a relocation, which allocates.
+  BasicModule(BasicModule&& other);  // NOLINT(performance-noexcept-move-constructor)
+  BasicModule& operator=(BasicModule&&) = delete;
 
   /// Registers a leaf tensor as a trainable parameter under `name` and returns
   /// the handle (sets requires_grad). Throws nn::Error for an empty, dotted or

@@ -13,6 +13,7 @@
 #include "nn/linear.h"
 #include "nn/lstm.h"
 #include "nn/module.h"
+#include "nn/module_list.h"
 #include "nn/optim/adam.h"
 #include "nn/optim/optimizer.h"
 #include "nn/optim/rmsprop.h"

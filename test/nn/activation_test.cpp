@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include <memory>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -30,7 +30,6 @@ TYPED_TEST(ActivationGolden, ModulesMatchTorch) {
   using T = TypeParam;
   using Tensor = autograd::BasicTensor<T>;
   const json& c = golden_case("activations");
-  std::vector<std::pair<std::string, std::unique_ptr<nn::BasicModule<T>>>> modules;
   nn::BasicSigmoid<T> sigmoid;
   nn::BasicSoftplus<T> softplus;
   nn::BasicSoftplus<T> softplus2(2.0, 5.0);
@@ -80,8 +79,8 @@ TEST(ActivationModules, InASequentialWithGradcheck) {
     l2.parameter("weight") = in[1];
     return net.forward(autograd::TensorD::constant(x));
   };
-  const auto r = autograd::gradcheck(fn, {autograd::TensorD::leaf(l1.weight().value(), true),
-                                          autograd::TensorD::leaf(l2.weight().value(), true)});
+  const auto r = autograd::gradcheck(
+      fn, {autograd::TensorD::leaf(l1.weight().value(), true), autograd::TensorD::leaf(l2.weight().value(), true)});
   EXPECT_TRUE(r) << r.report;
   EXPECT_THROW(nn::GELU("erf"), nn::Error);
   EXPECT_THROW(nn::Softplus(0.0), nn::Error);
