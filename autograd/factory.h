@@ -9,7 +9,9 @@
 /// from the generator they are given, never from a global one.
 
 #include <cmath>
+#include <string>
 #include <type_traits>
+#include <utility>
 
 #include "autograd/error.h"
 #include "autograd/random.h"

@@ -125,10 +125,12 @@ std::vector<Relocation>& relocations() {
 
 }  // namespace
 
+// Not noexcept: recording the relocation allocates (see module.h).
 template <typename T>
-BasicModule<T>::BasicModule(BasicModule&& other)
-    : params_(std::move(other.params_)), children_(other.children_), training_(other.training_) {
+BasicModule<T>::BasicModule(BasicModule&& other)  // NOLINT(performance-noexcept-move-constructor)
+    : params_(std::move(other.params_)), children_(std::move(other.children_)), training_(other.training_) {
   other.params_.clear();
+  other.children_.clear();
   const std::lock_guard<std::mutex> lock(relocation_mutex());
   // If this module is a member of a parent being moved, rebase the parent's entry.
   for (auto it = relocations().rbegin(); it != relocations().rend(); ++it) {

@@ -38,7 +38,8 @@ class BasicModule {
   /// module follow it (Note [moving modules]); children on the heap (a
   /// Sequential's, a ModuleList's, a std::unique_ptr member's) stay where
   /// they are. So `std::vector<nn::Linear>` and a vector of user modules
-  /// work. The moved-from module has no parameters. Not assignable.
+  /// work. The moved-from module has no parameters and no children. Not
+  /// assignable.
   // Not noexcept: it records a relocation, which allocates.
   BasicModule(BasicModule&& other);  // NOLINT(performance-noexcept-move-constructor)
   BasicModule& operator=(BasicModule&&) = delete;

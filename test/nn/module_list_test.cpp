@@ -72,7 +72,8 @@ TEST(ModuleList, ConfigurableDepthTrainsNamesAndSavesLikePyTorch) {
     ASSERT_EQ(names.size(), 2u * (depth + 1));
     EXPECT_EQ(names[0].first, "layers.0.weight");
     EXPECT_EQ(names.back().first, "layers." + std::to_string(depth) + ".bias");
-    const auto [first, last] = train(net, [&net](const TensorD& x) { return net.forward(x); }, d, 200);
+    const auto [first, last] = train(
+        net, [&net](const TensorD& x) { return net.forward(x); }, d, 200);
     EXPECT_LT(last, 0.5 * first);
 
     nn_test::TempDir dir;
@@ -155,7 +156,8 @@ TEST(MovableModules, VectorOfUserModulesFollowsItsMembers) {
   }
   EXPECT_EQ(net.named_parameters().size(), 4u + 5u * 4u);
   EXPECT_EQ(&net.parameter("block4.fc2.bias"), &net.blocks[4].fc2.bias());
-  const auto [first, last] = train(net, [&net](const TensorD& x) { return net.forward(x); }, d, 200);
+  const auto [first, last] = train(
+      net, [&net](const TensorD& x) { return net.forward(x); }, d, 200);
   EXPECT_LT(last, 0.5 * first);
 
   nn_test::TempDir dir;
