@@ -7,7 +7,12 @@ the outputs with the installed torch in float64, and compares them with the
 committed values: it prints the worst absolute deviation of every case and
 exits 1 if any exceeds the tolerance (default 1e-12), 0 otherwise.
 
-    python3 scripts/regen-torch-golden.py [--file F] [--tol 1e-12] [--write OUT]
+    python3 scripts/regen-torch-golden.py [--file F] [--tol 1e-12] [--write OUT] [--add-missing]
+
+--add-missing first adds every case of INPUTS the file does not have yet
+(inputs drawn from a generator seeded with the file's seed plus the case's
+offset, outputs from its function) and rewrites --file, leaving every other
+case as it was, then checks as usual.
 
 --write OUT writes the recomputed file (same inputs, same layout: json.dumps
 with indent=1, which is byte for byte the committed file's layout) with the
@@ -206,6 +211,234 @@ def case_reinforce_reference_loss(c):
     return out
 
 
+# --------------------------------------------------------------------------
+# Cases added after the file was delivered (issue 30): their inputs are drawn
+# here from a torch.Generator seeded with the file's seed plus the case's
+# offset (INPUTS), so --add-missing can create them; their outputs come from
+# the case functions like every other case.
+
+REDUCTIONS = ("none", "mean", "sum")
+F = torch.nn.functional
+
+
+def _grads(loss, upstream, *leaves):
+    """Backward of loss (times upstream for reduction none); the leaves' grads."""
+    (loss if upstream is None else (loss * upstream).sum()).backward()
+    return [L(x.grad) if x.grad is not None else None for x in leaves]
+
+
+def inputs_class_losses(g):
+    n, k = 6, 4
+    return {"logits": L(2 * torch.randn(n, k, generator=g)),
+            "target": torch.randint(0, k, (n,), generator=g).tolist(),
+            "weight": L(0.5 + torch.rand(k, generator=g)),
+            "label_smoothing": 0.15,
+            "upstream": L(torch.randn(n, generator=g))}
+
+
+def case_class_losses(c):
+    # cross_entropy(logits, target) and nll_loss(logits, target) (the logits
+    # taken as log-probabilities) with and without the class weights and the
+    # label smoothing, each with reduction none, mean and sum. `loss` is the
+    # loss; `grad_input` the gradient of the loss (mean, sum) or of
+    # sum(loss * upstream) (none).
+    out = copy.deepcopy(c)
+    target = torch.tensor(c["target"], dtype=torch.long)
+    weight, s = t(c["weight"]), c["label_smoothing"]
+    variants = {
+        "cross_entropy": lambda x, r: F.cross_entropy(x, target, reduction=r),
+        "cross_entropy_weighted": lambda x, r: F.cross_entropy(x, target, weight=weight, reduction=r),
+        "cross_entropy_smoothed": lambda x, r: F.cross_entropy(x, target, reduction=r, label_smoothing=s),
+        "cross_entropy_weighted_smoothed":
+            lambda x, r: F.cross_entropy(x, target, weight=weight, reduction=r, label_smoothing=s),
+        "nll_loss": lambda x, r: F.nll_loss(x, target, reduction=r),
+        "nll_loss_weighted": lambda x, r: F.nll_loss(x, target, weight=weight, reduction=r),
+    }
+    out["results"] = {}
+    for name, fn in variants.items():
+        out["results"][name] = {}
+        for r in REDUCTIONS:
+            x = t(c["logits"], True)
+            loss = fn(x, r)
+            (gx,) = _grads(loss, t(c["upstream"]) if r == "none" else None, x)
+            out["results"][name][r] = {"loss": L(loss), "grad_input": gx}
+    return out
+
+
+def inputs_binary_losses(g):
+    n, k = 5, 3
+    return {"probs": L(torch.sigmoid(2 * torch.randn(n, k, generator=g))),
+            "logits": L(4 * torch.randn(n, k, generator=g)),
+            "target": L(torch.rand(n, k, generator=g)),
+            "weight": L(0.5 + torch.rand(1, k, generator=g)),
+            "pos_weight": L(0.5 + 2 * torch.rand(1, k, generator=g)),
+            "upstream": L(torch.randn(n, k, generator=g))}
+
+
+def case_binary_losses(c):
+    # binary_cross_entropy(probs, target) and
+    # binary_cross_entropy_with_logits(logits, target), plain and with the
+    # [1 x k] weight (and pos_weight for the logits form); soft targets in
+    # [0, 1]. Per reduction: loss, grad_input, grad_target (of the loss, or of
+    # sum(loss * upstream) for none).
+    out = copy.deepcopy(c)
+    w, pw = t(c["weight"]), t(c["pos_weight"])
+    variants = {
+        "binary_cross_entropy": ("probs", lambda x, y, r: F.binary_cross_entropy(x, y, reduction=r)),
+        "binary_cross_entropy_weighted":
+            ("probs", lambda x, y, r: F.binary_cross_entropy(x, y, weight=w, reduction=r)),
+        "binary_cross_entropy_with_logits":
+            ("logits", lambda x, y, r: F.binary_cross_entropy_with_logits(x, y, reduction=r)),
+        "binary_cross_entropy_with_logits_weighted":
+            ("logits", lambda x, y, r: F.binary_cross_entropy_with_logits(x, y, weight=w, pos_weight=pw,
+                                                                           reduction=r)),
+    }
+    out["results"] = {}
+    for name, (arg, fn) in variants.items():
+        out["results"][name] = {}
+        for r in REDUCTIONS:
+            x, y = t(c[arg], True), t(c["target"], True)
+            loss = fn(x, y, r)
+            gx, gy = _grads(loss, t(c["upstream"]) if r == "none" else None, x, y)
+            out["results"][name][r] = {"loss": L(loss), "grad_input": gx, "grad_target": gy}
+    return out
+
+
+def inputs_huber_loss(g):
+    n, k = 4, 5
+    return {"input": L(torch.randn(n, k, generator=g)), "target": L(torch.randn(n, k, generator=g)),
+            "delta": 0.7, "upstream": L(torch.randn(n, k, generator=g))}
+
+
+def case_huber_loss(c):
+    # huber_loss(input, target, delta) per reduction: loss, grad_input,
+    # grad_target (of the loss, or of sum(loss * upstream) for none).
+    out = copy.deepcopy(c)
+    out["results"] = {}
+    for r in REDUCTIONS:
+        x, y = t(c["input"], True), t(c["target"], True)
+        loss = F.huber_loss(x, y, reduction=r, delta=c["delta"])
+        gx, gy = _grads(loss, t(c["upstream"]) if r == "none" else None, x, y)
+        out["results"][r] = {"loss": L(loss), "grad_input": gx, "grad_target": gy}
+    return out
+
+
+def inputs_reductions_comparisons(g):
+    x = torch.randn(4, 5, generator=g)
+    y = torch.where(torch.rand(4, 5, generator=g) < 0.3, x, torch.randn(4, 5, generator=g))
+    return {"x": L(x), "y": L(y),
+            "ties": L(torch.randint(0, 3, (3, 4), generator=g).to(F64)),
+            "row": L(torch.randn(1, 5, generator=g)),
+            "mask": L((torch.rand(4, 5, generator=g) > 0.5).to(F64)),
+            "upstream": L(torch.randn(4, 5, generator=g)),
+            "upstream_dim0": L(torch.randn(5, generator=g)), "upstream_dim1": L(torch.randn(4, generator=g))}
+
+
+def case_reductions_comparisons(c):
+    # argmax/argmin of x (flat, and along dims 0 and 1 with keepdim), max/min
+    # of x and of ties (an integer-valued matrix with repeated values) with
+    # the gradient of the value, and along each dim the values, indices and
+    # the gradient of sum(values * upstream_dimD); the six comparisons of x
+    # with y, with row (broadcast) and with 0; where(mask, x, row) with the
+    # gradients of sum(result * upstream) for x and row.
+    out = copy.deepcopy(c)
+    x = t(c["x"])
+    r = {}
+    for fn in ("argmax", "argmin"):
+        op = getattr(torch, fn)
+        r[fn] = {"all": L(op(x)), "dim0": L(op(x, 0)), "dim1": L(op(x, 1)),
+                 "dim0_keepdim": L(op(x, 0, keepdim=True)), "dim1_keepdim": L(op(x, 1, keepdim=True))}
+        r[fn + "_ties"] = {"all": L(op(t(c["ties"]))), "dim0": L(op(t(c["ties"]), 0)),
+                           "dim1": L(op(t(c["ties"]), 1))}
+    for fn in ("max", "min"):
+        op = getattr(torch, fn)
+        for src in ("x", "ties"):
+            a = t(c[src], True)
+            v = op(a)
+            v.backward()
+            r[f"{fn}_{src}"] = {"value": L(v), "grad": L(a.grad)}
+        for dim in (0, 1):
+            a = t(c["x"], True)
+            v, i = op(a, dim)
+            (v * t(c[f"upstream_dim{dim}"])).sum().backward()
+            r[f"{fn}_dim{dim}"] = {"values": L(v), "indices": L(i), "grad": L(a.grad)}
+    y, row = t(c["y"]), t(c["row"])
+    for fn in ("eq", "ne", "gt", "lt", "ge", "le"):
+        op = getattr(torch, fn)
+        r[fn] = {"y": L(op(x, y).to(F64)), "row": L(op(x, row).to(F64)), "zero": L(op(x, 0.0).to(F64))}
+    a, b = t(c["x"], True), t(c["row"], True)
+    w = torch.where(t(c["mask"]) != 0, a, b)
+    (w * t(c["upstream"])).sum().backward()
+    r["where"] = {"y": L(w), "grad_a": L(a.grad), "grad_b": L(b.grad)}
+    out["results"] = r
+    return out
+
+
+def inputs_factories(g):
+    # Arguments, not random numbers: ranges with fractional and negative
+    # steps, a count that is not a whole number of steps, and linspaces of
+    # odd and even lengths (the kernel counts down from `end` in the second half).
+    return {"arange": [[0, 5, 1], [1, 2.5, 0.5], [-1, 1, 0.3], [3, -2, -0.7], [0, 0.9, 0.1]],
+            "linspace": [[0, 1, 5], [-2, 3, 8], [1, -1, 7], [0.1, 0.7, 2], [2, 5, 1]]}
+
+
+def case_factories(c):
+    # torch.arange(start, end, step) and torch.linspace(start, end, steps) in
+    # float64 for each argument list.
+    out = copy.deepcopy(c)
+    out["results"] = {"arange": [L(torch.arange(a, b, s, dtype=F64)) for a, b, s in c["arange"]],
+                      "linspace": [L(torch.linspace(a, b, n, dtype=F64)) for a, b, n in c["linspace"]]}
+    return out
+
+
+def inputs_activations(g):
+    return {"x": L(2 * torch.randn(3, 6, generator=g)),
+            "x_positive": L(0.1 + 3 * torch.rand(3, 6, generator=g)),
+            "x_wide": L(15 * torch.randn(3, 6, generator=g)),
+            "upstream": L(torch.randn(3, 6, generator=g))}
+
+
+ACTIVATIONS = {
+    # name: (input, function)
+    "sqrt": ("x_positive", torch.sqrt),
+    "log1p": ("x_positive", torch.log1p),
+    "expm1": ("x", torch.expm1),
+    "sigmoid": ("x_wide", torch.sigmoid),
+    "softplus": ("x_wide", F.softplus),
+    "softplus_beta2_threshold5": ("x_wide", lambda x: F.softplus(x, beta=2, threshold=5)),
+    "gelu": ("x", F.gelu),
+    "gelu_tanh": ("x", lambda x: F.gelu(x, approximate="tanh")),
+    "leaky_relu": ("x", F.leaky_relu),
+    "leaky_relu_0.2": ("x", lambda x: F.leaky_relu(x, 0.2)),
+    "elu": ("x", F.elu),
+    "elu_alpha0.5": ("x", lambda x: F.elu(x, alpha=0.5)),
+}
+
+
+def case_activations(c):
+    # Each function of ACTIVATIONS on its input: y and the gradient of
+    # sum(y * upstream).
+    out = copy.deepcopy(c)
+    out["results"] = {}
+    for name, (arg, fn) in ACTIVATIONS.items():
+        x = t(c[arg], True)
+        y = fn(x)
+        (y * t(c["upstream"])).sum().backward()
+        out["results"][name] = {"input": arg, "y": L(y), "grad_x": L(x.grad)}
+    return out
+
+
+# name -> (seed offset, input generator) of the cases --add-missing can create.
+INPUTS = {
+    "class_losses": (1, inputs_class_losses),
+    "binary_losses": (2, inputs_binary_losses),
+    "huber_loss": (3, inputs_huber_loss),
+    "reductions_comparisons": (4, inputs_reductions_comparisons),
+    "factories": (5, inputs_factories),
+    "activations": (6, inputs_activations),
+}
+
+
 CASES = {
     "linear": case_linear,
     "elementwise": case_elementwise,
@@ -215,6 +448,12 @@ CASES = {
     "lstm": case_lstm,
     "optim": case_optim,
     "reinforce_reference_loss": case_reinforce_reference_loss,
+    "class_losses": case_class_losses,
+    "binary_losses": case_binary_losses,
+    "huber_loss": case_huber_loss,
+    "reductions_comparisons": case_reductions_comparisons,
+    "factories": case_factories,
+    "activations": case_activations,
 }
 
 
@@ -248,6 +487,9 @@ def main():
     ap.add_argument("--file", default=os.path.join(root, "test", "data", "reference", "torch_golden.json"))
     ap.add_argument("--tol", type=float, default=1e-12, help="largest absolute deviation accepted (1e-12)")
     ap.add_argument("--write", metavar="OUT", help="write the recomputed file to OUT")
+    ap.add_argument("--add-missing", action="store_true",
+                    help="add each case of INPUTS that the file lacks (inputs drawn from the file's seed plus the "
+                         "case's offset, outputs computed) and rewrite --file with every other case untouched")
     args = ap.parse_args()
     try:
         with open(args.file) as f:
@@ -255,6 +497,19 @@ def main():
     except (OSError, ValueError) as e:
         sys.stderr.write(f"regen-torch-golden: cannot read {args.file}: {e}\n")
         return 2
+    if args.add_missing:
+        added = [name for name in INPUTS if name not in golden["cases"]]
+        for name in added:
+            offset, make = INPUTS[name]
+            gen = torch.Generator().manual_seed(golden["seed"] + offset)
+            golden["cases"][name] = CASES[name](make(gen))
+        try:
+            with open(args.file, "w") as f:
+                f.write(json.dumps(golden, indent=1))
+        except OSError as e:
+            sys.stderr.write(f"regen-torch-golden: cannot write {args.file}: {e}\n")
+            return 4
+        print("added " + (", ".join(added) if added else "nothing (every case is there)") + f" to {args.file}")
     unknown = set(golden["cases"]) - set(CASES)
     if unknown:
         sys.stderr.write("regen-torch-golden: no recipe for case(s) " + ", ".join(sorted(unknown)) + "\n")
