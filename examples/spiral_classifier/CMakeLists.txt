@@ -2,7 +2,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(msp_example_spiral_classifier LANGUAGES CXX)
 
-find_package(msp 0.1 REQUIRED COMPONENTS nn)
+find_package(msp 0.2 REQUIRED COMPONENTS nn)
 
 add_executable(spiral_classifier main.cpp)
 # msp::nn brings its headers, its dependencies and C++20.
