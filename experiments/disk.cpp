@@ -19,14 +19,15 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Measured on logs of all four environments (docs/performance.md,
-// "Compressed logs"): the mean bytes of a line of each kind, and the
-// compressed size over the plain size, 0.11 (a long MazeBase log) to 0.21
-// (300 CartPole episodes). The ratio taken is the larger end's neighbour,
-// so that short runs are not underestimated by much more than long ones
-// are overestimated.
+// Measured on the logs of the paper and control grids (docs/performance.md,
+// "Compressed logs", scripts/measure-grids.sh): the mean bytes of a line of
+// each kind (MazeBase: target 106, self-play 130, update 246), and the
+// compressed size over the plain size at the log's zstd level (6): 0.084 for
+// a 700K-episode MazeBase log, 0.092 for the 6x6 self-play control, 0.22
+// for a batch-1 MountainCar log (its update lines' float digits). The ratio
+// taken lies between, so that neither end is off by 2x.
 constexpr double kTargetLine = 100, kSelfplayLine = 130, kUpdateLine = 240;
-constexpr double kLogRatio = 0.18;
+constexpr double kLogRatio = 0.13;
 // A compressed checkpoint over the raw bytes of its parameters and their two
 // Adam moments (0.38 for a MazeBase memory run, 0.36 without self-play: the
 // first layer's random weights do not compress, its unused moments do),
