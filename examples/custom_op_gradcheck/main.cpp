@@ -1,11 +1,12 @@
 // A user-written autograd op and its gradient check.
 //
-// softplus(x) = log(1 + exp(x)), computed stably as max(x, 0) + log1p(exp(-|x|)),
+// my_softplus(x) = log(1 + exp(x)), computed stably as max(x, 0) + log1p(exp(-|x|)),
 // with derivative sigmoid(x). An op is one function: compute the value,
 // record the backward formula beside it (make_result; see docs/adding-an-op.md
 // in the msp sources). gradcheck compares the Jacobian from backward with
-// central differences; it must pass for softplus, alone and inside a
-// composite, and must catch the same op with a wrong derivative.
+// central differences; it must pass for my_softplus, alone and inside a
+// composite, and must catch the same op with a wrong derivative. msp has its
+// own autograd::softplus since 0.2; the user's op must agree with it.
 // Exits 0 on success, 1 on failure.
 #include <algorithm>
 #include <cmath>
@@ -23,10 +24,10 @@ using autograd::Matrix;
 /// softplus(a) elementwise. d/da = g * sigmoid(a). With `wrong`, the
 /// backward forgets the sigmoid (d/da = g), for gradcheck to catch.
 template <typename T>
-BasicTensor<T> softplus(const BasicTensor<T>& a, bool wrong = false) {
+BasicTensor<T> my_softplus(const BasicTensor<T>& a, bool wrong = false) {
   Matrix<T> v = a.value().unaryExpr([](T x) { return std::max(x, T(0)) + std::log1p(std::exp(-std::abs(x))); });
   return BasicTensor<T>::make_result(
-      "softplus", std::move(v), {&a}, [wrong](const Matrix<T>& g, BackwardContext<T>& ctx) {
+      "my_softplus", std::move(v), {&a}, [wrong](const Matrix<T>& g, BackwardContext<T>& ctx) {
         if (!ctx.wants(0)) return;
         if (wrong) {
           ctx.accumulate(0, g);
@@ -55,23 +56,28 @@ int main() {
     if (!as_expected) ++failures;
   };
 
-  check("softplus", true, autograd::gradcheck([](const Fn& in) { return softplus(in[0]); }, inputs));
-  check("sum(softplus(x W) * x W)", true,
+  check("my_softplus", true, autograd::gradcheck([](const Fn& in) { return my_softplus(in[0]); }, inputs));
+  check("sum(my_softplus(x W) * x W)", true,
         autograd::gradcheck(
             [](const Fn& in) {
               const TensorD h = autograd::matmul(in[0], in[1]);
-              return autograd::sum(softplus(h) * h);
+              return autograd::sum(my_softplus(h) * h);
             },
             inputs));
-  check("softplus with a wrong derivative", false,
-        autograd::gradcheck([](const Fn& in) { return softplus(in[0], /*wrong=*/true); }, inputs));
+  check("my_softplus with a wrong derivative", false,
+        autograd::gradcheck([](const Fn& in) { return my_softplus(in[0], /*wrong=*/true); }, inputs));
 
   // The float instantiation of the same op agrees with double to float precision.
   const autograd::Tensor xf = autograd::Tensor::constant(x.cast<float>());
   const double diff =
-      (softplus(xf).value().cast<double>() - softplus(TensorD::constant(x)).value()).cwiseAbs().maxCoeff();
+      (my_softplus(xf).value().cast<double>() - my_softplus(TensorD::constant(x)).value()).cwiseAbs().maxCoeff();
   std::printf("custom_op_gradcheck: float vs double max |difference| %.3g\n", diff);
   if (!(diff < 1e-6)) ++failures;
+  // ... and with msp's own softplus.
+  const TensorD xd = TensorD::constant(x);
+  const double vs_msp = (my_softplus(xd).value() - autograd::softplus(xd).value()).cwiseAbs().maxCoeff();
+  std::printf("custom_op_gradcheck: against autograd::softplus max |difference| %.3g\n", vs_msp);
+  if (!(vs_msp < 1e-12)) ++failures;
 
   if (failures > 0) {
     std::printf("custom_op_gradcheck: FAILED (%d)\n", failures);
