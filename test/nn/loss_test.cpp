@@ -29,13 +29,13 @@ using nn_test::near;
 using nn_test::near_scalar;
 using nn_test::row;
 
-MatD random(std::mt19937_64& rng, Eigen::Index r, Eigen::Index c, double lo = -1.0, double hi = 1.0) {
+MatD uniform_matrix(std::mt19937_64& rng, Eigen::Index r, Eigen::Index c, double lo = -1.0, double hi = 1.0) {
   MatD m(r, c);
   for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = lo + (hi - lo) * nn::init::uniform01(rng);
   return m;
 }
 
-TensorD leaf(const MatD& m) { return TensorD::leaf(m, true); }
+TensorD loss_leaf(const MatD& m) { return TensorD::leaf(m, true); }
 
 const Reduction kReductions[] = {Reduction::None, Reduction::Mean, Reduction::Sum};
 
@@ -45,7 +45,7 @@ std::string name_of(Reduction r) { return r == Reduction::None ? "none" : r == R
 
 TEST(LossGradcheck, CrossEntropyEveryOption) {
   std::mt19937_64 rng(11);
-  const MatD x = random(rng, 5, 4, -2.0, 2.0);
+  const MatD x = uniform_matrix(rng, 5, 4, -2.0, 2.0);
   const std::vector<int> target{0, 3, 1, 1, 2};
   for (const Reduction r : kReductions) {
     for (const bool weighted : {false, true}) {
@@ -54,7 +54,8 @@ TEST(LossGradcheck, CrossEntropyEveryOption) {
         CrossEntropyOptions o = CrossEntropyOptions().reduction(r).label_smoothing(s);
         if (weighted) o.weight({0.5, 2.0, 1.0, 0.25});
         const auto res = autograd::gradcheck(
-            [&](const std::vector<TensorD>& in) { return nn::functional::cross_entropy(in[0], target, o); }, {leaf(x)});
+            [&](const std::vector<TensorD>& in) { return nn::functional::cross_entropy(in[0], target, o); },
+            {loss_leaf(x)});
         EXPECT_TRUE(res) << res.report;
       }
     }
@@ -63,7 +64,7 @@ TEST(LossGradcheck, CrossEntropyEveryOption) {
 
 TEST(LossGradcheck, NllLoss) {
   std::mt19937_64 rng(12);
-  const MatD x = random(rng, 4, 3);
+  const MatD x = uniform_matrix(rng, 4, 3);
   const std::vector<int> target{2, 0, 2, 1};
   for (const Reduction r : kReductions) {
     for (const bool weighted : {false, true}) {
@@ -71,7 +72,7 @@ TEST(LossGradcheck, NllLoss) {
       NLLLossOptions o = NLLLossOptions().reduction(r);
       if (weighted) o.weight({3.0, 0.5, 1.5});
       const auto res = autograd::gradcheck(
-          [&](const std::vector<TensorD>& in) { return nn::functional::nll_loss(in[0], target, o); }, {leaf(x)});
+          [&](const std::vector<TensorD>& in) { return nn::functional::nll_loss(in[0], target, o); }, {loss_leaf(x)});
       EXPECT_TRUE(res) << res.report;
     }
   }
@@ -79,9 +80,9 @@ TEST(LossGradcheck, NllLoss) {
 
 TEST(LossGradcheck, BinaryCrossEntropyInputAndTarget) {
   std::mt19937_64 rng(13);
-  const MatD p = random(rng, 4, 3, 0.05, 0.95);
-  const MatD t = random(rng, 4, 3, 0.0, 1.0);
-  const TensorD w = TensorD::constant(random(rng, 1, 3, 0.5, 2.0));
+  const MatD p = uniform_matrix(rng, 4, 3, 0.05, 0.95);
+  const MatD t = uniform_matrix(rng, 4, 3, 0.0, 1.0);
+  const TensorD w = TensorD::constant(uniform_matrix(rng, 1, 3, 0.5, 2.0));
   for (const Reduction r : kReductions) {
     for (const bool weighted : {false, true}) {
       SCOPED_TRACE(name_of(r) + (weighted ? " weighted" : ""));
@@ -89,7 +90,7 @@ TEST(LossGradcheck, BinaryCrossEntropyInputAndTarget) {
           [&](const std::vector<TensorD>& in) {
             return nn::functional::binary_cross_entropy(in[0], in[1], r, weighted ? w : TensorD());
           },
-          {leaf(p), leaf(t)});
+          {loss_leaf(p), loss_leaf(t)});
       EXPECT_TRUE(res) << res.report;
     }
   }
@@ -97,10 +98,10 @@ TEST(LossGradcheck, BinaryCrossEntropyInputAndTarget) {
 
 TEST(LossGradcheck, BinaryCrossEntropyWithLogitsInputAndTarget) {
   std::mt19937_64 rng(14);
-  const MatD x = random(rng, 4, 3, -6.0, 6.0);
-  const MatD t = random(rng, 4, 3, 0.0, 1.0);
-  const TensorD w = TensorD::constant(random(rng, 4, 1, 0.5, 2.0));   // per sample
-  const TensorD pw = TensorD::constant(random(rng, 1, 3, 0.5, 3.0));  // per class
+  const MatD x = uniform_matrix(rng, 4, 3, -6.0, 6.0);
+  const MatD t = uniform_matrix(rng, 4, 3, 0.0, 1.0);
+  const TensorD w = TensorD::constant(uniform_matrix(rng, 4, 1, 0.5, 2.0));   // per sample
+  const TensorD pw = TensorD::constant(uniform_matrix(rng, 1, 3, 0.5, 3.0));  // per class
   for (const Reduction r : kReductions) {
     for (const bool weighted : {false, true}) {
       SCOPED_TRACE(name_of(r) + (weighted ? " weighted" : ""));
@@ -109,7 +110,7 @@ TEST(LossGradcheck, BinaryCrossEntropyWithLogitsInputAndTarget) {
             return weighted ? nn::functional::binary_cross_entropy_with_logits(in[0], in[1], r, w, pw)
                             : nn::functional::binary_cross_entropy_with_logits(in[0], in[1], r);
           },
-          {leaf(x), leaf(t)});
+          {loss_leaf(x), loss_leaf(t)});
       EXPECT_TRUE(res) << res.report;
     }
   }
@@ -118,7 +119,7 @@ TEST(LossGradcheck, BinaryCrossEntropyWithLogitsInputAndTarget) {
 TEST(LossGradcheck, HuberInputAndTarget) {
   std::mt19937_64 rng(15);
   // Differences kept away from the kinks at |d| = delta.
-  const MatD a = random(rng, 3, 4, -2.0, 2.0);
+  const MatD a = uniform_matrix(rng, 3, 4, -2.0, 2.0);
   MatD b = a;
   const double delta = 0.8;
   for (Eigen::Index i = 0; i < b.size(); ++i) {
@@ -129,7 +130,7 @@ TEST(LossGradcheck, HuberInputAndTarget) {
     SCOPED_TRACE(name_of(r));
     const auto res = autograd::gradcheck(
         [&](const std::vector<TensorD>& in) { return nn::functional::huber_loss(in[0], in[1], r, delta); },
-        {leaf(a), leaf(b)});
+        {loss_leaf(a), loss_leaf(b)});
     EXPECT_TRUE(res) << res.report;
   }
 }
@@ -138,7 +139,7 @@ TEST(LossGradcheck, HuberInputAndTarget) {
 
 TEST(Losses, CrossEntropyIsNllOfLogSoftmax) {
   std::mt19937_64 rng(16);
-  const TensorD x = TensorD::constant(random(rng, 6, 5, -3.0, 3.0));
+  const TensorD x = TensorD::constant(uniform_matrix(rng, 6, 5, -3.0, 3.0));
   const std::vector<int> target{4, 0, 1, 1, 3, 2};
   const std::vector<double> w{1.0, 2.0, 0.5, 3.0, 1.5};
   for (const Reduction r : kReductions) {
