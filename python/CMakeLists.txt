@@ -37,6 +37,9 @@ set(_msp_pic_layers msp_envs)
 # MSP_LIBRARIES_ONLY); without them the module has the environments alone.
 if(TARGET msp_experiments AND TARGET msp_reports)
   list(APPEND _msp_sources src/experiments.cpp)
+  # Stand-alone in a unity build (MSP_UNITY): its anonymous-namespace error
+  # table shares names with envs.cpp's.
+  set_source_files_properties(src/experiments.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
   list(APPEND _msp_pic_layers msp_io msp_autograd msp_nn msp_selfplay msp_experiments msp_reports)
   set(_msp_has_experiments ON)
 endif()
