@@ -66,9 +66,15 @@ std::string damage(const fs::path& dir, const selfplay::Config& config, bool fin
   }
   if (finished) {
     const auto n = summary_target_episodes(dir);
-    if (!n || *n != config.target_episodes) {
+    // A run with an environment-step budget may end before its target episodes.
+    const auto steps = summary_counter(dir, "env_steps");
+    const bool budget_spent = config.env_step_budget > 0 && steps && *steps >= config.env_step_budget;
+    if (!n || (*n != config.target_episodes && !(budget_spent && *n < config.target_episodes))) {
       return "its summary.json does not read back as a finished run of " + std::to_string(config.target_episodes) +
-             " target episodes; start the run over";
+             " target episodes" +
+             (config.env_step_budget > 0 ? " or " + std::to_string(config.env_step_budget) + " environment steps"
+                                         : std::string()) +
+             "; start the run over";
     }
     if (!has_log) return "finished (summary.json) but its log is missing; start the run over";
     if (const std::int64_t logged = log_target_episodes(dir); logged != *n) {

@@ -417,14 +417,16 @@ std::deque<double> last_target_rewards(const fs::path& p, std::int64_t end, std:
   return out;
 }
 
-std::optional<std::int64_t> summary_target_episodes(const fs::path& dir) {
+std::optional<std::int64_t> summary_counter(const fs::path& dir, const std::string& key) {
   std::ifstream in(dir / "summary.json");
   if (!in) return std::nullopt;
   const auto j = nlohmann::json::parse(in, nullptr, false);
-  if (j.is_object() && j.contains("target_episodes") && j["target_episodes"].is_number_integer()) {
-    return j["target_episodes"].get<std::int64_t>();
-  }
+  if (j.is_object() && j.contains(key) && j[key].is_number_integer()) return j[key].get<std::int64_t>();
   return std::nullopt;
+}
+
+std::optional<std::int64_t> summary_target_episodes(const fs::path& dir) {
+  return summary_counter(dir, "target_episodes");
 }
 
 LogTail log_tail(const fs::path& log) {

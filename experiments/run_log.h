@@ -262,4 +262,8 @@ std::int64_t log_target_episodes(const std::filesystem::path& dir);
 /// or does not read back.
 std::optional<std::int64_t> summary_target_episodes(const std::filesystem::path& dir);
 
+/// DIR/summary.json's integer `key` (e.g. "env_steps"), or nullopt when the
+/// file is missing, does not read back or lacks the key.
+std::optional<std::int64_t> summary_counter(const std::filesystem::path& dir, const std::string& key);
+
 }  // namespace experiments

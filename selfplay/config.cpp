@@ -114,6 +114,7 @@ LogFormat parse_log_format(const std::string& s, const std::string& f) { return 
 
 void Config::validate() const {
   require(target_episodes >= 0, "target_episodes", "must be non-negative");
+  require(env_step_budget >= 0, "env_step_budget", "must be non-negative (0: no budget)");
   require(!env.empty(), "env", "must name a registered environment");
   require(target_max_steps >= 1, "target_max_steps", "must be at least 1");
   require(features >= 1 && features <= 100000, "network.features", "must be in [1, 100000]");
@@ -239,6 +240,7 @@ const std::vector<Field>& fields() {
     f.push_back(enum_field("setting", &Config::setting, &parse_setting));
     f.push_back(int_field("seed", &Config::seed));
     f.push_back(int_field("target_episodes", &Config::target_episodes));
+    f.push_back(int_field("env_step_budget", &Config::env_step_budget));
     f.push_back(string_field("env", &Config::env));
     f.push_back(string_field("env_options", &Config::env_options));
     f.push_back(int_field("target_max_steps", &Config::target_max_steps));

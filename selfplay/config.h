@@ -149,6 +149,13 @@ struct Config {
   std::uint64_t seed = 1;
   /// The run ends after this many target episodes (docs/selfplay.md, Batches and schedule: the x-axis).
   std::int64_t target_episodes = 10000;
+  /// An environment-step budget: the run also ends, after the target or
+  /// self-play episode that reaches it, once `env_step_budget` environment
+  /// steps (self-play included) are done. 0 = no budget. For baselines
+  /// matched to self-play on experience rather than on target episodes
+  /// (docs/selfplay.md, Batches and schedule). Like target_episodes it may
+  /// grow on a resume.
+  std::int64_t env_step_budget = 0;
 
   // --- environment ----------------------------------------------------------
   /// Registered name (`envs::names()`), e.g. "mazebase-lightkey", "acrobot".

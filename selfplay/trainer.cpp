@@ -223,7 +223,7 @@ void set_py_state(envs::Rng& rng, const std::string& bytes, const char* what) {
   rng.set_state(s);
 }
 
-// The config fields that must agree for a resume (the budget may grow).
+// The config fields that must agree for a resume (the budgets may grow).
 // Keys added after checkpoints were first written (the preset and the
 // reference-code switches) are left out while they hold their default, so a
 // checkpoint of an earlier msp still resumes under the same configuration.
@@ -266,7 +266,7 @@ std::string resume_fingerprint(const Config& c) {
   }();
   std::string out;
   for (const auto& [k, v] : c.to_key_values()) {
-    if (k == "target_episodes" || k == "checkpoint_every") continue;
+    if (k == "target_episodes" || k == "env_step_budget" || k == "checkpoint_every") continue;
     // Note [run identity] (config.cpp): how a run is recorded is no part of
     // it; log.update_every was (when not 1) until the identity said so, and
     // load_checkpoint drops it from older fingerprints.
@@ -495,7 +495,8 @@ bool Trainer::run_batch(Observer& observer) {
     update_alice(observer);
     update_bob(observer);
   } else if (config_.selfplay_enabled() && progress_.phase == 0) {
-    for (int i = 0; i < B; ++i) selfplay_episode(observer);
+    // Only an environment-step budget can end the run inside a self-play batch.
+    for (int i = 0; i < B && !finished(); ++i) selfplay_episode(observer);
     update_alice(observer);
     update_bob(observer);
   } else {

@@ -103,7 +103,12 @@ class Trainer {
   void run(Observer& observer, const std::function<bool(Trainer&)>& after_batch = {});
   /// Runs exactly one batch (no-op when finished). Returns false when finished.
   bool run_batch(Observer& observer);
-  bool finished() const { return progress_.target_episodes >= config_.target_episodes; }
+  /// True once `config.target_episodes` target episodes are done, or the
+  /// environment-step budget (`config.env_step_budget`, when not 0) is spent.
+  bool finished() const {
+    return progress_.target_episodes >= config_.target_episodes ||
+           (config_.env_step_budget > 0 && progress_.env_steps >= config_.env_step_budget);
+  }
 
   const Config& config() const { return config_; }
   const Progress& progress() const { return progress_; }

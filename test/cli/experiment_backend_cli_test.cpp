@@ -308,6 +308,34 @@ TEST(ExperimentCli, StatusOfALocalExperimentFromItsFolders) {
   EXPECT_EQ(run_msp("experiment status -q " + q(exp)).code, 0);
 }
 
+// A label stopped by an environment-step budget before its target episodes
+// is a finished run: status says done, a second start runs nothing, and its
+// summary holds the steps that stopped it.
+TEST(ExperimentCli, ARunStoppedByItsStepBudgetIsDone) {
+  ScratchDir d("step_budget");
+  const auto cfg = write(d.path() / "exp.toml",
+                         "env = \"mazebase-lightkey\"\ntarget_episodes = 100000\nenv_step_budget = 3000\n"
+                         "batch_size = 16\ncheckpoint_every = 2\n[network]\nfeatures = 8\n"
+                         "[experiment]\nname = \"budget\"\nsettings = [\"no-selfplay\", \"selfplay\"]\n"
+                         "seeds = [1]\n");
+  const fs::path exp = d.path() / "exp";
+  ASSERT_EQ(run_msp("experiment -q " + q(cfg) + " --out " + q(exp) + " -j 2").code, 0);
+  for (const char* run : {"no-selfplay/seed-1", "selfplay/seed-1"}) {
+    const std::string summary = slurp(exp / "runs" / run / "summary.json");
+    const auto at = summary.find("\"env_steps\": ");
+    ASSERT_NE(at, std::string::npos) << summary;
+    const long steps = std::stol(summary.substr(at + 13));
+    EXPECT_GE(steps, 3000) << run;
+    EXPECT_LT(steps, 3000 + 80) << run;  // within one episode (t_max 80, target cap 50)
+  }
+  auto r = run_msp("experiment status " + q(exp));
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.err.find("budget (local): 2 runs: 2 done"), std::string::npos) << r.err;
+  r = run_msp("experiment " + q(exp / "experiment.toml") + " --out " + q(exp));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("(2 already done)"), std::string::npos) << r.err;
+}
+
 TEST(ExperimentCli, OnlyRunsTheGivenLabelsOfAFolderLaidOutForTheWholeFile) {
   ScratchDir d("local_only");
   const auto cfg = write(d.path() / "exp.toml", kExperiment);

@@ -252,6 +252,63 @@ TEST(Trainer, ResumeFromCheckpointIsExact) {
   }
 }
 
+// env_step_budget ends a run within one episode of the budget, in every
+// schedule, and changes nothing before the batch in which it ends.
+TEST(Trainer, StepBudgetEndsTheRunWithinOneEpisode) {
+  for (auto setting : {selfplay::Setting::NoSelfPlay, selfplay::Setting::SelfPlay}) {
+    for (auto schedule : {selfplay::Schedule::Alternate, selfplay::Schedule::Mixed}) {
+      selfplay::Config c = corridor_config();
+      c.setting = setting;
+      c.schedule = schedule;
+      c.mixed_target_prob = 0.5;
+      c.target_episodes = 100000;
+      c.env_step_budget = 700;
+      Recorder budget;
+      selfplay::Trainer t(c);
+      t.run(budget);
+      const std::string what = selfplay::to_string(setting) + " " + selfplay::to_string(schedule);
+      EXPECT_TRUE(t.finished()) << what;
+      EXPECT_GE(t.progress().env_steps, c.env_step_budget) << what;
+      EXPECT_LT(t.progress().env_steps, c.env_step_budget + std::max(c.t_max, c.target_max_steps)) << what;
+      EXPECT_LT(t.progress().target_episodes, c.target_episodes) << what;
+      // The same seed without a budget plays the same episodes up to the last batch.
+      selfplay::Config open = c;
+      open.env_step_budget = 0;
+      open.target_episodes = t.progress().target_episodes + 4 * c.batch_size;
+      Recorder whole;
+      selfplay::Trainer(open).run(whole);
+      ASSERT_GE(budget.target.size(), static_cast<std::size_t>(c.batch_size)) << what;
+      for (std::size_t i = 0; i + c.batch_size < budget.target.size(); ++i) {
+        EXPECT_EQ(budget.target[i].reward, whole.target[i].reward) << what << " target episode " << i;
+        EXPECT_EQ(budget.target[i].steps, whole.target[i].steps) << what << " target episode " << i;
+      }
+    }
+  }
+}
+
+// The budget, like target_episodes, may grow on a resume.
+TEST(Trainer, ResumesUnderALargerStepBudget) {
+  selfplay::Config c = corridor_config();
+  c.target_episodes = 100000;
+  c.env_step_budget = 400;
+  const auto dir = std::filesystem::temp_directory_path() / ("msp_budget_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto ck = dir / "ck.safetensors";
+  Recorder first;
+  selfplay::Trainer t(c);
+  t.run(first);
+  t.save_checkpoint(ck);
+  c.env_step_budget = 900;
+  selfplay::Trainer more(c);
+  more.load_checkpoint(ck);
+  EXPECT_FALSE(more.finished());
+  Recorder second;
+  more.run(second);
+  EXPECT_GE(more.progress().env_steps, 900);
+  EXPECT_GT(second.target.size(), 0u);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Trainer, RefusesCheckpointOfAnotherConfig) {
   selfplay::Config c = maze_config(selfplay::Setting::Memory);
   c.target_episodes = 16;
@@ -320,6 +377,14 @@ TEST(Trainer, RejectsInvalidConfig) {
   c = corridor_config();
   c.env_options = "bogus";
   EXPECT_THROW(selfplay::Trainer{c}, selfplay::ConfigError);
+  c = corridor_config();
+  c.env_step_budget = -1;
+  try {
+    selfplay::Trainer{c};
+    ADD_FAILURE() << "a negative env_step_budget was accepted";
+  } catch (const selfplay::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("env_step_budget"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
