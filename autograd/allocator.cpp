@@ -2,6 +2,7 @@
 
 #include <climits>
 #include <cstdlib>
+#include <string_view>
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -30,6 +31,25 @@ AllocatorTuning tune_allocator() {
 #endif
 }
 
+// Note [tuned at start]
+// Speed must not depend on a call a user can miss (without it a 2-512-2 MLP's
+// training step took about twice the CPU time: docs/performance.md,
+// "Allocator tuning without a call"). So the tuning runs when a program that
+// uses the autograd starts: a namespace-scope object of autograd/tensor.cpp
+// (the translation unit every tensor user links, so a static library keeps
+// it) calls tune_at_start() during static initialisation, before main() and
+// its threads. The ways out are the environment's: GLIBC_TUNABLES (the
+// user's own malloc settings) or MSP_MALLOC=default (glibc's defaults). The
+// Python module sets MSP_MALLOC=default while it loads (python/msp/__init__.py),
+// so importing msp leaves the interpreter's malloc alone; msp.train tunes
+// explicitly, as the command line does.
+AllocatorTuning detail::tune_at_start() {
+  if (const char* v = std::getenv("MSP_MALLOC"); v != nullptr && std::string_view(v) == "default") {
+    return AllocatorTuning::Declined;
+  }
+  return tune_allocator();
+}
+
 const char* to_string(AllocatorTuning tuning) {
   switch (tuning) {
     case AllocatorTuning::Applied:
@@ -38,6 +58,8 @@ const char* to_string(AllocatorTuning tuning) {
       return "kept GLIBC_TUNABLES";
     case AllocatorTuning::Unsupported:
       return "unsupported";
+    case AllocatorTuning::Declined:
+      return "declined (MSP_MALLOC=default)";
   }
   return "unknown";
 }

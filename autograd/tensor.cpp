@@ -3,17 +3,22 @@
 #include <algorithm>
 #include <atomic>
 
+#include "autograd/allocator.h"
 #include "autograd/broadcast.h"
 
 namespace autograd {
 
 namespace {
+// Note [tuned at start] (allocator.cpp): before main(), in every program that uses tensors.
+const AllocatorTuning g_start_tuning = detail::tune_at_start();
 thread_local bool t_grad_mode = true;
 std::atomic<std::uint64_t> g_sequence{0};
 std::atomic<std::uint64_t> g_epoch{0};
 }  // namespace
 
 bool grad_mode_enabled() { return t_grad_mode; }
+
+AllocatorTuning allocator_tuning_at_start() { return g_start_tuning; }
 
 NoGradGuard::NoGradGuard() : previous_(t_grad_mode) { t_grad_mode = false; }
 NoGradGuard::~NoGradGuard() { t_grad_mode = previous_; }

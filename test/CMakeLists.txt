@@ -49,6 +49,25 @@ if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/api_example_test.cpp")
   set_tests_properties(api_example PROPERTIES LABELS nn)
 endif()
 
+# Note [tuned at start]: the start-up malloc tuning of a program that never
+# calls tune_allocator(), and its two ways out. Sanitizers replace malloc.
+add_executable(allocator_probe tools/allocator_probe.cpp)
+target_link_libraries(allocator_probe PRIVATE msp::autograd)
+if(NOT MSP_SANITIZE)
+  add_test(NAME allocator_start.tuned COMMAND "${CMAKE_COMMAND}" -E env --unset=GLIBC_TUNABLES --unset=MSP_MALLOC
+                                              $<TARGET_FILE:allocator_probe>)
+  set_tests_properties(allocator_start.tuned PROPERTIES LABELS autograd
+                       PASS_REGULAR_EXPRESSION "start-up tuning: applied\na 16 MiB block: from the heap")
+  add_test(NAME allocator_start.msp_malloc_default
+           COMMAND "${CMAKE_COMMAND}" -E env --unset=GLIBC_TUNABLES MSP_MALLOC=default $<TARGET_FILE:allocator_probe>)
+  set_tests_properties(allocator_start.msp_malloc_default PROPERTIES LABELS autograd
+                       PASS_REGULAR_EXPRESSION "start-up tuning: declined \\(MSP_MALLOC=default\\)\na 16 MiB block: mmap'ed on its own")
+  add_test(NAME allocator_start.glibc_tunables
+           COMMAND "${CMAKE_COMMAND}" -E env GLIBC_TUNABLES= --unset=MSP_MALLOC $<TARGET_FILE:allocator_probe>)
+  set_tests_properties(allocator_start.glibc_tunables PROPERTIES LABELS autograd
+                       PASS_REGULAR_EXPRESSION "start-up tuning: kept GLIBC_TUNABLES\na 16 MiB block: mmap'ed on its own")
+endif()
+
 # A strict JSON / JSON Lines checker for scripts/kill-resume.sh.
 add_executable(jsonl_check tools/jsonl_check.cpp)
 target_link_libraries(jsonl_check PRIVATE msp::io nlohmann_json::nlohmann_json)

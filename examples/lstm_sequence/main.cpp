@@ -48,7 +48,6 @@ Batch make_batch(std::mt19937_64& rng) {
 }  // namespace
 
 int main() {
-  autograd::tune_allocator();
   std::mt19937_64 rng(3);
   Model model(rng);
   nn::optim::Adam adam(model.named_parameters(), nn::optim::AdamOptions().lr(1e-2));

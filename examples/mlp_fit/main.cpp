@@ -8,7 +8,6 @@
 #include "nn/nn.h"
 
 int main() {
-  autograd::tune_allocator();  // keep freed matrices in the process (many small steps)
   using Mat = autograd::Matrix<double>;
   constexpr int kTrain = 64, kTest = 63;
   Mat x(kTrain, 1), y(kTrain, 1), xt(kTest, 1), yt(kTest, 1);

@@ -14,7 +14,20 @@ See docs/python.md. The C++ extension is msp._msp, defined topic by topic
 (python/src/); each topic's Python side is a submodule here.
 """
 
-from msp import _msp
+import os as _os
+
+# Note [tuned at start] (autograd/allocator.cpp): the C++ libraries tune glibc's malloc when they are
+# loaded, unless MSP_MALLOC=default; importing msp must not change the interpreter's malloc, so the
+# extension loads with MSP_MALLOC=default (msp.train tunes it, as `msp train` does).
+_malloc_before = _os.environ.get("MSP_MALLOC")
+_os.environ["MSP_MALLOC"] = "default"
+try:
+    from msp import _msp
+finally:
+    if _malloc_before is None:
+        del _os.environ["MSP_MALLOC"]
+    else:
+        _os.environ["MSP_MALLOC"] = _malloc_before
 from msp._msp import (ClosedEnvError, ConcurrentUseError, EnvError, InvalidAction, InvalidOption, ParseError,
                       ResetNeeded)
 from msp._version import __version__

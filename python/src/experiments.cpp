@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "autograd/allocator.h"
 #include "bindings.h"
 #include "experiments/backend.h"
 #include "experiments/config_file.h"
@@ -226,6 +227,10 @@ selfplay::Config build_config(const std::optional<py::dict>& config, const std::
 // resume), and the exception is raised once the GIL is back.
 std::string train(const std::optional<py::dict>& config, const std::string& file, const std::vector<std::string>& sets,
                   const std::string& out, bool resume, bool quiet, bool wait_for_lock) {
+  // Note [tuned at start] (autograd/allocator.cpp): importing msp leaves the
+  // interpreter's malloc alone; training tunes it, as `msp train` does, for
+  // the rest of the process (GLIBC_TUNABLES still wins).
+  autograd::tune_allocator();
   const fs::path dir = out;
   selfplay::Config c;
   if (resume) {
@@ -487,6 +492,10 @@ py::dict write_report(const std::string& dir, bool figures, bool finished_only, 
 void bind_experiments(py::module_& m) {
   bind_experiment_errors(m);
   m.attr("has_experiments") = true;
+  m.def(
+      "allocator_tuning_at_start",
+      [] { return std::string(autograd::to_string(autograd::allocator_tuning_at_start())); },
+      "What the C++ libraries' start-up malloc tuning did when the module loaded (Note [tuned at start])");
   m.def("train", &train, py::arg("config"), py::arg("file"), py::arg("sets"), py::arg("out"), py::arg("resume"),
         py::arg("quiet"), py::arg("wait_for_lock"),
         "Trains (or resumes) the run in folder `out`, as `msp train` does; see msp.train.");

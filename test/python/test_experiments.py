@@ -537,3 +537,16 @@ def test_import_without_pandas_and_a_clear_error(tmp_path, py_run):
     lines = r.stdout.splitlines()
     assert lines[0] == str(SMALL["target_episodes"])
     assert "python3-pandas" in lines[1]
+
+
+def test_importing_msp_leaves_the_interpreters_malloc_alone():
+    # Note [tuned at start]: the extension loads with MSP_MALLOC=default and restores the environment.
+    assert msp._msp.allocator_tuning_at_start() == "declined (MSP_MALLOC=default)"
+    code = "import os, msp; print(os.environ.get('MSP_MALLOC'), msp._msp.allocator_tuning_at_start())"
+    env = dict(os.environ)
+    env.pop("MSP_MALLOC", None)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "None declined (MSP_MALLOC=default)"
+    env["MSP_MALLOC"] = "mine"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "mine declined (MSP_MALLOC=default)"
