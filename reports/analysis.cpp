@@ -68,12 +68,9 @@ void check_bootstrap_options(const BootstrapOptions& o, const char* fn) {
   }
 }
 
-Interval percentile_interval(double estimate, std::vector<double>& draws, double confidence) {
-  std::sort(draws.begin(), draws.end());
-  Interval r;
+Interval interval_from_draws(double estimate, std::vector<double>& draws, double confidence) {
+  Interval r = percentile_interval(std::move(draws), confidence);
   r.estimate = estimate;
-  r.lo = quantile_sorted(draws, (1.0 - confidence) / 2.0);
-  r.hi = quantile_sorted(draws, (1.0 + confidence) / 2.0);
   return r;
 }
 
@@ -247,7 +244,7 @@ Interval bootstrap_ci(std::span<const double> x, Statistic stat, const Bootstrap
     for (double& e : v) e = x[draw(x.size())];
     d = statistic(v, stat);
   }
-  return percentile_interval(estimate, draws, options.confidence());
+  return interval_from_draws(estimate, draws, options.confidence());
 }
 
 Interval bootstrap_difference_ci(std::span<const double> a, std::span<const double> b, Statistic stat,
@@ -264,7 +261,134 @@ Interval bootstrap_difference_ci(std::span<const double> a, std::span<const doub
     for (double& e : vb) e = b[draw(b.size())];
     d = statistic(va, stat) - statistic(vb, stat);
   }
-  return percentile_interval(estimate, draws, options.confidence());
+  return interval_from_draws(estimate, draws, options.confidence());
+}
+
+Interval percentile_interval(std::vector<double> draws, double confidence) {
+  require_nonempty(draws, "percentile_interval", "draws");
+  if (!(confidence > 0.0 && confidence < 1.0))
+    throw AnalysisError("percentile_interval: confidence must lie in (0, 1)");
+  std::sort(draws.begin(), draws.end());
+  Interval r;
+  r.lo = quantile_sorted(draws, (1.0 - confidence) / 2.0);
+  r.hi = quantile_sorted(draws, (1.0 + confidence) / 2.0);
+  return r;
+}
+
+// ---------------------------------------------------------------------------
+
+namespace {
+
+void check_task_scores(const TaskScores& scores, const char* fn, const char* arg) {
+  if (scores.empty()) throw AnalysisError(std::string(fn) + ": " + arg + " has no task");
+  for (std::size_t t = 0; t < scores.size(); ++t) {
+    if (scores[t].empty()) {
+      throw AnalysisError(std::string(fn) + ": task " + std::to_string(t) + " of " + arg + " has no run");
+    }
+  }
+}
+
+/// Overwrites `out` (shaped as `scores`) with one stratified resample:
+/// every task's runs drawn with replacement from that task alone.
+void stratified_resample(const TaskScores& scores, IndexDraw& draw, TaskScores& out) {
+  for (std::size_t t = 0; t < scores.size(); ++t) {
+    for (double& e : out[t]) e = scores[t][draw(scores[t].size())];
+  }
+}
+
+}  // namespace
+
+double aggregate_iqm(const TaskScores& scores) {
+  check_task_scores(scores, "aggregate_iqm", "scores");
+  std::vector<double> all;
+  for (const auto& task : scores) all.insert(all.end(), task.begin(), task.end());
+  return statistic(all, Statistic::InterquartileMean);
+}
+
+Interval stratified_bootstrap_ci(const TaskScores& scores, const Aggregate& aggregate,
+                                 const BootstrapOptions& options) {
+  check_task_scores(scores, "stratified_bootstrap_ci", "scores");
+  check_bootstrap_options(options, "stratified_bootstrap_ci");
+  IndexDraw draw(options.seed());
+  TaskScores resample = scores;
+  std::vector<double> draws(static_cast<std::size_t>(options.resamples()));
+  for (double& d : draws) {
+    stratified_resample(scores, draw, resample);
+    d = aggregate(resample);
+  }
+  return interval_from_draws(aggregate(scores), draws, options.confidence());
+}
+
+double probability_of_improvement_on_task(std::span<const double> x, std::span<const double> y) {
+  require_nonempty(x, "probability_of_improvement_on_task", "x");
+  require_nonempty(y, "probability_of_improvement_on_task", "y");
+  // Twice the count, so that ties (a half each) stay integers.
+  std::int64_t twice = 0;
+  for (double a : x) {
+    for (double b : y) twice += a > b ? 2 : a == b ? 1 : 0;
+  }
+  return static_cast<double>(twice) / (2.0 * static_cast<double>(x.size()) * static_cast<double>(y.size()));
+}
+
+double probability_of_improvement(const TaskScores& x, const TaskScores& y) {
+  check_task_scores(x, "probability_of_improvement", "x");
+  check_task_scores(y, "probability_of_improvement", "y");
+  if (x.size() != y.size()) {
+    throw AnalysisError("probability_of_improvement: x has " + std::to_string(x.size()) + " tasks but y has " +
+                        std::to_string(y.size()));
+  }
+  double sum = 0.0;
+  for (std::size_t t = 0; t < x.size(); ++t) sum += probability_of_improvement_on_task(x[t], y[t]);
+  return sum / static_cast<double>(x.size());
+}
+
+Interval probability_of_improvement_ci(const TaskScores& x, const TaskScores& y, const BootstrapOptions& options) {
+  const double estimate = probability_of_improvement(x, y);
+  check_bootstrap_options(options, "probability_of_improvement_ci");
+  IndexDraw draw(options.seed());
+  TaskScores rx = x, ry = y;
+  std::vector<double> draws(static_cast<std::size_t>(options.resamples()));
+  for (double& d : draws) {
+    stratified_resample(x, draw, rx);
+    stratified_resample(y, draw, ry);
+    d = probability_of_improvement(rx, ry);
+  }
+  return interval_from_draws(estimate, draws, options.confidence());
+}
+
+std::vector<double> performance_profile(const TaskScores& scores, std::span<const double> taus) {
+  check_task_scores(scores, "performance_profile", "scores");
+  std::vector<double> out;
+  out.reserve(taus.size());
+  for (double tau : taus) {
+    double sum = 0.0;
+    for (const auto& task : scores) {
+      const auto above = std::count_if(task.begin(), task.end(), [tau](double v) { return v > tau; });
+      sum += static_cast<double>(above) / static_cast<double>(task.size());
+    }
+    out.push_back(sum / static_cast<double>(scores.size()));
+  }
+  return out;
+}
+
+std::vector<Interval> performance_profile_ci(const TaskScores& scores, std::span<const double> taus,
+                                             const BootstrapOptions& options) {
+  const std::vector<double> estimate = performance_profile(scores, taus);
+  check_bootstrap_options(options, "performance_profile_ci");
+  IndexDraw draw(options.seed());
+  TaskScores resample = scores;
+  // draws[i][b]: the profile at taus[i] of resample b.
+  std::vector<std::vector<double>> draws(taus.size(),
+                                         std::vector<double>(static_cast<std::size_t>(options.resamples())));
+  for (std::size_t b = 0; b < static_cast<std::size_t>(options.resamples()); ++b) {
+    stratified_resample(scores, draw, resample);
+    const std::vector<double> p = performance_profile(resample, taus);
+    for (std::size_t i = 0; i < taus.size(); ++i) draws[i][b] = p[i];
+  }
+  std::vector<Interval> out;
+  for (std::size_t i = 0; i < taus.size(); ++i)
+    out.push_back(interval_from_draws(estimate[i], draws[i], options.confidence()));
+  return out;
 }
 
 WelchResult welch_t_test(std::span<const double> a, std::span<const double> b) {

@@ -3,7 +3,9 @@
 /// target reward, checkpoint means, mean and spread over seeds, episodes to a
 /// reward threshold with censoring, seeded bootstrap confidence intervals, a
 /// Welch t-test and an exact permutation test for comparing settings with few
-/// seeds, linear interpolation onto a common grid, and the PCA of the
+/// seeds, rliable's aggregates (the interquartile mean over runs and tasks,
+/// stratified bootstrap intervals, the probability of improvement,
+/// performance profiles), linear interpolation onto a common grid, and the PCA of the
 /// exploration analysis (dense observations, and sparse 0/1 observations such
 /// as MazeBase's).
 ///
@@ -15,6 +17,7 @@
 /// Errors are AnalysisError naming the function and the argument.
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -144,6 +147,78 @@ Interval bootstrap_ci(std::span<const double> x, Statistic stat, const Bootstrap
 /// two settings are the strata, as in rliable). AnalysisError as bootstrap_ci.
 Interval bootstrap_difference_ci(std::span<const double> a, std::span<const double> b, Statistic stat,
                                  const BootstrapOptions& options = {});
+
+/// The percentile interval of `draws` (reordered): its (1 - c)/2 and
+/// (1 + c)/2 quantiles, linearly interpolated between order statistics
+/// (quantile_sorted); `estimate` is left 0 for the caller. The 95% interval
+/// of the values 1..100 is [3.475, 97.525]. AnalysisError if draws is empty
+/// or confidence is not in (0, 1).
+Interval percentile_interval(std::vector<double> draws, double confidence);
+
+// ---------------------------------------------------------------------------
+// Aggregates over runs and tasks (Agarwal et al. 2021, arXiv 2108.13264, the rliable library)
+// ---------------------------------------------------------------------------
+
+/// The scores of runs on one or more tasks: scores[t] holds the score of
+/// every run (seed) on task t, and tasks may have different numbers of
+/// runs. rliable keeps the same data as a [runs x tasks] matrix; scores[t]
+/// is its column t.
+using TaskScores = std::vector<std::vector<double>>;
+
+/// An aggregate of the scores of every task (aggregate_iqm, a profile value, ...).
+using Aggregate = std::function<double(const TaskScores&)>;
+
+/// The interquartile mean of every run of every task pooled, as rliable's
+/// aggregate_iqm computes it (scipy.stats.trim_mean(scores, 0.25) over all
+/// values, no interpolation): sort the n values, drop floor(n/4) at each
+/// end, average the rest. The IQM of [[1,2],[2,2],[1,1],[2,1]] is 1.5.
+/// AnalysisError if there is no task or a task has no run.
+double aggregate_iqm(const TaskScores& scores);
+
+/// aggregate(scores) with a stratified percentile-bootstrap interval: each
+/// resample draws, for every task separately, as many runs as the task has,
+/// with replacement from that task's runs (rliable's StratifiedBootstrap),
+/// so every resample keeps every task's share of the runs. The draws go task
+/// by task, run by run, from the seeded stream of Note [portable
+/// resampling]: with one task and the mean, the draws of bootstrap_ci.
+/// AnalysisError as aggregate_iqm, or if the options are out of range.
+Interval stratified_bootstrap_ci(const TaskScores& scores, const Aggregate& aggregate,
+                                 const BootstrapOptions& options = {});
+
+/// P(X > Y) + P(X = Y) / 2 for a run X drawn from x and a run Y drawn from y
+/// on one task (the Mann-Whitney U statistic over nx · ny; ties count a
+/// half). That [0.1, 0.5, 0.9, 0.9] improves on [0.2, 0.9, 0.3]: 7/12.
+/// AnalysisError if x or y is empty.
+double probability_of_improvement_on_task(std::span<const double> x, std::span<const double> y);
+
+/// The probability that x improves on y, averaged over tasks (rliable's
+/// probability_of_improvement): the mean of probability_of_improvement_on_task
+/// over the tasks. AnalysisError if x and y have different numbers of tasks,
+/// none, or a task without runs.
+double probability_of_improvement(const TaskScores& x, const TaskScores& y);
+
+/// probability_of_improvement(x, y) with a percentile-bootstrap interval:
+/// each resample draws x's runs and then y's runs, each within every task
+/// (rliable's StratifiedIndependentBootstrap). AnalysisError as
+/// probability_of_improvement or for options out of range.
+Interval probability_of_improvement_ci(const TaskScores& x, const TaskScores& y, const BootstrapOptions& options = {});
+
+/// The performance profile at each tau: per task the fraction of its runs
+/// scoring strictly above tau, averaged over tasks (rliable's run-score
+/// distribution; the fraction of all runs when tasks have equal run
+/// counts). Non-increasing in tau. AnalysisError as aggregate_iqm.
+std::vector<double> performance_profile(const TaskScores& scores, std::span<const double> taus);
+
+/// performance_profile with a stratified percentile-bootstrap interval at
+/// each tau; every tau is evaluated on the same resamples (one resampled
+/// profile per resample, as rliable draws them). AnalysisError as
+/// stratified_bootstrap_ci.
+std::vector<Interval> performance_profile_ci(const TaskScores& scores, std::span<const double> taus,
+                                             const BootstrapOptions& options = {});
+
+// ---------------------------------------------------------------------------
+// Tests between settings
+// ---------------------------------------------------------------------------
 
 /// Welch's unequal-variance t-test of mean(a) = mean(b), two-sided.
 struct WelchResult {

@@ -211,6 +211,121 @@ TEST(Bootstrap, InterquartileMeanIgnoresAnOutlierSeed) {
 }
 
 // ---------------------------------------------------------------------------
+// Aggregates over runs and tasks: the values rliable and scipy give (issue 28)
+// ---------------------------------------------------------------------------
+
+/// rliable's [runs x tasks] matrix as TaskScores (one column per task).
+TaskScores columns(const std::vector<std::vector<double>>& runs_by_tasks) {
+  TaskScores out(runs_by_tasks.front().size());
+  for (const auto& run : runs_by_tasks) {
+    for (std::size_t t = 0; t < run.size(); ++t) out[t].push_back(run[t]);
+  }
+  return out;
+}
+
+TEST(Rliable, InterquartileMeanIsScipysTrimMeanOverAllRuns) {
+  // scipy.stats.trim_mean(x, 0.25) of the whole matrix (rliable's aggregate_iqm).
+  EXPECT_DOUBLE_EQ(aggregate_iqm(columns({{1, 2}, {2, 2}, {1, 1}, {2, 1}})), 1.5);
+  EXPECT_DOUBLE_EQ(aggregate_iqm(columns({{1, 1}, {2, 2}, {3, 3}})), 2.0);
+  // i^2 for i = 1..n, one task.
+  const std::vector<std::pair<int, double>> want{{3, 4.666667}, {4, 6.5}, {5, 9.666667}, {10, 33.166667}, {20, 118.5}};
+  for (const auto& [n, iqm] : want) {
+    std::vector<double> squares;
+    for (int i = 1; i <= n; ++i) squares.push_back(static_cast<double>(i * i));
+    EXPECT_NEAR(aggregate_iqm(TaskScores{squares}), iqm, 5e-7) << "n = " << n;
+    EXPECT_DOUBLE_EQ(aggregate_iqm(TaskScores{squares}), interquartile_mean(squares));
+  }
+  EXPECT_THROW(aggregate_iqm(TaskScores{}), AnalysisError);
+  EXPECT_THROW(aggregate_iqm(TaskScores{{1.0}, {}}), AnalysisError);
+}
+
+TEST(Rliable, ProbabilityOfImprovementCountsTiesAsAHalf) {
+  const std::vector<double> x{0.1, 0.5, 0.9, 0.9}, y{0.2, 0.9, 0.3};
+  EXPECT_DOUBLE_EQ(probability_of_improvement_on_task(x, y), 7.0 / 12.0);
+  EXPECT_DOUBLE_EQ(probability_of_improvement_on_task(y, x), 5.0 / 12.0);  // the two sum to 1
+  EXPECT_DOUBLE_EQ(probability_of_improvement(TaskScores{x}, TaskScores{y}), 7.0 / 12.0);
+  // Averaged over tasks: 7/12 on the first, 1 on the second.
+  EXPECT_DOUBLE_EQ(probability_of_improvement(TaskScores{x, {5.0}}, TaskScores{y, {4.0, 3.0}}), (7.0 / 12.0 + 1.0) / 2);
+  EXPECT_THROW(probability_of_improvement(TaskScores{x}, TaskScores{y, y}), AnalysisError);
+  EXPECT_THROW(probability_of_improvement_on_task(x, std::vector<double>{}), AnalysisError);
+  // Its interval: every resample's value lies in [0, 1] and the estimate is the plain one.
+  const Interval ci = probability_of_improvement_ci(TaskScores{x}, TaskScores{y}, BootstrapOptions().resamples(2000));
+  EXPECT_DOUBLE_EQ(ci.estimate, 7.0 / 12.0);
+  EXPECT_GE(ci.lo, 0.0);
+  EXPECT_LT(ci.lo, 7.0 / 12.0);
+  EXPECT_GT(ci.hi, 7.0 / 12.0);
+  EXPECT_LE(ci.hi, 1.0);
+  // Separated samples improve with probability 1 in every resample.
+  const Interval sure = probability_of_improvement_ci(TaskScores{{3, 4, 5}}, TaskScores{{0, 1, 2}});
+  EXPECT_EQ(sure.lo, 1.0);
+  EXPECT_EQ(sure.hi, 1.0);
+}
+
+TEST(Rliable, PercentileIntervalInterpolatesLinearly) {
+  std::vector<double> v;
+  for (int i = 100; i >= 1; --i) v.push_back(i);  // any order
+  const Interval ci = percentile_interval(v, 0.95);
+  EXPECT_NEAR(ci.lo, 3.475, 1e-12);
+  EXPECT_NEAR(ci.hi, 97.525, 1e-12);
+  EXPECT_THROW(percentile_interval({}, 0.95), AnalysisError);
+  EXPECT_THROW(percentile_interval(v, 0.0), AnalysisError);
+}
+
+TEST(Rliable, BootstrapResamplesWithinEachTask) {
+  // Two tasks: one run scoring 0, three runs scoring 10. A stratified
+  // resample always holds one run of the first and three of the second,
+  // so every resampled mean is 7.5; resampling the four runs pooled would
+  // draw 0 zero to four times and give means from 0 to 10.
+  const TaskScores s{{0.0}, {10.0, 10.0, 10.0}};
+  const Aggregate pooled_mean = [](const TaskScores& x) {
+    double sum = 0.0, n = 0.0;
+    for (const auto& t : x) {
+      for (double v : t) sum += v, n += 1.0;
+    }
+    return sum / n;
+  };
+  const Interval ci = stratified_bootstrap_ci(s, pooled_mean);
+  EXPECT_EQ(ci.estimate, 7.5);
+  EXPECT_EQ(ci.lo, 7.5);
+  EXPECT_EQ(ci.hi, 7.5);
+  // The same for the IQM of two tasks with different levels.
+  const Interval iqm = stratified_bootstrap_ci(TaskScores{{1, 1, 1, 1}, {2, 2, 2, 2}}, aggregate_iqm);
+  EXPECT_EQ(iqm.lo, 1.5);
+  EXPECT_EQ(iqm.hi, 1.5);
+  // One task and the mean: exactly the draws of bootstrap_ci.
+  const std::vector<double> x{-5.4, -5.3, -5.25, -5.5, -5.1, -4.0};
+  const Interval one = stratified_bootstrap_ci(TaskScores{x}, pooled_mean, BootstrapOptions().seed(7));
+  const Interval plain = bootstrap_ci(x, Statistic::Mean, BootstrapOptions().seed(7));
+  EXPECT_NEAR(one.lo, plain.lo, 1e-12);
+  EXPECT_NEAR(one.hi, plain.hi, 1e-12);
+  EXPECT_LT(one.lo, one.hi);
+  EXPECT_THROW(stratified_bootstrap_ci(TaskScores{{1.0}, {}}, aggregate_iqm), AnalysisError);
+  EXPECT_THROW(stratified_bootstrap_ci(s, aggregate_iqm, BootstrapOptions().resamples(0)), AnalysisError);
+}
+
+TEST(Rliable, PerformanceProfileCountsRunsStrictlyAbove) {
+  const std::vector<double> taus{0.0, 0.5, 0.9, 1.0};
+  // 0.9 is not strictly above 0.9.
+  const std::vector<double> p = performance_profile(TaskScores{{0.1, 0.5, 0.9, 0.9}}, taus);
+  ASSERT_EQ(p.size(), 4u);
+  EXPECT_DOUBLE_EQ(p[0], 1.0);
+  EXPECT_DOUBLE_EQ(p[1], 0.5);
+  EXPECT_DOUBLE_EQ(p[2], 0.0);
+  EXPECT_DOUBLE_EQ(p[3], 0.0);
+  // Averaged over tasks: 1/2 of the first task's runs and all of the second's are above 0.4.
+  const std::vector<double> two =
+      performance_profile(TaskScores{{0.1, 0.5}, {0.6, 0.7, 0.8}}, std::vector<double>{0.4});
+  EXPECT_DOUBLE_EQ(two[0], 0.75);
+  const std::vector<Interval> ci = performance_profile_ci(TaskScores{{0.1, 0.5, 0.9, 0.9}}, taus);
+  ASSERT_EQ(ci.size(), 4u);
+  EXPECT_DOUBLE_EQ(ci[1].estimate, 0.5);
+  EXPECT_LT(ci[1].lo, 0.5);
+  EXPECT_GT(ci[1].hi, 0.5);
+  EXPECT_EQ(ci[0].lo, 1.0);  // every run is above 0 in every resample
+  EXPECT_EQ(ci[3].hi, 0.0);
+}
+
+// ---------------------------------------------------------------------------
 // Tests between settings
 // ---------------------------------------------------------------------------
 
