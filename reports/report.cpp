@@ -283,9 +283,10 @@ using LabelledValues = std::vector<std::pair<std::string, std::vector<double>>>;
 /// (b, a) label pairs: each comparison is b − a.
 using Pairs = std::vector<std::pair<std::string, std::string>>;
 
-/// The comparisons `pairs` selects among the labels of `values` that have values.
+/// The comparisons `pairs` selects among the labels of `values` that have
+/// values; `made` grows by the number of rows (comparisons) printed.
 std::string comparison_table(const LabelledValues& values, const Pairs& pairs, const BootstrapOptions& boot,
-                             const std::function<std::string(double)>& num) {
+                             const std::function<std::string(double)>& num, std::size_t& made) {
   const auto find = [&](const std::string& label) -> const std::vector<double>* {
     for (const auto& [l, v] : values) {
       if (l == label && !v.empty()) return &v;
@@ -299,6 +300,7 @@ std::string comparison_table(const LabelledValues& values, const Pairs& pairs, c
     if (vb == nullptr || va == nullptr) continue;
     rows.push_back(comparison_row(compare(b, *vb, a, *va, boot), num));
   }
+  made += rows.size();
   if (rows.empty()) return "";
   return md_table(kComparisonHeader, "lrrrrrrr", rows);
 }
@@ -544,11 +546,11 @@ std::vector<std::string> curriculum_row(const Group& g, std::int64_t lo, std::in
 }
 
 /// The data block of Bob's success rate over training for one setting: per
-/// 1/`bins` of the horizon, the mean and std over seeds of the success
-/// percentage and the mean of the percentage at tB = 0 (empty: no stretch
-/// has a self-play episode).
-std::string success_curve(const Group& g, std::int64_t horizon, int bins) {
-  std::string body = "# target_episodes_end success_mean success_std trivial_mean seeds\n";
+/// 1/`bins` of the horizon, the mean, std and bootstrap interval of the mean
+/// (Note [curve bands]) over seeds of the success percentage and the mean of
+/// the percentage at tB = 0 (empty: no stretch has a self-play episode).
+std::string success_curve(const Group& g, std::int64_t horizon, int bins, const BootstrapOptions& band) {
+  std::string body = "# target_episodes_end success_mean success_std ci95_lo ci95_hi trivial_mean seeds\n";
   bool drawn = false;
   for (int b = 0; b < bins; ++b) {
     const std::int64_t lo = horizon * b / bins, hi = horizon * (b + 1) / bins;
@@ -563,7 +565,9 @@ std::string success_curve(const Group& g, std::int64_t horizon, int bins) {
     }
     if (succ.empty()) continue;
     const MeanStd a = mean_std(succ), t = mean_std(trivial);
-    body += fmt::format("{} {:.6g} {:.6g} {:.6g} {}\n", hi, 100.0 * a.mean, 100.0 * a.std, 100.0 * t.mean, a.n);
+    const Interval ci = bootstrap_ci(succ, Statistic::Mean, band);
+    body += fmt::format("{} {:.6g} {:.6g} {:.6g} {:.6g} {:.6g} {}\n", hi, 100.0 * a.mean, 100.0 * a.std, 100.0 * ci.lo,
+                        100.0 * ci.hi, 100.0 * t.mean, a.n);
     drawn = true;
   }
   return drawn ? body : std::string();
@@ -584,18 +588,32 @@ struct CurveFigures {
   std::vector<std::string> notes;  ///< what is not drawn (or only in part), and why
 };
 
+// Note [curve bands]: a band of ± one standard deviation is symmetric, so on
+// bimodal outcomes (Acrobot: a seed solves the task or never does) it spills
+// past what any seed reached, above 0 on a reward that cannot be positive.
+// The bands are pointwise percentile-bootstrap 95% intervals of the mean
+// over seeds instead (rliable's choice): inside the seeds' range, and
+// asymmetric where the seeds are. Every point resamples with the same seed.
+
+/// The data line of one curve point: "x mean std lo hi seeds", lo and hi the
+/// bootstrap interval of the mean of `v` (the values of the seeds there).
+std::string band_point(const std::string& x, const std::vector<double>& v, const BootstrapOptions& band) {
+  const MeanStd ms = mean_std(v);
+  const Interval ci = bootstrap_ci(v, Statistic::Mean, band);
+  return fmt::format("{} {:.10g} {:.10g} {:.10g} {:.10g} {}\n", x, ms.mean, ms.std, ci.lo, ci.hi, ms.n);
+}
+
 /// The seeds' running means from episode `w` to `shortest`, every
-/// `stride`-th (and the last): "episode mean std seeds" lines.
+/// `stride`-th (and the last): "episode mean std lo hi seeds" lines.
 std::string seed_mean_curve(const std::vector<std::vector<double>>& rm, std::int64_t w, std::int64_t shortest,
-                            std::int64_t stride) {
-  std::string body = "# target_episodes mean std seeds\n";
+                            std::int64_t stride, const BootstrapOptions& band) {
+  std::string body = "# target_episodes mean std ci95_lo ci95_hi seeds\n";
   for (std::int64_t i = w;; i += stride) {
     if (i > shortest) i = shortest;
     std::vector<double> v;
     v.reserve(rm.size());
     for (const auto& c : rm) v.push_back(c[static_cast<std::size_t>(i - 1)]);
-    const MeanStd ms = mean_std(v);
-    body += fmt::format("{} {:.10g} {:.10g} {}\n", i, ms.mean, ms.std, ms.n);
+    body += band_point(std::to_string(i), v, band);
     if (i == shortest) break;
   }
   return body;
@@ -612,11 +630,11 @@ std::string seed_curve(const std::vector<double>& rm, std::int64_t w, std::int64
   return sb;
 }
 
-/// The plot clause of a seed-mean line with its ±1 std band, data block
-/// `blk` of `file`, in colour `gi`.
+/// The plot clause of a seed-mean line with its bootstrap band (Note [curve
+/// bands]), data block `blk` of `file`, in colour `gi`.
 std::string band_plot(const std::string& plot, const char* file, int blk, std::size_t gi, const std::string& title) {
   return fmt::format(
-      "{}'{}' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
+      "{}'{}' index {} using 1:4:5 with filledcurves lc rgb '{}' notitle, \\\n"
       "     '' index {} using 1:2 with lines lw 2 lc rgb '{}' title {}",
       plot.empty() ? "plot " : ", \\\n     ", file, blk, colour(gi), blk, colour(gi), gp_quote(title));
 }
@@ -626,7 +644,7 @@ std::string band_plot(const std::string& plot, const char* file, int blk, std::s
 /// seed covers) to `c`, or a note when their ranges do not overlap.
 void add_env_step_curve(CurveFigures& c, std::size_t gi, const std::string& label,
                         const std::vector<const RunData*>& usable, const std::vector<std::vector<double>>& rm,
-                        std::int64_t w, const std::string& title) {
+                        std::int64_t w, const std::string& title, const BootstrapOptions& band) {
   double lo = -1e300, hi = 1e300;
   std::vector<std::vector<double>> xs(usable.size()), ys(usable.size());
   for (std::size_t s = 0; s < usable.size(); ++s) {
@@ -647,13 +665,12 @@ void add_env_step_curve(CurveFigures& c, std::size_t gi, const std::string& labe
   for (int i = 0; i < kCurveGrid; ++i) grid[static_cast<std::size_t>(i)] = lo + (hi - lo) * i / (kCurveGrid - 1);
   std::vector<std::vector<double>> at;
   for (std::size_t s = 0; s < usable.size(); ++s) at.push_back(interpolate_linear(xs[s], ys[s], grid));
-  std::string sbody = "# env_steps mean std seeds\n";
+  std::string sbody = "# env_steps mean std ci95_lo ci95_hi seeds\n";
   for (int i = 0; i < kCurveGrid; ++i) {
     std::vector<double> v;
     v.reserve(at.size());
     for (const auto& a : at) v.push_back(a[static_cast<std::size_t>(i)]);
-    const MeanStd ms = mean_std(v);
-    sbody += fmt::format("{:.10g} {:.10g} {:.10g} {}\n", grid[static_cast<std::size_t>(i)], ms.mean, ms.std, ms.n);
+    sbody += band_point(fmt::format("{:.10g}", grid[static_cast<std::size_t>(i)]), v, band);
   }
   const int sb = c.st_data.add_block(label, sbody);
   c.st_plot += band_plot(c.st_plot, "reward_env_steps.dat", sb, gi, title);
@@ -879,7 +896,24 @@ class Reporter {
   /// The report's title and its one-paragraph summary of the experiment.
   void section_title(std::string& md);
   void section_runs(std::string& md);
+  /// Section 1's checkpoints: report.checkpoints, or the quarters of the
+  /// longest run (`defaulted` then set) when none are set.
+  std::vector<std::int64_t> checkpoints(bool* defaulted = nullptr) const;
   void section_checkpoints(std::string& md);
+  /// Section 1b: the interquartile mean, the probability of improvement over
+  /// the no-self-play label and performance profiles (Agarwal et al. 2021).
+  void section_few_seeds(std::string& md);
+  /// Section 1b's IQM table: per label and checkpoint, the IQM with its interval.
+  std::string iqm_table(const std::vector<std::int64_t>& cps) const;
+  /// Section 1b's table of P(label > base) per checkpoint (empty without a base).
+  std::string improvement_table(const std::vector<std::int64_t>& cps, const Group& base);
+  /// Section 1b's performance profiles of the final per-seed values (section 4's).
+  std::string profile_table() const;
+  /// The no-self-play label the probability of improvement is measured
+  /// against: report.baseline if it is one, else the first; none without.
+  const Group* no_selfplay_base() const;
+  /// Records `n` comparisons made in `where`, for the count the method section prints.
+  void note_comparisons(const std::string& where, std::size_t n);
   void section_paper(std::string& md);
   /// Section 1a's table: the paper's values and ours at its checkpoints.
   std::vector<std::vector<std::string>> paper_rows(const PaperTable& p) const;
@@ -889,6 +923,9 @@ class Reporter {
   /// The row of the peaks table for setting `gi`.
   std::vector<std::string> peak_row(const PaperTable& p, std::size_t gi) const;
   void section_solve(std::string& md);
+  /// Section 6's figure: per setting, the fraction of seeds that have solved
+  /// the task by each target episode (none without a seed to draw).
+  void solve_rate_figure(std::string& md);
   void section_curriculum(std::string& md);
   /// Section 7's stretches of training: 0, the report's checkpoints (the
   /// quarters of H when none are set) below H, and H.
@@ -915,6 +952,10 @@ class Reporter {
   std::string paper_distance_ratios(const ExplorationDistances& d) const;
   /// The closing section: the statistics every table uses, with references.
   void section_method(std::string& md);
+  /// The method section's count of the comparisons made (Note [counting comparisons]).
+  std::string comparisons_paragraph() const;
+  /// The bootstrap of the curve bands: the report's seed, at most 1000 resamples per point.
+  BootstrapOptions band_options() const;
   std::string figure_markdown(const Figure& f) const;
   /// Removes the figure files an earlier report wrote in `figdir`.
   static void remove_old_figures(const fs::path& figdir);
@@ -934,6 +975,8 @@ class Reporter {
   std::vector<Figure> figures_;
   BootstrapOptions boot_;
   Pairs pairs_;  ///< the comparisons every comparison table prints (report.compare)
+  /// Per table that compares, the comparisons it makes (Note [counting comparisons]).
+  std::vector<std::pair<std::string, std::size_t>> comparisons_;
   std::vector<std::string> warnings_;
 };
 
@@ -1078,18 +1121,23 @@ void Reporter::section_runs(std::string& md) {
       exp_.report.window, horizon_, unfinished.empty() ? "; every run's full length" : "");
 }
 
-void Reporter::section_checkpoints(std::string& md) {
-  const std::int64_t w = exp_.report.window;
+std::vector<std::int64_t> Reporter::checkpoints(bool* defaulted) const {
   std::vector<std::int64_t> cps = exp_.report.checkpoints;
-  bool defaulted = false;
+  if (defaulted != nullptr) *defaulted = cps.empty();
   if (cps.empty()) {
     std::int64_t t = 0;
     for (const RunData& r : runs_) t = std::max(t, r.run->config.target_episodes);
     std::set<std::int64_t> s;
     for (int q = 1; q <= 4; ++q) s.insert(std::max<std::int64_t>(1, t * q / 4));
     cps.assign(s.begin(), s.end());
-    defaulted = true;
   }
+  return cps;
+}
+
+void Reporter::section_checkpoints(std::string& md) {
+  const std::int64_t w = exp_.report.window;
+  bool defaulted = false;
+  const std::vector<std::int64_t> cps = checkpoints(&defaulted);
   md += "## 1. Target reward at checkpoints\n\n";
   std::vector<std::string> header{"setting"};
   bool any_short = false;
@@ -1127,6 +1175,143 @@ void Reporter::section_checkpoints(std::string& md) {
       w);
 }
 
+const Group* Reporter::no_selfplay_base() const {
+  const Group* first = nullptr;
+  for (const Group& g : groups_) {
+    if (g.setting != sp::Setting::NoSelfPlay) continue;
+    if (g.label == exp_.report.baseline) return &g;
+    if (first == nullptr) first = &g;
+  }
+  return first;
+}
+
+void Reporter::note_comparisons(const std::string& where, std::size_t n) {
+  if (n > 0) comparisons_.emplace_back(where, n);
+}
+
+/// "estimate [lo, hi]" of an interval, each number by `num`.
+std::string interval_cell(const Interval& ci, const std::function<std::string(double)>& num) {
+  return fmt::format("{} [{}, {}]", num(ci.estimate), num(ci.lo), num(ci.hi));
+}
+
+std::string Reporter::iqm_table(const std::vector<std::int64_t>& cps) const {
+  const std::int64_t w = exp_.report.window;
+  std::vector<std::string> header{"setting"};
+  for (std::int64_t c : cps) header.push_back(short_count(c));
+  std::vector<std::vector<std::string>> rows;
+  for (const Group& g : groups_) {
+    std::vector<std::string> row{fmt::format("{} ({} seeds)", g.label, g.runs.size())};
+    for (std::int64_t c : cps) {
+      const std::vector<double> v = values_at(g, c, w);
+      if (v.empty()) {
+        row.emplace_back("n/a");
+        continue;
+      }
+      const Interval ci = stratified_bootstrap_ci(TaskScores{v}, aggregate_iqm, boot_);
+      std::string cell = interval_cell(ci, [this](double x) { return fmt_.reward(x); });
+      if (v.size() < g.runs.size()) cell += fmt::format(" ({}/{} seeds)", v.size(), g.runs.size());
+      row.push_back(std::move(cell));
+    }
+    rows.push_back(std::move(row));
+  }
+  return fmt::format(
+             "Interquartile mean (IQM) over seeds of the k = {} window means at each checkpoint (section 1's values), "
+             "with its stratified-bootstrap 95% interval:\n\n",
+             w) +
+         md_table(header, std::string("l") + std::string(cps.size(), 'r'), rows) + "\n";
+}
+
+std::string Reporter::improvement_table(const std::vector<std::int64_t>& cps, const Group& base) {
+  const std::int64_t w = exp_.report.window;
+  std::vector<std::string> header{"P(setting > " + base.label + ")"};
+  for (std::int64_t c : cps) header.push_back(short_count(c));
+  std::vector<std::vector<std::string>> rows;
+  std::size_t made = 0;
+  for (const Group& g : groups_) {
+    if (&g == &base) continue;
+    std::vector<std::string> row{g.label};
+    for (std::int64_t c : cps) {
+      const std::vector<double> v = values_at(g, c, w), vb = values_at(base, c, w);
+      if (v.empty() || vb.empty()) {
+        row.emplace_back("n/a");
+        continue;
+      }
+      const Interval ci = probability_of_improvement_ci(TaskScores{v}, TaskScores{vb}, boot_);
+      row.push_back(interval_cell(ci, [](double x) { return fmt::format("{:.2f}", x); }));
+      ++made;
+    }
+    rows.push_back(std::move(row));
+  }
+  note_comparisons("section 1b, probabilities of improvement", made);
+  if (rows.empty()) return "";
+  return fmt::format(
+             "Probability of improvement over {} at each checkpoint: the probability that a seed of the row's "
+             "setting ends the window higher than a seed of {} (ties count a half), with its bootstrap 95% "
+             "interval:\n\n",
+             base.label, base.label) +
+         md_table(header, std::string("l") + std::string(cps.size(), 'r'), rows) + "\n";
+}
+
+std::string Reporter::profile_table() const {
+  const std::int64_t w = exp_.report.window;
+  LabelledValues values;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const Group& g : groups_) {
+    std::vector<double> v;
+    for (const RunData* r : g.started()) {
+      double m = 0.0;
+      window_mean(r->log.reward, horizon_, w, m);
+      v.push_back(m);
+      lo = std::min(lo, m);
+      hi = std::max(hi, m);
+    }
+    if (!v.empty()) values.emplace_back(g.label, std::move(v));
+  }
+  if (values.empty()) return "";
+  // Five thresholds from the lowest final value up, evenly spaced below the highest.
+  std::vector<double> taus{lo};
+  for (int k = 1; k < 5 && hi > lo; ++k) taus.push_back(lo + (hi - lo) * k / 5.0);
+  std::vector<std::string> header{"setting", "seeds"};
+  for (double t : taus) header.push_back("τ = " + fmt_.reward(t));
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& [label, v] : values) {
+    std::vector<std::string> row{label, std::to_string(v.size())};
+    for (const Interval& ci : performance_profile_ci(TaskScores{v}, taus, boot_)) {
+      row.push_back(interval_cell(ci, [](double x) { return fmt::format("{:.2f}", x); }));
+    }
+    rows.push_back(std::move(row));
+  }
+  return fmt::format(
+             "Performance profile of the final values (section 4's: each seed's mean over its last k = {} target "
+             "episodes up to H = {}): the fraction of seeds scoring strictly above τ, with its bootstrap 95% "
+             "interval, at five values of τ from the lowest seed's value towards the highest:\n\n",
+             w, horizon_) +
+         md_table(header, std::string("lr") + std::string(taus.size(), 'r'), rows) + "\n";
+}
+
+void Reporter::section_few_seeds(std::string& md) {
+  const std::vector<std::int64_t> cps = checkpoints();
+  md += "## 1b. Statistics for few seeds\n\n";
+  md += iqm_table(cps);
+  const Group* base = no_selfplay_base();
+  md += base != nullptr ? improvement_table(cps, *base)
+                        : "No label has setting no-selfplay, so no probability of improvement is computed.\n\n";
+  md += profile_table();
+  md += fmt::format(
+      "*How to read this:* the aggregates Agarwal et al. recommend for few runs (\"Deep Reinforcement Learning at "
+      "the Edge of the Statistical Precipice\", NeurIPS 2021, arXiv 2108.13264; the rliable library). The IQM "
+      "drops the lowest and highest quarter of the seeds (floor(n/4) at each end; it is the mean below 4 seeds) "
+      "and averages the rest: robust to one outlying seed, less noisy than the median. Its interval is a "
+      "percentile bootstrap stratified by task ({} resamples, seeded); the experiment has one task (its "
+      "environment), so the seeds of a label are resampled among themselves. The probability of improvement is "
+      "P(X > Y) + P(X = Y)/2 for a seed X of the row and a seed Y of the no-self-play label (the Mann-Whitney "
+      "statistic over the pairs of seeds): 0.5 is no difference, and an interval above 0.5 a setting that "
+      "improves on it; the bootstrap resamples both labels' seeds independently. A performance profile shows "
+      "the whole distribution of the seeds' scores rather than one aggregate: a setting whose row is higher at "
+      "every τ dominates.\n\n",
+      opt_.resamples);
+}
+
 void Reporter::section_paper(std::string& md) {
   const PaperTable* p = paper_table(exp_.report.paper);
   if (p == nullptr) return;
@@ -1143,9 +1328,13 @@ void Reporter::section_paper(std::string& md) {
   md += md_table(header, std::string("l") + std::string(header.size() - 1, 'r'), paper_rows(*p));
   md += "\n";
   md += "Ours minus the paper's, per row and setting:\n\n";
+  const std::vector<std::vector<std::string>> diffs = paper_differences(*p);
+  note_comparisons("section 1a, ours against the paper's numbers",
+                   static_cast<std::size_t>(
+                       std::count_if(diffs.begin(), diffs.end(), [](const auto& row) { return row[3] != "n/a"; })));
   md += md_table({"target episodes", "setting", "paper", "ours (mean)", "ours − paper", "95% CI (bootstrap)",
                   "t (one-sample)", "p (one-sample t)", "smallest detectable (80% power)", "seeds"},
-                 "llrrrrrrrr", paper_differences(*p));
+                 "llrrrrrrrr", diffs);
   md += "\n";
   if (exp_.report.window != w) {
     md += fmt::format(
@@ -1316,14 +1505,78 @@ void Reporter::section_solve(std::string& md) {
   md += md_table({"setting", "seeds that solve", "fraction", "95% CI (Wilson)", "first episode solved, per seed"},
                  "lrrrl", rows);
   md += "\n";
-  const std::string cmp = comparison_table(values, pairs_, boot_, [](double v) { return fmt::format("{:.2f}", v); });
+  std::size_t made = 0;
+  const std::string cmp = comparison_table(
+      values, pairs_, boot_, [](double v) { return fmt::format("{:.2f}", v); }, made);
+  note_comparisons("section 6, differences of the solved fraction", made);
   if (!cmp.empty()) md += "Differences of the solved fraction:\n\n" + cmp + "\n";
+  solve_rate_figure(md);
   md +=
       "*How to read this:* each seed is solved (1) or not (0). The fraction's interval is the Wilson score "
       "interval (95%), which stays inside [0, 1] and is not a point at 0 or all seeds. The differences use the "
       "same bootstrap and tests as the other sections on the 0/1 values (the permutation test of a difference of "
       "proportions is Fisher's exact test up to its two-sided rule); with outcomes this bimodal, the fraction is "
-      "the statistic to compare, not the mean reward. \"—\" means the seed never solved within H.\n\n";
+      "the statistic to compare, not the mean reward. \"—\" means the seed never solved within H. The figure "
+      "is the solve-rate curve: the fraction of each setting's seeds that have solved by each target episode "
+      "(the data file has its Wilson interval), which shows when seeds solve where a mean-reward curve "
+      "averages solved and unsolved seeds into a level none of them has.\n\n";
+}
+
+/// The solve-rate curve of seeds whose first solving episodes are
+/// `solved_at` (sorted) out of `n`, from episode `from` to `to`:
+/// "episode fraction wilson_lo wilson_hi seeds" lines, one per change.
+std::string solve_rate_curve(const std::vector<std::int64_t>& solved_at, std::size_t n, std::int64_t from,
+                             std::int64_t to) {
+  std::string body = "# target_episodes solved_fraction wilson95_lo wilson95_hi seeds\n";
+  const auto line = [&](std::int64_t e) {
+    const auto k =
+        static_cast<std::int64_t>(std::upper_bound(solved_at.begin(), solved_at.end(), e) - solved_at.begin());
+    const Interval ci = wilson_interval(k, static_cast<std::int64_t>(n));
+    body += fmt::format("{} {:.6g} {:.6g} {:.6g} {}\n", e, ci.estimate, ci.lo, ci.hi, n);
+  };
+  line(from);
+  for (std::size_t i = 0; i < solved_at.size(); ++i) {
+    const std::int64_t e = solved_at[i];
+    if (e > from && e < to && (i + 1 == solved_at.size() || solved_at[i + 1] != e)) line(e);
+  }
+  line(to);
+  return body;
+}
+
+void Reporter::solve_rate_figure(std::string& md) {
+  const std::int64_t w = exp_.report.solve_window;
+  DataFile data;
+  std::string plot;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    const std::vector<RunData*> runs = groups_[gi].started();
+    if (runs.empty() || horizon_ < w) continue;
+    std::vector<std::int64_t> solved_at;
+    for (const RunData* r : runs) {
+      const Crossing c = first_crossing(r->log.reward, w, exp_.report.solve_threshold, horizon_);
+      if (c.reached) solved_at.push_back(c.episode);
+    }
+    std::sort(solved_at.begin(), solved_at.end());
+    const int blk = data.add_block(groups_[gi].label, solve_rate_curve(solved_at, runs.size(), w, horizon_));
+    plot += fmt::format("{}'solve_rate.dat' index {} using 1:2 with steps lw 2 lc rgb '{}' title {}",
+                        plot.empty() ? "plot " : ", \\\n     ", blk, colour(gi),
+                        gp_quote(fmt::format("{} ({} seeds)", groups_[gi].label, runs.size())));
+  }
+  if (data.blocks == 0) return;
+  Figure f;
+  f.name = "solve_rate";
+  f.caption = "fraction of seeds that have solved the task";
+  f.about = fmt::format(
+      "{}: fraction of each setting's seeds whose mean target reward over {} consecutive target episodes has "
+      "reached {}, against target episodes.",
+      exp_.name, w, fmt_.reward(exp_.report.solve_threshold));
+  f.setup = std::string(groups_.size() > 4 ? "set key below maxrows 3 font ',9'\n" : "set key bottom right\n") +
+            "set grid\nset yrange [-0.02:1.02]\nset xlabel 'target episodes'\nset ylabel 'fraction of seeds solved'\n"
+            "set title " +
+            gp_quote(exp_.name + ": solve rate") + "\n";
+  f.plot = plot;
+  f.data = data.text;
+  md += figure_markdown(f);
+  figures_.push_back(std::move(f));
 }
 
 void Reporter::section_curriculum(std::string& md) {
@@ -1385,20 +1638,20 @@ std::vector<std::int64_t> Reporter::curriculum_edges() const {
 
 void Reporter::selfplay_success_figure(std::string& md) {
   // Bob's success rate over training on a finer grid (40 equal stretches of
-  // the horizon), mean over seeds with a +-1 std band.
+  // the horizon), mean over seeds with a bootstrap band (Note [curve bands]).
   constexpr int kBins = 40;
   DataFile data;
   std::string plot;
   for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
     const Group& g = groups_[gi];
     if (g.setting == sp::Setting::NoSelfPlay) continue;
-    const std::string body = success_curve(g, horizon_, kBins);
+    const std::string body = success_curve(g, horizon_, kBins, band_options());
     if (body.empty()) continue;
     const int blk = data.add_block(g.label, body);
     plot += fmt::format(
-        "{}'selfplay_success.dat' index {} using 1:($2-$3):($2+$3) with filledcurves lc rgb '{}' notitle, \\\n"
+        "{}'selfplay_success.dat' index {} using 1:4:5 with filledcurves lc rgb '{}' notitle, \\\n"
         "     '' index {} using 1:2 with linespoints pt 7 ps 0.5 lw 2 lc rgb '{}' title {}, \\\n"
-        "     '' index {} using 1:4 with lines dt 2 lw 1.5 lc rgb '{}' title {}",
+        "     '' index {} using 1:6 with lines dt 2 lw 1.5 lc rgb '{}' title {}",
         plot.empty() ? "plot " : ", \\\n     ", blk, colour(gi), blk, colour(gi), gp_quote(g.label + ": Bob succeeds"),
         blk, colour(gi), gp_quote(g.label + ": at tB = 0"));
   }
@@ -1408,11 +1661,12 @@ void Reporter::selfplay_success_figure(std::string& md) {
   f.caption = "Bob's self-play success rate over training";
   f.about = exp_.name +
             ": percentage of self-play episodes in which Bob reached Alice's end state (solid, band = "
-            "+-1 std over seeds) and in which he did so at tB = 0 (dashed), per 1/40 of the horizon.";
+            "bootstrap 95% interval of the mean over seeds) and in which he did so at tB = 0 (dashed), per 1/40 of "
+            "the horizon.";
   f.setup = std::string(groups_.size() > 4 ? "set key below maxrows 3 font ',9'\n" : "set key outside right\n") +
             "set grid\nset style fill transparent solid 0.2 noborder\nset yrange [0:100]\n"
             "set xlabel 'target episodes'\nset ylabel 'self-play episodes (%)'\nset title " +
-            gp_quote(exp_.name + ": Bob's self-play success (mean ± std over seeds)") + "\n";
+            gp_quote(exp_.name + ": Bob's self-play success (mean over seeds, 95% bootstrap band)") + "\n";
   f.plot = plot;
   f.data = data.text;
   md += figure_markdown(f);
@@ -1430,12 +1684,15 @@ void Reporter::section_curves(std::string& md) {
   if (!c.notes.empty()) md += "\n";
   md += fmt::format(
       "*How to read this:* each line is the running mean of the target reward over the last k = {} target "
-      "episodes, averaged over seeds; the band is ± one standard deviation over seeds. A curve starts at the first "
+      "episodes, averaged over seeds; the band is the pointwise percentile-bootstrap 95% interval of that mean "
+      "({} resamples of the seeds, the same at every point), which stays inside the seeds' range where a ± std "
+      "band would spill past it on bimodal outcomes. A curve starts at the first "
       "full window (episode k). In the first figure the x-axis counts target episodes only (the paper's axis). In the "
       "second it counts every environment step, self-play included, so the price of self-play in interaction is "
       "visible: each seed's curve is interpolated linearly onto {} evenly spaced step counts spanning the range every "
-      "seed of the setting covers (never extrapolated), and the mean and standard deviation are taken at each.\n\n",
-      w, kCurveGrid);
+      "seed of the setting covers (never extrapolated), and the mean and its interval are taken at each. The "
+      "data files keep the standard deviation beside the interval.\n\n",
+      w, band_options().resamples(), kCurveGrid);
 }
 
 void Reporter::add_curves(std::size_t gi, CurveFigures& c) const {
@@ -1467,7 +1724,7 @@ void Reporter::add_curves(std::size_t gi, CurveFigures& c) const {
   // x = target episodes: every seed has every point up to the shortest.
   const std::int64_t span = shortest - w + 1;
   const std::int64_t stride = std::max<std::int64_t>(1, (span + 999) / 1000);
-  const int b = c.ep_data.add_block(g.label, seed_mean_curve(rm, w, shortest, stride));
+  const int b = c.ep_data.add_block(g.label, seed_mean_curve(rm, w, shortest, stride, band_options()));
   const std::string title = fmt::format("{} ({} seed{})", g.label, usable.size(), usable.size() == 1 ? "" : "s");
   if (opt_.per_seed) {
     // One thin line per seed under the mean: bimodal outcomes (a seed
@@ -1480,7 +1737,7 @@ void Reporter::add_curves(std::size_t gi, CurveFigures& c) const {
   }
   c.ep_plot += band_plot(c.ep_plot, "reward_episodes.dat", b, gi, title);
   // x = all environment steps.
-  add_env_step_curve(c, gi, g.label, usable, rm, w, title);
+  add_env_step_curve(c, gi, g.label, usable, rm, w, title, band_options());
 }
 
 std::string Reporter::curve_figures(const CurveFigures& c) {
@@ -1497,10 +1754,10 @@ std::string Reporter::curve_figures(const CurveFigures& c) {
     f.caption = "target reward against target episodes";
     f.about = fmt::format(
         "{}: running mean (k = {}) of the target reward against target episodes; line = mean over "
-        "seeds, band = +-1 standard deviation.",
+        "seeds, band = bootstrap 95% interval of the mean.",
         exp_.name, w);
     f.setup = common + "set xlabel 'target episodes'\nset title " +
-              gp_quote(fmt::format("{}: target reward, running mean over {} episodes (mean ± std over seeds)",
+              gp_quote(fmt::format("{}: target reward, running mean over {} episodes (mean over seeds, 95% band)",
                                    exp_.name, w)) +
               "\n";
     f.plot = c.ep_plot;
@@ -1516,10 +1773,10 @@ std::string Reporter::curve_figures(const CurveFigures& c) {
         "{}: running mean (k = {}) of the target reward against all environment steps (self-play "
         "included); each seed interpolated linearly onto a common {}-point grid.",
         exp_.name, w, kCurveGrid);
-    f.setup =
-        common + "set xlabel 'environment steps (self-play included)'\nset format x '%.1s%c'\nset title " +
-        gp_quote(fmt::format("{}: target reward against all environment steps (mean ± std over seeds)", exp_.name)) +
-        "\n";
+    f.setup = common + "set xlabel 'environment steps (self-play included)'\nset format x '%.1s%c'\nset title " +
+              gp_quote(fmt::format("{}: target reward against all environment steps (mean over seeds, 95% band)",
+                                   exp_.name)) +
+              "\n";
     f.plot = c.st_plot;
     f.data = c.st_data.text;
     links += figure_markdown(f);
@@ -1586,7 +1843,9 @@ void Reporter::section_threshold(std::string& md) {
                   "per seed", "env steps at crossing (mean of reached)"},
                  "lrrrrlr", rows);
   md += "\n";
-  const std::string cmp = comparison_table(values, pairs_, boot_, fmt_episodes);
+  std::size_t made = 0;
+  const std::string cmp = comparison_table(values, pairs_, boot_, fmt_episodes, made);
+  note_comparisons("section 3, differences of episodes to the threshold", made);
   if (!cmp.empty()) md += "Differences (negative: the first setting reaches the threshold sooner):\n\n" + cmp + "\n";
   md += fmt::format(
       "*How to read this:* a run reaches the threshold at the first target episode where the mean of the last "
@@ -1633,7 +1892,10 @@ void Reporter::section_final(std::string& md) {
                     std::max<std::int64_t>(1, horizon_ - w + 1), horizon_, horizon_);
   md += md_table({"setting", "seeds", "mean ± std", "95% CI (bootstrap)", "IQM", "per seed"}, "lrrrrl", rows);
   md += "\n";
-  const std::string cmp = comparison_table(values, pairs_, boot_, [this](double v) { return fmt_.reward(v); });
+  std::size_t made = 0;
+  const std::string cmp = comparison_table(
+      values, pairs_, boot_, [this](double v) { return fmt_.reward(v); }, made);
+  note_comparisons("section 4, differences of the final reward", made);
   if (!cmp.empty()) md += "Differences (positive: the first setting ends higher):\n\n" + cmp + "\n";
   md += fmt::format(
       "*How to read this:* one value per seed, the mean target reward of its last k = {} target episodes up to H; "
@@ -1674,7 +1936,10 @@ void Reporter::section_exploration(std::string& md) {
   md += "\n";
   if (paper) md += paper_distance_ratios(d);
   const int dp = t.decimals;
-  const std::string cmp = comparison_table(t.values, pairs_, boot_, [dp](double v) { return fixed(v, dp); });
+  std::size_t made = 0;
+  const std::string cmp = comparison_table(
+      t.values, pairs_, boot_, [dp](double v) { return fixed(v, dp); }, made);
+  note_comparisons("section 5, differences of the PCA distance", made);
   if (!cmp.empty()) md += "Differences of the per-run mean PCA distance:\n\n" + cmp + "\n";
   for (const auto& s : runs.skipped) md += "- Not included: " + s + "\n";
   if (!runs.skipped.empty()) md += "\n";
@@ -1793,6 +2058,7 @@ ReportSummary Reporter::run() {
   section_runs(md);
   section_checkpoints(md);
   section_paper(md);
+  section_few_seeds(md);
   section_curves(md);
   section_threshold(md);
   section_final(md);
@@ -1850,14 +2116,43 @@ void Reporter::section_method(std::string& md) {
       "tests against the paper's numbers are one-sample t-tests; fractions of seeds have Wilson score intervals. "
       "\"Smallest detectable\" is the difference a two-sided t-test at alpha 0.05 detects with 80% power given "
       "the observed seed spreads, (t(0.975, ν) + t(0.8, ν)) · SE (Welch's ν and SE for two settings). The standard "
-      "deviation is the sample one (n − 1). See docs/report.md.\n",
-      opt_.resamples, opt_.seed);
+      "deviation is the sample one (n − 1). The interquartile mean, the probability of improvement and the "
+      "performance profiles of section 1b are rliable's (arXiv 2108.13264). Curve bands are pointwise "
+      "percentile-bootstrap 95% intervals of the mean over seeds ({} resamples). See docs/report.md.\n\n",
+      opt_.resamples, opt_.seed, band_options().resamples());
+  md += comparisons_paragraph();
+}
+
+// Note [counting comparisons]: every table row that sets two settings side
+// by side (a difference with its interval and tests, a probability of
+// improvement) or ours beside a paper's number is one comparison. At alpha
+// 0.05 one in twenty of them would look significant with no true
+// difference, so the report says how many it made and the Bonferroni level
+// a verdict resting on one of them must meet.
+BootstrapOptions Reporter::band_options() const {
+  return BootstrapOptions().resamples(std::min(opt_.resamples, 1000)).seed(opt_.seed);
+}
+
+std::string Reporter::comparisons_paragraph() const {
+  std::size_t total = 0;
+  std::vector<std::string> parts;
+  for (const auto& [where, n] : comparisons_) {
+    total += n;
+    parts.push_back(fmt::format("{} in {}", n, where));
+  }
+  if (total == 0) return "**Comparisons:** this report makes no comparison between settings.\n";
+  return fmt::format(
+      "**Comparisons:** this report makes {} comparisons ({}). With no true difference anywhere, about {:.1f} of "
+      "them would give p < 0.05 by chance; a verdict that rests on one comparison chosen among them should hold "
+      "at the Bonferroni level 0.05 / {} = {:.2g} (or by Holm's step-down procedure), not at 0.05.\n",
+      total, fmt::join(parts, "; "), 0.05 * static_cast<double>(total), total, 0.05 / static_cast<double>(total));
 }
 
 void Reporter::remove_old_figures(const fs::path& figdir) {
   // This command's own figure files from an earlier report go, so a figure
   // that is no longer drawn does not linger.
-  for (const char* stem : {"reward_episodes", "reward_env_steps", "exploration_pca", "selfplay_success"}) {
+  for (const char* stem :
+       {"reward_episodes", "reward_env_steps", "exploration_pca", "selfplay_success", "solve_rate"}) {
     for (const char* ext : {".png", ".svg", ".dat", ".gp"}) {
       std::error_code ec;
       fs::remove(figdir / (std::string(stem) + ext), ec);

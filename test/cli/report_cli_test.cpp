@@ -395,6 +395,27 @@ TEST(ReportCli, PaperTablesDifferencesSolveRatesAndCurriculum) {
                   "-2.000 ± 0.000 | "
                   "-700.0 ± 132.3 |");
   expect_contains(md, "| 5K–10K | 150 | 24.0 ± 0.0 |");
+
+  // Curve bands are bootstrap intervals of the mean (Note [curve bands]):
+  // selfplay's seeds sit at -850, -650 and -600, so a resampled mean runs
+  // from -850 to -600 (each with probability 1/27, above 2.5%), where a
+  // ± std band would be [-832.3, -567.7], above every seed.
+  const std::string curves = slurp(exp / "figures" / "reward_episodes.dat");
+  expect_contains(curves, "# target_episodes mean std ci95_lo ci95_hi seeds\n2000 -700 132.2875656 -850 -600 3\n");
+  expect_contains(curves, "2000 -600 0 -600 -600 3\n");
+  // The solve-rate curve: the seeds that solve do so at episode 100, the first full window.
+  const std::string solve = slurp(exp / "figures" / "solve_rate.dat");
+  expect_contains(solve, "# selfplay\n# target_episodes solved_fraction wilson95_lo wilson95_hi seeds\n100 0.666667 ");
+  expect_contains(solve, "# memory\n# target_episodes solved_fraction wilson95_lo wilson95_hi seeds\n100 1 ");
+  // 1b: the IQM of three seeds is their mean, its interval the resampled means' range (as the band's);
+  // selfplay's -850 beats one no-selfplay seed (-900), -650 and -600 beat all three: P = 7/9.
+  expect_contains(md, "## 1b. Statistics for few seeds");
+  expect_contains(md, "| selfplay (3 seeds) | -700.0 [-850.0, -600.0] | -700.0 [-850.0, -600.0] |");
+  expect_contains(md, "| selfplay | 0.78 [0.33, 1.00] | 0.78 [0.33, 1.00] |");
+  expect_contains(md, "| memory | 1.00 [1.00, 1.00] | 1.00 [1.00, 1.00] |");
+  // The profile at the lowest final value (-900, no-selfplay's seed 1): 2 of its 3 seeds are strictly above.
+  expect_contains(md, "| no-selfplay | 3 | 0.67 [0.00, 1.00] |");
+  expect_contains(md, "**Comparisons:** this report makes ");
 }
 
 TEST(ReportCli, PeakOfAThreeSeedMeanFromMoreSeeds) {
