@@ -900,6 +900,9 @@ class Reporter {
   /// longest run (`defaulted` then set) when none are set.
   std::vector<std::int64_t> checkpoints(bool* defaulted = nullptr) const;
   void section_checkpoints(std::string& md);
+  /// Section 1's second table: the differences of report.compare's pairs at
+  /// every checkpoint (what scripts/checkpoint-differences.py printed).
+  void checkpoint_differences(std::string& md, const std::vector<std::int64_t>& cps);
   /// Section 1b: the interquartile mean, the probability of improvement over
   /// the no-self-play label and performance profiles (Agarwal et al. 2021).
   void section_few_seeds(std::string& md);
@@ -1173,6 +1176,47 @@ void Reporter::section_checkpoints(std::string& md) {
       "of the setting has reached the checkpoint (nothing is extrapolated); \"(2/3 seeds)\" means only some have. "
       "Higher is better.\n\n",
       w);
+  checkpoint_differences(md, cps);
+}
+
+void Reporter::checkpoint_differences(std::string& md, const std::vector<std::int64_t>& cps) {
+  const std::int64_t w = exp_.report.window;
+  const auto find = [this](const std::string& label) -> const Group* {
+    for (const Group& g : groups_) {
+      if (g.label == label) return &g;
+    }
+    return nullptr;
+  };
+  const auto num = [this](double v) { return fmt_.reward(v); };
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& [b, a] : pairs_) {
+    const Group* gb = find(b);
+    const Group* ga = find(a);
+    if (gb == nullptr || ga == nullptr) continue;
+    for (std::int64_t c : cps) {
+      const std::vector<double> vb = values_at(*gb, c, w), va = values_at(*ga, c, w);
+      if (vb.empty() || va.empty()) continue;
+      std::vector<std::string> row{short_count(c)};
+      const std::vector<std::string> cells = comparison_row(compare(b, vb, a, va, boot_), num);
+      row.insert(row.end(), cells.begin(), cells.end());
+      row.push_back(fmt::format("{} / {}", vb.size(), va.size()));
+      rows.push_back(std::move(row));
+    }
+  }
+  note_comparisons("section 1, differences at the checkpoints", rows.size());
+  if (rows.empty()) return;
+  std::vector<std::string> header{"checkpoint"};
+  header.insert(header.end(), kComparisonHeader.begin(), kComparisonHeader.end());
+  header.emplace_back("seeds");
+  md += "Differences between settings at each checkpoint (positive: the first setting is higher):\n\n";
+  md += md_table(header, "llrrrrrrrr", rows);
+  md += fmt::format(
+      "\n*How to read this:* per pair of report.compare and checkpoint, the mean of the first setting's per-seed "
+      "window means (the values of the table above) minus the second's, with a percentile-bootstrap 95% interval "
+      "(seeds resampled within each setting, {} resamples, seeded) and the tests of section 3. \"seeds\" counts "
+      "the seeds of each setting that have reached the checkpoint. Every row is one comparison; the method "
+      "section counts them.\n\n",
+      opt_.resamples);
 }
 
 const Group* Reporter::no_selfplay_base() const {

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -416,6 +417,100 @@ TEST(ReportCli, PaperTablesDifferencesSolveRatesAndCurriculum) {
   // The profile at the lowest final value (-900, no-selfplay's seed 1): 2 of its 3 seeds are strictly above.
   expect_contains(md, "| no-selfplay | 3 | 0.67 [0.00, 1.00] |");
   expect_contains(md, "**Comparisons:** this report makes ");
+}
+
+// Note [the retired checkpoint-differences script]: section 1's differences
+// at each checkpoint replace scripts/checkpoint-differences.py (as of
+// 1001fda). Its output on the two fixtures' target rewards (the same log
+// lines, written by a few lines of Python), kept here:
+//   scripts/checkpoint-differences.py EXP 2 2,4,6 selfplay-vs-no-selfplay          (make_experiment)
+//   scripts/checkpoint-differences.py EXP 2000 5000,10000
+//       selfplay-vs-no-selfplay,memory-vs-no-selfplay                              (make_paper_experiment)
+// The differences must agree to the printed digit. The intervals are
+// bootstraps drawn from another generator (Python's random.choices): with
+// 2 + 2 seeds each end is the extreme of the resampled differences, which
+// both find exactly; with 3 + 3 they agree within one atom of the discrete
+// bootstrap distribution (a third of a seed's spread, 50/3 here).
+const char* const kScriptOnHandMade =
+    "selfplay - no-selfplay @ 2: +0.750 [+0.000, +1.500]  n=2/2\n"
+    "selfplay - no-selfplay @ 4: +0.750 [+0.000, +1.500]  n=2/2\n"
+    "selfplay - no-selfplay @ 6: +0.750 [-0.500, +2.000]  n=2/2\n";
+const char* const kScriptOnPaper =
+    "selfplay - no-selfplay @ 5000: +100.000 [-50.000, +250.000]  n=3/3\n"
+    "selfplay - no-selfplay @ 10000: +100.000 [-50.000, +233.333]  n=3/3\n"
+    "memory - no-selfplay @ 5000: +200.000 [+100.000, +300.000]  n=3/3\n"
+    "memory - no-selfplay @ 10000: +200.000 [+100.000, +300.000]  n=3/3\n";
+
+/// One difference at one checkpoint: "b - a @ checkpoint".
+struct CheckpointDifference {
+  double diff = 0, lo = 0, hi = 0;
+  std::string seeds;  ///< "nb/na"
+};
+
+/// The script's lines, keyed "b - a @ checkpoint".
+std::map<std::string, CheckpointDifference> script_differences(const std::string& text) {
+  std::map<std::string, CheckpointDifference> out;
+  const std::regex line(R"((\S+) - (\S+) @ (\d+): ([-+0-9.]+) \[([-+0-9.]+), ([-+0-9.]+)\]  n=(\d+/\d+))");
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), line); it != std::sregex_iterator(); ++it) {
+    const auto& m = *it;
+    out[m[1].str() + " - " + m[2].str() + " @ " + m[3].str()] = {std::stod(m[4].str()), std::stod(m[5].str()),
+                                                                 std::stod(m[6].str()), m[7].str()};
+  }
+  return out;
+}
+
+/// Section 1's table of differences at the checkpoints in report.md, keyed as the script's lines.
+std::map<std::string, CheckpointDifference> report_differences(const std::string& md,
+                                                               const std::map<std::string, std::int64_t>& checkpoint) {
+  std::map<std::string, CheckpointDifference> out;
+  const auto from = md.find("Differences between settings at each checkpoint");
+  const auto to = md.find("\n## ", from);
+  if (from == std::string::npos) return out;
+  const std::string table = md.substr(from, to - from);
+  const std::regex row(
+      R"(\| (\S+) \| (\S+) − (\S+) \| ([-0-9.]+) \| \[([-0-9.]+), ([-0-9.]+)\] \|[^\n]*\| (\d+) / (\d+) \|)");
+  for (auto it = std::sregex_iterator(table.begin(), table.end(), row); it != std::sregex_iterator(); ++it) {
+    const auto& m = *it;
+    const std::string key = m[2].str() + " - " + m[3].str() + " @ " + std::to_string(checkpoint.at(m[1].str()));
+    out[key] = {std::stod(m[4].str()), std::stod(m[5].str()), std::stod(m[6].str()), m[7].str() + "/" + m[8].str()};
+  }
+  return out;
+}
+
+void expect_script_differences(const std::string& md, const char* script,
+                               const std::map<std::string, std::int64_t>& checkpoint, double decimals_tol,
+                               double interval_tol) {
+  const auto want = script_differences(script);
+  const auto got = report_differences(md, checkpoint);
+  ASSERT_FALSE(want.empty());
+  EXPECT_EQ(got.size(), want.size()) << md;
+  for (const auto& [key, w] : want) {
+    const auto it = got.find(key);
+    ASSERT_NE(it, got.end()) << "no row for " << key;
+    EXPECT_NEAR(it->second.diff, w.diff, decimals_tol) << key;
+    EXPECT_NEAR(it->second.lo, w.lo, interval_tol) << key;
+    EXPECT_NEAR(it->second.hi, w.hi, interval_tol) << key;
+    EXPECT_EQ(it->second.seeds, w.seeds) << key;
+  }
+}
+
+TEST(ReportCli, CheckpointDifferencesMatchTheRetiredScript) {
+  ScratchDir scratch("report-checkpoint-differences");
+  const fs::path hand = scratch.path() / "hand";
+  make_experiment(hand);
+  ASSERT_EQ(run_msp("report -q --no-figures " + q(hand)).code, 0);
+  const std::string md = slurp(hand / "report.md");
+  // Checkpoint 8 is beyond every run: no row (the script would have averaged an empty window).
+  expect_script_differences(md, kScriptOnHandMade, {{"2", 2}, {"4", 4}, {"6", 6}}, 5e-4, 5e-4);
+  expect_contains(md, "| 6 | selfplay − no-selfplay | 0.750 | [-0.500, 2.000] |");
+
+  const fs::path paper = scratch.path() / "paper";
+  make_paper_experiment(paper);
+  ASSERT_EQ(run_msp("report -q --no-figures " + q(paper)).code, 0);
+  const std::string mp = slurp(paper / "report.md");
+  expect_script_differences(mp, kScriptOnPaper, {{"5K", 5000}, {"10K", 10000}}, 0.05, 50.0 / 3.0 + 0.05);
+  // 3 vs 3 constant seeds: the differences of means exactly, and the interval of memory (no spread) exactly.
+  expect_contains(mp, "| 10K | memory − no-selfplay | 200.0 | [100.0, 300.0] |");
 }
 
 TEST(ReportCli, PeakOfAThreeSeedMeanFromMoreSeeds) {
