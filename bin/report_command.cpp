@@ -58,7 +58,8 @@ void add_report_command(CLI::App& app) {
   cmd->add_option("dir", args->dir, "Experiment folder written by `msp experiment`")->required();
   cmd->add_flag("--no-figures", args->no_figures, "Write the figure data and gnuplot scripts but do not run gnuplot");
   cmd->add_option("--gnuplot", args->gnuplot, "The gnuplot program (a name on PATH or a path)")->capture_default_str();
-  cmd->add_option("--resamples", args->resamples, "Bootstrap resamples")
+  cmd->add_option("--resamples", args->resamples,
+                  "Bootstrap resamples (the curve bands of the figures use at most 1000 per point)")
       ->capture_default_str()
       ->check(CLI::Range(100, 10000000));
   cmd->add_option("--seed", args->seed, "Seed of the bootstrap and permutation tests")
