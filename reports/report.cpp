@@ -196,6 +196,11 @@ struct RunData {
   RunLog log;
   Exploration exploration;
   std::int64_t n() const { return static_cast<std::int64_t>(log.reward.size()); }
+  /// Stopped by its environment-step budget before its target episodes (env_step_budget).
+  bool stopped_by_step_budget() const {
+    const std::int64_t budget = run->config.env_step_budget;
+    return finished && budget > 0 && log.last_env_steps >= budget && n() < run->config.target_episodes;
+  }
 };
 
 struct Group {
@@ -1012,7 +1017,7 @@ void Reporter::load() {
       continue;
     }
     if (r.run->config.selfplay_enabled()) r.exploration = read_exploration(experiments::run_exploration_path(dir));
-    if (r.finished && r.n() != r.run->config.target_episodes) {
+    if (r.finished && r.n() != r.run->config.target_episodes && !r.stopped_by_step_budget()) {
       warnings_.push_back(fmt::format("{} is marked finished (summary.json) but its log has {} of {} target episodes.",
                                       r.run->name, r.n(), r.run->config.target_episodes));
     }
@@ -1072,7 +1077,7 @@ void Reporter::section_runs(std::string& md) {
     const std::int64_t total = r.run->config.target_episodes;
     std::string status;
     if (r.finished) {
-      status = "finished";
+      status = r.stopped_by_step_budget() ? "finished (step budget)" : "finished";
     } else if (r.left_out) {
       status = fmt::format("incomplete ({:.0f}%), left out",
                            100.0 * static_cast<double>(r.left_out_n) / static_cast<double>(total));
@@ -1086,8 +1091,10 @@ void Reporter::section_runs(std::string& md) {
     }
     double last = 0.0;
     const bool has_last = window_mean(r.log.reward, r.n(), exp_.report.window, last);
+    const std::int64_t budget = r.run->config.env_step_budget;
     rows.push_back({r.run->name, status, fmt::format("{} / {}", r.left_out ? r.left_out_n : r.n(), total),
-                    r.left_out ? "n/a" : std::to_string(r.log.selfplay_episodes), std::to_string(r.log.last_env_steps),
+                    r.left_out ? "n/a" : std::to_string(r.log.selfplay_episodes),
+                    std::to_string(r.log.last_env_steps) + (budget > 0 ? " / " + std::to_string(budget) : ""),
                     has_last ? fmt_.reward(last) : "n/a"});
   }
   md += md_table({"run", "status", "target episodes", "self-play episodes", "env steps", "last-window mean"}, "llrrrr",

@@ -334,6 +334,14 @@ TEST(ExperimentCli, ARunStoppedByItsStepBudgetIsDone) {
   r = run_msp("experiment " + q(exp / "experiment.toml") + " --out " + q(exp));
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("(2 already done)"), std::string::npos) << r.err;
+  // The report counts them finished, says what stopped them, and warns of nothing.
+  r = run_msp("report -q --no-figures " + q(exp));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string md = slurp(exp / "report.md");
+  EXPECT_NE(md.find("| no-selfplay/seed-1 | finished (step budget) | "), std::string::npos) << md;
+  EXPECT_NE(md.find(" / 3000 | "), std::string::npos) << md;
+  EXPECT_NE(md.find("All 2 runs finished."), std::string::npos) << md;
+  EXPECT_EQ(md.find("is marked finished"), std::string::npos) << md;
 }
 
 TEST(ExperimentCli, OnlyRunsTheGivenLabelsOfAFolderLaidOutForTheWholeFile) {
