@@ -99,24 +99,31 @@ if(NOT MSP_LIBRARIES_ONLY)  # the command line's own dependencies
 endif()
 include(GNUInstallDirs)
 
-# msp_layer(NAME DEPS...): one library target per layer folder, sources
-# globbed from that folder (CONFIGURE_DEPENDS re-globs when files appear).
+# msp_layer(NAME DEPS... [EXCLUDE FILE...]): one library target per layer
+# folder, sources globbed from that folder (CONFIGURE_DEPENDS re-globs when
+# files appear) but for the EXCLUDEd ones (a component of their own, e.g.
+# autograd's sparse solve).
 # Each layer is also an installed component of the exported package
 # (cmake/mspConfig.cmake.in): target msp_NAME, exported as msp::NAME, with its
 # headers under include/msp/NAME/.
 function(msp_layer name)
+  cmake_parse_arguments(PARSE_ARGV 1 _layer "" "" "EXCLUDE")
+  set(_deps ${_layer_UNPARSED_ARGUMENTS})
   file(GLOB _src CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp"
        "${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp")
+  foreach(_x IN LISTS _layer_EXCLUDE)
+    list(REMOVE_ITEM _src "${CMAKE_CURRENT_SOURCE_DIR}/${_x}")
+  endforeach()
   set(_inc "$<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>" "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/msp>")
   if(_src)
     add_library(msp_${name} STATIC ${_src})
     target_include_directories(msp_${name} PUBLIC ${_inc})
-    target_link_libraries(msp_${name} PUBLIC ${ARGN})
+    target_link_libraries(msp_${name} PUBLIC ${_deps})
     target_compile_features(msp_${name} PUBLIC cxx_std_20)
   else()  # a layer with headers only (or none yet)
     add_library(msp_${name} INTERFACE)
     target_include_directories(msp_${name} INTERFACE ${_inc})
-    target_link_libraries(msp_${name} INTERFACE ${ARGN})
+    target_link_libraries(msp_${name} INTERFACE ${_deps})
     target_compile_features(msp_${name} INTERFACE cxx_std_20)
   endif()
   set_target_properties(msp_${name} PROPERTIES EXPORT_NAME ${name})

@@ -23,14 +23,14 @@ install(FILES "${PROJECT_BINARY_DIR}/mspConfig.cmake" "${PROJECT_BINARY_DIR}/msp
               "${CMAKE_CURRENT_LIST_DIR}/FindSuiteSparse.cmake"
         DESTINATION "${MSP_INSTALL_CMAKEDIR}")
 
-# pkg-config: one file per component (msp-io, msp-autograd, msp-nn, msp-envs,
+# pkg-config: one file per component (msp-io, msp-autograd, msp-sparse-solve, msp-nn, msp-envs,
 # msp-selfplay, and with the command line's libraries msp-experiments and
 # msp-reports) and msp.pc for the libraries up to selfplay. Note [relocatable pkg-config]: the
 # files compute their prefix from ${pcfiledir}, so the same files serve a
 # temporary prefix, /usr/local and the .deb's /usr.
 set(MSP_PC_DIR "${CMAKE_INSTALL_LIBDIR}/pkgconfig")
 file(RELATIVE_PATH MSP_PC_TO_PREFIX "/prefix/${MSP_PC_DIR}" "/prefix")
-set(_msp_pcs msp msp-io msp-autograd msp-nn msp-envs msp-selfplay)
+set(_msp_pcs msp msp-io msp-autograd msp-sparse-solve msp-nn msp-envs msp-selfplay)
 if(TARGET msp_experiments)
   list(APPEND _msp_pcs msp-experiments msp-reports)
 endif()

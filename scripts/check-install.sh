@@ -81,6 +81,7 @@ for f in bin/msp lib/cmake/msp/mspConfig.cmake lib/cmake/msp/mspConfigVersion.cm
          include/msp/nn/optim/adam.h include/msp/autograd/allocator.h lib/libmsp_autograd.a \
          lib/libmsp_nn.a lib/libmsp_envs.a lib/libmsp_selfplay.a lib/libmsp_experiments.a lib/libmsp_reports.a \
          lib/libmsp_io.a lib/pkgconfig/msp-experiments.pc include/msp/experiments/run_log.h \
+         lib/libmsp_sparse_solve.a lib/pkgconfig/msp-sparse-solve.pc \
          include/msp/reports/report.h; do
   [ -e "$prefix/$f" ] || fail "cmake --install did not install $f"
 done
@@ -113,11 +114,19 @@ foreach(t msp::autograd)
     message(FATAL_ERROR "${t} is missing")
   endif()
 endforeach()
-foreach(t msp::nn msp::envs msp::selfplay)
+foreach(t msp::nn msp::envs msp::selfplay msp::sparse_solve)
   if(TARGET ${t})
     message(FATAL_ERROR "COMPONENTS autograd also defined ${t}")
   endif()
 endforeach()
+get_target_property(_links msp::autograd INTERFACE_LINK_LIBRARIES)
+if(_links MATCHES "SuiteSparse|cholmod|umfpack")
+  message(FATAL_ERROR "msp::autograd links SuiteSparse (${_links}); only msp::sparse_solve may")
+endif()
+find_package(msp 0.2 REQUIRED COMPONENTS sparse_solve)
+if(NOT TARGET msp::sparse_solve OR NOT TARGET SuiteSparse::CHOLMOD)
+  message(FATAL_ERROR "COMPONENTS sparse_solve did not bring msp::sparse_solve and SuiteSparse")
+endif()
 get_target_property(_features msp::autograd INTERFACE_COMPILE_FEATURES)
 if(NOT "cxx_std_20" IN_LIST _features)
   message(FATAL_ERROR "msp::autograd does not require cxx_std_20 of its users: ${_features}")
@@ -154,7 +163,7 @@ endif()
 EOF
 cmake -S "$probe" -B "$probe/build" -DCMAKE_PREFIX_PATH="$prefix" >"$probe.log" 2>&1 \
   || { cat "$probe.log"; fail "the CMake package's components or checks"; }
-echo "package probe: components, cxx_std_20, versions 0.1 and 0.3 refused, reports brings experiments, unknown component refused: ok"
+echo "package probe: components, cxx_std_20, autograd without SuiteSparse, sparse_solve with it, versions 0.1 and 0.3 refused, reports brings experiments, unknown component refused: ok"
 
 echo "== 2. a program built with pkg-config"
 export PKG_CONFIG_PATH="$prefix/lib/pkgconfig"
@@ -168,6 +177,16 @@ c++ -std=c++20 -O2 $(pkg-config --cflags msp-autograd) "$root/examples/custom_op
 c++ -std=c++20 -O2 $(pkg-config --cflags msp) "$root/examples/mlp_fit/main.cpp" -o "$work/pc_mlp_fit" \
     $(pkg-config --libs msp)
 "$work/pc_mlp_fit"
+# Note [sparse solve component]: a dense model links no SuiteSparse library, through pkg-config or
+# CMake; the sparse solve's own component brings it.
+for exe in "$work/pc_mlp_fit" "$work/prefix/mlp_fit/mlp_fit"; do
+  [ -x "$exe" ] || fail "no $exe to inspect"
+  if readelf -d "$exe" | grep -Eiq 'cholmod|umfpack|suitesparse'; then
+    fail "$exe, a dense MLP, links SuiteSparse: $(readelf -d "$exe" | grep -Ei 'cholmod|umfpack|suitesparse' | tr -s ' ')"
+  fi
+done
+pkg-config --libs msp-sparse-solve | grep -q -- -lcholmod || fail "msp-sparse-solve.pc does not link CHOLMOD"
+echo "a dense MLP (pkg-config and CMake) links no SuiteSparse library; msp-sparse-solve does: ok"
 # the experiments and reports components: toml++, fmt, nlohmann-json and zstd come through Requires
 # shellcheck disable=SC2046
 c++ -std=c++20 -O2 $(pkg-config --cflags msp-reports) "$root/examples/read_run/main.cpp" -o "$work/pc_read_run" \

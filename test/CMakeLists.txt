@@ -16,7 +16,7 @@ function(msp_test name)
                        PROPERTIES LABELS ${name} ENVIRONMENT "MSP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
-msp_test(autograd msp::autograd nlohmann_json::nlohmann_json)
+msp_test(autograd msp::sparse_solve nlohmann_json::nlohmann_json)
 msp_test(nn msp::nn nlohmann_json::nlohmann_json)
 msp_test(envs msp::envs nlohmann_json::nlohmann_json)
 msp_test(io msp::io)
