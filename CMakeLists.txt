@@ -128,11 +128,20 @@ function(msp_layer name)
   endif()
   set_target_properties(msp_${name} PROPERTIES EXPORT_NAME ${name})
   add_library(msp::${name} ALIAS msp_${name})
-  install(TARGETS msp_${name} EXPORT msp-${name}-targets
-          ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}" LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+  # Note [deb split] (cmake/install.cmake): the libraries that need the
+  # command line's fmt and toml++ go in a package of their own.
+  if(name STREQUAL "experiments" OR name STREQUAL "reports")
+    set(_comp experiments)
+  else()
+    set(_comp dev)
+  endif()
+  # (COMPONENT belongs to each kind of artefact: ARCHIVE and LIBRARY each name it.)
+  install(TARGETS msp_${name} EXPORT msp-${name}-targets ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}"
+          COMPONENT ${_comp} LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}" COMPONENT ${_comp})
   install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/" DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/msp/${name}"
-          FILES_MATCHING PATTERN "*.h")
-  install(EXPORT msp-${name}-targets NAMESPACE msp:: DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/msp")
+          COMPONENT ${_comp} FILES_MATCHING PATTERN "*.h")
+  install(EXPORT msp-${name}-targets NAMESPACE msp:: DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/msp"
+          COMPONENT ${_comp})
 endfunction()
 
 # Layers: io <- nn; autograd <- nn <- selfplay -> envs; selfplay, io <- experiments <- reports <- bin.

@@ -12,5 +12,6 @@ target_compile_features(msp_sparse_solve PUBLIC cxx_std_20)
 set_target_properties(msp_sparse_solve PROPERTIES EXPORT_NAME sparse_solve)
 add_library(msp::sparse_solve ALIAS msp_sparse_solve)
 install(TARGETS msp_sparse_solve EXPORT msp-sparse_solve-targets ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}"
-        LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}")
-install(EXPORT msp-sparse_solve-targets NAMESPACE msp:: DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/msp")
+        COMPONENT dev LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}" COMPONENT dev)
+install(EXPORT msp-sparse_solve-targets NAMESPACE msp:: DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/msp"
+        COMPONENT dev)

@@ -21,7 +21,7 @@ write_basic_package_version_file("${PROJECT_BINARY_DIR}/mspConfigVersion.cmake"
 # puts its folder first on CMAKE_MODULE_PATH only while it runs.
 install(FILES "${PROJECT_BINARY_DIR}/mspConfig.cmake" "${PROJECT_BINARY_DIR}/mspConfigVersion.cmake"
               "${CMAKE_CURRENT_LIST_DIR}/FindSuiteSparse.cmake"
-        DESTINATION "${MSP_INSTALL_CMAKEDIR}")
+        DESTINATION "${MSP_INSTALL_CMAKEDIR}" COMPONENT dev)
 
 # pkg-config: one file per component (msp-io, msp-autograd, msp-sparse-solve, msp-nn, msp-envs,
 # msp-selfplay, and with the command line's libraries msp-experiments and
@@ -36,12 +36,33 @@ if(TARGET msp_experiments)
 endif()
 foreach(_pc ${_msp_pcs})
   configure_file("${CMAKE_CURRENT_LIST_DIR}/pkgconfig/${_pc}.pc.in" "${PROJECT_BINARY_DIR}/pkgconfig/${_pc}.pc" @ONLY)
-  install(FILES "${PROJECT_BINARY_DIR}/pkgconfig/${_pc}.pc" DESTINATION "${MSP_PC_DIR}")
+  if(_pc STREQUAL "msp-experiments" OR _pc STREQUAL "msp-reports")
+    set(_comp experiments)
+  else()
+    set(_comp dev)
+  endif()
+  install(FILES "${PROJECT_BINARY_DIR}/pkgconfig/${_pc}.pc" DESTINATION "${MSP_PC_DIR}" COMPONENT ${_comp})
 endforeach()
 
-install(FILES "${PROJECT_SOURCE_DIR}/README.md" DESTINATION "${CMAKE_INSTALL_DOCDIR}")
+install(FILES "${PROJECT_SOURCE_DIR}/README.md" DESTINATION "${CMAKE_INSTALL_DOCDIR}" COMPONENT dev)
 
-# `cpack -G DEB` (scripts/check-install.sh builds, installs and removes it).
+# `cpack -G DEB` (scripts/check-install.sh builds, installs and removes them).
+# Note [deb split]: one package per install component, so that a library
+# user installs neither the command line nor its dependencies:
+#   libmsp-dev              io, autograd, sparse_solve, nn, envs, selfplay:
+#                           headers, static libraries, CMake and pkg-config files
+#   libmsp-experiments-dev  experiments, reports (their headers include toml++,
+#                           their code uses fmt)
+#   msp                     the command line (its shared libraries by dpkg-shlibdeps)
+#   python3-msp             the Python module
+set(CPACK_DEB_COMPONENT_INSTALL ON)
+set(CPACK_COMPONENTS_ALL dev cli)
+if(TARGET msp_experiments)
+  list(APPEND CPACK_COMPONENTS_ALL experiments)
+endif()
+if(TARGET _msp)
+  list(APPEND CPACK_COMPONENTS_ALL python)
+endif()
 set(CPACK_PACKAGE_NAME "msp")
 set(CPACK_PACKAGE_VERSION "${PROJECT_VERSION}")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
@@ -50,16 +71,28 @@ set(CPACK_PACKAGE_CONTACT "msp developers")
 set(CPACK_PACKAGING_INSTALL_PREFIX "/usr")
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION "science")
-# The binary's shared libraries (fmt, toml++, SuiteSparse, zlib, libstdc++)
-# come from dpkg-shlibdeps; a library user also compiles against the headers
-# of the libraries' public dependencies, hence the -dev packages.
+# The binaries' shared libraries (fmt, toml++, zstd, zlib, libstdc++) come
+# from dpkg-shlibdeps; a library user also compiles against the headers of the
+# libraries' public dependencies, hence the -dev packages.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-# libzstd-dev for msp::io; libfmt-dev and libtomlplusplus-dev for the
-# experiments component's users (its headers include toml++, its library fmt).
-set(CPACK_DEBIAN_PACKAGE_DEPENDS
-    "libeigen3-dev (>= 3.4), libsuitesparse-dev, nlohmann-json3-dev (>= 3), zlib1g-dev, libzstd-dev, libfmt-dev, libtomlplusplus-dev, pkg-config")
+set(CPACK_DEBIAN_DEV_PACKAGE_NAME "libmsp-dev")
+set(CPACK_DEBIAN_DEV_PACKAGE_SECTION "libdevel")
+set(CPACK_COMPONENT_DEV_DESCRIPTION
+    "msp's libraries (autograd, sparse solve, nn, environments, self-play): headers, static libraries, CMake and pkg-config files")
+set(CPACK_DEBIAN_DEV_PACKAGE_DEPENDS
+    "libeigen3-dev (>= 3.4), libsuitesparse-dev, nlohmann-json3-dev (>= 3), zlib1g-dev, libzstd-dev, pkg-config")
+set(CPACK_DEBIAN_EXPERIMENTS_PACKAGE_NAME "libmsp-experiments-dev")
+set(CPACK_DEBIAN_EXPERIMENTS_PACKAGE_SECTION "libdevel")
+set(CPACK_COMPONENT_EXPERIMENTS_DESCRIPTION
+    "msp's experiment and report libraries: configuration files, run folders, logs, backends, `msp report`")
+set(CPACK_DEBIAN_EXPERIMENTS_PACKAGE_DEPENDS "libmsp-dev (= ${PROJECT_VERSION}), libfmt-dev, libtomlplusplus-dev")
+set(CPACK_DEBIAN_CLI_PACKAGE_NAME "msp")
+set(CPACK_COMPONENT_CLI_DESCRIPTION "the msp command line: train, experiment, report, bench")
+set(CPACK_DEBIAN_PYTHON_PACKAGE_NAME "python3-msp")
+set(CPACK_DEBIAN_PYTHON_PACKAGE_SECTION "python")
+set(CPACK_COMPONENT_PYTHON_DESCRIPTION "the msp Python module: environments, vector environments, experiments")
 if(TARGET _msp)  # the Python module (python/CMakeLists.txt)
-  string(APPEND CPACK_DEBIAN_PACKAGE_DEPENDS ", ${MSP_DEB_PYTHON_DEPENDS}")
+  set(CPACK_DEBIAN_PYTHON_PACKAGE_DEPENDS "${MSP_DEB_PYTHON_DEPENDS}")
 endif()
 set(CPACK_GENERATOR "DEB")
 include(CPack)

@@ -80,7 +80,7 @@ configure_file(msp/_version.py.in "${MSP_PYTHON_BUILD_DIR}/msp/_version.py" @ONL
 # (docs/python.md, "Install").
 set(MSP_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
     "Where `cmake --install` puts the msp Python package, relative to the prefix")
-install(TARGETS _msp LIBRARY DESTINATION "${MSP_PYTHON_INSTALL_DIR}/msp")
-install(DIRECTORY msp/ DESTINATION "${MSP_PYTHON_INSTALL_DIR}/msp" FILES_MATCHING PATTERN "*.py"
+install(TARGETS _msp LIBRARY DESTINATION "${MSP_PYTHON_INSTALL_DIR}/msp" COMPONENT python)
+install(DIRECTORY msp/ DESTINATION "${MSP_PYTHON_INSTALL_DIR}/msp" COMPONENT python FILES_MATCHING PATTERN "*.py"
         PATTERN "__pycache__" EXCLUDE)
-install(FILES "${MSP_PYTHON_BUILD_DIR}/msp/_version.py" DESTINATION "${MSP_PYTHON_INSTALL_DIR}/msp")
+install(FILES "${MSP_PYTHON_BUILD_DIR}/msp/_version.py" DESTINATION "${MSP_PYTHON_INSTALL_DIR}/msp" COMPONENT python)

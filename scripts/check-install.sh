@@ -8,8 +8,9 @@
 #      the experiments and reports components);
 #   3. a configure with MSP_LIBRARIES_ONLY=ON while CLI11, fmt, toml++,
 #      GoogleTest and Google Benchmark are hidden from find_package;
-#   4. `cpack -G DEB`, `dpkg -i`, the examples against /usr, `dpkg -r`, and
-#      no file of the package left behind.
+#   4. `cpack -G DEB` (four packages: Note [deb split]), the library package
+#      alone (no program, no fmt or toml++; a dense example builds), then all
+#      four, the examples against /usr, `dpkg -r`, and no file left behind.
 # In 1 and 4, when the build has the Python module, `import msp` from the
 # installed package (test/python/test_install.py asserts msp.__file__).
 # Reuses the build (default build/, e.g. the Release build of
@@ -27,8 +28,10 @@ fail() { echo "check-install: FAILED: $*" >&2; exit 1; }
 work="$(mktemp -d "${TMPDIR:-/tmp}/msp-check-install.XXXXXX")"
 sudo_cmd=()
 deb_installed=0
+# The packages cpack makes (Note [deb split]), the library package first.
+deb_packages=(libmsp-dev libmsp-experiments-dev msp python3-msp)
 cleanup() {
-  if [ "$deb_installed" = 1 ]; then "${sudo_cmd[@]}" dpkg -r msp >/dev/null 2>&1 || true; fi
+  if [ "$deb_installed" = 1 ]; then "${sudo_cmd[@]}" dpkg -r "${deb_packages[@]}" >/dev/null 2>&1 || true; fi
   rm -rf "$work"
 }
 trap cleanup EXIT
@@ -207,31 +210,62 @@ done
 if grep -q '\.\.\. msp$' <<<"$targets"; then fail "MSP_LIBRARIES_ONLY=ON still builds the msp command line"; fi
 echo "libraries-only configure: 4 library targets, no msp, no CLI11/fmt/toml++/GTest/benchmark: ok"
 
-echo "== 4. cpack -G DEB; dpkg -i; the examples against /usr; dpkg -r"
+echo "== 4. cpack -G DEB; the library package alone, then all; the examples against /usr; dpkg -r"
 if [ "$(id -u)" -ne 0 ]; then
   sudo -n true 2>/dev/null || fail "dpkg -i needs root or passwordless sudo"
   sudo_cmd=(sudo -n)
 fi
-if dpkg-query -W -f='${Status}' msp 2>/dev/null | grep -q "installed"; then
-  fail "a package named msp is already installed; remove it first (dpkg -r msp)"
-fi
+# Note [deb split] (cmake/install.cmake): one package per install component.
+for p in "${deb_packages[@]}"; do
+  if dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "installed"; then
+    fail "a package named $p is already installed; remove it first (dpkg -r $p)"
+  fi
+done
 cpack -G DEB --config "$build/CPackConfig.cmake" -B "$work/deb" >"$work/cpack.log" 2>&1 \
   || { cat "$work/cpack.log"; fail "cpack -G DEB"; }
-deb="$(ls "$work"/deb/msp_*.deb)"
-dpkg-deb --field "$deb" Package Version Depends
-# Every regular file and symlink of the package, as an absolute path.
-dpkg-deb --fsys-tarfile "$deb" | tar -t | sed -n 's|^\./|/|p' | grep -v '/$' >"$work/deb-files.txt"
-echo "$(wc -l <"$work/deb-files.txt") files in $(basename "$deb")"
-"${sudo_cmd[@]}" dpkg -i "$deb" >"$work/dpkg-i.log" 2>&1 || { cat "$work/dpkg-i.log"; fail "dpkg -i"; }
+debs=()
+: >"$work/deb-files.txt"
+for p in "${deb_packages[@]}"; do
+  f="$(ls "$work"/deb/"${p}"_*.deb 2>/dev/null || true)"
+  if [ -z "$f" ]; then
+    [ "$p" = python3-msp ] && [ -z "$python_exe" ] && continue
+    fail "cpack made no $p package"
+  fi
+  debs+=("$f")
+  dpkg-deb --field "$f" Package Version Depends
+  # Every regular file and symlink of the package, as an absolute path.
+  dpkg-deb --fsys-tarfile "$f" | tar -t | sed -n 's|^\./|/|p' | grep -v '/$' >"$work/deb-files-$p.txt"
+  cat "$work/deb-files-$p.txt" >>"$work/deb-files.txt"
+  echo "$(wc -l <"$work/deb-files-$p.txt") files in $(basename "$f")"
+done
+# A library user installs neither the command line nor its dependencies.
+if dpkg-deb --field "${debs[0]}" Depends | grep -Eq 'fmt|toml'; then
+  fail "libmsp-dev depends on the command line's fmt or toml++: $(dpkg-deb --field "${debs[0]}" Depends)"
+fi
+if grep -q '^/usr/bin/' "$work/deb-files-libmsp-dev.txt"; then fail "libmsp-dev ships a program"; fi
+"${sudo_cmd[@]}" dpkg -i "${debs[0]}" >"$work/dpkg-i.log" 2>&1 || { cat "$work/dpkg-i.log"; fail "dpkg -i libmsp-dev"; }
 deb_installed=1
+[ -e /usr/bin/msp ] && fail "/usr/bin/msp exists with libmsp-dev alone"
+lib_only="$work/deb-lib-only"
+( cmake -S "$root/examples/mlp_fit" -B "$lib_only" -DCMAKE_BUILD_TYPE=Release && cmake --build "$lib_only" ) \
+  >"$lib_only.log" 2>&1 || { cat "$lib_only.log"; fail "examples/mlp_fit does not build against libmsp-dev alone"; }
+"$lib_only/mlp_fit" || fail "examples/mlp_fit failed its own check (libmsp-dev alone)"
+echo "libmsp-dev alone: no msp binary, no fmt or toml++, examples/mlp_fit builds and runs: ok"
+"${sudo_cmd[@]}" dpkg -i "${debs[@]}" >>"$work/dpkg-i.log" 2>&1 || { cat "$work/dpkg-i.log"; fail "dpkg -i"; }
 [ "$(command -v msp)" = /usr/bin/msp ] || fail "msp is not /usr/bin/msp after dpkg -i"
 /usr/bin/msp --version
 pkg-config --exists --print-errors msp
 build_examples deb ""
 check_python deb "/usr/$python_dir/msp"
-"${sudo_cmd[@]}" dpkg -r msp >"$work/dpkg-r.log" 2>&1 || { cat "$work/dpkg-r.log"; fail "dpkg -r msp"; }
+installed=()
+for p in "${deb_packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "installed" && installed+=("$p")
+done
+"${sudo_cmd[@]}" dpkg -r "${installed[@]}" >"$work/dpkg-r.log" 2>&1 || { cat "$work/dpkg-r.log"; fail "dpkg -r"; }
 deb_installed=0
-if dpkg-query -W -f='${Status}' msp 2>/dev/null | grep -q "installed"; then fail "msp still installed after dpkg -r"; fi
+for p in "${deb_packages[@]}"; do
+  if dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "installed"; then fail "$p still installed after dpkg -r"; fi
+done
 left=0
 while read -r f; do
   if [ -e "$f" ] || [ -L "$f" ]; then echo "left behind: $f" >&2; left=1; fi
@@ -240,5 +274,5 @@ for d in /usr/include/msp /usr/lib/cmake/msp /usr/share/doc/msp; do
   if [ -e "$d" ]; then echo "left behind: $d" >&2; left=1; fi
 done
 [ "$left" = 0 ] || fail "dpkg -r left files behind"
-echo "dpkg -r: no file of the package remains"
+echo "dpkg -r: no file of the packages remains"
 echo "check-install: ok"
