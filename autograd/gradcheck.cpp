@@ -18,6 +18,16 @@ std::vector<TensorD> fresh_leaves(const std::vector<TensorD>& inputs) {
 
 }  // namespace
 
+namespace {
+
+// "3", or "'w'" when the caller named input 3 (GradcheckOptions::names).
+std::string gradcheck_input_name(const GradcheckOptions& options, std::size_t k) {
+  if (k < options.names.size() && !options.names[k].empty()) return "'" + options.names[k] + "'";
+  return std::to_string(k);
+}
+
+}  // namespace
+
 GradcheckResult gradcheck(const std::function<TensorD(const std::vector<TensorD>&)>& fn,
                           const std::vector<TensorD>& inputs, const GradcheckOptions& options) {
   GradcheckResult result;
@@ -128,14 +138,14 @@ GradcheckResult gradcheck(const std::function<TensorD(const std::vector<TensorD>
      << result.failures << " outside |a - n| <= " << options.atol << " + " << options.rtol << " |n| (eps "
      << options.eps << ")";
   if (result.checked > 0) {
-    os << "; worst: input " << result.worst_input << " entry (" << result.worst_row << ", " << result.worst_col
-       << "), output entry " << result.worst_output << ": analytic " << result.worst_analytic << " vs numeric "
-       << result.worst_numeric << " (ratio " << result.worst_ratio << ")";
+    os << "; worst: input " << gradcheck_input_name(options, result.worst_input) << " entry (" << result.worst_row
+       << ", " << result.worst_col << "), output entry " << result.worst_output << ": analytic "
+       << result.worst_analytic << " vs numeric " << result.worst_numeric << " (ratio " << result.worst_ratio << ")";
   }
   if (result.nonfinite_probes > 0) {
     os << "; the function value is not finite at " << result.nonfinite_probes << " perturbed point(s), first at input "
-       << probe_input << " entry (" << probe_row << ", " << probe_col << ") " << probe_sign
-       << " eps (a step across a domain edge? move the input or lower eps)";
+       << gradcheck_input_name(options, probe_input) << " entry (" << probe_row << ", " << probe_col << ") "
+       << probe_sign << " eps (a step across a domain edge? move the input or lower eps)";
   }
   result.report = os.str();
   return result;

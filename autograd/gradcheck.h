@@ -17,6 +17,9 @@ struct GradcheckOptions {
   double eps = 1e-6;   ///< central-difference step
   double atol = 1e-5;  ///< absolute tolerance
   double rtol = 1e-3;  ///< relative tolerance
+  /// The inputs' names, in order, for the report ("input 'w' entry (0, 1)");
+  /// empty, or fewer names than inputs: the rest are named by their index.
+  std::vector<std::string> names;
   GradcheckOptions& set_eps(double v) {
     eps = v;
     return *this;
@@ -27,6 +30,10 @@ struct GradcheckOptions {
   }
   GradcheckOptions& set_rtol(double v) {
     rtol = v;
+    return *this;
+  }
+  GradcheckOptions& set_names(std::vector<std::string> v) {
+    names = std::move(v);
     return *this;
   }
 };

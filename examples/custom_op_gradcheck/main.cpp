@@ -7,13 +7,18 @@
 // central differences; it must pass for my_softplus, alone and inside a
 // composite, and must catch the same op with a wrong derivative. msp has its
 // own autograd::softplus since 0.2; the user's op must agree with it.
+// A second, binary op, my_hypot(a, b) = sqrt(a^2 + b^2), broadcasts its
+// operands as msp's own binary ops do, through autograd/custom_op.h, and
+// gradcheck names its inputs by the names given to it.
 // Exits 0 on success, 1 on failure.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include "autograd/autograd.h"
+#include "autograd/custom_op.h"
 
 namespace {
 
@@ -36,6 +41,24 @@ BasicTensor<T> my_softplus(const BasicTensor<T>& a, bool wrong = false) {
         const Matrix<T> s = ctx.in(0).unaryExpr([](T x) { return T(1) / (T(1) + std::exp(-x)); });
         ctx.accumulate(0, Matrix<T>(g.cwiseProduct(s)));
       });
+}
+
+/// sqrt(a^2 + b^2) elementwise, a and b broadcast (e.g. [B x N] and [1 x N]).
+/// d/da = g a / y, d/db = g b / y; accumulate sums each back to its input's shape.
+template <typename T>
+BasicTensor<T> my_hypot(const BasicTensor<T>& a, const BasicTensor<T>& b) {
+  const autograd::Shape s = autograd::broadcast_shape("my_hypot", autograd::shape_of(a), autograd::shape_of(b));
+  const Matrix<T> x = autograd::expand(a.value(), s), y = autograd::expand(b.value(), s);
+  Matrix<T> v = (x.array().square() + y.array().square()).sqrt().matrix();
+  return BasicTensor<T>::make_result("my_hypot", std::move(v), {&a, &b},
+                                     [s](const Matrix<T>& g, BackwardContext<T>& ctx) {
+                                       const Matrix<T>& out = ctx.out();
+                                       for (std::size_t k = 0; k < 2; ++k) {
+                                         if (!ctx.wants(k)) continue;
+                                         const Matrix<T> xk = autograd::expand(ctx.in(k), s);
+                                         ctx.accumulate(k, Matrix<T>(g.cwiseProduct(xk).cwiseQuotient(out)));
+                                       }
+                                     });
 }
 
 }  // namespace
@@ -66,6 +89,28 @@ int main() {
             inputs));
   check("my_softplus with a wrong derivative", false,
         autograd::gradcheck([](const Fn& in) { return my_softplus(in[0], /*wrong=*/true); }, inputs));
+
+  // The binary op broadcasts [3 x 4] with [1 x 4]; gradcheck names the inputs.
+  Matrix<double> row(1, 4);
+  row << 0.5, -1.5, 2.0, 0.8;
+  const std::vector<TensorD> pair{TensorD::leaf(x, true), TensorD::leaf(row, true)};
+  const auto named = autograd::GradcheckOptions().set_names({"x", "row"});
+  check("my_hypot(x, row), broadcast", true,
+        autograd::gradcheck([](const Fn& in) { return my_hypot(in[0], in[1]); }, pair, named));
+  const auto wrong_row = autograd::gradcheck(
+      [](const Fn& in) { return my_hypot(in[0], autograd::TensorD::constant(in[1].value())) + in[1]; }, pair, named);
+  check("my_hypot with the row's own gradient dropped", false, wrong_row);
+  if (wrong_row.report.find("worst: input 'row'") == std::string::npos) {
+    std::printf("custom_op_gradcheck: the report does not name input 'row'\n");
+    ++failures;
+  }
+  try {
+    (void)my_hypot(TensorD::constant(x), TensorD::constant(Matrix<double>::Ones(2, 4)));
+    std::printf("custom_op_gradcheck: my_hypot accepted [3 x 4] with [2 x 4]\n");
+    ++failures;
+  } catch (const autograd::ShapeError& e) {
+    std::printf("custom_op_gradcheck: %s\n", e.what());
+  }
 
   // The float instantiation of the same op agrees with double to float precision.
   const autograd::Tensor xf = autograd::Tensor::constant(x.cast<float>());

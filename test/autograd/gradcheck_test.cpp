@@ -135,4 +135,20 @@ TEST(Gradcheck, NamesAPerturbedPointWhereTheValueIsNotFinite) {
   EXPECT_EQ(fine.report.find("not finite"), std::string::npos) << fine.report;
 }
 
+// GradcheckOptions::names: the report names an input as the user did, and by
+// index past the names given.
+TEST(Gradcheck, NamesInputsByTheNamesGiven) {
+  const auto wrong_second = [](const std::vector<TensorD>& in) {
+    return ag::mul(in[0], in[1]) + ag::mul(in[0], ag::TensorD::constant(in[1].value()));  // d/db misses a
+  };
+  const std::vector<TensorD> inputs{param(MatD::Constant(1, 2, 0.5)), param(MatD::Constant(1, 2, 2.0))};
+  const ag::GradcheckResult named =
+      ag::gradcheck(wrong_second, inputs, ag::GradcheckOptions().set_names({"weight", "scale"}));
+  EXPECT_FALSE(named.ok);
+  EXPECT_EQ(named.worst_input, 1u);
+  EXPECT_NE(named.report.find("worst: input 'scale' entry ("), std::string::npos) << named.report;
+  const ag::GradcheckResult partly = ag::gradcheck(wrong_second, inputs, ag::GradcheckOptions().set_names({"weight"}));
+  EXPECT_NE(partly.report.find("worst: input 1 entry ("), std::string::npos) << partly.report;
+}
+
 }  // namespace
