@@ -20,3 +20,10 @@ foreach(_b IN LISTS _benches)
     msp_bench(${_n} msp::selfplay msp::nn msp::envs)
   endif()
 endforeach()
+
+# The profile's arithmetic (bench/profile/step_costs.py, docs/performance.md
+# "Where the trainer's time goes") on two synthetic callgrind profiles with
+# known costs; skipped (77) where valgrind's callgrind_annotate is missing.
+add_test(NAME profile_step_costs COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/bench/profile/step_costs.py"
+                                         --self-test)
+set_tests_properties(profile_step_costs PROPERTIES LABELS bench SKIP_RETURN_CODE 77)
