@@ -8,8 +8,8 @@
 #
 # Usage: bench/profile/profile-trainer.sh [OUT_DIR]   (default runs/profile)
 #   MSP=path/to/msp (default build/bin/msp), TRAIN=1, WORKLOADS="acrobot-target ..."
-# Needs valgrind and Debian's python3. Under callgrind msp runs ~50x slower:
-# the four bench pairs take about 5 minutes of CPU, TRAIN=1 about 10 more.
+# Needs valgrind and Debian's python3. Under callgrind msp runs some 50x slower:
+# the bench pairs and the train pairs take a few minutes each on a free core.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 out="${1:-$root/runs/profile}"
