@@ -7,7 +7,8 @@
 # per workload, which adds the log and the checkpoints.
 #
 # Usage: bench/profile/profile-trainer.sh [OUT_DIR]   (default runs/profile)
-#   MSP=path/to/msp (default build/bin/msp), TRAIN=1, WORKLOADS="acrobot-target ..."
+#   MSP=path/to/msp (default build/bin/msp), TRAIN=1, WORKLOADS (default "acrobot-target maze-target
+#   maze-memory maze-memory-window"; the last is maze-memory with --set memory.grad=window)
 # Needs valgrind and Debian's python3. Under callgrind msp runs some 50x slower:
 # the bench pairs and the train pairs take a few minutes each on a free core.
 set -euo pipefail
