@@ -948,6 +948,7 @@ class Reporter {
   /// Section 2's figures from `c`, and the report's references to them.
   std::string curve_figures(const CurveFigures& c);
   void section_threshold(std::string& md);
+  void section_threshold_steps(std::string& md);
   void section_final(std::string& md);
   void section_exploration(std::string& md);
   /// The self-play and memory runs with exploration pairs, and the others
@@ -1915,6 +1916,84 @@ void Reporter::section_threshold(std::string& md) {
       w, fmt_.reward(thr), horizon_, opt_.resamples);
 }
 
+namespace {
+
+// A run's environment steps to the reward threshold (section 3b): the steps
+// at its first crossing in target episodes if that is within `horizon`
+// steps, else censored at `horizon`.
+struct StepsToThreshold {
+  double steps = 0;
+  bool reached = false;
+};
+
+StepsToThreshold steps_to_threshold(const RunLog& log, std::int64_t window, double threshold, std::int64_t horizon) {
+  const Crossing c = first_crossing(log.reward, window, threshold);
+  if (c.reached) {
+    const std::int64_t at = log.env_steps[static_cast<std::size_t>(c.episode - 1)];
+    if (at <= horizon) return {static_cast<double>(at), true};
+  }
+  return {static_cast<double>(horizon), false};
+}
+
+}  // namespace
+
+// Note [three axes] (issue 28, fair budgets): section 3 measures the time to
+// the threshold in target episodes, as the paper plots it; a self-play run
+// spends 3-9 times a no-self-play run's environment steps on the same target
+// episodes, so this section measures the same crossings in environment steps
+// (self-play included), censored at the common step horizon S, the fewest
+// environment steps any started run has reached.
+void Reporter::section_threshold_steps(std::string& md) {
+  if (!exp_.report.has_threshold || horizon_ < exp_.report.window) return;
+  md += "## 3b. Environment steps to reach the reward threshold\n\n";
+  std::int64_t horizon = -1;
+  for (const RunData& r : runs_) {
+    if (r.n() == 0) continue;
+    const std::int64_t s = r.log.env_steps.back();
+    horizon = horizon < 0 ? s : std::min(horizon, s);
+  }
+  std::vector<std::vector<std::string>> rows;
+  std::vector<std::pair<std::string, std::vector<double>>> values;
+  const auto fmt_steps = [](double v) { return fmt::format("{:.0f}", v); };
+  for (const Group& g : groups_) {
+    std::vector<double> v;
+    std::string seeds;
+    int reached = 0;
+    for (const RunData* r : g.started()) {
+      const StepsToThreshold t = steps_to_threshold(r->log, exp_.report.window, exp_.report.threshold, horizon);
+      v.push_back(t.steps);
+      reached += t.reached ? 1 : 0;
+      seeds += (seeds.empty() ? "" : ", ") + (t.reached ? fmt_steps(t.steps) : ">" + fmt_steps(t.steps));
+    }
+    values.emplace_back(g.label, v);
+    if (v.empty()) continue;
+    const MeanStd ms = mean_std(v);
+    const Interval ci = bootstrap_ci(v, Statistic::Mean, boot_);
+    rows.push_back({g.label, fmt::format("{} / {}", reached, v.size()), std::to_string(v.size() - reached),
+                    ms.n > 1 ? fmt_steps(ms.mean) + " ± " + fmt_steps(ms.std) : fmt_steps(ms.mean),
+                    "[" + fmt_steps(ci.lo) + ", " + fmt_steps(ci.hi) + "]", seeds});
+  }
+  md += fmt::format("Threshold {}, window k = {} target episodes, step horizon S = {} environment steps.\n\n",
+                    fmt_.reward(exp_.report.threshold), exp_.report.window, horizon);
+  md += md_table(
+      {"setting", "reached by S", "censored", "restricted mean env steps ± std", "95% CI (bootstrap)", "per seed"},
+      "lrrrrl", rows);
+  md += "\n";
+  std::size_t made = 0;
+  const std::string cmp = comparison_table(values, pairs_, boot_, fmt_steps, made);
+  note_comparisons("section 3b, differences of environment steps to the threshold", made);
+  if (!cmp.empty())
+    md += "Differences (negative: the first setting reaches the threshold in fewer steps):\n\n" + cmp + "\n";
+  md += fmt::format(
+      "*How to read this:* the crossings of section 3, measured in environment steps (every step, self-play "
+      "included) instead of target episodes: a run reaches the threshold at the environment steps of its first "
+      "target episode whose last k target rewards average at least the threshold, if that is within the common "
+      "step horizon S = {} (the fewest environment steps any started run has reached); otherwise it is censored at "
+      "S, and the mean is the restricted mean E[min(T, S)]. A setting that wins in section 3 but not here wins by "
+      "spending more experience, not by using it better.\n\n",
+      horizon);
+}
+
 void Reporter::section_final(std::string& md) {
   const std::int64_t w = exp_.report.window;
   md += "## 4. Final performance\n\n";
@@ -2112,6 +2191,7 @@ ReportSummary Reporter::run() {
   section_few_seeds(md);
   section_curves(md);
   section_threshold(md);
+  section_threshold_steps(md);
   section_final(md);
   section_exploration(md);
   section_solve(md);

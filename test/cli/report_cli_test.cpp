@@ -220,6 +220,14 @@ TEST(ReportCli, HandMadeExperimentGivesTheHandComputedTables) {
   expect_contains(md, "| selfplay − no-selfplay | -1.5 | [-3.0, 0.0] | -1.34 | 1.5 |");
   expect_contains(md, "0.667 (min 0.667) |");
 
+  // 3b. The same crossings in environment steps, censored at S = 60 (the
+  // no-self-play runs' totals): ns {40, censored 60}, sp {36, 48}; the
+  // difference's interval runs from 36 - 60 to 48 - 40.
+  expect_contains(md, "step horizon S = 60 environment steps.");
+  expect_contains(md, "| no-selfplay | 1 / 2 | 1 | 50 ± 14 | [40, 60] | 40, >60 |");
+  expect_contains(md, "| selfplay | 2 / 2 | 0 | 42 ± 8 | [36, 48] | 36, 48 |");
+  expect_contains(md, "| selfplay − no-selfplay | -8 | [-24, 8] |");
+
   // 4. Final performance: the window of episodes 5..6.
   expect_contains(md, "| no-selfplay | 2 | -1.250 ± 1.061 | [-2.000, -0.500] | -1.250 | -0.500, -2.000 |");
   expect_contains(md, "| selfplay | 2 | -0.500 ± 0.707 | [-1.000, 0.000] | -0.500 | 0.000, -1.000 |");
