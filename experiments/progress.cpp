@@ -38,15 +38,28 @@ void ProgressPrinter::print(const std::string& line, bool force) {
 void ProgressPrinter::update(const RunProgress& p) {
   std::lock_guard<std::mutex> lock(mu_);
   const double rate = p.elapsed_s > 0 ? static_cast<double>(p.episodes_this_session) / p.elapsed_s : 0.0;
-  const double eta = rate > 0 ? static_cast<double>(p.total_episodes - p.target_episodes) / rate : NAN;
+  double eta = rate > 0 ? static_cast<double>(p.total_episodes - p.target_episodes) / rate : NAN;
   // A NaN reward (a sum over runs, e.g. a Slurm array) is left out.
   const std::string reward =
       std::isnan(p.recent_reward) ? std::string() : fmt::format("  reward(last 1000) {:.3f}", p.recent_reward);
+  // A run with a step budget ends at whichever budget comes first: its steps
+  // and the ETA of the nearer end are shown.
+  std::string steps;
+  bool done = p.target_episodes >= p.total_episodes;
+  if (p.env_step_budget > 0) {
+    steps = fmt::format(", {}/{} env steps", p.env_steps, p.env_step_budget);
+    const double step_rate = p.elapsed_s > 0 ? static_cast<double>(p.env_steps_this_session) / p.elapsed_s : 0.0;
+    if (step_rate > 0) {
+      const double by_steps = static_cast<double>(p.env_step_budget - p.env_steps) / step_rate;
+      eta = std::isnan(eta) ? by_steps : std::min(eta, by_steps);
+    }
+    done = done || p.env_steps >= p.env_step_budget;
+  }
   std::string line =
-      fmt::format("{}{}/{} target episodes  {:.0f} ep/s{}  ETA {}", p.label.empty() ? "" : "[" + p.label + "] ",
-                  p.target_episodes, p.total_episodes, rate, reward, format_duration(eta));
+      fmt::format("{}{}/{} target episodes{}  {:.0f} ep/s{}  ETA {}", p.label.empty() ? "" : "[" + p.label + "] ",
+                  p.target_episodes, p.total_episodes, steps, rate, reward, format_duration(std::max(eta, 0.0)));
   if (!overall_.empty()) line = overall_ + "  " + line;
-  print(line, p.target_episodes >= p.total_episodes && !tty_);
+  print(line, done && !tty_);
 }
 
 void ProgressPrinter::set_overall(const std::string& text) {

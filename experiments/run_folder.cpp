@@ -439,6 +439,7 @@ class RunSession {
   std::optional<BatchLog> batch_log_;
   std::deque<fs::path> kept_;
   std::int64_t last_checkpoint_update_ = 0;
+  std::int64_t session_start_steps_ = 0;  ///< env steps when this session's training began
   bool asked_to_stop_ = false;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
@@ -478,6 +479,7 @@ void RunSession::resume() {
   batch_log_.emplace(recent ? *recent : last_target_rewards(log_path, offset, kRecentWindow), config_.log_update_every,
                      config_.log_selfplay_every);
   last_checkpoint_update_ = trainer_.progress().bob_updates;
+  session_start_steps_ = trainer_.progress().env_steps;
 }
 
 // Checkpoints of earlier sessions count towards checkpoint.keep: the valid
@@ -545,6 +547,8 @@ void RunSession::progress_line() {
   p.target_episodes = trainer_.progress().target_episodes;
   p.total_episodes = trainer_.config().target_episodes;
   p.env_steps = trainer_.progress().env_steps;
+  p.env_step_budget = trainer_.config().env_step_budget;
+  p.env_steps_this_session = p.env_steps - session_start_steps_;
   p.recent_reward = batch_log_->recent_mean();
   p.elapsed_s = elapsed();
   p.episodes_this_session = batch_log_->session_episodes();

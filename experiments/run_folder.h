@@ -53,8 +53,10 @@ struct RunProgress {
   std::int64_t target_episodes = 0;
   std::int64_t total_episodes = 0;
   std::int64_t env_steps = 0;
-  double recent_reward = 0.0;  ///< mean target reward of the last (up to) 1000 episodes
-  double elapsed_s = 0.0;      ///< this session's wall time
+  std::int64_t env_step_budget = 0;         ///< the run's env_step_budget (0: none)
+  std::int64_t env_steps_this_session = 0;  ///< for the ETA of a run with a step budget
+  double recent_reward = 0.0;               ///< mean target reward of the last (up to) 1000 episodes
+  double elapsed_s = 0.0;                   ///< this session's wall time
   std::int64_t episodes_this_session = 0;
 };
 

@@ -51,6 +51,23 @@ TEST(TrainCli, ConfigErrorsNameFileKeyAndExitTwo) {
   EXPECT_EQ(run_msp("train --bogus-flag").code, 2);
 }
 
+// A run with env_step_budget shows its steps against the budget, and its
+// last progress line is the one at the budget.
+TEST(TrainCli, ProgressOfAStepBudgetRunShowsItsSteps) {
+  ScratchDir d("budget_progress");
+  const auto r = run_msp(
+      "train --set env=mazebase-lightkey --set target_episodes=100000 --set env_step_budget=2000 "
+      "--set batch_size=16 --set network.features=8 --out " +
+      q(d.path() / "run"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto last = r.err.rfind("target episodes, ");
+  ASSERT_NE(last, std::string::npos) << r.err;
+  const std::string line = r.err.substr(last, r.err.find('\n', last) - last);
+  EXPECT_NE(line.find("/2000 env steps"), std::string::npos) << line;
+  const auto steps = std::stol(line.substr(line.find(", ") + 2));
+  EXPECT_GE(steps, 2000) << line;
+}
+
 TEST(TrainCli, ResolvedConfigRoundTrips) {
   ScratchDir d("resolved");
   const auto r = run_msp("train --print-config --set loss.gamma=0.95 --set env=acrobot");
