@@ -14,6 +14,8 @@
 /// autograd/allocator.cpp), unless GLIBC_TUNABLES is set or MSP_MALLOC=default
 /// is (both ways out). Calling tune_allocator() yourself stays harmless.
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 namespace autograd {
 
 /// What tune_allocator() did.

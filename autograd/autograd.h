@@ -1,6 +1,9 @@
 #pragma once
 /// The autograd layer in one include: tensors, ops, sparse ops, gradcheck,
 /// allocator tuning.
+/// Needs C++20 (autograd/cxx20.h).
+
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
 
 #include "autograd/allocator.h"
 #include "autograd/error.h"

@@ -1,6 +1,8 @@
 #pragma once
 /// The autograd exception hierarchy, rooted at autograd::Error.
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <stdexcept>
 #include <string>
 

@@ -6,6 +6,8 @@
 /// std::normal_distribution, whose algorithms differ between standard
 /// libraries: a seed fixes every draw on every platform.
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cmath>
 #include <cstdint>
 #include <type_traits>

@@ -12,6 +12,8 @@
 /// would be a cycle); they keep only the output's value storage, which backward
 /// formulas such as tanh' = 1 - y^2 read. See docs/architecture.md.
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cstdint>
 #include <functional>
 #include <memory>

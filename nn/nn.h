@@ -4,6 +4,8 @@
 /// (tensors, every op, sparse ops, gradcheck, the allocator tuning), so that
 /// the example of docs/nn.md needs this include alone.
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include "autograd/autograd.h"
 #include "nn/activation.h"
 #include "nn/checkpoint.h"

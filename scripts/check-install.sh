@@ -5,7 +5,8 @@
 #      built and run (each checks its own result and exits non-zero on
 #      failure); the package's components, version check and errors;
 #   2. programs built with the pkg-config files alone, run (one of them over
-#      the experiments and reports components);
+#      the experiments and reports components); their Cflags carry
+#      -std=c++20, and a consumer compiled as C++17 stops at msp's #error;
 #   3. a configure with MSP_LIBRARIES_ONLY=ON while CLI11, fmt, toml++,
 #      GoogleTest and Google Benchmark are hidden from find_package;
 #   4. `cpack -G DEB`, `dpkg -i`, the examples against /usr, `dpkg -r`, and
@@ -173,6 +174,18 @@ c++ -std=c++20 -O2 $(pkg-config --cflags msp) "$root/examples/mlp_fit/main.cpp" 
 c++ -std=c++20 -O2 $(pkg-config --cflags msp-reports) "$root/examples/read_run/main.cpp" -o "$work/pc_read_run" \
     $(pkg-config --libs msp-reports)
 "$work/pc_read_run"
+# C++20 stated by the package (Note [stop at the C++ standard], autograd/cxx20.h):
+# pkg-config's flags alone compile a consumer; -std=c++17 after them stops at msp's #error.
+cxx20_src="$root/test/tools/cxx20_consumer.cpp"
+pc_nn_flags="$(pkg-config --cflags msp-nn)"
+case " $pc_nn_flags " in *" -std=c++20 "*) ;; *) fail "pkg-config --cflags msp-nn has no -std=c++20: $pc_nn_flags" ;; esac
+# shellcheck disable=SC2086  # word splitting of the flags is intended
+c++ -fsyntax-only $pc_nn_flags "$cxx20_src" || fail "pkg-config's flags alone do not compile $cxx20_src"
+# shellcheck disable=SC2086
+if c++ -fsyntax-only $pc_nn_flags -std=c++17 "$cxx20_src" 2>"$work/cxx17.log"; then fail "-std=c++17 compiled $cxx20_src"; fi
+grep -m1 'error:' "$work/cxx17.log" | grep -q 'msp needs C++20: compile with -std=c++20' \
+  || { cat "$work/cxx17.log"; fail "-std=c++17: the first error is not msp's #error"; }
+echo "pkg-config: -std=c++20 in Cflags; a -std=c++17 consumer stops at 'msp needs C++20': ok"
 unset PKG_CONFIG_PATH
 
 echo "== 3. MSP_LIBRARIES_ONLY configures without the command line's dependencies"

@@ -68,6 +68,15 @@ if(NOT MSP_SANITIZE)
                        PASS_REGULAR_EXPRESSION "start-up tuning: kept GLIBC_TUNABLES\na 16 MiB block: mmap'ed on its own")
 endif()
 
+# Note [stop at the C++ standard] (autograd/cxx20.h): a consumer compiled as
+# C++17 stops at one clear #error; as C++20 it compiles.
+add_test(NAME cxx20_required
+         COMMAND "${CMAKE_COMMAND}" -DCXX=${CMAKE_CXX_COMPILER}
+                 "-DINCLUDES=${PROJECT_SOURCE_DIR};$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>"
+                 -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/tools/cxx20_consumer.cpp
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/tools/expect_cxx20_error.cmake)
+set_tests_properties(cxx20_required PROPERTIES LABELS "autograd;nn")
+
 # A strict JSON / JSON Lines checker for scripts/kill-resume.sh.
 add_executable(jsonl_check tools/jsonl_check.cpp)
 target_link_libraries(jsonl_check PRIVATE msp::io nlohmann_json::nlohmann_json)
