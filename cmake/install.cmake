@@ -39,7 +39,20 @@ foreach(_pc ${_msp_pcs})
   install(FILES "${PROJECT_BINARY_DIR}/pkgconfig/${_pc}.pc" DESTINATION "${MSP_PC_DIR}")
 endforeach()
 
+# Note [installed docs]: the README names docs/*.md, docs/results/*.md and
+# examples/ by paths relative to itself, so they are installed beside it in
+# share/doc/msp with the same layout, and its paths resolve there too
+# (scripts/check-install.sh checks every one). The results' figures and data
+# (docs/results/*/, 32 MB) stay in the repository.
 install(FILES "${PROJECT_SOURCE_DIR}/README.md" DESTINATION "${CMAKE_INSTALL_DOCDIR}")
+file(GLOB _msp_docs CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/docs/*.md")
+file(GLOB _msp_result_pages CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/docs/results/*.md")
+install(FILES ${_msp_docs} DESTINATION "${CMAKE_INSTALL_DOCDIR}/docs")
+install(FILES ${_msp_result_pages} DESTINATION "${CMAKE_INSTALL_DOCDIR}/docs/results")
+# Each example is an outside project (CMakeLists.txt and sources); a build
+# folder left inside one by hand is not the example's.
+install(DIRECTORY "${PROJECT_SOURCE_DIR}/examples/" DESTINATION "${CMAKE_INSTALL_DOCDIR}/examples"
+        PATTERN "build*" EXCLUDE)
 
 # `cpack -G DEB` (scripts/check-install.sh builds, installs and removes it).
 set(CPACK_PACKAGE_NAME "msp")

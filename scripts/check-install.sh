@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The installed library, checked the way a user meets it (issue #18):
-#   1. `cmake --install` of an existing build into a temporary prefix, then
+#   1. `cmake --install` of an existing build into a temporary prefix (with
+#      the docs/ and examples/ paths the README names under share/doc/msp), then
 #      every project in examples/ configured with find_package(msp) alone,
 #      built and run (each checks its own result and exits non-zero on
 #      failure); the package's components, version check and errors;
@@ -85,6 +86,19 @@ for f in bin/msp lib/cmake/msp/mspConfig.cmake lib/cmake/msp/mspConfigVersion.cm
          include/msp/reports/report.h; do
   [ -e "$prefix/$f" ] || fail "cmake --install did not install $f"
 done
+# The docs and examples beside the installed README (Note [installed docs],
+# cmake/install.cmake): every docs/ and examples/ path it names is there, and
+# every example's project.
+docdir="$prefix/share/doc/msp"
+readme_paths="$(grep -o '\(docs\|examples\)/[A-Za-z0-9_./-]*' "$docdir/README.md" | sed 's/\.*$//' | sort -u)"
+[ -n "$readme_paths" ] || fail "the installed README names no docs/ or examples/ path"
+for p in $readme_paths; do
+  [ -e "$docdir/$p" ] || fail "the installed README names $p, which share/doc/msp does not have"
+done
+for dir in "$root"/examples/*/; do
+  [ -f "$docdir/examples/$(basename "$dir")/CMakeLists.txt" ] || fail "share/doc/msp/examples/$(basename "$dir") is missing"
+done
+echo "share/doc/msp: the README's $(wc -w <<<"$readme_paths") docs/ and examples/ paths and every example: ok"
 "$prefix/bin/msp" --version
 build_examples prefix "$prefix"
 check_python prefix "$prefix/$python_dir/msp" "$prefix/$python_dir"
