@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # The installed library, checked the way a user meets it (issue #18):
-#   1. `cmake --install` of an existing build into a temporary prefix, then
+#   1. `cmake --install` of an existing build into a temporary prefix (with
+#      the docs/ and examples/ paths the README names under share/doc/msp), then
 #      every project in examples/ configured with find_package(msp) alone,
 #      built and run (each checks its own result and exits non-zero on
 #      failure); the package's components, version check and errors;
 #   2. programs built with the pkg-config files alone, run (one of them over
-#      the experiments and reports components);
+#      the experiments and reports components); their Cflags carry
+#      -std=c++20, and a consumer compiled as C++17 stops at msp's #error;
 #   3. a configure with MSP_LIBRARIES_ONLY=ON while CLI11, fmt, toml++,
 #      GoogleTest and Google Benchmark are hidden from find_package;
 #   4. `cpack -G DEB` (four packages: Note [deb split]), the library package
@@ -88,6 +90,19 @@ for f in bin/msp lib/cmake/msp/mspConfig.cmake lib/cmake/msp/mspConfigVersion.cm
          include/msp/reports/report.h; do
   [ -e "$prefix/$f" ] || fail "cmake --install did not install $f"
 done
+# The docs and examples beside the installed README (Note [installed docs],
+# cmake/install.cmake): every docs/ and examples/ path it names is there, and
+# every example's project.
+docdir="$prefix/share/doc/msp"
+readme_paths="$(grep -o '\(docs\|examples\)/[A-Za-z0-9_./-]*' "$docdir/README.md" | sed 's/\.*$//' | sort -u)"
+[ -n "$readme_paths" ] || fail "the installed README names no docs/ or examples/ path"
+for p in $readme_paths; do
+  [ -e "$docdir/$p" ] || fail "the installed README names $p, which share/doc/msp does not have"
+done
+for dir in "$root"/examples/*/; do
+  [ -f "$docdir/examples/$(basename "$dir")/CMakeLists.txt" ] || fail "share/doc/msp/examples/$(basename "$dir") is missing"
+done
+echo "share/doc/msp: the README's $(wc -w <<<"$readme_paths") docs/ and examples/ paths and every example: ok"
 "$prefix/bin/msp" --version
 build_examples prefix "$prefix"
 check_python prefix "$prefix/$python_dir/msp" "$prefix/$python_dir"
@@ -195,6 +210,18 @@ echo "a dense MLP (pkg-config and CMake) links no SuiteSparse library; msp-spars
 c++ -std=c++20 -O2 $(pkg-config --cflags msp-reports) "$root/examples/read_run/main.cpp" -o "$work/pc_read_run" \
     $(pkg-config --libs msp-reports)
 "$work/pc_read_run"
+# C++20 stated by the package (Note [stop at the C++ standard], autograd/cxx20.h):
+# pkg-config's flags alone compile a consumer; -std=c++17 after them stops at msp's #error.
+cxx20_src="$root/test/tools/cxx20_consumer.cpp"
+pc_nn_flags="$(pkg-config --cflags msp-nn)"
+case " $pc_nn_flags " in *" -std=c++20 "*) ;; *) fail "pkg-config --cflags msp-nn has no -std=c++20: $pc_nn_flags" ;; esac
+# shellcheck disable=SC2086  # word splitting of the flags is intended
+c++ -fsyntax-only $pc_nn_flags "$cxx20_src" || fail "pkg-config's flags alone do not compile $cxx20_src"
+# shellcheck disable=SC2086
+if c++ -fsyntax-only $pc_nn_flags -std=c++17 "$cxx20_src" 2>"$work/cxx17.log"; then fail "-std=c++17 compiled $cxx20_src"; fi
+grep -m1 'error:' "$work/cxx17.log" | grep -q 'msp needs C++20: compile with -std=c++20' \
+  || { cat "$work/cxx17.log"; fail "-std=c++17: the first error is not msp's #error"; }
+echo "pkg-config: -std=c++20 in Cflags; a -std=c++17 consumer stops at 'msp needs C++20': ok"
 unset PKG_CONFIG_PATH
 
 echo "== 3. MSP_LIBRARIES_ONLY configures without the command line's dependencies"
