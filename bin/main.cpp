@@ -75,7 +75,7 @@ int run_command(CLI::App& app, int argc, char** argv) {
   // autograd/allocator.cpp); GLIBC_TUNABLES, when set, wins.
   autograd::tune_allocator();
   app.require_subcommand(1);
-  app.set_version_flag("--version", "msp 0.1.0");
+  app.set_version_flag("--version", "msp " MSP_VERSION);  // the project's version (bin/CMakeLists.txt)
   msp_cli::add_train_command(app);
   msp_cli::add_experiment_command(app);
   msp_cli::add_report_command(app);

@@ -103,6 +103,8 @@ for dir in "$root"/examples/*/; do
   [ -f "$docdir/examples/$(basename "$dir")/CMakeLists.txt" ] || fail "share/doc/msp/examples/$(basename "$dir") is missing"
 done
 echo "share/doc/msp: the README's $(wc -w <<<"$readme_paths") docs/ and examples/ paths and every example: ok"
+[ "$("$prefix/bin/msp" --version)" = "msp $(sed -n 's/^CMAKE_PROJECT_VERSION:STATIC=//p' "$build/CMakeCache.txt")" ] \
+  || fail "msp --version says '$("$prefix/bin/msp" --version)', not the project's version"
 "$prefix/bin/msp" --version
 build_examples prefix "$prefix"
 check_python prefix "$prefix/$python_dir/msp" "$prefix/$python_dir"

@@ -51,6 +51,13 @@ TEST(TrainCli, ConfigErrorsNameFileKeyAndExitTwo) {
   EXPECT_EQ(run_msp("train --bogus-flag").code, 2);
 }
 
+// `msp --version` is the project's version (it said 0.1.0 after the package became 0.2.0).
+TEST(TrainCli, VersionIsTheProjectsVersion) {
+  const auto r = run_msp("--version");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, std::string("msp ") + MSP_PROJECT_VERSION + "\n");
+}
+
 // A run with env_step_budget shows its steps against the budget, and its
 // last progress line is the one at the budget.
 TEST(TrainCli, ProgressOfAStepBudgetRunShowsItsSteps) {
