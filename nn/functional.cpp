@@ -53,11 +53,11 @@ void check_same_shape(const char* fn, const BasicTensor<T>& input, const BasicTe
 }
 
 // The class-index checks of cross_entropy and nll_loss: one target per row
-// of input [N x K], each in [0, K), and K weights if any; returns the weights
-// (1 for every class without them).
+// of input [N x K], each in [0, K) unless it is `ignore_index`, and K weights
+// if any; returns the weights (1 for every class without them).
 template <typename T>
 std::vector<T> class_weights(const char* fn, const BasicTensor<T>& input, const std::vector<int>& target,
-                             const std::vector<double>& weight) {
+                             const std::vector<double>& weight, int ignore_index) {
   check_defined(fn, "input", input);
   if (static_cast<Eigen::Index>(target.size()) != input.rows()) {
     throw Error(std::string(fn) + ": " + std::to_string(target.size()) + " targets for input " + shape_of(input) +
@@ -65,9 +65,10 @@ std::vector<T> class_weights(const char* fn, const BasicTensor<T>& input, const 
   }
   const Eigen::Index k = input.cols();
   for (std::size_t i = 0; i < target.size(); ++i) {
-    if (target[i] < 0 || target[i] >= k) {
+    if (target[i] != ignore_index && (target[i] < 0 || target[i] >= k)) {
       throw Error(std::string(fn) + ": target " + std::to_string(target[i]) + " of row " + std::to_string(i) +
-                  " is outside [0, " + std::to_string(k) + ")");
+                  " is outside [0, " + std::to_string(k) + ") and is not ignore_index (" +
+                  std::to_string(ignore_index) + ")");
     }
   }
   if (!weight.empty() && static_cast<Eigen::Index>(weight.size()) != k) {
@@ -98,6 +99,13 @@ Matrix<T> expanded_constant(const char* fn, const char* arg, const BasicTensor<T
 // of every row and its reduction in one node (the reduction's scale folded
 // into the backward), so a classifier's loss costs one node and one [N x K]
 // gradient, not log_softmax + pick + mul + mean.
+//
+// Note [ignore_index]: a row whose target is ignore_index (PyTorch's default
+// -100) has loss 0, no gradient, and leaves the Mean's denominator (its
+// target weight is not added), also for the label smoothing's part and with
+// class weights: PyTorch 1.13's nll_loss and cross_entropy_loss_label_smoothing
+// both divide by the weights of the targets that are kept. When every row is
+// ignored, Mean is 0 / 0 = NaN, as in PyTorch.
 
 }  // namespace
 
@@ -222,7 +230,8 @@ BasicTensor<T> huber_loss(const BasicTensor<T>& input, const BasicTensor<T>& tar
 template <typename T>
 BasicTensor<T> cross_entropy(const BasicTensor<T>& input, const std::vector<int>& target,
                              const CrossEntropyOptions& options) {
-  std::vector<T> w = class_weights("cross_entropy", input, target, options.weight());
+  std::vector<T> w = class_weights("cross_entropy", input, target, options.weight(), options.ignore_index());
+  const int ignore = options.ignore_index();
   const double smoothing = options.label_smoothing();
   if (!(smoothing >= 0.0 && smoothing <= 1.0)) {
     throw Error("cross_entropy: label_smoothing must be in [0, 1], got " + std::to_string(smoothing));
@@ -242,6 +251,10 @@ BasicTensor<T> cross_entropy(const BasicTensor<T>& input, const std::vector<int>
   T denom = 0;
   for (Eigen::Index i = 0; i < n; ++i) {
     const int t = target[static_cast<std::size_t>(i)];
+    if (t == ignore) {
+      l(i, 0) = T(0);
+      continue;
+    }
     const T wt = w[static_cast<std::size_t>(t)];
     denom += wt;
     T smooth = 0;
@@ -257,13 +270,17 @@ BasicTensor<T> cross_entropy(const BasicTensor<T>& input, const std::vector<int>
   Matrix<T> value = reduction == Reduction::None ? std::move(l) : Matrix<T>::Constant(1, 1, l.sum() * scale);
   return BasicTensor<T>::make_result(
       "cross_entropy", std::move(value), {&input},
-      [lp = std::move(lp), w = std::move(w), target, s_k, keep, w_all, scale, reduction](const Matrix<T>& g,
-                                                                                         BackwardContext<T>& ctx) {
+      [lp = std::move(lp), w = std::move(w), target, ignore, s_k, keep, w_all, scale, reduction](
+          const Matrix<T>& g, BackwardContext<T>& ctx) {
         const Eigen::Index rows = lp.rows();
         const Eigen::Index cols = lp.cols();
         Matrix<T> d(rows, cols);
         for (Eigen::Index i = 0; i < rows; ++i) {
           const int t = target[static_cast<std::size_t>(i)];
+          if (t == ignore) {
+            d.row(i).setZero();
+            continue;
+          }
           const T wt = w[static_cast<std::size_t>(t)];
           const T gi = (reduction == Reduction::None ? g(i, 0) : g(0, 0)) * scale;
           const T row_sum = keep * wt + s_k * w_all;  // sum_c a_ic
@@ -278,13 +295,18 @@ BasicTensor<T> cross_entropy(const BasicTensor<T>& input, const std::vector<int>
 
 template <typename T>
 BasicTensor<T> nll_loss(const BasicTensor<T>& input, const std::vector<int>& target, const NLLLossOptions& options) {
-  std::vector<T> w = class_weights("nll_loss", input, target, options.weight());
+  std::vector<T> w = class_weights("nll_loss", input, target, options.weight(), options.ignore_index());
+  const int ignore = options.ignore_index();
   const Reduction reduction = options.reduction();
   const Matrix<T>& x = input.value();
   Matrix<T> l(x.rows(), 1);
   T denom = 0;
   for (Eigen::Index i = 0; i < x.rows(); ++i) {
     const int t = target[static_cast<std::size_t>(i)];
+    if (t == ignore) {
+      l(i, 0) = T(0);
+      continue;
+    }
     const T wt = w[static_cast<std::size_t>(t)];
     denom += wt;
     l(i, 0) = -wt * x(i, t);
@@ -293,9 +315,10 @@ BasicTensor<T> nll_loss(const BasicTensor<T>& input, const std::vector<int>& tar
   Matrix<T> value = reduction == Reduction::None ? std::move(l) : Matrix<T>::Constant(1, 1, l.sum() * scale);
   return BasicTensor<T>::make_result(
       "nll_loss", std::move(value), {&input},
-      [w = std::move(w), target, scale, reduction](const Matrix<T>& g, BackwardContext<T>& ctx) {
+      [w = std::move(w), target, ignore, scale, reduction](const Matrix<T>& g, BackwardContext<T>& ctx) {
         Matrix<T>& buf = ctx.buffer(0);
         for (std::size_t i = 0; i < target.size(); ++i) {
+          if (target[i] == ignore) continue;
           const auto r = static_cast<Eigen::Index>(i);
           const T gi = reduction == Reduction::None ? g(r, 0) : g(0, 0);
           buf(r, target[i]) -= gi * scale * w[static_cast<std::size_t>(target[i])];

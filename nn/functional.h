@@ -80,8 +80,8 @@ template <typename T>
 autograd::BasicTensor<T> huber_loss(const autograd::BasicTensor<T>& input, const autograd::BasicTensor<T>& target,
                                     Reduction reduction = Reduction::Mean, double delta = 1.0);
 
-/// Options of cross_entropy (torch::nn::functional::CrossEntropyFuncOptions,
-/// without ignore_index). Not a template: one type for float and double.
+/// Options of cross_entropy (torch::nn::functional::CrossEntropyFuncOptions).
+/// Not a template: one type for float and double.
 class CrossEntropyOptions {
  public:
   /// A rescaling weight per class (K entries); empty (the default) means 1.
@@ -101,30 +101,39 @@ class CrossEntropyOptions {
     return *this;
   }
   Reduction reduction() const { return reduction_; }
+  /// A target value whose rows are left out: loss 0, no gradient, not in the
+  /// Mean's denominator (PyTorch's default -100).
+  CrossEntropyOptions& ignore_index(int i) {
+    ignore_index_ = i;
+    return *this;
+  }
+  int ignore_index() const { return ignore_index_; }
 
  private:
   std::vector<double> weight_;
   double label_smoothing_ = 0.0;
   Reduction reduction_ = Reduction::Mean;
+  int ignore_index_ = -100;
 };
 
 /// Cross entropy of logits input [N x K] against class indices target
-/// (N entries in [0, K)), torch.nn.functional.cross_entropy. With
-/// lp = log_softmax(input), w the class weights (1 without weight), s the
-/// label smoothing:
-///   l_i = (1 - s) (-w_{t_i} lp_{i,t_i}) + (s / K) (-sum_c w_c lp_{i,c}).
-/// None -> [N x 1] of l_i; Sum -> sum_i l_i; Mean -> sum_i l_i / sum_i w_{t_i}
-/// (PyTorch's weighted mean: N without weights). One op: with
+/// (N entries in [0, K) or ignore_index), torch.nn.functional.cross_entropy.
+/// With lp = log_softmax(input), w the class weights (1 without weight), s the
+/// label smoothing, and m_i = 0 where t_i = ignore_index, 1 elsewhere:
+///   l_i = m_i ((1 - s) (-w_{t_i} lp_{i,t_i}) + (s / K) (-sum_c w_c lp_{i,c})).
+/// None -> [N x 1] of l_i; Sum -> sum_i l_i; Mean -> sum_i l_i / sum_i m_i w_{t_i}
+/// (PyTorch's weighted mean: the number of kept rows without weights; NaN
+/// when every row is ignored). One op (ignored rows get no gradient): with
 /// a_{ic} = (1 - s) w_{t_i} [c = t_i] + (s / K) w_c (divided by sum w_{t_i}
 /// for Mean), d/dinput_{ic} = g_i (softmax_{ic} sum_c' a_{ic'} - a_{ic}).
 /// nn::Error for a target of the wrong length or out of range, a weight of
-/// the wrong length, or a smoothing outside [0, 1].
+/// the wrong length, or a smoothing outside [0, 1]. An ignore_index inside
+/// [0, K) ignores that class's rows, as in PyTorch.
 template <typename T>
 autograd::BasicTensor<T> cross_entropy(const autograd::BasicTensor<T>& input, const std::vector<int>& target,
                                        const CrossEntropyOptions& options = {});
 
-/// Options of nll_loss (torch::nn::functional::NLLLossFuncOptions without
-/// ignore_index).
+/// Options of nll_loss (torch::nn::functional::NLLLossFuncOptions).
 class NLLLossOptions {
  public:
   /// A weight per class (K entries); empty (the default) means 1.
@@ -138,16 +147,25 @@ class NLLLossOptions {
     return *this;
   }
   Reduction reduction() const { return reduction_; }
+  /// A target value whose rows are left out (PyTorch's default -100), as in
+  /// CrossEntropyOptions.
+  NLLLossOptions& ignore_index(int i) {
+    ignore_index_ = i;
+    return *this;
+  }
+  int ignore_index() const { return ignore_index_; }
 
  private:
   std::vector<double> weight_;
   Reduction reduction_ = Reduction::Mean;
+  int ignore_index_ = -100;
 };
 
 /// Negative log-likelihood of log-probabilities input [N x K] at class
-/// indices target (torch.nn.functional.nll_loss): l_i = -w_{t_i} input_{i,t_i};
-/// None -> [N x 1], Sum, or Mean = sum_i l_i / sum_i w_{t_i}. One op:
-/// d/dinput_{i,t_i} = -g_i w_{t_i} (over sum w_{t_i} for Mean), 0 elsewhere.
+/// indices target (torch.nn.functional.nll_loss): l_i = -m_i w_{t_i} input_{i,t_i}
+/// with m_i = 0 for an ignored row (t_i = ignore_index), 1 otherwise;
+/// None -> [N x 1], Sum, or Mean = sum_i l_i / sum_i m_i w_{t_i}. One op:
+/// d/dinput_{i,t_i} = -g_i m_i w_{t_i} (over sum m_i w_{t_i} for Mean), 0 elsewhere.
 /// nn::Error as cross_entropy.
 template <typename T>
 autograd::BasicTensor<T> nll_loss(const autograd::BasicTensor<T>& input, const std::vector<int>& target,

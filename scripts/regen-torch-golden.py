@@ -265,6 +265,55 @@ def case_class_losses(c):
     return out
 
 
+def inputs_class_losses_ignore_index(g):
+    n, k = 7, 4
+    target = torch.randint(0, k, (n,), generator=g)
+    target[1] = target[4] = -100  # PyTorch's default ignore_index
+    ignore_class = 2
+    target[5] = ignore_class
+    return {"logits": L(2 * torch.randn(n, k, generator=g)),
+            "target": target.tolist(),
+            # The same targets with the -100 rows set to ignore_class: a target
+            # outside [0, K) that is not the ignore_index is an error.
+            "target_ignore_class": torch.where(target == -100, ignore_class, target).tolist(),
+            "weight": L(0.5 + torch.rand(k, generator=g)),
+            "label_smoothing": 0.15,
+            "ignore_class": ignore_class,
+            "upstream": L(torch.randn(n, generator=g))}
+
+
+def case_class_losses_ignore_index(c):
+    # As class_losses, with rows left out by ignore_index: the default -100
+    # (two rows of "target"), and "ignore_class" as the ignore_index of the
+    # *_ignore_class variants (a real class; their targets are
+    # "target_ignore_class", where that class's rows are left out).
+    out = copy.deepcopy(c)
+    target = torch.tensor(c["target"], dtype=torch.long)
+    target_ic = torch.tensor(c["target_ignore_class"], dtype=torch.long)
+    weight, s, ic = t(c["weight"]), c["label_smoothing"], c["ignore_class"]
+    variants = {
+        "cross_entropy": lambda x, r: F.cross_entropy(x, target, reduction=r),
+        "cross_entropy_weighted_smoothed":
+            lambda x, r: F.cross_entropy(x, target, weight=weight, reduction=r, label_smoothing=s),
+        "cross_entropy_weighted_smoothed_ignore_class":
+            lambda x, r: F.cross_entropy(x, target_ic, weight=weight, reduction=r, label_smoothing=s,
+                                         ignore_index=ic),
+        "nll_loss": lambda x, r: F.nll_loss(x, target, reduction=r),
+        "nll_loss_weighted": lambda x, r: F.nll_loss(x, target, weight=weight, reduction=r),
+        "nll_loss_weighted_ignore_class":
+            lambda x, r: F.nll_loss(x, target_ic, weight=weight, reduction=r, ignore_index=ic),
+    }
+    out["results"] = {}
+    for name, fn in variants.items():
+        out["results"][name] = {}
+        for r in REDUCTIONS:
+            x = t(c["logits"], True)
+            loss = fn(x, r)
+            (gx,) = _grads(loss, t(c["upstream"]) if r == "none" else None, x)
+            out["results"][name][r] = {"loss": L(loss), "grad_input": gx}
+    return out
+
+
 def inputs_binary_losses(g):
     n, k = 5, 3
     return {"probs": L(torch.sigmoid(2 * torch.randn(n, k, generator=g))),
@@ -436,6 +485,7 @@ INPUTS = {
     "reductions_comparisons": (4, inputs_reductions_comparisons),
     "factories": (5, inputs_factories),
     "activations": (6, inputs_activations),
+    "class_losses_ignore_index": (7, inputs_class_losses_ignore_index),
 }
 
 
@@ -454,6 +504,7 @@ CASES = {
     "reductions_comparisons": case_reductions_comparisons,
     "factories": case_factories,
     "activations": case_activations,
+    "class_losses_ignore_index": case_class_losses_ignore_index,
 }
 
 

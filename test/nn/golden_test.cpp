@@ -40,14 +40,26 @@ TYPED_TEST_SUITE(Golden, Precisions);
 TEST(GoldenFile, EveryCaseIsCovered) {
   std::set<std::string> names;
   for (const auto& [name, value] : nn_test::golden().at("cases").items()) names.insert(name);
-  // class_losses, binary_losses and huber_loss: test/nn/loss_test.cpp;
+  // class_losses, class_losses_ignore_index, binary_losses and huber_loss:
+  // test/nn/loss_test.cpp;
   // reductions_comparisons, activations: test/autograd/golden_test.cpp
   // (and test/nn/activation_test.cpp); factories:
   // test/autograd/factory_test.cpp.
-  const std::set<std::string> covered{"linear",       "elementwise",   "softmax",    "categorical",
-                                      "losses",       "lstm",          "optim",      "reinforce_reference_loss",
-                                      "class_losses", "binary_losses", "huber_loss", "reductions_comparisons",
-                                      "factories",    "activations"};
+  const std::set<std::string> covered{"linear",
+                                      "elementwise",
+                                      "softmax",
+                                      "categorical",
+                                      "losses",
+                                      "lstm",
+                                      "optim",
+                                      "reinforce_reference_loss",
+                                      "class_losses",
+                                      "binary_losses",
+                                      "huber_loss",
+                                      "reductions_comparisons",
+                                      "factories",
+                                      "activations",
+                                      "class_losses_ignore_index"};
   EXPECT_EQ(names, covered);
 }
 

@@ -1,11 +1,12 @@
 // The classification and robust losses of nn/functional.h (cross_entropy,
 // nll_loss, binary_cross_entropy, binary_cross_entropy_with_logits,
 // huber_loss): full-Jacobian gradient checks, and the values and gradients of
-// PyTorch 1.13 (the class_losses, binary_losses and huber_loss cases of
+// PyTorch 1.13 (the class_losses, class_losses_ignore_index, binary_losses and huber_loss cases of
 // test/data/reference/torch_golden.json) in double and in float.
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <string>
 #include <vector>
@@ -75,6 +76,25 @@ TEST(LossGradcheck, NllLoss) {
           [&](const std::vector<TensorD>& in) { return nn::functional::nll_loss(in[0], target, o); }, {loss_leaf(x)});
       EXPECT_TRUE(res) << res.report;
     }
+  }
+}
+
+TEST(LossGradcheck, IgnoreIndexRows) {
+  std::mt19937_64 rng(17);
+  const MatD x = uniform_matrix(rng, 5, 4, -2.0, 2.0);
+  const std::vector<int> target{0, -100, 1, -100, 2};
+  for (const Reduction r : kReductions) {
+    SCOPED_TRACE(name_of(r));
+    const CrossEntropyOptions o = CrossEntropyOptions().reduction(r).label_smoothing(0.2).weight({0.5, 2.0, 1.0, 0.25});
+    const auto ce = autograd::gradcheck(
+        [&](const std::vector<TensorD>& in) { return nn::functional::cross_entropy(in[0], target, o); },
+        {loss_leaf(x)});
+    EXPECT_TRUE(ce) << ce.report;
+    const NLLLossOptions no = NLLLossOptions().reduction(r).weight({3.0, 0.5, 1.5, 1.0}).ignore_index(1);
+    const std::vector<int> target_1{0, 1, 1, 3, 2};
+    const auto nll = autograd::gradcheck(
+        [&](const std::vector<TensorD>& in) { return nn::functional::nll_loss(in[0], target_1, no); }, {loss_leaf(x)});
+    EXPECT_TRUE(nll) << nll.report;
   }
 }
 
@@ -155,6 +175,46 @@ TEST(Losses, CrossEntropyIsNllOfLogSoftmax) {
   EXPECT_NEAR(mean.item(), sum.item() / (1.5 + 1.0 + 2.0 + 2.0 + 3.0 + 0.5), 1e-14);
 }
 
+// An ignored row counts as if it were not in the batch: same loss (also the
+// weighted, smoothed mean) and the same gradient for the kept rows, zero for
+// the ignored ones.
+TEST(Losses, IgnoredRowsAreAsIfRemoved) {
+  std::mt19937_64 rng(18);
+  const MatD x = uniform_matrix(rng, 6, 5, -3.0, 3.0);
+  const std::vector<int> target{4, -100, 1, 3, -100, 2};
+  const std::vector<int> kept_target{4, 1, 3, 2};
+  const std::vector<Eigen::Index> kept_rows{0, 2, 3, 5};
+  MatD kept(4, 5);
+  for (std::size_t i = 0; i < kept_rows.size(); ++i) kept.row(static_cast<Eigen::Index>(i)) = x.row(kept_rows[i]);
+  const std::vector<double> w{1.0, 2.0, 0.5, 3.0, 1.5};
+  for (const Reduction r : {Reduction::Mean, Reduction::Sum}) {
+    SCOPED_TRACE(name_of(r));
+    const CrossEntropyOptions o = CrossEntropyOptions().weight(w).label_smoothing(0.3).reduction(r);
+    TensorD all = loss_leaf(x);
+    TensorD part = loss_leaf(kept);
+    const TensorD la = nn::functional::cross_entropy(all, target, o);
+    const TensorD lp = nn::functional::cross_entropy(part, kept_target, o);
+    EXPECT_NEAR(la.item(), lp.item(), 1e-14);
+    la.backward();
+    lp.backward();
+    for (std::size_t i = 0; i < kept_rows.size(); ++i) {
+      EXPECT_TRUE(near(MatD(all.grad().row(kept_rows[i])), MatD(part.grad().row(static_cast<Eigen::Index>(i))), 1e-14));
+    }
+    EXPECT_EQ(all.grad().row(1).cwiseAbs().maxCoeff(), 0.0);
+    EXPECT_EQ(all.grad().row(4).cwiseAbs().maxCoeff(), 0.0);
+  }
+  // None: the ignored rows' losses are 0; every row ignored: a NaN mean (PyTorch).
+  const TensorD none =
+      nn::functional::cross_entropy(TensorD::constant(x), target, CrossEntropyOptions().reduction(Reduction::None));
+  EXPECT_EQ(none.value()(1, 0), 0.0);
+  EXPECT_GT(none.value()(0, 0), 0.0);
+  const std::vector<int> nothing(6, -100);
+  EXPECT_TRUE(std::isnan(nn::functional::cross_entropy(TensorD::constant(x), nothing).item()));
+  EXPECT_TRUE(std::isnan(nn::functional::nll_loss(TensorD::constant(x), nothing).item()));
+  EXPECT_EQ(nn::functional::nll_loss(TensorD::constant(x), nothing, NLLLossOptions().reduction(Reduction::Sum)).item(),
+            0.0);
+}
+
 TEST(Losses, BinaryCrossEntropyWithLogitsIsStableForLargeLogits) {
   const TensorD x = TensorD::constant(MatD{{-1000.0, 1000.0, 0.0}});
   const TensorD t = TensorD::constant(MatD{{0.0, 1.0, 1.0}});
@@ -182,8 +242,12 @@ TEST(Losses, ArgumentErrors) {
     nn::functional::cross_entropy(x, {0, 3});
     FAIL() << "no error";
   } catch (const nn::Error& e) {
-    EXPECT_STREQ(e.what(), "cross_entropy: target 3 of row 1 is outside [0, 3)");
+    EXPECT_STREQ(e.what(), "cross_entropy: target 3 of row 1 is outside [0, 3) and is not ignore_index (-100)");
   }
+  // -100 is only ignored while it is the ignore_index.
+  EXPECT_NO_THROW(nn::functional::cross_entropy(x, {0, -100}));
+  EXPECT_THROW(nn::functional::cross_entropy(x, {0, -100}, CrossEntropyOptions().ignore_index(1)), nn::Error);
+  EXPECT_THROW(nn::functional::nll_loss(x, {0, -100}, NLLLossOptions().ignore_index(-1)), nn::Error);
   const TensorD p = TensorD::constant(MatD::Constant(2, 3, 1.5));
   EXPECT_THROW(nn::functional::binary_cross_entropy(p, x), nn::Error);
   EXPECT_THROW(
@@ -236,6 +300,47 @@ TYPED_TEST(LossGolden, ClassLosses) {
       } else {
         NLLLossOptions o = NLLLossOptions().reduction(r);
         if (name.find("weighted") != std::string::npos) o.weight(w);
+        loss = nn::functional::nll_loss(x, target, o);
+      }
+      if (r == Reduction::None) {
+        EXPECT_TRUE(near(loss.value(), col<double>(expected["loss"]), TestFixture::tol));
+      } else {
+        EXPECT_TRUE(near_scalar(loss.item(), expected["loss"].get<double>(), TestFixture::tol));
+      }
+      backward_of(loss, r, up);
+      EXPECT_TRUE(near(x.grad(), mat<double>(expected["grad_input"]), TestFixture::tol));
+    }
+  }
+}
+
+TYPED_TEST(LossGolden, ClassLossesIgnoreIndex) {
+  using T = TypeParam;
+  using Tensor = autograd::BasicTensor<T>;
+  const json& c = golden_case("class_losses_ignore_index");
+  const std::vector<double> w = c["weight"].get<std::vector<double>>();
+  const double s = c["label_smoothing"].get<double>();
+  const int ignore_class = c["ignore_class"].get<int>();
+  const autograd::Matrix<T> up = col<T>(c["upstream"]);
+  ASSERT_EQ(c["results"].size(), 6u);
+  for (const auto& [name, by_reduction] : c["results"].items()) {
+    const bool ignores_class = name.find("ignore_class") != std::string::npos;
+    const bool weighted = name.find("weighted") != std::string::npos;
+    const std::vector<int> target = c[ignores_class ? "target_ignore_class" : "target"].get<std::vector<int>>();
+    for (const Reduction r : kReductions) {
+      SCOPED_TRACE(name + " " + name_of(r));
+      const json& expected = by_reduction.at(name_of(r));
+      Tensor x = Tensor::leaf(mat<T>(c["logits"]), true);
+      Tensor loss;
+      if (name.rfind("cross_entropy", 0) == 0) {
+        CrossEntropyOptions o = CrossEntropyOptions().reduction(r);
+        if (weighted) o.weight(w);
+        if (name.find("smoothed") != std::string::npos) o.label_smoothing(s);
+        if (ignores_class) o.ignore_index(ignore_class);
+        loss = nn::functional::cross_entropy(x, target, o);
+      } else {
+        NLLLossOptions o = NLLLossOptions().reduction(r);
+        if (weighted) o.weight(w);
+        if (ignores_class) o.ignore_index(ignore_class);
         loss = nn::functional::nll_loss(x, target, o);
       }
       if (r == Reduction::None) {
