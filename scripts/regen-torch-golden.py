@@ -314,6 +314,113 @@ def case_class_losses_ignore_index(c):
     return out
 
 
+def inputs_optim_groups_schedulers(g):
+    return {"objective": "sum(A*p*p) + sum(C*p) + sum(B*q*q) + sum(D*q)",
+            "p0": L(torch.randn(3, 4, generator=g)), "q0": L(torch.randn(1, 4, generator=g)),
+            "A": L(0.5 + torch.rand(3, 4, generator=g)), "C": L(torch.randn(3, 4, generator=g)),
+            "B": L(0.5 + torch.rand(1, 4, generator=g)), "D": L(torch.randn(1, 4, generator=g)),
+            "steps": 12,
+            "runs": {
+                "adamw": {"optimizer": "adamw", "defaults": {"lr": 0.05}, "groups": [{}]},
+                "adamw_amsgrad": {"optimizer": "adamw",
+                                  "defaults": {"lr": 0.1, "weight_decay": 0.1, "amsgrad": True}, "groups": [{}]},
+                "adamw_groups_lambdalr": {"optimizer": "adamw", "defaults": {"lr": 0.05},
+                                          "groups": [{}, {"weight_decay": 0.5, "betas": [0.8, 0.99]}],
+                                          "scheduler": {"kind": "lambda", "lambda": "1 / (1 + 0.5 e)"}},
+                "adam_groups_steplr": {"optimizer": "adam", "defaults": {"lr": 0.02},
+                                       "groups": [{}, {"lr": 0.1, "weight_decay": 0.1}],
+                                       "scheduler": {"kind": "step", "step_size": 3, "gamma": 0.5}},
+                "sgd_groups_cosine": {"optimizer": "sgd", "defaults": {"lr": 0.1, "momentum": 0.9},
+                                      "groups": [{}, {"momentum": 0.5, "nesterov": True}],
+                                      "scheduler": {"kind": "cosine", "T_max": 4, "eta_min": 0.01}},
+                "rmsprop_groups_cosine": {"optimizer": "rmsprop", "defaults": {"lr": 0.01},
+                                          "groups": [{"centered": True}, {"lr": 0.03, "momentum": 0.3}],
+                                          "scheduler": {"kind": "cosine", "T_max": 5, "eta_min": 0.0}},
+            }}
+
+
+SCHEDULER_LAMBDAS = {"1 / (1 + 0.5 e)": lambda e: 1.0 / (1.0 + 0.5 * e)}
+
+
+def case_optim_groups_schedulers(c):
+    # Each run: parameters p (from p0) and q (from q0); with one group [p, q],
+    # with two groups [p] then [q] (the second group's options over the
+    # run's defaults); the optional scheduler stepped after each
+    # optimizer.step(). Per step: p and q after it, and every group's lr
+    # after the scheduler's step (lrs_after_each_step; with no scheduler the
+    # defaults' lr).
+    out = copy.deepcopy(c)
+    if c["objective"] != "sum(A*p*p) + sum(C*p) + sum(B*q*q) + sum(D*q)":
+        raise KeyError("optim_groups_schedulers: objective " + c["objective"])
+    A, C, B, D = t(c["A"]), t(c["C"]), t(c["B"]), t(c["D"])
+    kinds = {"adam": torch.optim.Adam, "adamw": torch.optim.AdamW, "sgd": torch.optim.SGD,
+             "rmsprop": torch.optim.RMSprop}
+    for name, run in c["runs"].items():
+        p, q = t(c["p0"], True), t(c["q0"], True)
+        groups = run["groups"]
+        if len(groups) == 1:
+            param_groups = [dict(params=[p, q], **groups[0])]
+        else:
+            param_groups = [dict(params=[p], **groups[0]), dict(params=[q], **groups[1])]
+        opt = kinds[run["optimizer"]](param_groups, **run["defaults"])
+        sched = None
+        spec = run.get("scheduler")
+        if spec is not None:
+            S = torch.optim.lr_scheduler
+            if spec["kind"] == "step":
+                sched = S.StepLR(opt, step_size=spec["step_size"], gamma=spec["gamma"])
+            elif spec["kind"] == "cosine":
+                sched = S.CosineAnnealingLR(opt, T_max=spec["T_max"], eta_min=spec["eta_min"])
+            elif spec["kind"] == "lambda":
+                sched = S.LambdaLR(opt, SCHEDULER_LAMBDAS[spec["lambda"]])
+            else:
+                raise KeyError("optim_groups_schedulers: scheduler " + spec["kind"])
+        ps, qs, lrs = [], [], []
+        for _ in range(c["steps"]):
+            opt.zero_grad()
+            ((A * p * p).sum() + (C * p).sum() + (B * q * q).sum() + (D * q).sum()).backward()
+            opt.step()
+            if sched is not None:
+                sched.step()
+            ps.append(L(p))
+            qs.append(L(q))
+            lrs.append([g["lr"] for g in opt.param_groups])
+        out["runs"][name].update(p_after_each_step=ps, q_after_each_step=qs, lrs_after_each_step=lrs)
+    return out
+
+
+def inputs_schedulers_long(g):
+    return {"base_lrs": [0.1, 0.02], "epochs": 30,
+            "runs": {"step": {"kind": "step", "step_size": 4, "gamma": 0.3},
+                     "cosine": {"kind": "cosine", "T_max": 7, "eta_min": 0.001},
+                     "lambda": {"kind": "lambda", "lambda": "1 / (1 + 0.5 e)"}}}
+
+
+def case_schedulers_long(c):
+    # The learning rates of two SGD groups (base_lrs) after each of `epochs`
+    # scheduler steps, without optimizer steps (the rates do not depend on
+    # them): lrs[k] after step k + 1; lr_at_construction after the
+    # constructor's own step.
+    out = copy.deepcopy(c)
+    S = torch.optim.lr_scheduler
+    for name, spec in c["runs"].items():
+        opt = torch.optim.SGD([{"params": [t([0.0], True)], "lr": lr} for lr in c["base_lrs"]], lr=1.0)
+        if spec["kind"] == "step":
+            sched = S.StepLR(opt, step_size=spec["step_size"], gamma=spec["gamma"])
+        elif spec["kind"] == "cosine":
+            sched = S.CosineAnnealingLR(opt, T_max=spec["T_max"], eta_min=spec["eta_min"])
+        else:
+            sched = S.LambdaLR(opt, SCHEDULER_LAMBDAS[spec["lambda"]])
+        out["runs"][name]["lr_at_construction"] = [g["lr"] for g in opt.param_groups]
+        lrs = []
+        for _ in range(c["epochs"]):
+            opt.step()
+            sched.step()
+            lrs.append([g["lr"] for g in opt.param_groups])
+        out["runs"][name]["lrs"] = lrs
+    return out
+
+
 def inputs_binary_losses(g):
     n, k = 5, 3
     return {"probs": L(torch.sigmoid(2 * torch.randn(n, k, generator=g))),
@@ -486,6 +593,8 @@ INPUTS = {
     "factories": (5, inputs_factories),
     "activations": (6, inputs_activations),
     "class_losses_ignore_index": (7, inputs_class_losses_ignore_index),
+    "optim_groups_schedulers": (8, inputs_optim_groups_schedulers),
+    "schedulers_long": (9, inputs_schedulers_long),
 }
 
 
@@ -505,6 +614,8 @@ CASES = {
     "factories": case_factories,
     "activations": case_activations,
     "class_losses_ignore_index": case_class_losses_ignore_index,
+    "optim_groups_schedulers": case_optim_groups_schedulers,
+    "schedulers_long": case_schedulers_long,
 }
 
 

@@ -19,80 +19,52 @@ void AdamOptions::validate() const {
 
 template <typename T>
 BasicAdam<T>::BasicAdam(std::vector<std::pair<std::string, Tensor>> named_params, const AdamOptions& options)
-    : Optimizer<T>(std::move(named_params)), options_(options) {
-  options_.validate();
-  state_.resize(this->params_.size());
-}
+    : GroupedOptimizer<T, AdamOptions>("Adam", std::move(named_params), options) {}
 
 template <typename T>
 BasicAdam<T>::BasicAdam(const std::vector<Tensor>& params, const AdamOptions& options)
-    : Optimizer<T>(params), options_(options) {
-  options_.validate();
-  state_.resize(this->params_.size());
-}
+    : GroupedOptimizer<T, AdamOptions>("Adam", params, options) {}
 
 template <typename T>
-std::vector<std::string> BasicAdam<T>::slot_names() const {
+BasicAdam<T>::BasicAdam(const std::vector<Group>& groups, const AdamOptions& defaults)
+    : GroupedOptimizer<T, AdamOptions>("Adam", groups, defaults) {}
+
+template <typename T>
+std::vector<std::string> BasicAdam<T>::slot_names(const AdamOptions& options) const {
   std::vector<std::string> names{"exp_avg", "exp_avg_sq"};
-  if (options_.amsgrad()) names.emplace_back("max_exp_avg_sq");
+  if (options.amsgrad()) names.emplace_back("max_exp_avg_sq");
   return names;
 }
 
 template <typename T>
-void BasicAdam<T>::set_lr(double lr) {
-  detail::require(lr >= 0.0, "Adam::set_lr", "invalid learning rate " + std::to_string(lr) + " (must be >= 0)");
-  options_.lr(lr);
-}
+void BasicAdam<T>::update(const AdamOptions& options, Matrix<T>& p, const Matrix<T>& grad,
+                          detail::ParamState<T>& s) const {
+  const T beta1 = static_cast<T>(options.beta1());
+  const T beta2 = static_cast<T>(options.beta2());
+  const T eps = static_cast<T>(options.eps());
+  const T wd = static_cast<T>(options.weight_decay());
+  Matrix<T> g = grad;
+  if (options.weight_decay() != 0.0) g = g + wd * p;  // grad.add(param, alpha=weight_decay)
+  Matrix<T>& exp_avg = s.slots[0];
+  Matrix<T>& exp_avg_sq = s.slots[1];
+  exp_avg = exp_avg * beta1 + g * (T(1) - beta1);
+  exp_avg_sq.array() = exp_avg_sq.array() * beta2 + (T(1) - beta2) * g.array() * g.array();
 
-template <typename T>
-void BasicAdam<T>::step() {
-  const T beta1 = static_cast<T>(options_.beta1());
-  const T beta2 = static_cast<T>(options_.beta2());
-  const T eps = static_cast<T>(options_.eps());
-  const T wd = static_cast<T>(options_.weight_decay());
-  const std::size_t num_slots = options_.amsgrad() ? 3 : 2;
-  for (std::size_t i = 0; i < this->params_.size(); ++i) {
-    auto& [name, param] = this->params_[i];
-    const Matrix<T>* grad = detail::usable_grad("Adam::step", name, param);
-    if (grad == nullptr) continue;
-    Matrix<T>& p = param.value();
-    detail::ParamState<T>& s = state_[i];
-    detail::prepare_slots("Adam::step", name, p, num_slots, s);
-    s.step += 1;
+  // Scalars in double, as PyTorch computes them in Python.
+  const double t = static_cast<double>(s.step);
+  const double bias_correction1 = 1.0 - std::pow(options.beta1(), t);
+  const double bias_correction2 = 1.0 - std::pow(options.beta2(), t);
+  const T step_size = static_cast<T>(options.lr() / bias_correction1);
+  const T bias_correction2_sqrt = static_cast<T>(std::sqrt(bias_correction2));
 
-    Matrix<T> g = *grad;
-    if (options_.weight_decay() != 0.0) g = g + wd * p;  // grad.add(param, alpha=weight_decay)
-    Matrix<T>& exp_avg = s.slots[0];
-    Matrix<T>& exp_avg_sq = s.slots[1];
-    exp_avg = exp_avg * beta1 + g * (T(1) - beta1);
-    exp_avg_sq.array() = exp_avg_sq.array() * beta2 + (T(1) - beta2) * g.array() * g.array();
-
-    // Scalars in double, as PyTorch computes them in Python.
-    const double t = static_cast<double>(s.step);
-    const double bias_correction1 = 1.0 - std::pow(options_.beta1(), t);
-    const double bias_correction2 = 1.0 - std::pow(options_.beta2(), t);
-    const T step_size = static_cast<T>(options_.lr() / bias_correction1);
-    const T bias_correction2_sqrt = static_cast<T>(std::sqrt(bias_correction2));
-
-    const Matrix<T>* second = &exp_avg_sq;
-    if (options_.amsgrad()) {
-      Matrix<T>& max_exp_avg_sq = s.slots[2];
-      max_exp_avg_sq = max_exp_avg_sq.cwiseMax(exp_avg_sq);
-      second = &max_exp_avg_sq;
-    }
-    const auto denom = second->array().sqrt() / bias_correction2_sqrt + eps;
-    p.array() += -step_size * (exp_avg.array() / denom);
+  const Matrix<T>* second = &exp_avg_sq;
+  if (options.amsgrad()) {
+    Matrix<T>& max_exp_avg_sq = s.slots[2];
+    max_exp_avg_sq = max_exp_avg_sq.cwiseMax(exp_avg_sq);
+    second = &max_exp_avg_sq;
   }
-}
-
-template <typename T>
-NamedMatrices<T> BasicAdam<T>::state() const {
-  return detail::export_state(this->params_, state_, slot_names());
-}
-
-template <typename T>
-void BasicAdam<T>::load_state(const NamedMatrices<T>& state) {
-  detail::import_state("Adam::load_state", this->params_, slot_names(), state, state_);
+  const auto denom = second->array().sqrt() / bias_correction2_sqrt + eps;
+  p.array() += -step_size * (exp_avg.array() / denom);
 }
 
 template class BasicAdam<float>;

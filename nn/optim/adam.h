@@ -6,8 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "nn/optim/optimizer.h"
-#include "nn/optim/param_state.h"
+#include "nn/optim/grouped.h"
 
 namespace nn::optim {
 
@@ -65,32 +64,28 @@ class AdamOptions {
 ///   p  = p - lr / (1 - beta1^t) * m / (sqrt(v or vm) / sqrt(1 - beta2^t) + eps)
 /// State slots: exp_avg, exp_avg_sq, and max_exp_avg_sq with amsgrad.
 template <typename T>
-class BasicAdam : public Optimizer<T> {
+class BasicAdam : public GroupedOptimizer<T, AdamOptions> {
  public:
   using Tensor = autograd::BasicTensor<T>;
+  using Group = ParamGroup<T, AdamOptions>;
 
   /// nn::Error for invalid options or parameters (see Optimizer).
   explicit BasicAdam(std::vector<std::pair<std::string, Tensor>> named_params, const AdamOptions& options = {});
   explicit BasicAdam(const std::vector<Tensor>& params, const AdamOptions& options = {});
+  /// Parameter groups, each with its own options or `defaults`.
+  explicit BasicAdam(const std::vector<Group>& groups, const AdamOptions& defaults = {});
 
-  void step() override;
-  NamedMatrices<T> state() const override;
-  void load_state(const NamedMatrices<T>& state) override;
-  double lr() const override { return options_.lr(); }
-  /// nn::Error for a negative learning rate.
-  void set_lr(double lr) override;
-  const AdamOptions& options() const { return options_; }
-
- private:
-  std::vector<std::string> slot_names() const;
-
-  AdamOptions options_;
-  std::vector<detail::ParamState<T>> state_;
+ protected:
+  std::vector<std::string> slot_names(const AdamOptions& options) const override;
+  void update(const AdamOptions& options, autograd::Matrix<T>& p, const autograd::Matrix<T>& grad,
+              detail::ParamState<T>& state) const override;
 };
 
 using Adam = BasicAdam<float>;
 using AdamD = BasicAdam<double>;
 
+extern template class GroupedOptimizer<float, AdamOptions>;
+extern template class GroupedOptimizer<double, AdamOptions>;
 extern template class BasicAdam<float>;
 extern template class BasicAdam<double>;
 

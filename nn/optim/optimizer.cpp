@@ -17,6 +17,16 @@ std::vector<std::pair<std::string, autograd::BasicTensor<T>>> name_by_position(
 
 }  // namespace
 
+double OptimizerBase::lr(std::size_t group) const {
+  if (group != 0) throw Error("Optimizer::lr: no parameter group " + std::to_string(group) + " (it has 1)");
+  return lr();
+}
+
+void OptimizerBase::set_lr(std::size_t group, double lr) {
+  if (group != 0) throw Error("Optimizer::set_lr: no parameter group " + std::to_string(group) + " (it has 1)");
+  set_lr(lr);
+}
+
 template <typename T>
 Optimizer<T>::Optimizer(std::vector<std::pair<std::string, Tensor>> named_params) : params_(std::move(named_params)) {
   // PyTorch: "optimizer got an empty parameter list".

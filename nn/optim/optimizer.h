@@ -4,7 +4,9 @@
 /// exported and restored as named tensors, so checkpoints never depend on the
 /// order parameters were listed in.
 
+#include <cstddef>
 #include <initializer_list>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -18,8 +20,49 @@ namespace nn::optim {
 template <typename T>
 using NamedMatrices = std::vector<std::pair<std::string, autograd::Matrix<T>>>;
 
+/// What a learning-rate scheduler sees of an optimizer, for float and double
+/// alike: its parameter groups' learning rates.
+class OptimizerBase {
+ public:
+  virtual ~OptimizerBase() = default;
+  /// The learning rate now in use (of group 0 when there are several).
+  virtual double lr() const = 0;
+  /// Sets the learning rate of every group.
+  virtual void set_lr(double lr) = 0;
+  /// The number of parameter groups (1 unless built from groups).
+  virtual std::size_t num_param_groups() const { return 1; }
+  /// Group `group`'s learning rate; nn::Error for a group that does not exist.
+  virtual double lr(std::size_t group) const;
+  /// Sets group `group`'s learning rate; nn::Error for a group that does not
+  /// exist or a negative rate.
+  virtual void set_lr(std::size_t group, double lr);
+};
+
+/// A parameter group (PyTorch's param_groups entry, LibTorch's
+/// OptimizerParamGroup): parameters with their own options, or the
+/// optimizer's defaults when `options` is empty. Parameters given without
+/// names are named by their position among all groups' parameters ("0",
+/// "1", ...), as PyTorch's optimizer state_dict numbers them.
+template <typename T, typename Options>
+struct ParamGroup {
+  /// Named parameters (module.named_parameters()), the defaults' options.
+  ParamGroup(std::vector<std::pair<std::string, autograd::BasicTensor<T>>> named) : params(std::move(named)) {}
+  /// Named parameters with their own options.
+  ParamGroup(std::vector<std::pair<std::string, autograd::BasicTensor<T>>> named, Options opts)
+      : params(std::move(named)), options(std::move(opts)) {}
+  /// Unnamed parameters, the defaults' options.
+  ParamGroup(const std::vector<autograd::BasicTensor<T>>& unnamed) : tensors(unnamed) {}
+  /// Unnamed parameters with their own options.
+  ParamGroup(const std::vector<autograd::BasicTensor<T>>& unnamed, Options opts)
+      : tensors(unnamed), options(std::move(opts)) {}
+
+  std::vector<std::pair<std::string, autograd::BasicTensor<T>>> params;
+  std::vector<autograd::BasicTensor<T>> tensors;  ///< the unnamed form
+  std::optional<Options> options;
+};
+
 template <typename T>
-class Optimizer {
+class Optimizer : public OptimizerBase {
  public:
   using Tensor = autograd::BasicTensor<T>;
 
@@ -45,9 +88,8 @@ class Optimizer {
   virtual void load_state(const NamedMatrices<T>& state) = 0;
 
   const std::vector<std::pair<std::string, Tensor>>& named_params() const { return params_; }
-  /// The learning rate now in use (schedules may change it).
-  virtual double lr() const = 0;
-  virtual void set_lr(double lr) = 0;
+  using OptimizerBase::lr;
+  using OptimizerBase::set_lr;
 
  protected:
   std::vector<std::pair<std::string, Tensor>> params_;

@@ -43,19 +43,20 @@ void prepare_slots(const char* who, const std::string& name, const Matrix<T>& va
 
 template <typename T>
 NamedMatrices<T> export_state(const std::vector<std::pair<std::string, autograd::BasicTensor<T>>>& params,
-                              const std::vector<ParamState<T>>& state, const std::vector<std::string>& slot_names) {
+                              const std::vector<ParamState<T>>& state,
+                              const std::vector<std::vector<std::string>>& slot_names) {
   NamedMatrices<T> out;
-  out.reserve(params.size() * (1 + slot_names.size()));
   for (std::size_t i = 0; i < params.size(); ++i) {
     const std::string& name = params[i].first;
     const ParamState<T>& s = state[i];
+    const std::vector<std::string>& slots = slot_names[i];
     out.emplace_back(name + ".step", Matrix<T>::Constant(1, 1, static_cast<T>(s.step)));
-    for (std::size_t k = 0; k < slot_names.size(); ++k) {
+    for (std::size_t k = 0; k < slots.size(); ++k) {
       if (s.step > 0 && k < s.slots.size()) {
-        out.emplace_back(name + "." + slot_names[k], s.slots[k]);
+        out.emplace_back(name + "." + slots[k], s.slots[k]);
       } else {
         const Matrix<T>& v = params[i].second.value();
-        out.emplace_back(name + "." + slot_names[k], Matrix<T>::Zero(v.rows(), v.cols()));
+        out.emplace_back(name + "." + slots[k], Matrix<T>::Zero(v.rows(), v.cols()));
       }
     }
   }
@@ -64,7 +65,7 @@ NamedMatrices<T> export_state(const std::vector<std::pair<std::string, autograd:
 
 template <typename T>
 void import_state(const char* who, const std::vector<std::pair<std::string, autograd::BasicTensor<T>>>& params,
-                  const std::vector<std::string>& slot_names, const NamedMatrices<T>& in,
+                  const std::vector<std::vector<std::string>>& slot_names, const NamedMatrices<T>& in,
                   std::vector<ParamState<T>>& state) {
   std::unordered_map<std::string, std::size_t> index;
   for (std::size_t k = 0; k < in.size(); ++k) {
@@ -93,7 +94,7 @@ void import_state(const char* who, const std::vector<std::pair<std::string, auto
     require(std::isfinite(s) && s >= 0.0 && s == std::floor(s) && s < kMaxStep, who,
             "state entry '" + name + ".step' is " + std::to_string(s) + ", expected a non-negative integer below 2^53");
     fresh[i].step = static_cast<std::int64_t>(s);
-    for (const std::string& slot : slot_names) {
+    for (const std::string& slot : slot_names[i]) {
       const std::string key = name + "." + slot;
       const Matrix<T>& m = find(key);
       require(m.rows() == v.rows() && m.cols() == v.cols(), who,
@@ -115,9 +116,11 @@ void import_state(const char* who, const std::vector<std::pair<std::string, auto
   template const Matrix<T>* usable_grad(const char*, const std::string&, const autograd::BasicTensor<T>&);      \
   template void prepare_slots(const char*, const std::string&, const Matrix<T>&, std::size_t, ParamState<T>&);  \
   template NamedMatrices<T> export_state(const std::vector<std::pair<std::string, autograd::BasicTensor<T>>>&,  \
-                                         const std::vector<ParamState<T>>&, const std::vector<std::string>&);   \
+                                         const std::vector<ParamState<T>>&,                                     \
+                                         const std::vector<std::vector<std::string>>&);                         \
   template void import_state(const char*, const std::vector<std::pair<std::string, autograd::BasicTensor<T>>>&, \
-                             const std::vector<std::string>&, const NamedMatrices<T>&, std::vector<ParamState<T>>&);
+                             const std::vector<std::vector<std::string>>&, const NamedMatrices<T>&,             \
+                             std::vector<ParamState<T>>&);
 
 MSP_OPTIM_STATE_INSTANTIATE(float)
 MSP_OPTIM_STATE_INSTANTIATE(double)

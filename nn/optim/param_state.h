@@ -33,10 +33,12 @@ void prepare_slots(const char* who, const std::string& name, const autograd::Mat
                    ParamState<T>& state);
 
 /// The state as named tensors, parameter by parameter: "<name>.step" [1 x 1]
-/// then "<name>.<slot>" for each slot name (zeros before the first step).
+/// then "<name>.<slot>" for each of that parameter's slot names
+/// (slot_names[i] for parameter i; zeros before the first step).
 template <typename T>
 NamedMatrices<T> export_state(const std::vector<std::pair<std::string, autograd::BasicTensor<T>>>& params,
-                              const std::vector<ParamState<T>>& state, const std::vector<std::string>& slot_names);
+                              const std::vector<ParamState<T>>& state,
+                              const std::vector<std::vector<std::string>>& slot_names);
 
 /// Replaces `state` by the named tensors `in` after checking all of them
 /// (so a failure changes nothing): every expected name present once, no
@@ -44,7 +46,7 @@ NamedMatrices<T> export_state(const std::vector<std::pair<std::string, autograd:
 /// nn::Error naming `who` and the entry otherwise.
 template <typename T>
 void import_state(const char* who, const std::vector<std::pair<std::string, autograd::BasicTensor<T>>>& params,
-                  const std::vector<std::string>& slot_names, const NamedMatrices<T>& in,
+                  const std::vector<std::vector<std::string>>& slot_names, const NamedMatrices<T>& in,
                   std::vector<ParamState<T>>& state);
 
 /// nn::Error naming `who` and `what` unless `ok`.

@@ -6,8 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "nn/optim/optimizer.h"
-#include "nn/optim/param_state.h"
+#include "nn/optim/grouped.h"
 
 namespace nn::optim {
 
@@ -69,32 +68,28 @@ class RMSpropOptions {
 /// State slots: square_avg, then momentum_buffer (momentum > 0), then
 /// grad_avg (centered).
 template <typename T>
-class BasicRMSprop : public Optimizer<T> {
+class BasicRMSprop : public GroupedOptimizer<T, RMSpropOptions> {
  public:
   using Tensor = autograd::BasicTensor<T>;
+  using Group = ParamGroup<T, RMSpropOptions>;
 
   /// nn::Error for invalid options or parameters (see Optimizer).
   explicit BasicRMSprop(std::vector<std::pair<std::string, Tensor>> named_params, const RMSpropOptions& options = {});
   explicit BasicRMSprop(const std::vector<Tensor>& params, const RMSpropOptions& options = {});
+  /// Parameter groups, each with its own options or `defaults`.
+  explicit BasicRMSprop(const std::vector<Group>& groups, const RMSpropOptions& defaults = {});
 
-  void step() override;
-  NamedMatrices<T> state() const override;
-  void load_state(const NamedMatrices<T>& state) override;
-  double lr() const override { return options_.lr(); }
-  /// nn::Error for a negative learning rate.
-  void set_lr(double lr) override;
-  const RMSpropOptions& options() const { return options_; }
-
- private:
-  std::vector<std::string> slot_names() const;
-
-  RMSpropOptions options_;
-  std::vector<detail::ParamState<T>> state_;
+ protected:
+  std::vector<std::string> slot_names(const RMSpropOptions& options) const override;
+  void update(const RMSpropOptions& options, autograd::Matrix<T>& p, const autograd::Matrix<T>& grad,
+              detail::ParamState<T>& state) const override;
 };
 
 using RMSprop = BasicRMSprop<float>;
 using RMSpropD = BasicRMSprop<double>;
 
+extern template class GroupedOptimizer<float, RMSpropOptions>;
+extern template class GroupedOptimizer<double, RMSpropOptions>;
 extern template class BasicRMSprop<float>;
 extern template class BasicRMSprop<double>;
 

@@ -6,8 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "nn/optim/optimizer.h"
-#include "nn/optim/param_state.h"
+#include "nn/optim/grouped.h"
 
 namespace nn::optim {
 
@@ -63,32 +62,28 @@ class SGDOptions {
 /// a step count is kept too (it tells whether the buffer exists yet), so the
 /// state has "<param>.step" like every optimizer here.
 template <typename T>
-class BasicSGD : public Optimizer<T> {
+class BasicSGD : public GroupedOptimizer<T, SGDOptions> {
  public:
   using Tensor = autograd::BasicTensor<T>;
+  using Group = ParamGroup<T, SGDOptions>;
 
   /// nn::Error for invalid options or parameters (see Optimizer).
   BasicSGD(std::vector<std::pair<std::string, Tensor>> named_params, const SGDOptions& options);
   BasicSGD(const std::vector<Tensor>& params, const SGDOptions& options);
+  /// Parameter groups, each with its own options or `defaults`.
+  BasicSGD(const std::vector<Group>& groups, const SGDOptions& defaults);
 
-  void step() override;
-  NamedMatrices<T> state() const override;
-  void load_state(const NamedMatrices<T>& state) override;
-  double lr() const override { return options_.lr(); }
-  /// nn::Error for a negative learning rate.
-  void set_lr(double lr) override;
-  const SGDOptions& options() const { return options_; }
-
- private:
-  std::vector<std::string> slot_names() const;
-
-  SGDOptions options_;
-  std::vector<detail::ParamState<T>> state_;
+ protected:
+  std::vector<std::string> slot_names(const SGDOptions& options) const override;
+  void update(const SGDOptions& options, autograd::Matrix<T>& p, const autograd::Matrix<T>& grad,
+              detail::ParamState<T>& state) const override;
 };
 
 using SGD = BasicSGD<float>;
 using SGDD = BasicSGD<double>;
 
+extern template class GroupedOptimizer<float, SGDOptions>;
+extern template class GroupedOptimizer<double, SGDOptions>;
 extern template class BasicSGD<float>;
 extern template class BasicSGD<double>;
 

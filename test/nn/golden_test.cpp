@@ -41,7 +41,8 @@ TEST(GoldenFile, EveryCaseIsCovered) {
   std::set<std::string> names;
   for (const auto& [name, value] : nn_test::golden().at("cases").items()) names.insert(name);
   // class_losses, class_losses_ignore_index, binary_losses and huber_loss:
-  // test/nn/loss_test.cpp;
+  // test/nn/loss_test.cpp; optim_groups_schedulers, schedulers_long:
+  // test/nn/optim_groups_test.cpp;
   // reductions_comparisons, activations: test/autograd/golden_test.cpp
   // (and test/nn/activation_test.cpp); factories:
   // test/autograd/factory_test.cpp.
@@ -59,7 +60,9 @@ TEST(GoldenFile, EveryCaseIsCovered) {
                                       "reductions_comparisons",
                                       "factories",
                                       "activations",
-                                      "class_losses_ignore_index"};
+                                      "class_losses_ignore_index",
+                                      "optim_groups_schedulers",
+                                      "schedulers_long"};
   EXPECT_EQ(names, covered);
 }
 

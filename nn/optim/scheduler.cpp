@@ -1,0 +1,88 @@
+#include "nn/optim/scheduler.h"
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+namespace nn::optim {
+
+LRScheduler::LRScheduler(OptimizerBase& optimizer) : optimizer_(optimizer) {
+  for (std::size_t g = 0; g < optimizer_.num_param_groups(); ++g) base_lrs_.push_back(optimizer_.lr(g));
+}
+
+void LRScheduler::step() {
+  ++last_epoch_;
+  const std::vector<double> lrs = compute_lrs();
+  for (std::size_t g = 0; g < lrs.size(); ++g) optimizer_.set_lr(g, lrs[g]);
+  last_lrs_ = lrs;
+}
+
+StepLR::StepLR(OptimizerBase& optimizer, std::int64_t step_size, double gamma)
+    : LRScheduler(optimizer), step_size_(step_size), gamma_(gamma) {
+  if (step_size < 1) throw Error("StepLR: step_size must be >= 1, got " + std::to_string(step_size));
+  step();  // PyTorch's _initial_step: epoch 0
+}
+
+std::vector<double> StepLR::compute_lrs() const {
+  std::vector<double> lrs;
+  const bool decay = last_epoch() != 0 && last_epoch() % step_size_ == 0;
+  for (std::size_t g = 0; g < base_lrs().size(); ++g) {
+    const double lr = optimizer().lr(g);
+    lrs.push_back(decay ? lr * gamma_ : lr);
+  }
+  return lrs;
+}
+
+CosineAnnealingLR::CosineAnnealingLR(OptimizerBase& optimizer, std::int64_t t_max, double eta_min)
+    : LRScheduler(optimizer), t_max_(t_max), eta_min_(eta_min) {
+  if (t_max < 1) throw Error("CosineAnnealingLR: T_max must be >= 1, got " + std::to_string(t_max));
+  step();
+}
+
+// Note [cosine in PyTorch's order]: each rate is computed with the operands
+// in the order of PyTorch 1.13's get_lr (Python floats are doubles and
+// math.cos is the C library's cos), so the rates agree bit for bit.
+std::vector<double> CosineAnnealingLR::compute_lrs() const {
+  const double pi = std::numbers::pi;
+  const auto e = last_epoch();
+  const auto t = static_cast<double>(t_max_);
+  std::vector<double> lrs;
+  for (std::size_t g = 0; g < base_lrs().size(); ++g) {
+    const double lr = optimizer().lr(g);
+    if (e == 0) {
+      lrs.push_back(lr);
+    } else if ((e - 1 - t_max_) % (2 * t_max_) == 0) {
+      lrs.push_back(lr + (base_lrs()[g] - eta_min_) * (1 - std::cos(pi / t)) / 2);
+    } else {
+      const auto ed = static_cast<double>(e);
+      lrs.push_back((1 + std::cos(pi * ed / t)) / (1 + std::cos(pi * (ed - 1) / t)) * (lr - eta_min_) + eta_min_);
+    }
+  }
+  return lrs;
+}
+
+LambdaLR::LambdaLR(OptimizerBase& optimizer, Lambda lr_lambda) : LRScheduler(optimizer) {
+  if (!lr_lambda) throw Error("LambdaLR: lr_lambda is an empty function");
+  lambdas_.assign(base_lrs().size(), lr_lambda);
+  step();
+}
+
+LambdaLR::LambdaLR(OptimizerBase& optimizer, std::vector<Lambda> lr_lambdas)
+    : LRScheduler(optimizer), lambdas_(std::move(lr_lambdas)) {
+  if (lambdas_.size() != base_lrs().size()) {
+    throw Error("LambdaLR: " + std::to_string(lambdas_.size()) + " functions for " + std::to_string(base_lrs().size()) +
+                " parameter groups; need one per group");
+  }
+  for (const Lambda& f : lambdas_) {
+    if (!f) throw Error("LambdaLR: an lr_lambda is an empty function");
+  }
+  step();
+}
+
+std::vector<double> LambdaLR::compute_lrs() const {
+  std::vector<double> lrs;
+  for (std::size_t g = 0; g < base_lrs().size(); ++g) lrs.push_back(base_lrs()[g] * lambdas_[g](last_epoch()));
+  return lrs;
+}
+
+}  // namespace nn::optim
