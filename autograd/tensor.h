@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -174,6 +175,22 @@ class BasicTensor {
 
   /// A tensor sharing this value that records nothing and requires no grad.
   BasicTensor detach() const;
+
+  /// This tensor's values in scalar type U, float or double (torch's
+  /// .to(dtype)): `x.to<float>()`. For U = T, the tensor itself, as PyTorch
+  /// returns self. Otherwise a new constant (a copy, static_cast per entry)
+  /// that records nothing: a graph holds one scalar type, so no gradient
+  /// flows back across the conversion. Convert the data, or a module with
+  /// nn::BasicModule::to<U>(). GraphError for an undefined tensor.
+  template <typename U>
+  BasicTensor<U> to() const {
+    static_assert(std::is_same_v<U, float> || std::is_same_v<U, double>, "BasicTensor::to: U must be float or double");
+    if constexpr (std::is_same_v<U, T>) {
+      return *this;
+    } else {
+      return BasicTensor<U>::constant(value().template cast<U>());
+    }
+  }
 
   /// The op that produced this tensor ("leaf" for leaves and constants).
   const char* op_name() const;

@@ -1,5 +1,7 @@
 #include "nn/activation.h"
 
+#include <memory>
+#include <random>
 #include <string>
 #include <utility>
 
@@ -59,6 +61,76 @@ template <typename T>
 typename BasicELU<T>::Tensor BasicELU<T>::forward(const Tensor& x) const {
   if (!x.defined()) throw Error("ELU::forward: x is an undefined tensor");
   return autograd::elu(x, static_cast<T>(alpha_));
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<float>> BasicReLU<T>::to_float() const {
+  return detail::finish_twin(*this, std::make_unique<BasicReLU<float>>());
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<double>> BasicReLU<T>::to_double() const {
+  return detail::finish_twin(*this, std::make_unique<BasicReLU<double>>());
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<float>> BasicTanh<T>::to_float() const {
+  return detail::finish_twin(*this, std::make_unique<BasicTanh<float>>());
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<double>> BasicTanh<T>::to_double() const {
+  return detail::finish_twin(*this, std::make_unique<BasicTanh<double>>());
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<float>> BasicSigmoid<T>::to_float() const {
+  return detail::finish_twin(*this, std::make_unique<BasicSigmoid<float>>());
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<double>> BasicSigmoid<T>::to_double() const {
+  return detail::finish_twin(*this, std::make_unique<BasicSigmoid<double>>());
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<float>> BasicSoftplus<T>::to_float() const {
+  return detail::finish_twin(*this, std::make_unique<BasicSoftplus<float>>(beta_, threshold_));
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<double>> BasicSoftplus<T>::to_double() const {
+  return detail::finish_twin(*this, std::make_unique<BasicSoftplus<double>>(beta_, threshold_));
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<float>> BasicGELU<T>::to_float() const {
+  return detail::finish_twin(*this, std::make_unique<BasicGELU<float>>(approximate_));
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<double>> BasicGELU<T>::to_double() const {
+  return detail::finish_twin(*this, std::make_unique<BasicGELU<double>>(approximate_));
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<float>> BasicLeakyReLU<T>::to_float() const {
+  return detail::finish_twin(*this, std::make_unique<BasicLeakyReLU<float>>(negative_slope_));
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<double>> BasicLeakyReLU<T>::to_double() const {
+  return detail::finish_twin(*this, std::make_unique<BasicLeakyReLU<double>>(negative_slope_));
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<float>> BasicELU<T>::to_float() const {
+  return detail::finish_twin(*this, std::make_unique<BasicELU<float>>(alpha_));
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<double>> BasicELU<T>::to_double() const {
+  return detail::finish_twin(*this, std::make_unique<BasicELU<double>>(alpha_));
 }
 
 template class BasicReLU<float>;

@@ -4,6 +4,7 @@
 /// torch.nn.ELU), so that activations can be stacked in an nn::Sequential.
 /// Each forward is the autograd op of the same name (docs/autograd.md).
 
+#include <memory>
 #include <string>
 
 #include "autograd/tensor.h"
@@ -16,6 +17,9 @@ template <typename T>
 class BasicReLU : public BasicModule<T> {
  public:
   using Tensor = autograd::BasicTensor<T>;
+  /// Deep copies in float / double (BasicModule::clone, to<U>).
+  std::unique_ptr<BasicModule<float>> to_float() const override;
+  std::unique_ptr<BasicModule<double>> to_double() const override;
   /// Any shape -> the same shape.
   Tensor forward(const Tensor& x) const;
 };
@@ -25,6 +29,9 @@ template <typename T>
 class BasicTanh : public BasicModule<T> {
  public:
   using Tensor = autograd::BasicTensor<T>;
+  /// Deep copies in float / double (BasicModule::clone, to<U>).
+  std::unique_ptr<BasicModule<float>> to_float() const override;
+  std::unique_ptr<BasicModule<double>> to_double() const override;
   /// Any shape -> the same shape.
   Tensor forward(const Tensor& x) const;
 };
@@ -34,6 +41,9 @@ template <typename T>
 class BasicSigmoid : public BasicModule<T> {
  public:
   using Tensor = autograd::BasicTensor<T>;
+  /// Deep copies in float / double (BasicModule::clone, to<U>).
+  std::unique_ptr<BasicModule<float>> to_float() const override;
+  std::unique_ptr<BasicModule<double>> to_double() const override;
   /// Any shape -> the same shape.
   Tensor forward(const Tensor& x) const;
 };
@@ -44,6 +54,9 @@ template <typename T>
 class BasicSoftplus : public BasicModule<T> {
  public:
   using Tensor = autograd::BasicTensor<T>;
+  /// Deep copies in float / double (BasicModule::clone, to<U>).
+  std::unique_ptr<BasicModule<float>> to_float() const override;
+  std::unique_ptr<BasicModule<double>> to_double() const override;
   explicit BasicSoftplus(double beta = 1.0, double threshold = 20.0);
   /// Any shape -> the same shape.
   Tensor forward(const Tensor& x) const;
@@ -61,6 +74,9 @@ template <typename T>
 class BasicGELU : public BasicModule<T> {
  public:
   using Tensor = autograd::BasicTensor<T>;
+  /// Deep copies in float / double (BasicModule::clone, to<U>).
+  std::unique_ptr<BasicModule<float>> to_float() const override;
+  std::unique_ptr<BasicModule<double>> to_double() const override;
   explicit BasicGELU(std::string approximate = "none");
   /// Any shape -> the same shape.
   Tensor forward(const Tensor& x) const;
@@ -75,6 +91,9 @@ template <typename T>
 class BasicLeakyReLU : public BasicModule<T> {
  public:
   using Tensor = autograd::BasicTensor<T>;
+  /// Deep copies in float / double (BasicModule::clone, to<U>).
+  std::unique_ptr<BasicModule<float>> to_float() const override;
+  std::unique_ptr<BasicModule<double>> to_double() const override;
   explicit BasicLeakyReLU(double negative_slope = 0.01) : negative_slope_(negative_slope) {}
   /// Any shape -> the same shape.
   Tensor forward(const Tensor& x) const;
@@ -89,6 +108,9 @@ template <typename T>
 class BasicELU : public BasicModule<T> {
  public:
   using Tensor = autograd::BasicTensor<T>;
+  /// Deep copies in float / double (BasicModule::clone, to<U>).
+  std::unique_ptr<BasicModule<float>> to_float() const override;
+  std::unique_ptr<BasicModule<double>> to_double() const override;
   explicit BasicELU(double alpha = 1.0) : alpha_(alpha) {}
   /// Any shape -> the same shape.
   Tensor forward(const Tensor& x) const;

@@ -327,6 +327,77 @@ BasicTensor<T> nll_loss(const BasicTensor<T>& input, const std::vector<int>& tar
 }
 
 template <typename T>
+BasicTensor<T> layer_norm(const BasicTensor<T>& x, const BasicTensor<T>& weight, const BasicTensor<T>& bias,
+                          double eps) {
+  check_defined("layer_norm", "x", x);
+  for (const auto& [arg, t] : {std::pair<const char*, const BasicTensor<T>*>{"weight", &weight}, {"bias", &bias}}) {
+    if (t->defined() && (t->rows() != 1 || t->cols() != x.cols())) {
+      throw Error(std::string("layer_norm: ") + arg + " is " + shape_of(*t) + " but x is " + shape_of(x) + "; " + arg +
+                  " must be [1 x " + std::to_string(x.cols()) + "]");
+    }
+  }
+  if (!(eps >= 0.0)) throw Error("layer_norm: eps must be >= 0, got " + std::to_string(eps));
+  const Matrix<T>& v = x.value();
+  const T n = static_cast<T>(v.cols());
+  Matrix<T> xhat = v.colwise() - v.rowwise().mean();
+  const Eigen::Matrix<T, Eigen::Dynamic, 1> rstd =
+      ((xhat.array().square().rowwise().sum() / n) + static_cast<T>(eps)).rsqrt();
+  xhat.array().colwise() *= rstd.array();
+  Matrix<T> y = xhat;
+  const bool has_w = weight.defined();
+  const bool has_b = bias.defined();
+  if (has_w) y.array().rowwise() *= weight.value().row(0).array();
+  if (has_b) y.rowwise() += bias.value().row(0);
+  // Inputs: 0 = x, then weight and bias when present.
+  std::vector<BasicTensor<T>> inputs{x};
+  if (has_w) inputs.push_back(weight);
+  if (has_b) inputs.push_back(bias);
+  const std::size_t b_index = has_w ? 2 : 1;
+  return BasicTensor<T>::make_result(
+      "layer_norm", std::move(y), inputs,
+      [xhat = std::move(xhat), rstd, has_w, has_b, b_index](const Matrix<T>& g, BackwardContext<T>& ctx) {
+        if (ctx.wants(0)) {
+          Matrix<T> gh = g;
+          if (has_w) gh.array().rowwise() *= ctx.in(1).row(0).array();
+          const T cols = static_cast<T>(gh.cols());
+          const Eigen::Matrix<T, Eigen::Dynamic, 1> mean_gh = gh.rowwise().sum() / cols;
+          const Eigen::Matrix<T, Eigen::Dynamic, 1> mean_ghx = gh.cwiseProduct(xhat).rowwise().sum() / cols;
+          Matrix<T> dx = gh;
+          dx.colwise() -= mean_gh;
+          dx -= (xhat.array().colwise() * mean_ghx.array()).matrix();
+          dx.array().colwise() *= rstd.array();
+          ctx.accumulate(0, dx);
+        }
+        if (has_w && ctx.wants(1)) ctx.accumulate(1, Matrix<T>(g.cwiseProduct(xhat).colwise().sum()));
+        if (has_b && ctx.wants(b_index)) ctx.accumulate(b_index, Matrix<T>(g.colwise().sum()));
+      });
+}
+
+template <typename T>
+BasicTensor<T> embedding(const std::vector<int>& indices, const BasicTensor<T>& weight,
+                         std::optional<Eigen::Index> padding_idx) {
+  check_defined("embedding", "weight", weight);
+  const Matrix<T>& w = weight.value();
+  Matrix<T> y(static_cast<Eigen::Index>(indices.size()), w.cols());
+  for (std::size_t i = 0; i < indices.size(); ++i) {
+    if (indices[i] < 0 || indices[i] >= w.rows()) {
+      throw Error("embedding: index " + std::to_string(indices[i]) + " at position " + std::to_string(i) +
+                  " is outside [0, " + std::to_string(w.rows()) + ") (weight is " + shape_of(weight) + ")");
+    }
+    y.row(static_cast<Eigen::Index>(i)) = w.row(indices[i]);
+  }
+  const Eigen::Index skip = padding_idx.value_or(-1);
+  return BasicTensor<T>::make_result("embedding", std::move(y), {&weight},
+                                     [indices, skip](const Matrix<T>& g, BackwardContext<T>& ctx) {
+                                       Matrix<T>& buf = ctx.buffer(0);
+                                       for (std::size_t i = 0; i < indices.size(); ++i) {
+                                         if (indices[i] == skip) continue;
+                                         buf.row(indices[i]) += g.row(static_cast<Eigen::Index>(i));
+                                       }
+                                     });
+}
+
+template <typename T>
 BasicTensor<T> binary_cross_entropy(const BasicTensor<T>& input, const BasicTensor<T>& target, Reduction reduction,
                                     const BasicTensor<T>& weight) {
   check_same_shape("binary_cross_entropy", input, target);
@@ -471,7 +542,9 @@ BasicTensor<T> entropy(const BasicTensor<T>& logits) {
   template BasicTensor<T> binary_cross_entropy_with_logits(const BasicTensor<T>&, const BasicTensor<T>&, Reduction,  \
                                                            const BasicTensor<T>&, const BasicTensor<T>&);            \
   template BasicTensor<T> entropy_from_log_probs(const BasicTensor<T>&);                                             \
-  template BasicTensor<T> entropy(const BasicTensor<T>&);
+  template BasicTensor<T> entropy(const BasicTensor<T>&);                                                            \
+  template BasicTensor<T> layer_norm(const BasicTensor<T>&, const BasicTensor<T>&, const BasicTensor<T>&, double);   \
+  template BasicTensor<T> embedding(const std::vector<int>&, const BasicTensor<T>&, std::optional<Eigen::Index>);
 
 MSP_NN_FUNCTIONAL_INSTANTIATE(float)
 MSP_NN_FUNCTIONAL_INSTANTIATE(double)

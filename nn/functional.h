@@ -7,6 +7,7 @@
 /// result. Instantiated for float and double. Errors are nn::Error and name
 /// the function, the argument and the shapes.
 
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -199,6 +200,29 @@ autograd::BasicTensor<T> binary_cross_entropy_with_logits(const autograd::BasicT
                                                           Reduction reduction = Reduction::Mean,
                                                           const autograd::BasicTensor<T>& weight = {},
                                                           const autograd::BasicTensor<T>& pos_weight = {});
+
+/// Layer normalisation over each row of x [B x F]
+/// (torch.nn.functional.layer_norm(x, (F,), weight, bias, eps)):
+///   mu_i = mean_j x_ij,  var_i = mean_j (x_ij - mu_i)^2 (biased),
+///   xhat = (x - mu) / sqrt(var + eps),  y = xhat w + b,
+/// with weight and bias [1 x F] rows (undefined: none). One op: with
+/// gh = g w (g without weight) and rstd = 1 / sqrt(var + eps),
+///   d/dx_ij = rstd (gh_ij - mean_j gh_ij - xhat_ij mean_j (gh_ij xhat_ij)),
+///   d/dw = colsum(g xhat), d/db = colsum(g).
+/// nn::Error for a weight or bias that is not [1 x F], or eps < 0.
+template <typename T>
+autograd::BasicTensor<T> layer_norm(const autograd::BasicTensor<T>& x, const autograd::BasicTensor<T>& weight = {},
+                                    const autograd::BasicTensor<T>& bias = {}, double eps = 1e-5);
+
+/// Rows of a table: indices (N entries in [0, K)) and weight [K x D] ->
+/// [N x D], row i = weight row indices[i] (torch.nn.functional.embedding).
+/// One op whose backward adds g's row i into row indices[i] of the weight's
+/// gradient in place (ctx.buffer: only the rows looked up are touched, O(N D)),
+/// except the padding_idx row, which gets none (PyTorch's padding_idx).
+/// nn::Error for an index out of range.
+template <typename T>
+autograd::BasicTensor<T> embedding(const std::vector<int>& indices, const autograd::BasicTensor<T>& weight,
+                                   std::optional<Eigen::Index> padding_idx = std::nullopt);
 
 /// Entropy of the softmax distribution of each row of `logits` [B x K]
 /// -> [B x 1]: H = -sum_j p_j log p_j with log p = log_softmax(logits)

@@ -1,5 +1,7 @@
 #include "nn/linear.h"
 
+#include <memory>
+#include <random>
 #include <string>
 
 #include "nn/functional.h"
@@ -76,6 +78,18 @@ typename BasicLinear<T>::Tensor BasicLinear<T>::forward(const Sparse& x) const {
                 std::to_string(options_.in_features()));
   }
   return functional::linear(x, weight(), bias_or_undefined());
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<float>> BasicLinear<T>::to_float() const {
+  std::mt19937_64 unused(0);  // its draws are overwritten by copy_state
+  return detail::finish_twin(*this, std::make_unique<BasicLinear<float>>(options(), unused));
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<double>> BasicLinear<T>::to_double() const {
+  std::mt19937_64 unused(0);  // its draws are overwritten by copy_state
+  return detail::finish_twin(*this, std::make_unique<BasicLinear<double>>(options(), unused));
 }
 
 template class BasicLinear<float>;

@@ -3,6 +3,7 @@
 /// shapes and default initialisation).
 
 #include <cstdint>
+#include <memory>
 #include <random>
 
 #include "autograd/sparse.h"
@@ -40,6 +41,9 @@ template <typename T>
 class BasicLinear : public BasicModule<T> {
  public:
   using Tensor = autograd::BasicTensor<T>;
+  /// Deep copies in float / double (BasicModule::clone, to<U>).
+  std::unique_ptr<BasicModule<float>> to_float() const override;
+  std::unique_ptr<BasicModule<double>> to_double() const override;
   using Sparse = autograd::SparseMatrix<T>;
 
   BasicLinear(Eigen::Index in_features, Eigen::Index out_features);

@@ -1,5 +1,7 @@
 #include "nn/lstm.h"
 
+#include <memory>
+#include <random>
 #include <string>
 
 #include "autograd/ops.h"
@@ -214,6 +216,30 @@ template BasicLSTMState<float> functional::lstm_cell(const BasicTensor<float>&, 
 template BasicLSTMState<double> functional::lstm_cell(const BasicTensor<double>&, const BasicLSTMState<double>&,
                                                       const BasicTensor<double>&, const BasicTensor<double>&,
                                                       const BasicTensor<double>&, const BasicTensor<double>&);
+template <typename T>
+std::unique_ptr<BasicModule<float>> BasicLSTMCell<T>::to_float() const {
+  std::mt19937_64 unused(0);  // its draws are overwritten by copy_state
+  return detail::finish_twin(*this, std::make_unique<BasicLSTMCell<float>>(options(), unused));
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<double>> BasicLSTMCell<T>::to_double() const {
+  std::mt19937_64 unused(0);  // its draws are overwritten by copy_state
+  return detail::finish_twin(*this, std::make_unique<BasicLSTMCell<double>>(options(), unused));
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<float>> BasicLSTM<T>::to_float() const {
+  std::mt19937_64 unused(0);  // its draws are overwritten by copy_state
+  return detail::finish_twin(*this, std::make_unique<BasicLSTM<float>>(options(), unused));
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<double>> BasicLSTM<T>::to_double() const {
+  std::mt19937_64 unused(0);  // its draws are overwritten by copy_state
+  return detail::finish_twin(*this, std::make_unique<BasicLSTM<double>>(options(), unused));
+}
+
 template class BasicLSTMCell<float>;
 template class BasicLSTMCell<double>;
 template class BasicLSTM<float>;

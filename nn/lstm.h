@@ -11,6 +11,7 @@
 /// Every parameter starts U(-1/sqrt(H), 1/sqrt(H)), drawn in the order above
 /// (PyTorch's reset_parameters()).
 
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -67,6 +68,9 @@ template <typename T>
 class BasicLSTMCell : public BasicModule<T> {
  public:
   using Tensor = autograd::BasicTensor<T>;
+  /// Deep copies in float / double (BasicModule::clone, to<U>).
+  std::unique_ptr<BasicModule<float>> to_float() const override;
+  std::unique_ptr<BasicModule<double>> to_double() const override;
   using State = BasicLSTMState<T>;
 
   BasicLSTMCell(Eigen::Index input_size, Eigen::Index hidden_size);
@@ -109,6 +113,9 @@ template <typename T>
 class BasicLSTM : public BasicModule<T> {
  public:
   using Tensor = autograd::BasicTensor<T>;
+  /// Deep copies in float / double (BasicModule::clone, to<U>).
+  std::unique_ptr<BasicModule<float>> to_float() const override;
+  std::unique_ptr<BasicModule<double>> to_double() const override;
   using State = BasicLSTMState<T>;
   using Output = BasicLSTMOutput<T>;
 

@@ -1,6 +1,9 @@
 #include "nn/module.h"
 
+#include <map>
 #include <mutex>
+#include <set>
+#include <typeinfo>
 #include <vector>
 
 namespace nn {
@@ -17,6 +20,22 @@ void BasicModule<T>::check_new_name(const std::string& name) const {
   for (const auto& [n, m] : children_) {
     if (n == name) throw Error("register: name '" + name + "' is already a submodule of this module");
   }
+  for (const auto& [n, b] : buffers_) {
+    if (n == name) throw Error("register: name '" + name + "' is already a buffer of this module");
+  }
+}
+
+template <typename T>
+typename BasicModule<T>::Tensor& BasicModule<T>::register_buffer(const std::string& name, Tensor tensor) {
+  check_new_name(name);
+  if (!tensor.defined()) throw Error("register_buffer: '" + name + "' is an undefined tensor");
+  if (!tensor.is_leaf()) {
+    throw Error("register_buffer: '" + name + "' must be a leaf tensor, not the result of " +
+                std::string(tensor.op_name()));
+  }
+  tensor.set_requires_grad(false);
+  buffers_.emplace_back(name, std::move(tensor));
+  return buffers_.back().second;
 }
 
 template <typename T>
@@ -34,16 +53,44 @@ typename BasicModule<T>::Tensor& BasicModule<T>::register_parameter(const std::s
 }
 
 template <typename T>
-void BasicModule<T>::collect(const std::string& prefix, std::vector<std::pair<std::string, Tensor>>& out) const {
-  for (const auto& [n, p] : params_) out.emplace_back(prefix + n, p);
-  for (const auto& [n, m] : children_) m->collect(prefix + n + ".", out);
+void BasicModule<T>::collect(const std::string& prefix, bool params, bool buffers,
+                             std::vector<std::pair<std::string, Tensor>>& out) const {
+  if (params) {
+    for (const auto& [n, p] : params_) out.emplace_back(prefix + n, p);
+  }
+  if (buffers) {
+    for (const auto& [n, b] : buffers_) out.emplace_back(prefix + n, b);
+  }
+  for (const auto& [n, m] : children_) m->collect(prefix + n + ".", params, buffers, out);
 }
 
 template <typename T>
 std::vector<std::pair<std::string, typename BasicModule<T>::Tensor>> BasicModule<T>::named_parameters() const {
   std::vector<std::pair<std::string, Tensor>> out;
-  collect("", out);
+  collect("", true, false, out);
   return out;
+}
+
+template <typename T>
+std::vector<std::pair<std::string, typename BasicModule<T>::Tensor>> BasicModule<T>::named_buffers() const {
+  std::vector<std::pair<std::string, Tensor>> out;
+  collect("", false, true, out);
+  return out;
+}
+
+template <typename T>
+std::vector<std::pair<std::string, typename BasicModule<T>::Tensor>> BasicModule<T>::state_dict() const {
+  std::vector<std::pair<std::string, Tensor>> out;
+  collect("", true, true, out);
+  return out;
+}
+
+template <typename T>
+typename BasicModule<T>::Tensor& BasicModule<T>::buffer(const std::string& path) {
+  if (const Tensor* b = find(path, true)) return const_cast<Tensor&>(*b);
+  std::string known;
+  for (const auto& [n, b] : named_buffers()) known += (known.empty() ? "" : ", ") + n;
+  throw Error("buffer: no buffer named '" + path + "' (known: " + known + ")");
 }
 
 template <typename T>
@@ -59,17 +106,17 @@ typename BasicModule<T>::Tensor& BasicModule<T>::parameter(const std::string& pa
 }
 
 template <typename T>
-const typename BasicModule<T>::Tensor* BasicModule<T>::find(const std::string& path) const {
+const typename BasicModule<T>::Tensor* BasicModule<T>::find(const std::string& path, bool buffers) const {
   const auto dot = path.find('.');
   if (dot == std::string::npos) {
-    for (const auto& [n, p] : params_) {
+    for (const auto& [n, p] : buffers ? buffers_ : params_) {
       if (n == path) return &p;
     }
     return nullptr;
   }
   const std::string head = path.substr(0, dot);
   for (const auto& [n, m] : children_) {
-    if (n == head) return m->find(path.substr(dot + 1));
+    if (n == head) return m->find(path.substr(dot + 1), buffers);
   }
   return nullptr;
 }
@@ -128,8 +175,12 @@ std::vector<Relocation>& relocations() {
 // Not noexcept: recording the relocation allocates (see module.h).
 template <typename T>
 BasicModule<T>::BasicModule(BasicModule&& other)  // NOLINT(performance-noexcept-move-constructor)
-    : params_(std::move(other.params_)), children_(std::move(other.children_)), training_(other.training_) {
+    : params_(std::move(other.params_)),
+      buffers_(std::move(other.buffers_)),
+      children_(std::move(other.children_)),
+      training_(other.training_) {
   other.params_.clear();
+  other.buffers_.clear();
   other.children_.clear();
   const std::lock_guard<std::mutex> lock(relocation_mutex());
   // If this module is a member of a parent being moved, rebase the parent's entry.
@@ -155,7 +206,60 @@ BasicModule<T>::~BasicModule() {
   std::erase_if(r, [this](const Relocation& x) { return x.old_parent == this || x.new_parent == this; });
 }
 
+template <typename T>
+std::unique_ptr<BasicModule<T>> BasicModule<T>::clone() const {
+  return to<T>();
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<float>> BasicModule<T>::to_float() const {
+  throw Error(std::string("clone/to: module type ") + typeid(*this).name() +
+              " does not implement to_float(); override to_float() and to_double(), or build the module and "
+              "nn::copy_state into it");
+}
+
+template <typename T>
+std::unique_ptr<BasicModule<double>> BasicModule<T>::to_double() const {
+  throw Error(std::string("clone/to: module type ") + typeid(*this).name() +
+              " does not implement to_double(); override to_float() and to_double(), or build the module and "
+              "nn::copy_state into it");
+}
+
+template <typename T, typename U>
+void copy_state(const BasicModule<T>& from, BasicModule<U>& to) {
+  std::map<std::string, autograd::BasicTensor<T>> source;
+  for (const auto& [name, t] : from.state_dict()) source.emplace(name, t);
+  auto target = to.state_dict();
+  std::set<std::string> target_names;
+  std::string missing, unexpected;
+  for (const auto& [name, t] : target) {
+    target_names.insert(name);
+    if (source.count(name) == 0) missing += (missing.empty() ? "" : ", ") + name;
+  }
+  for (const auto& [name, t] : source) {
+    if (target_names.count(name) == 0) unexpected += (unexpected.empty() ? "" : ", ") + name;
+  }
+  if (!missing.empty() || !unexpected.empty()) {
+    std::string msg = "copy_state: the modules' state names differ";
+    if (!missing.empty()) msg += "; missing in the source: " + missing;
+    if (!unexpected.empty()) msg += "; not in the target: " + unexpected;
+    throw Error(msg);
+  }
+  for (const auto& [name, t] : target) {
+    const auto& s = source.at(name);
+    if (s.rows() != t.rows() || s.cols() != t.cols()) {
+      throw Error("copy_state: '" + name + "' is " + autograd::shape_str(s.rows(), s.cols()) + " in the source but " +
+                  autograd::shape_str(t.rows(), t.cols()) + " in the target");
+    }
+  }
+  for (auto& [name, t] : target) t.value() = source.at(name).value().template cast<U>();
+}
+
 template class BasicModule<float>;
 template class BasicModule<double>;
+template void copy_state(const BasicModule<float>&, BasicModule<float>&);
+template void copy_state(const BasicModule<float>&, BasicModule<double>&);
+template void copy_state(const BasicModule<double>&, BasicModule<float>&);
+template void copy_state(const BasicModule<double>&, BasicModule<double>&);
 
 }  // namespace nn

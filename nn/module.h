@@ -7,6 +7,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -48,6 +49,13 @@ class BasicModule {
   /// the handle (sets requires_grad). Throws nn::Error for an empty, dotted or
   /// duplicate name.
   Tensor& register_parameter(const std::string& name, Tensor tensor, bool requires_grad = true);
+  /// Registers a buffer under `name` (torch.nn.Module.register_buffer): state
+  /// that is saved and loaded with the parameters (state_dict(), checkpoints,
+  /// safetensors files) but is not a parameter, so optimizers never see it
+  /// (running statistics, a step counter, a fixed mask). The tensor becomes a
+  /// leaf that does not require grad; returns the handle. Same name rules as
+  /// parameters, shared namespace with them and the children.
+  Tensor& register_buffer(const std::string& name, Tensor tensor);
   /// Registers a child module (not owned; it must outlive this module, e.g. a
   /// member). Same name rules as parameters, shared namespace with them.
   template <class M>
@@ -62,6 +70,15 @@ class BasicModule {
   std::vector<Tensor> parameters() const;
   /// Same order, with dotted paths.
   std::vector<std::pair<std::string, Tensor>> named_parameters() const;
+  /// This module's buffers then its children's, depth first, with dotted paths.
+  std::vector<std::pair<std::string, Tensor>> named_buffers() const;
+  /// The buffer at a dotted path; nn::Error naming the known buffers if none.
+  Tensor& buffer(const std::string& path);
+  /// Everything a checkpoint holds (PyTorch's state_dict order): for each
+  /// module, depth first, its parameters then its buffers. Equal to
+  /// named_parameters() for a module without buffers.
+  std::vector<std::pair<std::string, Tensor>> state_dict() const;
+
   /// The parameter at a dotted path; nn::Error naming the path and the known
   /// names if there is none.
   Tensor& parameter(const std::string& path);
@@ -78,16 +95,69 @@ class BasicModule {
   /// Direct children with their names.
   const std::vector<std::pair<std::string, BasicModule*>>& children() const { return children_; }
 
+  /// A deep copy (LibTorch's clone()): a new module of the same kind and
+  /// options whose parameters and buffers are copies (new tensors, not
+  /// shared), in the same train/eval mode. Built-in modules implement it
+  /// (Linear, LayerNorm, Embedding, Dropout with its engine's state, the
+  /// activations, LSTM, ModuleList and ModuleDict, deeply); nn::Error for a
+  /// module that does not (a user's module: override to_float() and
+  /// to_double(), or build a twin and nn::copy_state into it).
+  std::unique_ptr<BasicModule> clone() const;
+  /// The deep copy in scalar type U (module.to(torch::kFloat64) in LibTorch,
+  /// which converts in place; here the scalar type is the module's type, so
+  /// a new module is returned): `auto twin = net.to<float>()`. Values are
+  /// converted as static_cast (double -> float rounds to nearest).
+  template <typename U>
+  std::unique_ptr<BasicModule<U>> to() const {
+    if constexpr (std::is_same_v<U, float>) {
+      return to_float();
+    } else {
+      static_assert(std::is_same_v<U, double>, "BasicModule::to: U must be float or double");
+      return to_double();
+    }
+  }
+  /// The float and double twins behind clone() and to<U>(); the defaults
+  /// throw nn::Error naming the module's type.
+  virtual std::unique_ptr<BasicModule<float>> to_float() const;
+  virtual std::unique_ptr<BasicModule<double>> to_double() const;
+
  private:
   void check_new_name(const std::string& name) const;
-  // The parameter at `path` below this module, or null.
-  const Tensor* find(const std::string& path) const;
-  void collect(const std::string& prefix, std::vector<std::pair<std::string, Tensor>>& out) const;
+  // The parameter (or, with `buffers`, the buffer) at `path` below this
+  // module, or null.
+  const Tensor* find(const std::string& path, bool buffers = false) const;
+  // Appends this module's and its children's parameters and/or buffers.
+  void collect(const std::string& prefix, bool params, bool buffers,
+               std::vector<std::pair<std::string, Tensor>>& out) const;
 
   std::vector<std::pair<std::string, Tensor>> params_;
+  std::vector<std::pair<std::string, Tensor>> buffers_;
   std::vector<std::pair<std::string, BasicModule*>> children_;
   bool training_ = true;
 };
+
+/// Copies every parameter and buffer of `from` into the same-named one of
+/// `to` (its state_dict()), converting the scalar type: how a module of one
+/// precision gets the weights of another (`copy_state(net_d, net_f)`), or
+/// any module its twin's. Names and shapes must match exactly; everything is
+/// checked first, so on error `to` is unchanged (nn::Error listing the
+/// missing and unexpected names, or naming the first shape mismatch). The
+/// values are copied, not shared.
+template <typename T, typename U>
+void copy_state(const BasicModule<T>& from, BasicModule<U>& to);
+
+namespace detail {
+
+/// The end of a built-in module's to_float()/to_double(): `twin` (built with
+/// the same options) takes `from`'s state (copy_state) and train/eval mode.
+template <typename T, class Twin>
+std::unique_ptr<Twin> finish_twin(const BasicModule<T>& from, std::unique_ptr<Twin> twin) {
+  copy_state(from, *twin);
+  twin->train(from.is_training());
+  return twin;
+}
+
+}  // namespace detail
 
 using Module = BasicModule<float>;
 using ModuleD = BasicModule<double>;

@@ -24,6 +24,10 @@ class BasicModuleList : public BasicModule<T> {
  public:
   BasicModuleList() = default;
 
+  /// Deep copies: every module's own to_float()/to_double(), in order.
+  std::unique_ptr<BasicModule<float>> to_float() const override { return twin<float>(); }
+  std::unique_ptr<BasicModule<double>> to_double() const override { return twin<double>(); }
+
   /// Constructs an M from `args` at the end, named by its position, and
   /// returns it: `layers.emplace_back<nn::LinearD>(64, 64, rng)`.
   template <class M, class... Args>
@@ -60,6 +64,13 @@ class BasicModuleList : public BasicModule<T> {
   }
 
  private:
+  template <typename U>
+  std::unique_ptr<BasicModule<U>> twin() const {
+    auto out = std::make_unique<BasicModuleList<U>>();
+    for (const auto& m : modules_) out->push_back(m->template to<U>());
+    return detail::finish_twin(*this, std::move(out));
+  }
+
   std::vector<std::unique_ptr<BasicModule<T>>> modules_;
 };
 

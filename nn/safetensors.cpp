@@ -658,7 +658,9 @@ bool is_bias_name(std::string_view path) {
 template <typename T>
 NamedTensors module_tensors(const BasicModule<T>& module) {
   NamedTensors out;
-  for (const auto& [name, p] : module.named_parameters()) {
+  // The state_dict: parameters and buffers (the same as named_parameters()
+  // for a module without buffers, so such files are unchanged).
+  for (const auto& [name, p] : module.state_dict()) {
     if (is_bias_name(name) && p.rows() == 1) {
       out.emplace_back(name, Tensor::vector<T>(p.value()));
     } else {
@@ -676,7 +678,7 @@ void assign_parameters(BasicModule<T>& module, const NamedTensors& tensors, bool
   for (const auto& [name, t] : tensors) {
     if (!by_name.emplace(name, &t).second) throw fail("duplicate tensor " + in_quotes(name));
   }
-  auto params = module.named_parameters();
+  auto params = module.state_dict();  // parameters and buffers
   std::string missing, unexpected;
   std::set<std::string> param_names;
   for (const auto& [name, p] : params) {

@@ -142,13 +142,13 @@ void write_file_atomically(const std::string& path, std::span<const unsigned cha
 /// component is `bias` or starts with `bias_`.
 bool is_bias_name(std::string_view path);
 
-/// The module's named parameters as tensors of T's dtype, with biases 1-D by
-/// Note [bias rank].
+/// The module's state_dict() (named parameters and buffers) as tensors of T's
+/// dtype, with biases 1-D by Note [bias rank].
 template <typename T>
 NamedTensors module_tensors(const BasicModule<T>& module);
 
-/// Copies `tensors` into the module's parameters. Names must match
-/// named_parameters() exactly; a 2-D tensor must have the parameter's shape,
+/// Copies `tensors` into the module's parameters and buffers. Names must
+/// match state_dict() exactly; a 2-D tensor must have the parameter's shape,
 /// a 1-D [n] fits a [1 x n] parameter and a 0-D one a [1 x 1]. With
 /// `allow_cast` the dtype may differ (converted as Tensor::cast), otherwise
 /// it must be T's. Everything is checked before any parameter changes, so on

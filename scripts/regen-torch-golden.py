@@ -421,6 +421,36 @@ def case_schedulers_long(c):
     return out
 
 
+def inputs_layer_norm_embedding(g):
+    return {"x": L(2 * torch.randn(4, 5, generator=g) + 1), "weight": L(0.5 + torch.rand(5, generator=g)),
+            "bias": L(torch.randn(5, generator=g)), "eps": 1e-3, "upstream": L(torch.randn(4, 5, generator=g)),
+            "table": L(torch.randn(6, 3, generator=g)), "indices": [4, 2, 0, 4, 5, 2, 1],
+            "padding_idx": 2, "upstream_embedding": L(torch.randn(7, 3, generator=g))}
+
+
+def case_layer_norm_embedding(c):
+    # F.layer_norm over the last dimension (5), with weight and bias and
+    # without, eps from the case; F.embedding of a table with and without
+    # padding_idx. Gradients of sum(y * upstream).
+    out = copy.deepcopy(c)
+    r = {}
+    for name, affine in (("layer_norm", True), ("layer_norm_no_affine", False)):
+        x, w, b = t(c["x"], True), t(c["weight"], True), t(c["bias"], True)
+        y = F.layer_norm(x, (x.shape[1],), w if affine else None, b if affine else None, eps=c["eps"])
+        grads = _grads(y, t(c["upstream"]), x, w, b)
+        r[name] = {"y": L(y), "grad_x": grads[0]}
+        if affine:
+            r[name].update(grad_weight=grads[1], grad_bias=grads[2])
+    idx = torch.tensor(c["indices"], dtype=torch.long)
+    for name, pad in (("embedding", None), ("embedding_padding", c["padding_idx"])):
+        table = t(c["table"], True)
+        y = F.embedding(idx, table, padding_idx=pad)
+        (gt,) = _grads(y, t(c["upstream_embedding"]), table)
+        r[name] = {"y": L(y), "grad_weight": gt}
+    out["results"] = r
+    return out
+
+
 def inputs_binary_losses(g):
     n, k = 5, 3
     return {"probs": L(torch.sigmoid(2 * torch.randn(n, k, generator=g))),
@@ -595,6 +625,7 @@ INPUTS = {
     "class_losses_ignore_index": (7, inputs_class_losses_ignore_index),
     "optim_groups_schedulers": (8, inputs_optim_groups_schedulers),
     "schedulers_long": (9, inputs_schedulers_long),
+    "layer_norm_embedding": (10, inputs_layer_norm_embedding),
 }
 
 
@@ -616,6 +647,7 @@ CASES = {
     "class_losses_ignore_index": case_class_losses_ignore_index,
     "optim_groups_schedulers": case_optim_groups_schedulers,
     "schedulers_long": case_schedulers_long,
+    "layer_norm_embedding": case_layer_norm_embedding,
 }
 
 

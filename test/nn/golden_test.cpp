@@ -42,7 +42,7 @@ TEST(GoldenFile, EveryCaseIsCovered) {
   for (const auto& [name, value] : nn_test::golden().at("cases").items()) names.insert(name);
   // class_losses, class_losses_ignore_index, binary_losses and huber_loss:
   // test/nn/loss_test.cpp; optim_groups_schedulers, schedulers_long:
-  // test/nn/optim_groups_test.cpp;
+  // test/nn/optim_groups_test.cpp; layer_norm_embedding: test/nn/layers_test.cpp;
   // reductions_comparisons, activations: test/autograd/golden_test.cpp
   // (and test/nn/activation_test.cpp); factories:
   // test/autograd/factory_test.cpp.
@@ -62,7 +62,8 @@ TEST(GoldenFile, EveryCaseIsCovered) {
                                       "activations",
                                       "class_losses_ignore_index",
                                       "optim_groups_schedulers",
-                                      "schedulers_long"};
+                                      "schedulers_long",
+                                      "layer_norm_embedding"};
   EXPECT_EQ(names, covered);
 }
 
