@@ -168,6 +168,10 @@ c++ -std=c++20 -O2 $(pkg-config --cflags msp-autograd) "$root/examples/custom_op
 c++ -std=c++20 -O2 $(pkg-config --cflags msp) "$root/examples/mlp_fit/main.cpp" -o "$work/pc_mlp_fit" \
     $(pkg-config --libs msp)
 "$work/pc_mlp_fit"
+# shellcheck disable=SC2046
+c++ -std=c++20 -O2 $(pkg-config --cflags msp) "$root/examples/regularized_classifier/main.cpp" \
+    -o "$work/pc_regularized_classifier" $(pkg-config --libs msp)
+"$work/pc_regularized_classifier" 3
 # the experiments and reports components: toml++, fmt, nlohmann-json and zstd come through Requires
 # shellcheck disable=SC2046
 c++ -std=c++20 -O2 $(pkg-config --cflags msp-reports) "$root/examples/read_run/main.cpp" -o "$work/pc_read_run" \
