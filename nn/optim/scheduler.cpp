@@ -3,6 +3,7 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <utility>
 
 namespace nn::optim {
 
@@ -61,7 +62,7 @@ std::vector<double> CosineAnnealingLR::compute_lrs() const {
   return lrs;
 }
 
-LambdaLR::LambdaLR(OptimizerBase& optimizer, Lambda lr_lambda) : LRScheduler(optimizer) {
+LambdaLR::LambdaLR(OptimizerBase& optimizer, const Lambda& lr_lambda) : LRScheduler(optimizer) {
   if (!lr_lambda) throw Error("LambdaLR: lr_lambda is an empty function");
   lambdas_.assign(base_lrs().size(), lr_lambda);
   step();

@@ -95,7 +95,7 @@ class LambdaLR : public LRScheduler {
  public:
   using Lambda = std::function<double(std::int64_t epoch)>;
   /// One function for every group; nn::Error for an empty function.
-  LambdaLR(OptimizerBase& optimizer, Lambda lr_lambda);
+  LambdaLR(OptimizerBase& optimizer, const Lambda& lr_lambda);
   /// One function per group; nn::Error for a count other than the groups'.
   LambdaLR(OptimizerBase& optimizer, std::vector<Lambda> lr_lambdas);
 
