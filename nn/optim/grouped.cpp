@@ -93,10 +93,15 @@ void GroupedOptimizer<T, Options>::set_lr(double lr) {
 
 template <typename T, typename Options>
 void GroupedOptimizer<T, Options>::step() {
-  const std::string who = name_ + "::step";
+  // Made on the first step, not on every one.
+  if (step_who_.empty()) {
+    step_who_ = name_ + "::step";
+    for (const Options& o : options_) num_slots_.push_back(slot_names(o).size());
+  }
+  const std::string& who = step_who_;
   for (std::size_t g = 0; g < options_.size(); ++g) {
     const Options& o = options_[g];
-    const std::size_t num_slots = slot_names(o).size();
+    const std::size_t num_slots = num_slots_[g];
     for (std::size_t i = group_begin_[g]; i < group_begin_[g + 1]; ++i) {
       auto& [name, param] = this->params_[i];
       const Matrix<T>* grad = detail::usable_grad(who.c_str(), name, param);

@@ -69,6 +69,10 @@ class GroupedOptimizer : public Optimizer<T> {
   std::vector<Options> options_;
   std::vector<std::size_t> group_begin_;  // options_.size() + 1 entries
   std::vector<detail::ParamState<T>> state_;
+  // Set by the first step: its error-message prefix and each group's number
+  // of slots (the options that decide them never change).
+  std::string step_who_;
+  std::vector<std::size_t> num_slots_;
 };
 
 // Instantiated in grouped.cpp for float and double with the options of
