@@ -8,6 +8,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -22,6 +23,20 @@ template <class M, typename T>
 concept UnaryModule = std::derived_from<M, BasicModule<T>> && requires(M& m, const autograd::BasicTensor<T>& x) {
   { m.forward(x) } -> std::convertible_to<autograd::BasicTensor<T>>;
 };
+
+namespace detail {
+
+/// The same module template in scalar type U (BasicLinear<double> ->
+/// BasicLinear<float>); no `type` for a module that is not a template of its
+/// scalar type (a user's struct), which therefore has no twin.
+template <class M, typename U>
+struct rebind_scalar {};
+template <template <typename> class Tmpl, typename X, typename U>
+struct rebind_scalar<Tmpl<X>, U> {
+  using type = Tmpl<U>;
+};
+
+}  // namespace detail
 
 template <typename T>
 class BasicSequential : public BasicModule<T> {
@@ -51,9 +66,21 @@ class BasicSequential : public BasicModule<T> {
     entries_.reserve(entries_.size() + 1);  // so that nothing throws after registration
     M& ref = this->register_module(name, *module);
     M* raw = module.get();
-    entries_.push_back(Entry{std::move(module), [raw](const Tensor& x) { return Tensor(raw->forward(x)); }});
+    entries_.push_back(
+        Entry{std::move(module), [raw](const Tensor& x) { return Tensor(raw->forward(x)); }, name, {}, {}});
+    if constexpr (requires { typename detail::rebind_scalar<M, float>::type; }) {
+      entries_.back().append_float = twin_appender<M, float>(raw, name);
+      entries_.back().append_double = twin_appender<M, double>(raw, name);
+    }
     return ref;
   }
+
+  /// Deep copies: each module's own twin (to<U>()), appended under its name
+  /// as the same module template in U, so the copy's forward is the same
+  /// chain. nn::Error for a module that is not a template of its scalar type
+  /// (a user's struct) or has no twin.
+  std::unique_ptr<BasicModule<float>> to_float() const override { return twin<float>(); }
+  std::unique_ptr<BasicModule<double>> to_double() const override { return twin<double>(); }
 
   /// Applies every module in order; an empty Sequential returns x.
   Tensor forward(const Tensor& x) const;
@@ -71,9 +98,49 @@ class BasicSequential : public BasicModule<T> {
   }
 
  private:
+  template <typename>
+  friend class BasicSequential;
+
+  // Appends module `raw`'s twin in U, typed as M's template in U, to a
+  // Sequential of U.
+  template <class M, typename U>
+  static std::function<void(BasicSequential<U>&)> twin_appender(const M* raw, const std::string& name) {
+    return [raw, name](BasicSequential<U>& out) {
+      using Twin = typename detail::rebind_scalar<M, U>::type;
+      std::unique_ptr<BasicModule<U>> twin = raw->template to<U>();
+      if (dynamic_cast<Twin*>(twin.get()) == nullptr) {
+        throw Error("Sequential: the twin of module '" + name + "' is not of the expected type");
+      }
+      out.push_back(name, std::unique_ptr<Twin>(static_cast<Twin*>(twin.release())));
+    };
+  }
+
+  template <typename U>
+  std::unique_ptr<BasicModule<U>> twin() const {
+    auto out = std::make_unique<BasicSequential<U>>();
+    for (const Entry& e : entries_) {
+      const std::function<void(BasicSequential<U>&)>* append = nullptr;
+      if constexpr (std::is_same_v<U, float>) {
+        append = &e.append_float;
+      } else {
+        append = &e.append_double;
+      }
+      if (!*append) {
+        throw Error("Sequential: module '" + e.name +
+                    "' is not a template of its scalar type, so it has no float/double twin; build the copy and "
+                    "nn::copy_state into it");
+      }
+      (*append)(*out);
+    }
+    return detail::finish_twin(*this, std::move(out));
+  }
+
   struct Entry {
     std::unique_ptr<BasicModule<T>> module;
     std::function<Tensor(const Tensor&)> forward;
+    std::string name;
+    std::function<void(BasicSequential<float>&)> append_float;
+    std::function<void(BasicSequential<double>&)> append_double;
   };
   std::vector<Entry> entries_;
 };

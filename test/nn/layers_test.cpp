@@ -443,3 +443,31 @@ TEST(Clone, ToFloatAndBackAndTensorTo) {
   EXPECT_THROW(nn::copy_state(other, mine_f.fc), nn::Error);  // shapes differ
   EXPECT_THROW(nn::copy_state(mine, mine_f.fc), nn::Error);   // names differ
 }
+
+TEST(Clone, SequentialOfTemplatedModules) {
+  std::mt19937_64 rng(28);
+  nn::SequentialD seq;
+  seq.emplace_back<nn::LinearD>(3, 4, rng);
+  seq.emplace_back<nn::TanhD>();
+  seq.push_back("out", std::make_unique<nn::LinearD>(4, 2, rng));
+  const TensorD x = TensorD::constant(layers_uniform(rng, 5, 3, -1.0, 1.0));
+  const std::unique_ptr<nn::ModuleD> copy = seq.clone();
+  auto& s2 = dynamic_cast<nn::SequentialD&>(*copy);
+  EXPECT_EQ(s2.size(), 3u);
+  EXPECT_EQ(s2.named_parameters().back().first, "out.bias");
+  EXPECT_EQ(s2.forward(x).value(), seq.forward(x).value());  // the same chain, the same function
+  const std::unique_ptr<nn::Module> f = seq.to<float>();
+  const MatD yf = dynamic_cast<nn::Sequential&>(*f).forward(x.to<float>()).value().cast<double>();
+  EXPECT_LT((yf - seq.forward(x).value()).cwiseAbs().maxCoeff(), 1e-5);
+  // A user's struct in the chain has no twin: the error names it.
+  struct Doubler : nn::ModuleD {
+    TensorD forward(const TensorD& v) const { return autograd::mul_scalar(v, 2.0); }
+  };
+  seq.push_back("doubler", std::make_unique<Doubler>());
+  try {
+    static_cast<void>(seq.clone());
+    FAIL() << "no error";
+  } catch (const nn::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'doubler'"), std::string::npos) << e.what();
+  }
+}
