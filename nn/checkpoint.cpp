@@ -158,6 +158,9 @@ void Checkpoint::add_optimizer(const std::string& name, const optim::Optimizer<T
   OptimizerState s;
   for (auto& [key, m] : optimizer.state()) s.state.emplace_back(key, safetensors::Tensor::matrix<T>(std::move(m)));
   s.lr = optimizer.lr();
+  if (optimizer.num_param_groups() > 1) {
+    for (std::size_t g = 0; g < optimizer.num_param_groups(); ++g) s.group_lrs.push_back(optimizer.lr(g));
+  }
   optimizers_[name] = std::move(s);
 }
 
@@ -188,6 +191,13 @@ std::vector<unsigned char> Checkpoint::serialize_for(const std::string& target) 
   for (const auto& [name, o] : optimizers_) {
     md.emplace_back("optimizer." + name, std::to_string(o.state.size()));
     md.emplace_back("lr." + name, number_text(o.lr));
+    // Only an optimizer with several parameter groups has lrs.<o>, so the
+    // files of one-group optimizers are those of before.
+    if (!o.group_lrs.empty()) {
+      std::string list;
+      for (const double lr : o.group_lrs) list += (list.empty() ? "" : ",") + number_text(lr);
+      md.emplace_back("lrs." + name, list);
+    }
   }
   for (const auto& [name, v] : counters_) md.emplace_back("counter." + name, number_text(v));
   for (const auto& [name, b] : blobs_) md.emplace_back("blob." + name, hex_encode(b));
@@ -312,16 +322,17 @@ Checkpoint Checkpoint::from_bytes(std::span<const unsigned char> bytes, const st
   // 3. The metadata entries.
   std::map<std::string, std::uint64_t> module_counts, optimizer_counts;
   std::map<std::string, double> lrs;
+  std::map<std::string, std::vector<double>> group_lrs;
   for (const auto& [key, value] : file.metadata) {
     if (key == "msp.crc32" || key == "msp.format" || key == "msp.version") continue;
     const auto dot = key.find('.');
     const std::string kind = key.substr(0, dot == std::string::npos ? key.size() : dot);
     const std::string name = dot == std::string::npos ? std::string() : key.substr(dot + 1);
     const std::string what = "__metadata__ " + in_quotes(key) + ": ";
-    static const std::set<std::string> kinds = {"module", "optimizer", "lr", "counter", "blob", "meta"};
+    static const std::set<std::string> kinds = {"module", "optimizer", "lr", "lrs", "counter", "blob", "meta"};
     if (dot == std::string::npos || kinds.count(kind) == 0) ck.fail(what + "unknown key");
     if (name.empty()) ck.fail(what + "empty name");
-    const bool part = kind == "module" || kind == "optimizer" || kind == "lr";
+    const bool part = kind == "module" || kind == "optimizer" || kind == "lr" || kind == "lrs";
     if (part && name.find('/') != std::string::npos) ck.fail(what + "the name contains '/'");
     if (kind == "module" || kind == "optimizer") {
       const auto count = parse_number<std::uint64_t>(value);
@@ -331,6 +342,19 @@ Checkpoint Checkpoint::from_bytes(std::span<const unsigned char> bytes, const st
       const auto lr = parse_number<double>(value);
       if (!lr) ck.fail(what + "value " + in_quotes(value) + " is not a number");
       lrs[name] = *lr;
+    } else if (kind == "lrs") {
+      std::vector<double>& list = group_lrs[name];
+      std::size_t at = 0;
+      while (true) {
+        const std::size_t comma = value.find(',', at);
+        const std::string item = value.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
+        const auto lr = parse_number<double>(item);
+        if (!lr) ck.fail(what + "value " + in_quotes(value) + " is not a comma-separated list of numbers");
+        list.push_back(*lr);
+        if (comma == std::string::npos) break;
+        at = comma + 1;
+      }
+      if (list.size() < 2) ck.fail(what + "a list of group rates needs at least 2");
     } else if (kind == "counter") {
       const auto v = parse_number<std::int64_t>(value);
       if (!v) ck.fail(what + "value " + in_quotes(value) + " is not a 64-bit integer");
@@ -351,6 +375,10 @@ Checkpoint Checkpoint::from_bytes(std::span<const unsigned char> bytes, const st
   }
   for (const auto& [name, lr] : lrs) {
     if (optimizer_counts.count(name) == 0) ck.fail("lr." + name + " has no optimizer." + name + " entry");
+  }
+  for (auto& [name, list] : group_lrs) {
+    if (optimizer_counts.count(name) == 0) ck.fail("lrs." + name + " has no optimizer." + name + " entry");
+    ck.optimizers_[name].group_lrs = std::move(list);
   }
 
   // 4. The tensors.
@@ -418,12 +446,22 @@ void Checkpoint::restore_optimizer(const std::string& name, optim::Optimizer<T>&
     }
     state.emplace_back(key, t.template value<T>());
   }
+  // Checked before anything changes: a group count that differs.
+  const std::vector<double>& group_lrs = o->second.group_lrs;
+  if (!group_lrs.empty() && group_lrs.size() != optimizer.num_param_groups()) {
+    fail("optimizer " + in_quotes(name) + " was saved with " + std::to_string(group_lrs.size()) +
+         " parameter groups but has " + std::to_string(optimizer.num_param_groups()));
+  }
   try {
     optimizer.load_state(state);
   } catch (const Error& e) {
     fail("optimizer " + in_quotes(name) + ": " + e.what());
   }
-  optimizer.set_lr(o->second.lr);
+  if (group_lrs.empty()) {
+    optimizer.set_lr(o->second.lr);
+    return;
+  }
+  for (std::size_t g = 0; g < group_lrs.size(); ++g) optimizer.set_lr(g, group_lrs[g]);
 }
 
 std::int64_t Checkpoint::counter(const std::string& name) const {

@@ -9,7 +9,8 @@
 ///   tensors   module/<module>/<parameter path>    module weights (biases 1-D)
 ///             optim/<optimizer>/<state name>      Optimizer::state(), 2-D
 ///   metadata  msp.crc32 (first key), msp.format, msp.version,
-///             module.<m>, optimizer.<o>, lr.<o>, counter.<c>, blob.<b>, meta.<k>
+///             module.<m>, optimizer.<o>, lr.<o>, lrs.<o> (several parameter
+///             groups only), counter.<c>, blob.<b>, meta.<k>
 ///
 /// ```
 /// Checkpoint ck;
@@ -62,7 +63,8 @@ class Checkpoint {
   /// no '/'). CheckpointError for a bad or already added name.
   template <typename T>
   void add_module(const std::string& name, const BasicModule<T>& module);
-  /// Copies the optimizer's state() and lr() under `name` (same rules).
+  /// Copies the optimizer's state() and lr() under `name` (same rules), and
+  /// every group's rate when it has several parameter groups.
   template <typename T>
   void add_optimizer(const std::string& name, const optim::Optimizer<T>& optimizer);
   /// Sets (or replaces) a progress counter; `name` must be non-empty.
@@ -103,8 +105,10 @@ class Checkpoint {
   template <typename T>
   void restore_module(const std::string& name, BasicModule<T>& module) const;
   /// Restores the optimizer state and learning rate saved under `name` via
-  /// Optimizer::load_state and set_lr; its errors (missing, unexpected or
-  /// mis-shaped state entries) come back as CheckpointError naming the file.
+  /// Optimizer::load_state and set_lr (each group's own rate when several
+  /// were saved); its errors (missing, unexpected or mis-shaped state
+  /// entries, another number of parameter groups) come back as
+  /// CheckpointError naming the file.
   template <typename T>
   void restore_optimizer(const std::string& name, optim::Optimizer<T>& optimizer) const;
 
@@ -131,6 +135,8 @@ class Checkpoint {
   struct OptimizerState {
     safetensors::NamedTensors state;
     double lr = 0;
+    // Every group's rate when there are several (key lrs.<o>); empty for one.
+    std::vector<double> group_lrs;
   };
 
   [[noreturn]] void fail(const std::string& what) const;

@@ -12,6 +12,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <set>
 #include <string>
@@ -334,6 +336,45 @@ TEST(ParamGroups, OwnOptionsStateNamesAndChecks) {
   EXPECT_THROW(nn::optim::AdamWD(std::vector<nn::optim::ParamGroup<double, nn::optim::AdamWOptions>>{
                    {std::vector<TensorD>{a}, nn::optim::AdamWOptions().betas(1.0, 0.9)}}),
                nn::Error);
+}
+
+TEST(ParamGroups, CheckpointKeepsEveryGroupsRate) {
+  TensorD a = TensorD::leaf(MatD::Ones(1, 2), true), b = TensorD::leaf(MatD::Ones(2, 1), true);
+  using Group = nn::optim::ParamGroup<double, nn::optim::AdamWOptions>;
+  auto make = [&] {
+    return nn::optim::AdamWD(
+        std::vector<Group>{Group({{"a", a}}), Group({{"b", b}}, nn::optim::AdamWOptions().lr(0.5))},
+        nn::optim::AdamWOptions().lr(0.1));
+  };
+  nn::optim::AdamWD opt = make();
+  a.mutable_grad() = MatD::Ones(1, 2);
+  b.mutable_grad() = MatD::Ones(2, 1);
+  opt.step();
+  nn::optim::StepLR sched(opt, 1, 0.5);
+  sched.step();  // 0.05 and 0.25
+  const std::string path = ::testing::TempDir() + "/msp_groups_ckpt.safetensors";
+  nn::Checkpoint ck;
+  ck.add_optimizer("opt", opt);
+  ck.save(path);
+  nn::optim::AdamWD back = make();
+  nn::Checkpoint::load(path).restore_optimizer("opt", back);
+  EXPECT_EQ(back.lr(0), 0.05);
+  EXPECT_EQ(back.lr(1), 0.25);
+  EXPECT_EQ(back.state(), opt.state());
+  // Another number of groups is refused, and nothing changes.
+  nn::optim::AdamWD one(std::vector<std::pair<std::string, TensorD>>{{"a", a}, {"b", b}},
+                        nn::optim::AdamWOptions().lr(0.3));
+  EXPECT_THROW(nn::Checkpoint::load(path).restore_optimizer("opt", one), nn::CheckpointError);
+  EXPECT_EQ(one.lr(), 0.3);
+  // A one-group optimizer's file has no lrs entry (the files of before).
+  nn::Checkpoint single;
+  single.add_optimizer("opt", one);
+  single.save(path);
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(bytes.find("\"lr.opt\""), std::string::npos);
+  EXPECT_EQ(bytes.find("\"lrs.opt\""), std::string::npos);
+  std::remove(path.c_str());
 }
 
 TEST(Schedulers, ArgumentChecksAndHandChangedRates) {
