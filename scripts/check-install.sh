@@ -197,6 +197,10 @@ c++ -std=c++20 -O2 $(pkg-config --cflags msp-autograd) "$root/examples/custom_op
 c++ -std=c++20 -O2 $(pkg-config --cflags msp) "$root/examples/mlp_fit/main.cpp" -o "$work/pc_mlp_fit" \
     $(pkg-config --libs msp)
 "$work/pc_mlp_fit"
+# shellcheck disable=SC2046
+c++ -std=c++20 -O2 $(pkg-config --cflags msp) "$root/examples/regularized_classifier/main.cpp" \
+    -o "$work/pc_regularized_classifier" $(pkg-config --libs msp)
+"$work/pc_regularized_classifier" 3
 # Note [sparse solve component]: a dense model links no SuiteSparse library, through pkg-config or
 # CMake; the sparse solve's own component brings it.
 for exe in "$work/pc_mlp_fit" "$work/prefix/mlp_fit/mlp_fit"; do
