@@ -84,93 +84,96 @@ void check_range(int v, int lo, int hi, const std::string& at, const char* key, 
 
 }  // namespace
 
+namespace {
+
+MazeItemType parse_mazebase_item_type(const nlohmann::json& it, const std::string& at) {
+  auto t = it.find("type");
+  if (t == it.end()) throw ParseError(where(at + ".type: missing"));
+  if (!t->is_string()) throw ParseError(where(at + ".type: expected a string, got " + json_kind(*t)));
+  const std::string& name = t->get_ref<const std::string&>();
+  static constexpr MazeItemType kTypes[] = {MazeItemType::Block, MazeItemType::Water,  MazeItemType::Corner,
+                                            MazeItemType::Goal,  MazeItemType::Switch, MazeItemType::Door,
+                                            MazeItemType::Agent};
+  for (const MazeItemType type : kTypes) {
+    if (name == mazebase_type_name(type)) return type;
+  }
+  throw ParseError(where(at + ".type: unknown item type '" + name +
+                         "' (known: Block, Water, Corner, Goal, Switch, Door, SwitchesAgent)"));
+}
+
+void parse_mazebase_door(const nlohmann::json& it, const std::string& at, MazeItemSpec& spec) {
+  spec.state = required_int(it, "state", at);
+  check_range(spec.state, 0, 9, at, "state", "door key states are 0..9");
+  auto o = it.find("isopen");
+  if (o != it.end()) {
+    if (!o->is_boolean()) throw ParseError(where(at + ".isopen: expected a boolean, got " + json_kind(*o)));
+    spec.isopen = o->get<bool>();
+  }
+}
+
+void check_mazebase_agent(const nlohmann::json& it, const std::string& at) {
+  const int speed = optional_int(it, "speed", at, 1);
+  if (speed != 1) {
+    throw ParseError(
+        where(at + ".speed: " + std::to_string(speed) + " is not supported (the LightKey agent has speed 1)"));
+  }
+  auto a = it.find("actions");
+  if (a == it.end()) return;
+  if (!a->is_array()) throw ParseError(where(at + ".actions: expected an array, got " + json_kind(*a)));
+  for (std::size_t k = 0; k < a->size(); ++k) {
+    if (!(*a)[k].is_string()) {
+      throw ParseError(where(at + ".actions[" + std::to_string(k) + "]: expected a string, got " + json_kind((*a)[k])));
+    }
+  }
+}
+
+// One item: its type, position and the fields of its type.
+MazeItemSpec parse_mazebase_item(const nlohmann::json& it, const std::string& at) {
+  if (!it.is_object()) throw ParseError(where(at + ": expected an object, got " + json_kind(it)));
+  MazeItemSpec spec;
+  spec.type = parse_mazebase_item_type(it, at);
+  spec.x = required_int(it, "x", at);
+  spec.y = required_int(it, "y", at);
+  switch (spec.type) {
+    case MazeItemType::Switch:
+      spec.nstates = optional_int(it, "nstates", at, kSwitchStates);
+      check_range(spec.nstates, 1, 9, at, "nstates", "MazeBase switches have fewer than 10 states");
+      spec.state = required_int(it, "state", at);
+      check_range(spec.state, 0, spec.nstates - 1, at, "state", "must be below nstates");
+      break;
+    case MazeItemType::Door:
+      parse_mazebase_door(it, at, spec);
+      break;
+    case MazeItemType::Goal:
+      spec.goal_id = optional_int(it, "goal_id", at, 0);
+      check_range(spec.goal_id, 0, 9, at, "goal_id", "MazeBase goal ids are 0..9");
+      break;
+    case MazeItemType::Agent:
+      check_mazebase_agent(it, at);
+      break;
+    case MazeItemType::Block: {
+      auto o = it.find("origin");
+      if (o != it.end() && !o->is_string()) {
+        throw ParseError(where(at + ".origin: expected a string, got " + json_kind(*o)));
+      }
+      break;
+    }
+    case MazeItemType::Water:
+    case MazeItemType::Corner:
+      break;
+  }
+  return spec;
+}
+
+}  // namespace
+
 std::vector<MazeItemSpec> parse_mazebase_items(const nlohmann::json& items) {
   if (!items.is_array()) {
     throw ParseError(where("items: expected an array of items, got " + json_kind(items)));
   }
   std::vector<MazeItemSpec> out;
   out.reserve(items.size());
-  for (std::size_t i = 0; i < items.size(); ++i) {
-    const nlohmann::json& it = items[i];
-    const std::string at = item_ref(i);
-    if (!it.is_object()) throw ParseError(where(at + ": expected an object, got " + json_kind(it)));
-    auto t = it.find("type");
-    if (t == it.end()) throw ParseError(where(at + ".type: missing"));
-    if (!t->is_string()) throw ParseError(where(at + ".type: expected a string, got " + json_kind(*t)));
-    const std::string& name = t->get_ref<const std::string&>();
-    MazeItemSpec spec;
-    if (name == "Block") {
-      spec.type = MazeItemType::Block;
-    } else if (name == "Water") {
-      spec.type = MazeItemType::Water;
-    } else if (name == "Corner") {
-      spec.type = MazeItemType::Corner;
-    } else if (name == "Goal") {
-      spec.type = MazeItemType::Goal;
-    } else if (name == "Switch") {
-      spec.type = MazeItemType::Switch;
-    } else if (name == "Door") {
-      spec.type = MazeItemType::Door;
-    } else if (name == "SwitchesAgent") {
-      spec.type = MazeItemType::Agent;
-    } else {
-      throw ParseError(where(at + ".type: unknown item type '" + name +
-                             "' (known: Block, Water, Corner, Goal, Switch, Door, SwitchesAgent)"));
-    }
-    spec.x = required_int(it, "x", at);
-    spec.y = required_int(it, "y", at);
-    switch (spec.type) {
-      case MazeItemType::Switch:
-        spec.nstates = optional_int(it, "nstates", at, kSwitchStates);
-        check_range(spec.nstates, 1, 9, at, "nstates", "MazeBase switches have fewer than 10 states");
-        spec.state = required_int(it, "state", at);
-        check_range(spec.state, 0, spec.nstates - 1, at, "state", "must be below nstates");
-        break;
-      case MazeItemType::Door: {
-        spec.state = required_int(it, "state", at);
-        check_range(spec.state, 0, 9, at, "state", "door key states are 0..9");
-        auto o = it.find("isopen");
-        if (o != it.end()) {
-          if (!o->is_boolean()) throw ParseError(where(at + ".isopen: expected a boolean, got " + json_kind(*o)));
-          spec.isopen = o->get<bool>();
-        }
-        break;
-      }
-      case MazeItemType::Goal:
-        spec.goal_id = optional_int(it, "goal_id", at, 0);
-        check_range(spec.goal_id, 0, 9, at, "goal_id", "MazeBase goal ids are 0..9");
-        break;
-      case MazeItemType::Agent: {
-        const int speed = optional_int(it, "speed", at, 1);
-        if (speed != 1) {
-          throw ParseError(
-              where(at + ".speed: " + std::to_string(speed) + " is not supported (the LightKey agent has speed 1)"));
-        }
-        auto a = it.find("actions");
-        if (a != it.end()) {
-          if (!a->is_array()) throw ParseError(where(at + ".actions: expected an array, got " + json_kind(*a)));
-          for (std::size_t k = 0; k < a->size(); ++k) {
-            if (!(*a)[k].is_string()) {
-              throw ParseError(
-                  where(at + ".actions[" + std::to_string(k) + "]: expected a string, got " + json_kind((*a)[k])));
-            }
-          }
-        }
-        break;
-      }
-      case MazeItemType::Block: {
-        auto o = it.find("origin");
-        if (o != it.end() && !o->is_string()) {
-          throw ParseError(where(at + ".origin: expected a string, got " + json_kind(*o)));
-        }
-        break;
-      }
-      case MazeItemType::Water:
-      case MazeItemType::Corner:
-        break;
-    }
-    out.push_back(spec);
-  }
+  for (std::size_t i = 0; i < items.size(); ++i) out.push_back(parse_mazebase_item(items[i], item_ref(i)));
   return out;
 }
 
@@ -327,26 +330,16 @@ std::uint8_t flag_of(MazeItemType t) {
 
 }  // namespace
 
-bool MazeBaseLightKey::try_generate(Rng& rng, State& s, MazeGeneration& gen) const {
-  const int W = options_.width();
-  const int H = options_.height();
-  // BaseMazeGame.reset: width and height are drawn even from one-value ranges.
-  rng.randint(W, W);
-  rng.randint(H, H);
+void MazeBaseLightKey::add_item(State& s, MazeItemType t, int x, int y, int aux) {
+  s.items[s.num_items++] =
+      Item{t, static_cast<std::uint8_t>(x), static_cast<std::uint8_t>(y), static_cast<std::uint8_t>(aux)};
+  s.cell_flags[x * s.height + y] |= flag_of(t);
+}
 
-  const double stale_reward = state_.last_reward;
-  s = State{};
-  s.width = static_cast<std::uint8_t>(W);
-  s.height = static_cast<std::uint8_t>(H);
-  s.last_reward = stale_reward;  // MazeBase never clears it (docs/environments.md)
-  auto add = [&](MazeItemType t, int x, int y, int aux) {
-    s.items[s.num_items++] =
-        Item{t, static_cast<std::uint8_t>(x), static_cast<std::uint8_t>(y), static_cast<std::uint8_t>(aux)};
-    s.cell_flags[x * H + y] |= flag_of(t);
-  };
-
-  // add_vertical_wall: a full line of Blocks with one gap.
-  const int size[2] = {W, H};
+// add_vertical_wall: a full line of Blocks with one gap; then the door in the
+// gap, with state = choice(range(1, switch_states)), closed.
+void MazeBaseLightKey::draw_wall_and_door(Rng& rng, State& s, MazeGeneration& gen) {
+  const int size[2] = {s.width, s.height};
   const int dim = static_cast<int>(rng.randbelow(2));  // choice([0, 1])
   const int line = static_cast<int>(rng.randint(1, size[1 - dim] - 2));
   const int opening = static_cast<int>(rng.randint(0, size[dim] - 1));
@@ -355,20 +348,26 @@ bool MazeBaseLightKey::try_generate(Rng& rng, State& s, MazeGeneration& gen) con
     int loc[2];
     loc[dim] = i;
     loc[1 - dim] = line;
-    add(MazeItemType::Block, loc[0], loc[1], 0);
+    add_item(s, MazeItemType::Block, loc[0], loc[1], 0);
   }
   int hole[2];
   hole[dim] = opening;
   hole[1 - dim] = line;
 
-  // The door: state = choice(range(1, switch_states)), closed.
   const int door_state = 1 + static_cast<int>(rng.randbelow(kSwitchStates - 1));
-  add(MazeItemType::Door, hole[0], hole[1], door_state);
+  add_item(s, MazeItemType::Door, hole[0], hole[1], door_state);
   s.door_x = static_cast<std::uint8_t>(hole[0]);
   s.door_y = static_cast<std::uint8_t>(hole[1]);
   s.door_state = static_cast<std::uint8_t>(door_state);
+  gen.wall_dim = dim;
+  gen.wall_line = line;
+  gen.wall_opening = opening;
+}
 
-  // sprinkle(): one tile list kept (and reshuffled in place) across cells.
+// sprinkle(): one tile list kept (and reshuffled in place) across cells.
+void MazeBaseLightKey::sprinkle(Rng& rng, State& s) const {
+  const int W = s.width;
+  const int H = s.height;
   struct Tile {
     MazeItemType type;
     double pct;
@@ -381,13 +380,20 @@ bool MazeBaseLightKey::try_generate(Rng& rng, State& s, MazeGeneration& gen) con
       rng.shuffle(tiles);
       for (const Tile& t : tiles) {
         if (rng.random() < t.pct) {
-          add(t.type, x, y, 0);
+          add_item(s, t.type, x, y, 0);
           break;
         }
       }
     }
   }
+}
 
+// The goal anywhere free, then the switch and the agent on one side of the
+// wall; false when a candidate list is empty (mazeutils.choice raises before
+// drawing). Sets gen.side.
+bool MazeBaseLightKey::place_goal_switch_agent(Rng& rng, State& s, MazeGeneration& gen) const {
+  const int W = s.width;
+  const int H = s.height;
   // Candidate lists are x-major like creationutils.empty_locations.
   std::array<std::uint16_t, kMaxCells> cand;
   auto collect = [&](std::uint8_t bad, auto&& mask) {
@@ -405,12 +411,14 @@ bool MazeBaseLightKey::try_generate(Rng& rng, State& s, MazeGeneration& gen) con
   const auto anywhere = [](int, int) { return true; };
 
   int n = collect(kFlagBlock | kFlagDoor, anywhere);
-  if (n == 0) return false;  // mazeutils.choice raises before drawing
+  if (n == 0) return false;
   const int goal = pick(n);
-  add(MazeItemType::Goal, goal / H, goal % H, 0);
+  add_item(s, MazeItemType::Goal, goal / H, goal % H, 0);
   s.goal_x = static_cast<std::uint8_t>(goal / H);
   s.goal_y = static_cast<std::uint8_t>(goal % H);
 
+  const int dim = gen.wall_dim;
+  const int line = gen.wall_line;
   int side = rng.randbelow(2) == 0 ? -1 : 1;  // choice([-1, 1])
   if (options_.goal_side() == MazeBaseOptions::GoalSide::Far) {
     // Note [far goal]: the agent's side is the one without the goal (the
@@ -419,6 +427,7 @@ bool MazeBaseLightKey::try_generate(Rng& rng, State& s, MazeGeneration& gen) con
     const int goal_c = dim == 0 ? s.goal_y : s.goal_x;
     side = goal_c > line ? -1 : 1;
   }
+  gen.side = side;
   const auto on_side = [&](int x, int y) {
     const int c = dim == 0 ? y : x;  // (x, y)[1 - dim]
     return side * (c - line) > 0;
@@ -426,7 +435,7 @@ bool MazeBaseLightKey::try_generate(Rng& rng, State& s, MazeGeneration& gen) con
   n = collect(kFlagBlock | kFlagDoor | kFlagGoal, on_side);
   if (n == 0) return false;
   const int sw = pick(n);
-  add(MazeItemType::Switch, sw / H, sw % H, kSwitchStates);
+  add_item(s, MazeItemType::Switch, sw / H, sw % H, kSwitchStates);
   s.switch_x = static_cast<std::uint8_t>(sw / H);
   s.switch_y = static_cast<std::uint8_t>(sw % H);
   s.switch_state = 0;
@@ -438,12 +447,20 @@ bool MazeBaseLightKey::try_generate(Rng& rng, State& s, MazeGeneration& gen) con
   s.agent_x = static_cast<std::uint8_t>(agent / H);
   s.agent_y = static_cast<std::uint8_t>(agent % H);
   s.agent_rank = s.num_items;
+  return true;
+}
 
-  // Reachability (creationutils.dijkstra with agent_movefunc): Blocks stop
-  // the flood, Doors do not.
+// Reachability (creationutils.dijkstra with agent_movefunc): Blocks stop the
+// flood, Doors do not. True when the agent reaches the goal and the switch.
+bool MazeBaseLightKey::agent_reaches_goal_and_switch(const State& s) {
+  const int W = s.width;
+  const int H = s.height;
   std::array<bool, kMaxCells> seen{};
   std::array<std::uint8_t, kMaxCells> qx, qy;  // coordinates, so no divisions in the loop
   int head = 0, tail = 0;
+  const int agent = s.agent_x * H + s.agent_y;
+  const int goal = s.goal_x * H + s.goal_y;
+  const int sw = s.switch_x * H + s.switch_y;
   seen[static_cast<std::size_t>(agent)] = true;
   qx[0] = s.agent_x;
   qy[0] = s.agent_y;
@@ -462,13 +479,32 @@ bool MazeBaseLightKey::try_generate(Rng& rng, State& s, MazeGeneration& gen) con
       ++tail;
     }
   }
-  if (!seen[static_cast<std::size_t>(goal)] || !seen[static_cast<std::size_t>(sw)]) return false;
+  return seen[static_cast<std::size_t>(goal)] && seen[static_cast<std::size_t>(sw)];
+}
+
+bool MazeBaseLightKey::try_generate(Rng& rng, State& s, MazeGeneration& gen) const {
+  const int W = options_.width();
+  const int H = options_.height();
+  // BaseMazeGame.reset: width and height are drawn even from one-value ranges.
+  rng.randint(W, W);
+  rng.randint(H, H);
+
+  const double stale_reward = state_.last_reward;
+  s = State{};
+  s.width = static_cast<std::uint8_t>(W);
+  s.height = static_cast<std::uint8_t>(H);
+  s.last_reward = stale_reward;  // MazeBase never clears it (docs/environments.md)
+
+  draw_wall_and_door(rng, s, gen);
+  sprinkle(rng, s);
+  if (!place_goal_switch_agent(rng, s, gen)) return false;
+  if (!agent_reaches_goal_and_switch(s)) return false;
 
   // BaseMazeGame.reset adds the corners after the game's _reset.
-  add(MazeItemType::Corner, 0, 0, 0);
-  add(MazeItemType::Corner, 0, H - 1, 0);
-  add(MazeItemType::Corner, W - 1, 0, 0);
-  add(MazeItemType::Corner, W - 1, H - 1, 0);
+  add_item(s, MazeItemType::Corner, 0, 0, 0);
+  add_item(s, MazeItemType::Corner, 0, H - 1, 0);
+  add_item(s, MazeItemType::Corner, W - 1, 0, 0);
+  add_item(s, MazeItemType::Corner, W - 1, H - 1, 0);
 
   s.door_open = s.switch_state == s.door_state;  // the _step hook
   s.over = s.agent_x == s.goal_x && s.agent_y == s.goal_y;
@@ -479,10 +515,6 @@ bool MazeBaseLightKey::try_generate(Rng& rng, State& s, MazeGeneration& gen) con
   } else {
     s.reward_so_far = 0.0;
   }
-  gen.wall_dim = dim;
-  gen.wall_line = line;
-  gen.wall_opening = opening;
-  gen.side = side;
   return true;
 }
 
@@ -519,111 +551,132 @@ void MazeBaseLightKey::load_items(const nlohmann::json& items, double last_rewar
   load_items(parse_mazebase_items(items), last_reward);
 }
 
-void MazeBaseLightKey::load_items(std::span<const MazeItemSpec> items, double last_reward) {
-  const int W = options_.width();
-  const int H = options_.height();
-  State st{};
-  State* s = &st;
-  s->width = static_cast<std::uint8_t>(W);
-  s->height = static_cast<std::uint8_t>(H);
-  long long first[7];  // index of the unique items seen so far, -1 = none
-  for (auto& f : first) f = -1;
-  int door_index = -1;
-  for (std::size_t i = 0; i < items.size(); ++i) {
-    const MazeItemSpec& it = items[i];
-    const std::string at = item_ref(i);
-    if (it.x < 0 || it.x >= W) {
-      throw ParseError(where(at + ".x: " + std::to_string(it.x) + " is outside the " + std::to_string(W) + "x" +
-                             std::to_string(H) + " map (x must be in [0, " + std::to_string(W) + "))"));
-    }
-    if (it.y < 0 || it.y >= H) {
-      throw ParseError(where(at + ".y: " + std::to_string(it.y) + " is outside the " + std::to_string(W) + "x" +
-                             std::to_string(H) + " map (y must be in [0, " + std::to_string(H) + "))"));
-    }
-    const auto t = it.type;
-    const auto k = static_cast<std::size_t>(t);
-    if (t == MazeItemType::Goal || t == MazeItemType::Switch || t == MazeItemType::Door || t == MazeItemType::Agent) {
-      if (first[k] >= 0) {
-        throw ParseError(where(at + ".type: a second " + std::string(mazebase_type_name(t)) + " (the first is " +
-                               item_ref(static_cast<std::size_t>(first[k])) +
-                               "); a LightKey map has exactly one Door, Switch, Goal and SwitchesAgent"));
-      }
-      first[k] = static_cast<long long>(i);
-    }
-    const auto x8 = static_cast<std::uint8_t>(it.x);
-    const auto y8 = static_cast<std::uint8_t>(it.y);
-    int aux = 0;
-    switch (t) {
-      case MazeItemType::Agent:
-        s->agent_x = x8;
-        s->agent_y = y8;
-        s->agent_rank = s->num_items;
-        continue;  // the agent is not stored in the item array (Note [state layout])
-      case MazeItemType::Switch:
-        check_range(it.nstates, 1, 9, at, "nstates", "MazeBase switches have fewer than 10 states");
-        check_range(it.state, 0, it.nstates - 1, at, "state", "must be below nstates");
-        s->switch_x = x8;
-        s->switch_y = y8;
-        s->switch_state = static_cast<std::uint8_t>(it.state);
-        s->switch_nstates = static_cast<std::uint8_t>(it.nstates);
-        aux = it.nstates;
-        break;
-      case MazeItemType::Door:
-        check_range(it.state, 0, 9, at, "state", "door key states are 0..9");
-        s->door_x = x8;
-        s->door_y = y8;
-        s->door_state = static_cast<std::uint8_t>(it.state);
-        door_index = static_cast<int>(i);
-        aux = it.state;
-        break;
-      case MazeItemType::Goal:
-        check_range(it.goal_id, 0, 9, at, "goal_id", "MazeBase goal ids are 0..9");
-        s->goal_x = x8;
-        s->goal_y = y8;
-        aux = it.goal_id;
-        break;
-      case MazeItemType::Block:
-      case MazeItemType::Water:
-      case MazeItemType::Corner:
-        break;
-    }
-    if (s->num_items >= kMaxItems) {
-      throw ParseError(
-          where(at + ": more than " + std::to_string(kMaxItems) + " items (the most a MazeBase state holds)"));
-    }
-    s->items[s->num_items++] = Item{t, x8, y8, static_cast<std::uint8_t>(aux)};
-    s->cell_flags[it.x * H + it.y] |= flag_of(t);
+namespace {
+
+void check_item_in_map(const MazeItemSpec& it, const std::string& at, int W, int H) {
+  if (it.x < 0 || it.x >= W) {
+    throw ParseError(where(at + ".x: " + std::to_string(it.x) + " is outside the " + std::to_string(W) + "x" +
+                           std::to_string(H) + " map (x must be in [0, " + std::to_string(W) + "))"));
   }
+  if (it.y < 0 || it.y >= H) {
+    throw ParseError(where(at + ".y: " + std::to_string(it.y) + " is outside the " + std::to_string(W) + "x" +
+                           std::to_string(H) + " map (y must be in [0, " + std::to_string(H) + "))"));
+  }
+}
+
+// Records item `i` in `first` if it is one of the unique types; a second one is an error.
+template <std::size_t N>
+void check_item_unique(MazeItemType t, std::size_t i, const std::string& at, std::array<long long, N>& first) {
+  if (t != MazeItemType::Goal && t != MazeItemType::Switch && t != MazeItemType::Door && t != MazeItemType::Agent) {
+    return;
+  }
+  const auto k = static_cast<std::size_t>(t);
+  if (first[k] >= 0) {
+    throw ParseError(where(at + ".type: a second " + std::string(mazebase_type_name(t)) + " (the first is " +
+                           item_ref(static_cast<std::size_t>(first[k])) +
+                           "); a LightKey map has exactly one Door, Switch, Goal and SwitchesAgent"));
+  }
+  first[k] = static_cast<long long>(i);
+}
+
+}  // namespace
+
+void MazeBaseLightKey::store_loaded_item(State& s, const MazeItemSpec& it, const std::string& at) {
+  const auto x8 = static_cast<std::uint8_t>(it.x);
+  const auto y8 = static_cast<std::uint8_t>(it.y);
+  int aux = 0;
+  switch (it.type) {
+    case MazeItemType::Agent:
+      s.agent_x = x8;
+      s.agent_y = y8;
+      s.agent_rank = s.num_items;
+      return;  // the agent is not stored in the item array (Note [state layout])
+    case MazeItemType::Switch:
+      check_range(it.nstates, 1, 9, at, "nstates", "MazeBase switches have fewer than 10 states");
+      check_range(it.state, 0, it.nstates - 1, at, "state", "must be below nstates");
+      s.switch_x = x8;
+      s.switch_y = y8;
+      s.switch_state = static_cast<std::uint8_t>(it.state);
+      s.switch_nstates = static_cast<std::uint8_t>(it.nstates);
+      aux = it.nstates;
+      break;
+    case MazeItemType::Door:
+      check_range(it.state, 0, 9, at, "state", "door key states are 0..9");
+      s.door_x = x8;
+      s.door_y = y8;
+      s.door_state = static_cast<std::uint8_t>(it.state);
+      aux = it.state;
+      break;
+    case MazeItemType::Goal:
+      check_range(it.goal_id, 0, 9, at, "goal_id", "MazeBase goal ids are 0..9");
+      s.goal_x = x8;
+      s.goal_y = y8;
+      aux = it.goal_id;
+      break;
+    case MazeItemType::Block:
+    case MazeItemType::Water:
+    case MazeItemType::Corner:
+      break;
+  }
+  if (s.num_items >= kMaxItems) {
+    throw ParseError(
+        where(at + ": more than " + std::to_string(kMaxItems) + " items (the most a MazeBase state holds)"));
+  }
+  add_item(s, it.type, it.x, it.y, aux);
+}
+
+void MazeBaseLightKey::check_loaded_map(const State& s, std::span<const MazeItemSpec> items,
+                                        const std::array<long long, kNumItemTypes>& first, int door_index) {
   for (MazeItemType t : {MazeItemType::Door, MazeItemType::Switch, MazeItemType::Goal, MazeItemType::Agent}) {
     if (first[static_cast<std::size_t>(t)] < 0) {
       throw ParseError(where("items: no " + std::string(mazebase_type_name(t)) +
                              "; a LightKey map needs exactly one Door, Switch, Goal and SwitchesAgent"));
     }
   }
-  s->door_open = s->switch_state == s->door_state;  // the _step hook
   const MazeItemSpec& door = items[static_cast<std::size_t>(door_index)];
-  if (door.isopen.has_value() && *door.isopen != s->door_open) {
+  if (door.isopen.has_value() && *door.isopen != s.door_open) {
     throw ParseError(where(item_ref(static_cast<std::size_t>(door_index)) +
                            ".isopen: " + (*door.isopen ? "true" : "false") + " contradicts the switch: switch state " +
-                           std::to_string(s->switch_state) + (s->door_open ? " equals" : " differs from") +
-                           " the door state " + std::to_string(s->door_state)));
+                           std::to_string(s.switch_state) + (s.door_open ? " equals" : " differs from") +
+                           " the door state " + std::to_string(s.door_state)));
   }
-  const std::uint8_t agent_cell = s->cell_flags[s->agent_x * H + s->agent_y];
+  const std::uint8_t agent_cell = s.cell_flags[s.agent_x * s.height + s.agent_y];
   const std::string agent_at = item_ref(static_cast<std::size_t>(first[static_cast<std::size_t>(MazeItemType::Agent)]));
   if ((agent_cell & kFlagBlock) != 0) {
-    throw ParseError(where(agent_at + ": the agent stands on a Block at (" + std::to_string(s->agent_x) + ", " +
-                           std::to_string(s->agent_y) + ")"));
+    throw ParseError(where(agent_at + ": the agent stands on a Block at (" + std::to_string(s.agent_x) + ", " +
+                           std::to_string(s.agent_y) + ")"));
   }
-  if ((agent_cell & kFlagDoor) != 0 && !s->door_open) {
-    throw ParseError(where(agent_at + ": the agent stands in the closed Door at (" + std::to_string(s->agent_x) + ", " +
-                           std::to_string(s->agent_y) + ")"));
+  if ((agent_cell & kFlagDoor) != 0 && !s.door_open) {
+    throw ParseError(where(agent_at + ": the agent stands in the closed Door at (" + std::to_string(s.agent_x) + ", " +
+                           std::to_string(s.agent_y) + ")"));
   }
-  s->over = s->agent_x == s->goal_x && s->agent_y == s->goal_y;
-  s->steps = 0;
-  s->last_reward = s->over ? kGoalReward : last_reward;
-  s->reward_so_far = s->over ? kGoalReward : 0.0;
+}
+
+void MazeBaseLightKey::load_items(std::span<const MazeItemSpec> items, double last_reward) {
+  const int W = options_.width();
+  const int H = options_.height();
+  State s{};
+  s.width = static_cast<std::uint8_t>(W);
+  s.height = static_cast<std::uint8_t>(H);
+  std::array<long long, kNumItemTypes> first;  // index of the unique items seen so far, -1 = none
+  first.fill(-1);
+  int door_index = -1;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const MazeItemSpec& it = items[i];
+    const std::string at = item_ref(i);
+    check_item_in_map(it, at, W, H);
+    check_item_unique(it.type, i, at, first);
+    store_loaded_item(s, it, at);
+    if (it.type == MazeItemType::Door) door_index = static_cast<int>(i);
+  }
+  s.door_open = s.switch_state == s.door_state;  // the _step hook
+  check_loaded_map(s, items, first, door_index);
+  s.over = s.agent_x == s.goal_x && s.agent_y == s.goal_y;
+  s.steps = 0;
+  s.last_reward = s.over ? kGoalReward : last_reward;
+  s.reward_so_far = s.over ? kGoalReward : 0.0;
   generation_ = MazeGeneration{};
-  commit(st);
+  commit(s);
 }
 
 std::vector<MazeItemSpec> MazeBaseLightKey::items() const {

@@ -13,6 +13,7 @@
 /// Observation: the sorted flat indices `(x*H + y)*78 + c` of the ones of
 /// the W x H x 78 few-hot feature grid (ObsKind::SparseBinary).
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -357,6 +358,17 @@ class MazeBaseLightKey final : public Env {
   bool cap_reached() const { return options_.max_steps() > 0 && state_.steps >= options_.max_steps(); }
   int cell(int x, int y) const { return x * options_.height() + y; }
   bool try_generate(Rng& rng, State& s, MazeGeneration& gen) const;
+  // try_generate's steps, in MazeBase's order of draws.
+  static void add_item(State& s, MazeItemType t, int x, int y, int aux);
+  static void draw_wall_and_door(Rng& rng, State& s, MazeGeneration& gen);
+  void sprinkle(Rng& rng, State& s) const;
+  bool place_goal_switch_agent(Rng& rng, State& s, MazeGeneration& gen) const;
+  static bool agent_reaches_goal_and_switch(const State& s);
+  // load_items' steps: one item into the state, then the whole map's checks.
+  static constexpr std::size_t kNumItemTypes = 7;  // MazeItemType's values, Block..Agent
+  static void store_loaded_item(State& s, const MazeItemSpec& it, const std::string& at);
+  static void check_loaded_map(const State& s, std::span<const MazeItemSpec> items,
+                               const std::array<long long, kNumItemTypes>& first, int door_index);
   void rebuild_static_features();
   void commit(const State& s);
   int write_indices(std::int32_t* out) const;

@@ -156,15 +156,10 @@ void check_state(TraceChecker& ck, const std::string& where, const MazeBaseLight
 
 }  // namespace
 
-ReplayReport replay_mazebase(const nlohmann::json& doc) {
-  ReplayReport report;
-  report.layout = "mazebase-lightkey";
-  report.envs.push_back(ReplayEnvResult{});
-  ReplayEnvResult& result = report.envs.back();
-  result.env = MazeBaseLightKey::kName;
-  TraceChecker ck{report, result};
+namespace {
 
-  // The action names and vocabulary must be the ones this implementation uses.
+// The action names and vocabulary must be the ones this implementation uses.
+void check_mazebase_names(TraceChecker& ck, const nlohmann::json& doc) {
   const auto& actions = field(doc, "actions", "doc");
   if (!actions.is_array()) throw ParseError("mazebase trace: doc.actions: expected an array");
   if (actions != nlohmann::json(MazeBaseLightKey::actions())) {
@@ -174,120 +169,165 @@ ReplayReport replay_mazebase(const nlohmann::json& doc) {
   if (vocab != nlohmann::json(MazeBaseLightKey::vocabulary())) {
     ck.mismatch("vocabulary", "the trace's channel order differs from the implementation's 78 words");
   }
+}
+
+// One episode record's fields, checked for shape before anything runs.
+struct MazeTraceEpisode {
+  std::string at, label;
+  long long seed = 0;
+  MazeBaseOptions opts;
+  const nlohmann::json* init = nullptr;
+  std::string display;
+  const nlohmann::json* steps = nullptr;
+  std::vector<MazeItemSpec> items;
+};
+
+MazeTraceEpisode read_mazebase_episode(const nlohmann::json& ep, std::size_t e) {
+  MazeTraceEpisode r;
+  r.at = "episodes[" + std::to_string(e) + "]";
+  const std::string& at = r.at;
+  r.seed = int_field(ep, "seed", at);
+  std::string kind = "?";
+  if (auto k = ep.find("kind"); k != ep.end() && k->is_string()) kind = k->get<std::string>();
+  r.label = "episode " + std::to_string(e) + " (seed " + std::to_string(r.seed) + ", " + kind + ")";
+  const long long w = int_field(ep, "width", at);
+  const long long h = int_field(ep, "height", at);
+  if (w < MazeBaseLightKey::kMinSide || w > MazeBaseLightKey::kMaxSide || h < MazeBaseLightKey::kMinSide ||
+      h > MazeBaseLightKey::kMaxSide) {
+    throw ParseError("mazebase trace: " + at + ": map size " + std::to_string(w) + "x" + std::to_string(h) +
+                     " is outside the supported 3..20");
+  }
+  if (r.seed < 0) throw ParseError("mazebase trace: " + at + ".seed: must be non-negative");
+  r.opts = MazeBaseOptions().width(static_cast<int>(w)).height(static_cast<int>(h));
+  r.init = &field(ep, "initial", at);
+  const nlohmann::json& items_json = field(ep, "items", at);
+  const nlohmann::json& display = field(ep, "display_initial", at);
+  if (!display.is_string()) throw ParseError("mazebase trace: " + at + ".display_initial: expected a string");
+  r.display = display.get<std::string>();
+  r.steps = &field(ep, "steps", at);
+  if (!r.steps->is_array()) throw ParseError("mazebase trace: " + at + ".steps: expected an array");
+  try {
+    r.items = parse_mazebase_items(items_json);
+  } catch (const ParseError& err) {
+    throw ParseError("mazebase trace: " + at + ": " + err.what());
+  }
+  return r;
+}
+
+// (a) The map from the explicit item list.
+void check_loaded_mazebase_map(TraceChecker& ck, const MazeTraceEpisode& ep, MazeBaseLightKey& loaded) {
+  try {
+    loaded.load_items(ep.items, num_field(*ep.init, "reward_reported", ep.at + ".initial"));
+  } catch (const ParseError& err) {
+    throw ParseError("mazebase trace: " + ep.at + ": " + err.what());
+  }
+  check_state(ck, ep.label + ", from items, initial", loaded, *ep.init, ep.at + ".initial", true, "reward_reported");
+  if (loaded.display() != ep.display) ck.mismatch(ep.label + ", from items", "display() differs from display_initial");
+}
+
+void check_mazebase_generation(TraceChecker& ck, const std::string& where, const MazeBaseLightKey& generated,
+                               const nlohmann::json& rec, const std::string& at) {
+  ck.same(where, "generation_attempts", generated.generation_attempts(), int_field(rec, "generation_attempts", at));
+  if (auto wall = rec.find("wall"); wall != rec.end()) {
+    const auto& g = generated.last_generation();
+    ck.same(where, "wall.dim", g.wall_dim, int_field(*wall, "dim", at + ".wall"));
+    ck.same(where, "wall.line", g.wall_line, int_field(*wall, "line", at + ".wall"));
+    ck.same(where, "wall.opening", g.wall_opening, int_field(*wall, "opening", at + ".wall"));
+    const auto [dx, dy] = xy_field(*wall, "door_xy", at + ".wall");
+    ck.same(where, "door x", generated.door_x(), dx);
+    ck.same(where, "door y", generated.door_y(), dy);
+  }
+  if (rec.contains("side")) ck.same(where, "side", generated.last_generation().side, int_field(rec, "side", at));
+}
+
+// (b) The map regenerated from the seed; false when generation failed.
+bool check_generated_mazebase_map(TraceChecker& ck, const MazeTraceEpisode& ep, const nlohmann::json& rec,
+                                  MazeBaseLightKey& generated) {
+  Rng rng(static_cast<std::uint64_t>(ep.seed));
+  try {
+    generated.reset(rng);
+  } catch (const Error& err) {
+    ck.mismatch(ep.label + ", from seed", std::string("generation failed: ") + err.what());
+    return false;
+  }
+  const std::string where = ep.label + ", from seed";
+  check_mazebase_generation(ck, where, generated, rec, ep.at);
+  const std::vector<MazeItemSpec> got = generated.items();
+  if (got.size() != ep.items.size()) {
+    ck.mismatch(where, std::to_string(got.size()) + " items != trace " + std::to_string(ep.items.size()));
+  }
+  for (std::size_t i = 0; i < got.size() && i < ep.items.size(); ++i) {
+    if (!same_item(got[i], ep.items[i])) {
+      ck.mismatch(where, "items[" + std::to_string(i) + "] " + describe(got[i]) + " != trace " + describe(ep.items[i]));
+      break;  // later items are shifted; one message is enough
+    }
+  }
+  // reward_reported depends on the previous episode (MazeBase's stale reward) and is only
+  // determined by the seed when the game is over at reset.
+  check_state(ck, where + ", initial", generated, *ep.init, ep.at + ".initial", generated.is_over(), "reward_reported");
+  if (generated.display() != ep.display) ck.mismatch(where, "display() differs from display_initial");
+  return true;
+}
+
+int mazebase_trace_action(const nlohmann::json& name, const std::string& sat) {
+  if (!name.is_string()) throw ParseError("mazebase trace: " + sat + ".action: expected a string");
+  const auto& names = MazeBaseLightKey::actions();
+  int action = -1;
+  for (std::size_t a = 0; a < names.size(); ++a) {
+    if (names[a] == name.get_ref<const std::string&>()) action = static_cast<int>(a);
+  }
+  if (action < 0) {
+    throw ParseError("mazebase trace: " + sat + ".action: unknown action '" + name.get<std::string>() + "'");
+  }
+  return action;
+}
+
+// Every step, on both maps (on the generated one only if it was made).
+void replay_mazebase_steps(TraceChecker& ck, ReplayEnvResult& result, const MazeTraceEpisode& ep,
+                           MazeBaseLightKey& loaded, MazeBaseLightKey* generated) {
+  const nlohmann::json& steps = *ep.steps;
+  for (std::size_t t = 0; t < steps.size(); ++t) {
+    const nlohmann::json& st = steps[t];
+    const std::string sat = ep.at + ".steps[" + std::to_string(t) + "]";
+    const auto& name = field(st, "action", sat);
+    const int action = mazebase_trace_action(name, sat);
+    const bool ignored = bool_field(st, "ignored_because_over", sat);
+    const std::string step_label = " step " + std::to_string(t + 1) + " (" + name.get<std::string>() + ")";
+    auto run = [&](MazeBaseLightKey& env, const std::string& source) {
+      const std::string where = ep.label + ", " + source + "," + step_label;
+      ck.same(where, "ignored_because_over", env.is_over(), ignored);
+      const StepResult r = env.step(action);
+      ck.exact(where, "step().reward", r.reward, env.reward());
+      ck.same(where, "step().terminal", r.terminal, env.is_over());
+      check_state(ck, where, env, st, sat, true, "reward");
+    };
+    run(loaded, "from items");
+    if (generated != nullptr) run(*generated, "from seed");
+    ++result.steps;
+  }
+}
+
+}  // namespace
+
+ReplayReport replay_mazebase(const nlohmann::json& doc) {
+  ReplayReport report;
+  report.layout = "mazebase-lightkey";
+  report.envs.push_back(ReplayEnvResult{});
+  ReplayEnvResult& result = report.envs.back();
+  result.env = MazeBaseLightKey::kName;
+  TraceChecker ck{report, result};
+
+  check_mazebase_names(ck, doc);
   const auto& episodes = field(doc, "episodes", "doc");
   if (!episodes.is_array()) throw ParseError("mazebase trace: doc.episodes: expected an array");
 
   for (std::size_t e = 0; e < episodes.size(); ++e) {
-    const nlohmann::json& ep = episodes[e];
-    const std::string at = "episodes[" + std::to_string(e) + "]";
-    const long long seed = int_field(ep, "seed", at);
-    std::string kind = "?";
-    if (auto k = ep.find("kind"); k != ep.end() && k->is_string()) kind = k->get<std::string>();
-    const std::string label = "episode " + std::to_string(e) + " (seed " + std::to_string(seed) + ", " + kind + ")";
-    const long long w = int_field(ep, "width", at);
-    const long long h = int_field(ep, "height", at);
-    if (w < MazeBaseLightKey::kMinSide || w > MazeBaseLightKey::kMaxSide || h < MazeBaseLightKey::kMinSide ||
-        h > MazeBaseLightKey::kMaxSide) {
-      throw ParseError("mazebase trace: " + at + ": map size " + std::to_string(w) + "x" + std::to_string(h) +
-                       " is outside the supported 3..20");
-    }
-    if (seed < 0) throw ParseError("mazebase trace: " + at + ".seed: must be non-negative");
-    const auto opts = MazeBaseOptions().width(static_cast<int>(w)).height(static_cast<int>(h));
-    const nlohmann::json& init = field(ep, "initial", at);
-    const nlohmann::json& items_json = field(ep, "items", at);
-    const nlohmann::json& display = field(ep, "display_initial", at);
-    if (!display.is_string()) throw ParseError("mazebase trace: " + at + ".display_initial: expected a string");
-    const nlohmann::json& steps = field(ep, "steps", at);
-    if (!steps.is_array()) throw ParseError("mazebase trace: " + at + ".steps: expected an array");
-
-    std::vector<MazeItemSpec> items;
-    try {
-      items = parse_mazebase_items(items_json);
-    } catch (const ParseError& err) {
-      throw ParseError("mazebase trace: " + at + ": " + err.what());
-    }
-
-    // (a) The map from the explicit item list.
-    MazeBaseLightKey loaded(opts);
-    try {
-      loaded.load_items(items, num_field(init, "reward_reported", at + ".initial"));
-    } catch (const ParseError& err) {
-      throw ParseError("mazebase trace: " + at + ": " + err.what());
-    }
-    check_state(ck, label + ", from items, initial", loaded, init, at + ".initial", true, "reward_reported");
-    if (loaded.display() != display.get<std::string>()) {
-      ck.mismatch(label + ", from items", "display() differs from display_initial");
-    }
-
-    // (b) The map regenerated from the seed.
-    MazeBaseLightKey generated(opts);
-    Rng rng(static_cast<std::uint64_t>(seed));
-    bool generated_ok = true;
-    try {
-      generated.reset(rng);
-    } catch (const Error& err) {
-      ck.mismatch(label + ", from seed", std::string("generation failed: ") + err.what());
-      generated_ok = false;
-    }
-    if (generated_ok) {
-      const std::string where = label + ", from seed";
-      ck.same(where, "generation_attempts", generated.generation_attempts(), int_field(ep, "generation_attempts", at));
-      if (auto wall = ep.find("wall"); wall != ep.end()) {
-        const auto& g = generated.last_generation();
-        ck.same(where, "wall.dim", g.wall_dim, int_field(*wall, "dim", at + ".wall"));
-        ck.same(where, "wall.line", g.wall_line, int_field(*wall, "line", at + ".wall"));
-        ck.same(where, "wall.opening", g.wall_opening, int_field(*wall, "opening", at + ".wall"));
-        const auto [dx, dy] = xy_field(*wall, "door_xy", at + ".wall");
-        ck.same(where, "door x", generated.door_x(), dx);
-        ck.same(where, "door y", generated.door_y(), dy);
-      }
-      if (ep.contains("side")) ck.same(where, "side", generated.last_generation().side, int_field(ep, "side", at));
-      const std::vector<MazeItemSpec> got = generated.items();
-      if (got.size() != items.size()) {
-        ck.mismatch(where, std::to_string(got.size()) + " items != trace " + std::to_string(items.size()));
-      }
-      for (std::size_t i = 0; i < got.size() && i < items.size(); ++i) {
-        if (!same_item(got[i], items[i])) {
-          ck.mismatch(where,
-                      "items[" + std::to_string(i) + "] " + describe(got[i]) + " != trace " + describe(items[i]));
-          break;  // later items are shifted; one message is enough
-        }
-      }
-      // reward_reported depends on the previous episode (MazeBase's stale reward) and is only
-      // determined by the seed when the game is over at reset.
-      check_state(ck, where + ", initial", generated, init, at + ".initial", generated.is_over(), "reward_reported");
-      if (generated.display() != display.get<std::string>())
-        ck.mismatch(where, "display() differs from display_initial");
-    }
-
-    // Every step, on both.
-    for (std::size_t t = 0; t < steps.size(); ++t) {
-      const nlohmann::json& st = steps[t];
-      const std::string sat = at + ".steps[" + std::to_string(t) + "]";
-      const auto& name = field(st, "action", sat);
-      if (!name.is_string()) throw ParseError("mazebase trace: " + sat + ".action: expected a string");
-      const auto& names = MazeBaseLightKey::actions();
-      int action = -1;
-      for (std::size_t a = 0; a < names.size(); ++a) {
-        if (names[a] == name.get_ref<const std::string&>()) action = static_cast<int>(a);
-      }
-      if (action < 0) {
-        throw ParseError("mazebase trace: " + sat + ".action: unknown action '" + name.get<std::string>() + "'");
-      }
-      const bool ignored = bool_field(st, "ignored_because_over", sat);
-      const std::string step_label = " step " + std::to_string(t + 1) + " (" + name.get<std::string>() + ")";
-      auto run = [&](MazeBaseLightKey& env, const std::string& source) {
-        const std::string where = label + ", " + source + "," + step_label;
-        ck.same(where, "ignored_because_over", env.is_over(), ignored);
-        const StepResult r = env.step(action);
-        ck.exact(where, "step().reward", r.reward, env.reward());
-        ck.same(where, "step().terminal", r.terminal, env.is_over());
-        check_state(ck, where, env, st, sat, true, "reward");
-      };
-      run(loaded, "from items");
-      if (generated_ok) run(generated, "from seed");
-      ++result.steps;
-    }
+    const MazeTraceEpisode ep = read_mazebase_episode(episodes[e], e);
+    MazeBaseLightKey loaded(ep.opts);
+    check_loaded_mazebase_map(ck, ep, loaded);
+    MazeBaseLightKey generated(ep.opts);
+    const bool generated_ok = check_generated_mazebase_map(ck, ep, episodes[e], generated);
+    replay_mazebase_steps(ck, result, ep, loaded, generated_ok ? &generated : nullptr);
     ++result.episodes;
   }
   return report;

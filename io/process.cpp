@@ -13,7 +13,9 @@
 #include "io/error.h"
 #include "io/file.h"
 
-extern char** environ;
+// POSIX has the program declare it; glibc's <unistd.h> does too, but only
+// under _GNU_SOURCE, which g++ happens to define.
+extern char** environ;  // NOLINT(readability-redundant-declaration)
 
 namespace io {
 
@@ -102,7 +104,7 @@ fs::path find_on_path(const std::string& name) {
   std::string dir;
   while (std::getline(ss, dir, ':')) {
     if (dir.empty()) continue;
-    const fs::path p = fs::absolute(fs::path(dir) / name);
+    fs::path p = fs::absolute(fs::path(dir) / name);  // not const: returned by move
     struct stat st {};
     if (::stat(p.c_str(), &st) == 0 && S_ISREG(st.st_mode) && ::access(p.c_str(), X_OK) == 0) return p;
   }

@@ -252,6 +252,149 @@ Checkpoint Checkpoint::load(const std::string& path) {
   return from_bytes(bytes, path);
 }
 
+// Step 1 of from_bytes: the checksum first, so that a corrupted file is
+// reported as such. parse() succeeded, so the header is a complete JSON text;
+// a header that starts with kCrcPrefix holds the digits' closing quote inside it.
+void Checkpoint::verify_checksum(std::span<const unsigned char> bytes,
+                                 const std::map<std::string, std::string>& md) const {
+  const std::uint64_t header_end =
+      8 + (bytes[0] | std::uint64_t{bytes[1]} << 8 | std::uint64_t{bytes[2]} << 16 | std::uint64_t{bytes[3]} << 24 |
+           std::uint64_t{bytes[4]} << 32 | std::uint64_t{bytes[5]} << 40 | std::uint64_t{bytes[6]} << 48 |
+           std::uint64_t{bytes[7]} << 56);
+  const bool has_crc = header_end >= kCrcAt + kCrcZero.size() + 1 &&
+                       std::memcmp(bytes.data() + 8, kCrcPrefix.data(), kCrcPrefix.size()) == 0 &&
+                       bytes[kCrcAt + kCrcZero.size()] == '"';
+  if (!has_crc) {
+    const auto f = md.find("msp.format");
+    if (f == md.end() || f->second != kFormat) {
+      fail(std::string("not an msp checkpoint: __metadata__ has no msp.format = '") + kFormat + "'");
+    }
+    const auto v = md.find("msp.version");
+    if (v != md.end() && v->second != std::to_string(kVersion)) {
+      fail("format version " + in_quotes(v->second) + " is not supported (this build reads version " +
+           std::to_string(kVersion) + ")");
+    }
+    fail("msp.crc32 is not the first __metadata__ entry (file corrupted or not written by msp)");
+  }
+  const std::string stored(reinterpret_cast<const char*>(bytes.data() + kCrcAt), kCrcZero.size());
+  std::uint32_t stored_crc = 0;
+  for (const char c : stored) {
+    const int d = hex_digit(c);
+    if (d < 0) fail("msp.crc32 " + in_quotes(stored) + " is not 8 lower-case hex digits (file corrupted)");
+    stored_crc = stored_crc << 4 | static_cast<std::uint32_t>(d);
+  }
+  const std::uint32_t computed = crc_with_zeroed_digits(bytes);
+  if (computed != stored_crc) {
+    fail("checksum mismatch: msp.crc32 is " + stored + " but the file's CRC-32 is " + hex8(computed) +
+         "; the file is corrupted");
+  }
+}
+
+// Step 2: format and version.
+void Checkpoint::check_format(const std::map<std::string, std::string>& md) const {
+  const auto entry = [&](const char* key) {
+    const auto e = md.find(key);
+    return e == md.end() ? std::string() : e->second;
+  };
+  if (entry("msp.format") != kFormat) {
+    fail(std::string("not an msp checkpoint: __metadata__ has no msp.format = '") + kFormat + "'");
+  }
+  const std::string version = entry("msp.version");
+  if (version != std::to_string(kVersion)) {
+    fail("format version " + in_quotes(version) + " is not supported (this build reads version " +
+         std::to_string(kVersion) + ")");
+  }
+}
+
+// Step 3: one __metadata__ entry other than the three of the format.
+void Checkpoint::read_metadata_entry(const std::string& key, const std::string& value, PartCounts& parts) {
+  const auto dot = key.find('.');
+  const std::string kind = key.substr(0, dot == std::string::npos ? key.size() : dot);
+  const std::string name = dot == std::string::npos ? std::string() : key.substr(dot + 1);
+  const std::string what = "__metadata__ " + in_quotes(key) + ": ";
+  static const std::set<std::string> kinds = {"module", "optimizer", "lr", "counter", "blob", "meta"};
+  if (dot == std::string::npos || kinds.count(kind) == 0) fail(what + "unknown key");
+  if (name.empty()) fail(what + "empty name");
+  const bool part = kind == "module" || kind == "optimizer" || kind == "lr";
+  if (part && name.find('/') != std::string::npos) fail(what + "the name contains '/'");
+  if (kind == "module" || kind == "optimizer") {
+    const auto count = parse_number<std::uint64_t>(value);
+    if (!count) fail(what + "value " + in_quotes(value) + " is not a tensor count");
+    (kind == "module" ? parts.modules : parts.optimizers)[name] = *count;
+  } else if (kind == "lr") {
+    const auto lr = parse_number<double>(value);
+    if (!lr) fail(what + "value " + in_quotes(value) + " is not a number");
+    parts.lrs[name] = *lr;
+  } else if (kind == "counter") {
+    const auto v = parse_number<std::int64_t>(value);
+    if (!v) fail(what + "value " + in_quotes(value) + " is not a 64-bit integer");
+    counters_[name] = *v;
+  } else if (kind == "blob") {
+    auto b = hex_decode(value);
+    if (!b) fail(what + "value is not lower-case hex");
+    blobs_[name] = std::move(*b);
+  } else {  // meta
+    meta_[name] = value;
+  }
+}
+
+// Step 3, whole: every entry, then the modules and optimizers they name
+// (each optimizer with its lr).
+Checkpoint::PartCounts Checkpoint::read_metadata(const safetensors::Metadata& metadata) {
+  PartCounts parts;
+  for (const auto& [key, value] : metadata) {
+    if (key == "msp.crc32" || key == "msp.format" || key == "msp.version") continue;
+    read_metadata_entry(key, value, parts);
+  }
+  for (const auto& [name, n] : parts.modules) modules_[name];
+  for (const auto& [name, n] : parts.optimizers) {
+    const auto lr = parts.lrs.find(name);
+    if (lr == parts.lrs.end()) fail("optimizer " + in_quotes(name) + " has no lr." + name + " entry");
+    optimizers_[name].lr = lr->second;
+  }
+  for (const auto& [name, lr] : parts.lrs) {
+    if (parts.optimizers.count(name) == 0) fail("lr." + name + " has no optimizer." + name + " entry");
+  }
+  return parts;
+}
+
+// Step 4: the tensors, each into the module or optimizer its name gives,
+// and as many in each as __metadata__ counts.
+void Checkpoint::read_tensors(safetensors::NamedTensors& tensors, const PartCounts& parts) {
+  for (auto& [tname, t] : tensors) {
+    const auto slash = tname.find('/');
+    const auto second = slash == std::string::npos ? std::string::npos : tname.find('/', slash + 1);
+    const std::string kind = tname.substr(0, slash == std::string::npos ? 0 : slash);
+    if (second == std::string::npos || (kind != "module" && kind != "optim") || second + 1 == tname.size()) {
+      fail("unexpected tensor " + in_quotes(tname) +
+           " (tensors are named module/<module>/<parameter> or optim/<optimizer>/<state>)");
+    }
+    const std::string part = tname.substr(slash + 1, second - slash - 1);
+    std::string rest = tname.substr(second + 1);
+    if (kind == "module") {
+      const auto m = modules_.find(part);
+      if (m == modules_.end()) fail("tensor " + in_quotes(tname) + " belongs to no module in __metadata__");
+      m->second.emplace_back(std::move(rest), std::move(t));
+    } else {
+      const auto o = optimizers_.find(part);
+      if (o == optimizers_.end()) fail("tensor " + in_quotes(tname) + " belongs to no optimizer in __metadata__");
+      o->second.state.emplace_back(std::move(rest), std::move(t));
+    }
+  }
+  for (const auto& [name, n] : parts.modules) {
+    if (modules_[name].size() != n) {
+      fail("module " + in_quotes(name) + " should have " + std::to_string(n) + " tensors but the file holds " +
+           std::to_string(modules_[name].size()));
+    }
+  }
+  for (const auto& [name, n] : parts.optimizers) {
+    if (optimizers_[name].state.size() != n) {
+      fail("optimizer " + in_quotes(name) + " should have " + std::to_string(n) + " tensors but the file holds " +
+           std::to_string(optimizers_[name].state.size()));
+    }
+  }
+}
+
 Checkpoint Checkpoint::from_bytes(std::span<const unsigned char> bytes, const std::string& source) {
   Checkpoint ck;
   ck.source_ = source;
@@ -265,129 +408,10 @@ Checkpoint Checkpoint::from_bytes(std::span<const unsigned char> bytes, const st
   std::map<std::string, std::string> md;
   for (auto& [k, v] : file.metadata) md.emplace(k, v);  // keys are unique: parse() rejects duplicates
 
-  // 1. Checksum first, so that a corrupted file is reported as such.
-  // parse() succeeded, so the header is a complete JSON text; a header that
-  // starts with kCrcPrefix holds the digits' closing quote inside it.
-  const std::uint64_t header_end =
-      8 + (bytes[0] | std::uint64_t{bytes[1]} << 8 | std::uint64_t{bytes[2]} << 16 | std::uint64_t{bytes[3]} << 24 |
-           std::uint64_t{bytes[4]} << 32 | std::uint64_t{bytes[5]} << 40 | std::uint64_t{bytes[6]} << 48 |
-           std::uint64_t{bytes[7]} << 56);
-  const bool has_crc = header_end >= kCrcAt + kCrcZero.size() + 1 &&
-                       std::memcmp(bytes.data() + 8, kCrcPrefix.data(), kCrcPrefix.size()) == 0 &&
-                       bytes[kCrcAt + kCrcZero.size()] == '"';
-  if (!has_crc) {
-    const auto f = md.find("msp.format");
-    if (f == md.end() || f->second != kFormat) {
-      ck.fail(std::string("not an msp checkpoint: __metadata__ has no msp.format = '") + kFormat + "'");
-    }
-    const auto v = md.find("msp.version");
-    if (v != md.end() && v->second != std::to_string(kVersion)) {
-      ck.fail("format version " + in_quotes(v->second) + " is not supported (this build reads version " +
-              std::to_string(kVersion) + ")");
-    }
-    ck.fail("msp.crc32 is not the first __metadata__ entry (file corrupted or not written by msp)");
-  }
-  const std::string stored(reinterpret_cast<const char*>(bytes.data() + kCrcAt), kCrcZero.size());
-  std::uint32_t stored_crc = 0;
-  for (const char c : stored) {
-    const int d = hex_digit(c);
-    if (d < 0) ck.fail("msp.crc32 " + in_quotes(stored) + " is not 8 lower-case hex digits (file corrupted)");
-    stored_crc = stored_crc << 4 | static_cast<std::uint32_t>(d);
-  }
-  const std::uint32_t computed = crc_with_zeroed_digits(bytes);
-  if (computed != stored_crc) {
-    ck.fail("checksum mismatch: msp.crc32 is " + stored + " but the file's CRC-32 is " + hex8(computed) +
-            "; the file is corrupted");
-  }
-
-  // 2. Format and version.
-  if (md["msp.format"] != kFormat) {
-    ck.fail(std::string("not an msp checkpoint: __metadata__ has no msp.format = '") + kFormat + "'");
-  }
-  if (md["msp.version"] != std::to_string(kVersion)) {
-    ck.fail("format version " + in_quotes(md["msp.version"]) + " is not supported (this build reads version " +
-            std::to_string(kVersion) + ")");
-  }
-
-  // 3. The metadata entries.
-  std::map<std::string, std::uint64_t> module_counts, optimizer_counts;
-  std::map<std::string, double> lrs;
-  for (const auto& [key, value] : file.metadata) {
-    if (key == "msp.crc32" || key == "msp.format" || key == "msp.version") continue;
-    const auto dot = key.find('.');
-    const std::string kind = key.substr(0, dot == std::string::npos ? key.size() : dot);
-    const std::string name = dot == std::string::npos ? std::string() : key.substr(dot + 1);
-    const std::string what = "__metadata__ " + in_quotes(key) + ": ";
-    static const std::set<std::string> kinds = {"module", "optimizer", "lr", "counter", "blob", "meta"};
-    if (dot == std::string::npos || kinds.count(kind) == 0) ck.fail(what + "unknown key");
-    if (name.empty()) ck.fail(what + "empty name");
-    const bool part = kind == "module" || kind == "optimizer" || kind == "lr";
-    if (part && name.find('/') != std::string::npos) ck.fail(what + "the name contains '/'");
-    if (kind == "module" || kind == "optimizer") {
-      const auto count = parse_number<std::uint64_t>(value);
-      if (!count) ck.fail(what + "value " + in_quotes(value) + " is not a tensor count");
-      (kind == "module" ? module_counts : optimizer_counts)[name] = *count;
-    } else if (kind == "lr") {
-      const auto lr = parse_number<double>(value);
-      if (!lr) ck.fail(what + "value " + in_quotes(value) + " is not a number");
-      lrs[name] = *lr;
-    } else if (kind == "counter") {
-      const auto v = parse_number<std::int64_t>(value);
-      if (!v) ck.fail(what + "value " + in_quotes(value) + " is not a 64-bit integer");
-      ck.counters_[name] = *v;
-    } else if (kind == "blob") {
-      auto b = hex_decode(value);
-      if (!b) ck.fail(what + "value is not lower-case hex");
-      ck.blobs_[name] = std::move(*b);
-    } else {  // meta
-      ck.meta_[name] = value;
-    }
-  }
-  for (const auto& [name, n] : module_counts) ck.modules_[name];
-  for (const auto& [name, n] : optimizer_counts) {
-    const auto lr = lrs.find(name);
-    if (lr == lrs.end()) ck.fail("optimizer " + in_quotes(name) + " has no lr." + name + " entry");
-    ck.optimizers_[name].lr = lr->second;
-  }
-  for (const auto& [name, lr] : lrs) {
-    if (optimizer_counts.count(name) == 0) ck.fail("lr." + name + " has no optimizer." + name + " entry");
-  }
-
-  // 4. The tensors.
-  for (auto& [tname, t] : file.tensors) {
-    const auto slash = tname.find('/');
-    const auto second = slash == std::string::npos ? std::string::npos : tname.find('/', slash + 1);
-    const std::string kind = tname.substr(0, slash == std::string::npos ? 0 : slash);
-    if (second == std::string::npos || (kind != "module" && kind != "optim") || second + 1 == tname.size()) {
-      ck.fail("unexpected tensor " + in_quotes(tname) +
-              " (tensors are named module/<module>/<parameter> or optim/<optimizer>/<state>)");
-    }
-    const std::string part = tname.substr(slash + 1, second - slash - 1);
-    std::string rest = tname.substr(second + 1);
-    if (kind == "module") {
-      const auto m = ck.modules_.find(part);
-      if (m == ck.modules_.end()) ck.fail("tensor " + in_quotes(tname) + " belongs to no module in __metadata__");
-      m->second.emplace_back(std::move(rest), std::move(t));
-    } else {
-      const auto o = ck.optimizers_.find(part);
-      if (o == ck.optimizers_.end()) {
-        ck.fail("tensor " + in_quotes(tname) + " belongs to no optimizer in __metadata__");
-      }
-      o->second.state.emplace_back(std::move(rest), std::move(t));
-    }
-  }
-  for (const auto& [name, n] : module_counts) {
-    if (ck.modules_[name].size() != n) {
-      ck.fail("module " + in_quotes(name) + " should have " + std::to_string(n) + " tensors but the file holds " +
-              std::to_string(ck.modules_[name].size()));
-    }
-  }
-  for (const auto& [name, n] : optimizer_counts) {
-    if (ck.optimizers_[name].state.size() != n) {
-      ck.fail("optimizer " + in_quotes(name) + " should have " + std::to_string(n) + " tensors but the file holds " +
-              std::to_string(ck.optimizers_[name].state.size()));
-    }
-  }
+  ck.verify_checksum(bytes, md);
+  ck.check_format(md);
+  const PartCounts parts = ck.read_metadata(file.metadata);
+  ck.read_tensors(file.tensors, parts);
   return ck;
 }
 

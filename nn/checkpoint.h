@@ -134,6 +134,16 @@ class Checkpoint {
   };
 
   [[noreturn]] void fail(const std::string& what) const;
+  // from_bytes' steps, in order (checkpoint.cpp).
+  struct PartCounts {  // tensor counts per module and optimizer, lr per optimizer
+    std::map<std::string, std::uint64_t> modules, optimizers;
+    std::map<std::string, double> lrs;
+  };
+  void verify_checksum(std::span<const unsigned char> bytes, const std::map<std::string, std::string>& md) const;
+  void check_format(const std::map<std::string, std::string>& md) const;
+  void read_metadata_entry(const std::string& key, const std::string& value, PartCounts& parts);
+  PartCounts read_metadata(const safetensors::Metadata& metadata);
+  void read_tensors(safetensors::NamedTensors& tensors, const PartCounts& parts);
   // to_bytes(), naming `target` in errors.
   std::vector<unsigned char> serialize_for(const std::string& target) const;
 

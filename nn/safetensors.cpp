@@ -467,127 +467,165 @@ std::vector<unsigned char> serialize(const NamedTensors& tensors, const Metadata
   return serialize_with(tensors, metadata, "safetensors: ");
 }
 
-File parse(std::span<const unsigned char> bytes, const std::string& source) {
-  const std::string prefix = "safetensors: " + in_quotes(source) + ": ";
-  auto fail = [&](const std::string& what) -> SafetensorsError { return SafetensorsError(prefix + what); };
+namespace {
 
+// parse()'s steps. Each error message starts with `prefix`
+// ("safetensors: '<source>': ").
+
+// The 8-byte header length, checked against the limit and the file size.
+std::uint64_t checked_header_length(std::span<const unsigned char> bytes, const std::string& prefix) {
   const std::uint64_t size = bytes.size();
   if (size < 8) {
-    throw fail("file is " + std::to_string(size) + " bytes, shorter than the 8-byte header length (truncated?)");
+    throw SafetensorsError(prefix + "file is " + std::to_string(size) +
+                           " bytes, shorter than the 8-byte header length (truncated?)");
   }
   const std::uint64_t n = read_u64_le(bytes.data());
   if (n > kMaxHeaderBytes) {
-    throw fail("header length " + std::to_string(n) + " (file bytes 0..8) exceeds the limit of " +
-               std::to_string(kMaxHeaderBytes) + " bytes");
+    throw SafetensorsError(prefix + "header length " + std::to_string(n) + " (file bytes 0..8) exceeds the limit of " +
+                           std::to_string(kMaxHeaderBytes) + " bytes");
   }
   if (n > size - 8) {
-    throw fail("header length " + std::to_string(n) + " (file bytes 0..8) exceeds the " + std::to_string(size - 8) +
-               " bytes after the length field (truncated?)");
+    throw SafetensorsError(prefix + "header length " + std::to_string(n) + " (file bytes 0..8) exceeds the " +
+                           std::to_string(size - 8) + " bytes after the length field (truncated?)");
   }
-  const unsigned char* header = bytes.data() + 8;
-  if (n == 0 || header[0] != '{') throw fail("header (file byte 8) does not start with '{'");
+  if (n == 0 || bytes[8] != '{') throw SafetensorsError(prefix + "header (file byte 8) does not start with '{'");
+  return n;
+}
 
-  HeaderParser sax(prefix);
-  try {
-    nlohmann::json::sax_parse(header, header + n, &sax, nlohmann::json::input_format_t::json, /*strict=*/true);
-  } catch (const nlohmann::json::exception& e) {  // parse errors arrive through parse_error(); this is a backstop
-    throw fail(std::string("header is not valid JSON: ") + e.what());
+// One header entry placed in the data buffer.
+struct PlacedEntry {
+  const Entry* entry;
+  Dtype dtype;
+  std::uint64_t begin, end;
+};
+
+// The sizes of the file's parts, for the checks and their messages.
+struct FileLayout {
+  std::uint64_t size;         // the whole file
+  std::uint64_t data_start;   // 8 + header length
+  std::uint64_t buffer_size;  // size - data_start
+};
+
+Dtype entry_dtype(const Entry& e, const std::string& what) {
+  if (e.dtype == "F32") return Dtype::F32;
+  if (e.dtype == "F64") return Dtype::F64;
+  if (is_other_spec_dtype(e.dtype)) {
+    throw SafetensorsError(what + "dtype " + in_quotes(e.dtype) + " is not supported (only F32 and F64)");
   }
+  throw SafetensorsError(what + "unknown dtype " + in_quotes(e.dtype));
+}
 
-  // Validate every entry on its own, in header order.
-  const std::uint64_t data_start = 8 + n;
-  const std::uint64_t buffer_size = size - data_start;
-  struct Placed {
-    const Entry* entry;
-    Dtype dtype;
-    std::uint64_t begin, end;
-  };
-  std::vector<Placed> placed;
-  placed.reserve(sax.entries.size());
-  for (const Entry& e : sax.entries) {
-    const std::string what = "tensor " + in_quotes(e.name) + ": ";
-    Dtype dtype;
-    if (e.dtype == "F32") {
-      dtype = Dtype::F32;
-    } else if (e.dtype == "F64") {
-      dtype = Dtype::F64;
-    } else if (is_other_spec_dtype(e.dtype)) {
-      throw fail(what + "dtype " + in_quotes(e.dtype) + " is not supported (only F32 and F64)");
-    } else {
-      throw fail(what + "unknown dtype " + in_quotes(e.dtype));
+// The bytes the entry's shape of `dtype` needs, refusing overflow.
+std::uint64_t entry_nbytes(const Entry& e, Dtype dtype, const std::string& what) {
+  std::uint64_t elements = 1;
+  for (const std::uint64_t d : e.shape) {
+    if (d > static_cast<std::uint64_t>(std::numeric_limits<Eigen::Index>::max())) {
+      throw SafetensorsError(what + "shape " + shape_text(e.shape) + " has a dimension too large to index");
     }
-    std::uint64_t elements = 1;
-    for (const std::uint64_t d : e.shape) {
-      if (d > static_cast<std::uint64_t>(std::numeric_limits<Eigen::Index>::max())) {
-        throw fail(what + "shape " + shape_text(e.shape) + " has a dimension too large to index");
-      }
-      if (__builtin_mul_overflow(elements, d, &elements)) {
-        throw fail(what + "shape " + shape_text(e.shape) + " has more elements than fit in 64 bits");
-      }
+    if (__builtin_mul_overflow(elements, d, &elements)) {
+      throw SafetensorsError(what + "shape " + shape_text(e.shape) + " has more elements than fit in 64 bits");
     }
-    std::uint64_t nbytes = 0;
-    if (__builtin_mul_overflow(elements, dtype_size(dtype), &nbytes)) {
-      throw fail(what + "shape " + shape_text(e.shape) + " of " + e.dtype + " needs more bytes than fit in 64 bits");
-    }
-    const std::uint64_t begin = e.offsets[0], end = e.offsets[1];
-    const std::string range = "data_offsets [" + std::to_string(begin) + ", " + std::to_string(end) + "]";
-    if (end < begin) throw fail(what + range + " end before begin");
-    if (end > buffer_size) {
-      // data_start + end cannot overflow here: end <= buffer_size <= size.
-      throw fail(what + range + " reach file byte " + std::to_string(data_start) + " + " + std::to_string(end) +
-                 ", past the end of the " + std::to_string(buffer_size) + "-byte data buffer (file size " +
-                 std::to_string(size) + "; truncated?)");
-    }
-    if (end - begin != nbytes) {
-      throw fail(what + range + " span " + std::to_string(end - begin) + " bytes, but shape " + shape_text(e.shape) +
-                 " of " + e.dtype + " needs " + std::to_string(nbytes));
-    }
-    placed.push_back({&e, dtype, begin, end});
   }
+  std::uint64_t nbytes = 0;
+  if (__builtin_mul_overflow(elements, dtype_size(dtype), &nbytes)) {
+    throw SafetensorsError(what + "shape " + shape_text(e.shape) + " of " + e.dtype +
+                           " needs more bytes than fit in 64 bits");
+  }
+  return nbytes;
+}
 
-  // The tensors must tile the buffer: sorted by offsets, each begins where
-  // the previous ended, and the last ends at the end of the file.
-  std::vector<const Placed*> order;
+// One entry validated on its own: dtype, shape and offsets inside the buffer.
+PlacedEntry place_entry(const Entry& e, const FileLayout& at, const std::string& prefix) {
+  const std::string what = prefix + "tensor " + in_quotes(e.name) + ": ";
+  const Dtype dtype = entry_dtype(e, what);
+  const std::uint64_t nbytes = entry_nbytes(e, dtype, what);
+  const std::uint64_t begin = e.offsets[0], end = e.offsets[1];
+  const std::string range = "data_offsets [" + std::to_string(begin) + ", " + std::to_string(end) + "]";
+  if (end < begin) throw SafetensorsError(what + range + " end before begin");
+  if (end > at.buffer_size) {
+    // data_start + end cannot overflow here: end <= buffer_size <= size.
+    throw SafetensorsError(what + range + " reach file byte " + std::to_string(at.data_start) + " + " +
+                           std::to_string(end) + ", past the end of the " + std::to_string(at.buffer_size) +
+                           "-byte data buffer (file size " + std::to_string(at.size) + "; truncated?)");
+  }
+  if (end - begin != nbytes) {
+    throw SafetensorsError(what + range + " span " + std::to_string(end - begin) + " bytes, but shape " +
+                           shape_text(e.shape) + " of " + e.dtype + " needs " + std::to_string(nbytes));
+  }
+  return {&e, dtype, begin, end};
+}
+
+// The tensors must tile the buffer: sorted by offsets, each begins where the
+// previous ended, and the last ends at the end of the file. Returns them in
+// buffer order.
+std::vector<const PlacedEntry*> tile_buffer(const std::vector<PlacedEntry>& placed, const FileLayout& at,
+                                            const std::string& prefix) {
+  std::vector<const PlacedEntry*> order;
   order.reserve(placed.size());
-  for (const Placed& p : placed) order.push_back(&p);
+  for (const PlacedEntry& p : placed) order.push_back(&p);
   // A total order (ties, which the checks below reject anyway, by header
   // position) so that std::sort gives what stable_sort would. Not stable_sort:
   // with clang + libstdc++ 12 ASan reports its temporary buffer as operator
   // new released by free (alloc-dealloc-mismatch), which stops the sanitizer run.
-  std::sort(order.begin(), order.end(), [](const Placed* a, const Placed* b) {
+  std::sort(order.begin(), order.end(), [](const PlacedEntry* a, const PlacedEntry* b) {
     if (a->begin != b->begin) return a->begin < b->begin;
     if (a->end != b->end) return a->end < b->end;
     return a < b;
   });
   std::uint64_t covered = 0;
-  for (const Placed* p : order) {
+  for (const PlacedEntry* p : order) {
     if (p->begin != covered) {
-      throw fail("tensor " + in_quotes(p->entry->name) + ": data_offsets begin at buffer byte " +
-                 std::to_string(p->begin) + " (file byte " + std::to_string(data_start + p->begin) + ") but " +
-                 (p->begin > covered
-                      ? "the tensors before it end at buffer byte " + std::to_string(covered) + " (a gap)"
-                      : "the tensor before it extends to buffer byte " + std::to_string(covered) + " (overlap)"));
+      throw SafetensorsError(
+          prefix + "tensor " + in_quotes(p->entry->name) + ": data_offsets begin at buffer byte " +
+          std::to_string(p->begin) + " (file byte " + std::to_string(at.data_start + p->begin) + ") but " +
+          (p->begin > covered
+               ? "the tensors before it end at buffer byte " + std::to_string(covered) + " (a gap)"
+               : "the tensor before it extends to buffer byte " + std::to_string(covered) + " (overlap)"));
     }
     covered = p->end;
   }
-  if (covered != buffer_size) {
-    throw fail("the tensors cover " + std::to_string(covered) + " of the " + std::to_string(buffer_size) +
-               " data bytes; file bytes " + std::to_string(data_start + covered) + ".." + std::to_string(size) +
-               " belong to no tensor");
+  if (covered != at.buffer_size) {
+    throw SafetensorsError(prefix + "the tensors cover " + std::to_string(covered) + " of the " +
+                           std::to_string(at.buffer_size) + " data bytes; file bytes " +
+                           std::to_string(at.data_start + covered) + ".." + std::to_string(at.size) +
+                           " belong to no tensor");
   }
+  return order;
+}
+
+Tensor decode_placed(const PlacedEntry& p, const unsigned char* data) {
+  const auto& s = p.entry->shape;
+  const auto rows = static_cast<Eigen::Index>(s.size() == 2 ? s[0] : 1);
+  const auto cols = static_cast<Eigen::Index>(s.size() == 2 ? s[1] : s.size() == 1 ? s[0] : 1);
+  return p.dtype == Dtype::F32 ? make_tensor(decode_le<float>(data, rows, cols), s.size())
+                               : make_tensor(decode_le<double>(data, rows, cols), s.size());
+}
+
+}  // namespace
+
+File parse(std::span<const unsigned char> bytes, const std::string& source) {
+  const std::string prefix = "safetensors: " + in_quotes(source) + ": ";
+  const std::uint64_t n = checked_header_length(bytes, prefix);
+  const unsigned char* header = bytes.data() + 8;
+  HeaderParser sax(prefix);
+  try {
+    nlohmann::json::sax_parse(header, header + n, &sax, nlohmann::json::input_format_t::json, /*strict=*/true);
+  } catch (const nlohmann::json::exception& e) {  // parse errors arrive through parse_error(); this is a backstop
+    throw SafetensorsError(prefix + "header is not valid JSON: " + e.what());
+  }
+
+  // Validate every entry on its own, in header order, then their tiling.
+  const FileLayout layout{bytes.size(), 8 + n, bytes.size() - (8 + n)};
+  std::vector<PlacedEntry> placed;
+  placed.reserve(sax.entries.size());
+  for (const Entry& e : sax.entries) placed.push_back(place_entry(e, layout, prefix));
+  const std::vector<const PlacedEntry*> order = tile_buffer(placed, layout, prefix);
 
   File file;
   file.metadata = std::move(sax.metadata);
   file.tensors.reserve(order.size());
-  for (const Placed* p : order) {
-    const Entry& e = *p->entry;
-    const auto& s = e.shape;
-    const auto rows = static_cast<Eigen::Index>(s.size() == 2 ? s[0] : 1);
-    const auto cols = static_cast<Eigen::Index>(s.size() == 2 ? s[1] : s.size() == 1 ? s[0] : 1);
-    const unsigned char* data = bytes.data() + data_start + p->begin;
-    file.tensors.emplace_back(e.name, p->dtype == Dtype::F32
-                                          ? make_tensor(decode_le<float>(data, rows, cols), s.size())
-                                          : make_tensor(decode_le<double>(data, rows, cols), s.size()));
+  for (const PlacedEntry* p : order) {
+    file.tensors.emplace_back(p->entry->name, decode_placed(*p, bytes.data() + layout.data_start + p->begin));
   }
   return file;
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs clang-tidy 14 with the repository's .clang-tidy over the libraries and
-# bin/ (every tracked .cpp of autograd/ nn/ envs/ selfplay/ experiments/
+# bin/ (every tracked .cpp of io/ autograd/ nn/ envs/ selfplay/ experiments/
 # reports/ bin/ python/src/, and the headers they include), with the compile
 # commands of a configured build, on all cores. Fails on any finding
 # (WarningsAsErrors: '*').
@@ -14,8 +14,8 @@
 # -Werror an unknown flag is an error; -Wno-unknown-warning-option silences
 # exactly that and nothing else.
 # Note [per-folder tidy rules]: a file is checked with the .clang-tidy nearest
-# to it, so experiments/ and reports/ add their function-size rule to the top
-# one (InheritParentConfig). --config-file would read the top file alone and
+# to it, so io/ nn/ envs/ selfplay/ experiments/ and reports/ add their
+# function-size rule to the top one (InheritParentConfig). --config-file would read the top file alone and
 # skip theirs; it is used only for the fixtures, which have no folder rule.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -49,7 +49,7 @@ if [ ! -f "$build/compile_commands.json" ]; then
   exit 2
 fi
 if [ "$#" -gt 0 ]; then files=("$@"); else
-  mapfile -t files < <(git ls-files -- 'autograd/*.cpp' 'nn/*.cpp' 'envs/*.cpp' 'selfplay/*.cpp' 'experiments/*.cpp' \
+  mapfile -t files < <(git ls-files -- 'io/*.cpp' 'autograd/*.cpp' 'nn/*.cpp' 'envs/*.cpp' 'selfplay/*.cpp' 'experiments/*.cpp' \
                          'reports/*.cpp' 'bin/*.cpp' 'python/src/*.cpp')
 fi
 

@@ -327,6 +327,16 @@ Trainer::Trainer(const Config& config)
                         "' changes the observation or the actions; the target task must share them with self-play");
     }
   }
+  set_success_test(info);
+  // Python MazeBase's reset() keeps the last reward (envs/mazebase_lightkey.h).
+  target_env_stale_reward_ = config_.env.rfind("mazebase", 0) == 0;
+
+  build_agents(info);
+  allocate_rollout_state(info);
+}
+
+// selfplay.success_test: the entries Bob's success distance covers, or each entry's range.
+void Trainer::set_success_test(const envs::EnvInfo& info) {
   if (config_.success_test == SuccessTest::Positions) {
     if (info.obs_kind != envs::ObsKind::Dense || info.position_dims.empty()) {
       throw ConfigError(
@@ -358,9 +368,10 @@ Trainer::Trainer(const Config& config)
       success_range_.push_back(range);
     }
   }
-  // Python MazeBase's reset() keeps the last reward (envs/mazebase_lightkey.h).
-  target_env_stale_reward_ = config_.env.rfind("mazebase", 0) == 0;
+}
 
+// Both agents, Alice's memory and both optimizers, each from its own seed stream.
+void Trainer::build_agents(const envs::EnvInfo& info) {
   AgentSpec bob_spec;
   bob_spec.obs_kind = info.obs_kind;
   bob_spec.obs_dim = info.obs_dim;
@@ -391,7 +402,10 @@ Trainer::Trainer(const Config& config)
   }
   alice_opt_ = make_optimizer(config_.alice_optim, alice_params_);
   bob_opt_ = make_optimizer(config_.bob_optim, bob_->named_parameters());
+}
 
+// The rollout state, sized once so that no episode allocates.
+void Trainer::allocate_rollout_state(const envs::EnvInfo& info) {
   obs_ = target_env_->make_observation();
   s0_ = target_env_->make_observation();
   sT_ = target_env_->make_observation();
@@ -509,38 +523,27 @@ bool Trainer::run_batch(Observer& observer) {
   return !finished();
 }
 
-// docs/selfplay.md, One self-play episode.
-void Trainer::selfplay_episode(Observer& observer) {
-  envs::Env& env = *sp_env_;
-  const int t_max = config_.t_max;
-  const bool dense = env.info().obs_kind == envs::ObsKind::Dense;
-  auto reached = [&](const envs::Observation& a, const envs::Observation& b) {
-    if (!dense) return envs::equal(a, b);
-    if (!success_range_.empty()) return normalized_distance(a, b, success_range_) < config_.success_threshold;
-    if (success_dims_.empty()) return envs::distance(a, b) < config_.success_threshold;
-    return position_distance(a, b, success_dims_) < config_.success_threshold;
-  };
+// Bob's success test (selfplay.success_test) between his observation and his target.
+bool Trainer::bob_reached(const envs::Observation& a, const envs::Observation& b) const {
+  if (a.kind() != envs::ObsKind::Dense) return envs::equal(a, b);
+  if (!success_range_.empty()) return normalized_distance(a, b, success_range_) < config_.success_threshold;
+  if (success_dims_.empty()) return envs::distance(a, b) < config_.success_threshold;
+  return position_distance(a, b, success_dims_) < config_.success_threshold;
+}
 
-  flush_pending_write();
-  env.reset(sp_env_rng_);
-  env.observe(s0_);
-  const envs::Snapshot start = env.snapshot();
-  if (window_mode()) window_before_episode();
-  const float* summary = !memory_->enabled() ? nullptr : window_mode() ? window_summary_.data() : memory_->summary();
+// Alice: act until STOP or t_max; the environment's reward and termination
+// are ignored (an environment that reached a terminal state stays as its
+// rules say). Leaves her last observation in sT_.
+Trainer::Turn Trainer::alice_turn(envs::Env& env, const float* summary) {
   const int stop = alice_->spec().num_actions - 1;
-
-  // Alice: act until STOP or t_max; the environment's reward and termination
-  // are ignored (an environment that reached a terminal state stays as its
-  // rules say).
-  int tA = 0;
-  bool stopped = false;
+  Turn turn;
   env.observe(obs_);
-  while (tA < t_max) {
+  while (turn.steps < config_.t_max) {
     const int a = alice_->act(obs_, &s0_, summary, alice_rng_);
     alice_buf_.add_step(obs_, &s0_, a);
-    ++tA;
+    ++turn.steps;
     if (a == stop) {
-      stopped = true;
+      turn.done = true;
       break;
     }
     env.step(a);
@@ -548,17 +551,13 @@ void Trainer::selfplay_episode(Observer& observer) {
     env.observe(obs_);
   }
   sT_ = obs_;
+  return turn;
+}
 
-  // Bob: repeat restarts from s0 with target sT; reverse continues with target s0.
-  const envs::Observation* target;
-  if (config_.mode == SelfPlayMode::Repeat) {
-    env.restore(start);
-    target = &sT_;
-  } else {
-    target = &s0_;
-  }
-  int tB = 0;
-  bool success = false;
+// Bob: from the environment as it is now, towards `target`, within what is
+// left of t_max after Alice's tA steps; done = success.
+Trainer::Turn Trainer::bob_turn(envs::Env& env, const envs::Observation& target, int tA) {
+  Turn turn;
   env.observe(obs_);
   while (true) {
     // Note [success at start]: with selfplay.success_at_start = false the
@@ -566,21 +565,24 @@ void Trainer::selfplay_episode(Observer& observer) {
     // test only after a Bob step. A failure at tB = 0 (Alice used all of
     // t_max) then has rA = rB = 0 and no Bob step in the buffer, as a
     // tB = 0 success has by default.
-    if ((tB > 0 || config_.success_at_start) && reached(obs_, *target)) {
-      success = true;
+    if ((turn.steps > 0 || config_.success_at_start) && bob_reached(obs_, target)) {
+      turn.done = true;
       break;
     }
-    if (tA + tB >= t_max) break;
-    const int a = bob_->act(obs_, target, nullptr, bob_rng_);
-    bob_buf_.add_step(obs_, target, a);
-    ++tB;
+    if (tA + turn.steps >= config_.t_max) break;
+    const int a = bob_->act(obs_, &target, nullptr, bob_rng_);
+    bob_buf_.add_step(obs_, &target, a);
+    ++turn.steps;
     env.step(a);
     ++progress_.env_steps;
     env.observe(obs_);
   }
+  return turn;
+}
 
-  const double rA = config_.reward_scale * std::max(0, tB - tA);
-  const double rB = tB > 0 ? -config_.reward_scale * tB : 0.0;  // never -0
+// docs/selfplay.md, One self-play episode: rewards on each agent's last real
+// action (or its dummy step).
+void Trainer::reward_selfplay_episode(int tB, double rA, double rB, const float* summary) {
   if (config_.dummy_terminal_step) {
     // B3 (docs/reference-code.md, Self-play episode): one more sampled action per agent on
     // (end, end), carrying the terminal reward; Bob gets his even when he
@@ -590,30 +592,60 @@ void Trainer::selfplay_episode(Observer& observer) {
     const int b = bob_->act(obs_, &obs_, nullptr, bob_rng_);
     bob_buf_.add_step(obs_, &obs_, b);
   }
-  // docs/selfplay.md, One self-play episode: rewards on each agent's last real action (or its dummy step).
-  alice_buf_.add_reward(rA);  // tA >= 1 always
+  alice_buf_.add_reward(rA);  // Alice always acts at least once
   alice_buf_.end_episode();
   if (tB > 0 || config_.dummy_terminal_step) {
     bob_buf_.add_reward(rB);
     bob_buf_.end_episode();
   }
-  if (memory_->enabled()) {
-    alice_summaries_.insert(alice_summaries_.end(), summary, summary + memory_->features());
-    if (window_mode()) {
-      window_after_episode();
-    } else if (config_.memory_write_after_update) {
-      // The reference code writes after the episode's update call (see
-      // flush_pending_write): same weights, unless this episode ends the batch.
-      pending_s0_ = s0_;
-      pending_sT_ = sT_;
-      write_pending_ = true;
-    } else {
-      // docs/selfplay.md, Alice's memory: write after the episode, with Alice's feature layer now.
-      alice_->encode(s0_, sT_, encoding_.data());
-      memory_->write(encoding_.data());
-    }
-    if (config_.memory_grad == MemoryGrad::Bptt) encode_buf_.add_step(s0_, &sT_, 0);
+}
+
+// Alice's memory after the episode: the summary she read, and (s0, sT)
+// written now, later or into the window, as the config says.
+void Trainer::remember_selfplay_episode(const float* summary) {
+  alice_summaries_.insert(alice_summaries_.end(), summary, summary + memory_->features());
+  if (window_mode()) {
+    window_after_episode();
+  } else if (config_.memory_write_after_update) {
+    // The reference code writes after the episode's update call (see
+    // flush_pending_write): same weights, unless this episode ends the batch.
+    pending_s0_ = s0_;
+    pending_sT_ = sT_;
+    write_pending_ = true;
+  } else {
+    // docs/selfplay.md, Alice's memory: write after the episode, with Alice's feature layer now.
+    alice_->encode(s0_, sT_, encoding_.data());
+    memory_->write(encoding_.data());
   }
+  if (config_.memory_grad == MemoryGrad::Bptt) encode_buf_.add_step(s0_, &sT_, 0);
+}
+
+// docs/selfplay.md, One self-play episode.
+void Trainer::selfplay_episode(Observer& observer) {
+  envs::Env& env = *sp_env_;
+  flush_pending_write();
+  env.reset(sp_env_rng_);
+  env.observe(s0_);
+  const envs::Snapshot start = env.snapshot();
+  if (window_mode()) window_before_episode();
+  const float* summary = !memory_->enabled() ? nullptr : window_mode() ? window_summary_.data() : memory_->summary();
+
+  const Turn alice = alice_turn(env, summary);
+  // Bob: repeat restarts from s0 with target sT; reverse continues with target s0.
+  const envs::Observation* target;
+  if (config_.mode == SelfPlayMode::Repeat) {
+    env.restore(start);
+    target = &sT_;
+  } else {
+    target = &s0_;
+  }
+  const Turn bob = bob_turn(env, *target, alice.steps);
+  const int tA = alice.steps, tB = bob.steps;
+
+  const double rA = config_.reward_scale * std::max(0, tB - tA);
+  const double rB = tB > 0 ? -config_.reward_scale * tB : 0.0;  // never -0
+  reward_selfplay_episode(tB, rA, rB, summary);
+  if (memory_->enabled()) remember_selfplay_episode(summary);
   ++progress_.selfplay_episodes;
   reservoir_.offer(progress_.selfplay_episodes, s0_, sT_);
 
@@ -623,8 +655,8 @@ void Trainer::selfplay_episode(Observer& observer) {
   r.tB = tB;
   r.rA = rA;
   r.rB = rB;
-  r.success = success;
-  r.alice_stopped = stopped;
+  r.success = bob.done;
+  r.alice_stopped = alice.done;
   r.env_steps = progress_.env_steps;
   observer.on_selfplay(r);
 }
@@ -790,6 +822,74 @@ void Trainer::update_bob(Observer& observer) {
 // ---------------------------------------------------------------------------
 // Checkpoints
 
+namespace {
+
+std::string extra_counters_bytes(const std::map<std::string, std::int64_t>& extra) {
+  ByteWriter w;
+  w.put<std::uint64_t>(extra.size());
+  for (const auto& [k, v] : extra) {
+    w.put_span(k.data(), k.size());
+    w.put<std::int64_t>(v);
+  }
+  return w.take();
+}
+
+std::string memory_state_bytes(const EpisodicMemory<float>& memory) {
+  const auto& st = memory.state();
+  ByteWriter w;
+  w.put_span(st.entries.data(), static_cast<std::size_t>(st.entries.size()));
+  w.put<std::int32_t>(st.count);
+  w.put<std::int32_t>(st.head);
+  w.put_span(st.h.data(), static_cast<std::size_t>(st.h.size()));
+  w.put_span(st.c.data(), static_cast<std::size_t>(st.c.size()));
+  return w.take();
+}
+
+// The window's tuples, oldest first (their encodings are recomputed).
+std::string window_tuples_bytes(const std::vector<envs::Observation>& tuples, int window, int count, int head) {
+  ByteWriter w;
+  w.put<std::int32_t>(count);
+  for (int i = 0; i < count; ++i) {
+    const int slot = (head - count + i + window) % window;
+    for (int j = 0; j < 2; ++j) {
+      const envs::Observation& o = tuples[2 * static_cast<std::size_t>(slot) + static_cast<std::size_t>(j)];
+      if (o.kind() == envs::ObsKind::Dense) {
+        w.put_span(o.values().data(), o.values().size());
+      } else {
+        w.put_span(o.indices().data(), o.indices().size());
+      }
+    }
+  }
+  return w.take();
+}
+
+std::string reservoir_bytes(const Reservoir& reservoir) {
+  ByteWriter w;
+  w.put<std::int64_t>(reservoir.seen());
+  w.put<std::uint64_t>(reservoir.pairs().size());
+  for (const auto& p : reservoir.pairs()) {
+    w.put<std::int64_t>(p.episode);
+    w.put_span(p.start.data(), p.start.size());
+    w.put_span(p.end.data(), p.end.size());
+    w.put_span(p.start_idx.data(), p.start_idx.size());
+    w.put_span(p.end_idx.data(), p.end_idx.size());
+  }
+  return w.take();
+}
+
+void add_progress(nn::Checkpoint& ck, const Progress& progress) {
+  ck.set_counter("target_episodes", progress.target_episodes);
+  ck.set_counter("selfplay_episodes", progress.selfplay_episodes);
+  ck.set_counter("env_steps", progress.env_steps);
+  ck.set_counter("target_steps", progress.target_steps);
+  ck.set_counter("alice_updates", progress.alice_updates);
+  ck.set_counter("bob_updates", progress.bob_updates);
+  ck.set_counter("batches", progress.batches);
+  ck.set_counter("phase", progress.phase);
+}
+
+}  // namespace
+
 // Note [checkpoint contents]
 // A checkpoint is taken between batches, when every rollout buffer is empty,
 // so the run's whole state is: both agents and optimizers, the memory (its
@@ -799,15 +899,7 @@ void Trainer::save_checkpoint(const std::filesystem::path& path, const std::map<
                               const std::map<std::string, std::string>& blobs) const {
   nn::Checkpoint ck;
   for (const auto& [name, bytes] : blobs) ck.set_blob("run." + name, bytes);
-  {
-    ByteWriter w;
-    w.put<std::uint64_t>(extra.size());
-    for (const auto& [k, v] : extra) {
-      w.put_span(k.data(), k.size());
-      w.put<std::int64_t>(v);
-    }
-    ck.set_blob("extra", w.take());
-  }
+  ck.set_blob("extra", extra_counters_bytes(extra));
   // Note [what a checkpoint leaves out]: without self-play Alice and the
   // memory never act or learn, so they hold what the seed made; a resume
   // makes them again (a checkpoint that has them, an older one, still loads).
@@ -817,14 +909,7 @@ void Trainer::save_checkpoint(const std::filesystem::path& path, const std::map<
   if (alice_learns && memory_->kind() == MemoryKind::Lstm) ck.add_module("memory", *memory_);
   if (alice_learns) ck.add_optimizer("alice", *alice_opt_);
   ck.add_optimizer("bob", *bob_opt_);
-  ck.set_counter("target_episodes", progress_.target_episodes);
-  ck.set_counter("selfplay_episodes", progress_.selfplay_episodes);
-  ck.set_counter("env_steps", progress_.env_steps);
-  ck.set_counter("target_steps", progress_.target_steps);
-  ck.set_counter("alice_updates", progress_.alice_updates);
-  ck.set_counter("bob_updates", progress_.bob_updates);
-  ck.set_counter("batches", progress_.batches);
-  ck.set_counter("phase", progress_.phase);
+  add_progress(ck, progress_);
   ck.set_blob("rng.selfplay_env", py_state(sp_env_rng_));
   ck.set_blob("rng.target_env", py_state(target_env_rng_));
   ck.set_blob("rng.alice", mt_state(alice_rng_));
@@ -836,47 +921,11 @@ void Trainer::save_checkpoint(const std::filesystem::path& path, const std::map<
     w.put<double>(target_last_reward_);
     ck.set_blob("target.last_reward", w.take());
   }
-  {
-    const auto& st = memory_->state();
-    ByteWriter w;
-    w.put_span(st.entries.data(), static_cast<std::size_t>(st.entries.size()));
-    w.put<std::int32_t>(st.count);
-    w.put<std::int32_t>(st.head);
-    w.put_span(st.h.data(), static_cast<std::size_t>(st.h.size()));
-    w.put_span(st.c.data(), static_cast<std::size_t>(st.c.size()));
-    ck.set_blob("memory.state", w.take());
-  }
+  ck.set_blob("memory.state", memory_state_bytes(*memory_));
   if (window_mode()) {
-    // The window's tuples, oldest first (their encodings are recomputed).
-    ByteWriter w;
-    const int W = memory_->window();
-    w.put<std::int32_t>(window_count_);
-    for (int i = 0; i < window_count_; ++i) {
-      const int slot = (window_head_ - window_count_ + i + W) % W;
-      for (int j = 0; j < 2; ++j) {
-        const envs::Observation& o = window_tuples_[2 * static_cast<std::size_t>(slot) + static_cast<std::size_t>(j)];
-        if (o.kind() == envs::ObsKind::Dense) {
-          w.put_span(o.values().data(), o.values().size());
-        } else {
-          w.put_span(o.indices().data(), o.indices().size());
-        }
-      }
-    }
-    ck.set_blob("memory.window", w.take());
+    ck.set_blob("memory.window", window_tuples_bytes(window_tuples_, memory_->window(), window_count_, window_head_));
   }
-  {
-    ByteWriter w;
-    w.put<std::int64_t>(reservoir_.seen());
-    w.put<std::uint64_t>(reservoir_.pairs().size());
-    for (const auto& p : reservoir_.pairs()) {
-      w.put<std::int64_t>(p.episode);
-      w.put_span(p.start.data(), p.start.size());
-      w.put_span(p.end.data(), p.end.size());
-      w.put_span(p.start_idx.data(), p.start_idx.size());
-      w.put_span(p.end_idx.data(), p.end_idx.size());
-    }
-    ck.set_blob("reservoir", w.take());
-  }
+  ck.set_blob("reservoir", reservoir_bytes(reservoir_));
   ck.set_meta("config", resume_fingerprint(config_));
   ck.save(path.string());
 }
@@ -885,33 +934,23 @@ std::map<std::string, std::int64_t> Trainer::load_checkpoint(const std::filesyst
   return load_checkpoint(nn::Checkpoint::load(path.string()));
 }
 
-std::map<std::string, std::int64_t> Trainer::load_checkpoint(const nn::Checkpoint& ck) {
-  const std::string& path = ck.source();
+namespace {
+
+// The caller's counters saved beside the trainer's state (blob "extra").
+std::map<std::string, std::int64_t> read_extra_counters(const std::string& bytes) {
   std::map<std::string, std::int64_t> extra;
-  {
-    ByteReader r(ck.blob("extra"), "extra");
-    const std::uint64_t n = r.get<std::uint64_t>();
-    for (std::uint64_t i = 0; i < n; ++i) {
-      std::vector<char> key;
-      r.get_vector(key);
-      extra[std::string(key.begin(), key.end())] = r.get<std::int64_t>();
-    }
-    r.finish();
+  ByteReader r(bytes, "extra");
+  const std::uint64_t n = r.get<std::uint64_t>();
+  for (std::uint64_t i = 0; i < n; ++i) {
+    std::vector<char> key;
+    r.get_vector(key);
+    extra[std::string(key.begin(), key.end())] = r.get<std::int64_t>();
   }
-  if (identity_lines(ck.meta("config")) != resume_fingerprint(config_)) {
-    throw Error("checkpoint " + path +
-                " was written by a run with a different configuration; resume it with the configuration it "
-                "was written with");
-  }
-  // Note [what a checkpoint leaves out] (save_checkpoint).
-  const bool alice_learns = config_.selfplay_enabled();
-  if (alice_learns || ck.has_module("alice")) ck.restore_module("alice", *alice_);
-  ck.restore_module("bob", *bob_);
-  if (memory_->kind() == MemoryKind::Lstm && (alice_learns || ck.has_module("memory"))) {
-    ck.restore_module("memory", *memory_);
-  }
-  if (alice_learns || ck.has_optimizer("alice")) ck.restore_optimizer("alice", *alice_opt_);
-  ck.restore_optimizer("bob", *bob_opt_);
+  r.finish();
+  return extra;
+}
+
+Progress read_progress(const nn::Checkpoint& ck, int target_ratio) {
   Progress p;
   p.target_episodes = ck.counter("target_episodes");
   p.selfplay_episodes = ck.counter("selfplay_episodes");
@@ -921,91 +960,133 @@ std::map<std::string, std::int64_t> Trainer::load_checkpoint(const nn::Checkpoin
   p.bob_updates = ck.counter("bob_updates");
   p.batches = ck.counter("batches");
   p.phase = static_cast<int>(ck.counter("phase"));
-  if (p.phase < 0 || p.phase > config_.target_ratio) throw Error("checkpoint " + path + ": phase out of range");
+  if (p.phase < 0 || p.phase > target_ratio) throw Error("checkpoint " + ck.source() + ": phase out of range");
+  return p;
+}
+
+void read_memory_state(EpisodicMemory<float>& memory, const std::string& bytes) {
+  ByteReader r(bytes, "memory.state");
+  EpisodicMemory<float>::State st = memory.state();
+  std::vector<float> entries, h, c;
+  r.get_vector(entries);
+  st.count = r.get<std::int32_t>();
+  st.head = r.get<std::int32_t>();
+  r.get_vector(h);
+  r.get_vector(c);
+  r.finish();
+  if (entries.size() != static_cast<std::size_t>(st.entries.size()) ||
+      h.size() != static_cast<std::size_t>(st.h.size()) || c.size() != static_cast<std::size_t>(st.c.size())) {
+    r.fail("sizes do not match the configured memory");
+  }
+  std::copy(entries.begin(), entries.end(), st.entries.data());
+  std::copy(h.begin(), h.end(), st.h.data());
+  std::copy(c.begin(), c.end(), st.c.data());
+  memory.set_state(st);
+}
+
+// One observation of the window blob into `o`, whose kind and size it must fit.
+void read_window_observation(ByteReader& r, envs::Observation& o, std::vector<double>& dense,
+                             std::vector<std::int32_t>& sparse) {
+  if (o.kind() == envs::ObsKind::Dense) {
+    r.get_vector(dense);
+    if (dense.size() != o.values().size()) r.fail("an observation has the wrong size");
+    std::copy(dense.begin(), dense.end(), o.values().begin());
+    return;
+  }
+  r.get_vector(sparse);
+  if (sparse.size() > o.index_storage().size()) r.fail("an observation has too many ones");
+  for (std::size_t k = 0; k < sparse.size(); ++k) {
+    if (sparse[k] < 0 || sparse[k] >= o.dim() || (k > 0 && sparse[k] <= sparse[k - 1])) {
+      r.fail("an observation's indices are not sorted positions");
+    }
+  }
+  std::copy(sparse.begin(), sparse.end(), o.index_storage().begin());
+  o.set_nnz(static_cast<int>(sparse.size()));
+}
+
+// The window's tuples, oldest first, into `tuples`; returns their count.
+int read_window_tuples(std::vector<envs::Observation>& tuples, int window, const std::string& bytes) {
+  ByteReader r(bytes, "memory.window");
+  const int count = r.get<std::int32_t>();
+  if (count < 0 || count > window) r.fail("more tuples than the window holds");
+  std::vector<double> dense;
+  std::vector<std::int32_t> sparse;
+  for (int i = 0; i < 2 * count; ++i) read_window_observation(r, tuples[static_cast<std::size_t>(i)], dense, sparse);
+  r.finish();
+  return count;
+}
+
+void read_reservoir(Reservoir& reservoir, const std::string& bytes) {
+  ByteReader r(bytes, "reservoir");
+  const std::int64_t seen = r.get<std::int64_t>();
+  const std::uint64_t n = r.get<std::uint64_t>();
+  if (n > static_cast<std::uint64_t>(reservoir.capacity())) r.fail("more pairs than the reservoir holds");
+  // Algorithm R keeps every episode until the reservoir is full, then
+  // exactly `capacity` of them: any other count is a damaged checkpoint.
+  const std::int64_t cap = std::max(reservoir.capacity(), 0);
+  if (seen < 0 || (cap == 0 && seen != 0) || n != static_cast<std::uint64_t>(std::min<std::int64_t>(seen, cap))) {
+    r.fail("holds " + std::to_string(n) + " pairs after " + std::to_string(seen) + " episodes seen, not min(seen, " +
+           std::to_string(cap) + ")");
+  }
+  std::vector<Reservoir::Pair> pairs(static_cast<std::size_t>(n));
+  for (auto& pr : pairs) {
+    pr.episode = r.get<std::int64_t>();
+    r.get_vector(pr.start);
+    r.get_vector(pr.end);
+    r.get_vector(pr.start_idx);
+    r.get_vector(pr.end_idx);
+  }
+  r.finish();
+  reservoir.restore(std::move(pairs), seen);
+}
+
+}  // namespace
+
+// Note [what a checkpoint leaves out] (save_checkpoint).
+void Trainer::restore_networks(const nn::Checkpoint& ck) {
+  const bool alice_learns = config_.selfplay_enabled();
+  if (alice_learns || ck.has_module("alice")) ck.restore_module("alice", *alice_);
+  ck.restore_module("bob", *bob_);
+  if (memory_->kind() == MemoryKind::Lstm && (alice_learns || ck.has_module("memory"))) {
+    ck.restore_module("memory", *memory_);
+  }
+  if (alice_learns || ck.has_optimizer("alice")) ck.restore_optimizer("alice", *alice_opt_);
+  ck.restore_optimizer("bob", *bob_opt_);
+}
+
+void Trainer::restore_rng_streams(const nn::Checkpoint& ck) {
   set_py_state(sp_env_rng_, ck.blob("rng.selfplay_env"), "rng.selfplay_env");
   set_py_state(target_env_rng_, ck.blob("rng.target_env"), "rng.target_env");
   set_mt_state(alice_rng_, ck.blob("rng.alice"), "alice");
   set_mt_state(bob_rng_, ck.blob("rng.bob"), "bob");
   set_mt_state(schedule_rng_, ck.blob("rng.schedule"), "schedule");
   set_mt_state(reservoir_.rng(), ck.blob("rng.reservoir"), "reservoir");
+}
+
+std::map<std::string, std::int64_t> Trainer::load_checkpoint(const nn::Checkpoint& ck) {
+  std::map<std::string, std::int64_t> extra = read_extra_counters(ck.blob("extra"));
+  if (identity_lines(ck.meta("config")) != resume_fingerprint(config_)) {
+    throw Error("checkpoint " + ck.source() +
+                " was written by a run with a different configuration; resume it with the configuration it "
+                "was written with");
+  }
+  restore_networks(ck);
+  const Progress p = read_progress(ck, config_.target_ratio);
+  restore_rng_streams(ck);
   double last_reward = 0.0;
   if (config_.reward_alignment == RewardAlignment::Reference) {
     ByteReader r(ck.blob("target.last_reward"), "target.last_reward");
     last_reward = r.get<double>();
     r.finish();
   }
-  {
-    ByteReader r(ck.blob("memory.state"), "memory.state");
-    EpisodicMemory<float>::State st = memory_->state();
-    std::vector<float> entries, h, c;
-    r.get_vector(entries);
-    st.count = r.get<std::int32_t>();
-    st.head = r.get<std::int32_t>();
-    r.get_vector(h);
-    r.get_vector(c);
-    r.finish();
-    if (entries.size() != static_cast<std::size_t>(st.entries.size()) ||
-        h.size() != static_cast<std::size_t>(st.h.size()) || c.size() != static_cast<std::size_t>(st.c.size())) {
-      r.fail("sizes do not match the configured memory");
-    }
-    std::copy(entries.begin(), entries.end(), st.entries.data());
-    std::copy(h.begin(), h.end(), st.h.data());
-    std::copy(c.begin(), c.end(), st.c.data());
-    memory_->set_state(st);
-  }
+  read_memory_state(*memory_, ck.blob("memory.state"));
   if (window_mode()) {
-    ByteReader r(ck.blob("memory.window"), "memory.window");
     const int W = memory_->window();
-    const int count = r.get<std::int32_t>();
-    if (count < 0 || count > W) r.fail("more tuples than the window holds");
-    std::vector<double> dense;
-    std::vector<std::int32_t> sparse;
-    for (int i = 0; i < 2 * count; ++i) {
-      envs::Observation& o = window_tuples_[static_cast<std::size_t>(i)];
-      if (o.kind() == envs::ObsKind::Dense) {
-        r.get_vector(dense);
-        if (dense.size() != o.values().size()) r.fail("an observation has the wrong size");
-        std::copy(dense.begin(), dense.end(), o.values().begin());
-      } else {
-        r.get_vector(sparse);
-        if (sparse.size() > o.index_storage().size()) r.fail("an observation has too many ones");
-        for (std::size_t k = 0; k < sparse.size(); ++k) {
-          if (sparse[k] < 0 || sparse[k] >= o.dim() || (k > 0 && sparse[k] <= sparse[k - 1])) {
-            r.fail("an observation's indices are not sorted positions");
-          }
-        }
-        std::copy(sparse.begin(), sparse.end(), o.index_storage().begin());
-        o.set_nnz(static_cast<int>(sparse.size()));
-      }
-    }
-    r.finish();
-    window_count_ = count;
-    window_head_ = count % W;
+    window_count_ = read_window_tuples(window_tuples_, W, ck.blob("memory.window"));
+    window_head_ = window_count_ % W;
     window_enc_fresh_ = false;
   }
-  {
-    ByteReader r(ck.blob("reservoir"), "reservoir");
-    const std::int64_t seen = r.get<std::int64_t>();
-    const std::uint64_t n = r.get<std::uint64_t>();
-    if (n > static_cast<std::uint64_t>(reservoir_.capacity())) r.fail("more pairs than the reservoir holds");
-    // Algorithm R keeps every episode until the reservoir is full, then
-    // exactly `capacity` of them: any other count is a damaged checkpoint.
-    const std::int64_t cap = std::max(reservoir_.capacity(), 0);
-    if (seen < 0 || (cap == 0 && seen != 0) || n != static_cast<std::uint64_t>(std::min<std::int64_t>(seen, cap))) {
-      r.fail("holds " + std::to_string(n) + " pairs after " + std::to_string(seen) + " episodes seen, not min(seen, " +
-             std::to_string(cap) + ")");
-    }
-    std::vector<Reservoir::Pair> pairs(static_cast<std::size_t>(n));
-    for (auto& pr : pairs) {
-      pr.episode = r.get<std::int64_t>();
-      r.get_vector(pr.start);
-      r.get_vector(pr.end);
-      r.get_vector(pr.start_idx);
-      r.get_vector(pr.end_idx);
-    }
-    r.finish();
-    reservoir_.restore(std::move(pairs), seen);
-  }
+  read_reservoir(reservoir_, ck.blob("reservoir"));
   progress_ = p;
   target_last_reward_ = last_reward;
   alice_->refresh();

@@ -129,7 +129,22 @@ class Trainer {
   std::map<std::string, std::int64_t> load_checkpoint(const nn::Checkpoint& ck);
 
  private:
+  // The constructor's steps.
+  void set_success_test(const envs::EnvInfo& info);
+  void build_agents(const envs::EnvInfo& info);
+  void allocate_rollout_state(const envs::EnvInfo& info);
   void selfplay_episode(Observer& observer);
+  // selfplay_episode's steps. A turn: the steps an agent took, and whether
+  // it ended by choice (Alice's STOP) or success (Bob reached his target).
+  struct Turn {
+    int steps = 0;
+    bool done = false;
+  };
+  bool bob_reached(const envs::Observation& a, const envs::Observation& b) const;
+  Turn alice_turn(envs::Env& env, const float* summary);
+  Turn bob_turn(envs::Env& env, const envs::Observation& target, int tA);
+  void reward_selfplay_episode(int tB, double rA, double rB, const float* summary);
+  void remember_selfplay_episode(const float* summary);
   void target_episode(Observer& observer);
   void update_alice(Observer& observer);
   void update_bob(Observer& observer);
@@ -138,6 +153,9 @@ class Trainer {
   void window_before_episode();
   void window_after_episode();
   void flush_pending_write();
+  // load_checkpoint's steps.
+  void restore_networks(const nn::Checkpoint& ck);
+  void restore_rng_streams(const nn::Checkpoint& ck);
   void apply_update(const char* agent, const StepBuffer& steps, const Agent<float>::Output& out,
                     const std::vector<std::pair<std::string, autograd::Tensor>>& params,
                     nn::optim::Optimizer<float>& optimizer, const OptimConfig& oc, std::int64_t update,
