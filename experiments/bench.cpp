@@ -67,7 +67,8 @@ selfplay::Config bench_workload_config(const std::string& workload, std::uint64_
     c.target_ratio = 4;
     c.target_max_steps = 50;
   } else {
-    throw ConfigFileError("bench: " + workload + " is not a trainer workload (acrobot-target, maze-target, maze-memory)");
+    throw ConfigFileError("bench: " + workload +
+                          " is not a trainer workload (acrobot-target, maze-target, maze-memory)");
   }
   for (const auto& s : sets) apply_override(s, c);
   try {
@@ -416,8 +417,8 @@ std::string bench_json(const BenchResult& r) {
       "\"cycles\":{},\"elapsed_s\":{:.4f},\"threads\":{},\"seed\":{},\"warmup_s\":{:g},"
       "\"worker_steps_per_s\":{},\"cpu_s\":{:.4f},\"steps_per_cpu_s\":{:.1f},\"max_rss_mb\":{:.1f},"
       "\"loadavg_1m\":{:.2f}}}\n",
-      a.workload, a.mode, r.steps_per_s(), r.ms_per_step(), r.steps, r.cycles, r.wall_s, a.threads, a.seed,
-      a.warmup, workers, r.cpu_s, r.steps_per_cpu_s(), r.max_rss_mb, r.loadavg_1m);
+      a.workload, a.mode, r.steps_per_s(), r.ms_per_step(), r.steps, r.cycles, r.wall_s, a.threads, a.seed, a.warmup,
+      workers, r.cpu_s, r.steps_per_cpu_s(), r.max_rss_mb, r.loadavg_1m);
 }
 
 std::string bench_text(const BenchResult& r) {

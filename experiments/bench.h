@@ -50,13 +50,13 @@ const std::vector<std::string>& bench_workloads();
 
 /// What to measure (the options of `msp bench`).
 struct BenchOptions {
-  std::string workload;            ///< one of bench_workloads()
-  std::string mode = "train";      ///< "train" (rollouts + updates) or "infer" (rollouts only)
-  double seconds = 10.0;           ///< minimum measured wall time (whole cycles)
-  double warmup = 1.0;             ///< warm-up wall time, whole cycles, at least one
-  int threads = 1;                 ///< independent workers in parallel
-  std::uint64_t seed = 1;          ///< seed of worker 0
-  std::vector<std::string> sets;   ///< `key=value` overrides of a trainer workload's config
+  std::string workload;           ///< one of bench_workloads()
+  std::string mode = "train";     ///< "train" (rollouts + updates) or "infer" (rollouts only)
+  double seconds = 10.0;          ///< minimum measured wall time (whole cycles)
+  double warmup = 1.0;            ///< warm-up wall time, whole cycles, at least one
+  int threads = 1;                ///< independent workers in parallel
+  std::uint64_t seed = 1;         ///< seed of worker 0
+  std::vector<std::string> sets;  ///< `key=value` overrides of a trainer workload's config
 };
 
 /// One measurement. Besides the anchors' fields it carries the workers'
@@ -65,13 +65,13 @@ struct BenchOptions {
 /// process's peak resident set (getrusage).
 struct BenchResult {
   BenchOptions options;
-  std::int64_t steps = 0;                   ///< environment steps of the measured cycles, all workers
-  std::int64_t cycles = 0;                  ///< measured cycles, all workers
-  double wall_s = 0.0;                      ///< the longest worker's measured wall time
-  double cpu_s = 0.0;                       ///< the workers' summed thread CPU time while measured
-  std::vector<double> worker_steps_per_s;   ///< each worker's own rate
-  double max_rss_mb = 0.0;                  ///< peak resident set of the process
-  double loadavg_1m = -1.0;                 ///< the 1-minute load average at the end, -1 if unknown
+  std::int64_t steps = 0;                  ///< environment steps of the measured cycles, all workers
+  std::int64_t cycles = 0;                 ///< measured cycles, all workers
+  double wall_s = 0.0;                     ///< the longest worker's measured wall time
+  double cpu_s = 0.0;                      ///< the workers' summed thread CPU time while measured
+  std::vector<double> worker_steps_per_s;  ///< each worker's own rate
+  double max_rss_mb = 0.0;                 ///< peak resident set of the process
+  double loadavg_1m = -1.0;                ///< the 1-minute load average at the end, -1 if unknown
 
   double steps_per_s() const { return wall_s > 0 ? static_cast<double>(steps) / wall_s : 0.0; }
   double ms_per_step() const { return steps > 0 ? wall_s * 1000.0 / static_cast<double>(steps) : 0.0; }
