@@ -7,7 +7,7 @@
 namespace envs {
 
 namespace {
-constexpr int kN = 624;
+constexpr int kN = static_cast<int>(Rng::kStateWords);
 constexpr int kM = 397;
 constexpr std::uint32_t kMatrixA = 0x9908b0dfU;
 constexpr std::uint32_t kUpperMask = 0x80000000U;

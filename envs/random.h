@@ -97,9 +97,12 @@ class Rng {
     return out;
   }
 
-  /// The full generator state (624 words + position), for checkpoints.
+  /// Words of the Mersenne Twister's state (MT19937's n).
+  static constexpr std::size_t kStateWords = 624;
+  /// The full generator state (kStateWords words + position, which is at
+  /// most kStateWords), for checkpoints.
   struct State {
-    std::array<std::uint32_t, 624> mt{};
+    std::array<std::uint32_t, kStateWords> mt{};
     std::uint32_t index = 0;
   };
   State state() const { return state_; }

@@ -5,6 +5,7 @@
 
 #include "autograd/ops.h"
 #include "selfplay/kernels.h"
+#include "selfplay/state_bytes.h"
 
 namespace selfplay {
 
@@ -221,6 +222,38 @@ typename EpisodicMemory<T>::Tensor EpisodicMemory<T>::window_summaries(const Ten
   }
   const Tensor used = encodings.rows() == rows ? encodings : autograd::slice_rows(encodings, 0, rows);
   return autograd::matmul(Tensor::constant(wsel), used);
+}
+
+template <typename T>
+std::string EpisodicMemory<T>::save_state() const {
+  ByteWriter w;
+  w.put_span(state_.entries.data(), static_cast<std::size_t>(state_.entries.size()));
+  w.put<std::int32_t>(state_.count);
+  w.put<std::int32_t>(state_.head);
+  w.put_span(state_.h.data(), static_cast<std::size_t>(state_.h.size()));
+  w.put_span(state_.c.data(), static_cast<std::size_t>(state_.c.size()));
+  return w.take();
+}
+
+template <typename T>
+void EpisodicMemory<T>::load_state(const std::string& bytes, const std::string& section) {
+  ByteReader r(bytes, section);
+  State st = state_;
+  std::vector<T> entries, h, c;
+  r.get_vector(entries);
+  st.count = r.get<std::int32_t>();
+  st.head = r.get<std::int32_t>();
+  r.get_vector(h);
+  r.get_vector(c);
+  r.finish();
+  if (entries.size() != static_cast<std::size_t>(st.entries.size()) ||
+      h.size() != static_cast<std::size_t>(st.h.size()) || c.size() != static_cast<std::size_t>(st.c.size())) {
+    r.fail("sizes do not match the configured memory");
+  }
+  std::copy(entries.begin(), entries.end(), st.entries.data());
+  std::copy(h.begin(), h.end(), st.h.data());
+  std::copy(c.begin(), c.end(), st.c.data());
+  set_state(st);
 }
 
 template class EpisodicMemory<float>;

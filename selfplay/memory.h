@@ -22,6 +22,7 @@
 /// (rollout) and `window_summaries` for a whole batch on the tape (update).
 
 #include <random>
+#include <string>
 #include <vector>
 
 #include "autograd/tensor.h"
@@ -64,6 +65,15 @@ class EpisodicMemory : public nn::BasicModule<T> {
 
   const State& state() const { return state_; }
   void set_state(const State& s);
+
+  /// The state as checkpoint section bytes (selfplay/state_bytes.h): the
+  /// last-k entries, count and head, the LSTM's h and c. The LSTM's weights
+  /// are parameters, saved with the module.
+  std::string save_state() const;
+  /// Restores save_state's bytes; Error naming `section` for a truncated or
+  /// garbled blob or one whose sizes do not fit this memory (then the state
+  /// is unchanged).
+  void load_state(const std::string& bytes, const std::string& section);
 
   /// The summaries before each of E episodes [E x F], on the tape: row 0 is
   /// the summary of `start`, row e the summary after writing encodings rows

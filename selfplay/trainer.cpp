@@ -15,6 +15,7 @@
 #include "nn/optim/adam.h"
 #include "nn/optim/rmsprop.h"
 #include "selfplay/loss.h"
+#include "selfplay/state_bytes.h"
 #include "selfplay/streams.h"
 
 namespace selfplay {
@@ -133,96 +134,6 @@ void check_finite_params(const std::vector<std::pair<std::string, autograd::Tens
   }
 }
 
-// Little-endian byte blobs for checkpoint sections (bounds-checked reads).
-class ByteWriter {
- public:
-  template <class V>
-  void put(V v) {
-    static_assert(std::is_trivially_copyable_v<V>);
-    const auto* p = reinterpret_cast<const char*>(&v);
-    bytes_.append(p, sizeof(V));
-  }
-  template <class V>
-  void put_span(const V* data, std::size_t n) {
-    put<std::uint64_t>(n);
-    bytes_.append(reinterpret_cast<const char*>(data), n * sizeof(V));
-  }
-  std::string take() { return std::move(bytes_); }
-
- private:
-  std::string bytes_;
-};
-
-class ByteReader {
- public:
-  ByteReader(const std::string& bytes, std::string what) : bytes_(bytes), what_(std::move(what)) {}
-  template <class V>
-  V get() {
-    need(sizeof(V));
-    V v;
-    std::memcpy(&v, bytes_.data() + pos_, sizeof(V));
-    pos_ += sizeof(V);
-    return v;
-  }
-  template <class V>
-  void get_vector(std::vector<V>& out) {
-    const std::uint64_t n = get<std::uint64_t>();
-    if (n > (bytes_.size() - pos_) / sizeof(V)) fail("a length runs past the end");
-    out.resize(static_cast<std::size_t>(n));
-    // An empty vector's data() may be null, and memcpy(nullptr, p, 0) is
-    // undefined behaviour (found by UBSan on resume: empty index vectors).
-    if (n > 0) std::memcpy(out.data(), bytes_.data() + pos_, static_cast<std::size_t>(n) * sizeof(V));
-    pos_ += static_cast<std::size_t>(n) * sizeof(V);
-  }
-  void finish() const {
-    if (pos_ != bytes_.size()) fail("unexpected trailing bytes");
-  }
-  [[noreturn]] void fail(const std::string& why) const {
-    throw Error("checkpoint: section " + what_ + " is malformed: " + why);
-  }
-
- private:
-  void need(std::size_t n) const {
-    if (bytes_.size() - pos_ < n) fail("truncated");
-  }
-  const std::string& bytes_;
-  std::string what_;
-  std::size_t pos_ = 0;
-};
-
-std::string mt_state(const std::mt19937_64& rng) {
-  std::ostringstream os;
-  os << rng;
-  return os.str();
-}
-
-void set_mt_state(std::mt19937_64& rng, const std::string& text, const char* what) {
-  std::istringstream is(text);
-  is >> rng;
-  if (!is) throw Error(std::string("checkpoint: the ") + what + " random state is malformed");
-}
-
-std::string py_state(const envs::Rng& rng) {
-  ByteWriter w;
-  const envs::Rng::State s = rng.state();
-  w.put_span(s.mt.data(), s.mt.size());
-  w.put<std::uint32_t>(s.index);
-  return w.take();
-}
-
-void set_py_state(envs::Rng& rng, const std::string& bytes, const char* what) {
-  ByteReader r(bytes, what);
-  std::vector<std::uint32_t> mt;
-  r.get_vector(mt);
-  envs::Rng::State s;
-  if (mt.size() != s.mt.size()) r.fail("expected 624 state words");
-  std::copy(mt.begin(), mt.end(), s.mt.begin());
-  s.index = r.get<std::uint32_t>();
-  if (s.index > 624) r.fail("state index out of range");
-  r.finish();
-  rng.set_state(s);
-}
-
 // The config fields that must agree for a resume (the budget may grow).
 // Keys added after checkpoints were first written (the preset and the
 // reference-code switches) are left out while they hold their default, so a
@@ -278,32 +189,6 @@ std::string resume_fingerprint(const Config& c) {
 }
 
 }  // namespace
-
-// ---------------------------------------------------------------------------
-// Reservoir
-
-void Reservoir::offer(std::int64_t episode, const envs::Observation& s0, const envs::Observation& sT) {
-  if (capacity_ <= 0) return;
-  ++seen_;
-  std::size_t slot;
-  if (static_cast<int>(pairs_.size()) < capacity_) {
-    pairs_.emplace_back();
-    slot = pairs_.size() - 1;
-  } else {
-    const std::uint64_t j = rng_() % static_cast<std::uint64_t>(seen_);
-    if (j >= static_cast<std::uint64_t>(capacity_)) return;
-    slot = static_cast<std::size_t>(j);
-  }
-  Pair& p = pairs_[slot];
-  p.episode = episode;
-  if (s0.kind() == envs::ObsKind::Dense) {
-    p.start.assign(s0.values().begin(), s0.values().end());
-    p.end.assign(sT.values().begin(), sT.values().end());
-  } else {
-    p.start_idx.assign(s0.indices().begin(), s0.indices().end());
-    p.end_idx.assign(sT.indices().begin(), sT.indices().end());
-  }
-}
 
 // ---------------------------------------------------------------------------
 // Trainer
@@ -418,7 +303,7 @@ void Trainer::allocate_rollout_state(const envs::EnvInfo& info) {
   if (window_mode()) {
     const int W = memory_->window();
     const auto WF = static_cast<std::size_t>(W) * static_cast<std::size_t>(config_.features);
-    for (int i = 0; i < 2 * W; ++i) window_tuples_.push_back(target_env_->make_observation());
+    window_ = TupleWindow(W, *target_env_);
     window_enc_.assign(WF, 0.0f);
     window_linear_.assign(WF, 0.0f);
     window_summary_.assign(static_cast<std::size_t>(config_.features), 0.0f);
@@ -433,12 +318,10 @@ void Trainer::allocate_rollout_state(const envs::EnvInfo& info) {
 // tuples before the batch, oldest first.
 void Trainer::window_begin_batch() {
   encode_buf_.clear();
-  const int W = memory_->window();
-  window_preceding_ = window_count_;
-  for (int i = 0; i < window_count_; ++i) {
-    const int slot = (window_head_ - window_count_ + i + W) % W;
-    encode_buf_.add_step(window_tuples_[2 * static_cast<std::size_t>(slot)],
-                         &window_tuples_[2 * static_cast<std::size_t>(slot) + 1], 0);
+  window_preceding_ = window_.count();
+  for (int i = 0; i < window_.count(); ++i) {
+    const int slot = window_.slot_of(i);
+    encode_buf_.add_step(window_.at(slot, 0), &window_.at(slot, 1), 0);
   }
 }
 
@@ -449,29 +332,23 @@ void Trainer::window_before_episode() {
   const auto F = static_cast<std::size_t>(config_.features);
   if (!window_enc_fresh_) {
     for (int slot = 0; slot < W; ++slot) {
-      if (slot >= window_count_ && window_count_ < W) continue;  // never written
-      alice_->encode(window_tuples_[2 * static_cast<std::size_t>(slot)],
-                     window_tuples_[2 * static_cast<std::size_t>(slot) + 1], window_enc_.data() + slot * F);
+      if (slot >= window_.count() && window_.count() < W) continue;  // never written
+      alice_->encode(window_.at(slot, 0), window_.at(slot, 1), window_enc_.data() + slot * F);
     }
     window_enc_fresh_ = true;
   }
-  for (int i = 0; i < window_count_; ++i) {
-    const int slot = (window_head_ - window_count_ + i + W) % W;
+  for (int i = 0; i < window_.count(); ++i) {
+    const int slot = window_.slot_of(i);
     std::copy_n(window_enc_.data() + static_cast<std::size_t>(slot) * F, F,
                 window_linear_.data() + static_cast<std::size_t>(i) * F);
   }
-  memory_->window_summary(window_linear_.data(), window_count_, window_summary_.data());
+  memory_->window_summary(window_linear_.data(), window_.count(), window_summary_.data());
 }
 
 void Trainer::window_after_episode() {
-  const int W = memory_->window();
   const auto F = static_cast<std::size_t>(config_.features);
-  const auto slot = static_cast<std::size_t>(window_head_);
-  window_tuples_[2 * slot] = s0_;
-  window_tuples_[2 * slot + 1] = sT_;
+  const auto slot = static_cast<std::size_t>(window_.push(s0_, sT_));
   alice_->encode(s0_, sT_, window_enc_.data() + slot * F);
-  window_head_ = (window_head_ + 1) % W;
-  window_count_ = std::min(window_count_ + 1, W);
   encode_buf_.add_step(s0_, &sT_, 0);
 }
 
@@ -834,49 +711,6 @@ std::string extra_counters_bytes(const std::map<std::string, std::int64_t>& extr
   return w.take();
 }
 
-std::string memory_state_bytes(const EpisodicMemory<float>& memory) {
-  const auto& st = memory.state();
-  ByteWriter w;
-  w.put_span(st.entries.data(), static_cast<std::size_t>(st.entries.size()));
-  w.put<std::int32_t>(st.count);
-  w.put<std::int32_t>(st.head);
-  w.put_span(st.h.data(), static_cast<std::size_t>(st.h.size()));
-  w.put_span(st.c.data(), static_cast<std::size_t>(st.c.size()));
-  return w.take();
-}
-
-// The window's tuples, oldest first (their encodings are recomputed).
-std::string window_tuples_bytes(const std::vector<envs::Observation>& tuples, int window, int count, int head) {
-  ByteWriter w;
-  w.put<std::int32_t>(count);
-  for (int i = 0; i < count; ++i) {
-    const int slot = (head - count + i + window) % window;
-    for (int j = 0; j < 2; ++j) {
-      const envs::Observation& o = tuples[2 * static_cast<std::size_t>(slot) + static_cast<std::size_t>(j)];
-      if (o.kind() == envs::ObsKind::Dense) {
-        w.put_span(o.values().data(), o.values().size());
-      } else {
-        w.put_span(o.indices().data(), o.indices().size());
-      }
-    }
-  }
-  return w.take();
-}
-
-std::string reservoir_bytes(const Reservoir& reservoir) {
-  ByteWriter w;
-  w.put<std::int64_t>(reservoir.seen());
-  w.put<std::uint64_t>(reservoir.pairs().size());
-  for (const auto& p : reservoir.pairs()) {
-    w.put<std::int64_t>(p.episode);
-    w.put_span(p.start.data(), p.start.size());
-    w.put_span(p.end.data(), p.end.size());
-    w.put_span(p.start_idx.data(), p.start_idx.size());
-    w.put_span(p.end_idx.data(), p.end_idx.size());
-  }
-  return w.take();
-}
-
 void add_progress(nn::Checkpoint& ck, const Progress& progress) {
   ck.set_counter("target_episodes", progress.target_episodes);
   ck.set_counter("selfplay_episodes", progress.selfplay_episodes);
@@ -895,6 +729,16 @@ void add_progress(nn::Checkpoint& ck, const Progress& progress) {
 // so the run's whole state is: both agents and optimizers, the memory (its
 // LSTM weights and its state), every random stream, the progress counters,
 // and the reservoir. The config is stored as text and compared on load.
+//
+// Note [component state]
+// Each component that owns state saves and restores it itself, as LibTorch's
+// modules and optimizers do: the memory (EpisodicMemory::save_state), the
+// window's tuples (TupleWindow), the reservoir (Reservoir), the random
+// streams (save_rng_state, selfplay/state_bytes.h, for the two generator
+// types). The trainer only names the sections and composes them; a
+// component's load refuses a truncated or garbled section with an Error
+// naming it. The section bytes are those the trainer packed by hand before
+// (checkpoints of earlier builds resume unchanged).
 void Trainer::save_checkpoint(const std::filesystem::path& path, const std::map<std::string, std::int64_t>& extra,
                               const std::map<std::string, std::string>& blobs) const {
   nn::Checkpoint ck;
@@ -910,22 +754,20 @@ void Trainer::save_checkpoint(const std::filesystem::path& path, const std::map<
   if (alice_learns) ck.add_optimizer("alice", *alice_opt_);
   ck.add_optimizer("bob", *bob_opt_);
   add_progress(ck, progress_);
-  ck.set_blob("rng.selfplay_env", py_state(sp_env_rng_));
-  ck.set_blob("rng.target_env", py_state(target_env_rng_));
-  ck.set_blob("rng.alice", mt_state(alice_rng_));
-  ck.set_blob("rng.bob", mt_state(bob_rng_));
-  ck.set_blob("rng.schedule", mt_state(schedule_rng_));
-  ck.set_blob("rng.reservoir", mt_state(reservoir_.rng()));
+  ck.set_blob("rng.selfplay_env", save_rng_state(sp_env_rng_));
+  ck.set_blob("rng.target_env", save_rng_state(target_env_rng_));
+  ck.set_blob("rng.alice", save_rng_state(alice_rng_));
+  ck.set_blob("rng.bob", save_rng_state(bob_rng_));
+  ck.set_blob("rng.schedule", save_rng_state(schedule_rng_));
+  ck.set_blob("rng.reservoir", save_rng_state(reservoir_.rng()));
   if (config_.reward_alignment == RewardAlignment::Reference) {
     ByteWriter w;
     w.put<double>(target_last_reward_);
     ck.set_blob("target.last_reward", w.take());
   }
-  ck.set_blob("memory.state", memory_state_bytes(*memory_));
-  if (window_mode()) {
-    ck.set_blob("memory.window", window_tuples_bytes(window_tuples_, memory_->window(), window_count_, window_head_));
-  }
-  ck.set_blob("reservoir", reservoir_bytes(reservoir_));
+  ck.set_blob("memory.state", memory_->save_state());
+  if (window_mode()) ck.set_blob("memory.window", window_.save_state());
+  ck.set_blob("reservoir", reservoir_.save_state());
   ck.set_meta("config", resume_fingerprint(config_));
   ck.save(path.string());
 }
@@ -964,82 +806,6 @@ Progress read_progress(const nn::Checkpoint& ck, int target_ratio) {
   return p;
 }
 
-void read_memory_state(EpisodicMemory<float>& memory, const std::string& bytes) {
-  ByteReader r(bytes, "memory.state");
-  EpisodicMemory<float>::State st = memory.state();
-  std::vector<float> entries, h, c;
-  r.get_vector(entries);
-  st.count = r.get<std::int32_t>();
-  st.head = r.get<std::int32_t>();
-  r.get_vector(h);
-  r.get_vector(c);
-  r.finish();
-  if (entries.size() != static_cast<std::size_t>(st.entries.size()) ||
-      h.size() != static_cast<std::size_t>(st.h.size()) || c.size() != static_cast<std::size_t>(st.c.size())) {
-    r.fail("sizes do not match the configured memory");
-  }
-  std::copy(entries.begin(), entries.end(), st.entries.data());
-  std::copy(h.begin(), h.end(), st.h.data());
-  std::copy(c.begin(), c.end(), st.c.data());
-  memory.set_state(st);
-}
-
-// One observation of the window blob into `o`, whose kind and size it must fit.
-void read_window_observation(ByteReader& r, envs::Observation& o, std::vector<double>& dense,
-                             std::vector<std::int32_t>& sparse) {
-  if (o.kind() == envs::ObsKind::Dense) {
-    r.get_vector(dense);
-    if (dense.size() != o.values().size()) r.fail("an observation has the wrong size");
-    std::copy(dense.begin(), dense.end(), o.values().begin());
-    return;
-  }
-  r.get_vector(sparse);
-  if (sparse.size() > o.index_storage().size()) r.fail("an observation has too many ones");
-  for (std::size_t k = 0; k < sparse.size(); ++k) {
-    if (sparse[k] < 0 || sparse[k] >= o.dim() || (k > 0 && sparse[k] <= sparse[k - 1])) {
-      r.fail("an observation's indices are not sorted positions");
-    }
-  }
-  std::copy(sparse.begin(), sparse.end(), o.index_storage().begin());
-  o.set_nnz(static_cast<int>(sparse.size()));
-}
-
-// The window's tuples, oldest first, into `tuples`; returns their count.
-int read_window_tuples(std::vector<envs::Observation>& tuples, int window, const std::string& bytes) {
-  ByteReader r(bytes, "memory.window");
-  const int count = r.get<std::int32_t>();
-  if (count < 0 || count > window) r.fail("more tuples than the window holds");
-  std::vector<double> dense;
-  std::vector<std::int32_t> sparse;
-  for (int i = 0; i < 2 * count; ++i) read_window_observation(r, tuples[static_cast<std::size_t>(i)], dense, sparse);
-  r.finish();
-  return count;
-}
-
-void read_reservoir(Reservoir& reservoir, const std::string& bytes) {
-  ByteReader r(bytes, "reservoir");
-  const std::int64_t seen = r.get<std::int64_t>();
-  const std::uint64_t n = r.get<std::uint64_t>();
-  if (n > static_cast<std::uint64_t>(reservoir.capacity())) r.fail("more pairs than the reservoir holds");
-  // Algorithm R keeps every episode until the reservoir is full, then
-  // exactly `capacity` of them: any other count is a damaged checkpoint.
-  const std::int64_t cap = std::max(reservoir.capacity(), 0);
-  if (seen < 0 || (cap == 0 && seen != 0) || n != static_cast<std::uint64_t>(std::min<std::int64_t>(seen, cap))) {
-    r.fail("holds " + std::to_string(n) + " pairs after " + std::to_string(seen) + " episodes seen, not min(seen, " +
-           std::to_string(cap) + ")");
-  }
-  std::vector<Reservoir::Pair> pairs(static_cast<std::size_t>(n));
-  for (auto& pr : pairs) {
-    pr.episode = r.get<std::int64_t>();
-    r.get_vector(pr.start);
-    r.get_vector(pr.end);
-    r.get_vector(pr.start_idx);
-    r.get_vector(pr.end_idx);
-  }
-  r.finish();
-  reservoir.restore(std::move(pairs), seen);
-}
-
 }  // namespace
 
 // Note [what a checkpoint leaves out] (save_checkpoint).
@@ -1055,12 +821,12 @@ void Trainer::restore_networks(const nn::Checkpoint& ck) {
 }
 
 void Trainer::restore_rng_streams(const nn::Checkpoint& ck) {
-  set_py_state(sp_env_rng_, ck.blob("rng.selfplay_env"), "rng.selfplay_env");
-  set_py_state(target_env_rng_, ck.blob("rng.target_env"), "rng.target_env");
-  set_mt_state(alice_rng_, ck.blob("rng.alice"), "alice");
-  set_mt_state(bob_rng_, ck.blob("rng.bob"), "bob");
-  set_mt_state(schedule_rng_, ck.blob("rng.schedule"), "schedule");
-  set_mt_state(reservoir_.rng(), ck.blob("rng.reservoir"), "reservoir");
+  load_rng_state(sp_env_rng_, ck.blob("rng.selfplay_env"), "rng.selfplay_env");
+  load_rng_state(target_env_rng_, ck.blob("rng.target_env"), "rng.target_env");
+  load_rng_state(alice_rng_, ck.blob("rng.alice"), "alice");
+  load_rng_state(bob_rng_, ck.blob("rng.bob"), "bob");
+  load_rng_state(schedule_rng_, ck.blob("rng.schedule"), "schedule");
+  load_rng_state(reservoir_.rng(), ck.blob("rng.reservoir"), "reservoir");
 }
 
 std::map<std::string, std::int64_t> Trainer::load_checkpoint(const nn::Checkpoint& ck) {
@@ -1079,14 +845,12 @@ std::map<std::string, std::int64_t> Trainer::load_checkpoint(const nn::Checkpoin
     last_reward = r.get<double>();
     r.finish();
   }
-  read_memory_state(*memory_, ck.blob("memory.state"));
+  memory_->load_state(ck.blob("memory.state"), "memory.state");
   if (window_mode()) {
-    const int W = memory_->window();
-    window_count_ = read_window_tuples(window_tuples_, W, ck.blob("memory.window"));
-    window_head_ = window_count_ % W;
+    window_.load_state(ck.blob("memory.window"), "memory.window");
     window_enc_fresh_ = false;
   }
-  read_reservoir(reservoir_, ck.blob("reservoir"));
+  reservoir_.load_state(ck.blob("reservoir"), "reservoir");
   progress_ = p;
   target_last_reward_ = last_reward;
   alice_->refresh();

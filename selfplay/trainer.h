@@ -30,38 +30,10 @@
 #include "selfplay/config.h"
 #include "selfplay/memory.h"
 #include "selfplay/records.h"
+#include "selfplay/reservoir.h"
+#include "selfplay/window.h"
 
 namespace selfplay {
-
-/// Alice's (s0, sT) observation pairs, a uniform reservoir sample over all
-/// self-play episodes (Vitter's algorithm R) for the exploration analysis.
-class Reservoir {
- public:
-  struct Pair {
-    std::int64_t episode = 0;
-    std::vector<double> start, end;                ///< dense observations
-    std::vector<std::int32_t> start_idx, end_idx;  ///< sparse observations
-  };
-  explicit Reservoir(int capacity = 0, std::uint64_t seed = 0) : capacity_(capacity), rng_(seed) {}
-  void offer(std::int64_t episode, const envs::Observation& s0, const envs::Observation& sT);
-  const std::vector<Pair>& pairs() const { return pairs_; }
-  int capacity() const { return capacity_; }
-  std::int64_t seen() const { return seen_; }
-
-  // For checkpoints.
-  std::mt19937_64& rng() { return rng_; }
-  const std::mt19937_64& rng() const { return rng_; }
-  void restore(std::vector<Pair> pairs, std::int64_t seen) {
-    pairs_ = std::move(pairs);
-    seen_ = seen;
-  }
-
- private:
-  int capacity_;
-  std::int64_t seen_ = 0;
-  std::mt19937_64 rng_;
-  std::vector<Pair> pairs_;
-};
 
 /// Progress counters of a run.
 struct Progress {
@@ -181,13 +153,12 @@ class Trainer {
   std::vector<float> alice_summaries_;  // per Alice step: the memory summary used
   EpisodicMemory<float>::State memory_at_batch_start_;
   // memory.grad = window (Note [the learned memory], memory.cpp): the raw
-  // (s0, sT) of Alice's last W self-play episodes, a ring (tuple j of slot
-  // i is window_tuples_[2 i + j]); their encodings under the current
-  // weights (a ring of [W x F], valid while window_enc_fresh_); the
-  // window's encodings oldest first; the summary Alice reads; how many
-  // tuples preceded the batch's first self-play episode.
-  std::vector<envs::Observation> window_tuples_;
-  int window_count_ = 0, window_head_ = 0;
+  // (s0, sT) of Alice's last W self-play episodes, a ring; their encodings
+  // under the current weights (a ring of [W x F] in the same slots, valid
+  // while window_enc_fresh_); the window's encodings oldest first; the
+  // summary Alice reads; how many tuples preceded the batch's first
+  // self-play episode.
+  TupleWindow window_;
   std::vector<float> window_enc_, window_linear_, window_summary_;
   bool window_enc_fresh_ = false;
   int window_preceding_ = 0;
