@@ -406,24 +406,24 @@ void apply_preset(Config& c, Preset preset) {
   const std::string origin = "preset " + to_string(preset);
   c.preset = preset;
   c.origins["preset"] = origin;
-  c.return_normalization = paper.return_normalization;
-  c.actor_gamma_weight = paper.actor_gamma_weight;
-  c.gamma = paper.gamma;
-  c.critic_lambda = paper.critic_lambda;
-  c.reward_alignment = paper.reward_alignment;
-  c.dummy_terminal_step = paper.dummy_terminal_step;
-  c.activation = paper.activation;
-  c.duplicate_grid = paper.duplicate_grid;
-  c.memory = paper.memory;
-  c.memory_k = paper.memory_k;
-  c.zero_goal_half = paper.zero_goal_half;
-  c.memory_write_after_update = paper.memory_write_after_update;
-  for (const char* k :
-       {"loss.return_normalization", "loss.actor_gamma_weight", "loss.gamma", "loss.critic_lambda",
-        "target.reward_alignment", "selfplay.dummy_terminal_step", "network.activation", "network.duplicate_grid",
-        "memory.kind", "memory.k", "network.zero_goal_half", "memory.write_after_update"}) {
-    c.origins[k] = origin;
-  }
+  // Every field a preset covers, each named once with its key: first the
+  // paper's value, which the reference-code preset then replaces below.
+  const auto from_paper = [&](const char* key, auto Config::*field) {
+    c.*field = paper.*field;
+    c.origins[key] = origin;
+  };
+  from_paper("loss.return_normalization", &Config::return_normalization);
+  from_paper("loss.actor_gamma_weight", &Config::actor_gamma_weight);
+  from_paper("loss.gamma", &Config::gamma);
+  from_paper("loss.critic_lambda", &Config::critic_lambda);
+  from_paper("target.reward_alignment", &Config::reward_alignment);
+  from_paper("selfplay.dummy_terminal_step", &Config::dummy_terminal_step);
+  from_paper("network.activation", &Config::activation);
+  from_paper("network.duplicate_grid", &Config::duplicate_grid);
+  from_paper("memory.kind", &Config::memory);
+  from_paper("memory.k", &Config::memory_k);
+  from_paper("network.zero_goal_half", &Config::zero_goal_half);
+  from_paper("memory.write_after_update", &Config::memory_write_after_update);
   // The width: the environment's, unless this preset has its own (so a
   // paper preset applied over reference-code undoes its 128).
   c.features = env_defaults(c.env).features;

@@ -339,7 +339,9 @@ void apply_env_defaults(Config& config);
 ///                   selfplay.dummy_terminal_step = false,
 ///                   network.activation = "relu",
 ///                   network.duplicate_grid = false, memory.kind = "lstm",
-///                   memory.k = 10;
+///                   memory.k = 10, network.zero_goal_half = true,
+///                   memory.write_after_update = false (the defaults of
+///                   Config);
 ///   reference-code  loss.return_normalization = "episode",
 ///                   loss.actor_gamma_weight = true, loss.gamma = 0.1,
 ///                   loss.critic_lambda = 0.1,
@@ -350,9 +352,11 @@ void apply_env_defaults(Config& config);
 ///                   memory.write_after_update = true, and by `env`:
 ///                   MazeBase (mazebase-*) network.activation = "relu-tanh",
 ///                   network.duplicate_grid = true; acrobot
-///                   network.features = 128; otherwise relu.
-/// network.features is the environment's default width (env_defaults)
-/// except where a preset sets its own (reference-code on acrobot).
+///                   network.features = 128; otherwise the paper's relu
+///                   and no duplicate grid.
+/// Both also set network.features: the environment's default width
+/// (env_defaults, origin "env default (<env>)") except where a preset has
+/// its own (reference-code on acrobot, origin the preset).
 /// It reads config.env, so set the environment first (resolve_config does).
 void apply_preset(Config& config, Preset preset);
 
