@@ -134,4 +134,36 @@ std::string log_text(const std::filesystem::path& run) { return text_of(run / "l
 
 std::string exploration_text(const std::filesystem::path& run) { return text_of(run / "exploration.jsonl"); }
 
+std::map<std::string, ConfigLine> config_lines(const std::string& toml) {
+  std::map<std::string, ConfigLine> out;
+  std::istringstream in(toml);
+  std::string line, table;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (line.front() == '[') {
+      table = line.substr(1, line.size() - 2);
+      continue;
+    }
+    const auto eq = line.find(" = ");
+    if (eq == std::string::npos) continue;
+    std::string v = line.substr(eq + 3);
+    std::string origin;
+    if (const auto hash = v.find("  # "); hash != std::string::npos) {
+      origin = v.substr(hash + 4);
+      v = v.substr(0, hash);
+    }
+    if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front()) {
+      v = v.substr(1, v.size() - 2);
+    }
+    out[(table.empty() ? "" : table + ".") + line.substr(0, eq)] = {v, origin};
+  }
+  return out;
+}
+
+std::map<std::string, std::string> config_values(const std::string& toml) {
+  std::map<std::string, std::string> out;
+  for (const auto& [k, l] : config_lines(toml)) out[k] = l.value;
+  return out;
+}
+
 }  // namespace msp_cli_test

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -66,5 +67,19 @@ std::string exploration_text(const std::filesystem::path& run);
 
 /// The repository root (for configs/).
 std::filesystem::path source_dir();
+
+/// One key of a resolved configuration: its value text (string values
+/// without their quotes) and its origin comment ("" when none).
+struct ConfigLine {
+  std::string value;
+  std::string origin;
+};
+
+/// The dotted keys of a resolved configuration as msp writes it
+/// (`msp train --print-config`, a run's config.toml: top-level keys, then
+/// `[table]` sections of `key = value  # origin` lines).
+std::map<std::string, ConfigLine> config_lines(const std::string& toml);
+/// config_lines without the origins: key -> value text.
+std::map<std::string, std::string> config_values(const std::string& toml);
 
 }  // namespace msp_cli_test

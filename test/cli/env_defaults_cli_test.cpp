@@ -16,51 +16,14 @@
 
 namespace {
 
+using msp_cli_test::config_lines;
+using msp_cli_test::config_values;
 using msp_cli_test::q;
 using msp_cli_test::run_msp;
 using msp_cli_test::ScratchDir;
 using msp_cli_test::slurp;
 using msp_cli_test::write;
 namespace fs = std::filesystem;
-
-struct Line {
-  std::string value;
-  std::string origin;
-};
-
-// The dotted keys of a resolved configuration (`--print-config`, a run's
-// config.toml): value text and the origin comment.
-std::map<std::string, Line> lines_of(const std::string& toml) {
-  std::map<std::string, Line> out;
-  std::istringstream in(toml);
-  std::string line, table;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    if (line.front() == '[') {
-      table = line.substr(1, line.size() - 2);
-      continue;
-    }
-    const auto eq = line.find(" = ");
-    if (eq == std::string::npos) continue;
-    std::string v = line.substr(eq + 3);
-    std::string origin;
-    const auto hash = v.find("  # ");
-    if (hash != std::string::npos) {
-      origin = v.substr(hash + 4);
-      v = v.substr(0, hash);
-    }
-    if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front())
-      v = v.substr(1, v.size() - 2);
-    out[(table.empty() ? "" : table + ".") + line.substr(0, eq)] = {v, origin};
-  }
-  return out;
-}
-
-std::map<std::string, std::string> values_of(const std::string& toml) {
-  std::map<std::string, std::string> out;
-  for (const auto& [k, l] : lines_of(toml)) out[k] = l.value;
-  return out;
-}
 
 TEST(EnvDefaultsCli, PrintConfigShowsEachEnvironmentsDefaultsAndTheirOrigin) {
   struct Row {
@@ -73,7 +36,7 @@ TEST(EnvDefaultsCli, PrintConfigShowsEachEnvironmentsDefaultsAndTheirOrigin) {
                        Row{"mountaincar", "200", "1", "10", "400", "100", "0.2"}}) {
     const auto p = run_msp(std::string("train --print-config --set env=") + r.env);
     ASSERT_EQ(p.code, 0) << p.err;
-    const auto k = lines_of(p.out);
+    const auto k = config_lines(p.out);
     const std::string env_origin = std::string("env default (") + r.env + ")";
     const std::pair<const char*, const char*> expect[] = {
         {"target_max_steps", r.cap},        {"batch_size", r.batch},
@@ -96,7 +59,7 @@ TEST(EnvDefaultsCli, OriginsFollowTheOverrideOrder) {
                        "[network]\nfeatures = 20\n");
   const auto p = run_msp("train --print-config --config " + q(f) + " --set network.features=30");
   ASSERT_EQ(p.code, 0) << p.err;
-  const auto k = lines_of(p.out);
+  const auto k = config_lines(p.out);
   const std::string file = "file " + f.string();
   EXPECT_EQ(k.at("network.features").value, "30");
   EXPECT_EQ(k.at("network.features").origin, "--set");
@@ -108,11 +71,11 @@ TEST(EnvDefaultsCli, OriginsFollowTheOverrideOrder) {
   EXPECT_EQ(k.at("target_max_steps").origin, "env default (acrobot)");
   // Without the --set and the file's width: the preset's 128 over the env's 10.
   const auto g = write(d.path() / "g.toml", "env = \"acrobot\"\npreset = \"reference-code\"\n");
-  const auto kg = lines_of(run_msp("train --print-config --config " + q(g)).out);
+  const auto kg = config_lines(run_msp("train --print-config --config " + q(g)).out);
   EXPECT_EQ(kg.at("network.features").value, "128");
   EXPECT_EQ(kg.at("network.features").origin, "preset reference-code");
   // --preset is named as such.
-  const auto kp = lines_of(run_msp("train --print-config --preset reference-code --set env=cartpole").out);
+  const auto kp = config_lines(run_msp("train --print-config --preset reference-code --set env=cartpole").out);
   EXPECT_EQ(kp.at("preset").origin, "--preset");
   EXPECT_EQ(kp.at("network.features").value, "10");
 }
@@ -142,7 +105,7 @@ TEST(EnvDefaultsCli, MountainCarRunWithNoOtherKeyHasGymsCap) {
   const auto r =
       run_msp("train -q --set env=mountaincar --set setting=no-selfplay --set target_episodes=3 --out " + q(run));
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(values_of(slurp(run / "config.toml")).at("target_max_steps"), "200");
+  EXPECT_EQ(config_values(slurp(run / "config.toml")).at("target_max_steps"), "200");
   std::istringstream log(msp_cli_test::log_text(run));
   std::string line;
   int targets = 0;
@@ -211,8 +174,8 @@ TEST(EnvDefaultsCli, ConfigsWithoutTheDefaultKeysGiveTheSameLogsAsBefore) {
       const std::string log_a = msp_cli_test::log_text(d.path() / "a" / rel);
       EXPECT_FALSE(log_a.empty()) << name << " " << rel;
       EXPECT_EQ(log_a, msp_cli_test::log_text(d.path() / "b" / rel)) << name << " " << rel;
-      EXPECT_EQ(values_of(slurp(d.path() / "a" / rel / "config.toml")),
-                values_of(slurp(d.path() / "b" / rel / "config.toml")))
+      EXPECT_EQ(config_values(slurp(d.path() / "a" / rel / "config.toml")),
+                config_values(slurp(d.path() / "b" / rel / "config.toml")))
           << name << " " << rel;
       ++compared;
     }
@@ -263,7 +226,7 @@ TEST(ControlConfigs, RunAtATinyBudgetWithTheirSettings) {
     const bool mc = name == "control-mountaincar";
     for (const std::string label : {"no-selfplay", "selfplay-repeat", "selfplay-reverse", "no-selfplay-paper",
                                     "selfplay-repeat-paper", "selfplay-reverse-paper"}) {
-      const auto k = values_of(slurp(d.path() / "x" / "runs" / label / "seed-1" / "config.toml"));
+      const auto k = config_values(slurp(d.path() / "x" / "runs" / label / "seed-1" / "config.toml"));
       ASSERT_FALSE(k.empty()) << name << " " << label;
       EXPECT_EQ(k.at("target.env_options"), mc ? "reward=sparse" : "goal_side=far") << label;
       EXPECT_EQ(k.at("env_options"), "") << label;
@@ -285,7 +248,7 @@ TEST(ControlConfigs, RunAtATinyBudgetWithTheirSettings) {
         EXPECT_EQ(k.at("selfplay.mode"), "repeat") << label;
       }
     }
-    const auto m = values_of(
+    const auto m = config_values(
         slurp(d.path() / "x" / "runs" / (mc ? "memory-reverse" : "memory-repeat") / "seed-1" / "config.toml"));
     EXPECT_EQ(m.at("setting"), "memory") << name;
     EXPECT_EQ(m.at("selfplay.success_threshold"), mc ? "0.2" : "0.1") << name;
@@ -293,7 +256,7 @@ TEST(ControlConfigs, RunAtATinyBudgetWithTheirSettings) {
     // MountainCar's variants of Bob's success test, on the original's settings.
     for (const std::string label :
          {"selfplay-repeat-aftertest", "selfplay-reverse-aftertest", "selfplay-repeat-norm", "selfplay-reverse-norm"}) {
-      const auto k = values_of(slurp(d.path() / "x" / "runs" / label / "seed-1" / "config.toml"));
+      const auto k = config_values(slurp(d.path() / "x" / "runs" / label / "seed-1" / "config.toml"));
       ASSERT_FALSE(k.empty()) << label;
       const bool norm = label.find("-norm") != std::string::npos;
       EXPECT_EQ(k.at("selfplay.mode"), label.find("repeat") != std::string::npos ? "repeat" : "reverse") << label;
@@ -303,7 +266,7 @@ TEST(ControlConfigs, RunAtATinyBudgetWithTheirSettings) {
       EXPECT_EQ(k.at("selfplay.success_test"), norm ? "normalized" : "all") << label;
       EXPECT_EQ(k.at("selfplay.success_threshold"), norm ? "0.087" : "0.2") << label;
     }
-    const auto def = values_of(slurp(d.path() / "x" / "runs" / "selfplay-repeat" / "seed-1" / "config.toml"));
+    const auto def = config_values(slurp(d.path() / "x" / "runs" / "selfplay-repeat" / "seed-1" / "config.toml"));
     EXPECT_EQ(def.at("selfplay.success_at_start"), "true");
     // The repeat-mode variants of the normalised test: one cause each.
     struct Variant {
@@ -319,7 +282,7 @@ TEST(ControlConfigs, RunAtATinyBudgetWithTheirSettings) {
                              Variant{"selfplay-reverse-tight", "selfplay.success_threshold", "0.02"},
                              Variant{"memory-repeat-tight", "memory.grad", "detach"},
                              Variant{"memory-learned-repeat-tight", "memory.grad", "window"}}) {
-      const auto k = values_of(slurp(d.path() / "x" / "runs" / v.label / "seed-1" / "config.toml"));
+      const auto k = config_values(slurp(d.path() / "x" / "runs" / v.label / "seed-1" / "config.toml"));
       ASSERT_FALSE(k.empty()) << v.label;
       EXPECT_EQ(k.at(v.key), v.value) << v.label;
       EXPECT_EQ(k.at("selfplay.success_test"), "normalized") << v.label;
@@ -354,13 +317,13 @@ TEST(ControlConfigs, SmallLightKeyAndTheMemoryFilesResolveAsTheirCommentsSay) {
     ASSERT_EQ(rep.code, 0) << name << ": " << rep.err;
   }
   for (const std::string label : {"no-selfplay-small", "selfplay-reverse-small"}) {
-    const auto k = values_of(slurp(d.path() / "control-lightkey" / "runs" / label / "seed-1" / "config.toml"));
+    const auto k = config_values(slurp(d.path() / "control-lightkey" / "runs" / label / "seed-1" / "config.toml"));
     ASSERT_FALSE(k.empty()) << label;
     EXPECT_EQ(k.at("env_options"), "width=6;height=6;block_pct=0;water_pct=0") << label;
     EXPECT_EQ(k.at("target.env_options"), "goal_side=far") << label;
     EXPECT_EQ(k.at("target_max_steps"), "40") << label;
     EXPECT_EQ(k.at("selfplay.t_max"), "40") << label;
-    EXPECT_EQ(values_of(slurp(d.path() / "control-lightkey-small" / "runs" / label / "seed-1" / "config.toml")), k)
+    EXPECT_EQ(config_values(slurp(d.path() / "control-lightkey-small" / "runs" / label / "seed-1" / "config.toml")), k)
         << label;
     EXPECT_EQ(msp_cli_test::log_text(d.path() / "control-lightkey" / "runs" / label / "seed-1"),
               msp_cli_test::log_text(d.path() / "control-lightkey-small" / "runs" / label / "seed-1"))
@@ -370,7 +333,8 @@ TEST(ControlConfigs, SmallLightKeyAndTheMemoryFilesResolveAsTheirCommentsSay) {
   EXPECT_NE(slurp(d.path() / "control-lightkey-small" / "report.md").find("reaches -2.000 (report.solve_threshold"),
             std::string::npos);
   for (const std::string label : {"memory-repeat-small", "memory-learned-repeat-small"}) {
-    const auto k = values_of(slurp(d.path() / "control-lightkey-small" / "runs" / label / "seed-1" / "config.toml"));
+    const auto k =
+        config_values(slurp(d.path() / "control-lightkey-small" / "runs" / label / "seed-1" / "config.toml"));
     ASSERT_FALSE(k.empty()) << label;
     EXPECT_EQ(k.at("setting"), "memory") << label;
     EXPECT_EQ(k.at("selfplay.mode"), "repeat") << label;
@@ -383,9 +347,9 @@ TEST(ControlConfigs, SmallLightKeyAndTheMemoryFilesResolveAsTheirCommentsSay) {
     EXPECT_EQ(k.at("schedule.mixed_target_prob"), "0.2") << label;
   }
   for (const std::string label : {"selfplay-repeat-tight", "memory-repeat-tight", "memory-learned-repeat-tight"}) {
-    const auto a = values_of(slurp(d.path() / "control-mountaincar" / "runs" / label / "seed-1" / "config.toml"));
+    const auto a = config_values(slurp(d.path() / "control-mountaincar" / "runs" / label / "seed-1" / "config.toml"));
     const auto b =
-        values_of(slurp(d.path() / "control-mountaincar-memory" / "runs" / label / "seed-1" / "config.toml"));
+        config_values(slurp(d.path() / "control-mountaincar-memory" / "runs" / label / "seed-1" / "config.toml"));
     ASSERT_FALSE(a.empty()) << label;
     EXPECT_EQ(a, b) << label;
     EXPECT_EQ(msp_cli_test::log_text(d.path() / "control-mountaincar" / "runs" / label / "seed-1"),

@@ -12,6 +12,7 @@
 
 namespace {
 
+using msp_cli_test::config_values;
 using msp_cli_test::run_msp;
 using msp_cli_test::ScratchDir;
 namespace fs = std::filesystem;
@@ -20,34 +21,10 @@ using msp_cli_test::q;
 using msp_cli_test::slurp;
 using msp_cli_test::write;
 
-// The dotted keys of a resolved configuration as `msp train --print-config`
-// writes it (top-level keys, then `[table]` sections of `key = value` lines),
-// string values without their quotes.
-std::map<std::string, std::string> keys_of(const std::string& toml) {
-  std::map<std::string, std::string> out;
-  std::istringstream in(toml);
-  std::string line, table;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    if (line.front() == '[') {
-      table = line.substr(1, line.size() - 2);
-      continue;
-    }
-    const auto eq = line.find(" = ");
-    if (eq == std::string::npos) continue;
-    std::string v = line.substr(eq + 3);
-    if (const auto hash = v.find("  # "); hash != std::string::npos) v = v.substr(0, hash);  // the origin
-    if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front())
-      v = v.substr(1, v.size() - 2);
-    out[(table.empty() ? "" : table + ".") + line.substr(0, eq)] = v;
-  }
-  return out;
-}
-
 std::map<std::string, std::string> printed(const std::string& args) {
   const auto r = run_msp("train --print-config " + args);
   EXPECT_EQ(r.code, 0) << args << ": " << r.err;
-  return keys_of(r.out);
+  return config_values(r.out);
 }
 
 TEST(PresetCli, FlagResolvesToTheReferenceKeys) {
@@ -110,7 +87,7 @@ TEST(PresetCli, FileKeyAndExplicitOverrides) {
   const auto r = run_msp("train --print-config --config " + q(f));
   const auto again = run_msp("train --print-config --config " + q(write(d.path() / "printed.toml", r.out)));
   EXPECT_EQ(again.code, 0) << again.err;
-  EXPECT_EQ(keys_of(again.out), keys_of(r.out));
+  EXPECT_EQ(config_values(again.out), config_values(r.out));
 }
 
 TEST(PresetCli, UnknownPresetIsExitTwoWithOneLine) {
@@ -168,9 +145,9 @@ TEST(PresetCli, ExperimentLabelsCarryPresets) {
   const auto out = d.path() / "x";
   const auto r = run_msp("experiment -q -j 1 " + q(f) + " --out " + q(out));
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto paper = keys_of(slurp(out / "runs" / "selfplay" / "seed-1" / "config.toml"));
-  const auto ref = keys_of(slurp(out / "runs" / "selfplay-ref" / "seed-1" / "config.toml"));
-  const auto mem = keys_of(slurp(out / "runs" / "memory-ref" / "seed-1" / "config.toml"));
+  const auto paper = config_values(slurp(out / "runs" / "selfplay" / "seed-1" / "config.toml"));
+  const auto ref = config_values(slurp(out / "runs" / "selfplay-ref" / "seed-1" / "config.toml"));
+  const auto mem = config_values(slurp(out / "runs" / "memory-ref" / "seed-1" / "config.toml"));
   EXPECT_EQ(paper.at("preset"), "paper");
   EXPECT_EQ(paper.at("loss.gamma"), "0.99");
   EXPECT_EQ(ref.at("preset"), "reference-code");
@@ -234,7 +211,7 @@ TEST(PresetCli, AblationConfigsResolveEveryLabel) {
     const auto r = run_msp("experiment -q -j 2 " + q(f) + " --out " + q(d.path() / "x"));
     ASSERT_EQ(r.code, 0) << env << ": " << r.err;
     for (const auto& e : labels) {
-      const auto k = keys_of(slurp(d.path() / "x" / "runs" / e.label / "seed-1" / "config.toml"));
+      const auto k = config_values(slurp(d.path() / "x" / "runs" / e.label / "seed-1" / "config.toml"));
       ASSERT_FALSE(k.empty()) << env << " " << e.label;
       EXPECT_EQ(k.at("setting"), e.setting) << env << " " << e.label;
       EXPECT_EQ(k.at("preset"), e.preset) << env << " " << e.label;
