@@ -344,28 +344,44 @@ FieldKind Config::field_kind(const std::string& key) { return find_field(key).ki
 // The optimiser, the losses and the rest of the schedule stay the preset's.
 // An environment without an entry keeps Config's built-in values.
 EnvDefaults env_defaults(const std::string& env) {
-  auto make = [](int cap, int batch, int features, int t_max, double threshold, int ratio, const char* why) {
-    EnvDefaults d;
-    d.target_max_steps = cap;
-    d.batch_size = batch;
-    d.features = features;
-    d.t_max = t_max;
-    d.success_threshold = threshold;
-    d.target_ratio = ratio;
-    d.why = why;
-    return d;
-  };
-  if (env.rfind("mazebase", 0) == 0) return make(50, 256, 50, 80, 0.1, 4, "the paper's MazeBase settings");
-  if (env == "acrobot") return make(1000, 1, 10, 2000, 0.1, 100, "the paper's Acrobot settings");
+  if (env.rfind("mazebase", 0) == 0) {
+    return {.target_max_steps = 50,
+            .batch_size = 256,
+            .features = 50,
+            .t_max = 80,
+            .success_threshold = 0.1,
+            .target_ratio = 4,
+            .why = "the paper's MazeBase settings"};
+  }
+  if (env == "acrobot") {
+    return {.target_max_steps = 1000,
+            .batch_size = 1,
+            .features = 10,
+            .t_max = 2000,
+            .success_threshold = 0.1,
+            .target_ratio = 100,
+            .why = "the paper's Acrobot settings"};
+  }
   if (env == "cartpole") {
-    return make(500, 1, 10, 1000, 0.1, 100, "gym CartPole-v1's cap 500; the paper's classic-control settings");
+    return {.target_max_steps = 500,
+            .batch_size = 1,
+            .features = 10,
+            .t_max = 1000,
+            .success_threshold = 0.1,
+            .target_ratio = 100,
+            .why = "gym CartPole-v1's cap 500; the paper's classic-control settings"};
   }
   if (env == "mountaincar") {
-    return make(200, 1, 10, 400, 0.2, 100,
-                "gym MountainCar-v0's cap 200; the paper's classic-control settings; the original's threshold 0.2");
+    return {.target_max_steps = 200,
+            .batch_size = 1,
+            .features = 10,
+            .t_max = 400,
+            .success_threshold = 0.2,
+            .target_ratio = 100,
+            .why = "gym MountainCar-v0's cap 200; the paper's classic-control settings; the original's threshold 0.2"};
   }
-  // Config's built-in values: MazeBase's.
-  return make(50, 256, 50, 80, 0.1, 4, "built-in defaults (no entry for this environment)");
+  // Config's built-in values: MazeBase's (EnvDefaults' own defaults).
+  return {.why = "built-in defaults (no entry for this environment)"};
 }
 
 const std::vector<std::string>& env_default_keys() {
