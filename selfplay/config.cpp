@@ -346,28 +346,44 @@ FieldKind Config::field_kind(const std::string& key) { return find_field(key).ki
 // The optimiser, the losses and the rest of the schedule stay the preset's.
 // An environment without an entry keeps Config's built-in values.
 EnvDefaults env_defaults(const std::string& env) {
-  auto make = [](int cap, int batch, int features, int t_max, double threshold, int ratio, const char* why) {
-    EnvDefaults d;
-    d.target_max_steps = cap;
-    d.batch_size = batch;
-    d.features = features;
-    d.t_max = t_max;
-    d.success_threshold = threshold;
-    d.target_ratio = ratio;
-    d.why = why;
-    return d;
-  };
-  if (env.rfind("mazebase", 0) == 0) return make(50, 256, 50, 80, 0.1, 4, "the paper's MazeBase settings");
-  if (env == "acrobot") return make(1000, 1, 10, 2000, 0.1, 100, "the paper's Acrobot settings");
+  if (env.rfind("mazebase", 0) == 0) {
+    return {.target_max_steps = 50,
+            .batch_size = 256,
+            .features = 50,
+            .t_max = 80,
+            .success_threshold = 0.1,
+            .target_ratio = 4,
+            .why = "the paper's MazeBase settings"};
+  }
+  if (env == "acrobot") {
+    return {.target_max_steps = 1000,
+            .batch_size = 1,
+            .features = 10,
+            .t_max = 2000,
+            .success_threshold = 0.1,
+            .target_ratio = 100,
+            .why = "the paper's Acrobot settings"};
+  }
   if (env == "cartpole") {
-    return make(500, 1, 10, 1000, 0.1, 100, "gym CartPole-v1's cap 500; the paper's classic-control settings");
+    return {.target_max_steps = 500,
+            .batch_size = 1,
+            .features = 10,
+            .t_max = 1000,
+            .success_threshold = 0.1,
+            .target_ratio = 100,
+            .why = "gym CartPole-v1's cap 500; the paper's classic-control settings"};
   }
   if (env == "mountaincar") {
-    return make(200, 1, 10, 400, 0.2, 100,
-                "gym MountainCar-v0's cap 200; the paper's classic-control settings; the original's threshold 0.2");
+    return {.target_max_steps = 200,
+            .batch_size = 1,
+            .features = 10,
+            .t_max = 400,
+            .success_threshold = 0.2,
+            .target_ratio = 100,
+            .why = "gym MountainCar-v0's cap 200; the paper's classic-control settings; the original's threshold 0.2"};
   }
-  // Config's built-in values: MazeBase's.
-  return make(50, 256, 50, 80, 0.1, 4, "built-in defaults (no entry for this environment)");
+  // Config's built-in values: MazeBase's (EnvDefaults' own defaults).
+  return {.why = "built-in defaults (no entry for this environment)"};
 }
 
 const std::vector<std::string>& env_default_keys() {
@@ -408,24 +424,24 @@ void apply_preset(Config& c, Preset preset) {
   const std::string origin = "preset " + to_string(preset);
   c.preset = preset;
   c.origins["preset"] = origin;
-  c.return_normalization = paper.return_normalization;
-  c.actor_gamma_weight = paper.actor_gamma_weight;
-  c.gamma = paper.gamma;
-  c.critic_lambda = paper.critic_lambda;
-  c.reward_alignment = paper.reward_alignment;
-  c.dummy_terminal_step = paper.dummy_terminal_step;
-  c.activation = paper.activation;
-  c.duplicate_grid = paper.duplicate_grid;
-  c.memory = paper.memory;
-  c.memory_k = paper.memory_k;
-  c.zero_goal_half = paper.zero_goal_half;
-  c.memory_write_after_update = paper.memory_write_after_update;
-  for (const char* k :
-       {"loss.return_normalization", "loss.actor_gamma_weight", "loss.gamma", "loss.critic_lambda",
-        "target.reward_alignment", "selfplay.dummy_terminal_step", "network.activation", "network.duplicate_grid",
-        "memory.kind", "memory.k", "network.zero_goal_half", "memory.write_after_update"}) {
-    c.origins[k] = origin;
-  }
+  // Every field a preset covers, each named once with its key: first the
+  // paper's value, which the reference-code preset then replaces below.
+  const auto from_paper = [&](const char* key, auto Config::*field) {
+    c.*field = paper.*field;
+    c.origins[key] = origin;
+  };
+  from_paper("loss.return_normalization", &Config::return_normalization);
+  from_paper("loss.actor_gamma_weight", &Config::actor_gamma_weight);
+  from_paper("loss.gamma", &Config::gamma);
+  from_paper("loss.critic_lambda", &Config::critic_lambda);
+  from_paper("target.reward_alignment", &Config::reward_alignment);
+  from_paper("selfplay.dummy_terminal_step", &Config::dummy_terminal_step);
+  from_paper("network.activation", &Config::activation);
+  from_paper("network.duplicate_grid", &Config::duplicate_grid);
+  from_paper("memory.kind", &Config::memory);
+  from_paper("memory.k", &Config::memory_k);
+  from_paper("network.zero_goal_half", &Config::zero_goal_half);
+  from_paper("memory.write_after_update", &Config::memory_write_after_update);
   // The width: the environment's, unless this preset has its own (so a
   // paper preset applied over reference-code undoes its 128).
   c.features = env_defaults(c.env).features;
