@@ -216,6 +216,15 @@ echo "a dense MLP (pkg-config and CMake) links no SuiteSparse library; msp-spars
 c++ -std=c++20 -O2 $(pkg-config --cflags msp-reports) "$root/examples/read_run/main.cpp" -o "$work/pc_read_run" \
     $(pkg-config --libs msp-reports)
 "$work/pc_read_run"
+# The other examples too, with pkg-config's flags alone (no -std= of ours: the .pc files carry it).
+for ex in "spiral_classifier msp-nn" "lstm_sequence msp-nn" "sparse_solve_fit msp-nn msp-sparse-solve"; do
+  read -r name pcs <<<"$ex"
+  # shellcheck disable=SC2046,SC2086
+  c++ -O2 $(pkg-config --cflags $pcs) "$root/examples/$name/main.cpp" -o "$work/pc_$name" $(pkg-config --libs $pcs) \
+    || fail "examples/$name does not build with pkg-config alone ($pcs)"
+  "$work/pc_$name" >"$work/pc_$name.log" || { cat "$work/pc_$name.log"; fail "examples/$name (pkg-config) failed its check"; }
+done
+echo "every example builds and passes with pkg-config alone: ok"
 # C++20 stated by the package (Note [stop at the C++ standard], autograd/cxx20.h):
 # pkg-config's flags alone compile a consumer; -std=c++17 after them stops at msp's #error.
 cxx20_src="$root/test/tools/cxx20_consumer.cpp"
