@@ -72,7 +72,7 @@ class Optimizer : public OptimizerBase {
   /// Unnamed parameters (module.parameters()): named "0", "1", ... by
   /// position, as PyTorch's optimizer state_dict does.
   explicit Optimizer(const std::vector<Tensor>& params);
-  virtual ~Optimizer() = default;
+  ~Optimizer() override = default;
 
   /// Applies one update from the parameters' current gradients. Parameters
   /// without a gradient are skipped (as PyTorch skips grad None).
