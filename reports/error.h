@@ -25,4 +25,11 @@ class PlotError : public Error {
   using Error::Error;
 };
 
+/// A results page cannot be rendered: a malformed template or manifest, a
+/// placeholder naming data that is not there, a numeral outside placeholders.
+class RenderError : public Error {
+ public:
+  using Error::Error;
+};
+
 }  // namespace reports

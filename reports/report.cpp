@@ -13,6 +13,7 @@
 
 #include <fmt/core.h>
 #include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
 
 #include "envs/registry.h"
 #include "experiments/experiment.h"
@@ -20,6 +21,8 @@
 #include "experiments/run_log.h"
 #include "io/file.h"
 #include "io/lock.h"
+#include "io/sha256.h"
+#include "io/zstd.h"
 #include "reports/analysis.h"
 #include "reports/error.h"
 #include "reports/plot.h"
@@ -961,6 +964,14 @@ class Reporter {
   std::string paper_distance_ratios(const ExplorationDistances& d) const;
   /// The closing section: the statistics every table uses, with references.
   void section_method(std::string& md);
+  /// The data of record (Note [report data]): what report-data.json holds.
+  nlohmann::json report_data() const;
+  /// report-data.json's record of run `r` (counts, checkpoints, crossings).
+  nlohmann::json run_data(const RunData& r) const;
+  /// report-data.json's record of label `g` (per checkpoint, final, solved).
+  nlohmann::json label_data(const Group& g) const;
+  /// report-data.json's comparisons of report.compare's pairs (checkpoints, final, solved).
+  nlohmann::json comparisons_data() const;
   /// The method section's count of the comparisons made (Note [counting comparisons]).
   std::string comparisons_paragraph() const;
   /// The bootstrap of the curve bands: the report's seed, at most 1000 resamples per point.
@@ -2215,6 +2226,7 @@ ReportSummary Reporter::run() {
   }
   if (plot_error) link_scripts_instead(md, *plot_error);
   summary.report = opt_.dir / "report.md";
+  write_text(opt_.dir / "report-data.json", report_data().dump(1) + "\n");
   write_text(summary.report, md);
   if (plot_error) throw *plot_error;
   return summary;
@@ -2319,6 +2331,216 @@ void Reporter::link_scripts_instead(std::string& md, const PlotError& error) {
     if (pos != std::string::npos) md.replace(pos, drawn.size(), instead);
   }
   md.insert(md.find("\n\n") + 2, "**Figures were not drawn:** " + std::string(error.what()) + "\n\n");
+}
+
+// ---------------------------------------------------------------------------
+// The data of record
+// ---------------------------------------------------------------------------
+
+// Note [report data]: report-data.json is what a results page is rendered
+// from (`msp reproduce`, reports/render.h): every number a page states about
+// an experiment is a value here, written only by `msp report`, never by hand.
+// It holds, per run, the counts (target and self-play episodes, environment
+// steps, updates, wall time), the windowed mean and the environment steps at
+// each checkpoint and the threshold crossings; per label, the seeds' mean and
+// spread at each checkpoint and at the horizon, and the solved count with its
+// interval; the comparisons of report.compare's pairs; and the SHA-256 of
+// each decompressed log it read, so that a page names the exact data behind
+// it. The values are computed by the same functions, with the same seeded
+// bootstrap, as the tables of report.md, so the two agree. Kept small: no
+// per-episode series (a few kB per run).
+
+std::string decompressed_log_sha256(const fs::path& path) {
+  const std::string bytes = io::read_file(path);
+  if (io::starts_like_zstd(bytes)) return io::sha256_hex(io::zstd_decompress(bytes, path.string()));
+  return io::sha256_hex(bytes);
+}
+
+/// The wall time of a run's processes: the elapsed_s of the last line of its
+/// timing.jsonl that has one (each resumed process's lines continue the sum).
+std::optional<double> run_wall_seconds(const fs::path& dir) {
+  std::ifstream in(dir / "timing.jsonl");
+  std::optional<double> last;
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_object() && j.contains("elapsed_s") && j["elapsed_s"].is_number()) last = j["elapsed_s"].get<double>();
+  }
+  return last;
+}
+
+nlohmann::json json_or_null(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
+
+nlohmann::json comparison_json(const std::string& where, std::optional<std::int64_t> checkpoint, const Comparison& c,
+                               const std::string& b, const std::string& a, std::size_t nb, std::size_t na) {
+  nlohmann::json j{{"where", where},
+                   {"a", b},
+                   {"b", a},
+                   {"diff", c.diff.estimate},
+                   {"ci_lo", c.diff.lo},
+                   {"ci_hi", c.diff.hi},
+                   {"p_permutation", c.perm.p},
+                   {"p_permutation_exact", c.perm.exact},
+                   {"p_permutation_min", c.perm.min_p},
+                   {"n_a", nb},
+                   {"n_b", na}};
+  if (checkpoint) j["checkpoint"] = *checkpoint;
+  j["p_welch"] = c.welch ? nlohmann::json(c.welch->p) : nlohmann::json();
+  return j;
+}
+
+nlohmann::json Reporter::run_data(const RunData& r) const {
+  const fs::path dir = opt_.dir / r.run->dir;
+  const std::int64_t w = exp_.report.window;
+  nlohmann::json j{{"name", r.run->name},
+                   {"label", r.run->setting},
+                   {"seed", r.run->seed},
+                   {"finished", r.finished},
+                   {"stopped_by_step_budget", r.stopped_by_step_budget()},
+                   {"target_episodes", r.n()},
+                   {"target_episodes_planned", r.run->config.target_episodes},
+                   {"selfplay_episodes", r.log.selfplay_episodes},
+                   {"env_steps", r.log.last_env_steps},
+                   {"env_step_budget", r.run->config.env_step_budget}};
+  const auto alice = experiments::summary_counter(dir, "alice_updates");
+  const auto bob = experiments::summary_counter(dir, "bob_updates");
+  j["updates"] = alice && bob ? nlohmann::json(*alice + *bob) : nlohmann::json();
+  j["wall_s"] = json_or_null(run_wall_seconds(dir));
+  double last = 0.0;
+  j["last_window_mean"] = window_mean(r.log.reward, r.n(), w, last) ? nlohmann::json(last) : nlohmann::json();
+  nlohmann::json cps = nlohmann::json::array();
+  for (std::int64_t c : checkpoints()) {
+    double v = 0.0;
+    if (!window_mean(r.log.reward, c, w, v)) continue;
+    cps.push_back({{"episode", c}, {"mean", v}, {"env_steps", r.log.env_steps[static_cast<std::size_t>(c - 1)]}});
+  }
+  j["checkpoints"] = std::move(cps);
+  const auto crossing = [&](double thr, std::int64_t win) {
+    const Crossing c = first_crossing(r.log.reward, win, thr, horizon_);
+    return c.reached ? nlohmann::json{{"episode", c.episode},
+                                      {"env_steps", r.log.env_steps[static_cast<std::size_t>(c.episode - 1)]}}
+                     : nlohmann::json();
+  };
+  if (r.n() > 0 && exp_.report.has_threshold) j["threshold_reached"] = crossing(exp_.report.threshold, w);
+  if (r.n() > 0 && exp_.report.has_solve_threshold) {
+    j["solved"] = crossing(exp_.report.solve_threshold, exp_.report.solve_window);
+  }
+  const fs::path log = experiments::run_log_path(dir);
+  j["log_sha256"] = r.log.exists ? nlohmann::json(decompressed_log_sha256(log)) : nlohmann::json();
+  return j;
+}
+
+nlohmann::json Reporter::label_data(const Group& g) const {
+  const std::int64_t w = exp_.report.window;
+  nlohmann::json j{{"setting", sp::to_string(g.setting)}, {"seeds", g.runs.size()}};
+  std::size_t finished = 0;
+  for (const RunData* r : g.runs) finished += r->finished ? 1 : 0;
+  j["finished"] = finished;
+  const auto ms_json = [](const std::vector<double>& v) {
+    if (v.empty()) return nlohmann::json{{"n", 0}};
+    const MeanStd ms = mean_std(v);
+    return nlohmann::json{{"n", v.size()},
+                          {"mean", ms.mean},
+                          {"std", ms.std},
+                          {"min", *std::min_element(v.begin(), v.end())},
+                          {"max", *std::max_element(v.begin(), v.end())},
+                          {"iqm", interquartile_mean(v)}};
+  };
+  nlohmann::json cps = nlohmann::json::array();
+  for (std::int64_t c : checkpoints()) {
+    nlohmann::json cj = ms_json(values_at(g, c, w));
+    cj["episode"] = c;
+    cps.push_back(std::move(cj));
+  }
+  j["checkpoints"] = std::move(cps);
+  std::vector<double> fin;
+  std::vector<double> steps;
+  for (const RunData* r : g.started()) {
+    double m = 0.0;
+    window_mean(r->log.reward, horizon_, w, m);
+    fin.push_back(m);
+    steps.push_back(static_cast<double>(r->log.last_env_steps));
+  }
+  nlohmann::json fj = ms_json(fin);
+  if (!fin.empty()) {
+    const Interval ci = bootstrap_ci(fin, Statistic::Mean, boot_);
+    fj["ci_lo"] = ci.lo;
+    fj["ci_hi"] = ci.hi;
+  }
+  j["final"] = std::move(fj);
+  j["env_steps"] = ms_json(steps);
+  if (exp_.report.has_solve_threshold && !g.started().empty()) {
+    std::int64_t solved = 0;
+    for (const RunData* r : g.started()) {
+      solved += first_crossing(r->log.reward, exp_.report.solve_window, exp_.report.solve_threshold, horizon_).reached;
+    }
+    const auto n = static_cast<std::int64_t>(g.started().size());
+    const Interval ci = wilson_interval(solved, n);
+    j["solved"] = {{"count", solved}, {"of", n}, {"wilson_lo", ci.lo}, {"wilson_hi", ci.hi}};
+  }
+  return j;
+}
+
+nlohmann::json Reporter::comparisons_data() const {
+  const std::int64_t w = exp_.report.window;
+  const auto find = [this](const std::string& label) -> const Group* {
+    for (const Group& g : groups_) {
+      if (g.label == label) return &g;
+    }
+    return nullptr;
+  };
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& [b, a] : pairs_) {
+    const Group* gb = find(b);
+    const Group* ga = find(a);
+    if (gb == nullptr || ga == nullptr) continue;
+    for (std::int64_t c : checkpoints()) {
+      const std::vector<double> vb = values_at(*gb, c, w), va = values_at(*ga, c, w);
+      if (vb.empty() || va.empty()) continue;
+      out.push_back(comparison_json("checkpoint", c, compare(b, vb, a, va, boot_), b, a, vb.size(), va.size()));
+    }
+    const auto final_values = [&](const Group& g) {
+      std::vector<double> v;
+      for (const RunData* r : g.started()) {
+        double m = 0.0;
+        window_mean(r->log.reward, horizon_, w, m);
+        v.push_back(m);
+      }
+      return v;
+    };
+    const std::vector<double> fb = final_values(*gb), fa = final_values(*ga);
+    if (!fb.empty() && !fa.empty()) {
+      out.push_back(comparison_json("final", std::nullopt, compare(b, fb, a, fa, boot_), b, a, fb.size(), fa.size()));
+    }
+  }
+  return out;
+}
+
+nlohmann::json Reporter::report_data() const {
+  nlohmann::json j{{"schema", "msp-report-data/1"}, {"experiment", exp_.name}, {"env", exp_.runs.front().config.env}};
+  j["report"] = {{"window", exp_.report.window},
+                 {"checkpoints", checkpoints()},
+                 {"resamples", opt_.resamples},
+                 {"seed", opt_.seed},
+                 {"finished_only", opt_.finished_only}};
+  if (exp_.report.has_threshold) j["report"]["threshold"] = exp_.report.threshold;
+  if (exp_.report.has_solve_threshold) {
+    j["report"]["solve_threshold"] = exp_.report.solve_threshold;
+    j["report"]["solve_window"] = exp_.report.solve_window;
+  }
+  j["horizon"] = horizon_;
+  j["runs"] = nlohmann::json::array();
+  std::vector<std::uint64_t> seeds;
+  for (const RunData& r : runs_) {
+    j["runs"].push_back(run_data(r));
+    if (std::find(seeds.begin(), seeds.end(), r.run->seed) == seeds.end()) seeds.push_back(r.run->seed);
+  }
+  std::sort(seeds.begin(), seeds.end());
+  j["seeds"] = seeds;
+  j["labels"] = nlohmann::json::object();
+  for (const Group& g : groups_) j["labels"][g.label] = label_data(g);
+  j["comparisons"] = comparisons_data();
+  return j;
 }
 
 }  // namespace

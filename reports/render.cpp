@@ -1,0 +1,406 @@
+#include "reports/render.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <optional>
+#include <regex>
+
+#include <fmt/core.h>
+
+#include "reports/error.h"
+
+namespace reports {
+
+namespace {
+
+using nlohmann::json;
+
+std::string render_trim(std::string_view s) {
+  std::size_t a = 0, b = s.size();
+  while (a < b && std::isspace(static_cast<unsigned char>(s[a]))) ++a;
+  while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1]))) --b;
+  return std::string(s.substr(a, b - a));
+}
+
+std::vector<std::string> split_on(std::string_view s, char sep) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  for (std::size_t i = 0; i <= s.size(); ++i) {
+    if (i == s.size() || s[i] == sep) {
+      out.push_back(render_trim(s.substr(start, i - start)));
+      start = i + 1;
+    }
+  }
+  return out;
+}
+
+/// A JSON scalar as the text a filter compares with (`[episode=300000]`).
+std::string scalar_text(const json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_number_integer() || v.is_number_unsigned()) return v.dump();
+  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
+  return v.dump();
+}
+
+/// What a placeholder's path has found so far: one value, or a list after `[*]`.
+struct Found {
+  std::vector<json> items;
+  bool list = false;
+};
+
+/// Walks `path` (Note [rendered pages]) from `root`.
+Found walk_path(const json& root, const std::string& path) {
+  Found f{{root}, false};
+  std::size_t i = 0;
+  const auto fail = [&](const std::string& why) -> RenderError {
+    return RenderError("'" + path + "': " + why);
+  };
+  while (i < path.size()) {
+    if (path[i] == '.') {
+      ++i;
+      continue;
+    }
+    if (path[i] == '[') {
+      const std::size_t close = path.find(']', i);
+      if (close == std::string::npos) throw fail("a '[' without its ']'");
+      const std::string sel = path.substr(i + 1, close - i - 1);
+      i = close + 1;
+      std::vector<json> next;
+      for (const json& item : f.items) {
+        if (!item.is_array()) throw fail("[" + sel + "] applied to something that is not a list");
+        if (sel == "*") {
+          next.insert(next.end(), item.begin(), item.end());
+        } else if (!sel.empty() && std::all_of(sel.begin(), sel.end(), [](char c) { return std::isdigit(c); })) {
+          const std::size_t n = std::stoul(sel);
+          if (n >= item.size()) throw fail("[" + sel + "] is past the list's " + std::to_string(item.size()));
+          next.push_back(item[n]);
+        } else {
+          std::vector<std::pair<std::string, std::string>> conds;
+          for (const std::string& c : split_on(sel, ',')) {
+            const auto eq = c.find('=');
+            if (eq == std::string::npos) throw fail("[" + sel + "]: expected key=value");
+            conds.emplace_back(render_trim(c.substr(0, eq)), render_trim(c.substr(eq + 1)));
+          }
+          const auto match = std::find_if(item.begin(), item.end(), [&](const json& e) {
+            return e.is_object() && std::all_of(conds.begin(), conds.end(), [&](const auto& kv) {
+                     return e.contains(kv.first) && scalar_text(e[kv.first]) == kv.second;
+                   });
+          });
+          if (match == item.end()) throw fail("no element matches [" + sel + "]");
+          next.push_back(*match);
+        }
+      }
+      f.list = f.list || sel == "*";
+      f.items = std::move(next);
+      continue;
+    }
+    std::size_t end = i;
+    while (end < path.size() && path[end] != '.' && path[end] != '[') ++end;
+    const std::string key = path.substr(i, end - i);
+    i = end;
+    for (json& item : f.items) {
+      if (!item.is_object() || !item.contains(key)) throw fail("no '" + key + "' here");
+      json v = item[key];
+      item = std::move(v);
+    }
+  }
+  return f;
+}
+
+double number_of(const json& v, const std::string& what) {
+  if (v.is_null()) throw RenderError(what + " is null in the data: the page cannot state it");
+  if (!v.is_number()) throw RenderError(what + " is not a number: " + v.dump());
+  return v.get<double>();
+}
+
+/// Thousands separators: 213264150 -> 213,264,150.
+std::string with_commas(long long v) {
+  std::string digits = std::to_string(v < 0 ? -v : v);
+  std::string out;
+  for (std::size_t k = 0; k < digits.size(); ++k) {
+    if (k > 0 && (digits.size() - k) % 3 == 0) out += ',';
+    out += digits[k];
+  }
+  return v < 0 ? "-" + out : out;
+}
+
+const std::regex& format_spec() {
+  static const std::regex re(R"(^(\+?)\.(\d)([fe])$)");
+  return re;
+}
+
+/// The value of an expression: a number, or text (a string of the data, or a formatted number).
+struct Evaluated {
+  std::optional<double> number;
+  std::string text;
+  bool formatted = false;
+};
+
+Evaluated evaluate(const std::string& expr, const RenderData& data) {
+  const std::vector<std::string> parts = split_on(expr, '|');
+  const std::string& ref = parts.front();
+  if (ref.rfind("page.", 0) == 0) {
+    const auto it = data.page.find(ref.substr(5));
+    if (it == data.page.end()) throw RenderError("'" + ref + "' is not one of the page's names");
+    if (parts.size() > 1) throw RenderError("'" + ref + "' takes no steps");
+    return {std::nullopt, it->second, true};
+  }
+  const auto colon = ref.find(':');
+  if (colon == std::string::npos) throw RenderError("'" + ref + "': expected ID:PATH");
+  const auto set = data.sets.find(ref.substr(0, colon));
+  if (set == data.sets.end()) throw RenderError("'" + ref + "': the page has no data set '" + ref.substr(0, colon) + "'");
+  Found f = walk_path(set->second, ref.substr(colon + 1));
+  Evaluated out;
+  std::vector<double> list;
+  if (f.list) {
+    for (const json& v : f.items) list.push_back(number_of(v, ref));
+  } else if (f.items.front().is_string()) {
+    out.text = f.items.front().get<std::string>();
+    out.formatted = true;
+  } else {
+    out.number = number_of(f.items.front(), ref);
+  }
+  for (std::size_t s = 1; s < parts.size(); ++s) {
+    const std::string& step = parts[s];
+    const auto need_list = [&] {
+      if (!f.list) throw RenderError("'" + expr + "': " + step + " needs a list ([*])");
+      if (list.empty() && step != "len") throw RenderError("'" + expr + "': " + step + " of an empty list");
+    };
+    const auto need_number = [&] {
+      if (f.list) throw RenderError("'" + expr + "': reduce the list (min, max, sum, mean, len) before " + step);
+      if (!out.number || out.formatted) throw RenderError("'" + expr + "': " + step + " needs a number");
+    };
+    std::smatch m;
+    if (step == "min" || step == "max" || step == "sum" || step == "mean" || step == "len") {
+      need_list();
+      double v = 0.0;
+      if (step == "min") v = *std::min_element(list.begin(), list.end());
+      if (step == "max") v = *std::max_element(list.begin(), list.end());
+      if (step == "sum" || step == "mean") {
+        for (double x : list) v += x;
+        if (step == "mean") v /= static_cast<double>(list.size());
+      }
+      if (step == "len") v = static_cast<double>(list.size());
+      out.number = v;
+      f.list = false;
+    } else if (step == "x100" || step == "div1e6" || step == "div1e3" || step == "neg" || step == "abs" ||
+               step == "round") {
+      need_number();
+      double& v = *out.number;
+      v = step == "x100" ? v * 100.0 : step == "div1e6" ? v / 1e6 : step == "div1e3" ? v / 1e3 : step == "neg" ? -v : step == "abs" ? std::fabs(v) : std::round(v);
+    } else if (step == "int" || step == "count") {
+      need_number();
+      const double v = *out.number;
+      if (v != std::floor(v)) throw RenderError("'" + expr + "': " + step + " of a value that is not whole: " + fmt::format("{}", v));
+      out.text = step == "int" ? fmt::format("{}", static_cast<long long>(v)) : with_commas(static_cast<long long>(v));
+      out.formatted = true;
+    } else if (std::regex_match(step, m, format_spec())) {
+      need_number();
+      const int decimals = m[2].str()[0] - '0';
+      const std::string body = m[3] == "f" ? fmt::format("{:.{}f}", *out.number, decimals)
+                                           : fmt::format("{:.{}e}", *out.number, decimals);
+      out.text = (m[1] == "+" && body.front() != '-') ? "+" + body : body;
+      out.formatted = true;
+    } else {
+      throw RenderError("'" + expr + "': unknown step '" + step + "'");
+    }
+  }
+  if (f.list) throw RenderError("'" + expr + "': a list needs min, max, sum, mean or len");
+  return out;
+}
+
+std::string text_of(const Evaluated& e, const std::string& expr) {
+  if (e.formatted) return e.text;
+  const double v = *e.number;
+  if (v == std::floor(v) && std::fabs(v) < 1e15) return fmt::format("{}", static_cast<long long>(v));
+  throw RenderError("'" + expr + "' is not a whole number: give it a format (.3f, +.2f, .2e)");
+}
+
+bool condition_holds(const std::string& cond, const RenderData& data) {
+  static const char* kOps[] = {" == ", " != ", " <= ", " >= ", " < ", " > "};
+  for (const char* op : kOps) {
+    const auto at = cond.find(op);
+    if (at == std::string::npos) continue;
+    const std::string left = cond.substr(0, at), right = render_trim(cond.substr(at + std::string(op).size()));
+    const Evaluated l = evaluate(left, data);
+    if (!l.number || l.formatted) throw RenderError("'" + cond + "': the left side must be a number (no format)");
+    double r = 0.0;
+    if (right.find(':') != std::string::npos) {
+      const Evaluated e = evaluate(right, data);
+      if (!e.number || e.formatted) throw RenderError("'" + cond + "': the right side must be a number");
+      r = *e.number;
+    } else {
+      std::size_t used = 0;
+      try {
+        r = std::stod(right, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != right.size()) throw RenderError("'" + cond + "': '" + right + "' is not a number");
+    }
+    const std::string o = render_trim(op);
+    const double a = *l.number;
+    return o == "==" ? a == r : o == "!=" ? a != r : o == "<=" ? a <= r : o == ">=" ? a >= r : o == "<" ? a < r : a > r;
+  }
+  throw RenderError("'" + cond + "': expected a comparison (==, !=, <, <=, >, >= with spaces around it)");
+}
+
+int line_at(std::string_view text, std::size_t pos) {
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(pos), '\n'));
+}
+
+}  // namespace
+
+std::string render_page(std::string_view tmpl, const RenderData& data, const std::string& what) {
+  std::string out;
+  std::size_t i = 0;
+  const auto fail = [&](std::size_t at, const std::string& why) {
+    return RenderError(fmt::format("{}:{}: {}", what, line_at(tmpl, at), why));
+  };
+  const auto tag_end = [&](std::size_t at) {
+    const std::size_t e = tmpl.find("}}", at);
+    if (e == std::string_view::npos) throw fail(at, "a '{{' without its '}}'");
+    return e;
+  };
+  while (i < tmpl.size()) {
+    const std::size_t open = tmpl.find("{{", i);
+    if (open == std::string_view::npos) {
+      out.append(tmpl.substr(i));
+      break;
+    }
+    out.append(tmpl.substr(i, open - i));
+    const std::size_t close = tag_end(open);
+    const std::string body = render_trim(tmpl.substr(open + 2, close - open - 2));
+    i = close + 2;
+    try {
+      if (body.rfind("#if ", 0) == 0) {
+        const std::size_t endif = tmpl.find("{{/if}}", i);
+        if (endif == std::string_view::npos) throw fail(open, "{{#if}} without {{/if}}");
+        const std::string_view inside = tmpl.substr(i, endif - i);
+        if (inside.find("{{#if") != std::string_view::npos) throw fail(open, "{{#if}} inside {{#if}}");
+        const std::size_t els = inside.find("{{else}}");
+        const std::string_view yes = inside.substr(0, els), no = els == std::string_view::npos ? "" : inside.substr(els + 8);
+        const bool holds = condition_holds(body.substr(4), data);
+        out += render_page(holds ? yes : no, data, what);
+        i = endif + 7;
+      } else if (body == "else" || body == "/if") {
+        throw fail(open, "{{" + body + "}} without {{#if}}");
+      } else {
+        out += text_of(evaluate(body, data), body);
+      }
+    } catch (const RenderError& e) {
+      const std::string msg = e.what();
+      if (msg.rfind(what + ":", 0) == 0) throw;
+      throw fail(open, msg);
+    }
+  }
+  return out;
+}
+
+std::vector<std::string> stray_numerals(std::string_view tmpl, const std::vector<std::string>& allowed) {
+  // Blank out what is not prose: placeholders, code spans, comments, link targets.
+  std::string prose(tmpl);
+  const auto blank = [&](std::size_t from, std::size_t to) {
+    for (std::size_t k = from; k < to && k < prose.size(); ++k) {
+      if (prose[k] != '\n') prose[k] = ' ';
+    }
+  };
+  const auto blank_between = [&](const std::string& open, const std::string& close, std::size_t keep_open) {
+    std::size_t at = 0;
+    while ((at = prose.find(open, at)) != std::string::npos) {
+      const std::size_t end = prose.find(close, at + open.size());
+      const std::size_t stop = end == std::string::npos ? prose.size() : end + close.size();
+      blank(at + keep_open, stop);
+      at = stop;
+    }
+  };
+  blank_between("{{", "}}", 0);
+  blank_between("<!--", "-->", 0);
+  blank_between("```", "```", 0);
+  blank_between("`", "`", 0);
+  blank_between("](", ")", 1);
+  std::vector<std::string> out;
+  static const std::regex numeral(R"(\d[\d.,x]*\d|\d)");
+  for (auto it = std::sregex_iterator(prose.begin(), prose.end(), numeral); it != std::sregex_iterator(); ++it) {
+    const std::string n = it->str();
+    if (std::find(allowed.begin(), allowed.end(), n) != allowed.end()) continue;
+    out.push_back(fmt::format("{}: {}", line_at(prose, static_cast<std::size_t>(it->position())), n));
+  }
+  return out;
+}
+
+namespace {
+
+/// The page's lines, each marked whether it lies in the provenance block.
+std::vector<std::pair<std::string, bool>> page_lines(std::string_view page) {
+  std::vector<std::pair<std::string, bool>> lines;
+  bool inside = false;
+  std::size_t start = 0;
+  while (start <= page.size()) {
+    std::size_t end = page.find('\n', start);
+    if (end == std::string_view::npos) end = page.size();
+    const std::string line(page.substr(start, end - start));
+    if (line.find("<!-- provenance -->") != std::string::npos) inside = true;
+    lines.emplace_back(line, inside);
+    if (line.find("<!-- /provenance -->") != std::string::npos) inside = false;
+    if (end == page.size()) break;
+    start = end + 1;
+  }
+  return lines;
+}
+
+std::vector<std::string> numbers_in(const std::string& line) {
+  static const std::regex number(R"([-+]?\d[\d,]*(\.\d+)?(e[-+]?\d+)?%?)");
+  std::vector<std::string> out;
+  for (auto it = std::sregex_iterator(line.begin(), line.end(), number); it != std::sregex_iterator(); ++it) {
+    out.push_back(it->str());
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string without_provenance(std::string_view page) {
+  std::string out;
+  bool marked = false;
+  for (const auto& [line, in_block] : page_lines(page)) {
+    if (in_block) {
+      if (!marked) out += "<!-- provenance -->\n";
+      marked = true;
+      continue;
+    }
+    marked = false;
+    out += line + "\n";
+  }
+  return out;
+}
+
+std::string first_difference(std::string_view committed, std::string_view rendered) {
+  std::vector<std::pair<int, std::string>> a, b;
+  int n = 0;
+  for (const auto& [line, in_block] : page_lines(committed)) {
+    ++n;
+    if (!in_block) a.emplace_back(n, line);
+  }
+  for (const auto& [line, in_block] : page_lines(rendered)) {
+    if (!in_block) b.emplace_back(0, line);
+  }
+  for (std::size_t k = 0; k < std::max(a.size(), b.size()); ++k) {
+    if (k >= a.size()) return fmt::format("after line {}: the rendered page goes on: '{}'", n, b[k].second);
+    if (k >= b.size()) return fmt::format("line {}: the rendered page ends before '{}'", a[k].first, a[k].second);
+    if (a[k].second == b[k].second) continue;
+    const std::vector<std::string> na = numbers_in(a[k].second), nb = numbers_in(b[k].second);
+    for (std::size_t t = 0; t < std::min(na.size(), nb.size()); ++t) {
+      if (na[t] != nb[t]) {
+        return fmt::format("line {}: the page says {} where its data gives {}: '{}'", a[k].first, na[t], nb[t],
+                           a[k].second);
+      }
+    }
+    return fmt::format("line {}: the page says '{}' where the rendering says '{}'", a[k].first, a[k].second,
+                       b[k].second);
+  }
+  return "";
+}
+
+}  // namespace reports

@@ -1,0 +1,151 @@
+// `msp reproduce`: --check on the committed pages, a changed number named,
+// a stray numeral refused, --plan's costs, and the CI page regenerated from
+// a fresh run equal to the committed one outside its provenance block, with a
+// perturbed log changing it (issue 28).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include "cli/cli_util.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using msp_cli_test::q;
+using msp_cli_test::run_msp;
+using msp_cli_test::ScratchDir;
+using msp_cli_test::slurp;
+using msp_cli_test::source_dir;
+
+const char* kSmokePage = "docs/results/reproduce-smoke.md";
+
+/// A copy of the repository's CI page, its template, data, configuration and
+/// a manifest of that page alone, under `root`.
+void copy_smoke_page(const fs::path& root) {
+  const fs::path src = source_dir();
+  for (const char* p : {"docs/results/reproduce-smoke.md", "docs/results/templates/reproduce-smoke.md",
+                        "docs/results/reproduce-smoke/report-data.json", "configs/reproduce-smoke.toml"}) {
+    fs::create_directories((root / p).parent_path());
+    fs::copy_file(src / p, root / p);
+  }
+  msp_cli_test::write(root / "docs/results/manifest.toml",
+                      "[[page]]\npage = \"docs/results/reproduce-smoke.md\"\n"
+                      "template = \"docs/results/templates/reproduce-smoke.md\"\nliterals = [\"0.05\"]\n"
+                      "[[page.data]]\nid = \"d\"\nconfig = \"configs/reproduce-smoke.toml\"\n"
+                      "report = \"docs/results/reproduce-smoke\"\n");
+}
+
+std::string check_args(const fs::path& root) {
+  return "reproduce --check --root " + q(root) + " --manifest " + q(root / "docs/results/manifest.toml");
+}
+
+/// The page's text without the lines of its provenance block.
+std::string outside_provenance(const std::string& page) {
+  std::string out, line;
+  std::istringstream in(page);
+  bool inside = false;
+  while (std::getline(in, line)) {
+    if (line.find("<!-- provenance -->") != std::string::npos) inside = true;
+    if (!inside) out += line + "\n";
+    if (line.find("<!-- /provenance -->") != std::string::npos) inside = false;
+  }
+  return out;
+}
+
+TEST(ReproduceCli, CheckPassesOnEveryCommittedPage) {
+  const fs::path root = source_dir();
+  const auto r = run_msp(check_args(root));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("reproduce-smoke.md: every number is its data's"), std::string::npos) << r.err;
+}
+
+TEST(ReproduceCli, CheckNamesTheFirstNumberThatDiffers) {
+  ScratchDir dir("reproduce-changed");
+  copy_smoke_page(dir.path());
+  ASSERT_EQ(run_msp(check_args(dir.path())).code, 0);
+  // Change the first decimal number of the page's body by one in its last digit.
+  const fs::path page = dir.path() / kSmokePage;
+  std::string text = slurp(page);
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(text, m, std::regex(R"(-\d\.\d\d\d)")));
+  const std::string original = m.str();
+  std::string changed = original;
+  changed.back() = changed.back() == '9' ? '0' : static_cast<char>(changed.back() + 1);
+  const auto pos = static_cast<std::size_t>(m.position());
+  const auto line = 1 + std::count(text.begin(), text.begin() + m.position(), '\n');
+  text.replace(pos, original.size(), changed);
+  msp_cli_test::write(page, text);
+  const auto r = run_msp(check_args(dir.path()));
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("reproduce-smoke.md:" + std::to_string(line) + ": the page says " + changed +
+                       " where its data gives " + original),
+            std::string::npos)
+      << r.err;
+}
+
+TEST(ReproduceCli, ANumeralTypedIntoATemplateIsRefused) {
+  ScratchDir dir("reproduce-stray");
+  copy_smoke_page(dir.path());
+  const fs::path tmpl = dir.path() / "docs/results/templates/reproduce-smoke.md";
+  msp_cli_test::write(tmpl, slurp(tmpl) + "\nSelf-play wins by 0.42.\n");
+  const auto r = run_msp(check_args(dir.path()));
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("0.42 is a numeral outside a placeholder"), std::string::npos) << r.err;
+}
+
+TEST(ReproduceCli, PlanListsEveryPageWithItsCost) {
+  const fs::path root = source_dir();
+  const auto r = run_msp("reproduce --plan --root " + q(root) + " --manifest " + q(root / "docs/results/manifest.toml"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("docs/results/reproduce-smoke.md (rendered from data)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("configs/reproduce-smoke.toml (4 runs)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(4 of 4 runs timed)"), std::string::npos) << r.out;
+  for (const char* page : {"paper-mazebase.md", "paper-acrobot.md", "paper-claims.md", "ablation.md",
+                           "positive-controls.md", "README.md"}) {
+    EXPECT_NE(r.out.find(page), std::string::npos) << page << "\n" << r.out;
+  }
+  EXPECT_NE(run_msp("reproduce --plan --check").code, 0);
+  EXPECT_EQ(run_msp("reproduce no-such-page.md --plan --root " + q(root) + " --manifest " +
+                    q(root / "docs/results/manifest.toml"))
+                .code,
+            2);
+}
+
+TEST(ReproduceCli, AFreshRunRendersTheCommittedPageAndAPerturbedLogChangesIt) {
+  ScratchDir dir("reproduce-fresh");
+  const fs::path root = source_dir();
+  const fs::path runs = dir.path() / "runs", pages = dir.path() / "pages";
+  const auto r = run_msp("reproduce " + std::string(kSmokePage) + " --root " + q(root) + " --manifest " +
+                         q(root / "docs/results/manifest.toml") + " --runs " + q(runs) + " --page-out " + q(pages) +
+                         " --no-figures -q -j 2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string fresh = slurp(pages / "reproduce-smoke.md");
+  ASSERT_FALSE(fresh.empty());
+  EXPECT_EQ(outside_provenance(fresh), outside_provenance(slurp(root / kSmokePage)));
+  EXPECT_NE(fresh.find("<!-- provenance -->"), std::string::npos);
+
+  // One reward of the last window of one run, changed in its log: the report
+  // data and so the rendered page change, and --check against it names it.
+  const fs::path run = runs / "reproduce-smoke/runs/no-selfplay/seed-1";
+  std::string log = msp_cli_test::log_text(run);
+  const std::string last = "{\"kind\":\"target\",\"episode\":4000,\"reward\":";
+  const auto at = log.find(last);
+  ASSERT_NE(at, std::string::npos);
+  const auto end = log.find(',', at + last.size());
+  log.replace(at + last.size(), end - at - last.size(), "0.0");
+  fs::remove(msp_cli_test::log_file(run));
+  msp_cli_test::write(run / "log.jsonl", log);
+  ASSERT_EQ(run_msp("report " + q(runs / "reproduce-smoke") + " --no-figures -q").code, 0);
+  ScratchDir other("reproduce-perturbed");
+  copy_smoke_page(other.path());
+  fs::copy_file(runs / "reproduce-smoke/report-data.json",
+                other.path() / "docs/results/reproduce-smoke/report-data.json", fs::copy_options::overwrite_existing);
+  const auto c = run_msp(check_args(other.path()));
+  EXPECT_EQ(c.code, 1) << c.err;
+  EXPECT_NE(c.err.find("the page says"), std::string::npos) << c.err;
+}
+
+}  // namespace

@@ -1,0 +1,107 @@
+// reports/render: placeholders, steps, conditions, the numeral rule, the
+// provenance block and the check's first difference (Note [rendered pages]).
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "reports/error.h"
+#include "reports/render.h"
+
+namespace {
+
+using reports::RenderData;
+using reports::RenderError;
+
+RenderData sample_data() {
+  RenderData d;
+  d.sets["d"] = nlohmann::json::parse(R"({
+    "horizon": 213264150,
+    "labels": {"no-selfplay": {"final": {"mean": -3.98012, "std": 0.0178, "n": 10}, "solved": {"count": 0, "of": 10}}},
+    "runs": [{"name": "a/seed-1", "seed": 1, "wall_s": 45.25}, {"name": "a/seed-2", "seed": 2, "wall_s": 527.5}],
+    "comparisons": [{"where": "final", "a": "x", "b": "y", "diff": 0.0772, "p": 0.0031},
+                    {"where": "checkpoint", "checkpoint": 100000, "a": "x", "b": "y", "diff": -0.5}],
+    "missing": null,
+    "name": "control"
+  })");
+  d.page["commit"] = "abc123";
+  return d;
+}
+
+std::string render(const std::string& t) { return reports::render_page(t, sample_data(), "t.md"); }
+
+TEST(Render, FormatsNumbersAsTheirStepsSay) {
+  EXPECT_EQ(render("{{d:labels.no-selfplay.final.mean | .3f}} ± {{ d:labels.no-selfplay.final.std | .3f }}"),
+            "-3.980 ± 0.018");
+  EXPECT_EQ(render("{{d:horizon | count}} steps, {{d:horizon | div1e6 | .1f}}M, {{d:horizon}}"),
+            "213,264,150 steps, 213.3M, 213264150");
+  EXPECT_EQ(render("{{d:comparisons[where=final].diff | +.3f}} and {{d:comparisons[checkpoint=100000].diff | +.2f}}"),
+            "+0.077 and -0.50");
+  EXPECT_EQ(render("{{d:comparisons[0].p | x100 | .1f}}%, {{d:comparisons[0].p | .1e}}"), "0.3%, 3.1e-03");
+  EXPECT_EQ(render("{{d:labels.no-selfplay.solved.count}} of {{d:labels.no-selfplay.solved.of}}"), "0 of 10");
+  EXPECT_EQ(render("{{d:name}} at {{page.commit}}"), "control at abc123");
+}
+
+TEST(Render, ListsAreReducedBeforeTheyAreFormatted) {
+  EXPECT_EQ(render("{{d:runs[*].wall_s | min | .0f}}-{{d:runs[*].wall_s | max | .0f}} s"), "45-528 s");
+  EXPECT_EQ(render("{{d:runs[*].seed | len}} runs, {{d:runs[*].wall_s | sum | .2f}} s, mean {{d:runs[*].wall_s | mean | round}}"),
+            "2 runs, 572.75 s, mean 286");
+  EXPECT_EQ(render("seed {{d:runs[name=a/seed-2].seed}}"), "seed 2");
+  EXPECT_THROW(render("{{d:runs[*].wall_s | .1f}}"), RenderError);
+  EXPECT_THROW(render("{{d:runs[*].wall_s}}"), RenderError);
+}
+
+TEST(Render, ConditionsDecideTheVerdictWord) {
+  EXPECT_EQ(render("{{#if d:comparisons[where=final].p < 0.05}}supported{{else}}not supported{{/if}}."), "supported.");
+  EXPECT_EQ(render("{{#if d:comparisons[where=final].p >= 0.05}}null{{else}}an effect of {{d:comparisons[0].diff | .2f}}{{/if}}"),
+            "an effect of 0.08");
+  EXPECT_EQ(render("{{#if d:labels.no-selfplay.solved.count == 0}}none solves{{/if}}"), "none solves");
+  EXPECT_EQ(render("{{#if d:runs[*].seed | len > 3}}many{{/if}}"), "");
+  EXPECT_EQ(render("{{#if d:runs[*].wall_s | max > d:runs[*].wall_s | min}}spread{{/if}}"), "spread");
+}
+
+TEST(Render, WhatTheDataDoesNotHaveIsAnErrorNamingTheLine) {
+  try {
+    render("line one\n{{d:labels.memory.final.mean | .3f}}");
+    FAIL() << "no error";
+  } catch (const RenderError& e) {
+    EXPECT_NE(std::string(e.what()).find("t.md:2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("memory"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(render("{{d:missing | .3f}}"), RenderError);                  // null
+  EXPECT_THROW(render("{{d:labels.no-selfplay.final.mean}}"), RenderError);  // a fraction needs a format
+  EXPECT_THROW(render("{{d:horizon | bogus}}"), RenderError);
+  EXPECT_THROW(render("{{e:horizon}}"), RenderError);
+  EXPECT_THROW(render("{{d:comparisons[where=none].diff | .3f}}"), RenderError);
+  EXPECT_THROW(render("{{d:runs[5].seed}}"), RenderError);
+  EXPECT_THROW(render("{{d:horizon"), RenderError);
+  EXPECT_THROW(render("{{#if d:horizon > 1}}open"), RenderError);
+  EXPECT_THROW(render("{{#if d:horizon ~ 1}}x{{/if}}"), RenderError);
+  EXPECT_THROW(render("{{page.nothing}}"), RenderError);
+  EXPECT_THROW(render("{{d:labels.no-selfplay.final.mean | count}}"), RenderError);  // not whole
+}
+
+TEST(Render, StrayNumeralsAreFoundOutsidePlaceholdersCodeLinksAndComments) {
+  const std::string t =
+      "Ten seeds, {{d:horizon | count}} steps, `configs/x-10.toml`, [report](r/seed-9/report.md), <!-- 2026 -->\n"
+      "a 6x6 map, arXiv 1805.11016, and 0.018 typed by hand\n```\nmsp -j 2\n```\n";
+  const std::vector<std::string> stray = reports::stray_numerals(t, {"6x6", "1805.11016"});
+  ASSERT_EQ(stray.size(), 1u);
+  EXPECT_EQ(stray[0], "2: 0.018");
+  EXPECT_EQ(reports::stray_numerals("{{#if d:x < 0.05}}y{{/if}} at the 0.05 level", {"0.05"}).size(), 0u);
+  EXPECT_EQ(reports::stray_numerals("Table 2", {}).size(), 1u);
+}
+
+TEST(Render, TheProvenanceBlockIsLeftOutOfTheComparison) {
+  const std::string a = "# P\n\nvalue -3.980 here\n<!-- provenance -->\ncommit abc, 12.5 s\n<!-- /provenance -->\nend\n";
+  const std::string b = "# P\n\nvalue -3.980 here\n<!-- provenance -->\ncommit def, 13.1 s\n<!-- /provenance -->\nend\n";
+  EXPECT_EQ(reports::first_difference(a, b), "");
+  EXPECT_EQ(reports::without_provenance(a), reports::without_provenance(b));
+  const std::string c = "# P\n\nvalue -3.981 here\n<!-- provenance -->\ncommit def\n<!-- /provenance -->\nend\n";
+  EXPECT_EQ(reports::first_difference(a, c), "line 3: the page says -3.980 where its data gives -3.981: 'value -3.980 here'");
+  EXPECT_NE(reports::first_difference(a, "# P\n\nvalue -3.980 there\n").find("line 3"), std::string::npos);
+  EXPECT_NE(reports::first_difference(a + "more\n", a).find("line 8: the page says 'more'"), std::string::npos);
+}
+
+}  // namespace
