@@ -53,9 +53,7 @@ struct Found {
 Found walk_path(const json& root, const std::string& path) {
   Found f{{root}, false};
   std::size_t i = 0;
-  const auto fail = [&](const std::string& why) -> RenderError {
-    return RenderError("'" + path + "': " + why);
-  };
+  const auto fail = [&](const std::string& why) -> RenderError { return RenderError("'" + path + "': " + why); };
   while (i < path.size()) {
     if (path[i] == '.') {
       ++i;
@@ -149,7 +147,8 @@ Evaluated evaluate(const std::string& expr, const RenderData& data) {
   const auto colon = ref.find(':');
   if (colon == std::string::npos) throw RenderError("'" + ref + "': expected ID:PATH");
   const auto set = data.sets.find(ref.substr(0, colon));
-  if (set == data.sets.end()) throw RenderError("'" + ref + "': the page has no data set '" + ref.substr(0, colon) + "'");
+  if (set == data.sets.end())
+    throw RenderError("'" + ref + "': the page has no data set '" + ref.substr(0, colon) + "'");
   Found f = walk_path(set->second, ref.substr(colon + 1));
   Evaluated out;
   std::vector<double> list;
@@ -188,18 +187,24 @@ Evaluated evaluate(const std::string& expr, const RenderData& data) {
                step == "round") {
       need_number();
       double& v = *out.number;
-      v = step == "x100" ? v * 100.0 : step == "div1e6" ? v / 1e6 : step == "div1e3" ? v / 1e3 : step == "neg" ? -v : step == "abs" ? std::fabs(v) : std::round(v);
+      v = step == "x100"     ? v * 100.0
+          : step == "div1e6" ? v / 1e6
+          : step == "div1e3" ? v / 1e3
+          : step == "neg"    ? -v
+          : step == "abs"    ? std::fabs(v)
+                             : std::round(v);
     } else if (step == "int" || step == "count") {
       need_number();
       const double v = *out.number;
-      if (v != std::floor(v)) throw RenderError("'" + expr + "': " + step + " of a value that is not whole: " + fmt::format("{}", v));
+      if (v != std::floor(v))
+        throw RenderError("'" + expr + "': " + step + " of a value that is not whole: " + fmt::format("{}", v));
       out.text = step == "int" ? fmt::format("{}", static_cast<long long>(v)) : with_commas(static_cast<long long>(v));
       out.formatted = true;
     } else if (std::regex_match(step, m, format_spec())) {
       need_number();
       const int decimals = m[2].str()[0] - '0';
-      const std::string body = m[3] == "f" ? fmt::format("{:.{}f}", *out.number, decimals)
-                                           : fmt::format("{:.{}e}", *out.number, decimals);
+      const std::string body =
+          m[3] == "f" ? fmt::format("{:.{}f}", *out.number, decimals) : fmt::format("{:.{}e}", *out.number, decimals);
       out.text = (m[1] == "+" && body.front() != '-') ? "+" + body : body;
       out.formatted = true;
     } else {
@@ -280,7 +285,8 @@ std::string render_page(std::string_view tmpl, const RenderData& data, const std
         const std::string_view inside = tmpl.substr(i, endif - i);
         if (inside.find("{{#if") != std::string_view::npos) throw fail(open, "{{#if}} inside {{#if}}");
         const std::size_t els = inside.find("{{else}}");
-        const std::string_view yes = inside.substr(0, els), no = els == std::string_view::npos ? "" : inside.substr(els + 8);
+        const std::string_view yes = inside.substr(0, els),
+                               no = els == std::string_view::npos ? "" : inside.substr(els + 8);
         const bool holds = condition_holds(body.substr(4), data);
         out += render_page(holds ? yes : no, data, what);
         i = endif + 7;

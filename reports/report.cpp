@@ -2401,7 +2401,8 @@ nlohmann::json Reporter::run_data(const RunData& r) const {
                    {"target_episodes_planned", r.run->config.target_episodes},
                    {"selfplay_episodes", r.log.selfplay_episodes},
                    {"env_steps", r.log.last_env_steps},
-                   {"env_step_budget", r.run->config.env_step_budget}};
+                   {"env_step_budget", r.run->config.env_step_budget},
+                   {"target_max_steps", r.run->config.target_max_steps}};
   const auto alice = experiments::summary_counter(dir, "alice_updates");
   const auto bob = experiments::summary_counter(dir, "bob_updates");
   j["updates"] = alice && bob ? nlohmann::json(*alice + *bob) : nlohmann::json();

@@ -8,8 +8,8 @@
 
 #include <fmt/core.h>
 #include <fmt/ranges.h>
-#include <nlohmann/json.hpp>
 #include <toml++/toml.h>
+#include <nlohmann/json.hpp>
 
 #include "experiments/experiment.h"
 #include "experiments/runner.h"
@@ -123,7 +123,8 @@ Manifest load_manifest(const fs::path& file, const fs::path& root) {
         const toml::table* dt = n.as_table();
         if (dt == nullptr) throw RenderError(where + ": [[page.data]] must be tables");
         p.data.push_back(load_data_set(*dt, where + " (" + p.page.string() + ")"));
-        if (!ids.insert(p.data.back().id).second) throw RenderError(where + ": data id '" + p.data.back().id + "' twice");
+        if (!ids.insert(p.data.back().id).second)
+          throw RenderError(where + ": data id '" + p.data.back().id + "' twice");
       }
     }
     m.pages.push_back(std::move(p));
@@ -143,7 +144,8 @@ std::vector<const ResultsPage*> select_pages(const Manifest& m, const std::vecto
       return p.page == want || p.page.filename() == want || (m.root / p.page).lexically_normal() == want ||
              fs::weakly_canonical(m.root / p.page) == fs::weakly_canonical(want);
     });
-    if (it == m.pages.end()) throw RenderError("'" + n + "' is not a page of the manifest (msp reproduce --plan lists them)");
+    if (it == m.pages.end())
+      throw RenderError("'" + n + "' is not a page of the manifest (msp reproduce --plan lists them)");
     out.push_back(&*it);
   }
   return out;
@@ -160,9 +162,10 @@ std::string render_from(const Manifest& m, const ResultsPage& p, const std::vect
   const std::string text = io::read_file(tmpl);
   const std::vector<std::string> stray = stray_numerals(text, p.literals);
   if (!stray.empty()) {
-    throw RenderError(fmt::format("{}:{} is a numeral outside a placeholder (type it as data, or list it in the "
-                                  "manifest's literals if it is a name, not a result)",
-                                  p.tmpl.string(), stray.front()));
+    throw RenderError(
+        fmt::format("{}:{} is a numeral outside a placeholder (type it as data, or list it in the "
+                    "manifest's literals if it is a name, not a result)",
+                    p.tmpl.string(), stray.front()));
   }
   return render_page(text, data, p.tmpl.string());
 }
@@ -219,7 +222,8 @@ std::string plan_pages(const Manifest& m, const std::vector<const ResultsPage*>&
         }
         if (timed > 0) {
           if (counted.insert(d.config).second) total_s += s;
-          cost = fmt::format("{:.2f} CPU-hours ({:.0f} CPU-s) measured ({} of {} runs timed)", s / 3600.0, s, timed, runs);
+          cost =
+              fmt::format("{:.2f} CPU-hours ({:.0f} CPU-s) measured ({} of {} runs timed)", s / 3600.0, s, timed, runs);
         } else {
           cost = "not measured (no wall times in its data)";
         }
@@ -231,7 +235,9 @@ std::string plan_pages(const Manifest& m, const std::vector<const ResultsPage*>&
     }
   }
   out += fmt::format("In all (each experiment once): {:.2f} CPU-hours measured", total_s / 3600.0);
-  out += unmeasured > 0 ? fmt::format(", and {} experiment{} not yet measured.\n", unmeasured, unmeasured == 1 ? "" : "s") : ".\n";
+  out += unmeasured > 0
+             ? fmt::format(", and {} experiment{} not yet measured.\n", unmeasured, unmeasured == 1 ? "" : "s")
+             : ".\n";
   return out;
 }
 
@@ -253,7 +259,8 @@ std::map<std::string, std::string> page_names(const fs::path& root, const std::s
 int reproduce_pages(const Manifest& m, const std::vector<const ResultsPage*>& pages, const ReproduceOptions& o) {
   for (const ResultsPage* p : pages) {
     if (!p->rendered()) {
-      throw RenderError(p->page.string() + " is typed by hand (no template in the manifest): it cannot be rendered yet");
+      throw RenderError(p->page.string() +
+                        " is typed by hand (no template in the manifest): it cannot be rendered yet");
     }
   }
   bool pending = false;

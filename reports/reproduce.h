@@ -60,8 +60,7 @@ std::vector<const ResultsPage*> select_pages(const Manifest& m, const std::vecto
 /// A rendered page's text from the data sets found under `data_root(set)`:
 /// `report_dir(set)/report-data.json` for each of the page's sets.
 /// `page_names` fills {{page.NAME}}.
-std::string render_from(const Manifest& m, const ResultsPage& p,
-                        const std::vector<std::filesystem::path>& report_dirs,
+std::string render_from(const Manifest& m, const ResultsPage& p, const std::vector<std::filesystem::path>& report_dirs,
                         const std::map<std::string, std::string>& page_names);
 
 /// What `--check` found on one page.

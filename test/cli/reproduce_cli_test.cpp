@@ -98,7 +98,8 @@ TEST(ReproduceCli, ANumeralTypedIntoATemplateIsRefused) {
 
 TEST(ReproduceCli, PlanListsEveryPageWithItsCost) {
   const fs::path root = source_dir();
-  const auto r = run_msp("reproduce --plan --root " + q(root) + " --manifest " + q(root / "docs/results/manifest.toml"));
+  const auto r =
+      run_msp("reproduce --plan --root " + q(root) + " --manifest " + q(root / "docs/results/manifest.toml"));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("docs/results/reproduce-smoke.md (rendered from data)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("configs/reproduce-smoke.toml (4 runs)"), std::string::npos) << r.out;

@@ -45,7 +45,8 @@ TEST(Render, FormatsNumbersAsTheirStepsSay) {
 
 TEST(Render, ListsAreReducedBeforeTheyAreFormatted) {
   EXPECT_EQ(render("{{d:runs[*].wall_s | min | .0f}}-{{d:runs[*].wall_s | max | .0f}} s"), "45-528 s");
-  EXPECT_EQ(render("{{d:runs[*].seed | len}} runs, {{d:runs[*].wall_s | sum | .2f}} s, mean {{d:runs[*].wall_s | mean | round}}"),
+  EXPECT_EQ(render("{{d:runs[*].seed | len}} runs, {{d:runs[*].wall_s | sum | .2f}} s, mean {{d:runs[*].wall_s | mean "
+                   "| round}}"),
             "2 runs, 572.75 s, mean 286");
   EXPECT_EQ(render("seed {{d:runs[name=a/seed-2].seed}}"), "seed 2");
   EXPECT_THROW(render("{{d:runs[*].wall_s | .1f}}"), RenderError);
@@ -54,7 +55,8 @@ TEST(Render, ListsAreReducedBeforeTheyAreFormatted) {
 
 TEST(Render, ConditionsDecideTheVerdictWord) {
   EXPECT_EQ(render("{{#if d:comparisons[where=final].p < 0.05}}supported{{else}}not supported{{/if}}."), "supported.");
-  EXPECT_EQ(render("{{#if d:comparisons[where=final].p >= 0.05}}null{{else}}an effect of {{d:comparisons[0].diff | .2f}}{{/if}}"),
+  EXPECT_EQ(render("{{#if d:comparisons[where=final].p >= 0.05}}null{{else}}an effect of {{d:comparisons[0].diff | "
+                   ".2f}}{{/if}}"),
             "an effect of 0.08");
   EXPECT_EQ(render("{{#if d:labels.no-selfplay.solved.count == 0}}none solves{{/if}}"), "none solves");
   EXPECT_EQ(render("{{#if d:runs[*].seed | len > 3}}many{{/if}}"), "");
@@ -94,12 +96,15 @@ TEST(Render, StrayNumeralsAreFoundOutsidePlaceholdersCodeLinksAndComments) {
 }
 
 TEST(Render, TheProvenanceBlockIsLeftOutOfTheComparison) {
-  const std::string a = "# P\n\nvalue -3.980 here\n<!-- provenance -->\ncommit abc, 12.5 s\n<!-- /provenance -->\nend\n";
-  const std::string b = "# P\n\nvalue -3.980 here\n<!-- provenance -->\ncommit def, 13.1 s\n<!-- /provenance -->\nend\n";
+  const std::string a =
+      "# P\n\nvalue -3.980 here\n<!-- provenance -->\ncommit abc, 12.5 s\n<!-- /provenance -->\nend\n";
+  const std::string b =
+      "# P\n\nvalue -3.980 here\n<!-- provenance -->\ncommit def, 13.1 s\n<!-- /provenance -->\nend\n";
   EXPECT_EQ(reports::first_difference(a, b), "");
   EXPECT_EQ(reports::without_provenance(a), reports::without_provenance(b));
   const std::string c = "# P\n\nvalue -3.981 here\n<!-- provenance -->\ncommit def\n<!-- /provenance -->\nend\n";
-  EXPECT_EQ(reports::first_difference(a, c), "line 3: the page says -3.980 where its data gives -3.981: 'value -3.980 here'");
+  EXPECT_EQ(reports::first_difference(a, c),
+            "line 3: the page says -3.980 where its data gives -3.981: 'value -3.980 here'");
   EXPECT_NE(reports::first_difference(a, "# P\n\nvalue -3.980 there\n").find("line 3"), std::string::npos);
   EXPECT_NE(reports::first_difference(a + "more\n", a).find("line 8: the page says 'more'"), std::string::npos);
 }
