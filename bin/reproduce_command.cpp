@@ -32,7 +32,8 @@ int run_check(const reports::Manifest& m, const std::vector<const reports::Resul
   for (const reports::PageCheck& c : reports::check_pages(m, pages)) {
     if (!c.rendered) {
       ++typed;
-      if (!quiet) std::cerr << fmt::format("msp: reproduce: {}: typed by hand, not rendered from data yet\n", c.page.string());
+      if (!quiet)
+        std::cerr << fmt::format("msp: reproduce: {}: typed by hand, not rendered from data yet\n", c.page.string());
       continue;
     }
     ++checked;
@@ -45,13 +46,17 @@ int run_check(const reports::Manifest& m, const std::vector<const reports::Resul
   }
   if (!first.empty()) throw Exit{kMismatch, "reproduce --check: " + first};
   if (!quiet) {
-    std::cerr << fmt::format("msp: reproduce --check: {} rendered pages agree with their committed data; {} typed by hand\n",
-                             checked, typed);
+    std::cerr << fmt::format(
+        "msp: reproduce --check: {} rendered pages agree with their committed data; {} typed by hand\n", checked,
+        typed);
   }
   return 0;
 }
 
 void run_reproduce(ReproduceArgs& a) {
+  if (a.options.from_data && (a.check || a.plan)) {
+    throw Exit{kBadInput, "reproduce: --from-data renders pages; --check and --plan only read them"};
+  }
   if (a.check && a.plan) throw Exit{kBadInput, "reproduce: --check and --plan are two questions: ask one"};
   reports::Manifest m;
   std::vector<const reports::ResultsPage*> pages;
@@ -108,6 +113,8 @@ void add_reproduce_command(CLI::App& app) {
       ->allow_extra_args(false);
   cmd->add_flag("--wait", args->options.start.wait, "slurm: wait for the array, then report and render");
   cmd->add_flag("--no-figures", args->no_figures, "Report without running gnuplot");
+  cmd->add_flag("--from-data", args->options.from_data,
+                "Run nothing: render the pages from their committed report data (after editing a template)");
   cmd->add_flag("--quiet,-q", args->options.start.quiet, "No progress display");
   cmd->footer(
       "Examples:\n"
@@ -115,6 +122,7 @@ void add_reproduce_command(CLI::App& app) {
       "  msp reproduce --plan                           # what each page rests on, and its CPU-hours\n"
       "  msp reproduce docs/results/reproduce-smoke.md  # run, report and render one page in place\n"
       "  msp reproduce PAGE --runs /scratch/r --page-out /tmp/pages   # leave the repository alone\n"
+      "  msp reproduce docs/results/equal-experience.md --from-data    # re-render after editing its template\n"
       "The manifest (docs/results/manifest.toml) lists every page with the experiments and labels it rests\n"
       "on; a page is rendered from the report-data.json that `msp report` writes (docs/reproduce.md).\n"
       "Exit codes: 0 done, 1 --check found a number that differs, 2 bad input (a malformed manifest or\n"

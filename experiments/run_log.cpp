@@ -310,6 +310,8 @@ RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
           }
           log.reward.push_back(reward->get<double>());
           log.env_steps.push_back(es);
+          const auto solved = j.find("solved");
+          if (solved != j.end() && solved->is_boolean() && solved->get<bool>()) ++log.target_solved;
         }
       });
   log.exists = lines.exists;

@@ -104,6 +104,7 @@ struct RunLog {
   std::vector<double> reward;           ///< target reward of episode i + 1
   std::vector<std::int64_t> env_steps;  ///< env_steps after target episode i + 1 (self-play included)
   std::int64_t selfplay_episodes = 0;   ///< self-play lines seen
+  std::int64_t target_solved = 0;       ///< target episodes whose line says "solved": true (the env's goal reached)
   std::vector<SelfPlayEntry> selfplay;  ///< the self-play lines that carry tA, tB, rA, rB, success
   std::int64_t last_env_steps = 0;      ///< the largest env_steps of any line
   bool partial_tail = false;            ///< an unterminated last line was skipped (a run being written)

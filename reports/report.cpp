@@ -2342,7 +2342,8 @@ void Reporter::link_scripts_instead(std::string& md, const PlotError& error) {
 // an experiment is a value here, written only by `msp report`, never by hand.
 // It holds, per run, the counts (target and self-play episodes, environment
 // steps, updates, wall time), the windowed mean and the environment steps at
-// each checkpoint and the threshold crossings; per label, the seeds' mean and
+// each checkpoint, the target episodes that reached the environment's goal
+// (a line's "solved") and the threshold crossings; per label, the seeds' mean and
 // spread at each checkpoint and at the horizon, and the solved count with its
 // interval; the comparisons of report.compare's pairs; and the SHA-256 of
 // each decompressed log it read, so that a page names the exact data behind
@@ -2400,6 +2401,7 @@ nlohmann::json Reporter::run_data(const RunData& r) const {
                    {"target_episodes", r.n()},
                    {"target_episodes_planned", r.run->config.target_episodes},
                    {"selfplay_episodes", r.log.selfplay_episodes},
+                   {"target_episodes_solved", r.log.target_solved},
                    {"env_steps", r.log.last_env_steps},
                    {"env_step_budget", r.run->config.env_step_budget},
                    {"target_max_steps", r.run->config.target_max_steps}};

@@ -266,6 +266,14 @@ int reproduce_pages(const Manifest& m, const std::vector<const ResultsPage*>& pa
   bool pending = false;
   for (const ResultsPage* p : pages) {
     std::vector<fs::path> dirs;
+    if (o.from_data) {
+      for (const PageDataSet& d : p->data) dirs.push_back(m.root / d.report);
+      const std::string page = render_from(m, *p, dirs, o.page_names);
+      const fs::path to = o.page_out.empty() ? m.root / p->page : o.page_out / p->page.filename();
+      if (!o.page_out.empty()) fs::create_directories(o.page_out);
+      io::write_text_atomically(to, page);
+      continue;
+    }
     bool page_pending = false;
     for (const PageDataSet& d : p->data) {
       const experiments::Experiment e = experiments::load_experiment(m.root / d.config);

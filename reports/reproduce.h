@@ -86,6 +86,9 @@ struct ReproduceOptions {
   std::string backend = "local";
   experiments::StartOptions start;
   bool figures = true;
+  /// Run nothing: render each page from its committed report data (after a
+  /// template is edited).
+  bool from_data = false;
   std::map<std::string, std::string> page_names;  ///< {{page.NAME}}: see page_names()
 };
 

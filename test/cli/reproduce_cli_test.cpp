@@ -60,6 +60,8 @@ TEST(ReproduceCli, CheckPassesOnEveryCommittedPage) {
   const auto r = run_msp(check_args(root));
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("reproduce-smoke.md: every number is its data's"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("equal-experience.md: every number is its data's"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("paper-claims.md: typed by hand"), std::string::npos) << r.err;
 }
 
 TEST(ReproduceCli, CheckNamesTheFirstNumberThatDiffers) {
