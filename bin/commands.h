@@ -45,6 +45,8 @@ void add_log_command(CLI::App& app);
 void add_selftest_command(CLI::App& app);
 /// `msp reproduce`: results pages from their data (bin/reproduce_command.cpp).
 void add_reproduce_command(CLI::App& app);
+/// `msp archive`: an experiment folder packed for deposit (bin/archive_command.cpp).
+void add_archive_command(CLI::App& app);
 /// `msp bench`: steps per second of a workload (bin/bench_command.cpp).
 void add_bench_command(CLI::App& app);
 

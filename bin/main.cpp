@@ -80,6 +80,7 @@ int run_command(CLI::App& app, int argc, char** argv) {
   msp_cli::add_experiment_command(app);
   msp_cli::add_report_command(app);
   msp_cli::add_reproduce_command(app);
+  msp_cli::add_archive_command(app);
   msp_cli::add_env_commands(app);
   msp_cli::add_log_command(app);
   msp_cli::add_selftest_command(app);

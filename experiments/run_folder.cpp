@@ -25,7 +25,9 @@
 #include <span>
 #include <sstream>
 #include <system_error>
+#include <thread>
 
+#include <zstd.h>
 #include <nlohmann/json.hpp>
 
 #include "experiments/config_file.h"
@@ -42,6 +44,37 @@ namespace experiments {
 namespace fs = std::filesystem;
 
 namespace {
+
+// Note [run host]: each process of a run writes one "start" line to
+// timing.jsonl with the machine and the build it runs on (the CPU model and
+// its hardware threads, the compiler, libzstd), so that a report can state
+// the compute behind its runs (reports: the compute table) and a resumed
+// run's wall time is the sum over its processes. Like the rest of
+// timing.jsonl it is no part of the run's identity and never compared.
+nlohmann::ordered_json run_host_line() {
+  nlohmann::ordered_json j;
+  j["kind"] = "start";
+  std::string cpu = "unknown";
+  std::ifstream info("/proc/cpuinfo");
+  for (std::string line; std::getline(info, line);) {
+    if (line.rfind("model name", 0) == 0 && line.find(':') != std::string::npos) {
+      cpu = line.substr(line.find(':') + 1);
+      cpu.erase(0, cpu.find_first_not_of(' '));
+      break;
+    }
+  }
+  j["cpu"] = cpu;
+  j["hardware_threads"] = std::thread::hardware_concurrency();
+#if defined(__clang__)
+  j["compiler"] = std::string("clang ") + __clang_version__;
+#elif defined(__GNUC__)
+  j["compiler"] = std::string("GCC ") + __VERSION__;
+#else
+  j["compiler"] = "unknown";
+#endif
+  j["zstd"] = ZSTD_versionString();
+  return j;
+}
 
 // Note [fault injection]
 // A testing aid, not a feature: MSP_TEST_POISON=<agent>:<batch> (agent alice
@@ -474,6 +507,7 @@ void RunSession::resume() {
   prune_older(latest);
   log_.emplace(log_path, format_, offset, std::move(pending));
   timing_.emplace(dir_ / "timing.jsonl", io::complete_lines_size(dir_ / "timing.jsonl"));
+  timing_->append(run_host_line().dump() + "\n");
   // A checkpoint keeps the recent rewards; one written before it did reads
   // them back from its (plain) log.
   batch_log_.emplace(recent ? *recent : last_target_rewards(log_path, offset, kRecentWindow), config_.log_update_every,

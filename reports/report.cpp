@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "envs/registry.h"
+#include "experiments/config_file.h"
 #include "experiments/experiment.h"
 #include "experiments/run_folder.h"
 #include "experiments/run_log.h"
@@ -962,6 +963,8 @@ class Reporter {
   /// The ratio of each memory label's mean PCA distance to the self-play
   /// label's, beside the paper's (empty without exactly one self-play label).
   std::string paper_distance_ratios(const ExplorationDistances& d) const;
+  /// The hyper-parameters every label runs with, beside the two presets'.
+  void section_hyperparameters(std::string& md);
   /// The closing section: the statistics every table uses, with references.
   void section_method(std::string& md);
   /// The data of record (Note [report data]): what report-data.json holds.
@@ -2207,6 +2210,7 @@ ReportSummary Reporter::run() {
   section_exploration(md);
   section_solve(md);
   section_curriculum(md);
+  section_hyperparameters(md);
   section_method(md);
 
   const fs::path figdir = opt_.dir / "figures";
@@ -2246,6 +2250,63 @@ void Reporter::section_title(std::string& md) {
       "target episodes. Written by `msp report`; run it again to refresh (the output depends only on "
       "the folder's contents). docs/report.md explains every section.\n\n",
       exp_.name, opt_.dir.string(), exp_.runs.front().config.env, s, sd, runs_.size(), exp_.report.window);
+}
+
+/// The resolved configuration of environment `env` under `preset` (no other key set).
+std::map<std::string, std::string> preset_values(const std::string& env, const std::string& preset) {
+  std::vector<experiments::Assignment> a{{"env", env, ""}};
+  if (!preset.empty()) a.push_back({"preset", preset, ""});
+  const selfplay::Config c = experiments::resolve(a, "the " + preset + " preset");
+  std::map<std::string, std::string> out;
+  for (const auto& [k, v] : c.to_key_values()) out[k] = v;
+  return out;
+}
+
+// Note [hyper-parameter table]: what every replication states, rendered per
+// experiment: each key on which some label differs from another label or from
+// the `paper` preset (msp's reading of the paper's text, docs/deviations.md),
+// with the `reference-code` preset's value beside it. The seed and the keys
+// that are no part of a run's identity (log.*, checkpoint.keep) are left out.
+void Reporter::section_hyperparameters(std::string& md) {
+  const std::string env = exp_.runs.front().config.env;
+  const std::map<std::string, std::string> paper = preset_values(env, "paper");
+  const std::map<std::string, std::string> ref = preset_values(env, "reference-code");
+  std::vector<std::map<std::string, std::string>> labels;
+  for (const Group& g : groups_) {
+    std::map<std::string, std::string> m;
+    for (const auto& [k, v] : g.runs.front()->run->config.identity_key_values()) m[k] = v;
+    labels.push_back(std::move(m));
+  }
+  std::vector<std::vector<std::string>> rows;
+  for (const std::string& key : selfplay::Config::keys()) {
+    if (key == "seed" || key == "preset" || !selfplay::Config::is_identity_key(key)) continue;
+    const auto at = [&](const std::map<std::string, std::string>& m) {
+      const auto it = m.find(key);
+      return it == m.end() ? std::string("—") : it->second.empty() ? std::string("(none)") : it->second;
+    };
+    bool differs = false;
+    for (const auto& m : labels) differs = differs || at(m) != at(paper) || at(m) != at(labels.front());
+    if (!differs) continue;
+    std::vector<std::string> row{"`" + key + "`", at(paper), at(ref)};
+    for (const auto& m : labels) row.push_back(at(m));
+    rows.push_back(std::move(row));
+  }
+  md += "## Hyper-parameters\n\n";
+  if (rows.empty()) {
+    md += fmt::format("Every label runs the `paper` preset's values for `{}` (msp's defaults), but for its seed.\n\n",
+                      env);
+    return;
+  }
+  std::vector<std::string> header{"key", "`paper` preset", "`reference-code` preset"};
+  for (const Group& g : groups_) header.push_back(g.label);
+  md += md_table(header, "l" + std::string(header.size() - 1, 'r'), rows);
+  md += fmt::format(
+      "\n*How to read this:* every configuration key on which some label differs from another or from the `paper` "
+      "preset for `{}` (msp's defaults: its reading of the paper's text; each departure from the text or the "
+      "reference code is a line of docs/deviations.md), beside the `reference-code` preset (every quirk of the "
+      "paper's code). A label's value is its first run's resolved configuration (config.toml); every other key "
+      "has the `paper` preset's value in every label.\n\n",
+      env);
 }
 
 void Reporter::section_method(std::string& md) {
@@ -2357,17 +2418,50 @@ std::string decompressed_log_sha256(const fs::path& path) {
   return io::sha256_hex(bytes);
 }
 
-/// The wall time of a run's processes: the elapsed_s of the last line of its
-/// timing.jsonl that has one (each resumed process's lines continue the sum).
-std::optional<double> run_wall_seconds(const fs::path& dir) {
+/// What a run's timing.jsonl says of its processes: the wall time summed
+/// over them (each process's elapsed_s counts from its own start; a "start"
+/// line, or an elapsed_s below the previous one, begins the next: Note [run
+/// host]) and the last process's host line.
+struct RunTiming {
+  std::optional<double> wall_s;
+  nlohmann::json host;  ///< the last "start" line's cpu, hardware_threads, compiler, zstd (null without one)
+  int processes = 0;
+};
+
+RunTiming read_run_timing(const fs::path& dir) {
   std::ifstream in(dir / "timing.jsonl");
-  std::optional<double> last;
+  RunTiming t;
+  double done = 0.0, current = 0.0;
+  bool any = false, in_process = false, process_timed = false;
   std::string line;
   while (std::getline(in, line)) {
-    const auto j = nlohmann::json::parse(line, nullptr, false);
-    if (j.is_object() && j.contains("elapsed_s") && j["elapsed_s"].is_number()) last = j["elapsed_s"].get<double>();
+    auto j = nlohmann::json::parse(line, nullptr, false);
+    if (!j.is_object()) continue;
+    if (j.value("kind", "") == "start") {
+      done += current;
+      current = 0.0;
+      ++t.processes;
+      in_process = true;
+      process_timed = false;
+      j.erase("kind");
+      t.host = std::move(j);
+      continue;
+    }
+    if (!j.contains("elapsed_s") || !j["elapsed_s"].is_number()) continue;
+    const double e = j["elapsed_s"].get<double>();
+    if (!in_process) {
+      ++t.processes;
+      in_process = true;
+    } else if (process_timed && e < current) {  // a process of an older msp, without a start line
+      done += current;
+      ++t.processes;
+    }
+    current = e;
+    process_timed = true;
+    any = true;
   }
-  return last;
+  if (any) t.wall_s = done + current;
+  return t;
 }
 
 nlohmann::json json_or_null(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
@@ -2408,7 +2502,10 @@ nlohmann::json Reporter::run_data(const RunData& r) const {
   const auto alice = experiments::summary_counter(dir, "alice_updates");
   const auto bob = experiments::summary_counter(dir, "bob_updates");
   j["updates"] = alice && bob ? nlohmann::json(*alice + *bob) : nlohmann::json();
-  j["wall_s"] = json_or_null(run_wall_seconds(dir));
+  const RunTiming timing = read_run_timing(dir);
+  j["wall_s"] = json_or_null(timing.wall_s);
+  j["processes"] = timing.processes;
+  j["host"] = timing.host;
   double last = 0.0;
   j["last_window_mean"] = window_mean(r.log.reward, r.n(), w, last) ? nlohmann::json(last) : nlohmann::json();
   nlohmann::json cps = nlohmann::json::array();

@@ -11,7 +11,10 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "cli/cli_util.h"
+#include "io/sha256.h"
 
 namespace {
 
@@ -775,6 +778,75 @@ TEST(ReportCli, HelpHasAnExample) {
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.out.find("msp report runs/demo"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("--no-figures"), std::string::npos);
+}
+
+}  // namespace
+
+namespace {
+
+// report-data.json (Note [report data]): the hand-made experiment's values as
+// the tables give them, wall time summed over a run's processes, the log's
+// digest; and the hyper-parameter table (Note [hyper-parameter table]).
+TEST(ReportCli, TheDataOfRecordHoldsWhatTheTablesSay) {
+  ScratchDir scratch("report-data");
+  const fs::path exp = scratch.path() / "exp";
+  make_experiment(exp);
+  // Two processes: the first ran 2.0 s, the second (resumed) 3.0 s.
+  write_file(
+      run_dir(exp, "selfplay", 1) / "timing.jsonl",
+      "{\"kind\":\"start\",\"cpu\":\"Test CPU\",\"hardware_threads\":2,\"compiler\":\"GCC 12.2.0\",\"zstd\":\"1\"}\n"
+      "{\"kind\":\"checkpoint\",\"elapsed_s\":2.0}\n"
+      "{\"kind\":\"start\",\"cpu\":\"Other CPU\",\"hardware_threads\":4,\"compiler\":\"GCC 12.2.0\",\"zstd\":\"1\"}\n"
+      "{\"kind\":\"checkpoint\",\"elapsed_s\":1.5}\n{\"kind\":\"finished\",\"elapsed_s\":3.0}\n");
+  // An older msp's timing without start lines: elapsed_s falling begins a process.
+  write_file(run_dir(exp, "selfplay", 2) / "timing.jsonl",
+             "{\"kind\":\"checkpoint\",\"elapsed_s\":4.0}\n{\"kind\":\"checkpoint\",\"elapsed_s\":0.5}\n"
+             "{\"kind\":\"finished\",\"elapsed_s\":1.0}\n");
+  const auto r = run_msp("report " + q(exp) + " --no-figures -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto d = nlohmann::json::parse(slurp(exp / "report-data.json"));
+  EXPECT_EQ(d["schema"], "msp-report-data/1");
+  EXPECT_EQ(d["horizon"], 6);
+  EXPECT_EQ(d["seeds"], nlohmann::json::array({1, 2}));
+  // Section 1's cells: no-selfplay at 4 is -2.000 ± 0.707 (two seeds).
+  const auto& ns = d["labels"]["no-selfplay"];
+  EXPECT_EQ(ns["checkpoints"][1]["episode"], 4);
+  EXPECT_DOUBLE_EQ(ns["checkpoints"][1]["mean"].get<double>(), -2.0);
+  EXPECT_NEAR(ns["checkpoints"][1]["std"].get<double>(), 0.7071067811865476, 1e-12);
+  EXPECT_EQ(ns["checkpoints"][1]["n"], 2);
+  const auto find_run = [&](const std::string& name) {
+    for (const auto& run : d["runs"]) {
+      if (run["name"] == name) return run;
+    }
+    return nlohmann::json();
+  };
+  const auto s1 = find_run("selfplay/seed-1"), s2 = find_run("selfplay/seed-2"), n1 = find_run("no-selfplay/seed-1");
+  ASSERT_TRUE(s1.is_object() && s2.is_object() && n1.is_object());
+  EXPECT_DOUBLE_EQ(s1["wall_s"].get<double>(), 5.0);
+  EXPECT_EQ(s1["processes"], 2);
+  EXPECT_EQ(s1["host"]["cpu"], "Other CPU");
+  EXPECT_DOUBLE_EQ(s2["wall_s"].get<double>(), 5.0);
+  EXPECT_EQ(s2["processes"], 2);
+  EXPECT_TRUE(s2["host"].is_null());
+  EXPECT_EQ(n1["updates"], 4);  // alice 1 + bob 3 (summary.json)
+  EXPECT_EQ(n1["env_steps"], 60);
+  EXPECT_EQ(n1["target_episodes_solved"], 0);
+  EXPECT_EQ(n1["log_sha256"], io::sha256_hex(slurp(run_dir(exp, "no-selfplay", 1) / "log.jsonl")));
+  // The comparison at the horizon: selfplay - no-selfplay of the final windows.
+  bool found = false;
+  for (const auto& c : d["comparisons"]) {
+    if (c["where"] == "final" && c["a"] == "selfplay" && c["b"] == "no-selfplay") {
+      found = true;
+      EXPECT_EQ(c["n_a"], 2);
+      EXPECT_TRUE(c["p_permutation"].is_number());
+    }
+  }
+  EXPECT_TRUE(found) << d["comparisons"].dump();
+
+  const std::string md = slurp(exp / "report.md");
+  expect_contains(md, "## Hyper-parameters");
+  expect_contains(md, "| `setting` | memory | memory | no-selfplay | selfplay |");
+  expect_contains(md, "| `target_episodes` | 10000 | 10000 | 6 | 6 |");
 }
 
 }  // namespace
