@@ -26,6 +26,7 @@
 #include "io/zstd.h"
 #include "reports/analysis.h"
 #include "reports/error.h"
+#include "reports/paper_numbers_json.h"
 #include "reports/plot.h"
 #include "reports/power.h"
 
@@ -52,7 +53,9 @@ namespace {
 // ---------------------------------------------------------------------------
 
 // Note [the paper's numbers]
-// Every number the report attributes to the paper is here, and only here:
+// Every number the report attributes to the paper is in one committed data
+// file, reports/paper-numbers.json, compiled in (reports/CMakeLists.txt) and
+// read by the results pages too (docs/results/manifest.toml), and only there:
 // Sodhani & Pahuja, "Memory Augmented Self-Play", arXiv 1805.11016 (2018),
 // Table 2 (MazeBase: current episodic reward averaged over the last 10,000
 // target episodes, 5 seeds), Table 3 (Acrobot: averaged over the last 2,000
@@ -76,30 +79,37 @@ struct PaperTable {
   std::vector<std::pair<sp::Setting, double>> peaks;
 };
 
+/// reports/paper-numbers.json, parsed once.
+const nlohmann::json& paper_numbers() {
+  static const nlohmann::json j = nlohmann::json::parse(kPaperNumbersJson);
+  return j;
+}
+
+/// The paper's settings in its tables' order, with their names in paper-numbers.json.
+constexpr std::pair<sp::Setting, const char*> kPaperSettings[] = {
+    {sp::Setting::NoSelfPlay, "no-selfplay"}, {sp::Setting::SelfPlay, "selfplay"}, {sp::Setting::Memory, "memory"}};
+
+PaperTable paper_table_from(const nlohmann::json& t) {
+  PaperTable p;
+  p.env = t.at("env").get<std::string>();
+  p.table = t.at("table").get<std::string>();
+  p.window = t.at("window").get<std::int64_t>();
+  p.seeds = t.at("seeds").get<int>();
+  p.checkpoints = t.at("checkpoints").get<std::vector<std::int64_t>>();
+  for (const auto& [setting, name] : kPaperSettings) {
+    p.rows.emplace_back(setting, t.at("rows").at(name).get<std::vector<double>>());
+  }
+  p.decimals = t.at("decimals").get<int>();
+  if (t.contains("peaks")) {
+    for (const auto& [setting, name] : kPaperSettings) p.peaks.emplace_back(setting, t["peaks"].at(name).get<double>());
+  }
+  return p;
+}
+
 const PaperTable* paper_table(const std::string& name) {
-  // arXiv 1805.11016, Table 2.
-  static const PaperTable mazebase{"MazeBase",
-                                   "Table 2",
-                                   10000,
-                                   5,
-                                   {100000, 200000, 300000, 400000, 500000, 600000, 700000},
-                                   {{sp::Setting::NoSelfPlay, {-4.841, -4.419, -3.861, -3.357, -3.076, -2.782, -2.669}},
-                                    {sp::Setting::SelfPlay, {-4.650, -4.253, -3.686, -3.265, -2.942, -2.802, -2.564}},
-                                    {sp::Setting::Memory, {-4.580, -3.899, -3.130, -2.758, -2.541, -2.528, -2.516}}},
-                                   3,
-                                   {}};
-  // arXiv 1805.11016, Table 3, and the peaks of its Acrobot paragraph.
-  static const PaperTable acrobot{
-      "Acrobot",
-      "Table 3",
-      2000,
-      3,
-      {10000, 20000, 30000, 40000, 50000},
-      {{sp::Setting::NoSelfPlay, {-826.31, -986.14, -999.24, -999.98, -1000.0}},
-       {sp::Setting::SelfPlay, {-778.74, -712.65, -949.59, -999.79, -1000.0}},
-       {sp::Setting::Memory, {-678.14, -778.31, -924.37, -992.29, -996.77}}},
-      2,
-      {{sp::Setting::NoSelfPlay, -798.21}, {sp::Setting::SelfPlay, -611.72}, {sp::Setting::Memory, -568.80}}};
+  // arXiv 1805.11016, Table 2 (MazeBase) and Table 3 with the peaks of its Acrobot paragraph (Acrobot).
+  static const PaperTable mazebase = paper_table_from(paper_numbers().at("mazebase"));
+  static const PaperTable acrobot = paper_table_from(paper_numbers().at("acrobot"));
   if (name == "mazebase") return &mazebase;
   if (name == "acrobot") return &acrobot;
   return nullptr;
@@ -128,8 +138,9 @@ const char* paper_setting_name(sp::Setting s) {
 
 /// The paper's mean start-to-end PCA distance on Acrobot (arXiv 1805.11016, section 5.2).
 std::optional<double> paper_distance(sp::Setting s) {
-  if (s == sp::Setting::SelfPlay) return 0.0192;
-  if (s == sp::Setting::Memory) return 0.1079;
+  const nlohmann::json& d = paper_numbers().at("exploration").at("pca_distance");
+  if (s == sp::Setting::SelfPlay) return d.at("selfplay").get<double>();
+  if (s == sp::Setting::Memory) return d.at("memory").get<double>();
   return std::nullopt;
 }
 
@@ -881,9 +892,10 @@ std::string exploration_how_to(bool sparse, bool paper) {
          (sparse ? "The observations are sparse 0/1 vectors (MazeBase); the PCA treats them as such (Note [sparse "
                    "PCA] in selfplay/analysis.cpp), and the paper reports no MazeBase distances. "
                  : "") +
-         (paper ? "The paper's numbers (0.0192 without memory, 0.1079 with LSTM memory) come from an unspecified PCA "
-                  "(which state vector, which runs and episodes are not stated), so compare "
-                  "the ratio between settings rather than the values."
+         (paper ? fmt::format("The paper's numbers ({} without memory, {} with LSTM memory) come from an unspecified "
+                              "PCA (which state vector, which runs and episodes are not stated), so compare "
+                              "the ratio between settings rather than the values.",
+                              *paper_distance(sp::Setting::SelfPlay), *paper_distance(sp::Setting::Memory))
                 : "") +
          "\n\n";
 }
@@ -2164,7 +2176,7 @@ ExplorationTable Reporter::exploration_table(const ExplorationDistances& d, cons
 }
 
 std::string Reporter::paper_distance_ratios(const ExplorationDistances& d) const {
-  // The paper's claim is the ratio (0.1079 / 0.0192 = 5.6x); ours per label
+  // The paper's claim is the ratio (memory / self-play, about 5.6x); ours per label
   // of setting memory over the self-play labels' mean.
   std::vector<double> sp_means;
   for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
@@ -2177,8 +2189,10 @@ std::string Reporter::paper_distance_ratios(const ExplorationDistances& d) const
     if (d.pca_d[gi].empty() || groups_[gi].setting != sp::Setting::Memory) continue;
     out += fmt::format(
         "- Ratio of mean PCA distances, {} / self-play: ours {:.2f}, the paper's {:.2f} "
-        "(0.1079 / 0.0192).\n",
-        groups_[gi].label, mean_std(d.pca_d[gi]).mean / sp_means.front(), 0.1079 / 0.0192);
+        "({} / {}).\n",
+        groups_[gi].label, mean_std(d.pca_d[gi]).mean / sp_means.front(),
+        *paper_distance(sp::Setting::Memory) / *paper_distance(sp::Setting::SelfPlay),
+        *paper_distance(sp::Setting::Memory), *paper_distance(sp::Setting::SelfPlay));
   }
   return out + "\n";
 }

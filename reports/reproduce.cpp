@@ -58,6 +58,13 @@ PageDataSet load_data_set(const toml::table& t, const std::string& where) {
   if (d.id.empty() || d.id.find_first_of(":.|[] ") != std::string::npos) {
     throw RenderError(where + ": 'id' must be a non-empty name without ':', '.', '|', '[', ']' or spaces");
   }
+  d.file = manifest_path(t, "file", where, false);
+  if (!d.file.empty()) {
+    if (t.contains("config") || t.contains("report") || t.contains("labels")) {
+      throw RenderError(where + ": data set '" + d.id + "' has a 'file': it takes no config, report or labels");
+    }
+    return d;
+  }
   d.config = manifest_path(t, "config", where, true);
   d.report = manifest_path(t, "report", where, true);
   d.labels = manifest_strings(t, "labels", where);
@@ -156,7 +163,17 @@ std::string render_from(const Manifest& m, const ResultsPage& p, const std::vect
   if (!p.rendered()) throw RenderError(p.page.string() + " is typed by hand: it has no template yet");
   RenderData data;
   data.page = names;
-  for (std::size_t i = 0; i < p.data.size(); ++i) data.sets[p.data[i].id] = read_report_data(report_dirs.at(i));
+  for (std::size_t i = 0; i < p.data.size(); ++i) {
+    if (p.data[i].file.empty()) {
+      data.sets[p.data[i].id] = read_report_data(report_dirs.at(i));
+      continue;
+    }
+    const fs::path f = m.root / p.data[i].file;
+    if (!fs::exists(f)) throw RenderError(f.string() + ": the page's data file is missing");
+    auto j = nlohmann::json::parse(io::read_file(f), nullptr, false);
+    if (j.is_discarded()) throw RenderError(f.string() + " is not JSON");
+    data.sets[p.data[i].id] = std::move(j);
+  }
   const fs::path tmpl = m.root / p.tmpl;
   if (!fs::exists(tmpl)) throw RenderError(tmpl.string() + ": the page's template is missing");
   const std::string text = io::read_file(tmpl);
@@ -206,6 +223,10 @@ std::string plan_pages(const Manifest& m, const std::vector<const ResultsPage*>&
   for (const ResultsPage* p : pages) {
     out += fmt::format("{} ({})\n", p->page.string(), p->rendered() ? "rendered from data" : "typed by hand");
     for (const PageDataSet& d : p->data) {
+      if (!d.file.empty()) {
+        out += fmt::format("  {}: {} (a committed data file; nothing to run)\n", d.id, d.file.string());
+        continue;
+      }
       const experiments::Experiment e = experiments::load_experiment(m.root / d.config);
       std::size_t runs = 0;
       for (const auto& r : e.runs) runs += label_selected(d, r.setting) ? 1 : 0;
@@ -276,6 +297,10 @@ int reproduce_pages(const Manifest& m, const std::vector<const ResultsPage*>& pa
     }
     bool page_pending = false;
     for (const PageDataSet& d : p->data) {
+      if (!d.file.empty()) {
+        dirs.emplace_back();
+        continue;
+      }
       const experiments::Experiment e = experiments::load_experiment(m.root / d.config);
       experiments::ExperimentRequest req;
       req.file = m.root / d.config;
@@ -304,7 +329,9 @@ int reproduce_pages(const Manifest& m, const std::vector<const ResultsPage*>& pa
     }
     const std::string page = render_from(m, *p, dirs, o.page_names);
     if (o.page_out.empty()) {
-      for (std::size_t i = 0; i < p->data.size(); ++i) copy_report_folder(dirs[i], m.root / p->data[i].report);
+      for (std::size_t i = 0; i < p->data.size(); ++i) {
+        if (p->data[i].file.empty()) copy_report_folder(dirs[i], m.root / p->data[i].report);
+      }
       io::write_text_atomically(m.root / p->page, page);
     } else {
       fs::create_directories(o.page_out);

@@ -13,6 +13,9 @@
 ///     config = "configs/control-mountaincar-steps.toml"
 ///     report = "docs/results/positive-controls/control-mountaincar-steps"   # committed report + data
 ///     labels = []                          # the labels it needs (empty: all)
+///     [[page.data]]
+///     id = "paper"
+///     file = "reports/paper-numbers.json"  # a committed data file, read as it is
 ///
 /// Paths are relative to the repository's root. A page with a template is
 /// rendered from the report-data.json of each data set's report folder; a
@@ -30,6 +33,9 @@ namespace reports {
 
 struct PageDataSet {
   std::string id;
+  /// A committed data file read as it is (`file = "reports/paper-numbers.json"`, the paper's own
+  /// numbers) instead of an experiment: then config, report and labels are empty.
+  std::filesystem::path file;
   std::filesystem::path config;  ///< the experiment file
   std::filesystem::path report;  ///< the committed report folder (report.md, report-data.json, figures/)
   std::vector<std::string> labels;

@@ -152,3 +152,39 @@ TEST(ReproduceCli, AFreshRunRendersTheCommittedPageAndAPerturbedLogChangesIt) {
 }
 
 }  // namespace
+
+namespace {
+
+// The paper's numbers live in one committed file that the report compiles in
+// and a page reads as a data set of its own.
+TEST(ReproduceCli, APageReadsThePapersNumbersFromTheirOneFile) {
+  ScratchDir dir("reproduce-paper");
+  const fs::path root = dir.path();
+  fs::create_directories(root / "reports");
+  fs::copy_file(source_dir() / "reports/paper-numbers.json", root / "reports/paper-numbers.json");
+  fs::create_directories(root / "docs/results/templates");
+  msp_cli_test::write(root / "docs/results/templates/p.md",
+                      "The paper's self-play at its first MazeBase row: {{paper:mazebase.rows.selfplay[0] | .3f}} "
+                      "({{paper:mazebase.table}}, {{paper:mazebase.seeds}} seeds); its Acrobot memory peak "
+                      "{{paper:acrobot.peaks.memory | .2f}}.\n");
+  msp_cli_test::write(root / "docs/results/manifest.toml",
+                      "[[page]]\npage = \"docs/results/p.md\"\ntemplate = \"docs/results/templates/p.md\"\n"
+                      "[[page.data]]\nid = \"paper\"\nfile = \"reports/paper-numbers.json\"\n");
+  const std::string common = " --root " + q(root) + " --manifest " + q(root / "docs/results/manifest.toml");
+  ASSERT_EQ(run_msp("reproduce docs/results/p.md --from-data" + common).code, 0);
+  EXPECT_EQ(slurp(root / "docs/results/p.md"),
+            "The paper's self-play at its first MazeBase row: -4.650 (Table 2, 5 seeds); its Acrobot memory peak "
+            "-568.80.\n");
+  EXPECT_EQ(run_msp("reproduce --check -q" + common).code, 0);
+  const auto plan = run_msp("reproduce --plan" + common);
+  EXPECT_NE(plan.out.find("paper: reports/paper-numbers.json (a committed data file; nothing to run)"),
+            std::string::npos)
+      << plan.out;
+  // A data set is a file or an experiment, not both.
+  msp_cli_test::write(root / "docs/results/manifest.toml",
+                      "[[page]]\npage = \"docs/results/p.md\"\ntemplate = \"docs/results/templates/p.md\"\n"
+                      "[[page.data]]\nid = \"paper\"\nfile = \"reports/paper-numbers.json\"\nconfig = \"x.toml\"\n");
+  EXPECT_EQ(run_msp("reproduce --check" + common).code, 2);
+}
+
+}  // namespace
