@@ -266,6 +266,7 @@ LogLines for_each_log_line(const fs::path& path, bool allow_partial_tail,
 
 RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
   RunLog log;
+  std::int64_t alice_updates = 0, bob_updates = 0;  // the largest "update" of each agent's lines so far
   const LogLines lines =
       for_each_log_line(path, allow_partial_tail, [&](const nlohmann::ordered_json& j, std::int64_t line) {
         const auto kind = j.find("kind");
@@ -274,7 +275,13 @@ RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
           log.last_env_steps = std::max(log.last_env_steps, steps->get<std::int64_t>());
         }
         const std::string k = kind->get<std::string>();
-        if (k == "selfplay") {
+        if (k == "update") {
+          const auto agent = j.find("agent"), n = j.find("update");
+          if (agent != j.end() && agent->is_string() && n != j.end() && n->is_number_integer()) {
+            std::int64_t& count = agent->get<std::string>() == "alice" ? alice_updates : bob_updates;
+            count = std::max(count, n->get<std::int64_t>());
+          }
+        } else if (k == "selfplay") {
           ++log.selfplay_episodes;
           const auto ta = j.find("tA"), tb = j.find("tB"), ra = j.find("rA"), rb = j.find("rB"), ok = j.find("success");
           const bool complete = ta != j.end() && ta->is_number_integer() && tb != j.end() && tb->is_number_integer() &&
@@ -310,6 +317,7 @@ RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
           }
           log.reward.push_back(reward->get<double>());
           log.env_steps.push_back(es);
+          log.updates.push_back(alice_updates + bob_updates);
           const auto solved = j.find("solved");
           if (solved != j.end() && solved->is_boolean() && solved->get<bool>()) ++log.target_solved;
         }

@@ -103,6 +103,10 @@ struct RunLog {
   bool exists = false;                  ///< the file is there
   std::vector<double> reward;           ///< target reward of episode i + 1
   std::vector<std::int64_t> env_steps;  ///< env_steps after target episode i + 1 (self-play included)
+  /// Optimizer updates of both agents logged before target episode i + 1's line: the largest
+  /// "update" number of each agent's update lines so far, so thinned update lines
+  /// (log.update_every = N) undercount by at most N - 1 per agent.
+  std::vector<std::int64_t> updates;
   std::int64_t selfplay_episodes = 0;   ///< self-play lines seen
   std::int64_t target_solved = 0;       ///< target episodes whose line says "solved": true (the env's goal reached)
   std::vector<SelfPlayEntry> selfplay;  ///< the self-play lines that carry tA, tB, rA, rB, success

@@ -904,6 +904,8 @@ std::string exploration_how_to(bool sparse, bool paper) {
 // The report
 // ---------------------------------------------------------------------------
 
+struct ThresholdAxis;
+
 class Reporter {
  public:
   explicit Reporter(const ReportOptions& o) : opt_(o) {}
@@ -964,7 +966,10 @@ class Reporter {
   /// Section 2's figures from `c`, and the report's references to them.
   std::string curve_figures(const CurveFigures& c);
   void section_threshold(std::string& md);
+  /// Sections 3b and 3c: the crossings of section 3 on the environment-step and optimizer-update axes.
   void section_threshold_steps(std::string& md);
+  /// One of them (ThresholdAxis), or nothing when no run counts on that axis.
+  void threshold_on_axis(std::string& md, const ThresholdAxis& axis);
   void section_final(std::string& md);
   void section_exploration(std::string& md);
   /// The self-play and memory runs with exploration pairs, and the others
@@ -1942,42 +1947,93 @@ void Reporter::section_threshold(std::string& md) {
       w, fmt_.reward(thr), horizon_, opt_.resamples);
 }
 
-namespace {
-
-// A run's environment steps to the reward threshold (section 3b): the steps
-// at its first crossing in target episodes if that is within `horizon`
-// steps, else censored at `horizon`.
+// A run's position on an axis at the reward threshold (sections 3b and 3c):
+// the axis value at its first crossing in target episodes if that is within
+// `horizon`, else censored at `horizon`.
 struct StepsToThreshold {
   double steps = 0;
   bool reached = false;
 };
 
-StepsToThreshold steps_to_threshold(const RunLog& log, std::int64_t window, double threshold, std::int64_t horizon) {
+/// Where a run's first threshold crossing falls on `axis` (its env_steps or
+/// updates per target episode), censored at `horizon` on that axis.
+StepsToThreshold axis_to_threshold(const RunLog& log, const std::vector<std::int64_t>& axis, std::int64_t window,
+                                   double threshold, std::int64_t horizon) {
   const Crossing c = first_crossing(log.reward, window, threshold);
   if (c.reached) {
-    const std::int64_t at = log.env_steps[static_cast<std::size_t>(c.episode - 1)];
+    const std::int64_t at = axis[static_cast<std::size_t>(c.episode - 1)];
     if (at <= horizon) return {static_cast<double>(at), true};
   }
   return {static_cast<double>(horizon), false};
 }
 
-}  // namespace
+// Note [three axes]: a comparison matched on target episodes (the paper's
+// x-axis, section 3) hides what a setting spends to get there. Self-play takes
+// more environment steps (Alice's and Bob's episodes) and more optimizer
+// updates per target episode, so the same crossings are also measured in
+// environment steps (section 3b) and in optimizer updates (3c), each censored
+// at its own common horizon, and report-data.json gives all three at every
+// checkpoint and crossing. A setting that wins on target episodes only wins by
+// spending more.
 
-// Note [three axes] (issue 28, fair budgets): section 3 measures the time to
-// the threshold in target episodes, as the paper plots it; a self-play run
-// spends 3-9 times a no-self-play run's environment steps on the same target
-// episodes, so this section measures the same crossings in environment steps
-// (self-play included), censored at the common step horizon S, the fewest
-// environment steps any started run has reached.
+/// One axis of sections 3b and 3c: what it counts and how the section says it.
+struct ThresholdAxis {
+  const char* title;     ///< the section heading
+  const char* unit;      ///< "environment steps", "optimizer updates"
+  const char* symbol;    ///< the horizon's letter
+  const char* measured;  ///< section 3b's column of restricted means
+  const char* counted;   ///< the comparisons' note
+  const char* negative;  ///< the differences' lead
+  const std::vector<std::int64_t>& (*axis)(const RunLog&);
+  std::string how_to_read;  ///< with {} for the horizon
+};
+
+const std::vector<std::int64_t>& env_steps_axis(const RunLog& log) { return log.env_steps; }
+const std::vector<std::int64_t>& updates_axis(const RunLog& log) { return log.updates; }
+
 void Reporter::section_threshold_steps(std::string& md) {
   if (!exp_.report.has_threshold || horizon_ < exp_.report.window) return;
-  md += "## 3b. Environment steps to reach the reward threshold\n\n";
+  const ThresholdAxis steps{
+      "## 3b. Environment steps to reach the reward threshold\n\n",
+      "environment steps",
+      "S",
+      "restricted mean env steps ± std",
+      "section 3b, differences of environment steps to the threshold",
+      "Differences (negative: the first setting reaches the threshold in fewer steps):\n\n",
+      env_steps_axis,
+      "*How to read this:* the crossings of section 3, measured in environment steps (every step, self-play "
+      "included) instead of target episodes: a run reaches the threshold at the environment steps of its first "
+      "target episode whose last k target rewards average at least the threshold, if that is within the common "
+      "step horizon S = {} (the fewest environment steps any started run has reached); otherwise it is censored at "
+      "S, and the mean is the restricted mean E[min(T, S)]. A setting that wins in section 3 but not here wins by "
+      "spending more experience, not by using it better.\n\n"};
+  threshold_on_axis(md, steps);
+  const ThresholdAxis updates{
+      "## 3c. Optimizer updates to reach the reward threshold\n\n",
+      "optimizer updates",
+      "U",
+      "restricted mean updates ± std",
+      "section 3c, differences of optimizer updates to the threshold",
+      "Differences (negative: the first setting reaches the threshold in fewer updates):\n\n",
+      updates_axis,
+      "*How to read this:* the crossings of section 3 again, measured in optimizer updates of both agents (Alice's "
+      "and Bob's: one per batch each) logged before the crossing's target episode, censored at the common update "
+      "horizon U = {} (the fewest updates any started run has logged); the mean is the restricted mean "
+      "E[min(T, U)]. Self-play takes several updates per batch of target episodes, so a setting that wins in "
+      "section 3 but not here wins by taking more gradient steps. A log that thins its update lines "
+      "(log.update_every = N) undercounts by at most N - 1 per agent.\n\n"};
+  threshold_on_axis(md, updates);
+}
+
+void Reporter::threshold_on_axis(std::string& md, const ThresholdAxis& ax) {
   std::int64_t horizon = -1;
   for (const RunData& r : runs_) {
     if (r.n() == 0) continue;
-    const std::int64_t s = r.log.env_steps.back();
+    const std::int64_t s = ax.axis(r.log).back();
     horizon = horizon < 0 ? s : std::min(horizon, s);
   }
+  if (horizon <= 0) return;  // an axis no run counts (no update lines): nothing to measure on it
+  md += ax.title;
   std::vector<std::vector<std::string>> rows;
   std::vector<std::pair<std::string, std::vector<double>>> values;
   const auto fmt_steps = [](double v) { return fmt::format("{:.0f}", v); };
@@ -1986,7 +2042,8 @@ void Reporter::section_threshold_steps(std::string& md) {
     std::string seeds;
     int reached = 0;
     for (const RunData* r : g.started()) {
-      const StepsToThreshold t = steps_to_threshold(r->log, exp_.report.window, exp_.report.threshold, horizon);
+      const StepsToThreshold t =
+          axis_to_threshold(r->log, ax.axis(r->log), exp_.report.window, exp_.report.threshold, horizon);
       v.push_back(t.steps);
       reached += t.reached ? 1 : 0;
       seeds += (seeds.empty() ? "" : ", ") + (t.reached ? fmt_steps(t.steps) : ">" + fmt_steps(t.steps));
@@ -1999,25 +2056,18 @@ void Reporter::section_threshold_steps(std::string& md) {
                     ms.n > 1 ? fmt_steps(ms.mean) + " ± " + fmt_steps(ms.std) : fmt_steps(ms.mean),
                     "[" + fmt_steps(ci.lo) + ", " + fmt_steps(ci.hi) + "]", seeds});
   }
-  md += fmt::format("Threshold {}, window k = {} target episodes, step horizon S = {} environment steps.\n\n",
-                    fmt_.reward(exp_.report.threshold), exp_.report.window, horizon);
+  md += fmt::format("Threshold {}, window k = {} target episodes, {} horizon {} = {} {}.\n\n",
+                    fmt_.reward(exp_.report.threshold), exp_.report.window,
+                    std::string(ax.unit) == "environment steps" ? "step" : "update", ax.symbol, horizon, ax.unit);
   md += md_table(
-      {"setting", "reached by S", "censored", "restricted mean env steps ± std", "95% CI (bootstrap)", "per seed"},
+      {"setting", std::string("reached by ") + ax.symbol, "censored", ax.measured, "95% CI (bootstrap)", "per seed"},
       "lrrrrl", rows);
   md += "\n";
   std::size_t made = 0;
   const std::string cmp = comparison_table(values, pairs_, boot_, fmt_steps, made);
-  note_comparisons("section 3b, differences of environment steps to the threshold", made);
-  if (!cmp.empty())
-    md += "Differences (negative: the first setting reaches the threshold in fewer steps):\n\n" + cmp + "\n";
-  md += fmt::format(
-      "*How to read this:* the crossings of section 3, measured in environment steps (every step, self-play "
-      "included) instead of target episodes: a run reaches the threshold at the environment steps of its first "
-      "target episode whose last k target rewards average at least the threshold, if that is within the common "
-      "step horizon S = {} (the fewest environment steps any started run has reached); otherwise it is censored at "
-      "S, and the mean is the restricted mean E[min(T, S)]. A setting that wins in section 3 but not here wins by "
-      "spending more experience, not by using it better.\n\n",
-      horizon);
+  note_comparisons(ax.counted, made);
+  if (!cmp.empty()) md += ax.negative + cmp + "\n";
+  md += fmt::format(fmt::runtime(ax.how_to_read), horizon);
 }
 
 void Reporter::section_final(std::string& md) {
@@ -2526,13 +2576,16 @@ nlohmann::json Reporter::run_data(const RunData& r) const {
   for (std::int64_t c : checkpoints()) {
     double v = 0.0;
     if (!window_mean(r.log.reward, c, w, v)) continue;
-    cps.push_back({{"episode", c}, {"mean", v}, {"env_steps", r.log.env_steps[static_cast<std::size_t>(c - 1)]}});
+    const auto at = static_cast<std::size_t>(c - 1);
+    cps.push_back({{"episode", c}, {"mean", v}, {"env_steps", r.log.env_steps[at]}, {"updates", r.log.updates[at]}});
   }
   j["checkpoints"] = std::move(cps);
   const auto crossing = [&](double thr, std::int64_t win) {
     const Crossing c = first_crossing(r.log.reward, win, thr, horizon_);
+    const auto at = static_cast<std::size_t>(c.episode - 1);
     return c.reached ? nlohmann::json{{"episode", c.episode},
-                                      {"env_steps", r.log.env_steps[static_cast<std::size_t>(c.episode - 1)]}}
+                                      {"env_steps", r.log.env_steps[at]},
+                                      {"updates", r.log.updates[at]}}
                      : nlohmann::json();
   };
   if (r.n() > 0 && exp_.report.has_threshold) j["threshold_reached"] = crossing(exp_.report.threshold, w);

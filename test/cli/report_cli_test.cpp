@@ -831,6 +831,8 @@ TEST(ReportCli, TheDataOfRecordHoldsWhatTheTablesSay) {
   EXPECT_EQ(n1["updates"], 4);  // alice 1 + bob 3 (summary.json)
   EXPECT_EQ(n1["env_steps"], 60);
   EXPECT_EQ(n1["target_episodes_solved"], 0);
+  // Bob's update lines follow target episodes 2, 4 and 6: one update is logged before episode 4's line.
+  EXPECT_EQ(n1["checkpoints"][1]["updates"], 1);
   EXPECT_EQ(n1["log_sha256"], io::sha256_hex(slurp(run_dir(exp, "no-selfplay", 1) / "log.jsonl")));
   // The comparison at the horizon: selfplay - no-selfplay of the final windows.
   bool found = false;
@@ -844,6 +846,8 @@ TEST(ReportCli, TheDataOfRecordHoldsWhatTheTablesSay) {
   EXPECT_TRUE(found) << d["comparisons"].dump();
 
   const std::string md = slurp(exp / "report.md");
+  expect_contains(md, "## 3c. Optimizer updates to reach the reward threshold");
+  expect_contains(md, "update horizon U = 2 optimizer updates");
   expect_contains(md, "## Hyper-parameters");
   expect_contains(md, "| `setting` | memory | memory | no-selfplay | selfplay |");
   expect_contains(md, "| `target_episodes` | 10000 | 10000 | 6 | 6 |");
