@@ -968,6 +968,8 @@ class Reporter {
   void section_threshold(std::string& md);
   /// Sections 3b and 3c: the crossings of section 3 on the environment-step and optimizer-update axes.
   void section_threshold_steps(std::string& md);
+  /// The fewest of `axis` (environment steps, updates) any started run has reached: S and U of sections 3b, 3c.
+  std::int64_t common_horizon(const std::vector<std::int64_t>& (*axis)(const RunLog&)) const;
   /// One of them (ThresholdAxis), or nothing when no run counts on that axis.
   void threshold_on_axis(std::string& md, const ThresholdAxis& axis);
   void section_final(std::string& md);
@@ -2025,13 +2027,18 @@ void Reporter::section_threshold_steps(std::string& md) {
   threshold_on_axis(md, updates);
 }
 
-void Reporter::threshold_on_axis(std::string& md, const ThresholdAxis& ax) {
+std::int64_t Reporter::common_horizon(const std::vector<std::int64_t>& (*axis)(const RunLog&)) const {
   std::int64_t horizon = -1;
   for (const RunData& r : runs_) {
     if (r.n() == 0) continue;
-    const std::int64_t s = ax.axis(r.log).back();
+    const std::int64_t s = axis(r.log).back();
     horizon = horizon < 0 ? s : std::min(horizon, s);
   }
+  return horizon;
+}
+
+void Reporter::threshold_on_axis(std::string& md, const ThresholdAxis& ax) {
+  const std::int64_t horizon = common_horizon(ax.axis);
   if (horizon <= 0) return;  // an axis no run counts (no update lines): nothing to measure on it
   md += ax.title;
   std::vector<std::vector<std::string>> rows;
@@ -2644,6 +2651,17 @@ nlohmann::json Reporter::label_data(const Group& g) const {
     const auto n = static_cast<std::int64_t>(g.started().size());
     const Interval ci = wilson_interval(solved, n);
     j["solved"] = {{"count", solved}, {"of", n}, {"wilson_lo", ci.lo}, {"wilson_hi", ci.hi}};
+    // The same on the other two axes (Note [three axes]): solved within the common step and update horizons.
+    const auto solved_within = [&](const std::vector<std::int64_t>& (*axis)(const RunLog&), std::int64_t horizon) {
+      std::int64_t k = 0;
+      for (const RunData* r : g.started()) {
+        const Crossing c = first_crossing(r->log.reward, exp_.report.solve_window, exp_.report.solve_threshold);
+        k += c.reached && axis(r->log)[static_cast<std::size_t>(c.episode - 1)] <= horizon ? 1 : 0;
+      }
+      return k;
+    };
+    j["solved"]["count_by_step_horizon"] = solved_within(env_steps_axis, common_horizon(env_steps_axis));
+    j["solved"]["count_by_update_horizon"] = solved_within(updates_axis, common_horizon(updates_axis));
   }
   return j;
 }
@@ -2696,6 +2714,8 @@ nlohmann::json Reporter::report_data() const {
     j["report"]["solve_window"] = exp_.report.solve_window;
   }
   j["horizon"] = horizon_;
+  j["step_horizon"] = common_horizon(env_steps_axis);
+  j["update_horizon"] = common_horizon(updates_axis);
   j["runs"] = nlohmann::json::array();
   std::vector<std::uint64_t> seeds;
   for (const RunData& r : runs_) {

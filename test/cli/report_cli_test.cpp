@@ -791,6 +791,7 @@ TEST(ReportCli, TheDataOfRecordHoldsWhatTheTablesSay) {
   ScratchDir scratch("report-data");
   const fs::path exp = scratch.path() / "exp";
   make_experiment(exp);
+  { std::ofstream(exp / "experiment.toml", std::ios::app) << "solve_threshold = -1.0\nsolve_window = 2\n"; }
   // Two processes: the first ran 2.0 s, the second (resumed) 3.0 s.
   write_file(
       run_dir(exp, "selfplay", 1) / "timing.jsonl",
@@ -834,6 +835,18 @@ TEST(ReportCli, TheDataOfRecordHoldsWhatTheTablesSay) {
   // Bob's update lines follow target episodes 2, 4 and 6: one update is logged before episode 4's line.
   EXPECT_EQ(n1["checkpoints"][1]["updates"], 1);
   EXPECT_EQ(n1["log_sha256"], io::sha256_hex(slurp(run_dir(exp, "no-selfplay", 1) / "log.jsonl")));
+  // Solved (a 2-episode mean of -1.0): no-selfplay seed 1 at episode 5 (50 steps, 2 updates before it),
+  // seed 2 never; selfplay seed 1 at 4 (48 steps, 1 update), seed 2 at 5 (60 steps, 2 updates). The
+  // common horizons are the shortest run's 60 steps and the 2 updates logged before every run's last episode.
+  EXPECT_EQ(d["step_horizon"], 60);
+  EXPECT_EQ(d["update_horizon"], 2);
+  EXPECT_EQ(ns["solved"]["count"], 1);
+  EXPECT_EQ(ns["solved"]["count_by_step_horizon"], 1);
+  EXPECT_EQ(d["labels"]["selfplay"]["solved"]["count"], 2);
+  EXPECT_EQ(d["labels"]["selfplay"]["solved"]["count_by_step_horizon"], 2);
+  EXPECT_EQ(d["labels"]["selfplay"]["solved"]["count_by_update_horizon"], 2);
+  EXPECT_EQ(s1["solved"]["env_steps"], 48);
+  EXPECT_EQ(s1["solved"]["updates"], 1);
   // The comparison at the horizon: selfplay - no-selfplay of the final windows.
   bool found = false;
   for (const auto& c : d["comparisons"]) {
