@@ -13,6 +13,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <random>
 #include <span>
 
@@ -45,22 +46,107 @@ inline T activate(T v, Activation act) {
 /// (the reference code's memory path skips the outer relu; B5).
 inline Activation encoding_activation(Activation act) { return act == Activation::ReluTanh ? Activation::Tanh : act; }
 
+namespace detail {
+
+// Note [sparse rows in registers]
+// The sparse first layer adds, for each output f, b[f] and then row j of Wt
+// for every one j, in the order given. Written as one loop over the ones with
+// an inner loop over f, `h` stays in memory: F is a run-time size and `h` may
+// alias Wt, so every one loads and stores all of h (about 4,900 instructions
+// per call at F = 50 and 40 ones). Here a block of up to 13 SIMD vectors of
+// h lives in local accumulators, which the compiler keeps in registers, and
+// the ones are walked once per block. Each lane still adds the same values in
+// the same order, so h is bit-identical to the plain loop's (the kernels
+// test checks it against that loop for F = 1 .. 70). When F is not a multiple
+// of the lane count, the row's last vector starts at F - lanes and overlaps
+// the one before it: the overlapped lanes compute the same sums again and
+// store the same values. GCC's vector extension (clang has it too) compiles
+// to SSE2 on x86-64 and to scalar code where there is no SIMD.
+template <typename T>
+struct SimdVec;
+template <>
+struct SimdVec<float> {
+  using type = float __attribute__((vector_size(16)));
+};
+template <>
+struct SimdVec<double> {
+  using type = double __attribute__((vector_size(16)));
+};
+
+template <typename V>
+inline V simd_load(const void* p) {
+  V v;
+  std::memcpy(&v, p, sizeof(V));
+  return v;
+}
+
+// Columns [c0, c0 + NV lanes) of h (the last vector at `last` when this block
+// ends the row), from the bias and the rows of the ones.
+template <typename T, int NV>
+void sparse_block(const T* wt, Eigen::Index F, const T* b, std::span<const std::int32_t> first,
+                  std::span<const std::int32_t> second, Eigen::Index offset, Eigen::Index c0, Eigen::Index last, T* h) {
+  using V = typename SimdVec<T>::type;
+  constexpr Eigen::Index L = sizeof(V) / sizeof(T);
+  Eigen::Index col[NV];
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) col[k] = k + 1 == NV ? last : c0 + k * L;
+  V acc[NV];
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) acc[k] = simd_load<V>(b + col[k]);
+  for (std::int32_t j : first) {
+    const T* row = wt + static_cast<Eigen::Index>(j) * F;
+#pragma GCC unroll 16
+    for (int k = 0; k < NV; ++k) acc[k] += simd_load<V>(row + col[k]);
+  }
+  for (std::int32_t j : second) {
+    const T* row = wt + (static_cast<Eigen::Index>(j) + offset) * F;
+#pragma GCC unroll 16
+    for (int k = 0; k < NV; ++k) acc[k] += simd_load<V>(row + col[k]);
+  }
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) std::memcpy(h + col[k], &acc[k], sizeof(V));
+}
+
+}  // namespace detail
+
 /// h = act(W x + b) for a 0/1 input given by the sorted indices of its ones,
 /// in two parts: `first` (columns as given) and `second` (columns shifted by
 /// `offset`). `Wt` is W transposed ([in x F], row-major, so each one reads a
-/// contiguous row); `b` has F entries.
+/// contiguous row); `b` has F entries. Each h[f] is b[f] plus the rows in the
+/// order of the ones (Note [sparse rows in registers]); `h` must not overlap
+/// `Wt` or `b`.
 template <typename T>
 void sparse_features(const Matrix<T>& Wt, const T* b, std::span<const std::int32_t> first,
                      std::span<const std::int32_t> second, Eigen::Index offset, Activation act, T* h) {
   const Eigen::Index F = Wt.cols();
-  for (Eigen::Index f = 0; f < F; ++f) h[f] = b[f];
-  for (std::int32_t j : first) {
-    const T* row = Wt.data() + static_cast<Eigen::Index>(j) * F;
-    for (Eigen::Index f = 0; f < F; ++f) h[f] += row[f];
-  }
-  for (std::int32_t j : second) {
-    const T* row = Wt.data() + (static_cast<Eigen::Index>(j) + offset) * F;
-    for (Eigen::Index f = 0; f < F; ++f) h[f] += row[f];
+  constexpr Eigen::Index L = sizeof(typename detail::SimdVec<T>::type) / sizeof(T);
+  if (F < L) {
+    for (Eigen::Index f = 0; f < F; ++f) h[f] = b[f];
+    for (std::int32_t j : first) {
+      const T* row = Wt.data() + static_cast<Eigen::Index>(j) * F;
+      for (Eigen::Index f = 0; f < F; ++f) h[f] += row[f];
+    }
+    for (std::int32_t j : second) {
+      const T* row = Wt.data() + (static_cast<Eigen::Index>(j) + offset) * F;
+      for (Eigen::Index f = 0; f < F; ++f) h[f] += row[f];
+    }
+  } else {
+    // Blocks of 13, 8, 4, 2 and 1 vectors: one pass over the ones for F <= 52
+    // floats (maze's F = 50), a few for larger F.
+    const Eigen::Index vectors = (F + L - 1) / L;
+    Eigen::Index done = 0;
+    auto block = [&]<int NV>() {
+      while (vectors - done >= NV) {
+        const Eigen::Index last = done + NV == vectors ? F - L : (done + NV - 1) * L;
+        detail::sparse_block<T, NV>(Wt.data(), F, b, first, second, offset, done * L, last, h);
+        done += NV;
+      }
+    };
+    block.template operator()<13>();
+    block.template operator()<8>();
+    block.template operator()<4>();
+    block.template operator()<2>();
+    block.template operator()<1>();
   }
   for (Eigen::Index f = 0; f < F; ++f) h[f] = activate(h[f], act);
 }
