@@ -47,8 +47,22 @@ Agent<T>::Agent(const AgentSpec& spec, std::mt19937_64& rng)
   refresh();
 }
 
+// Note [rollout parameter pointers]
+// Agent::logits runs once per environment step. Asking the modules for
+// features.weight() and the others by name costs a BasicModule::parameter
+// lookup with string comparisons each, about 420 instructions per Acrobot
+// step for four of them (docs/performance.md). The values are matrices owned
+// by the parameters' shared tensors, which stay where they are when the
+// optimizer writes them in place, when a checkpoint is loaded into them, and
+// when the agent is moved; so refresh() takes their addresses once and the
+// rollout reads through them. Only replacing a parameter's tensor handle
+// needs a refresh() for these, as a value change already does for w1_t_.
 template <typename T>
 void Agent<T>::refresh() {
+  w1_ = &features.weight().value();
+  b1_ = &features.bias().value();
+  wa_ = &actor.weight().value();
+  ba_ = &actor.bias().value();
   if (spec_.obs_kind != envs::ObsKind::SparseBinary) return;
   if (!spec_.duplicate_obs) {
     w1_t_ = features.weight().value().transpose();
@@ -73,32 +87,32 @@ int Agent<T>::act(const envs::Observation& s, const envs::Observation* g, const 
 template <typename T>
 const T* Agent<T>::logits(const envs::Observation& s, const envs::Observation* g, const T* memory) {
   if (!spec_.goal_input && g != nullptr) throw Error("Agent::act: this network has no goal input");
-  const Mat& b1 = features.bias().value();
+  const Mat& b1 = *b1_;
   const Eigen::Index F = spec_.features;
   if (spec_.obs_kind == envs::ObsKind::SparseBinary) {
     std::span<const std::int32_t> none;
     kernels::sparse_features(w1_t_, b1.data(), s.indices(), g != nullptr ? g->indices() : none, spec_.obs_dim,
                              spec_.activation, z_.data());
   } else {
-    kernels::dense_features(features.weight().value(), b1.data(), s.values().data(), spec_.obs_dim,
+    kernels::dense_features(*w1_, b1.data(), s.values().data(), spec_.obs_dim,
                             g != nullptr ? g->values().data() : nullptr, spec_.obs_dim, spec_.activation, z_.data());
   }
   if (spec_.with_memory) {
     for (Eigen::Index f = 0; f < F; ++f) z_[static_cast<std::size_t>(F + f)] = memory[f];
   }
-  kernels::linear(actor.weight().value(), actor.bias().value().data(), z_.data(), logits_.data());
+  kernels::linear(*wa_, ba_->data(), z_.data(), logits_.data());
   return logits_.data();
 }
 
 template <typename T>
 void Agent<T>::encode(const envs::Observation& a, const envs::Observation& b, T* out) const {
-  const Mat& b1 = features.bias().value();
+  const Mat& b1 = *b1_;
   const Activation act = kernels::encoding_activation(spec_.activation);
   if (spec_.obs_kind == envs::ObsKind::SparseBinary) {
     kernels::sparse_features(w1_t_, b1.data(), a.indices(), b.indices(), spec_.obs_dim, act, out);
   } else {
-    kernels::dense_features(features.weight().value(), b1.data(), a.values().data(), spec_.obs_dim, b.values().data(),
-                            spec_.obs_dim, act, out);
+    kernels::dense_features(*w1_, b1.data(), a.values().data(), spec_.obs_dim, b.values().data(), spec_.obs_dim, act,
+                            out);
   }
 }
 

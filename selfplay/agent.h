@@ -55,8 +55,10 @@ class Agent : public nn::BasicModule<T> {
 
   const AgentSpec& spec() const { return spec_; }
 
-  /// Must be called after the parameters change (optimizer step, load): the
-  /// rollout kernels read a transposed copy of the first-layer weight.
+  /// Must be called after the parameters change (optimizer step, load) or a
+  /// parameter's tensor is replaced: the rollout kernels read a transposed
+  /// copy of the first-layer weight and the parameters' values through
+  /// pointers taken here (Note [rollout parameter pointers] in agent.cpp).
   void refresh();
 
   /// Samples an action for input [s ; g] (g null: zeros) with memory summary
@@ -91,6 +93,12 @@ class Agent : public nn::BasicModule<T> {
   Tensor first_layer(const StepBuffer& steps) const;
 
   AgentSpec spec_;
+  // The values of features.weight, features.bias, actor.weight and
+  // actor.bias, set by refresh() (Note [rollout parameter pointers]).
+  const Mat* w1_ = nullptr;
+  const Mat* b1_ = nullptr;
+  const Mat* wa_ = nullptr;
+  const Mat* ba_ = nullptr;
   // features.weight transposed [2D x F], for sparse rollouts; with
   // duplicate_obs the two copies of each column are summed (row j = columns
   // j + (j >= D ? D : 0) and that + D), so the rollout reads one row per one.

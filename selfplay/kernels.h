@@ -151,11 +151,67 @@ void sparse_features(const Matrix<T>& Wt, const T* b, std::span<const std::int32
   for (Eigen::Index f = 0; f < F; ++f) h[f] = activate(h[f], act);
 }
 
+namespace detail {
+
+// Note [dense inputs of fixed width]
+// Acrobot's first layer is 10 rows of 6 (or 12) weights, so the generic loop
+// spends most of its instructions around the multiplications: converting the
+// same double inputs to T once per row, the run-time trip counts, and the
+// activation's switch inside the row loop. For the environments' widths (up
+// to 8) this version converts the inputs once and unrolls the rows at a
+// compile-time width; the activation runs after the sums, once the switch is
+// hoisted. Each h[f] is still b[f] + w0 x0 + w1 x1 + ... in input order with
+// the same conversions, so it is bit-identical to the generic loop (checked
+// in the kernels test).
+template <typename T, int N>
+void dense_features_fixed(const Matrix<T>& W, const T* b, const double* x1, const double* x2, Activation act, T* h) {
+  T x[2 * N];
+  for (int i = 0; i < N; ++i) x[i] = static_cast<T>(x1[i]);
+  if (x2 != nullptr) {
+    for (int i = 0; i < N; ++i) x[N + i] = static_cast<T>(x2[i]);
+  }
+  const Eigen::Index F = W.rows(), stride = W.cols();
+  for (Eigen::Index f = 0; f < F; ++f) {
+    const T* row = W.data() + f * stride;
+    T acc = b[f];
+    for (int i = 0; i < N; ++i) acc += row[i] * x[i];
+    if (x2 != nullptr) {
+      for (int i = 0; i < N; ++i) acc += row[N + i] * x[N + i];
+    }
+    h[f] = acc;
+  }
+  switch (act) {
+    case Activation::Relu:
+      for (Eigen::Index f = 0; f < F; ++f) h[f] = activate(h[f], Activation::Relu);
+      break;
+    case Activation::Tanh:
+    case Activation::ReluTanh:
+      for (Eigen::Index f = 0; f < F; ++f) h[f] = activate(h[f], act);
+      break;
+  }
+}
+
+}  // namespace detail
+
 /// h = act(W [x1 ; x2] + b) for dense parts x1 (n1 values) and x2 (n2 values,
-/// or none when `x2` is null: zeros). W is [F x in] row-major.
+/// or none when `x2` is null: zeros). W is [F x in] row-major; `h` must not
+/// overlap W or b. Each h[f] sums b[f], then the products in input order
+/// (Note [dense inputs of fixed width] for the widths up to 8).
 template <typename T>
 void dense_features(const Matrix<T>& W, const T* b, const double* x1, Eigen::Index n1, const double* x2,
                     Eigen::Index n2, Activation act, T* h) {
+  if (n1 >= 1 && n1 <= 8 && (x2 == nullptr || n2 == n1)) {
+    auto fixed = [&]<int N>() {
+      if (n1 != N) return false;
+      detail::dense_features_fixed<T, N>(W, b, x1, x2, act, h);
+      return true;
+    };
+    if (fixed.template operator()<1>() || fixed.template operator()<2>() || fixed.template operator()<3>() ||
+        fixed.template operator()<4>() || fixed.template operator()<5>() || fixed.template operator()<6>() ||
+        fixed.template operator()<7>() || fixed.template operator()<8>()) {
+      return;
+    }
+  }
   const Eigen::Index F = W.rows();
   for (Eigen::Index f = 0; f < F; ++f) {
     const T* row = W.data() + f * W.cols();

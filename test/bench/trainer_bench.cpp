@@ -13,7 +13,9 @@
 // * the rollout kernels inside Agent::logits at MazeBase size: the sparse
 //   first layer (kernels::sparse_features, 40 ones), the actor
 //   (kernels::linear, 11 x 50), the four named parameter lookups each act
-//   makes; and kernels::lstm_step(50, 50), the rollout's memory step;
+//   made before cut 5; Acrobot's first layer (kernels::dense_features, 6
+//   inputs, F = 10) and its whole Agent::logits; and kernels::lstm_step(50,
+//   50), the rollout's memory step;
 // * the learned memory (memory.grad = window, W = 10): the window summary a
 //   self-play episode starts with (W LSTM steps), the re-encoding of the
 //   window after an update (W Agent::encode), and the update's window
@@ -212,8 +214,9 @@ void BM_Kernel_ActorLinear_Maze(benchmark::State& state) {
 }
 BENCHMARK(BM_Kernel_ActorLinear_Maze);
 
-// The four lookups by name (nn::BasicModule::parameter) Agent::logits makes
-// per step: features' weight and bias, actor's weight and bias.
+// The four lookups by name (nn::BasicModule::parameter) Agent::logits made
+// per step before cut 5 (features' weight and bias, actor's weight and bias):
+// what reading them by name would cost again.
 void BM_ParameterLookups_PerAct(benchmark::State& state) {
   std::mt19937_64 rng(1);
   selfplay::Agent<float> bob(trainer_bench_acrobot_spec(), rng);
@@ -227,6 +230,42 @@ void BM_ParameterLookups_PerAct(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_ParameterLookups_PerAct);
+
+// Acrobot's first layer (6 inputs, F = 10, the goal half absent), the
+// fixed-width path of kernels::dense_features (cut 5).
+void BM_Kernel_DenseFeatures_Acrobot(benchmark::State& state) {
+  const MatF w = MatF::Random(10, 2 * envs::Acrobot::kObsDim);
+  const std::vector<float> b(10, 0.01f);
+  const double x[envs::Acrobot::kObsDim] = {0.99, 0.1, 0.98, -0.2, 0.3, -1.1};
+  std::vector<float> h(10);
+  for (auto _ : state) {
+    selfplay::kernels::dense_features<float>(w, b.data(), x, envs::Acrobot::kObsDim, nullptr, envs::Acrobot::kObsDim,
+                                             selfplay::Activation::Relu, h.data());
+    benchmark::DoNotOptimize(h.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_Kernel_DenseFeatures_Acrobot);
+
+// The whole Agent::logits of an acrobot-target step (first layer, actor;
+// the parameters read through the pointers refresh() takes, no lookup by
+// name since cut 5).
+void BM_Agent_Logits_Acrobot(benchmark::State& state) {
+  std::mt19937_64 rng(1);
+  selfplay::Agent<float> bob(trainer_bench_acrobot_spec(), rng);
+  envs::Acrobot env;
+  envs::Rng erng(3);
+  env.reset(erng);
+  envs::Observation obs = env.make_observation();
+  env.observe(obs);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(bob.logits(obs, nullptr, nullptr));
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_Agent_Logits_Acrobot);
 
 void BM_Kernel_LstmStep_50(benchmark::State& state) {
   constexpr Eigen::Index H = 50;

@@ -14,6 +14,8 @@
 #include <vector>
 
 #include "autograd/tensor.h"
+#include "envs/env.h"
+#include "selfplay/agent.h"
 #include "selfplay/config.h"
 #include "selfplay/kernels.h"
 
@@ -99,6 +101,87 @@ TEST(RolloutKernels, SparseFeaturesSignedZeroNaNAndNoOnes) {
     EXPECT_EQ(got[49], 1.5f);
     EXPECT_FALSE(std::signbit(got[0]));
   }
+}
+
+// kernels::dense_features before cut 5: each input converted in every row.
+template <typename T>
+void reference_dense_features(const KMat<T>& W, const T* b, const double* x1, Eigen::Index n1, const double* x2,
+                              Eigen::Index n2, Activation act, T* h) {
+  const Eigen::Index F = W.rows();
+  for (Eigen::Index f = 0; f < F; ++f) {
+    const T* row = W.data() + f * W.cols();
+    T acc = b[f];
+    for (Eigen::Index i = 0; i < n1; ++i) acc += row[i] * static_cast<T>(x1[i]);
+    if (x2 != nullptr) {
+      for (Eigen::Index i = 0; i < n2; ++i) acc += row[n1 + i] * static_cast<T>(x2[i]);
+    }
+    h[f] = kernels::activate(acc, act);
+  }
+}
+
+// The fixed widths 1..8 (Note [dense inputs of fixed width]) and the generic
+// loop beyond, with and without the goal half, and a goal half of another
+// width (the generic loop).
+template <typename T>
+void check_dense_features_bits() {
+  std::mt19937_64 rng(37);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  for (Eigen::Index n = 1; n <= 10; ++n) {
+    for (Eigen::Index F : {1, 3, 10, 50}) {
+      for (Eigen::Index n2 : {Eigen::Index{0}, n, n + 1}) {
+        const KMat<T> w = kernels_test_random<T>(rng, F, n + n2, 2.0);
+        const KMat<T> b = kernels_test_random<T>(rng, 1, F);
+        std::vector<double> x1(static_cast<std::size_t>(n)), x2(static_cast<std::size_t>(n2 + 1));
+        for (double& v : x1) v = u(rng);
+        for (double& v : x2) v = u(rng);
+        const double* goal = n2 == 0 ? nullptr : x2.data();
+        for (Activation act : {Activation::Relu, Activation::Tanh, Activation::ReluTanh}) {
+          std::vector<T> got(static_cast<std::size_t>(F)), want(static_cast<std::size_t>(F));
+          kernels::dense_features<T>(w, b.data(), x1.data(), n, goal, n2, act, got.data());
+          reference_dense_features<T>(w, b.data(), x1.data(), n, goal, n2, act, want.data());
+          ASSERT_TRUE(kernels_test_same_bits(got.data(), want.data(), F))
+              << "n1 = " << n << ", n2 = " << n2 << ", F = " << F << ", activation " << static_cast<int>(act);
+        }
+      }
+    }
+  }
+}
+
+TEST(RolloutKernels, DenseFeaturesBitIdenticalToThePlainLoopFloat) { check_dense_features_bits<float>(); }
+TEST(RolloutKernels, DenseFeaturesBitIdenticalToThePlainLoopDouble) { check_dense_features_bits<double>(); }
+
+// Note [rollout parameter pointers]: Agent::logits reads the parameters'
+// values through pointers refresh() takes, so a value written in place (as
+// the optimizer and a checkpoint load do) is seen without a refresh, and a
+// moved agent reads its own parameters.
+TEST(RolloutKernels, AgentLogitsFollowInPlaceWritesAndMoves) {
+  selfplay::AgentSpec spec;
+  spec.obs_kind = envs::ObsKind::Dense;
+  spec.obs_dim = 6;
+  spec.num_actions = 3;
+  spec.features = 10;
+  std::mt19937_64 rng(41);
+  selfplay::Agent<float> agent(spec, rng);
+  envs::Observation s(envs::ObsKind::Dense, 6, 0);
+  for (int i = 0; i < 6; ++i) s.values()[static_cast<std::size_t>(i)] = 0.3 * i - 0.7;
+  auto logits_of = [&](selfplay::Agent<float>& a) {
+    const float* l = a.logits(s, nullptr, nullptr);
+    return std::vector<float>(l, l + 3);
+  };
+  const std::vector<float> before = logits_of(agent);
+  agent.actor.bias().value()(0, 1) += 1.0f;
+  agent.features.weight().value()(2, 3) += 0.5f;
+  const std::vector<float> written = logits_of(agent);
+  EXPECT_NE(written, before);
+  // The same values through the tape's path, which reads the parameters by name.
+  selfplay::StepBuffer steps(envs::ObsKind::Dense, 6);
+  steps.add_step(s, nullptr, 0);
+  const KMat<float> tape = agent.forward_batch(steps, autograd::Tensor()).logits.value();
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(written[static_cast<std::size_t>(a)], tape(0, a), 1e-5f) << a;
+  selfplay::Agent<float> moved(std::move(agent));
+  EXPECT_EQ(logits_of(moved), written);
+  moved.actor.bias().value()(0, 0) -= 2.0f;
+  EXPECT_NE(logits_of(moved)[0], written[0]);
 }
 
 }  // namespace
