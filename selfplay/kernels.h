@@ -153,6 +153,88 @@ void sparse_features(const Matrix<T>& Wt, const T* b, std::span<const std::int32
 
 namespace detail {
 
+// Note [transposed weights in lanes]
+// A dense layer y = b + W x with W [out x in] row-major sums each output as
+// one sequential dot product, a scalar loop per row (the LSTM's 200 gate
+// rows, the actor's 11). With the weight transposed ([in x out], each input's
+// weights contiguous), a block of up to 13 SIMD vectors of outputs sits in
+// registers, each lane one output, and every input adds its weights times
+// x[i] into the block: lane o still computes b[o] (+ b2[o]), then + w[o][0]
+// x[0], + w[o][1] x[1], ..., in input order, each product rounded before its
+// addition (-ffp-contract=off), so y is bit-identical to the row loop's. A
+// second part (W2, x2) continues the same sums (the LSTM's W_hh h after
+// W_ih x). The last vector overlaps as in Note [sparse rows in registers].
+// The scalar loop below the lane count (Acrobot's 3 actions) reads the
+// transposed weight with a stride and adds in the same order.
+template <typename T, int NV>
+void dense_t_block(const T* b, const T* b2, const T* wt, const T* x, Eigen::Index in, const T* wt2, const T* x2,
+                   Eigen::Index in2, Eigen::Index out, Eigen::Index c0, Eigen::Index last, T* y) {
+  using V = typename SimdVec<T>::type;
+  constexpr Eigen::Index L = sizeof(V) / sizeof(T);
+  Eigen::Index col[NV];
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) col[k] = k + 1 == NV ? last : c0 + k * L;
+  V acc[NV];
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) acc[k] = simd_load<V>(b + col[k]);
+  if (b2 != nullptr) {
+#pragma GCC unroll 16
+    for (int k = 0; k < NV; ++k) acc[k] += simd_load<V>(b2 + col[k]);
+  }
+  for (Eigen::Index i = 0; i < in; ++i) {
+    const T xi = x[i];
+    const T* row = wt + i * out;
+#pragma GCC unroll 16
+    for (int k = 0; k < NV; ++k) acc[k] += simd_load<V>(row + col[k]) * xi;
+  }
+  for (Eigen::Index i = 0; i < in2; ++i) {
+    const T xi = x2[i];
+    const T* row = wt2 + i * out;
+#pragma GCC unroll 16
+    for (int k = 0; k < NV; ++k) acc[k] += simd_load<V>(row + col[k]) * xi;
+  }
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) std::memcpy(y + col[k], &acc[k], sizeof(V));
+}
+
+// y[o] = b[o] (+ b2[o]) + sum_i wt[i][o] x[i] + sum_i wt2[i][o] x2[i], each
+// output summed in that order (Note [transposed weights in lanes]). wt is
+// [in x out], wt2 [in2 x out] (or null with in2 = 0), b2 may be null; y must
+// not overlap the inputs.
+template <typename T>
+void dense_transposed(const T* b, const T* b2, const T* wt, const T* x, Eigen::Index in, const T* wt2, const T* x2,
+                      Eigen::Index in2, Eigen::Index out, T* y) {
+  constexpr Eigen::Index L = sizeof(typename SimdVec<T>::type) / sizeof(T);
+  if (out < L) {
+    for (Eigen::Index o = 0; o < out; ++o) {
+      T acc = b[o];
+      if (b2 != nullptr) acc += b2[o];
+      for (Eigen::Index i = 0; i < in; ++i) acc += wt[i * out + o] * x[i];
+      for (Eigen::Index i = 0; i < in2; ++i) acc += wt2[i * out + o] * x2[i];
+      y[o] = acc;
+    }
+    return;
+  }
+  const Eigen::Index vectors = (out + L - 1) / L;
+  Eigen::Index done = 0;
+  auto block = [&]<int NV>() {
+    while (vectors - done >= NV) {
+      const Eigen::Index last = done + NV == vectors ? out - L : (done + NV - 1) * L;
+      dense_t_block<T, NV>(b, b2, wt, x, in, wt2, x2, in2, out, done * L, last, y);
+      done += NV;
+    }
+  };
+  block.template operator()<13>();
+  block.template operator()<8>();
+  block.template operator()<4>();
+  block.template operator()<2>();
+  block.template operator()<1>();
+}
+
+}  // namespace detail
+
+namespace detail {
+
 // Note [dense inputs of fixed width]
 // Acrobot's first layer is 10 rows of 6 (or 12) weights, so the generic loop
 // spends most of its instructions around the multiplications: converting the
@@ -276,21 +358,18 @@ int sample_softmax(const T* logits, int n, std::mt19937_64& rng) {
   return n - 1;
 }
 
-/// One LSTMCell step in PyTorch's layout (gates i, f, g, o stacked in rows of
-/// W_ih [4H x in] and W_hh [4H x H]; biases [1 x 4H]), in place on h and c.
-/// `gates` is scratch of 4H entries.
+/// One LSTMCell step in PyTorch's layout (gates i, f, g, o), in place on h
+/// and c, from the weights transposed: `W_ih_t` [in x 4H] and `W_hh_t`
+/// [H x 4H] are W_ih [4H x in] and W_hh [4H x H] transposed (each input's
+/// weights contiguous), the biases [1 x 4H]. Gate row r sums b_ih[r] +
+/// b_hh[r], then W_ih x in input order, then W_hh h (Note [transposed weights
+/// in lanes]). `gates` is scratch of 4H entries; x must not overlap h, c or
+/// `gates`.
 template <typename T>
-void lstm_step(const Matrix<T>& W_ih, const Matrix<T>& W_hh, const Matrix<T>& b_ih, const Matrix<T>& b_hh, const T* x,
-               T* h, T* c, T* gates) {
-  const Eigen::Index H = W_hh.cols(), in = W_ih.cols();
-  for (Eigen::Index r = 0; r < 4 * H; ++r) {
-    T acc = b_ih(0, r) + b_hh(0, r);
-    const T* wi = W_ih.data() + r * in;
-    for (Eigen::Index k = 0; k < in; ++k) acc += wi[k] * x[k];
-    const T* wh = W_hh.data() + r * H;
-    for (Eigen::Index k = 0; k < H; ++k) acc += wh[k] * h[k];
-    gates[r] = acc;
-  }
+void lstm_step(const Matrix<T>& W_ih_t, const Matrix<T>& W_hh_t, const Matrix<T>& b_ih, const Matrix<T>& b_hh,
+               const T* x, T* h, T* c, T* gates) {
+  const Eigen::Index H = W_hh_t.rows(), in = W_ih_t.rows();
+  detail::dense_transposed<T>(b_ih.data(), b_hh.data(), W_ih_t.data(), x, in, W_hh_t.data(), h, H, 4 * H, gates);
   auto sig = [](T v) { return T(1) / (T(1) + std::exp(-v)); };
   for (Eigen::Index k = 0; k < H; ++k) {
     const T i = sig(gates[k]);

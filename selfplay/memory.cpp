@@ -22,7 +22,17 @@ EpisodicMemory<T>::EpisodicMemory(MemoryKind kind, int features, int k, std::mt1
     gates_.assign(4 * static_cast<std::size_t>(features), T(0));
     scratch_c_.assign(static_cast<std::size_t>(features), T(0));
   }
+  refresh();
   clear();
+}
+
+template <typename T>
+void EpisodicMemory<T>::refresh() {
+  if (kind_ != MemoryKind::Lstm) return;
+  w_ih_t_ = lstm_->parameter("weight_ih").value().transpose();
+  w_hh_t_ = lstm_->parameter("weight_hh").value().transpose();
+  b_ih_ = &lstm_->parameter("bias_ih").value();
+  b_hh_ = &lstm_->parameter("bias_hh").value();
 }
 
 template <typename T>
@@ -63,9 +73,7 @@ void EpisodicMemory<T>::write(const T* e) {
       state_.count = std::min(state_.count + 1, k_);
       break;
     case MemoryKind::Lstm:
-      kernels::lstm_step(lstm_->parameter("weight_ih").value(), lstm_->parameter("weight_hh").value(),
-                         lstm_->parameter("bias_ih").value(), lstm_->parameter("bias_hh").value(), e, state_.h.data(),
-                         state_.c.data(), gates_.data());
+      kernels::lstm_step(w_ih_t_, w_hh_t_, *b_ih_, *b_hh_, e, state_.h.data(), state_.c.data(), gates_.data());
       break;
   }
   recompute_summary();
@@ -160,9 +168,8 @@ void EpisodicMemory<T>::window_summary(const T* enc, int n, T* out) {
   if (kind_ == MemoryKind::Lstm) {
     std::fill(scratch_c_.begin(), scratch_c_.end(), T(0));
     for (int j = 0; j < n; ++j) {
-      kernels::lstm_step(lstm_->parameter("weight_ih").value(), lstm_->parameter("weight_hh").value(),
-                         lstm_->parameter("bias_ih").value(), lstm_->parameter("bias_hh").value(),
-                         enc + static_cast<std::size_t>(j) * F, out, scratch_c_.data(), gates_.data());
+      kernels::lstm_step(w_ih_t_, w_hh_t_, *b_ih_, *b_hh_, enc + static_cast<std::size_t>(j) * F, out,
+                         scratch_c_.data(), gates_.data());
     }
     return;
   }

@@ -98,6 +98,12 @@ class EpisodicMemory : public nn::BasicModule<T> {
   /// The LSTM cell (parameters "lstm.weight_ih" ... ); only for kind lstm.
   nn::BasicLSTMCell<T>& lstm() { return *lstm_; }
 
+  /// Must be called after the LSTM's parameters change (optimizer step,
+  /// load): write() and window_summary() read transposed copies of its
+  /// weights (Note [transposed weights in lanes] in kernels.h). The
+  /// constructor calls it; a no-op for the kinds without weights.
+  void refresh();
+
  private:
   void recompute_summary();
 
@@ -108,6 +114,11 @@ class EpisodicMemory : public nn::BasicModule<T> {
   std::unique_ptr<nn::BasicLSTMCell<T>> lstm_;
   State state_;
   std::vector<T> summary_;
+  // The LSTM's weight_ih and weight_hh transposed ([F x 4F] each) and its
+  // biases' values, set by refresh().
+  Mat w_ih_t_, w_hh_t_;
+  const Mat* b_ih_ = nullptr;
+  const Mat* b_hh_ = nullptr;
   std::vector<T> gates_;      // LSTM scratch
   std::vector<T> scratch_c_;  // window_summary's cell state
 };

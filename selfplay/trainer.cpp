@@ -675,6 +675,7 @@ void Trainer::update_alice(Observer& observer) {
           : config_.batch_size;
   apply_update("alice", alice_buf_, out, alice_params_, *alice_opt_, config_.alice_optim, update, observer, divisor);
   alice_->refresh();
+  memory_->refresh();
   window_enc_fresh_ = false;
   flush_pending_write();
   progress_.alice_updates = update;
@@ -856,6 +857,7 @@ std::map<std::string, std::int64_t> Trainer::load_checkpoint(const nn::Checkpoin
   target_last_reward_ = last_reward;
   alice_->refresh();
   bob_->refresh();
+  memory_->refresh();
   alice_buf_.clear();
   bob_buf_.clear();
   encode_buf_.clear();

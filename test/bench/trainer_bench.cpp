@@ -269,12 +269,13 @@ BENCHMARK(BM_Agent_Logits_Acrobot);
 
 void BM_Kernel_LstmStep_50(benchmark::State& state) {
   constexpr Eigen::Index H = 50;
-  const MatF w_ih = MatF::Random(4 * H, H), w_hh = MatF::Random(4 * H, H);
+  // The memory's transposed copies [H x 4H] (EpisodicMemory::refresh; cut 4).
+  const MatF w_ih_t = MatF::Random(H, 4 * H), w_hh_t = MatF::Random(H, 4 * H);
   const MatF b_ih = MatF::Constant(1, 4 * H, 0.01f), b_hh = MatF::Constant(1, 4 * H, 0.01f);
   const auto n = static_cast<std::size_t>(H);
   std::vector<float> x(n, 0.1f), h(n, 0.0f), c(n, 0.0f), gates(4 * n);
   for (auto _ : state) {
-    selfplay::kernels::lstm_step<float>(w_ih, w_hh, b_ih, b_hh, x.data(), h.data(), c.data(), gates.data());
+    selfplay::kernels::lstm_step<float>(w_ih_t, w_hh_t, b_ih, b_hh, x.data(), h.data(), c.data(), gates.data());
     benchmark::DoNotOptimize(h.data());
     benchmark::ClobberMemory();
   }

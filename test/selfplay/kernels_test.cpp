@@ -18,6 +18,7 @@
 #include "selfplay/agent.h"
 #include "selfplay/config.h"
 #include "selfplay/kernels.h"
+#include "selfplay/memory.h"
 
 namespace {
 
@@ -182,6 +183,86 @@ TEST(RolloutKernels, AgentLogitsFollowInPlaceWritesAndMoves) {
   EXPECT_EQ(logits_of(moved), written);
   moved.actor.bias().value()(0, 0) -= 2.0f;
   EXPECT_NE(logits_of(moved)[0], written[0]);
+}
+
+// kernels::lstm_step before cut 4: each gate row a sequential dot product of
+// W_ih [4H x in] and W_hh [4H x H].
+template <typename T>
+void reference_lstm_step(const KMat<T>& W_ih, const KMat<T>& W_hh, const KMat<T>& b_ih, const KMat<T>& b_hh, const T* x,
+                         T* h, T* c, T* gates) {
+  const Eigen::Index H = W_hh.cols(), in = W_ih.cols();
+  for (Eigen::Index r = 0; r < 4 * H; ++r) {
+    T acc = b_ih(0, r) + b_hh(0, r);
+    const T* wi = W_ih.data() + r * in;
+    for (Eigen::Index k = 0; k < in; ++k) acc += wi[k] * x[k];
+    const T* wh = W_hh.data() + r * H;
+    for (Eigen::Index k = 0; k < H; ++k) acc += wh[k] * h[k];
+    gates[r] = acc;
+  }
+  auto sig = [](T v) { return T(1) / (T(1) + std::exp(-v)); };
+  for (Eigen::Index k = 0; k < H; ++k) {
+    const T i = sig(gates[k]);
+    const T f = sig(gates[H + k]);
+    const T g = std::tanh(gates[2 * H + k]);
+    const T o = sig(gates[3 * H + k]);
+    c[k] = f * c[k] + i * g;
+    h[k] = o * std::tanh(c[k]);
+  }
+}
+
+// Several steps in a row (h and c carried), input widths equal to H and not.
+template <typename T>
+void check_lstm_step_bits() {
+  std::mt19937_64 rng(43);
+  for (Eigen::Index H : {1, 2, 3, 7, 13, 50, 53}) {
+    for (Eigen::Index in : {Eigen::Index{1}, H, H + 5}) {
+      const KMat<T> w_ih = kernels_test_random<T>(rng, 4 * H, in), w_hh = kernels_test_random<T>(rng, 4 * H, H);
+      const KMat<T> b_ih = kernels_test_random<T>(rng, 1, 4 * H), b_hh = kernels_test_random<T>(rng, 1, 4 * H);
+      const KMat<T> w_ih_t = w_ih.transpose(), w_hh_t = w_hh.transpose();
+      KMat<T> h1 = kernels_test_random<T>(rng, 1, H), c1 = kernels_test_random<T>(rng, 1, H, 3.0);
+      KMat<T> h2 = h1, c2 = c1;
+      std::vector<T> g1(static_cast<std::size_t>(4 * H)), g2(static_cast<std::size_t>(4 * H));
+      for (int step = 0; step < 5; ++step) {
+        const KMat<T> x = kernels_test_random<T>(rng, 1, in, 2.0);
+        reference_lstm_step<T>(w_ih, w_hh, b_ih, b_hh, x.data(), h1.data(), c1.data(), g1.data());
+        kernels::lstm_step<T>(w_ih_t, w_hh_t, b_ih, b_hh, x.data(), h2.data(), c2.data(), g2.data());
+        ASSERT_TRUE(kernels_test_same_bits(g1.data(), g2.data(), 4 * H)) << "H = " << H << ", in = " << in;
+        ASSERT_TRUE(kernels_test_same_bits(h1.data(), h2.data(), H)) << "H = " << H << ", in = " << in;
+        ASSERT_TRUE(kernels_test_same_bits(c1.data(), c2.data(), H)) << "H = " << H << ", in = " << in;
+      }
+    }
+  }
+}
+
+TEST(RolloutKernels, LstmStepBitIdenticalToTheRowLoopFloat) { check_lstm_step_bits<float>(); }
+TEST(RolloutKernels, LstmStepBitIdenticalToTheRowLoopDouble) { check_lstm_step_bits<double>(); }
+
+// EpisodicMemory::write and window_summary read the transposed copies that
+// refresh() makes: after the LSTM's weights change they follow only once
+// refreshed, and then equal a fresh memory's with the same weights.
+TEST(RolloutKernels, MemoryReadsItsTransposedWeightsAfterRefresh) {
+  const int F = 5;
+  std::mt19937_64 rng(47);
+  selfplay::EpisodicMemory<float> memory(selfplay::MemoryKind::Lstm, F, 1, rng, 3);
+  const KMat<float> enc = kernels_test_random<float>(rng, 3, F);
+  std::vector<float> before(F), stale(F), after(F);
+  memory.window_summary(enc.data(), 3, before.data());
+  memory.lstm().parameter("weight_hh").value() *= 0.5f;
+  memory.window_summary(enc.data(), 3, stale.data());
+  EXPECT_EQ(stale, before);
+  memory.refresh();
+  memory.window_summary(enc.data(), 3, after.data());
+  EXPECT_NE(after, before);
+  // The kernel on the changed weights, step by step from zeros.
+  const KMat<float> w_ih_t = memory.lstm().parameter("weight_ih").value().transpose();
+  const KMat<float> w_hh_t = memory.lstm().parameter("weight_hh").value().transpose();
+  std::vector<float> h(F, 0.0f), c(F, 0.0f), gates(4 * F);
+  for (int j = 0; j < 3; ++j) {
+    kernels::lstm_step<float>(w_ih_t, w_hh_t, memory.lstm().parameter("bias_ih").value(),
+                              memory.lstm().parameter("bias_hh").value(), enc.data() + j * F, h.data(), c.data(),
+                              gates.data());
+  }
+  EXPECT_EQ(after, h);
 }
 
 }  // namespace

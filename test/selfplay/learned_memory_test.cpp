@@ -162,9 +162,10 @@ TEST(RolloutEqualsTape, LstmStepEqualsLSTMCell) {
         cell.forward(autograd::Tensor::constant(x),
                      nn::BasicLSTMState<float>{autograd::Tensor::constant(h), autograd::Tensor::constant(c)});
     std::vector<float> gates(static_cast<std::size_t>(4 * H));
-    selfplay::kernels::lstm_step(cell.parameter("weight_ih").value(), cell.parameter("weight_hh").value(),
-                                 cell.parameter("bias_ih").value(), cell.parameter("bias_hh").value(), x.data(),
-                                 h.data(), c.data(), gates.data());
+    const MatF w_ih_t = cell.parameter("weight_ih").value().transpose();
+    const MatF w_hh_t = cell.parameter("weight_hh").value().transpose();
+    selfplay::kernels::lstm_step(w_ih_t, w_hh_t, cell.parameter("bias_ih").value(), cell.parameter("bias_hh").value(),
+                                 x.data(), h.data(), c.data(), gates.data());
     EXPECT_LT(max_abs_diff(s.h.value(), h), 1e-6) << "H = " << H;
     EXPECT_LT(max_abs_diff(s.c.value(), c), 1e-6) << "H = " << H;
   }
