@@ -56,13 +56,15 @@ Agent<T>::Agent(const AgentSpec& spec, std::mt19937_64& rng)
 // optimizer writes them in place, when a checkpoint is loaded into them, and
 // when the agent is moved; so refresh() takes their addresses once and the
 // rollout reads through them. Only replacing a parameter's tensor handle
-// needs a refresh() for these, as a value change already does for w1_t_.
+// needs a refresh() for these, as a value change already does for the
+// transposed copies w1_t_ and wa_t_.
 template <typename T>
 void Agent<T>::refresh() {
   w1_ = &features.weight().value();
   b1_ = &features.bias().value();
   wa_ = &actor.weight().value();
   ba_ = &actor.bias().value();
+  wa_t_ = wa_->transpose();
   if (spec_.obs_kind != envs::ObsKind::SparseBinary) return;
   if (!spec_.duplicate_obs) {
     w1_t_ = features.weight().value().transpose();
@@ -100,7 +102,7 @@ const T* Agent<T>::logits(const envs::Observation& s, const envs::Observation* g
   if (spec_.with_memory) {
     for (Eigen::Index f = 0; f < F; ++f) z_[static_cast<std::size_t>(F + f)] = memory[f];
   }
-  kernels::linear(*wa_, ba_->data(), z_.data(), logits_.data());
+  kernels::linear_transposed(wa_t_, ba_->data(), z_.data(), logits_.data());
   return logits_.data();
 }
 

@@ -56,9 +56,9 @@ class Agent : public nn::BasicModule<T> {
   const AgentSpec& spec() const { return spec_; }
 
   /// Must be called after the parameters change (optimizer step, load) or a
-  /// parameter's tensor is replaced: the rollout kernels read a transposed
-  /// copy of the first-layer weight and the parameters' values through
-  /// pointers taken here (Note [rollout parameter pointers] in agent.cpp).
+  /// parameter's tensor is replaced: the rollout kernels read transposed
+  /// copies of the first-layer and actor weights, and the parameters' values
+  /// through pointers taken here (Note [rollout parameter pointers] in agent.cpp).
   void refresh();
 
   /// Samples an action for input [s ; g] (g null: zeros) with memory summary
@@ -103,6 +103,9 @@ class Agent : public nn::BasicModule<T> {
   // duplicate_obs the two copies of each column are summed (row j = columns
   // j + (j >= D ? D : 0) and that + D), so the rollout reads one row per one.
   Mat w1_t_;
+  // actor.weight transposed [F or 2F x A], for the rollout's actor
+  // (kernels::linear_transposed).
+  Mat wa_t_;
   // Rollout scratch (sized once).
   std::vector<T> z_, logits_;
 };

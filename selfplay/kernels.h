@@ -318,6 +318,15 @@ void linear(const Matrix<T>& W, const T* b, const T* x, T* y) {
   }
 }
 
+/// y = W x + b from W transposed, `Wt` [in x out] row-major: each y[o] sums
+/// b[o], then W[o][i] x[i] in input order, as `linear` does, so the results
+/// are bit-identical (Note [transposed weights in lanes]). `y` must not
+/// overlap the inputs.
+template <typename T>
+void linear_transposed(const Matrix<T>& Wt, const T* b, const T* x, T* y) {
+  detail::dense_transposed<T>(b, nullptr, Wt.data(), x, Wt.rows(), nullptr, nullptr, 0, Wt.cols(), y);
+}
+
 /// The largest action count the rollout kernels handle (checked by the agent).
 inline constexpr int kMaxActions = 64;
 

@@ -12,7 +12,7 @@
 // * maze-target's update: the same on 256 episodes x 50 steps of MazeBase;
 // * the rollout kernels inside Agent::logits at MazeBase size: the sparse
 //   first layer (kernels::sparse_features, 40 ones), the actor
-//   (kernels::linear, 11 x 50), the four named parameter lookups each act
+//   (kernels::linear_transposed, 11 x 50), the four named parameter lookups each act
 //   made before cut 5; Acrobot's first layer (kernels::dense_features, 6
 //   inputs, F = 10) and its whole Agent::logits; and kernels::lstm_step(50,
 //   50), the rollout's memory step;
@@ -200,13 +200,15 @@ void BM_Kernel_SparseFeatures_Maze(benchmark::State& state) {
 }
 BENCHMARK(BM_Kernel_SparseFeatures_Maze);
 
+// The actor from its transposed weight [50 x 11], as Agent::logits runs it
+// since cut 6 (kernels::linear_transposed).
 void BM_Kernel_ActorLinear_Maze(benchmark::State& state) {
-  const MatF w = MatF::Random(envs::MazeBaseLightKey::kNumActions, 50);
+  const MatF wt = MatF::Random(50, envs::MazeBaseLightKey::kNumActions);
   const std::vector<float> b(envs::MazeBaseLightKey::kNumActions, 0.01f);
   const std::vector<float> z(50, 0.5f);
   std::vector<float> y(envs::MazeBaseLightKey::kNumActions);
   for (auto _ : state) {
-    selfplay::kernels::linear<float>(w, b.data(), z.data(), y.data());
+    selfplay::kernels::linear_transposed<float>(wt, b.data(), z.data(), y.data());
     benchmark::DoNotOptimize(y.data());
     benchmark::ClobberMemory();
   }

@@ -265,4 +265,25 @@ TEST(RolloutKernels, MemoryReadsItsTransposedWeightsAfterRefresh) {
   EXPECT_EQ(after, h);
 }
 
+// kernels::linear_transposed (cut 6) against kernels::linear, the row loop,
+// for output counts below and above the lane count and not a multiple of it.
+template <typename T>
+void check_linear_transposed_bits() {
+  std::mt19937_64 rng(53);
+  for (Eigen::Index out = 1; out <= 70; ++out) {
+    for (Eigen::Index in : {1, 10, 50, 100}) {
+      const KMat<T> w = kernels_test_random<T>(rng, out, in, 2.0);
+      const KMat<T> wt = w.transpose();
+      const KMat<T> b = kernels_test_random<T>(rng, 1, out), x = kernels_test_random<T>(rng, 1, in, 3.0);
+      std::vector<T> got(static_cast<std::size_t>(out)), want(static_cast<std::size_t>(out));
+      kernels::linear_transposed<T>(wt, b.data(), x.data(), got.data());
+      kernels::linear<T>(w, b.data(), x.data(), want.data());
+      ASSERT_TRUE(kernels_test_same_bits(got.data(), want.data(), out)) << "out = " << out << ", in = " << in;
+    }
+  }
+}
+
+TEST(RolloutKernels, LinearTransposedBitIdenticalToTheRowLoopFloat) { check_linear_transposed_bits<float>(); }
+TEST(RolloutKernels, LinearTransposedBitIdenticalToTheRowLoopDouble) { check_linear_transposed_bits<double>(); }
+
 }  // namespace
