@@ -164,8 +164,8 @@ namespace detail {
 // addition (-ffp-contract=off), so y is bit-identical to the row loop's. A
 // second part (W2, x2) continues the same sums (the LSTM's W_hh h after
 // W_ih x). The last vector overlaps as in Note [sparse rows in registers].
-// The scalar loop below the lane count (Acrobot's 3 actions) reads the
-// transposed weight with a stride and adds in the same order.
+// Below the lane count (Acrobot's 3 actions) the outputs are scalars in
+// registers, at a compile-time width, adding in the same order.
 template <typename T, int NV>
 void dense_t_block(const T* b, const T* b2, const T* wt, const T* x, Eigen::Index in, const T* wt2, const T* x2,
                    Eigen::Index in2, Eigen::Index out, Eigen::Index c0, Eigen::Index last, T* y) {
@@ -206,12 +206,23 @@ void dense_transposed(const T* b, const T* b2, const T* wt, const T* x, Eigen::I
                       Eigen::Index in2, Eigen::Index out, T* y) {
   constexpr Eigen::Index L = sizeof(typename SimdVec<T>::type) / sizeof(T);
   if (out < L) {
-    for (Eigen::Index o = 0; o < out; ++o) {
-      T acc = b[o];
-      if (b2 != nullptr) acc += b2[o];
-      for (Eigen::Index i = 0; i < in; ++i) acc += wt[i * out + o] * x[i];
-      for (Eigen::Index i = 0; i < in2; ++i) acc += wt2[i * out + o] * x2[i];
-      y[o] = acc;
+    // A compile-time width, so that the O sums stay in registers.
+    auto narrow = [&]<int O>() {
+      if (out != O) return;
+      T acc[O];
+      for (int o = 0; o < O; ++o) acc[o] = b2 != nullptr ? b[o] + b2[o] : b[o];
+      for (Eigen::Index i = 0; i < in; ++i) {
+        for (int o = 0; o < O; ++o) acc[o] += wt[i * O + o] * x[i];
+      }
+      for (Eigen::Index i = 0; i < in2; ++i) {
+        for (int o = 0; o < O; ++o) acc[o] += wt2[i * O + o] * x2[i];
+      }
+      for (int o = 0; o < O; ++o) y[o] = acc[o];
+    };
+    narrow.template operator()<1>();
+    if constexpr (L > 2) {
+      narrow.template operator()<2>();
+      narrow.template operator()<3>();
     }
     return;
   }
