@@ -1,9 +1,99 @@
 #include "autograd/sparse.h"
 
+#include <cstring>
 #include <memory>
 #include <string>
 
 namespace autograd {
+
+namespace {
+
+// Note [sparse sums in registers]
+// sparse_linear's forward adds, for each batch row i, the weight rows of its
+// nonzeros into y(i, :), and its backward adds g(i, :) into the weight's
+// gradient row of each nonzero. Through Eigen's `yi += v * row` each nonzero
+// loads and stores the whole output row (F = 50 on MazeBase) with a
+// run-time size. The kernels here hold up to 13 SIMD vectors of the output
+// row in local accumulators (registers) across the row's nonzeros, as
+// selfplay/kernels.h does for the rollout (Note [sparse rows in registers]
+// there): each output element still adds its products in the same order,
+// each product rounded first (-ffp-contract=off), so the results are
+// bit-identical (autograd's sparse tests compare them with the plain loops).
+// The last vector of a row whose width is not a multiple of the lane count
+// overlaps the one before it and recomputes the same values.
+template <typename T>
+struct SparseSimdVec;
+template <>
+struct SparseSimdVec<float> {
+  using type = float __attribute__((vector_size(16)));
+};
+template <>
+struct SparseSimdVec<double> {
+  using type = double __attribute__((vector_size(16)));
+};
+
+template <typename V>
+V sparse_simd_load(const void* p) {
+  V v;
+  std::memcpy(&v, p, sizeof(V));
+  return v;
+}
+
+// Columns [c0, c0 + NV lanes) of y (the last vector at `last` when this block
+// ends the row) = init (zeros if null) + sum_k val[k] * rows[idx[k]].
+template <typename T, int NV>
+void sparse_sum_block(const T* init, const T* rows, Eigen::Index width, const int* idx, const T* val, Eigen::Index n,
+                      Eigen::Index c0, Eigen::Index last, T* y) {
+  using V = typename SparseSimdVec<T>::type;
+  constexpr Eigen::Index L = sizeof(V) / sizeof(T);
+  Eigen::Index col[NV];
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) col[k] = k + 1 == NV ? last : c0 + k * L;
+  V acc[NV];
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) acc[k] = init != nullptr ? sparse_simd_load<V>(init + col[k]) : V{};
+  for (Eigen::Index e = 0; e < n; ++e) {
+    const T v = val[e];
+    const T* row = rows + static_cast<Eigen::Index>(idx[e]) * width;
+#pragma GCC unroll 16
+    for (int k = 0; k < NV; ++k) acc[k] += v * sparse_simd_load<V>(row + col[k]);
+  }
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) std::memcpy(y + col[k], &acc[k], sizeof(V));
+}
+
+// y[c] = init[c] (0 if null) + val[0] rows[idx[0]][c] + val[1] rows[idx[1]][c]
+// + ..., in that order, for c < width; `rows` has `width` columns, row-major.
+// y must not overlap `rows` or `init`.
+template <typename T>
+void sparse_sum_rows(const T* init, const T* rows, Eigen::Index width, const int* idx, const T* val, Eigen::Index n,
+                     T* y) {
+  constexpr Eigen::Index L = sizeof(typename SparseSimdVec<T>::type) / sizeof(T);
+  if (width < L) {
+    for (Eigen::Index c = 0; c < width; ++c) {
+      T acc = init != nullptr ? init[c] : T(0);
+      for (Eigen::Index e = 0; e < n; ++e) acc += val[e] * rows[static_cast<Eigen::Index>(idx[e]) * width + c];
+      y[c] = acc;
+    }
+    return;
+  }
+  const Eigen::Index vectors = (width + L - 1) / L;
+  Eigen::Index done = 0;
+  auto block = [&]<int NV>() {
+    while (vectors - done >= NV) {
+      const Eigen::Index last = done + NV == vectors ? width - L : (done + NV - 1) * L;
+      sparse_sum_block<T, NV>(init, rows, width, idx, val, n, done * L, last, y);
+      done += NV;
+    }
+  };
+  block.template operator()<13>();
+  block.template operator()<8>();
+  block.template operator()<4>();
+  block.template operator()<2>();
+  block.template operator()<1>();
+}
+
+}  // namespace
 
 template <typename T>
 BasicTensor<T> sparse_matmul(const SparseMatrix<T>& A, const BasicTensor<T>& W) {
@@ -39,19 +129,18 @@ BasicTensor<T> sparse_linear(const SparseMatrix<T>& x, const BasicTensor<T>& W, 
   // identical to the direct loops.
   const Eigen::Index out = W.rows();
   const Matrix<T> wt = W.value().transpose();
+  auto xc = std::make_shared<SparseMatrix<T>>(x);
+  xc->makeCompressed();  // the nonzeros of row i at [outer[i], outer[i + 1]), in their order
   Matrix<T> y(x.rows(), out);
-  if (has_bias) {
-    y.rowwise() = b.value().row(0);
-  } else {
-    y.setZero();
+  // Note [sparse sums in registers]: y(i, :) = b + v wt(j, :) + ... over the
+  // nonzeros of row i in storage order (from zeros without a bias).
+  const int* outer = xc->outerIndexPtr();
+  const T* bias = has_bias ? b.value().data() : nullptr;
+  for (Eigen::Index i = 0; i < xc->outerSize(); ++i) {
+    sparse_sum_rows<T>(bias, wt.data(), out, xc->innerIndexPtr() + outer[i], xc->valuePtr() + outer[i],
+                       outer[i + 1] - outer[i], y.data() + i * out);
   }
-  for (Eigen::Index i = 0; i < x.outerSize(); ++i) {
-    auto yi = y.row(i);
-    for (typename SparseMatrix<T>::InnerIterator it(x, i); it; ++it) {
-      yi += it.value() * wt.row(it.col());
-    }
-  }
-  auto xs = std::make_shared<const SparseMatrix<T>>(x);
+  std::shared_ptr<const SparseMatrix<T>> xs = std::move(xc);
   auto backward = [xs, has_bias](const Matrix<T>& g, BackwardContext<T>& ctx) {
     if (ctx.wants(0)) {
       Matrix<T> gwt = Matrix<T>::Zero(xs->cols(), g.cols());  // see Note [input-major accumulation]

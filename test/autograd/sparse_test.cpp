@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstring>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
@@ -93,6 +95,82 @@ TEST(SparseLinear, WithoutBias) {
   EXPECT_TRUE(
       gradcheck_ok([&x, &b](const std::vector<TensorD>& in) { return ag::tanh(ag::sparse_linear(x, in[0], b)); }, {W}));
 }
+
+// Note [sparse sums in registers]: the forward and the weight's gradient are
+// bit-identical (memcmp) to the plain loops sparse_linear had before issue
+// 31's cuts 2 and 3, for output widths below, at and above the lane count,
+// values other than 1, rows without nonzeros, and a row holding one column
+// twice (uncompressed storage built by hand).
+template <typename T>
+void check_sparse_linear_bits() {
+  using M = ag::Matrix<T>;
+  using Sp = ag::SparseMatrix<T>;
+  std::mt19937_64 gen(35);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  const Eigen::Index B = 9, in = 23;
+  for (Eigen::Index out = 1; out <= 70; ++out) {
+    for (bool with_bias : {true, false}) {
+      // Row 3 is empty; row 5 holds column 4 twice.
+      Sp x(B, in);
+      std::vector<int> outer{0}, inner;
+      std::vector<T> vals;
+      for (Eigen::Index i = 0; i < B; ++i) {
+        if (i != 3) {
+          for (int j = 0; j < in; ++j) {
+            if (gen() % 3 == 0 || (i == 5 && j == 4)) {
+              inner.push_back(j);
+              vals.push_back(static_cast<T>(gen() % 4 == 0 ? 1.0 : u(gen)));
+            }
+          }
+          if (i == 5) {
+            inner.push_back(4);
+            vals.push_back(static_cast<T>(u(gen)));
+          }
+        }
+        outer.push_back(static_cast<int>(inner.size()));
+      }
+      x.resizeNonZeros(static_cast<Eigen::Index>(inner.size()));
+      std::copy(outer.begin(), outer.end(), x.outerIndexPtr());
+      std::copy(inner.begin(), inner.end(), x.innerIndexPtr());
+      std::copy(vals.begin(), vals.end(), x.valuePtr());
+      M w(out, in), b(1, out), g(B, out);
+      for (Eigen::Index k = 0; k < w.size(); ++k) w.data()[k] = static_cast<T>(u(gen));
+      for (Eigen::Index k = 0; k < b.size(); ++k) b.data()[k] = static_cast<T>(u(gen));
+      for (Eigen::Index k = 0; k < g.size(); ++k) g.data()[k] = static_cast<T>(u(gen));
+      // The loops before the cuts.
+      const M wt = w.transpose();
+      M want(B, out);
+      if (with_bias) {
+        want.rowwise() = b.row(0);
+      } else {
+        want.setZero();
+      }
+      for (Eigen::Index i = 0; i < B; ++i) {
+        auto yi = want.row(i);
+        for (typename Sp::InnerIterator it(x, i); it; ++it) yi += it.value() * wt.row(it.col());
+      }
+      M gwt = M::Zero(in, out);
+      for (Eigen::Index i = 0; i < B; ++i) {
+        const auto gi = g.row(i);
+        for (typename Sp::InnerIterator it(x, i); it; ++it) gwt.row(it.col()) += it.value() * gi;
+      }
+      const M want_grad = gwt.transpose();
+
+      const ag::BasicTensor<T> W = ag::BasicTensor<T>::leaf(w, true);
+      const ag::BasicTensor<T> Bt = with_bias ? ag::BasicTensor<T>::leaf(b, true) : ag::BasicTensor<T>();
+      const ag::BasicTensor<T> y = ag::sparse_linear(x, W, Bt);
+      ASSERT_EQ(std::memcmp(y.value().data(), want.data(), sizeof(T) * static_cast<std::size_t>(want.size())), 0)
+          << "forward, out = " << out << (with_bias ? ", bias" : "");
+      ag::sum(y * ag::BasicTensor<T>::constant(g)).backward();
+      ASSERT_EQ(std::memcmp(W.grad().data(), want_grad.data(), sizeof(T) * static_cast<std::size_t>(want_grad.size())),
+                0)
+          << "weight gradient, out = " << out << (with_bias ? ", bias" : "");
+    }
+  }
+}
+
+TEST(SparseLinear, BitIdenticalToThePlainLoopsFloat) { check_sparse_linear_bits<float>(); }
+TEST(SparseLinear, BitIdenticalToThePlainLoopsDouble) { check_sparse_linear_bits<double>(); }
 
 TEST(SparseLinear, RepeatedColumnsAccumulateAcrossRowsAndCalls) {
   // Every row uses column 1: its gradient sums over rows.
