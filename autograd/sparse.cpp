@@ -3,6 +3,7 @@
 #include <cstring>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace autograd {
 
@@ -143,11 +144,34 @@ BasicTensor<T> sparse_linear(const SparseMatrix<T>& x, const BasicTensor<T>& W, 
   std::shared_ptr<const SparseMatrix<T>> xs = std::move(xc);
   auto backward = [xs, has_bias](const Matrix<T>& g, BackwardContext<T>& ctx) {
     if (ctx.wants(0)) {
-      Matrix<T> gwt = Matrix<T>::Zero(xs->cols(), g.cols());  // see Note [input-major accumulation]
+      const Eigen::Index in = xs->cols(), width = g.cols();
+      Matrix<T> gwt = Matrix<T>::Zero(in, width);  // see Note [input-major accumulation]
+      // gwt(j, :) sums v g(i, :) over the nonzeros (i, j, v) of column j in
+      // the order the rows visit them (i ascending, then storage order). A
+      // stable counting sort by column lists them in that order, so each
+      // gradient row is summed in registers in one go (Note [sparse sums in
+      // registers]) with the same additions as the row-by-row scatter.
+      const int* outer = xs->outerIndexPtr();
+      const int* inner = xs->innerIndexPtr();
+      const T* vals = xs->valuePtr();
+      const auto nnz = static_cast<std::size_t>(outer[xs->outerSize()]);
+      std::vector<int> start(static_cast<std::size_t>(in) + 1, 0);
+      for (std::size_t k = 0; k < nnz; ++k) ++start[static_cast<std::size_t>(inner[k]) + 1];
+      for (std::size_t j = 0; j < static_cast<std::size_t>(in); ++j) start[j + 1] += start[j];
+      std::vector<int> next(start.begin(), start.end() - 1), rows_of(nnz);
+      std::vector<T> vals_of(nnz);
       for (Eigen::Index i = 0; i < xs->outerSize(); ++i) {
-        const auto gi = g.row(i);
-        for (typename SparseMatrix<T>::InnerIterator it(*xs, i); it; ++it) {
-          gwt.row(it.col()) += it.value() * gi;
+        for (int k = outer[i]; k < outer[i + 1]; ++k) {
+          const auto p = static_cast<std::size_t>(next[static_cast<std::size_t>(inner[k])]++);
+          rows_of[p] = static_cast<int>(i);
+          vals_of[p] = vals[k];
+        }
+      }
+      for (Eigen::Index j = 0; j < in; ++j) {
+        const int b0 = start[static_cast<std::size_t>(j)], b1 = start[static_cast<std::size_t>(j) + 1];
+        if (b1 > b0) {
+          sparse_sum_rows<T>(nullptr, g.data(), width, rows_of.data() + b0, vals_of.data() + b0, b1 - b0,
+                             gwt.data() + j * width);
         }
       }
       ctx.buffer(0) += gwt.transpose();
