@@ -9,7 +9,9 @@
 //   Trainer::update_bob runs it: tape forward, loss, zero_grad, backward,
 //   Adam, refresh; T = 10, 100 and 1000 (the cap) separate the fixed cost of
 //   an update from its cost per step;
-// * maze-target's update: the same on 256 episodes x 50 steps of MazeBase;
+// * maze-target's update: the same on 256 episodes x 50 steps of MazeBase,
+//   and its first layer alone (autograd::sparse_linear, forward, and forward
+//   with the weight's gradient);
 // * the rollout kernels inside Agent::logits at MazeBase size: the sparse
 //   first layer (kernels::sparse_features, 40 ones), the actor
 //   (kernels::linear_transposed, 11 x 50), the four named parameter lookups each act
@@ -163,6 +165,30 @@ void BM_Update_MazeTarget(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * kEpisodes * kSteps);
 }
 BENCHMARK(BM_Update_MazeTarget)->Unit(benchmark::kMillisecond);
+
+// maze-target's first layer on the tape alone: autograd::sparse_linear over
+// the update's 256 x 50 sparse inputs [12800 x 2D] into F = 50, forward only
+// (cut 2) and forward with the weight's gradient (cut 3).
+void trainer_bench_sparse_linear(benchmark::State& state, bool backward) {
+  const selfplay::StepBuffer buf = trainer_bench_maze_buffer(256, 50);
+  const auto x = selfplay::sparse_inputs<float>(buf);
+  std::mt19937_64 rng(1);
+  selfplay::Agent<float> bob(trainer_bench_maze_spec(false), rng);
+  const Tensor W = bob.features.weight(), b = bob.features.bias();
+  for (auto _ : state) {
+    const Tensor y = ag::sparse_linear(x, W, b);
+    if (backward) {
+      bob.zero_grad();
+      ag::sum(y).backward();
+    }
+    benchmark::DoNotOptimize(y.value().data());
+  }
+  state.SetItemsProcessed(state.iterations() * 256 * 50);  // items = environment steps
+}
+void BM_SparseLinear_Forward_Maze(benchmark::State& state) { trainer_bench_sparse_linear(state, false); }
+BENCHMARK(BM_SparseLinear_Forward_Maze)->Unit(benchmark::kMillisecond);
+void BM_SparseLinear_ForwardBackward_Maze(benchmark::State& state) { trainer_bench_sparse_linear(state, true); }
+BENCHMARK(BM_SparseLinear_ForwardBackward_Maze)->Unit(benchmark::kMillisecond);
 
 // --- the rollout kernels inside Agent::logits ------------------------------------------
 
