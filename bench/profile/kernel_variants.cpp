@@ -1,6 +1,8 @@
 // A measurement aid for docs/performance.md ("Where the trainer's time goes",
 // "What to cut first"), not part of the build and not library code: the
-// rollout kernels of selfplay/kernels.h as they are, beside variants that keep
+// rollout kernels of selfplay/kernels.h as they were before issue 31's cuts
+// (copied here, the `_now` functions, since the library has the cut versions
+// now; test/selfplay/kernels_test.cpp holds the same copies), beside variants that keep
 // every output's floating-point operations in the same order, run on varying
 // inputs and compared bit for bit. Under callgrind the inclusive cost of each
 // function divided by the calls gives the instructions per call the document
@@ -37,7 +39,13 @@ namespace kernels = selfplay::kernels;
 
 __attribute__((noinline)) void kv_sparse_now(const MatF& wt, const float* b, std::span<const std::int32_t> ones,
                                              float* h) {
-  kernels::sparse_features<float>(wt, b, ones, {}, 7800, selfplay::Activation::Relu, h);
+  const Eigen::Index F = wt.cols();
+  for (Eigen::Index f = 0; f < F; ++f) h[f] = b[f];
+  for (std::int32_t j : ones) {
+    const float* row = wt.data() + static_cast<Eigen::Index>(j) * F;
+    for (Eigen::Index f = 0; f < F; ++f) h[f] += row[f];
+  }
+  for (Eigen::Index f = 0; f < F; ++f) h[f] = h[f] > 0.f ? h[f] : 0.f;
 }
 
 // F = 50 held in 12 SSE registers and 2 scalars; the rows are added in index
@@ -83,14 +91,33 @@ __attribute__((noinline)) void kv_linear_transposed(const MatF& wt, const float*
 // --- Acrobot's dense first layer (6 inputs, F = 10, goal half zero) ---------------------
 
 __attribute__((noinline)) void kv_dense_now(const MatF& w, const float* b, const double* x, float* h) {
-  kernels::dense_features<float>(w, b, x, 6, nullptr, 6, selfplay::Activation::Relu, h);
+  for (Eigen::Index f = 0; f < w.rows(); ++f) {
+    const float* row = w.data() + f * w.cols();
+    float acc = b[f];
+    for (Eigen::Index i = 0; i < 6; ++i) acc += row[i] * static_cast<float>(x[i]);
+    h[f] = kernels::activate(acc, selfplay::Activation::Relu);
+  }
 }
 
 // --- one LSTM step (50, 50), the rollout's memory ---------------------------------------
 
 __attribute__((noinline)) void kv_lstm_now(const MatF& w_ih, const MatF& w_hh, const MatF& b_ih, const MatF& b_hh,
                                            const float* x, float* h, float* c, float* gates) {
-  kernels::lstm_step<float>(w_ih, w_hh, b_ih, b_hh, x, h, c, gates);
+  const Eigen::Index H = w_hh.cols(), in = w_ih.cols();
+  for (Eigen::Index r = 0; r < 4 * H; ++r) {
+    float acc = b_ih(0, r) + b_hh(0, r);
+    const float* wi = w_ih.data() + r * in;
+    for (Eigen::Index k = 0; k < in; ++k) acc += wi[k] * x[k];
+    const float* wh = w_hh.data() + r * H;
+    for (Eigen::Index k = 0; k < H; ++k) acc += wh[k] * h[k];
+    gates[r] = acc;
+  }
+  auto sig = [](float v) { return 1.f / (1.f + std::exp(-v)); };
+  for (Eigen::Index k = 0; k < H; ++k) {
+    const float i = sig(gates[k]), f = sig(gates[H + k]), g = std::tanh(gates[2 * H + k]), o = sig(gates[3 * H + k]);
+    c[k] = f * c[k] + i * g;
+    h[k] = o * std::tanh(c[k]);
+  }
 }
 
 // The gate rows from transposed weights ([in x 4H], [H x 4H]): each row still
