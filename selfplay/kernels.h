@@ -13,6 +13,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <random>
 #include <span>
 
@@ -45,31 +46,265 @@ inline T activate(T v, Activation act) {
 /// (the reference code's memory path skips the outer relu; B5).
 inline Activation encoding_activation(Activation act) { return act == Activation::ReluTanh ? Activation::Tanh : act; }
 
+namespace detail {
+
+// Note [sparse rows in registers]
+// The sparse first layer adds, for each output f, b[f] and then row j of Wt
+// for every one j, in the order given. Written as one loop over the ones with
+// an inner loop over f, `h` stays in memory: F is a run-time size and `h` may
+// alias Wt, so every one loads and stores all of h (about 4,900 instructions
+// per call at F = 50 and 40 ones). Here a block of up to 13 SIMD vectors of
+// h lives in local accumulators, which the compiler keeps in registers, and
+// the ones are walked once per block. Each lane still adds the same values in
+// the same order, so h is bit-identical to the plain loop's (the kernels
+// test checks it against that loop for F = 1 .. 70). When F is not a multiple
+// of the lane count, the row's last vector starts at F - lanes and overlaps
+// the one before it: the overlapped lanes compute the same sums again and
+// store the same values. GCC's vector extension (clang has it too) compiles
+// to SSE2 on x86-64 and to scalar code where there is no SIMD.
+template <typename T>
+struct SimdVec;
+template <>
+struct SimdVec<float> {
+  using type = float __attribute__((vector_size(16)));
+};
+template <>
+struct SimdVec<double> {
+  using type = double __attribute__((vector_size(16)));
+};
+
+template <typename V>
+inline V simd_load(const void* p) {
+  V v;
+  std::memcpy(&v, p, sizeof(V));
+  return v;
+}
+
+// Columns [c0, c0 + NV lanes) of h (the last vector at `last` when this block
+// ends the row), from the bias and the rows of the ones.
+template <typename T, int NV>
+void sparse_block(const T* wt, Eigen::Index F, const T* b, std::span<const std::int32_t> first,
+                  std::span<const std::int32_t> second, Eigen::Index offset, Eigen::Index c0, Eigen::Index last, T* h) {
+  using V = typename SimdVec<T>::type;
+  constexpr Eigen::Index L = sizeof(V) / sizeof(T);
+  Eigen::Index col[NV];
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) col[k] = k + 1 == NV ? last : c0 + k * L;
+  V acc[NV];
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) acc[k] = simd_load<V>(b + col[k]);
+  for (std::int32_t j : first) {
+    const T* row = wt + static_cast<Eigen::Index>(j) * F;
+#pragma GCC unroll 16
+    for (int k = 0; k < NV; ++k) acc[k] += simd_load<V>(row + col[k]);
+  }
+  for (std::int32_t j : second) {
+    const T* row = wt + (static_cast<Eigen::Index>(j) + offset) * F;
+#pragma GCC unroll 16
+    for (int k = 0; k < NV; ++k) acc[k] += simd_load<V>(row + col[k]);
+  }
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) std::memcpy(h + col[k], &acc[k], sizeof(V));
+}
+
+}  // namespace detail
+
 /// h = act(W x + b) for a 0/1 input given by the sorted indices of its ones,
 /// in two parts: `first` (columns as given) and `second` (columns shifted by
 /// `offset`). `Wt` is W transposed ([in x F], row-major, so each one reads a
-/// contiguous row); `b` has F entries.
+/// contiguous row); `b` has F entries. Each h[f] is b[f] plus the rows in the
+/// order of the ones (Note [sparse rows in registers]); `h` must not overlap
+/// `Wt` or `b`.
 template <typename T>
 void sparse_features(const Matrix<T>& Wt, const T* b, std::span<const std::int32_t> first,
                      std::span<const std::int32_t> second, Eigen::Index offset, Activation act, T* h) {
   const Eigen::Index F = Wt.cols();
-  for (Eigen::Index f = 0; f < F; ++f) h[f] = b[f];
-  for (std::int32_t j : first) {
-    const T* row = Wt.data() + static_cast<Eigen::Index>(j) * F;
-    for (Eigen::Index f = 0; f < F; ++f) h[f] += row[f];
-  }
-  for (std::int32_t j : second) {
-    const T* row = Wt.data() + (static_cast<Eigen::Index>(j) + offset) * F;
-    for (Eigen::Index f = 0; f < F; ++f) h[f] += row[f];
+  constexpr Eigen::Index L = sizeof(typename detail::SimdVec<T>::type) / sizeof(T);
+  if (F < L) {
+    for (Eigen::Index f = 0; f < F; ++f) h[f] = b[f];
+    for (std::int32_t j : first) {
+      const T* row = Wt.data() + static_cast<Eigen::Index>(j) * F;
+      for (Eigen::Index f = 0; f < F; ++f) h[f] += row[f];
+    }
+    for (std::int32_t j : second) {
+      const T* row = Wt.data() + (static_cast<Eigen::Index>(j) + offset) * F;
+      for (Eigen::Index f = 0; f < F; ++f) h[f] += row[f];
+    }
+  } else {
+    // Blocks of 13, 8, 4, 2 and 1 vectors: one pass over the ones for F <= 52
+    // floats (maze's F = 50), a few for larger F.
+    const Eigen::Index vectors = (F + L - 1) / L;
+    Eigen::Index done = 0;
+    auto block = [&]<int NV>() {
+      while (vectors - done >= NV) {
+        const Eigen::Index last = done + NV == vectors ? F - L : (done + NV - 1) * L;
+        detail::sparse_block<T, NV>(Wt.data(), F, b, first, second, offset, done * L, last, h);
+        done += NV;
+      }
+    };
+    block.template operator()<13>();
+    block.template operator()<8>();
+    block.template operator()<4>();
+    block.template operator()<2>();
+    block.template operator()<1>();
   }
   for (Eigen::Index f = 0; f < F; ++f) h[f] = activate(h[f], act);
 }
 
+namespace detail {
+
+// Note [transposed weights in lanes]
+// A dense layer y = b + W x with W [out x in] row-major sums each output as
+// one sequential dot product, a scalar loop per row (the LSTM's 200 gate
+// rows, the actor's 11). With the weight transposed ([in x out], each input's
+// weights contiguous), a block of up to 13 SIMD vectors of outputs sits in
+// registers, each lane one output, and every input adds its weights times
+// x[i] into the block: lane o still computes b[o] (+ b2[o]), then + w[o][0]
+// x[0], + w[o][1] x[1], ..., in input order, each product rounded before its
+// addition (-ffp-contract=off), so y is bit-identical to the row loop's. A
+// second part (W2, x2) continues the same sums (the LSTM's W_hh h after
+// W_ih x). The last vector overlaps as in Note [sparse rows in registers].
+// Below the lane count (Acrobot's 3 actions) the outputs are scalars in
+// registers, at a compile-time width, adding in the same order.
+template <typename T, int NV>
+void dense_t_block(const T* b, const T* b2, const T* wt, const T* x, Eigen::Index in, const T* wt2, const T* x2,
+                   Eigen::Index in2, Eigen::Index out, Eigen::Index c0, Eigen::Index last, T* y) {
+  using V = typename SimdVec<T>::type;
+  constexpr Eigen::Index L = sizeof(V) / sizeof(T);
+  Eigen::Index col[NV];
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) col[k] = k + 1 == NV ? last : c0 + k * L;
+  V acc[NV];
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) acc[k] = simd_load<V>(b + col[k]);
+  if (b2 != nullptr) {
+#pragma GCC unroll 16
+    for (int k = 0; k < NV; ++k) acc[k] += simd_load<V>(b2 + col[k]);
+  }
+  for (Eigen::Index i = 0; i < in; ++i) {
+    const T xi = x[i];
+    const T* row = wt + i * out;
+#pragma GCC unroll 16
+    for (int k = 0; k < NV; ++k) acc[k] += simd_load<V>(row + col[k]) * xi;
+  }
+  for (Eigen::Index i = 0; i < in2; ++i) {
+    const T xi = x2[i];
+    const T* row = wt2 + i * out;
+#pragma GCC unroll 16
+    for (int k = 0; k < NV; ++k) acc[k] += simd_load<V>(row + col[k]) * xi;
+  }
+#pragma GCC unroll 16
+  for (int k = 0; k < NV; ++k) std::memcpy(y + col[k], &acc[k], sizeof(V));
+}
+
+// y[o] = b[o] (+ b2[o]) + sum_i wt[i][o] x[i] + sum_i wt2[i][o] x2[i], each
+// output summed in that order (Note [transposed weights in lanes]). wt is
+// [in x out], wt2 [in2 x out] (or null with in2 = 0), b2 may be null; y must
+// not overlap the inputs.
+template <typename T>
+void dense_transposed(const T* b, const T* b2, const T* wt, const T* x, Eigen::Index in, const T* wt2, const T* x2,
+                      Eigen::Index in2, Eigen::Index out, T* y) {
+  constexpr Eigen::Index L = sizeof(typename SimdVec<T>::type) / sizeof(T);
+  if (out < L) {
+    // A compile-time width, so that the O sums stay in registers.
+    auto narrow = [&]<int O>() {
+      if (out != O) return;
+      T acc[O];
+      for (int o = 0; o < O; ++o) acc[o] = b2 != nullptr ? b[o] + b2[o] : b[o];
+      for (Eigen::Index i = 0; i < in; ++i) {
+        for (int o = 0; o < O; ++o) acc[o] += wt[i * O + o] * x[i];
+      }
+      for (Eigen::Index i = 0; i < in2; ++i) {
+        for (int o = 0; o < O; ++o) acc[o] += wt2[i * O + o] * x2[i];
+      }
+      for (int o = 0; o < O; ++o) y[o] = acc[o];
+    };
+    narrow.template operator()<1>();
+    if constexpr (L > 2) {
+      narrow.template operator()<2>();
+      narrow.template operator()<3>();
+    }
+    return;
+  }
+  const Eigen::Index vectors = (out + L - 1) / L;
+  Eigen::Index done = 0;
+  auto block = [&]<int NV>() {
+    while (vectors - done >= NV) {
+      const Eigen::Index last = done + NV == vectors ? out - L : (done + NV - 1) * L;
+      dense_t_block<T, NV>(b, b2, wt, x, in, wt2, x2, in2, out, done * L, last, y);
+      done += NV;
+    }
+  };
+  block.template operator()<13>();
+  block.template operator()<8>();
+  block.template operator()<4>();
+  block.template operator()<2>();
+  block.template operator()<1>();
+}
+
+}  // namespace detail
+
+namespace detail {
+
+// Note [dense inputs of fixed width]
+// Acrobot's first layer is 10 rows of 6 (or 12) weights, so the generic loop
+// spends most of its instructions around the multiplications: converting the
+// same double inputs to T once per row, the run-time trip counts, and the
+// activation's switch inside the row loop. For the environments' widths (up
+// to 8) this version converts the inputs once and unrolls the rows at a
+// compile-time width; the activation runs after the sums, once the switch is
+// hoisted. Each h[f] is still b[f] + w0 x0 + w1 x1 + ... in input order with
+// the same conversions, so it is bit-identical to the generic loop (checked
+// in the kernels test).
+template <typename T, int N>
+void dense_features_fixed(const Matrix<T>& W, const T* b, const double* x1, const double* x2, Activation act, T* h) {
+  T x[2 * N];
+  for (int i = 0; i < N; ++i) x[i] = static_cast<T>(x1[i]);
+  if (x2 != nullptr) {
+    for (int i = 0; i < N; ++i) x[N + i] = static_cast<T>(x2[i]);
+  }
+  const Eigen::Index F = W.rows(), stride = W.cols();
+  for (Eigen::Index f = 0; f < F; ++f) {
+    const T* row = W.data() + f * stride;
+    T acc = b[f];
+    for (int i = 0; i < N; ++i) acc += row[i] * x[i];
+    if (x2 != nullptr) {
+      for (int i = 0; i < N; ++i) acc += row[N + i] * x[N + i];
+    }
+    h[f] = acc;
+  }
+  switch (act) {
+    case Activation::Relu:
+      for (Eigen::Index f = 0; f < F; ++f) h[f] = activate(h[f], Activation::Relu);
+      break;
+    case Activation::Tanh:
+    case Activation::ReluTanh:
+      for (Eigen::Index f = 0; f < F; ++f) h[f] = activate(h[f], act);
+      break;
+  }
+}
+
+}  // namespace detail
+
 /// h = act(W [x1 ; x2] + b) for dense parts x1 (n1 values) and x2 (n2 values,
-/// or none when `x2` is null: zeros). W is [F x in] row-major.
+/// or none when `x2` is null: zeros). W is [F x in] row-major; `h` must not
+/// overlap W or b. Each h[f] sums b[f], then the products in input order
+/// (Note [dense inputs of fixed width] for the widths up to 8).
 template <typename T>
 void dense_features(const Matrix<T>& W, const T* b, const double* x1, Eigen::Index n1, const double* x2,
                     Eigen::Index n2, Activation act, T* h) {
+  if (n1 >= 1 && n1 <= 8 && (x2 == nullptr || n2 == n1)) {
+    auto fixed = [&]<int N>() {
+      if (n1 != N) return false;
+      detail::dense_features_fixed<T, N>(W, b, x1, x2, act, h);
+      return true;
+    };
+    if (fixed.template operator()<1>() || fixed.template operator()<2>() || fixed.template operator()<3>() ||
+        fixed.template operator()<4>() || fixed.template operator()<5>() || fixed.template operator()<6>() ||
+        fixed.template operator()<7>() || fixed.template operator()<8>()) {
+      return;
+    }
+  }
   const Eigen::Index F = W.rows();
   for (Eigen::Index f = 0; f < F; ++f) {
     const T* row = W.data() + f * W.cols();
@@ -92,6 +327,15 @@ void linear(const Matrix<T>& W, const T* b, const T* x, T* y) {
     for (Eigen::Index i = 0; i < in; ++i) acc += row[i] * x[i];
     y[o] = acc;
   }
+}
+
+/// y = W x + b from W transposed, `Wt` [in x out] row-major: each y[o] sums
+/// b[o], then W[o][i] x[i] in input order, as `linear` does, so the results
+/// are bit-identical (Note [transposed weights in lanes]). `y` must not
+/// overlap the inputs.
+template <typename T>
+void linear_transposed(const Matrix<T>& Wt, const T* b, const T* x, T* y) {
+  detail::dense_transposed<T>(b, nullptr, Wt.data(), x, Wt.rows(), nullptr, nullptr, 0, Wt.cols(), y);
 }
 
 /// The largest action count the rollout kernels handle (checked by the agent).
@@ -134,21 +378,18 @@ int sample_softmax(const T* logits, int n, std::mt19937_64& rng) {
   return n - 1;
 }
 
-/// One LSTMCell step in PyTorch's layout (gates i, f, g, o stacked in rows of
-/// W_ih [4H x in] and W_hh [4H x H]; biases [1 x 4H]), in place on h and c.
-/// `gates` is scratch of 4H entries.
+/// One LSTMCell step in PyTorch's layout (gates i, f, g, o), in place on h
+/// and c, from the weights transposed: `W_ih_t` [in x 4H] and `W_hh_t`
+/// [H x 4H] are W_ih [4H x in] and W_hh [4H x H] transposed (each input's
+/// weights contiguous), the biases [1 x 4H]. Gate row r sums b_ih[r] +
+/// b_hh[r], then W_ih x in input order, then W_hh h (Note [transposed weights
+/// in lanes]). `gates` is scratch of 4H entries; x must not overlap h, c or
+/// `gates`.
 template <typename T>
-void lstm_step(const Matrix<T>& W_ih, const Matrix<T>& W_hh, const Matrix<T>& b_ih, const Matrix<T>& b_hh, const T* x,
-               T* h, T* c, T* gates) {
-  const Eigen::Index H = W_hh.cols(), in = W_ih.cols();
-  for (Eigen::Index r = 0; r < 4 * H; ++r) {
-    T acc = b_ih(0, r) + b_hh(0, r);
-    const T* wi = W_ih.data() + r * in;
-    for (Eigen::Index k = 0; k < in; ++k) acc += wi[k] * x[k];
-    const T* wh = W_hh.data() + r * H;
-    for (Eigen::Index k = 0; k < H; ++k) acc += wh[k] * h[k];
-    gates[r] = acc;
-  }
+void lstm_step(const Matrix<T>& W_ih_t, const Matrix<T>& W_hh_t, const Matrix<T>& b_ih, const Matrix<T>& b_hh,
+               const T* x, T* h, T* c, T* gates) {
+  const Eigen::Index H = W_hh_t.rows(), in = W_ih_t.rows();
+  detail::dense_transposed<T>(b_ih.data(), b_hh.data(), W_ih_t.data(), x, in, W_hh_t.data(), h, H, 4 * H, gates);
   auto sig = [](T v) { return T(1) / (T(1) + std::exp(-v)); };
   for (Eigen::Index k = 0; k < H; ++k) {
     const T i = sig(gates[k]);

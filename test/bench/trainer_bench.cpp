@@ -9,11 +9,15 @@
 //   Trainer::update_bob runs it: tape forward, loss, zero_grad, backward,
 //   Adam, refresh; T = 10, 100 and 1000 (the cap) separate the fixed cost of
 //   an update from its cost per step;
-// * maze-target's update: the same on 256 episodes x 50 steps of MazeBase;
+// * maze-target's update: the same on 256 episodes x 50 steps of MazeBase,
+//   and its first layer alone (autograd::sparse_linear, forward, and forward
+//   with the weight's gradient);
 // * the rollout kernels inside Agent::logits at MazeBase size: the sparse
 //   first layer (kernels::sparse_features, 40 ones), the actor
-//   (kernels::linear, 11 x 50), the four named parameter lookups each act
-//   makes; and kernels::lstm_step(50, 50), the rollout's memory step;
+//   (kernels::linear_transposed, 11 x 50), the four named parameter lookups each act
+//   made before cut 5; Acrobot's first layer (kernels::dense_features, 6
+//   inputs, F = 10) and its whole Agent::logits; and kernels::lstm_step(50,
+//   50), the rollout's memory step;
 // * the learned memory (memory.grad = window, W = 10): the window summary a
 //   self-play episode starts with (W LSTM steps), the re-encoding of the
 //   window after an update (W Agent::encode), and the update's window
@@ -162,6 +166,30 @@ void BM_Update_MazeTarget(benchmark::State& state) {
 }
 BENCHMARK(BM_Update_MazeTarget)->Unit(benchmark::kMillisecond);
 
+// maze-target's first layer on the tape alone: autograd::sparse_linear over
+// the update's 256 x 50 sparse inputs [12800 x 2D] into F = 50, forward only
+// (cut 2) and forward with the weight's gradient (cut 3).
+void trainer_bench_sparse_linear(benchmark::State& state, bool backward) {
+  const selfplay::StepBuffer buf = trainer_bench_maze_buffer(256, 50);
+  const auto x = selfplay::sparse_inputs<float>(buf);
+  std::mt19937_64 rng(1);
+  selfplay::Agent<float> bob(trainer_bench_maze_spec(false), rng);
+  const Tensor W = bob.features.weight(), b = bob.features.bias();
+  for (auto _ : state) {
+    const Tensor y = ag::sparse_linear(x, W, b);
+    if (backward) {
+      bob.zero_grad();
+      ag::sum(y).backward();
+    }
+    benchmark::DoNotOptimize(y.value().data());
+  }
+  state.SetItemsProcessed(state.iterations() * 256 * 50);  // items = environment steps
+}
+void BM_SparseLinear_Forward_Maze(benchmark::State& state) { trainer_bench_sparse_linear(state, false); }
+BENCHMARK(BM_SparseLinear_Forward_Maze)->Unit(benchmark::kMillisecond);
+void BM_SparseLinear_ForwardBackward_Maze(benchmark::State& state) { trainer_bench_sparse_linear(state, true); }
+BENCHMARK(BM_SparseLinear_ForwardBackward_Maze)->Unit(benchmark::kMillisecond);
+
 // --- the rollout kernels inside Agent::logits ------------------------------------------
 
 // 40 sorted distinct indices below `dim`, as a LightKey state has.
@@ -198,13 +226,15 @@ void BM_Kernel_SparseFeatures_Maze(benchmark::State& state) {
 }
 BENCHMARK(BM_Kernel_SparseFeatures_Maze);
 
+// The actor from its transposed weight [50 x 11], as Agent::logits runs it
+// since cut 6 (kernels::linear_transposed).
 void BM_Kernel_ActorLinear_Maze(benchmark::State& state) {
-  const MatF w = MatF::Random(envs::MazeBaseLightKey::kNumActions, 50);
+  const MatF wt = MatF::Random(50, envs::MazeBaseLightKey::kNumActions);
   const std::vector<float> b(envs::MazeBaseLightKey::kNumActions, 0.01f);
   const std::vector<float> z(50, 0.5f);
   std::vector<float> y(envs::MazeBaseLightKey::kNumActions);
   for (auto _ : state) {
-    selfplay::kernels::linear<float>(w, b.data(), z.data(), y.data());
+    selfplay::kernels::linear_transposed<float>(wt, b.data(), z.data(), y.data());
     benchmark::DoNotOptimize(y.data());
     benchmark::ClobberMemory();
   }
@@ -212,8 +242,9 @@ void BM_Kernel_ActorLinear_Maze(benchmark::State& state) {
 }
 BENCHMARK(BM_Kernel_ActorLinear_Maze);
 
-// The four lookups by name (nn::BasicModule::parameter) Agent::logits makes
-// per step: features' weight and bias, actor's weight and bias.
+// The four lookups by name (nn::BasicModule::parameter) Agent::logits made
+// per step before cut 5 (features' weight and bias, actor's weight and bias):
+// what reading them by name would cost again.
 void BM_ParameterLookups_PerAct(benchmark::State& state) {
   std::mt19937_64 rng(1);
   selfplay::Agent<float> bob(trainer_bench_acrobot_spec(), rng);
@@ -228,14 +259,51 @@ void BM_ParameterLookups_PerAct(benchmark::State& state) {
 }
 BENCHMARK(BM_ParameterLookups_PerAct);
 
+// Acrobot's first layer (6 inputs, F = 10, the goal half absent), the
+// fixed-width path of kernels::dense_features (cut 5).
+void BM_Kernel_DenseFeatures_Acrobot(benchmark::State& state) {
+  const MatF w = MatF::Random(10, 2 * envs::Acrobot::kObsDim);
+  const std::vector<float> b(10, 0.01f);
+  const double x[envs::Acrobot::kObsDim] = {0.99, 0.1, 0.98, -0.2, 0.3, -1.1};
+  std::vector<float> h(10);
+  for (auto _ : state) {
+    selfplay::kernels::dense_features<float>(w, b.data(), x, envs::Acrobot::kObsDim, nullptr, envs::Acrobot::kObsDim,
+                                             selfplay::Activation::Relu, h.data());
+    benchmark::DoNotOptimize(h.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_Kernel_DenseFeatures_Acrobot);
+
+// The whole Agent::logits of an acrobot-target step (first layer, actor;
+// the parameters read through the pointers refresh() takes, no lookup by
+// name since cut 5).
+void BM_Agent_Logits_Acrobot(benchmark::State& state) {
+  std::mt19937_64 rng(1);
+  selfplay::Agent<float> bob(trainer_bench_acrobot_spec(), rng);
+  envs::Acrobot env;
+  envs::Rng erng(3);
+  env.reset(erng);
+  envs::Observation obs = env.make_observation();
+  env.observe(obs);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(bob.logits(obs, nullptr, nullptr));
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_Agent_Logits_Acrobot);
+
 void BM_Kernel_LstmStep_50(benchmark::State& state) {
   constexpr Eigen::Index H = 50;
-  const MatF w_ih = MatF::Random(4 * H, H), w_hh = MatF::Random(4 * H, H);
+  // The memory's transposed copies [H x 4H] (EpisodicMemory::refresh; cut 4).
+  const MatF w_ih_t = MatF::Random(H, 4 * H), w_hh_t = MatF::Random(H, 4 * H);
   const MatF b_ih = MatF::Constant(1, 4 * H, 0.01f), b_hh = MatF::Constant(1, 4 * H, 0.01f);
   const auto n = static_cast<std::size_t>(H);
   std::vector<float> x(n, 0.1f), h(n, 0.0f), c(n, 0.0f), gates(4 * n);
   for (auto _ : state) {
-    selfplay::kernels::lstm_step<float>(w_ih, w_hh, b_ih, b_hh, x.data(), h.data(), c.data(), gates.data());
+    selfplay::kernels::lstm_step<float>(w_ih_t, w_hh_t, b_ih, b_hh, x.data(), h.data(), c.data(), gates.data());
     benchmark::DoNotOptimize(h.data());
     benchmark::ClobberMemory();
   }
