@@ -13,6 +13,7 @@
 #include "bin/commands.h"
 #include "envs/env.h"
 #include "envs/registry.h"
+#include "envs/text_map.h"
 #include "envs/traces.h"
 
 namespace msp_cli {
@@ -122,7 +123,7 @@ void run_play(const PlayArgs& args) {
   env->reset(rng);
   fmt::print("{}: {} (seed {})\n", args.name, envs::description(args.name), args.seed);
   print_keys(*env);
-  fmt::print("\n{}", env->render());
+  fmt::print("\n{}", envs::play_view(*env));
   std::fflush(stdout);
 
   RawTerminal raw;
@@ -135,7 +136,7 @@ void run_play(const PlayArgs& args) {
     step = 0;
     episode_return = 0.0;
     ++episode;
-    fmt::print("\n--- episode {} ---\n{}", episode, env->render());
+    fmt::print("\n--- episode {} ---\n{}", episode, envs::play_view(*env));
   };
   char key = 0;
   while (std::cin.get(key)) {
@@ -150,7 +151,7 @@ void run_play(const PlayArgs& args) {
       ++step;
       ++total_steps;
       episode_return += r.reward;
-      fmt::print("\n{}step {}  action {} ({})  reward {:g}  return {:g}{}{}\n", env->render(), step, action,
+      fmt::print("\n{}step {}  action {} ({})  reward {:g}  return {:g}{}{}\n", envs::play_view(*env), step, action,
                  env->action_names()[static_cast<std::size_t>(action)], r.reward, episode_return,
                  r.terminal ? "  TERMINAL" : "", r.truncated ? "  TRUNCATED (step cap)" : "");
       if (r.done()) {

@@ -58,6 +58,10 @@ TEST(EnvCli, PlayFromAPipe) {
   const auto r = run_msp("env play mazebase-lightkey --seed 17", "8\n8\nq\n");
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("step 2"), std::string::npos) << r.out;
+  // The plain-text map (envs::play_view): its edge and its legend, no colours.
+  EXPECT_NE(r.out.find("+------------------------------+   A    agent (you)\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("wall (impassable)"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find('\x1b'), std::string::npos) << r.out;
   EXPECT_EQ(run_msp("env play no-such-env").code, 2);
 }
 
