@@ -13,13 +13,8 @@ void throw_diverged(double angle) {
 }  // namespace acrobot_detail
 
 Acrobot::Acrobot(const EnvOptions& options)
-    : max_steps_(classic_detail::parse_max_steps("acrobot", options, kDefaultMaxSteps)) {
-  info_.name = "acrobot";
-  info_.obs_kind = ObsKind::Dense;
-  info_.obs_dim = kObsDim;
-  info_.num_actions = kNumActions;
+    : ClassicControlEnv("acrobot", classic_detail::parse_max_steps("acrobot", options, kDefaultMaxSteps)) {
   info_.action_names = {"torque -1", "torque 0", "torque +1"};
-  info_.max_steps = max_steps_;
   // One bound for all six entries: cos/sin lie in [-1, 1], the velocities in
   // [-9 pi, 9 pi] after any step (only an explicit set_state can exceed it).
   info_.obs_low = -acrobot_detail::kMaxVel2;
@@ -32,15 +27,6 @@ Acrobot::Acrobot(const EnvOptions& options)
   info_.position_dims = {0, 1, 2, 3};  // cos/sin of both angles, not the velocities
 }
 
-void Acrobot::set_state(const State& s) {
-  classic_detail::check_finite("acrobot", "theta1", s.theta1);
-  classic_detail::check_finite("acrobot", "theta2", s.theta2);
-  classic_detail::check_finite("acrobot", "dtheta1", s.dtheta1);
-  classic_detail::check_finite("acrobot", "dtheta2", s.dtheta2);
-  if (s.steps < 0) throw Error("acrobot: set_state: steps is negative");
-  state_ = s;
-}
-
 void Acrobot::reset(Rng& rng) {
   State s;
   s.theta1 = rng.uniform(-0.1, 0.1);
@@ -49,13 +35,6 @@ void Acrobot::reset(Rng& rng) {
   s.dtheta2 = rng.uniform(-0.1, 0.1);
   state_ = s;
 }
-
-void Acrobot::observe(Observation& out) const {
-  classic_detail::check_dense_buffer(info_, out);
-  observe_fast(out.values().data());
-}
-
-void Acrobot::throw_invalid_action(int action) const { classic_detail::throw_invalid_action(info_, action); }
 
 std::string Acrobot::render() const {
   // The links drawn on a square-looking grid (characters are about twice as

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <string>
 
+#include "envs/classic_control.h"
 #include "envs/env.h"
 
 namespace envs {
@@ -145,6 +146,27 @@ inline bool terminal(double theta1, double theta2) { return ((-std::cos(theta1))
 
 }  // namespace acrobot_detail
 
+/// Acrobot's whole state (`Acrobot::State`): upstream's 4-D physical state
+/// plus the episode bookkeeping. Trivially copyable;
+/// `State{th1, th2, dth1, dth2}` is a fresh episode start.
+struct AcrobotState {
+  double theta1 = 0.0;     ///< first link, from straight down (rad)
+  double theta2 = 0.0;     ///< second link, relative to the first (rad)
+  double dtheta1 = 0.0;    ///< rad/s
+  double dtheta2 = 0.0;    ///< rad/s
+  std::int64_t steps = 0;  ///< steps since the episode started
+  bool terminal = false;   ///< the last step's terminal flag
+  bool truncated = false;  ///< the last step reached the step cap
+
+  /// gym's `env.state`: (theta1, theta2, dtheta1, dtheta2), the angles wrapped.
+  static constexpr std::array<ClassicStateField<AcrobotState>, 4> fields() {
+    return {{{"theta1", &AcrobotState::theta1, true},
+             {"theta2", &AcrobotState::theta2, true},
+             {"dtheta1", &AcrobotState::dtheta1},
+             {"dtheta2", &AcrobotState::dtheta2}}};
+  }
+};
+
 /// Acrobot-v1 (gym 0.10.5, "book" dynamics, no torque noise).
 ///
 /// Actions: 0 = torque -1, 1 = torque 0, 2 = torque +1. Observation (dense, 6):
@@ -153,26 +175,12 @@ inline bool terminal(double theta1, double theta2) { return ((-std::cos(theta1))
 /// 0 = no cap; the paper uses 1000 and 2000). The cap sets `truncated` and does
 /// not change the reward. Stepping after the episode is over keeps integrating,
 /// as upstream does.
-class Acrobot final : public Env {
+class Acrobot final : public ClassicControlEnv<Acrobot, AcrobotState> {
  public:
   static constexpr int kNumActions = 3;
   static constexpr int kObsDim = 6;
   static constexpr int kDefaultMaxSteps = 500;
   static constexpr std::uint32_t kSnapshotTag = 0x41435242;  // "ACRB"
-
-  /// The whole environment state: upstream's 4-D physical state plus the
-  /// episode bookkeeping. Trivially copyable; `State{th1, th2, dth1, dth2}`
-  /// is a fresh episode start.
-  struct State {
-    double theta1 = 0.0;     ///< first link, from straight down (rad)
-    double theta2 = 0.0;     ///< second link, relative to the first (rad)
-    double dtheta1 = 0.0;    ///< rad/s
-    double dtheta2 = 0.0;    ///< rad/s
-    std::int64_t steps = 0;  ///< steps since the episode started
-    bool terminal = false;   ///< the last step's terminal flag
-    bool truncated = false;  ///< the last step reached the step cap
-  };
-  static_assert(std::is_trivially_copyable_v<State>);
 
   /// Throws InvalidOption on an unknown option or a bad `max_steps`.
   explicit Acrobot(const EnvOptions& options = {});
@@ -201,30 +209,14 @@ class Acrobot final : public Env {
     out[5] = state_.dtheta2;
   }
 
-  const State& state() const { return state_; }
-  /// Sets an explicit state (trace replay, tests, self-play restarts). Start
-  /// states outside the velocity limits are legal, as upstream; throws Error
-  /// on a non-finite value.
-  void set_state(const State& s);
-  int max_steps() const { return max_steps_; }
+  // state(), set_state(State) (start states outside the velocity limits are
+  // legal, as upstream), max_steps(), info(), step, done, observe, snapshot
+  // and restore: ClassicControlEnv (Note [classic-control plumbing]).
 
-  const EnvInfo& info() const override { return info_; }
   /// Draws (th1, th2, dth1, dth2) from U(-0.1, 0.1) each, in that order.
   void reset(Rng& rng) override;
-  StepResult step(int action) override { return step_fast(action); }
-  bool done() const override { return state_.terminal || state_.truncated; }
-  void observe(Observation& out) const override;
-  Snapshot snapshot() const override { return Snapshot::of(state_, kSnapshotTag); }
-  void restore(const Snapshot& snap) override { state_ = snap.as<State>(kSnapshotTag); }
   /// An ASCII drawing of the two links and the goal line, then the state.
   std::string render() const override;
-
- private:
-  [[noreturn]] void throw_invalid_action(int action) const;
-
-  EnvInfo info_;
-  int max_steps_ = kDefaultMaxSteps;
-  State state_;
 };
 
 }  // namespace envs

@@ -7,13 +7,8 @@
 namespace envs {
 
 CartPole::CartPole(const EnvOptions& options)
-    : max_steps_(classic_detail::parse_max_steps("cartpole", options, kDefaultMaxSteps)) {
-  info_.name = "cartpole";
-  info_.obs_kind = ObsKind::Dense;
-  info_.obs_dim = kObsDim;
-  info_.num_actions = kNumActions;
+    : ClassicControlEnv("cartpole", classic_detail::parse_max_steps("cartpole", options, kDefaultMaxSteps)) {
   info_.action_names = {"push left", "push right"};
-  info_.max_steps = max_steps_;
   // Upstream's observation space bounds the velocities by float max only.
   info_.obs_low = std::numeric_limits<double>::lowest();
   info_.obs_high = std::numeric_limits<double>::max();
@@ -27,15 +22,6 @@ CartPole::CartPole(const EnvOptions& options)
   info_.position_dims = {0, 2};  // x and theta, not their velocities
 }
 
-void CartPole::set_state(const State& s) {
-  classic_detail::check_finite("cartpole", "x", s.x);
-  classic_detail::check_finite("cartpole", "x_dot", s.x_dot);
-  classic_detail::check_finite("cartpole", "theta", s.theta);
-  classic_detail::check_finite("cartpole", "theta_dot", s.theta_dot);
-  if (s.steps < 0) throw Error("cartpole: set_state: steps is negative");
-  state_ = s;
-}
-
 void CartPole::reset(Rng& rng) {
   State s;
   s.x = rng.uniform(-0.05, 0.05);
@@ -44,13 +30,6 @@ void CartPole::reset(Rng& rng) {
   s.theta_dot = rng.uniform(-0.05, 0.05);
   state_ = s;
 }
-
-void CartPole::observe(Observation& out) const {
-  classic_detail::check_dense_buffer(info_, out);
-  observe_fast(out.values().data());
-}
-
-void CartPole::throw_invalid_action(int action) const { classic_detail::throw_invalid_action(info_, action); }
 
 std::string CartPole::render() const {
   // Track from -2.4 to 2.4 at 10 columns per unit; the pole (length 1) rises

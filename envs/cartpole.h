@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <string>
 
+#include "envs/classic_control.h"
 #include "envs/env.h"
 
 namespace envs {
@@ -60,6 +61,28 @@ inline bool terminal(double x, double theta) {
 
 }  // namespace cartpole_detail
 
+/// CartPole's whole state (`CartPole::State`);
+/// `State{x, x_dot, theta, theta_dot}` is a fresh episode start.
+struct CartPoleState {
+  double x = 0.0;
+  double x_dot = 0.0;
+  double theta = 0.0;  ///< rad from upright, positive leans right
+  double theta_dot = 0.0;
+  std::int64_t steps = 0;  ///< steps since the episode started
+  /// Upstream's steps_beyond_done: -1 for None (no terminal step yet).
+  std::int64_t steps_beyond_done = -1;
+  bool terminal = false;   ///< the last step's terminal flag
+  bool truncated = false;  ///< the last step reached the step cap
+
+  /// gym's `env.state`: (x, x_dot, theta, theta_dot); CartPole never wraps theta.
+  static constexpr std::array<ClassicStateField<CartPoleState>, 4> fields() {
+    return {{{"x", &CartPoleState::x},
+             {"x_dot", &CartPoleState::x_dot},
+             {"theta", &CartPoleState::theta},
+             {"theta_dot", &CartPoleState::theta_dot}}};
+  }
+};
+
 /// CartPole-v1 (gym 0.10.5).
 ///
 /// Actions: 0 = push left (force -10), 1 = push right (+10). Observation
@@ -68,27 +91,12 @@ inline bool terminal(double x, double theta) {
 /// `steps_beyond_done` does. Options: `max_steps` (default 500 as
 /// CartPole-v1's TimeLimit; 0 = no cap); the cap sets `truncated` and keeps
 /// the reward.
-class CartPole final : public Env {
+class CartPole final : public ClassicControlEnv<CartPole, CartPoleState> {
  public:
   static constexpr int kNumActions = 2;
   static constexpr int kObsDim = 4;
   static constexpr int kDefaultMaxSteps = 500;
   static constexpr std::uint32_t kSnapshotTag = 0x43505445;  // "CPTE"
-
-  /// The whole environment state; `State{x, x_dot, theta, theta_dot}` is a
-  /// fresh episode start.
-  struct State {
-    double x = 0.0;
-    double x_dot = 0.0;
-    double theta = 0.0;  ///< rad from upright, positive leans right
-    double theta_dot = 0.0;
-    std::int64_t steps = 0;  ///< steps since the episode started
-    /// Upstream's steps_beyond_done: -1 for None (no terminal step yet).
-    std::int64_t steps_beyond_done = -1;
-    bool terminal = false;   ///< the last step's terminal flag
-    bool truncated = false;  ///< the last step reached the step cap
-  };
-  static_assert(std::is_trivially_copyable_v<State>);
 
   /// Throws InvalidOption on an unknown option or a bad `max_steps`.
   explicit CartPole(const EnvOptions& options = {});
@@ -123,28 +131,13 @@ class CartPole final : public Env {
     out[3] = state_.theta_dot;
   }
 
-  const State& state() const { return state_; }
-  /// Sets an explicit state; throws Error on a non-finite value.
-  void set_state(const State& s);
-  int max_steps() const { return max_steps_; }
+  // state(), set_state(State), max_steps(), info(), step, done, observe,
+  // snapshot and restore: ClassicControlEnv (Note [classic-control plumbing]).
 
-  const EnvInfo& info() const override { return info_; }
   /// Draws (x, x_dot, theta, theta_dot) from U(-0.05, 0.05) each, in order.
   void reset(Rng& rng) override;
-  StepResult step(int action) override { return step_fast(action); }
-  bool done() const override { return state_.terminal || state_.truncated; }
-  void observe(Observation& out) const override;
-  Snapshot snapshot() const override { return Snapshot::of(state_, kSnapshotTag); }
-  void restore(const Snapshot& snap) override { state_ = snap.as<State>(kSnapshotTag); }
   /// An ASCII drawing of the track, the cart and the pole, then the state.
   std::string render() const override;
-
- private:
-  [[noreturn]] void throw_invalid_action(int action) const;
-
-  EnvInfo info_;
-  int max_steps_ = kDefaultMaxSteps;
-  State state_;
 };
 
 }  // namespace envs

@@ -5,7 +5,8 @@
 namespace envs {
 
 MountainCar::MountainCar(const EnvOptions& options)
-    : max_steps_(classic_detail::parse_max_steps("mountaincar", options, kDefaultMaxSteps, {"reward"})) {
+    : ClassicControlEnv("mountaincar",
+                        classic_detail::parse_max_steps("mountaincar", options, kDefaultMaxSteps, {"reward"})) {
   if (options.has("reward")) {
     const std::string& r = options.values().at("reward");
     if (r == "sparse") {
@@ -14,12 +15,7 @@ MountainCar::MountainCar(const EnvOptions& options)
       throw InvalidOption("mountaincar: option reward: '" + r + "' is not gym or sparse");
     }
   }
-  info_.name = "mountaincar";
-  info_.obs_kind = ObsKind::Dense;
-  info_.obs_dim = kObsDim;
-  info_.num_actions = kNumActions;
   info_.action_names = {"push left", "no push", "push right"};
-  info_.max_steps = max_steps_;
   // After any step the position lies in [-1.2, 0.6] and the velocity in
   // [-0.07, 0.07]; one bound covers both.
   info_.obs_low = mountaincar_detail::kMinPosition;
@@ -30,26 +26,12 @@ MountainCar::MountainCar(const EnvOptions& options)
   info_.position_dims = {0};  // the position, not the velocity
 }
 
-void MountainCar::set_state(const State& s) {
-  classic_detail::check_finite("mountaincar", "position", s.position);
-  classic_detail::check_finite("mountaincar", "velocity", s.velocity);
-  if (s.steps < 0) throw Error("mountaincar: set_state: steps is negative");
-  state_ = s;
-}
-
 void MountainCar::reset(Rng& rng) {
   State s;
   s.position = rng.uniform(-0.6, -0.4);
   s.velocity = 0.0;
   state_ = s;
 }
-
-void MountainCar::observe(Observation& out) const {
-  classic_detail::check_dense_buffer(info_, out);
-  observe_fast(out.values().data());
-}
-
-void MountainCar::throw_invalid_action(int action) const { classic_detail::throw_invalid_action(info_, action); }
 
 std::string MountainCar::render() const {
   // Upstream's hill: height = sin(3 p) * 0.45 + 0.55, over p in [-1.2, 0.6]

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <string>
 
+#include "envs/classic_control.h"
 #include "envs/env.h"
 
 namespace envs {
@@ -39,6 +40,21 @@ inline void integrate(double& position, double& velocity, int action) {
 
 }  // namespace mountaincar_detail
 
+/// MountainCar's whole state (`MountainCar::State`); `State{position,
+/// velocity}` is a fresh episode start.
+struct MountainCarState {
+  double position = 0.0;
+  double velocity = 0.0;
+  std::int64_t steps = 0;  ///< steps since the episode started
+  bool terminal = false;   ///< the last step's terminal flag
+  bool truncated = false;  ///< the last step reached the step cap
+
+  /// gym's `env.state`: (position, velocity).
+  static constexpr std::array<ClassicStateField<MountainCarState>, 2> fields() {
+    return {{{"position", &MountainCarState::position}, {"velocity", &MountainCarState::velocity}}};
+  }
+};
+
 /// MountainCar-v0 (gym 0.10.5).
 ///
 /// Actions: 0 = push left, 1 = no push, 2 = push right. Observation (dense, 2):
@@ -49,7 +65,7 @@ inline void integrate(double& position, double& velocity, int action) {
 /// reaches the flag, 0 on every other step (the sparse-reward MountainCar
 /// of asymmetric self-play, Sukhbaatar et al. 2017); the dynamics, the
 /// start, termination and the cap stay gym's, bit for bit.
-class MountainCar final : public Env {
+class MountainCar final : public ClassicControlEnv<MountainCar, MountainCarState> {
  public:
   /// The reward rule (option `reward`).
   enum class Reward { Gym, Sparse };
@@ -57,17 +73,6 @@ class MountainCar final : public Env {
   static constexpr int kObsDim = 2;
   static constexpr int kDefaultMaxSteps = 200;
   static constexpr std::uint32_t kSnapshotTag = 0x4D434152;  // "MCAR"
-
-  /// The whole environment state; `State{position, velocity}` is a fresh
-  /// episode start.
-  struct State {
-    double position = 0.0;
-    double velocity = 0.0;
-    std::int64_t steps = 0;  ///< steps since the episode started
-    bool terminal = false;   ///< the last step's terminal flag
-    bool truncated = false;  ///< the last step reached the step cap
-  };
-  static_assert(std::is_trivially_copyable_v<State>);
 
   /// Throws InvalidOption on an unknown option or a bad `max_steps`.
   explicit MountainCar(const EnvOptions& options = {});
@@ -92,31 +97,20 @@ class MountainCar final : public Env {
     out[1] = state_.velocity;
   }
 
-  const State& state() const { return state_; }
-  /// Sets an explicit state; throws Error on a non-finite value. Positions
-  /// and velocities outside the limits are legal starts (the first step clips).
-  void set_state(const State& s);
-  int max_steps() const { return max_steps_; }
+  // state(), set_state(State) (positions and velocities outside the limits
+  // are legal starts: the first step clips), max_steps(), info(), step, done,
+  // observe, snapshot and restore: ClassicControlEnv (Note [classic-control
+  // plumbing]).
+
   Reward reward() const { return reward_; }
 
-  const EnvInfo& info() const override { return info_; }
   /// Draws the position from U(-0.6, -0.4); the velocity starts at 0.
   void reset(Rng& rng) override;
-  StepResult step(int action) override { return step_fast(action); }
-  bool done() const override { return state_.terminal || state_.truncated; }
-  void observe(Observation& out) const override;
-  Snapshot snapshot() const override { return Snapshot::of(state_, kSnapshotTag); }
-  void restore(const Snapshot& snap) override { state_ = snap.as<State>(kSnapshotTag); }
   /// An ASCII drawing of the hills, the car and the flag, then the state.
   std::string render() const override;
 
  private:
-  [[noreturn]] void throw_invalid_action(int action) const;
-
-  EnvInfo info_;
-  int max_steps_ = kDefaultMaxSteps;
   Reward reward_ = Reward::Gym;
-  State state_;
 };
 
 }  // namespace envs

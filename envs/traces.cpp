@@ -1,10 +1,12 @@
 #include "envs/traces.h"
 
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <span>
 #include <sstream>
 
 #include "envs/acrobot.h"
@@ -70,52 +72,6 @@ std::vector<double> as_numbers(const json& v, std::size_t n, const std::string& 
   for (std::size_t i = 0; i < n; ++i) out[i] = as_number(v[i], where + "[" + std::to_string(i) + "]");
   return out;
 }
-
-// ---- The three environments as the replay sees them. ----
-
-template <class E>
-struct Traits;
-
-template <>
-struct Traits<Acrobot> {
-  static constexpr const char* kKey = "acrobot";
-  static constexpr int kStateDim = 4;
-  static constexpr bool kAngle[kStateDim] = {true, true, false, false};
-  static Acrobot::State make(const double* v) { return Acrobot::State{v[0], v[1], v[2], v[3]}; }
-  static void values(const Acrobot::State& s, double* out) {
-    out[0] = s.theta1;
-    out[1] = s.theta2;
-    out[2] = s.dtheta1;
-    out[3] = s.dtheta2;
-  }
-};
-
-template <>
-struct Traits<CartPole> {
-  static constexpr const char* kKey = "cartpole";
-  static constexpr int kStateDim = 4;
-  // theta is never wrapped by CartPole, so it is compared as a plain number.
-  static constexpr bool kAngle[kStateDim] = {false, false, false, false};
-  static CartPole::State make(const double* v) { return CartPole::State{v[0], v[1], v[2], v[3]}; }
-  static void values(const CartPole::State& s, double* out) {
-    out[0] = s.x;
-    out[1] = s.x_dot;
-    out[2] = s.theta;
-    out[3] = s.theta_dot;
-  }
-};
-
-template <>
-struct Traits<MountainCar> {
-  static constexpr const char* kKey = "mountaincar";
-  static constexpr int kStateDim = 2;
-  static constexpr bool kAngle[kStateDim] = {false, false};
-  static MountainCar::State make(const double* v) { return MountainCar::State{v[0], v[1]}; }
-  static void values(const MountainCar::State& s, double* out) {
-    out[0] = s.position;
-    out[1] = s.velocity;
-  }
-};
 
 /// One recorded episode, checked for internal consistency.
 struct Episode {
@@ -199,19 +155,27 @@ Episode parse_episode(const json& e, const std::string& where, int state_dim, in
 }
 
 /// Replays every episode of one environment object and adds to `report`.
+/// `E` is a ClassicControlEnv (Note [classic-control plumbing]): its state
+/// as gym's values, and which of them are wrapped angles.
 template <class E>
 class EnvReplay {
  public:
-  using T = Traits<E>;
-  static constexpr int kStateDim = T::kStateDim;
+  static constexpr int kStateDim = E::kStateDim;
   static constexpr int kObsDim = E::kObsDim;
+  static constexpr std::array<bool, kStateDim> kWrapped = [] {
+    std::array<bool, kStateDim> w{};
+    for (std::size_t i = 0; i < w.size(); ++i) w[i] = E::State::fields()[i].wrapped;
+    return w;
+  }();
 
-  EnvReplay(ReplayReport& report, std::size_t& suppressed) : report_(report), suppressed_(suppressed) {
-    result_.env = T::kKey;
+  /// `key`: the environment's key in the trace file (its registry name).
+  EnvReplay(const char* key, ReplayReport& report, std::size_t& suppressed)
+      : key_(key), report_(report), suppressed_(suppressed) {
+    result_.env = key_;
   }
 
   void run(const json& env_doc) {
-    const std::string where = T::kKey;
+    const std::string where = key_;
     const json& episodes = as_array(object_field(env_doc, "episodes", where), where + ".episodes");
     for (std::size_t i = 0; i < episodes.size(); ++i) {
       const std::string w = where + ".episodes[" + std::to_string(i) + "]";
@@ -252,11 +216,10 @@ class EnvReplay {
 
   // "" when the step matches, else what differs.
   std::string check_step(const E& env, const StepResult& r, const Episode& ep, std::size_t t, double tolerance) {
-    double state[kStateDim];
+    const std::array<double, kStateDim> state = E::values_of(env.state());
     double obs[kObsDim];
-    T::values(env.state(), state);
     env.observe_fast(obs);
-    std::string p = compare("state", state, &ep.states[t * kStateDim], kStateDim, T::kAngle, tolerance);
+    std::string p = compare("state", state.data(), &ep.states[t * kStateDim], kStateDim, kWrapped.data(), tolerance);
     if (!p.empty()) return p;
     p = compare("obs", obs, &ep.obs[t * kObsDim], kObsDim, nullptr, tolerance);
     if (!p.empty()) return p;
@@ -268,14 +231,19 @@ class EnvReplay {
     return "";
   }
 
-  std::string label(const Episode& ep) const { return std::string(T::kKey) + " episode " + std::to_string(ep.id); }
+  std::string label(const Episode& ep) const { return key_ + " episode " + std::to_string(ep.id); }
+
+  // The fresh start with the kStateDim values at v.
+  static typename E::State start(const double* v) {
+    return E::state_of(std::span<const double, kStateDim>(v, static_cast<std::size_t>(kStateDim)));
+  }
 
   void replay(const Episode& ep) {
     // The traces run the bare environment: no step cap.
     E env(EnvOptions{{"max_steps", "0"}});
     const std::size_t n = static_cast<std::size_t>(ep.n_steps);
 
-    env.set_state(T::make(ep.initial_state.data()));
+    env.set_state(start(ep.initial_state.data()));
     double obs0[kObsDim];
     env.observe_fast(obs0);
     const std::string p0 = compare("initial_obs", obs0, ep.initial_obs.data(), kObsDim, nullptr, kOneStepTolerance);
@@ -286,7 +254,7 @@ class EnvReplay {
       const double* prev = t == 0 ? ep.initial_state.data() : &ep.states[(t - 1) * kStateDim];
       std::string p;
       try {
-        env.set_state(T::make(prev));
+        env.set_state(start(prev));
         const StepResult r = env.step_fast(ep.actions[t]);
         p = check_step(env, r, ep, t, kOneStepTolerance);
       } catch (const Error& e) {
@@ -298,7 +266,7 @@ class EnvReplay {
     // The whole action sequence from the initial state (a full rollout). After the
     // first difference every later step differs too, so only that one counts.
     try {
-      env.set_state(T::make(ep.initial_state.data()));
+      env.set_state(start(ep.initial_state.data()));
       for (std::size_t t = 0; t < n; ++t) {
         const StepResult r = env.step_fast(ep.actions[t]);
         const std::string p = check_step(env, r, ep, t, kRolloutTolerance);
@@ -312,6 +280,7 @@ class EnvReplay {
     }
   }
 
+  std::string key_;
   ReplayReport& report_;
   std::size_t& suppressed_;
   ReplayEnvResult result_;
@@ -340,15 +309,15 @@ ReplayReport replay_classic_control(const json& doc) {
   std::size_t suppressed = 0;
   bool any = false;
   if (doc.contains("acrobot")) {
-    EnvReplay<Acrobot>(report, suppressed).run(doc["acrobot"]);
+    EnvReplay<Acrobot>("acrobot", report, suppressed).run(doc["acrobot"]);
     any = true;
   }
   if (doc.contains("cartpole")) {
-    EnvReplay<CartPole>(report, suppressed).run(doc["cartpole"]);
+    EnvReplay<CartPole>("cartpole", report, suppressed).run(doc["cartpole"]);
     any = true;
   }
   if (doc.contains("mountaincar")) {
-    EnvReplay<MountainCar>(report, suppressed).run(doc["mountaincar"]);
+    EnvReplay<MountainCar>("mountaincar", report, suppressed).run(doc["mountaincar"]);
     any = true;
   }
   if (!any) throw ParseError("trace: none of 'acrobot', 'cartpole', 'mountaincar' is present");

@@ -3,10 +3,13 @@
 
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <array>
 #include <climits>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <span>
 
 #include "bindings.h"
 #include "envs/acrobot.h"
@@ -192,34 +195,18 @@ long long action_value(py::handle action, const std::string& env) {
 
 // ---- Classic-control states (gym 0.10.5's env.state) ----
 
+// Every classic environment is a ClassicControlEnv (envs/classic_control.h,
+// Note [classic-control plumbing]): its state as gym's values, both ways.
 template <class E>
-struct StateTraits;
-template <>
-struct StateTraits<envs::Acrobot> {
-  static constexpr int kDim = 4;
-  static void get(const envs::Acrobot& e, double* v) {
-    const auto& s = e.state();
-    v[0] = s.theta1, v[1] = s.theta2, v[2] = s.dtheta1, v[3] = s.dtheta2;
+struct StateTraits {
+  static constexpr int kDim = E::kStateDim;
+  static void get(const E& e, double* v) {
+    const std::array<double, kDim> values = E::values_of(e.state());
+    std::copy(values.begin(), values.end(), v);
   }
-  static void set(envs::Acrobot& e, const double* v) { e.set_state(envs::Acrobot::State{v[0], v[1], v[2], v[3]}); }
-};
-template <>
-struct StateTraits<envs::CartPole> {
-  static constexpr int kDim = 4;
-  static void get(const envs::CartPole& e, double* v) {
-    const auto& s = e.state();
-    v[0] = s.x, v[1] = s.x_dot, v[2] = s.theta, v[3] = s.theta_dot;
+  static void set(E& e, const double* v) {
+    e.set_state(E::state_of(std::span<const double, kDim>(v, static_cast<std::size_t>(kDim))));
   }
-  static void set(envs::CartPole& e, const double* v) { e.set_state(envs::CartPole::State{v[0], v[1], v[2], v[3]}); }
-};
-template <>
-struct StateTraits<envs::MountainCar> {
-  static constexpr int kDim = 2;
-  static void get(const envs::MountainCar& e, double* v) {
-    const auto& s = e.state();
-    v[0] = s.position, v[1] = s.velocity;
-  }
-  static void set(envs::MountainCar& e, const double* v) { e.set_state(envs::MountainCar::State{v[0], v[1]}); }
 };
 
 nlohmann::json item_json(const envs::MazeItemSpec& s) {
