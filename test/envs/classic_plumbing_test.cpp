@@ -119,7 +119,8 @@ TYPED_TEST(ClassicPlumbingTest, InterfaceAroundTheOwnStep) {
     env.observe_fast(fast.data());
     envs::Observation obs = as_env.make_observation();
     as_env.observe(obs);
-    for (int i = 0; i < E::kObsDim; ++i) EXPECT_EQ(obs.values()[static_cast<std::size_t>(i)], fast[static_cast<std::size_t>(i)]);
+    for (int i = 0; i < E::kObsDim; ++i)
+      EXPECT_EQ(obs.values()[static_cast<std::size_t>(i)], fast[static_cast<std::size_t>(i)]);
   }
   EXPECT_TRUE(env.done());  // the cap
   EXPECT_EQ(env.state().steps, 3);
