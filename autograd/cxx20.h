@@ -3,7 +3,9 @@
 /// Included first by autograd/autograd.h, nn/nn.h and autograd/tensor.h (which
 /// every autograd and nn header includes), so that a consumer compiled as
 /// C++17 or older stops here with one clear message instead of dozens of
-/// errors deep inside ops.h.
+/// errors deep inside ops.h. io/cxx20.h and envs/cxx20.h are copies for the
+/// layers that cannot include autograd/ (Note [one guard per root layer] in
+/// envs/cxx20.h); selfplay/'s headers include this one.
 ///
 /// Note [stop at the C++ standard]
 /// GCC and Clang go on after an #error, and the errors that follow (48 of

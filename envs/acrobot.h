@@ -6,6 +6,8 @@
 /// above the pivot. The step is the upstream RK4 integration with every
 /// operation in the upstream order, so trajectories match gym bit for bit.
 
+#include "envs/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cmath>
 #include <cstdint>
 #include <string>

@@ -5,6 +5,8 @@
 /// pushes the cart left or right with a force of 10 and must keep the pole
 /// within 12 degrees of upright and the cart within 2.4 of the centre.
 
+#include "envs/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cmath>
 #include <cstdint>
 #include <string>

@@ -5,6 +5,8 @@
 /// below it (option parsing, error messages, text drawing), which are not
 /// part of the public environment interface.
 
+#include "envs/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <array>
 #include <cstddef>
 #include <span>

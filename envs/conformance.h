@@ -3,6 +3,8 @@
 /// RandomSimTest): it plays random episodes and checks the contract of
 /// envs::Env that every environment must keep, whatever its rules.
 
+#include "envs/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cstdint>
 #include <functional>
 #include <memory>

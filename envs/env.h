@@ -8,6 +8,8 @@
 /// value types with inline storage: taking or restoring one never touches the
 /// heap.
 
+#include "envs/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <array>
 #include <cstddef>
 #include <cstdint>

@@ -13,6 +13,8 @@
 /// Observation: the sorted flat indices `(x*H + y)*78 + c` of the ones of
 /// the W x H x 78 few-hot feature grid (ObsKind::SparseBinary).
 
+#include "envs/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <array>
 #include <cstdint>
 #include <memory>

@@ -4,6 +4,8 @@
 /// An under-powered car sits in a valley and must rock back and forth to reach
 /// the flag at position 0.5 on the right hill.
 
+#include "envs/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cmath>
 #include <cstdint>
 #include <string>

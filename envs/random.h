@@ -8,6 +8,8 @@
 /// words of |seed|, and `random()` combines two outputs into 53 bits. Every
 /// environment takes its randomness from this one type.
 
+#include "envs/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <array>
 #include <cstddef>
 #include <cstdint>

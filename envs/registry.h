@@ -3,6 +3,8 @@
 /// Registration is explicit (`register_builtin_envs()`, called by `make` and
 /// `names` on first use), never a static initializer the linker may drop.
 
+#include "envs/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <functional>
 #include <memory>
 #include <string>

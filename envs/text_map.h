@@ -6,6 +6,8 @@
 /// `Env::render()` stays what it is (for MazeBase, the reference `display()`
 /// byte for byte, whose border, blocks and water are ANSI background colours
 /// that a terminal without them, or a pipe, shows as blanks).
+#include "envs/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <string>
 #include <vector>
 

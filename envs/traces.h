@@ -2,6 +2,8 @@
 /// Replaying the golden traces of test/data/reference/ against our
 /// environments: classic control (gym 0.10.5) and MazeBase LightKey layouts.
 
+#include "envs/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <filesystem>
 #include <string>
 #include <vector>

@@ -2,6 +2,8 @@
 /// io::Error: a file system operation or a child process failed. The message
 /// names the path (or the program) and the system's reason.
 
+#include "io/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <stdexcept>
 #include <string>
 

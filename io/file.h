@@ -3,6 +3,8 @@
 /// reading the end of a text file. Every failure is an io::Error naming the
 /// path and the system's reason.
 
+#include "io/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cstdint>
 #include <filesystem>
 #include <span>

@@ -1,6 +1,8 @@
 #pragma once
 /// Advisory locks between processes: an flock(2) on a lock file.
 
+#include "io/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <filesystem>
 
 #include "io/file.h"

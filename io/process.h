@@ -2,6 +2,8 @@
 /// Child processes: the one way msp runs another program (gnuplot, sbatch,
 /// squeue). No shell parses the arguments.
 
+#include "io/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <filesystem>
 #include <string>
 #include <vector>

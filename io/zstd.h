@@ -10,6 +10,8 @@
 /// frames end so that a writer can cut the rest off. A single-frame file
 /// made by the `zstd` command line reads the same way.
 
+#include "io/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cstdint>
 #include <filesystem>
 #include <memory>

@@ -12,6 +12,8 @@
 /// kernels.h Note [rollout without a tape]) and `forward_batch()` for the
 /// update (the whole batch at once on the tape).
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <random>
 #include <vector>
 

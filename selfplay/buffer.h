@@ -7,6 +7,8 @@
 /// observations the 2D values. Vectors are cleared, never shrunk, so after
 /// the first batch a rollout allocates nothing.
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cstdint>
 #include <span>
 #include <vector>

@@ -7,6 +7,8 @@
 /// the TOML configs fill this struct; `validate()` rejects out-of-range
 /// values with a message naming the field.
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cstdint>
 #include <map>
 #include <stdexcept>

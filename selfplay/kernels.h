@@ -11,6 +11,8 @@
 /// compute the same function; a test checks the batched loss and gradients
 /// against a step-by-step tape evaluation.
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cmath>
 #include <cstdint>
 #include <random>

@@ -2,6 +2,8 @@
 /// Returns and the REINFORCE-with-baseline loss of docs/selfplay.md, Returns and losses, as plain
 /// functions so they can be checked on a hand-computed episode.
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <vector>
 
 #include "autograd/tensor.h"

@@ -21,6 +21,8 @@
 /// with the current weights; `window_summary` computes it without a tape
 /// (rollout) and `window_summaries` for a whole batch on the tape (update).
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <random>
 #include <string>
 #include <vector>

@@ -1,6 +1,8 @@
 #pragma once
 /// What a training run reports (docs/selfplay.md, What is logged), and the observer that receives it.
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cstdint>
 #include <iosfwd>
 #include <string>

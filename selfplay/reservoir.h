@@ -2,6 +2,8 @@
 /// selfplay::Reservoir: the exploration analysis's sample of Alice's
 /// episodes (docs/selfplay.md).
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cstdint>
 #include <random>
 #include <string>

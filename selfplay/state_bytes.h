@@ -16,6 +16,8 @@
 ///   r.get_vector(values);
 ///   r.finish();  // no trailing bytes
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cstdint>
 #include <cstring>
 #include <random>

@@ -8,6 +8,8 @@
 /// environment's starts). The ids are part of what makes results
 /// reproducible across versions: never renumber them.
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cstdint>
 
 namespace selfplay {

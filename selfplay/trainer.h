@@ -13,6 +13,8 @@
 /// checkpoints are taken, so a resumed run continues exactly as the
 /// uninterrupted one would.
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <cstdint>
 #include <filesystem>
 #include <functional>

@@ -4,6 +4,8 @@
 /// memory], memory.cpp). The trainer keeps their encodings beside it; the
 /// tuples are the window's state, saved and restored here.
 
+#include "autograd/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <string>
 #include <vector>
 

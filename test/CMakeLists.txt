@@ -77,6 +77,24 @@ add_test(NAME cxx20_required
                  -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/tools/cxx20_consumer.cpp
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/tools/expect_cxx20_error.cmake)
 set_tests_properties(cxx20_required PROPERTIES LABELS "autograd;nn")
+# The same for each public header of envs/, io/ and selfplay/ included alone
+# (each layer's copy of the guard, Note [one guard per root layer] in
+# envs/cxx20.h), and the copies identical.
+set(_cxx20_includes "${PROJECT_SOURCE_DIR}" "$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>"
+                    "$<TARGET_PROPERTY:nlohmann_json::nlohmann_json,INTERFACE_INCLUDE_DIRECTORIES>")
+foreach(_layer IN ITEMS envs io selfplay)
+  file(GLOB _layer_headers CONFIGURE_DEPENDS RELATIVE "${PROJECT_SOURCE_DIR}" "${PROJECT_SOURCE_DIR}/${_layer}/*.h")
+  add_test(NAME cxx20_required.${_layer}
+           COMMAND "${CMAKE_COMMAND}" -DCXX=${CMAKE_CXX_COMPILER} "-DINCLUDES=${_cxx20_includes}"
+                   -DROOT=${PROJECT_SOURCE_DIR} "-DHEADERS=${_layer_headers}"
+                   -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/cxx20_required/${_layer}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/tools/expect_cxx20_error.cmake)
+  set_tests_properties(cxx20_required.${_layer} PROPERTIES LABELS ${_layer})
+endforeach()
+add_test(NAME cxx20_required.guards_identical
+         COMMAND "${CMAKE_COMMAND}" -DROOT=${PROJECT_SOURCE_DIR} "-DGUARDS=autograd/cxx20.h;envs/cxx20.h;io/cxx20.h"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/tools/expect_cxx20_error.cmake)
+set_tests_properties(cxx20_required.guards_identical PROPERTIES LABELS "autograd;envs;io")
 
 # A strict JSON / JSON Lines checker for scripts/kill-resume.sh.
 add_executable(jsonl_check tools/jsonl_check.cpp)
