@@ -164,6 +164,29 @@ void Checkpoint::add_optimizer(const std::string& name, const optim::Optimizer<T
   optimizers_[name] = std::move(s);
 }
 
+// Note [scheduler entry]: a scheduler's state is a few numbers, so it is one
+// metadata entry, "last_epoch=7;base_lrs=0.1,0.01;last_lr=0.05,0.005;" then
+// its options by PyTorch's names ("step_size=3;gamma=0.5"), every number in
+// its shortest round-trip form. A checkpoint without schedulers is the file
+// it was before.
+void Checkpoint::add_scheduler(const std::string& name, const optim::LRScheduler& scheduler) {
+  check_part_name("scheduler", name);
+  if (schedulers_.count(name) != 0) {
+    fail("add_scheduler: a scheduler named " + in_quotes(name) + " was already added");
+  }
+  schedulers_[name] = scheduler.state_dict();
+}
+
+void Checkpoint::restore_scheduler(const std::string& name, optim::LRScheduler& scheduler) const {
+  const auto it = schedulers_.find(name);
+  if (it == schedulers_.end()) fail("restore_scheduler: no scheduler named " + in_quotes(name));
+  try {
+    scheduler.load_state_dict(it->second);
+  } catch (const Error& e) {
+    fail("scheduler " + in_quotes(name) + ": " + e.what());
+  }
+}
+
 void Checkpoint::set_counter(const std::string& name, std::int64_t value) {
   check_key_name("set_counter", name);
   counters_[name] = value;
@@ -198,6 +221,17 @@ std::vector<unsigned char> Checkpoint::serialize_for(const std::string& target) 
       for (const double lr : o.group_lrs) list += (list.empty() ? "" : ",") + number_text(lr);
       md.emplace_back("lrs." + name, list);
     }
+  }
+  for (const auto& [name, st] : schedulers_) {
+    auto list = [](const std::vector<double>& v) {
+      std::string out;
+      for (const double x : v) out += (out.empty() ? "" : ",") + number_text(x);
+      return out;
+    };
+    std::string text =
+        "last_epoch=" + number_text(st.last_epoch) + ";base_lrs=" + list(st.base_lrs) + ";last_lr=" + list(st.last_lr);
+    for (const auto& [option, value] : st.options) text += ";" + option + "=" + number_text(value);
+    md.emplace_back("scheduler." + name, text);
   }
   for (const auto& [name, v] : counters_) md.emplace_back("counter." + name, number_text(v));
   for (const auto& [name, b] : blobs_) md.emplace_back("blob." + name, hex_encode(b));
@@ -334,16 +368,59 @@ std::vector<double> Checkpoint::read_group_lrs(const std::string& what, const st
   return list;
 }
 
+// Step 3, a scheduler.<name> entry (Note [scheduler entry]).
+optim::SchedulerState Checkpoint::read_scheduler_state(const std::string& what, const std::string& value) const {
+  std::vector<std::pair<std::string, std::string>> items;
+  std::size_t at = 0;
+  while (at <= value.size()) {
+    const std::size_t semi = std::min(value.find(';', at), value.size());
+    const std::string item = value.substr(at, semi - at);
+    const std::size_t eq = item.find('=');
+    if (eq == std::string::npos || eq == 0) fail(what + "item " + in_quotes(item) + " is not name=value");
+    items.emplace_back(item.substr(0, eq), item.substr(eq + 1));
+    at = semi + 1;
+  }
+  if (items.size() < 3 || items[0].first != "last_epoch" || items[1].first != "base_lrs" ||
+      items[2].first != "last_lr") {
+    fail(what + "a scheduler entry starts last_epoch=...;base_lrs=...;last_lr=...");
+  }
+  optim::SchedulerState st;
+  const auto epoch = parse_number<std::int64_t>(items[0].second);
+  if (!epoch) fail(what + "last_epoch " + in_quotes(items[0].second) + " is not a 64-bit integer");
+  st.last_epoch = *epoch;
+  auto numbers = [&](const std::pair<std::string, std::string>& item) {
+    std::vector<double> v;
+    std::size_t from = 0;
+    while (from <= item.second.size()) {
+      const std::size_t comma = std::min(item.second.find(',', from), item.second.size());
+      const auto x = parse_number<double>(item.second.substr(from, comma - from));
+      if (!x) fail(what + item.first + " " + in_quotes(item.second) + " is not a comma-separated list of numbers");
+      v.push_back(*x);
+      from = comma + 1;
+    }
+    return v;
+  };
+  st.base_lrs = numbers(items[1]);
+  st.last_lr = numbers(items[2]);
+  for (std::size_t i = 3; i < items.size(); ++i) {
+    const auto x = parse_number<double>(items[i].second);
+    if (!x) fail(what + items[i].first + " " + in_quotes(items[i].second) + " is not a number");
+    st.options.emplace_back(items[i].first, *x);
+  }
+  return st;
+}
+
 // Step 3: one __metadata__ entry other than the three of the format.
 void Checkpoint::read_metadata_entry(const std::string& key, const std::string& value, PartCounts& parts) {
   const auto dot = key.find('.');
   const std::string kind = key.substr(0, dot == std::string::npos ? key.size() : dot);
   const std::string name = dot == std::string::npos ? std::string() : key.substr(dot + 1);
   const std::string what = "__metadata__ " + in_quotes(key) + ": ";
-  static const std::set<std::string> kinds = {"module", "optimizer", "lr", "lrs", "counter", "blob", "meta"};
+  static const std::set<std::string> kinds = {"module",    "optimizer", "lr",   "lrs",
+                                              "scheduler", "counter",   "blob", "meta"};
   if (dot == std::string::npos || kinds.count(kind) == 0) fail(what + "unknown key");
   if (name.empty()) fail(what + "empty name");
-  const bool part = kind == "module" || kind == "optimizer" || kind == "lr" || kind == "lrs";
+  const bool part = kind == "module" || kind == "optimizer" || kind == "lr" || kind == "lrs" || kind == "scheduler";
   if (part && name.find('/') != std::string::npos) fail(what + "the name contains '/'");
   if (kind == "module" || kind == "optimizer") {
     const auto count = parse_number<std::uint64_t>(value);
@@ -355,6 +432,8 @@ void Checkpoint::read_metadata_entry(const std::string& key, const std::string& 
     parts.lrs[name] = *lr;
   } else if (kind == "lrs") {
     parts.group_lrs[name] = read_group_lrs(what, value);
+  } else if (kind == "scheduler") {
+    schedulers_[name] = read_scheduler_state(what, value);
   } else if (kind == "counter") {
     const auto v = parse_number<std::int64_t>(value);
     if (!v) fail(what + "value " + in_quotes(value) + " is not a 64-bit integer");

@@ -10,7 +10,7 @@
 ///             optim/<optimizer>/<state name>      Optimizer::state(), 2-D
 ///   metadata  msp.crc32 (first key), msp.format, msp.version,
 ///             module.<m>, optimizer.<o>, lr.<o>, lrs.<o> (several parameter
-///             groups only), counter.<c>, blob.<b>, meta.<k>
+///             groups only), scheduler.<s>, counter.<c>, blob.<b>, meta.<k>
 ///
 /// ```
 /// Checkpoint ck;
@@ -24,6 +24,7 @@
 /// Checkpoint back = Checkpoint::load("run/ckpt-000001234.safetensors");
 /// back.restore_module("bob", bob);
 /// back.restore_optimizer("bob", adam);
+/// // ck.add_scheduler("bob", sched) / back.restore_scheduler("bob", sched)
 /// std::int64_t episode = back.counter("episode");
 /// ```
 
@@ -36,6 +37,7 @@
 
 #include "nn/module.h"
 #include "nn/optim/optimizer.h"
+#include "nn/optim/scheduler.h"
 #include "nn/safetensors.h"
 
 namespace nn {
@@ -67,6 +69,9 @@ class Checkpoint {
   /// every group's rate when it has several parameter groups.
   template <typename T>
   void add_optimizer(const std::string& name, const optim::Optimizer<T>& optimizer);
+  /// Copies the scheduler's state_dict() under `name` (same rules as
+  /// add_optimizer's), in the metadata key scheduler.<name>.
+  void add_scheduler(const std::string& name, const optim::LRScheduler& scheduler);
   /// Sets (or replaces) a progress counter; `name` must be non-empty.
   void set_counter(const std::string& name, std::int64_t value);
   /// Sets (or replaces) an opaque byte string, e.g. an RNG state written with
@@ -112,6 +117,13 @@ class Checkpoint {
   template <typename T>
   void restore_optimizer(const std::string& name, optim::Optimizer<T>& optimizer) const;
 
+  /// Loads the scheduler state saved under `name` into `scheduler`
+  /// (LRScheduler::load_state_dict: restore the optimizer saved with it too,
+  /// whose rates the schedule continues from); its errors (another kind of
+  /// scheduler, another number of parameter groups) come back as
+  /// CheckpointError naming the file, the scheduler unchanged.
+  void restore_scheduler(const std::string& name, optim::LRScheduler& scheduler) const;
+
   /// A counter, blob or meta entry; CheckpointError listing the known names
   /// if absent.
   std::int64_t counter(const std::string& name) const;
@@ -121,6 +133,7 @@ class Checkpoint {
   /// Whether a part or entry of that name is present.
   bool has_module(const std::string& name) const { return modules_.count(name) != 0; }
   bool has_optimizer(const std::string& name) const { return optimizers_.count(name) != 0; }
+  bool has_scheduler(const std::string& name) const { return schedulers_.count(name) != 0; }
   bool has_counter(const std::string& name) const { return counters_.count(name) != 0; }
   bool has_blob(const std::string& name) const { return blobs_.count(name) != 0; }
   bool has_meta(const std::string& name) const { return meta_.count(name) != 0; }
@@ -150,6 +163,7 @@ class Checkpoint {
   void check_format(const std::map<std::string, std::string>& md) const;
   void read_metadata_entry(const std::string& key, const std::string& value, PartCounts& parts);
   std::vector<double> read_group_lrs(const std::string& what, const std::string& value) const;
+  optim::SchedulerState read_scheduler_state(const std::string& what, const std::string& value) const;
   PartCounts read_metadata(const safetensors::Metadata& metadata);
   void read_tensors(safetensors::NamedTensors& tensors, const PartCounts& parts);
   // to_bytes(), naming `target` in errors.
@@ -158,6 +172,7 @@ class Checkpoint {
   std::string source_ = "<memory>";
   std::map<std::string, safetensors::NamedTensors> modules_;
   std::map<std::string, OptimizerState> optimizers_;
+  std::map<std::string, optim::SchedulerState> schedulers_;
   std::map<std::string, std::int64_t> counters_;
   std::map<std::string, std::string> blobs_;
   std::map<std::string, std::string> meta_;

@@ -9,14 +9,35 @@
 ///     nn::optim::AdamW opt(model.named_parameters(), AdamWOptions().lr(1e-2));
 ///     nn::optim::StepLR sched(opt, /*step_size=*/30, /*gamma=*/0.1);
 ///     for (epoch ...) { ...; opt.step(); sched.step(); }
+///
+/// A resumed run continues the schedule: save `sched.state_dict()` beside the
+/// optimizer (Checkpoint::add_scheduler), then load it into a scheduler made
+/// afresh over the restored optimizer (Checkpoint::restore_scheduler, or
+/// `load_state_dict`).
 
 #include <cstdint>
 #include <functional>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "nn/optim/optimizer.h"
 
 namespace nn::optim {
+
+/// A scheduler's state, as PyTorch's `scheduler.state_dict()` holds it:
+/// the epoch, the base rates, the rates the last step set, and the
+/// scheduler's own options by PyTorch's names (StepLR: step_size, gamma;
+/// CosineAnnealingLR: T_max, eta_min; LambdaLR: none, its functions are
+/// code and stay those it was made with, as PyTorch keeps plain functions out
+/// of its state_dict).
+struct SchedulerState {
+  std::int64_t last_epoch = -1;
+  std::vector<double> base_lrs;
+  std::vector<double> last_lr;
+  std::vector<std::pair<std::string, double>> options;
+  bool operator==(const SchedulerState&) const = default;
+};
 
 /// The base of the schedulers (torch.optim.lr_scheduler._LRScheduler). It
 /// records every group's learning rate at construction as the base rates
@@ -39,11 +60,29 @@ class LRScheduler {
   /// The rates the last step set (PyTorch's get_last_lr()).
   const std::vector<double>& get_last_lr() const { return last_lrs_; }
 
+  /// The scheduler's state (PyTorch's state_dict()); the optimizer's rates
+  /// are the optimizer's own state (Checkpoint saves them with it).
+  SchedulerState state_dict() const;
+  /// Restores `state_dict()` output, options included (as PyTorch's
+  /// load_state_dict), so that the next `step()` continues the saved
+  /// schedule. As in PyTorch it leaves the optimizer alone: the recursive
+  /// forms read the optimizer's rates, so restore those too (the optimizer
+  /// saved at the same epoch). nn::Error naming what is wrong, the scheduler
+  /// unchanged, when the rates are not one per group, the epoch is below 0,
+  /// or the options are not this scheduler's (another kind) or out of range.
+  void load_state_dict(const SchedulerState& state);
+
  protected:
   /// The groups' rates for epoch last_epoch() (already advanced). The
   /// recursive forms of PyTorch (StepLR, CosineAnnealingLR) read the rates
   /// now in the optimizer, so a rate changed by hand carries on.
   virtual std::vector<double> compute_lrs() const = 0;
+  /// The scheduler's own options by PyTorch's names (none by default).
+  virtual std::vector<std::pair<std::string, double>> options() const { return {}; }
+  /// Checks options named as `options()` returns them; nn::Error naming the
+  /// bad one. `load_options` sets them after every check has passed.
+  virtual void check_options(const std::vector<std::pair<std::string, double>>& options) const;
+  virtual void load_options(const std::vector<std::pair<std::string, double>>& /*options*/) {}
   const OptimizerBase& optimizer() const { return optimizer_; }
 
  private:
@@ -62,6 +101,9 @@ class StepLR : public LRScheduler {
 
  protected:
   std::vector<double> compute_lrs() const override;
+  std::vector<std::pair<std::string, double>> options() const override;
+  void check_options(const std::vector<std::pair<std::string, double>>& options) const override;
+  void load_options(const std::vector<std::pair<std::string, double>>& options) override;
 
  private:
   std::int64_t step_size_;
@@ -83,6 +125,9 @@ class CosineAnnealingLR : public LRScheduler {
 
  protected:
   std::vector<double> compute_lrs() const override;
+  std::vector<std::pair<std::string, double>> options() const override;
+  void check_options(const std::vector<std::pair<std::string, double>>& options) const override;
+  void load_options(const std::vector<std::pair<std::string, double>>& options) override;
 
  private:
   std::int64_t t_max_;
