@@ -2,6 +2,7 @@
 
 #include <memory>
 #include <random>
+#include <sstream>
 #include <string>
 
 #include "autograd/ops.h"
@@ -52,6 +53,22 @@ std::unique_ptr<BasicModule<double>> BasicDropout<T>::to_double() const {
   auto twin = std::make_unique<BasicDropout<double>>(p_, std::uint64_t{0});
   twin->engine_ = engine_;  // the same masks from here on
   return detail::finish_twin(*this, std::move(twin));
+}
+
+template <typename T>
+std::string BasicDropout<T>::get_extra_state() const {
+  std::ostringstream out;
+  out << engine_;
+  return out.str();
+}
+
+template <typename T>
+void BasicDropout<T>::set_extra_state(const std::string& state) {
+  std::istringstream in(state);
+  std::mt19937_64 engine;
+  in >> engine;
+  if (in.fail()) throw Error("Dropout::set_extra_state: the state is not a std::mt19937_64 engine's");
+  engine_ = engine;
 }
 
 template class BasicDropout<float>;

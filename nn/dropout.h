@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 #include <random>
+#include <string>
 
 #include "autograd/tensor.h"
 #include "nn/module.h"
@@ -41,6 +42,11 @@ class BasicDropout : public BasicModule<T> {
   /// Reseeds the engine (the masks that follow are those of a fresh module
   /// with this seed).
   void manual_seed(std::uint64_t seed) { engine_.seed(seed); }
+  /// The engine's state (std::mt19937_64's text form), so that the deep copy
+  /// of a module holding this one draws the same masks (nn::Cloneable).
+  std::string get_extra_state() const override;
+  /// Takes get_extra_state() output; nn::Error if it is not an engine state.
+  void set_extra_state(const std::string& state) override;
 
  private:
   template <typename>

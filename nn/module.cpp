@@ -214,15 +214,15 @@ std::unique_ptr<BasicModule<T>> BasicModule<T>::clone() const {
 template <typename T>
 std::unique_ptr<BasicModule<float>> BasicModule<T>::to_float() const {
   throw Error(std::string("clone/to: module type ") + typeid(*this).name() +
-              " does not implement to_float(); override to_float() and to_double(), or build the module and "
-              "nn::copy_state into it");
+              " does not implement to_float(); derive it from nn::Cloneable (Note [cloneable user modules] in "
+              "nn/module.h), override to_float() and to_double(), or build the module and nn::copy_state into it");
 }
 
 template <typename T>
 std::unique_ptr<BasicModule<double>> BasicModule<T>::to_double() const {
   throw Error(std::string("clone/to: module type ") + typeid(*this).name() +
-              " does not implement to_double(); override to_float() and to_double(), or build the module and "
-              "nn::copy_state into it");
+              " does not implement to_double(); derive it from nn::Cloneable (Note [cloneable user modules] in "
+              "nn/module.h), override to_float() and to_double(), or build the module and nn::copy_state into it");
 }
 
 template <typename T, typename U>
@@ -255,8 +255,58 @@ void copy_state(const BasicModule<T>& from, BasicModule<U>& to) {
   for (auto& [name, t] : target) t.value() = source.at(name).value().template cast<U>();
 }
 
+template <typename T>
+void BasicModule<T>::set_extra_state(const std::string& state) {
+  if (!state.empty()) {
+    throw Error(std::string("set_extra_state: module type ") + typeid(*this).name() +
+                " has no extra state, but was given " + std::to_string(state.size()) + " bytes");
+  }
+}
+
 template class BasicModule<float>;
 template class BasicModule<double>;
+
+namespace detail {
+
+namespace {
+
+// copy_into_twin's walk: `to`'s mode and extra state, then its children's.
+template <typename T, typename U>
+void copy_modes_and_extra_state(const BasicModule<T>& from, BasicModule<U>& to, const std::string& path) {
+  to.train(from.is_training());  // recursive; each child is set again below
+  to.set_extra_state(from.get_extra_state());
+  const auto& a = from.children();
+  const auto& b = to.children();
+  auto names = [](const auto& children) {
+    std::string out;
+    for (const auto& [name, m] : children) out += (out.empty() ? "" : ", ") + name;
+    return out;
+  };
+  if (names(a) != names(b)) {
+    throw Error("clone/to: the copy of " + (path.empty() ? std::string("the module") : "'" + path + "'") +
+                " built by its constructor has the children (" + names(b) + "), the original (" + names(a) +
+                "); does options() give the constructor what built the original?");
+  }
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    copy_modes_and_extra_state(*a[i].second, *b[i].second, path.empty() ? a[i].first : path + "." + a[i].first);
+  }
+}
+
+}  // namespace
+
+template <typename T, typename U>
+void copy_into_twin(const BasicModule<T>& from, BasicModule<U>& to) {
+  copy_modes_and_extra_state(from, to, "");  // first: it names a structure mismatch best
+  copy_state(from, to);
+}
+
+template void copy_into_twin(const BasicModule<float>&, BasicModule<float>&);
+template void copy_into_twin(const BasicModule<float>&, BasicModule<double>&);
+template void copy_into_twin(const BasicModule<double>&, BasicModule<float>&);
+template void copy_into_twin(const BasicModule<double>&, BasicModule<double>&);
+
+}  // namespace detail
+
 template void copy_state(const BasicModule<float>&, BasicModule<float>&);
 template void copy_state(const BasicModule<float>&, BasicModule<double>&);
 template void copy_state(const BasicModule<double>&, BasicModule<float>&);

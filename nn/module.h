@@ -7,6 +7,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -86,8 +87,8 @@ class BasicModule {
 
   /// Zeroes every parameter's gradient.
   void zero_grad();
-  /// Training / evaluation mode (recursively). No module of ours behaves
-  /// differently yet; kept for parity with PyTorch and for user modules.
+  /// Training / evaluation mode (recursively). Of ours only Dropout behaves
+  /// differently (evaluation mode passes its input through).
   void train(bool on = true);
   void eval() { train(false); }
   bool is_training() const { return training_; }
@@ -100,8 +101,8 @@ class BasicModule {
   /// shared), in the same train/eval mode. Built-in modules implement it
   /// (Linear, LayerNorm, Embedding, Dropout with its engine's state, the
   /// activations, LSTM, ModuleList and ModuleDict, deeply); nn::Error for a
-  /// module that does not (a user's module: override to_float() and
-  /// to_double(), or build a twin and nn::copy_state into it).
+  /// module that does not: a user's module gets both by deriving from
+  /// nn::Cloneable (below), or overrides to_float() and to_double().
   std::unique_ptr<BasicModule> clone() const;
   /// The deep copy in scalar type U (module.to(torch::kFloat64) in LibTorch,
   /// which converts in place; here the scalar type is the module's type, so
@@ -120,6 +121,15 @@ class BasicModule {
   /// throw nn::Error naming the module's type.
   virtual std::unique_ptr<BasicModule<float>> to_float() const;
   virtual std::unique_ptr<BasicModule<double>> to_double() const;
+
+  /// State of this module itself that is neither a parameter nor a buffer
+  /// (torch.nn.Module.get_extra_state), as bytes: a Dropout's engine. Only a
+  /// deep copy carries it (clone(), to<U>() of an nn::Cloneable module), not
+  /// state_dict() or checkpoints. The default has none ("").
+  virtual std::string get_extra_state() const { return {}; }
+  /// Takes get_extra_state() output of a module of the same kind (either
+  /// scalar type); the default accepts only "" (nn::Error otherwise).
+  virtual void set_extra_state(const std::string& state);
 
  private:
   void check_new_name(const std::string& name) const;
@@ -148,16 +158,89 @@ void copy_state(const BasicModule<T>& from, BasicModule<U>& to);
 
 namespace detail {
 
-/// The end of a built-in module's to_float()/to_double(): `twin` (built with
-/// the same options) takes `from`'s state (copy_state) and train/eval mode.
+/// The end of every deep copy (a built-in module's to_float()/to_double(),
+/// nn::Cloneable's): `to`, built with the same options, takes `from`'s
+/// state_dict() (copy_state: names and shapes must match), and each of its
+/// submodules, depth first, its original's train/eval mode and extra state
+/// (so a child in eval mode stays so in the copy of a parent in training
+/// mode). nn::Error naming the path where the two differ in their children.
+template <typename T, typename U>
+void copy_into_twin(const BasicModule<T>& from, BasicModule<U>& to);
+
+/// copy_into_twin(from, *twin), returning `twin`.
 template <typename T, class Twin>
 std::unique_ptr<Twin> finish_twin(const BasicModule<T>& from, std::unique_ptr<Twin> twin) {
-  copy_state(from, *twin);
-  twin->train(from.is_training());
+  copy_into_twin(from, *twin);
   return twin;
 }
 
+template <class X>
+inline constexpr bool is_tuple_v = false;
+template <class... Xs>
+inline constexpr bool is_tuple_v<std::tuple<Xs...>> = true;
+
 }  // namespace detail
+
+/// Note [cloneable user modules]: what a user's module needs for clone() and
+/// to<float>() / to<double>(), made as little as we could (LibTorch's
+/// Cloneable<Derived> asks for a reset() that re-creates every parameter):
+/// 1. be a class template of its scalar type, `template <typename T> struct
+///    Net`, deriving from `nn::Cloneable<Net, T>` instead of
+///    `nn::BasicModule<T>`;
+/// 2. be constructible from what its `options()` returns (a value, or a
+///    std::tuple of the constructor's arguments), or, without an
+///    `options()`, by default.
+/// The copy is built by that constructor (so it registers the same children,
+/// parameters and buffers), then takes the original's values (copy_state),
+/// each submodule's train/eval mode and extra state (a Dropout's engine):
+/// what the constructor initialised is overwritten, so an initialisation that
+/// draws from a generator may draw from a throwaway one. Nothing else is
+/// written by hand: members, containers (ModuleList, Sequential) and nested
+/// Cloneable modules are copied deeply. A constructor that builds another
+/// structure than the original (options() out of date) is refused by name.
+/// Example (test/nn/user_module_clone_test.cpp):
+///
+///     template <typename T>
+///     struct Mlp : nn::Cloneable<Mlp, T> {
+///       nn::BasicLinear<T> fc1, fc2;
+///       Mlp(int in, int hidden) : fc1(in, hidden), fc2(hidden, 1), in_(in), hidden_(hidden) {
+///         this->register_module("fc1", fc1);
+///         this->register_module("fc2", fc2);
+///       }
+///       auto options() const { return std::tuple(in_, hidden_); }
+///       int in_, hidden_;
+///     };
+///     Mlp<double> net(2, 8);
+///     std::unique_ptr<nn::ModuleD> copy = net.clone();
+///     std::unique_ptr<nn::Module> f = net.to<float>();   // an Mlp<float>
+template <template <typename> class M, typename T>
+class Cloneable : public BasicModule<T> {
+ public:
+  std::unique_ptr<BasicModule<float>> to_float() const override { return twin<float>(); }
+  std::unique_ptr<BasicModule<double>> to_double() const override { return twin<double>(); }
+
+ private:
+  template <typename U>
+  std::unique_ptr<BasicModule<U>> twin() const {
+    static_assert(std::is_base_of_v<Cloneable, M<T>>, "nn::Cloneable<M, T> must be a base of M<T>");
+    const M<T>& self = static_cast<const M<T>&>(*this);
+    std::unique_ptr<M<U>> out;
+    if constexpr (requires { self.options(); }) {
+      if constexpr (detail::is_tuple_v<std::decay_t<decltype(self.options())>>) {
+        out = std::apply([](const auto&... args) { return std::make_unique<M<U>>(args...); }, self.options());
+      } else {
+        out = std::make_unique<M<U>>(self.options());
+      }
+    } else {
+      static_assert(std::is_default_constructible_v<M<U>>,
+                    "nn::Cloneable<M, T>: M needs an options() const returning its constructor's argument (or a "
+                    "std::tuple of them), or a default constructor (Note [cloneable user modules])");
+      out = std::make_unique<M<U>>();
+    }
+    detail::copy_into_twin(*this, *out);
+    return out;
+  }
+};
 
 using Module = BasicModule<float>;
 using ModuleD = BasicModule<double>;
