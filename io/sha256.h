@@ -9,6 +9,8 @@
 /// its published vectors and against `sha256sum`; it is not used for
 /// security.
 
+#include "io/cxx20.h"  // first: a consumer built as C++17 stops there
+
 #include <array>
 #include <cstdint>
 #include <filesystem>
