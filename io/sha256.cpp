@@ -29,17 +29,17 @@ Sha256::Sha256() : h_{0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a, 0x510e527f
 
 void Sha256::block(const unsigned char* p) {
   std::array<std::uint32_t, 64> w{};
-  for (int i = 0; i < 16; ++i) {
+  for (std::size_t i = 0; i < 16; ++i) {
     w[i] = (std::uint32_t{p[4 * i]} << 24) | (std::uint32_t{p[4 * i + 1]} << 16) | (std::uint32_t{p[4 * i + 2]} << 8) |
            std::uint32_t{p[4 * i + 3]};
   }
-  for (int i = 16; i < 64; ++i) {
+  for (std::size_t i = 16; i < 64; ++i) {
     const std::uint32_t s0 = sha256_rotr(w[i - 15], 7) ^ sha256_rotr(w[i - 15], 18) ^ (w[i - 15] >> 3);
     const std::uint32_t s1 = sha256_rotr(w[i - 2], 17) ^ sha256_rotr(w[i - 2], 19) ^ (w[i - 2] >> 10);
     w[i] = w[i - 16] + s0 + w[i - 7] + s1;
   }
   std::uint32_t a = h_[0], b = h_[1], c = h_[2], d = h_[3], e = h_[4], f = h_[5], g = h_[6], h = h_[7];
-  for (int i = 0; i < 64; ++i) {
+  for (std::size_t i = 0; i < 64; ++i) {
     const std::uint32_t t1 =
         h + (sha256_rotr(e, 6) ^ sha256_rotr(e, 11) ^ sha256_rotr(e, 25)) + ((e & f) ^ (~e & g)) + kSha256K[i] + w[i];
     const std::uint32_t t2 =
@@ -89,7 +89,7 @@ std::string Sha256::hex() {
   const unsigned char zero = 0;
   while (used_ != 56) update(std::string_view(reinterpret_cast<const char*>(&zero), 1));
   std::array<char, 8> len{};
-  for (int i = 0; i < 8; ++i) len[i] = static_cast<char>((bits >> (56 - 8 * i)) & 0xff);
+  for (std::size_t i = 0; i < 8; ++i) len[i] = static_cast<char>((bits >> (56 - 8 * i)) & 0xff);
   update(std::string_view(len.data(), len.size()));
   std::string out;
   out.reserve(64);

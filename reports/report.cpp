@@ -2495,7 +2495,7 @@ std::string decompressed_log_sha256(const fs::path& path) {
 /// host]) and the last process's host line.
 struct RunTiming {
   std::optional<double> wall_s;
-  nlohmann::json host;  ///< the last "start" line's cpu, hardware_threads, compiler, zstd (null without one)
+  std::optional<nlohmann::json> host;  ///< the last "start" line's cpu, hardware_threads, compiler, zstd
   int processes = 0;
 };
 
@@ -2576,7 +2576,7 @@ nlohmann::json Reporter::run_data(const RunData& r) const {
   const RunTiming timing = read_run_timing(dir);
   j["wall_s"] = json_or_null(timing.wall_s);
   j["processes"] = timing.processes;
-  j["host"] = timing.host;
+  j["host"] = timing.host ? *timing.host : nlohmann::json();
   double last = 0.0;
   j["last_window_mean"] = window_mean(r.log.reward, r.n(), w, last) ? nlohmann::json(last) : nlohmann::json();
   nlohmann::json cps = nlohmann::json::array();

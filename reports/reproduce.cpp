@@ -31,7 +31,7 @@ fs::path manifest_path(const toml::table& t, const std::string& key, const std::
     if (required) throw RenderError(where + ": '" + key + "' (a path relative to the repository root) is missing");
     return {};
   }
-  const fs::path p = fs::path(*v).lexically_normal();
+  fs::path p = fs::path(*v).lexically_normal();
   if (p.is_absolute() || p.empty() || *p.begin() == "..") {
     throw RenderError(where + ": '" + key + "' = \"" + *v + "\" must be a path inside the repository");
   }
@@ -76,7 +76,7 @@ nlohmann::json read_report_data(const fs::path& dir) {
   if (!fs::exists(f)) {
     throw RenderError(f.string() + " is missing: it is written by `msp report` (run `msp reproduce PAGE --runs DIR`)");
   }
-  const auto j = nlohmann::json::parse(io::read_file(f), nullptr, false);
+  auto j = nlohmann::json::parse(io::read_file(f), nullptr, false);
   if (j.is_discarded() || !j.is_object() || j.value("schema", "") != "msp-report-data/1") {
     throw RenderError(f.string() + " is not report data (schema msp-report-data/1)");
   }
