@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 #include <random>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -2607,6 +2608,14 @@ nlohmann::json Reporter::run_data(const RunData& r) const {
 nlohmann::json Reporter::label_data(const Group& g) const {
   const std::int64_t w = exp_.report.window;
   nlohmann::json j{{"setting", sp::to_string(g.setting)}, {"seeds", g.runs.size()}};
+  // The label's resolved configuration (its first run's identity keys; Note [hyper-parameter table]), nested
+  // by the keys' dots so that a page can cite `labels.L.config.selfplay.success_threshold`.
+  nlohmann::json config = nlohmann::json::object();
+  for (const auto& [key, value] : g.runs.front()->run->config.identity_key_values()) {
+    if (key == "seed") continue;
+    config[nlohmann::json::json_pointer("/" + std::regex_replace(key, std::regex("\\."), "/"))] = value;
+  }
+  j["config"] = std::move(config);
   std::size_t finished = 0;
   for (const RunData* r : g.runs) finished += r->finished ? 1 : 0;
   j["finished"] = finished;

@@ -838,6 +838,11 @@ TEST(ReportCli, TheDataOfRecordHoldsWhatTheTablesSay) {
   // Solved (a 2-episode mean of -1.0): no-selfplay seed 1 at episode 5 (50 steps, 2 updates before it),
   // seed 2 never; selfplay seed 1 at 4 (48 steps, 1 update), seed 2 at 5 (60 steps, 2 updates). The
   // common horizons are the shortest run's 60 steps and the 2 updates logged before every run's last episode.
+  // Each label's resolved configuration, nested by the keys' dots.
+  EXPECT_EQ(d["labels"]["selfplay"]["config"]["setting"], "selfplay");
+  EXPECT_EQ(d["labels"]["selfplay"]["config"]["batch_size"], "2");
+  EXPECT_TRUE(d["labels"]["selfplay"]["config"]["loss"]["gamma"].is_string());
+  EXPECT_FALSE(d["labels"]["selfplay"]["config"].contains("seed"));
   EXPECT_EQ(d["step_horizon"], 60);
   EXPECT_EQ(d["update_horizon"], 2);
   EXPECT_EQ(ns["solved"]["count"], 1);
