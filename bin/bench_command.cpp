@@ -24,8 +24,10 @@ void add_bench_command(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   experiments::BenchOptions& o = args->options;
   auto* cmd = app.add_subcommand("bench", "Measure steps per second of a training or environment workload");
-  cmd->add_option("--workload,-w", o.workload,
-                  "acrobot-target | maze-target | maze-memory | env-acrobot | env-mazebase")
+  cmd->add_option(
+         "--workload,-w", o.workload,
+         "acrobot-target | maze-target | maze-memory | maze-memory-learned | mountaincar-control | env-acrobot | "
+         "env-mazebase")
       ->required()
       ->check(CLI::IsMember(experiments::bench_workloads()));
   cmd->add_option("--mode", o.mode, "train (rollouts + updates) or infer (rollouts only)")

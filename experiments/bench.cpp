@@ -34,7 +34,8 @@
 namespace experiments {
 
 const std::vector<std::string>& bench_workloads() {
-  static const std::vector<std::string> names = {"acrobot-target", "maze-target", "maze-memory", "env-acrobot",
+  static const std::vector<std::string> names = {"acrobot-target",      "maze-target",         "maze-memory",
+                                                 "maze-memory-learned", "mountaincar-control", "env-acrobot",
                                                  "env-mazebase"};
   return names;
 }
@@ -56,7 +57,40 @@ selfplay::Config bench_workload_config(const std::string& workload, std::uint64_
     c.features = 50;
     c.batch_size = 256;
     c.target_max_steps = 50;
-  } else if (workload == "maze-memory") {
+  } else if (workload == "mountaincar-control") {
+    // The positive control's passing label (configs/control-mountaincar.toml, selfplay-repeat-tight),
+    // resolved as a config file is, so that MountainCar's environment defaults apply.
+    std::vector<Assignment> a;
+    for (const auto& [k, v] :
+         std::vector<std::pair<std::string, std::string>>{{"env", "mountaincar"},
+                                                          {"target_max_steps", "500"},
+                                                          {"target.env_options", "reward=sparse"},
+                                                          {"setting", "selfplay"},
+                                                          {"selfplay.mode", "repeat"},
+                                                          {"schedule.kind", "mixed"},
+                                                          {"loss.entropy_beta", "0.003"},
+                                                          {"loss.gamma", "1.0"},
+                                                          {"loss.critic", "mse"},
+                                                          {"alice.optim.kind", "rmsprop"},
+                                                          {"alice.optim.lr", "0.003"},
+                                                          {"alice.optim.alpha", "0.97"},
+                                                          {"alice.optim.rms_eps", "1e-6"},
+                                                          {"bob.optim.kind", "rmsprop"},
+                                                          {"bob.optim.lr", "0.003"},
+                                                          {"bob.optim.alpha", "0.97"},
+                                                          {"bob.optim.rms_eps", "1e-6"},
+                                                          {"schedule.mixed_target_prob", "0.1"},
+                                                          {"selfplay.success_at_start", "false"},
+                                                          {"selfplay.success_test", "normalized"},
+                                                          {"selfplay.reward_scale", "0.01"},
+                                                          {"selfplay.t_max", "500"},
+                                                          {"selfplay.success_threshold", "0.02"}}) {
+      a.push_back({k, v, "bench"});
+    }
+    c = resolve(a, "bench mountaincar-control");
+    c.seed = seed;
+    c.target_episodes = std::int64_t{1} << 60;
+  } else if (workload == "maze-memory" || workload == "maze-memory-learned") {
     c.env = "mazebase-lightkey";
     c.setting = selfplay::Setting::Memory;
     c.memory = selfplay::MemoryKind::Lstm;
@@ -66,9 +100,12 @@ selfplay::Config bench_workload_config(const std::string& workload, std::uint64_
     c.batch_size = 256;
     c.target_ratio = 4;
     c.target_max_steps = 50;
+    // The learned memory: the same run with the LSTM trained through its window (issue 31).
+    if (workload == "maze-memory-learned") apply_override("memory.grad=window", c);
   } else {
     throw ConfigFileError("bench: " + workload +
-                          " is not a trainer workload (acrobot-target, maze-target, maze-memory)");
+                          " is not a trainer workload (acrobot-target, maze-target, maze-memory, maze-memory-learned, "
+                          "mountaincar-control)");
   }
   for (const auto& s : sets) apply_override(s, c);
   try {
@@ -268,7 +305,8 @@ void check_bench_options(const BenchOptions& a) {
   const auto& names = bench_workloads();
   if (std::find(names.begin(), names.end(), a.workload) == names.end()) {
     throw ConfigFileError("bench: unknown workload '" + a.workload +
-                          "' (acrobot-target, maze-target, maze-memory, env-acrobot, env-mazebase)");
+                          "' (acrobot-target, maze-target, maze-memory, maze-memory-learned, mountaincar-control, "
+                          "env-acrobot, env-mazebase)");
   }
   if (a.mode != "train" && a.mode != "infer") {
     throw ConfigFileError("bench: unknown mode '" + a.mode + "' (train or infer)");

@@ -10,6 +10,7 @@
 
 #include "experiments/bench.h"
 #include "experiments/error.h"
+#include "experiments/experiment.h"
 
 namespace {
 
@@ -39,6 +40,35 @@ TEST(BenchWorkloads, ConfigsAreThePresetsWithTheWorkloadsSizes) {
   EXPECT_EQ(memory.memory, selfplay::MemoryKind::Lstm);
   EXPECT_EQ(memory.target_ratio, 4);
   EXPECT_EQ(memory.memory_window, 3);
+}
+
+// The two workloads of issue 31: the learned memory is maze-memory trained
+// through its window; mountaincar-control is the positive control's passing
+// label exactly, but for the budgets a bench has no use for.
+TEST(BenchWorkloads, TheLearnedMemoryAndTheMountainCarControl) {
+  const selfplay::Config fixed = experiments::bench_workload_config("maze-memory", 1, {});
+  const selfplay::Config learned = experiments::bench_workload_config("maze-memory-learned", 1, {});
+  EXPECT_EQ(learned.memory_grad, selfplay::MemoryGrad::Window);
+  EXPECT_NE(fixed.memory_grad, selfplay::MemoryGrad::Window);
+  auto fixed_kv = fixed.identity_key_values(), learned_kv = learned.identity_key_values();
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < fixed_kv.size(); ++i) differ += fixed_kv[i] != learned_kv[i] ? 1 : 0;
+  EXPECT_EQ(differ, 1u);  // memory.grad alone
+
+  const selfplay::Config bench = experiments::bench_workload_config("mountaincar-control", 5, {});
+  const experiments::Experiment e =
+      experiments::load_experiment(std::string(MSP_SOURCE_DIR) + "/configs/control-mountaincar.toml");
+  const selfplay::Config* control = nullptr;
+  for (const auto& r : e.runs) {
+    if (r.setting == "selfplay-repeat-tight" && r.seed == 5) control = &r.config;
+  }
+  ASSERT_NE(control, nullptr);
+  const auto want = control->identity_key_values(), got = bench.identity_key_values();
+  ASSERT_EQ(want.size(), got.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    if (want[i].first == "target_episodes" || want[i].first == "checkpoint_every") continue;
+    EXPECT_EQ(got[i], want[i]) << want[i].first;
+  }
 }
 
 TEST(BenchWorkloads, BadWorkloadsAndOverridesAreConfigFileErrors) {
