@@ -14,6 +14,7 @@
 /// written beside it (FILE.sha256) for a page to cite. docs/reproduce.md
 /// says how to deposit it.
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
