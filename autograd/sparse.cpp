@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "autograd/simd_blocks.h"
+
 namespace autograd {
 
 namespace {
@@ -21,43 +23,29 @@ namespace {
 // each product rounded first (-ffp-contract=off), so the results are
 // bit-identical (autograd's sparse tests compare them with the plain loops).
 // The last vector of a row whose width is not a multiple of the lane count
-// overlaps the one before it and recomputes the same values.
-template <typename T>
-struct SparseSimdVec;
-template <>
-struct SparseSimdVec<float> {
-  using type = float __attribute__((vector_size(16)));
-};
-template <>
-struct SparseSimdVec<double> {
-  using type = double __attribute__((vector_size(16)));
-};
-
-template <typename V>
-V sparse_simd_load(const void* p) {
-  V v;
-  std::memcpy(&v, p, sizeof(V));
-  return v;
-}
+// overlaps the one before it and recomputes the same values
+// (autograd/simd_blocks.h).
+using simd::simd_load;
+using simd::SimdVec;
 
 // Columns [c0, c0 + NV lanes) of y (the last vector at `last` when this block
 // ends the row) = init (zeros if null) + sum_k val[k] * rows[idx[k]].
 template <typename T, int NV>
 void sparse_sum_block(const T* init, const T* rows, Eigen::Index width, const int* idx, const T* val, Eigen::Index n,
                       Eigen::Index c0, Eigen::Index last, T* y) {
-  using V = typename SparseSimdVec<T>::type;
+  using V = typename SimdVec<T>::type;
   constexpr Eigen::Index L = sizeof(V) / sizeof(T);
   Eigen::Index col[NV];
 #pragma GCC unroll 16
   for (int k = 0; k < NV; ++k) col[k] = k + 1 == NV ? last : c0 + k * L;
   V acc[NV];
 #pragma GCC unroll 16
-  for (int k = 0; k < NV; ++k) acc[k] = init != nullptr ? sparse_simd_load<V>(init + col[k]) : V{};
+  for (int k = 0; k < NV; ++k) acc[k] = init != nullptr ? simd_load<V>(init + col[k]) : V{};
   for (Eigen::Index e = 0; e < n; ++e) {
     const T v = val[e];
     const T* row = rows + static_cast<Eigen::Index>(idx[e]) * width;
 #pragma GCC unroll 16
-    for (int k = 0; k < NV; ++k) acc[k] += v * sparse_simd_load<V>(row + col[k]);
+    for (int k = 0; k < NV; ++k) acc[k] += v * simd_load<V>(row + col[k]);
   }
 #pragma GCC unroll 16
   for (int k = 0; k < NV; ++k) std::memcpy(y + col[k], &acc[k], sizeof(V));
@@ -69,7 +57,7 @@ void sparse_sum_block(const T* init, const T* rows, Eigen::Index width, const in
 template <typename T>
 void sparse_sum_rows(const T* init, const T* rows, Eigen::Index width, const int* idx, const T* val, Eigen::Index n,
                      T* y) {
-  constexpr Eigen::Index L = sizeof(typename SparseSimdVec<T>::type) / sizeof(T);
+  constexpr Eigen::Index L = simd::kSimdLanes<T>;
   if (width < L) {
     for (Eigen::Index c = 0; c < width; ++c) {
       T acc = init != nullptr ? init[c] : T(0);
@@ -78,20 +66,9 @@ void sparse_sum_rows(const T* init, const T* rows, Eigen::Index width, const int
     }
     return;
   }
-  const Eigen::Index vectors = (width + L - 1) / L;
-  Eigen::Index done = 0;
-  auto block = [&]<int NV>() {
-    while (vectors - done >= NV) {
-      const Eigen::Index last = done + NV == vectors ? width - L : (done + NV - 1) * L;
-      sparse_sum_block<T, NV>(init, rows, width, idx, val, n, done * L, last, y);
-      done += NV;
-    }
-  };
-  block.template operator()<13>();
-  block.template operator()<8>();
-  block.template operator()<4>();
-  block.template operator()<2>();
-  block.template operator()<1>();
+  simd::for_each_simd_block<T>(width, [&]<int NV>(Eigen::Index c0, Eigen::Index last) {
+    sparse_sum_block<T, NV>(init, rows, width, idx, val, n, c0, last, y);
+  });
 }
 
 }  // namespace

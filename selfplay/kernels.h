@@ -19,6 +19,7 @@
 #include <random>
 #include <span>
 
+#include "autograd/simd_blocks.h"
 #include "autograd/tensor.h"
 #include "nn/init.h"
 #include "selfplay/config.h"
@@ -62,25 +63,10 @@ namespace detail {
 // test checks it against that loop for F = 1 .. 70). When F is not a multiple
 // of the lane count, the row's last vector starts at F - lanes and overlaps
 // the one before it: the overlapped lanes compute the same sums again and
-// store the same values. GCC's vector extension (clang has it too) compiles
-// to SSE2 on x86-64 and to scalar code where there is no SIMD.
-template <typename T>
-struct SimdVec;
-template <>
-struct SimdVec<float> {
-  using type = float __attribute__((vector_size(16)));
-};
-template <>
-struct SimdVec<double> {
-  using type = double __attribute__((vector_size(16)));
-};
-
-template <typename V>
-inline V simd_load(const void* p) {
-  V v;
-  std::memcpy(&v, p, sizeof(V));
-  return v;
-}
+// store the same values (autograd/simd_blocks.h holds the vector type and the
+// walk in blocks).
+using autograd::simd::simd_load;
+using autograd::simd::SimdVec;
 
 // Columns [c0, c0 + NV lanes) of h (the last vector at `last` when this block
 // ends the row), from the bias and the rows of the ones.
@@ -121,7 +107,7 @@ template <typename T>
 void sparse_features(const Matrix<T>& Wt, const T* b, std::span<const std::int32_t> first,
                      std::span<const std::int32_t> second, Eigen::Index offset, Activation act, T* h) {
   const Eigen::Index F = Wt.cols();
-  constexpr Eigen::Index L = sizeof(typename detail::SimdVec<T>::type) / sizeof(T);
+  constexpr Eigen::Index L = autograd::simd::kSimdLanes<T>;
   if (F < L) {
     for (Eigen::Index f = 0; f < F; ++f) h[f] = b[f];
     for (std::int32_t j : first) {
@@ -133,22 +119,10 @@ void sparse_features(const Matrix<T>& Wt, const T* b, std::span<const std::int32
       for (Eigen::Index f = 0; f < F; ++f) h[f] += row[f];
     }
   } else {
-    // Blocks of 13, 8, 4, 2 and 1 vectors: one pass over the ones for F <= 52
-    // floats (maze's F = 50), a few for larger F.
-    const Eigen::Index vectors = (F + L - 1) / L;
-    Eigen::Index done = 0;
-    auto block = [&]<int NV>() {
-      while (vectors - done >= NV) {
-        const Eigen::Index last = done + NV == vectors ? F - L : (done + NV - 1) * L;
-        detail::sparse_block<T, NV>(Wt.data(), F, b, first, second, offset, done * L, last, h);
-        done += NV;
-      }
-    };
-    block.template operator()<13>();
-    block.template operator()<8>();
-    block.template operator()<4>();
-    block.template operator()<2>();
-    block.template operator()<1>();
+    // One pass over the ones for F <= 52 floats (maze's F = 50), a few for larger F.
+    autograd::simd::for_each_simd_block<T>(F, [&]<int NV>(Eigen::Index c0, Eigen::Index last) {
+      detail::sparse_block<T, NV>(Wt.data(), F, b, first, second, offset, c0, last, h);
+    });
   }
   for (Eigen::Index f = 0; f < F; ++f) h[f] = activate(h[f], act);
 }
@@ -206,7 +180,7 @@ void dense_t_block(const T* b, const T* b2, const T* wt, const T* x, Eigen::Inde
 template <typename T>
 void dense_transposed(const T* b, const T* b2, const T* wt, const T* x, Eigen::Index in, const T* wt2, const T* x2,
                       Eigen::Index in2, Eigen::Index out, T* y) {
-  constexpr Eigen::Index L = sizeof(typename SimdVec<T>::type) / sizeof(T);
+  constexpr Eigen::Index L = autograd::simd::kSimdLanes<T>;
   if (out < L) {
     // A compile-time width, so that the O sums stay in registers.
     auto narrow = [&]<int O>() {
@@ -228,20 +202,9 @@ void dense_transposed(const T* b, const T* b2, const T* wt, const T* x, Eigen::I
     }
     return;
   }
-  const Eigen::Index vectors = (out + L - 1) / L;
-  Eigen::Index done = 0;
-  auto block = [&]<int NV>() {
-    while (vectors - done >= NV) {
-      const Eigen::Index last = done + NV == vectors ? out - L : (done + NV - 1) * L;
-      dense_t_block<T, NV>(b, b2, wt, x, in, wt2, x2, in2, out, done * L, last, y);
-      done += NV;
-    }
-  };
-  block.template operator()<13>();
-  block.template operator()<8>();
-  block.template operator()<4>();
-  block.template operator()<2>();
-  block.template operator()<1>();
+  autograd::simd::for_each_simd_block<T>(out, [&]<int NV>(Eigen::Index c0, Eigen::Index last) {
+    dense_t_block<T, NV>(b, b2, wt, x, in, wt2, x2, in2, out, c0, last, y);
+  });
 }
 
 }  // namespace detail
