@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/error.h"
+#include "io/sha256.h"
 #include "io/zstd.h"
 
 namespace experiments {
@@ -241,10 +242,13 @@ LogLines for_each_log_line(const fs::path& path, bool allow_partial_tail,
   LogLineReader reader(path);
   if (!reader.exists()) return result;
   result.exists = true;
+  io::Sha256 digest;
   std::string text;
   while (reader.next(text)) {
     const std::int64_t line = reader.line_number();
     const bool terminated = reader.terminated();
+    digest.update(text);
+    if (terminated) digest.update("\n");
     // ordered: a line's keys in the order they were written (msp.read_log's columns)
     const auto j = nlohmann::ordered_json::parse(text, nullptr, /*allow_exceptions=*/false);
     if (j.is_discarded() || !j.is_object()) {
@@ -261,6 +265,7 @@ LogLines for_each_log_line(const fs::path& path, bool allow_partial_tail,
     }
     on_line(j, line);
   }
+  result.sha256 = digest.hex();
   return result;
 }
 
@@ -324,6 +329,7 @@ RunLog read_run_log(const fs::path& path, bool allow_partial_tail) {
       });
   log.exists = lines.exists;
   log.partial_tail = lines.partial_tail;
+  log.sha256 = lines.sha256;
   return log;
 }
 

@@ -74,6 +74,9 @@ class LogLineReader {
 struct LogLines {
   bool exists = false;        ///< the file is there
   bool partial_tail = false;  ///< an unterminated last line that does not parse was skipped
+  /// The SHA-256 of the decompressed text read (every line with its end, a skipped tail included):
+  /// what `zstdcat log.jsonl.zst | sha256sum` prints for a complete log. Empty when it does not exist.
+  std::string sha256;
 };
 
 /// Calls `on_line` with every line of the log at `path` (LogLineReader:
@@ -112,6 +115,7 @@ struct RunLog {
   std::vector<SelfPlayEntry> selfplay;  ///< the self-play lines that carry tA, tB, rA, rB, success
   std::int64_t last_env_steps = 0;      ///< the largest env_steps of any line
   bool partial_tail = false;            ///< an unterminated last line was skipped (a run being written)
+  std::string sha256;                   ///< of the decompressed text read (LogLines::sha256; report-data.json)
 };
 
 /// Reads `path`. Every line must be a JSON object with a string "kind";

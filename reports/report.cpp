@@ -23,8 +23,6 @@
 #include "experiments/run_log.h"
 #include "io/file.h"
 #include "io/lock.h"
-#include "io/sha256.h"
-#include "io/zstd.h"
 #include "reports/analysis.h"
 #include "reports/error.h"
 #include "reports/paper_numbers_json.h"
@@ -2479,16 +2477,11 @@ void Reporter::link_scripts_instead(std::string& md, const PlotError& error) {
 // (a line's "solved") and the threshold crossings; per label, the seeds' mean and
 // spread at each checkpoint and at the horizon, and the solved count with its
 // interval; the comparisons of report.compare's pairs; and the SHA-256 of
-// each decompressed log it read, so that a page names the exact data behind
-// it. The values are computed by the same functions, with the same seeded
-// bootstrap, as the tables of report.md, so the two agree. Kept small: no
+// each decompressed log it read (hashed while it is read: LogLines::sha256),
+// so that a page names the exact data behind it. The values are computed by
+// the same functions, with the same seeded bootstrap, as the tables of
+// report.md, so the two agree. Kept small: no
 // per-episode series (a few kB per run).
-
-std::string decompressed_log_sha256(const fs::path& path) {
-  const std::string bytes = io::read_file(path);
-  if (io::starts_like_zstd(bytes)) return io::sha256_hex(io::zstd_decompress(bytes, path.string()));
-  return io::sha256_hex(bytes);
-}
 
 /// What a run's timing.jsonl says of its processes: the wall time summed
 /// over them (each process's elapsed_s counts from its own start; a "start"
@@ -2600,8 +2593,7 @@ nlohmann::json Reporter::run_data(const RunData& r) const {
   if (r.n() > 0 && exp_.report.has_solve_threshold) {
     j["solved"] = crossing(exp_.report.solve_threshold, exp_.report.solve_window);
   }
-  const fs::path log = experiments::run_log_path(dir);
-  j["log_sha256"] = r.log.exists ? nlohmann::json(decompressed_log_sha256(log)) : nlohmann::json();
+  j["log_sha256"] = r.log.exists ? nlohmann::json(r.log.sha256) : nlohmann::json();
   return j;
 }
 
