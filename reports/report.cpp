@@ -532,36 +532,80 @@ SelfPlayCounts count_selfplay(const RunData& r, std::int64_t lo, std::int64_t hi
   return c;
 }
 
-/// The row of section 7's table for the target episodes (lo, hi] of a
-/// setting; `any` is set when the stretch has a self-play episode.
-std::vector<std::string> curriculum_row(const Group& g, std::int64_t lo, std::int64_t hi, int reward_decimals,
-                                        bool& any) {
-  std::vector<double> succ, trivial, stop, ra, rb, target, ta_all, tb_all;
-  std::int64_t episodes = 0;
-  for (const RunData* r : g.runs) {
-    const SelfPlayCounts c = count_selfplay(*r, lo, hi, &ta_all, &tb_all);
+/// A label's self-play curriculum in one stretch of training, the target
+/// episodes (lo, hi]: section 7's row and report-data.json's record (Note
+/// [report data]) are both made from it, so the two agree.
+struct CurriculumStretch {
+  std::int64_t lo = 0, hi = 0;
+  std::int64_t episodes = 0;                        ///< self-play episodes over all seeds
+  std::vector<double> succ, trivial, stop, ra, rb;  ///< per seed with a self-play episode in the stretch
+  std::vector<double> target;                       ///< per seed that reached hi: its mean target reward
+  std::vector<double> ta_sorted, tb_sorted;         ///< tA and tB of every episode, pooled over seeds, sorted
+};
+
+CurriculumStretch curriculum_stretch(const std::vector<const RunData*>& runs, std::int64_t lo, std::int64_t hi) {
+  CurriculumStretch s;
+  s.lo = lo;
+  s.hi = hi;
+  for (const RunData* r : runs) {
+    const SelfPlayCounts c = count_selfplay(*r, lo, hi, &s.ta_sorted, &s.tb_sorted);
     if (c.n > 0) {
-      succ.push_back(static_cast<double>(c.ok) / static_cast<double>(c.n));
-      trivial.push_back(static_cast<double>(c.ok0) / static_cast<double>(c.n));
-      stop.push_back(static_cast<double>(c.stopped) / static_cast<double>(c.n));
-      ra.push_back(static_cast<double>(c.sa / c.n));
-      rb.push_back(static_cast<double>(c.sb / c.n));
-      episodes += c.n;
+      s.succ.push_back(static_cast<double>(c.ok) / static_cast<double>(c.n));
+      s.trivial.push_back(static_cast<double>(c.ok0) / static_cast<double>(c.n));
+      s.stop.push_back(static_cast<double>(c.stopped) / static_cast<double>(c.n));
+      s.ra.push_back(static_cast<double>(c.sa / c.n));
+      s.rb.push_back(static_cast<double>(c.sb / c.n));
+      s.episodes += c.n;
     }
     double m = 0.0;
-    if (r->n() >= hi && window_mean(r->log.reward, hi, hi - lo, m)) target.push_back(m);
+    if (r->n() >= hi && window_mean(r->log.reward, hi, hi - lo, m)) s.target.push_back(m);
   }
-  any = any || episodes > 0;
-  return {fmt::format("{}–{}", short_count(lo), short_count(hi)),
-          std::to_string(episodes),
-          scaled_ms(succ, 1, 100.0),
-          scaled_ms(trivial, 1, 100.0),
-          scaled_ms(stop, 1, 100.0),
-          step_quantiles(ta_all),
-          step_quantiles(tb_all),
-          scaled_ms(ra, 3, 1.0),
-          scaled_ms(rb, 3, 1.0),
-          scaled_ms(target, reward_decimals, 1.0)};
+  std::sort(s.ta_sorted.begin(), s.ta_sorted.end());
+  std::sort(s.tb_sorted.begin(), s.tb_sorted.end());
+  return s;
+}
+
+/// The row of section 7's table for a stretch of a setting; `any` is set
+/// when the stretch has a self-play episode.
+std::vector<std::string> curriculum_row(CurriculumStretch s, int reward_decimals, bool& any) {
+  any = any || s.episodes > 0;
+  return {fmt::format("{}–{}", short_count(s.lo), short_count(s.hi)),
+          std::to_string(s.episodes),
+          scaled_ms(s.succ, 1, 100.0),
+          scaled_ms(s.trivial, 1, 100.0),
+          scaled_ms(s.stop, 1, 100.0),
+          step_quantiles(s.ta_sorted),
+          step_quantiles(s.tb_sorted),
+          scaled_ms(s.ra, 3, 1.0),
+          scaled_ms(s.rb, 3, 1.0),
+          scaled_ms(s.target, reward_decimals, 1.0)};
+}
+
+/// report-data.json's record of a curriculum stretch: per-seed fractions and
+/// mean rewards as mean, std and n over seeds, the pooled tA/tB quantiles.
+nlohmann::json curriculum_json(const CurriculumStretch& s) {
+  const auto ms = [](const std::vector<double>& v) {
+    if (v.empty()) return nlohmann::json{{"n", 0}};
+    const MeanStd m = mean_std(v);
+    return nlohmann::json{{"n", v.size()}, {"mean", m.mean}, {"std", m.std}};
+  };
+  const auto q = [](const std::vector<double>& sorted) {
+    if (sorted.empty()) return nlohmann::json();
+    return nlohmann::json{{"p10", quantile_sorted(sorted, 0.1)},
+                          {"p50", quantile_sorted(sorted, 0.5)},
+                          {"p90", quantile_sorted(sorted, 0.9)}};
+  };
+  return {{"from", s.lo},
+          {"to", s.hi},
+          {"selfplay_episodes", s.episodes},
+          {"bob_success", ms(s.succ)},
+          {"bob_success_at_tb0", ms(s.trivial)},
+          {"alice_stop", ms(s.stop)},
+          {"tA", q(s.ta_sorted)},
+          {"tB", q(s.tb_sorted)},
+          {"rA", ms(s.ra)},
+          {"rB", ms(s.rb)},
+          {"target_reward", ms(s.target)}};
 }
 
 /// The data block of Bob's success rate over training for one setting: per
@@ -991,6 +1035,8 @@ class Reporter {
   nlohmann::json run_data(const RunData& r) const;
   /// report-data.json's record of label `g` (per checkpoint, final, solved).
   nlohmann::json label_data(const Group& g) const;
+  /// report-data.json's curriculum of `runs` (one run or a label's): section 7's stretches.
+  nlohmann::json curriculum_data(const std::vector<const RunData*>& runs) const;
   /// report-data.json's comparisons of report.compare's pairs (checkpoints, final, solved).
   nlohmann::json comparisons_data() const;
   /// The method section's count of the comparisons made (Note [counting comparisons]).
@@ -1677,7 +1723,8 @@ void Reporter::section_curriculum(std::string& md) {
     std::vector<std::vector<std::string>> rows;
     bool any = false;
     for (std::size_t b = 1; b < edges.size(); ++b) {
-      rows.push_back(curriculum_row(*g, edges[b - 1], edges[b], fmt_.reward_decimals, any));
+      rows.push_back(curriculum_row(curriculum_stretch({g->runs.begin(), g->runs.end()}, edges[b - 1], edges[b]),
+                                    fmt_.reward_decimals, any));
     }
     if (!any) {
       md +=
@@ -2474,9 +2521,11 @@ void Reporter::link_scripts_instead(std::string& md, const PlotError& error) {
 // It holds, per run, the counts (target and self-play episodes, environment
 // steps, updates, wall time), the windowed mean and the environment steps at
 // each checkpoint, the target episodes that reached the environment's goal
-// (a line's "solved") and the threshold crossings; per label, the seeds' mean and
-// spread at each checkpoint and at the horizon, and the solved count with its
-// interval; the comparisons of report.compare's pairs; and the SHA-256 of
+// (a line's "solved") and the threshold crossings, and the self-play
+// curriculum (section 7's stretches: Bob's success, tA and tB, rA and rB);
+// per label, the seeds' mean and spread at each checkpoint and at the
+// horizon, the solved count with its interval, and the same curriculum over
+// its seeds; the comparisons of report.compare's pairs; and the SHA-256 of
 // each decompressed log it read (hashed while it is read: LogLines::sha256),
 // so that a page names the exact data behind it. The values are computed by
 // the same functions, with the same seeded bootstrap, as the tables of
@@ -2593,6 +2642,7 @@ nlohmann::json Reporter::run_data(const RunData& r) const {
   if (r.n() > 0 && exp_.report.has_solve_threshold) {
     j["solved"] = crossing(exp_.report.solve_threshold, exp_.report.solve_window);
   }
+  if (!r.log.selfplay.empty()) j["curriculum"] = curriculum_data({&r});
   j["log_sha256"] = r.log.exists ? nlohmann::json(r.log.sha256) : nlohmann::json();
   return j;
 }
@@ -2644,6 +2694,7 @@ nlohmann::json Reporter::label_data(const Group& g) const {
   }
   j["final"] = std::move(fj);
   j["env_steps"] = ms_json(steps);
+  if (g.setting != sp::Setting::NoSelfPlay) j["curriculum"] = curriculum_data({g.runs.begin(), g.runs.end()});
   if (exp_.report.has_solve_threshold && !g.started().empty()) {
     std::int64_t solved = 0;
     for (const RunData* r : g.started()) {
@@ -2665,6 +2716,14 @@ nlohmann::json Reporter::label_data(const Group& g) const {
     j["solved"]["count_by_update_horizon"] = solved_within(updates_axis, common_horizon(updates_axis));
   }
   return j;
+}
+
+nlohmann::json Reporter::curriculum_data(const std::vector<const RunData*>& runs) const {
+  const std::vector<std::int64_t> edges = curriculum_edges();
+  nlohmann::json out = nlohmann::json::array();
+  for (std::size_t b = 1; b < edges.size(); ++b)
+    out.push_back(curriculum_json(curriculum_stretch(runs, edges[b - 1], edges[b])));
+  return out;
 }
 
 nlohmann::json Reporter::comparisons_data() const {

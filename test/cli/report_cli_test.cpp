@@ -407,6 +407,36 @@ TEST(ReportCli, PaperTablesDifferencesSolveRatesAndCurriculum) {
                   "-2.000 ± 0.000 | "
                   "-700.0 ± 132.3 |");
   expect_contains(md, "| 5K–10K | 150 | 24.0 ± 0.0 |");
+  // The same stretches in the data of record (Note [report data]), per label and per run.
+  const auto data = nlohmann::json::parse(slurp(exp / "report-data.json"));
+  const auto& cur = data["labels"]["selfplay"]["curriculum"];
+  ASSERT_EQ(cur.size(), 2U) << cur.dump();
+  EXPECT_EQ(cur[0]["from"], 0);
+  EXPECT_EQ(cur[0]["to"], 5000);
+  EXPECT_EQ(cur[0]["selfplay_episodes"], 150);
+  EXPECT_DOUBLE_EQ(cur[0]["bob_success"]["mean"].get<double>(), 13.0 / 50.0);
+  EXPECT_EQ(cur[0]["bob_success"]["n"], 3);
+  EXPECT_DOUBLE_EQ(cur[1]["bob_success"]["mean"].get<double>(), 12.0 / 50.0);
+  EXPECT_DOUBLE_EQ(cur[0]["alice_stop"]["mean"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(cur[0]["bob_success_at_tb0"]["mean"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(cur[0]["tA"]["p10"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(cur[0]["tA"]["p50"].get<double>(), 5.0);
+  EXPECT_DOUBLE_EQ(cur[0]["tA"]["p90"].get<double>(), 9.0);
+  EXPECT_DOUBLE_EQ(cur[0]["tB"]["p50"].get<double>(), 20.0);
+  EXPECT_NEAR(cur[0]["rA"]["mean"].get<double>(), 0.8, 1e-7);
+  EXPECT_DOUBLE_EQ(cur[0]["rB"]["mean"].get<double>(), -2.0);
+  EXPECT_DOUBLE_EQ(cur[0]["target_reward"]["mean"].get<double>(), -700.0);
+  EXPECT_FALSE(data["labels"]["no-selfplay"].contains("curriculum"));
+  int memory_runs_seen = 0;
+  for (const auto& run : data["runs"]) {
+    if (run["name"] != "memory/seed-2") continue;
+    ++memory_runs_seen;
+    ASSERT_EQ(run["curriculum"].size(), 2U);
+    EXPECT_EQ(run["curriculum"][1]["selfplay_episodes"], 50);
+    EXPECT_EQ(run["curriculum"][1]["bob_success"]["n"], 1);
+    EXPECT_DOUBLE_EQ(run["curriculum"][1]["bob_success"]["mean"].get<double>(), 12.0 / 50.0);
+  }
+  EXPECT_EQ(memory_runs_seen, 1);
 
   // Curve bands are bootstrap intervals of the mean (Note [curve bands]):
   // selfplay's seeds sit at -850, -650 and -600, so a resampled mean runs
