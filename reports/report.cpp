@@ -1065,6 +1065,8 @@ class Reporter {
   /// Per table that compares, the comparisons it makes (Note [counting comparisons]).
   std::vector<std::pair<std::string, std::size_t>> comparisons_;
   std::vector<std::string> warnings_;
+  /// Section 5's joint PCA and per-label distances for report-data.json (null when not computed).
+  nlohmann::json exploration_data_;
 };
 
 void Reporter::load() {
@@ -2194,6 +2196,18 @@ void Reporter::section_exploration(std::string& md) {
   md += md_table(t.header, paper ? "lrrrrrr" : "lrrrrr", t.rows);
   md += "\n";
   if (paper) md += paper_distance_ratios(d);
+  // The data of record's exploration (Note [report data]): the table's per-run means, per label.
+  exploration_data_ = {{"pc1_explained", pca.explained(0)},
+                       {"pc2_explained", pca.explained(1)},
+                       {"points", plane->points},
+                       {"runs", runs.ex.size()},
+                       {"sparse", runs.sparse},
+                       {"labels", nlohmann::json::object()}};
+  for (const auto& [label, v] : t.values) {
+    if (v.empty()) continue;
+    const MeanStd m = mean_std(v);
+    exploration_data_["labels"][label] = {{"n", v.size()}, {"mean", m.mean}, {"std", m.std}};
+  }
   const int dp = t.decimals;
   std::size_t made = 0;
   const std::string cmp = comparison_table(
@@ -2694,6 +2708,16 @@ nlohmann::json Reporter::label_data(const Group& g) const {
   }
   j["final"] = std::move(fj);
   j["env_steps"] = ms_json(steps);
+  if (exp_.report.has_threshold && !g.started().empty()) {
+    // Section 3's crossings of `threshold` within the horizon, on the target-episode axis.
+    std::vector<std::int64_t> at;
+    for (const RunData* r : g.started()) {
+      const Crossing c = first_crossing(r->log.reward, w, exp_.report.threshold, horizon_);
+      if (c.reached) at.push_back(c.episode);
+    }
+    std::sort(at.begin(), at.end());
+    j["threshold_reached"] = {{"count", at.size()}, {"of", g.started().size()}, {"episodes", at}};
+  }
   if (g.setting != sp::Setting::NoSelfPlay) j["curriculum"] = curriculum_data({g.runs.begin(), g.runs.end()});
   if (exp_.report.has_solve_threshold && !g.started().empty()) {
     std::int64_t solved = 0;
@@ -2787,6 +2811,7 @@ nlohmann::json Reporter::report_data() const {
   j["labels"] = nlohmann::json::object();
   for (const Group& g : groups_) j["labels"][g.label] = label_data(g);
   j["comparisons"] = comparisons_data();
+  j["exploration"] = exploration_data_;
   return j;
 }
 

@@ -880,6 +880,15 @@ TEST(ReportCli, TheDataOfRecordHoldsWhatTheTablesSay) {
   EXPECT_EQ(d["labels"]["selfplay"]["solved"]["count"], 2);
   EXPECT_EQ(d["labels"]["selfplay"]["solved"]["count_by_step_horizon"], 2);
   EXPECT_EQ(d["labels"]["selfplay"]["solved"]["count_by_update_horizon"], 2);
+  // Section 3's crossings of -1.6 (window 2): no-selfplay {4, censored}, selfplay {3, 4}.
+  EXPECT_EQ(ns["threshold_reached"], nlohmann::json({{"count", 1}, {"of", 2}, {"episodes", {4}}}));
+  EXPECT_EQ(d["labels"]["selfplay"]["threshold_reached"]["episodes"], nlohmann::json({3, 4}));
+  // Section 5's table: per-run mean PCA distances 2 and 1, one axis explaining all.
+  EXPECT_EQ(d["exploration"]["labels"]["selfplay"]["n"], 2);
+  EXPECT_NEAR(d["exploration"]["labels"]["selfplay"]["mean"].get<double>(), 1.5, 1e-9);
+  EXPECT_NEAR(d["exploration"]["labels"]["selfplay"]["std"].get<double>(), 0.7071067811865476, 1e-9);
+  EXPECT_NEAR(d["exploration"]["pc1_explained"].get<double>(), 1.0, 1e-9);
+  EXPECT_FALSE(d["exploration"]["labels"].contains("no-selfplay"));
   EXPECT_EQ(s1["solved"]["env_steps"], 48);
   EXPECT_EQ(s1["solved"]["updates"], 1);
   // The comparison at the horizon: selfplay - no-selfplay of the final windows.
