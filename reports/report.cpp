@@ -949,6 +949,19 @@ std::string exploration_how_to(bool sparse, bool paper) {
 
 struct ThresholdAxis;
 
+/// One of section 1a's differences: our seeds at a row of the paper's table against its number.
+struct PaperDifference {
+  std::int64_t checkpoint = 0;
+  std::string label;
+  sp::Setting setting = sp::Setting::NoSelfPlay;
+  double paper = 0.0;
+  std::size_t n = 0;                  ///< seeds with a full window at the row
+  double mean = 0.0;                  ///< our seeds' mean (n > 0)
+  double ci_lo = 0.0, ci_hi = 0.0;    ///< the bootstrap interval of our mean, minus the paper's number (n > 0)
+  std::optional<OneSampleTResult> t;  ///< against the paper's number (n >= 2)
+  double mde = 0.0;                   ///< the smallest detectable shift (n >= 2)
+};
+
 class Reporter {
  public:
   explicit Reporter(const ReportOptions& o) : opt_(o) {}
@@ -987,7 +1000,12 @@ class Reporter {
   /// Section 1a's table: the paper's values and ours at its checkpoints.
   std::vector<std::vector<std::string>> paper_rows(const PaperTable& p) const;
   /// Section 1a's second table: ours minus the paper's, per checkpoint and label.
-  std::vector<std::vector<std::string>> paper_differences(const PaperTable& p) const;
+  /// Section 1a's differences from the paper's numbers, one per row and label the paper has.
+  std::vector<PaperDifference> paper_differences(const PaperTable& p) const;
+  /// Section 1a's difference table (paper_differences, formatted).
+  std::vector<std::vector<std::string>> paper_difference_rows(const PaperTable& p) const;
+  /// report-data.json's section 1a (null when the experiment names no paper table).
+  nlohmann::json paper_data() const;
   void section_paper_peaks(std::string& md, const PaperTable& p);
   /// The row of the peaks table for setting `gi`.
   std::vector<std::string> peak_row(const PaperTable& p, std::size_t gi) const;
@@ -1460,7 +1478,7 @@ void Reporter::section_paper(std::string& md) {
   md += md_table(header, std::string("l") + std::string(header.size() - 1, 'r'), paper_rows(*p));
   md += "\n";
   md += "Ours minus the paper's, per row and setting:\n\n";
-  const std::vector<std::vector<std::string>> diffs = paper_differences(*p);
+  const std::vector<std::vector<std::string>> diffs = paper_difference_rows(*p);
   note_comparisons("section 1a, ours against the paper's numbers",
                    static_cast<std::size_t>(
                        std::count_if(diffs.begin(), diffs.end(), [](const auto& row) { return row[3] != "n/a"; })));
@@ -1511,39 +1529,88 @@ std::vector<std::vector<std::string>> Reporter::paper_rows(const PaperTable& p) 
   return rows;
 }
 
-std::vector<std::vector<std::string>> Reporter::paper_differences(const PaperTable& p) const {
-  const auto num = [d = p.decimals](double v) { return fixed(v, d); };
-  std::vector<std::vector<std::string>> diffs;
+std::vector<PaperDifference> Reporter::paper_differences(const PaperTable& p) const {
+  std::vector<PaperDifference> diffs;
   for (std::size_t i = 0; i < p.checkpoints.size(); ++i) {
     const std::int64_t c = p.checkpoints[i];
     for (const Group& g : groups_) {
       const auto pv = paper_value(p, g.setting, i);
       if (!pv) continue;
+      PaperDifference d;
+      d.checkpoint = c;
+      d.label = g.label;
+      d.setting = g.setting;
+      d.paper = *pv;
       const auto v = values_at(g, c, p.window);
-      std::vector<std::string> row{short_count(c), g.label, num(*pv)};
-      if (v.empty()) {
-        row.insert(row.end(), {"n/a", "n/a", "n/a", "n/a", "n/a", "n/a", "0"});
-        diffs.push_back(std::move(row));
-        continue;
+      d.n = v.size();
+      if (!v.empty()) {
+        d.mean = mean_std(v).mean;
+        const Interval ci = bootstrap_ci(v, Statistic::Mean, boot_);
+        d.ci_lo = ci.lo - *pv;
+        d.ci_hi = ci.hi - *pv;
       }
-      const MeanStd ms = mean_std(v);
-      const Interval ci = bootstrap_ci(v, Statistic::Mean, boot_);
-      row.push_back(num(ms.mean));
-      row.push_back(num(ms.mean - *pv));
-      row.push_back(fmt::format("[{}, {}]", num(ci.lo - *pv), num(ci.hi - *pv)));
       if (v.size() >= 2) {
-        const OneSampleTResult t = one_sample_t_test(v, *pv);
-        row.push_back(fmt_t(t.t));
-        row.push_back(fmt_p(t.p));
-        row.push_back(num(minimum_detectable_shift(ms.std, static_cast<std::int64_t>(v.size()))));
-      } else {
-        row.insert(row.end(), {"n/a", "n/a", "n/a"});
+        d.t = one_sample_t_test(v, *pv);
+        d.mde = minimum_detectable_shift(mean_std(v).std, static_cast<std::int64_t>(v.size()));
       }
-      row.push_back(std::to_string(v.size()));
-      diffs.push_back(std::move(row));
+      diffs.push_back(std::move(d));
     }
   }
   return diffs;
+}
+
+std::vector<std::vector<std::string>> Reporter::paper_difference_rows(const PaperTable& p) const {
+  const auto num = [d = p.decimals](double v) { return fixed(v, d); };
+  std::vector<std::vector<std::string>> rows;
+  for (const PaperDifference& d : paper_differences(p)) {
+    std::vector<std::string> row{short_count(d.checkpoint), d.label, num(d.paper)};
+    if (d.n == 0) {
+      row.insert(row.end(), {"n/a", "n/a", "n/a", "n/a", "n/a", "n/a", "0"});
+      rows.push_back(std::move(row));
+      continue;
+    }
+    row.push_back(num(d.mean));
+    row.push_back(num(d.mean - d.paper));
+    row.push_back(fmt::format("[{}, {}]", num(d.ci_lo), num(d.ci_hi)));
+    if (d.t) {
+      row.push_back(fmt_t(d.t->t));
+      row.push_back(fmt_p(d.t->p));
+      row.push_back(num(d.mde));
+    } else {
+      row.insert(row.end(), {"n/a", "n/a", "n/a"});
+    }
+    row.push_back(std::to_string(d.n));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+nlohmann::json Reporter::paper_data() const {
+  const PaperTable* p = paper_table(exp_.report.paper);
+  if (p == nullptr) return nlohmann::json();
+  nlohmann::json j{{"table", p->table}, {"env", p->env}, {"window", p->window}, {"seeds", p->seeds}};
+  nlohmann::json diffs = nlohmann::json::array();
+  for (const PaperDifference& d : paper_differences(*p)) {
+    nlohmann::json dj{{"checkpoint", d.checkpoint},
+                      {"label", d.label},
+                      {"setting", sp::to_string(d.setting)},
+                      {"paper", d.paper},
+                      {"n", d.n}};
+    if (d.n > 0) {
+      dj["mean"] = d.mean;
+      dj["diff"] = d.mean - d.paper;
+      dj["ci_lo"] = d.ci_lo;
+      dj["ci_hi"] = d.ci_hi;
+    }
+    if (d.t) {
+      dj["t"] = d.t->t;
+      dj["p"] = d.t->p;
+      dj["mde"] = d.mde;
+    }
+    diffs.push_back(std::move(dj));
+  }
+  j["differences"] = std::move(diffs);
+  return j;
 }
 
 void Reporter::section_paper_peaks(std::string& md, const PaperTable& p) {
@@ -2812,6 +2879,7 @@ nlohmann::json Reporter::report_data() const {
   for (const Group& g : groups_) j["labels"][g.label] = label_data(g);
   j["comparisons"] = comparisons_data();
   j["exploration"] = exploration_data_;
+  j["paper"] = paper_data();
   return j;
 }
 

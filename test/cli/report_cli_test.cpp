@@ -427,6 +427,21 @@ TEST(ReportCli, PaperTablesDifferencesSolveRatesAndCurriculum) {
   EXPECT_DOUBLE_EQ(cur[0]["rB"]["mean"].get<double>(), -2.0);
   EXPECT_DOUBLE_EQ(cur[0]["target_reward"]["mean"].get<double>(), -700.0);
   EXPECT_FALSE(data["labels"]["no-selfplay"].contains("curriculum"));
+  // Section 1a in the data of record: selfplay at 10K against Table 3's -778.74.
+  EXPECT_EQ(data["paper"]["table"], "Table 3");
+  bool paper_row = false;
+  for (const auto& row : data["paper"]["differences"]) {
+    if (row["checkpoint"] != 10000 || row["label"] != "selfplay") continue;
+    paper_row = true;
+    EXPECT_DOUBLE_EQ(row["paper"].get<double>(), -778.74);
+    EXPECT_NEAR(row["diff"].get<double>(), 78.74, 1e-9);
+    EXPECT_NEAR(row["ci_lo"].get<double>(), -71.26, 1e-9);
+    EXPECT_NEAR(row["ci_hi"].get<double>(), 178.74, 1e-9);
+    EXPECT_NEAR(row["p"].get<double>(), 0.411, 5e-4);
+    EXPECT_NEAR(row["mde"].get<double>(), 409.63, 5e-3);
+    EXPECT_EQ(row["n"], 3);
+  }
+  EXPECT_TRUE(paper_row) << data["paper"].dump();
   int memory_runs_seen = 0;
   for (const auto& run : data["runs"]) {
     if (run["name"] != "memory/seed-2") continue;
