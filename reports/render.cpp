@@ -74,22 +74,29 @@ Found walk_path(const json& root, const std::string& path) {
           if (n >= item.size()) throw fail("[" + sel + "] is past the list's " + std::to_string(item.size()));
           next.push_back(item[n]);
         } else {
+          // `[key=value,...]` takes the first element that matches, `[*key=value,...]` every one (a list).
+          const bool every = !sel.empty() && sel.front() == '*';
           std::vector<std::pair<std::string, std::string>> conds;
-          for (const std::string& c : split_on(sel, ',')) {
+          for (const std::string& c : split_on(every ? sel.substr(1) : sel, ',')) {
             const auto eq = c.find('=');
             if (eq == std::string::npos) throw fail("[" + sel + "]: expected key=value");
             conds.emplace_back(render_trim(c.substr(0, eq)), render_trim(c.substr(eq + 1)));
           }
-          const auto match = std::find_if(item.begin(), item.end(), [&](const json& e) {
+          const auto matches = [&](const json& e) {
             return e.is_object() && std::all_of(conds.begin(), conds.end(), [&](const auto& kv) {
                      return e.contains(kv.first) && scalar_text(e[kv.first]) == kv.second;
                    });
-          });
+          };
+          if (every) {
+            std::copy_if(item.begin(), item.end(), std::back_inserter(next), matches);
+            continue;
+          }
+          const auto match = std::find_if(item.begin(), item.end(), matches);
           if (match == item.end()) throw fail("no element matches [" + sel + "]");
           next.push_back(*match);
         }
       }
-      f.list = f.list || sel == "*";
+      f.list = f.list || (!sel.empty() && sel.front() == '*');
       f.items = std::move(next);
       continue;
     }
@@ -153,7 +160,10 @@ Evaluated evaluate(const std::string& expr, const RenderData& data) {
   Evaluated out;
   std::vector<double> list;
   if (f.list) {
-    for (const json& v : f.items) list.push_back(number_of(v, ref));
+    // A list that is only counted may hold anything (`comparisons[*where=final] | len`).
+    if (parts.size() < 2 || parts[1] != "len") {
+      for (const json& v : f.items) list.push_back(number_of(v, ref));
+    }
   } else if (f.items.front().is_string()) {
     out.text = f.items.front().get<std::string>();
     out.formatted = true;
@@ -180,7 +190,7 @@ Evaluated evaluate(const std::string& expr, const RenderData& data) {
         for (double x : list) v += x;
         if (step == "mean") v /= static_cast<double>(list.size());
       }
-      if (step == "len") v = static_cast<double>(list.size());
+      if (step == "len") v = static_cast<double>(f.items.size());
       out.number = v;
       f.list = false;
     } else if (step == "x100" || step == "div1e6" || step == "div1e3" || step == "neg" || step == "abs" ||

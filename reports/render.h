@@ -10,8 +10,9 @@
 /// ID names one data set of the page (the manifest's `[[page.data]] id`);
 /// PATH walks it: `labels.no-selfplay.final.mean`, with `[N]` for the Nth
 /// element of an array, `[key=value,key=value]` for the element whose
-/// fields have those values (`comparisons[where=final,a=x,b=y]`), and `[*]`
-/// for all of them (the rest of the path is taken in each). STEPs reduce a
+/// fields have those values (`comparisons[where=final,a=x,b=y]`), `[*]`
+/// for all of them and `[*key=value,...]` for all of those that match (an
+/// empty list when none does; the rest of the path is taken in each). STEPs reduce a
 /// list (`min`, `max`, `sum`, `mean`, `len`), transform a number (`x100`,
 /// `div1e6`, `div1e3`, `neg`, `abs`, `round`: to the nearest whole number, halves away from zero), and the last formats
 /// it: `.3f` (fixed), `+.3f` (with its sign), `int`, `count` (thousands separators: 213,264,150), `.2e`... A value that

@@ -49,6 +49,12 @@ TEST(Render, ListsAreReducedBeforeTheyAreFormatted) {
                    "| round}}"),
             "2 runs, 572.75 s, mean 286");
   EXPECT_EQ(render("seed {{d:runs[name=a/seed-2].seed}}"), "seed 2");
+  // Every match, as a list: one comparison is at a checkpoint, none is at 'start'.
+  EXPECT_EQ(render("{{d:comparisons[*where=checkpoint].diff | len}} at a checkpoint, {{d:comparisons[*a=x] | len}} "
+                   "with x, {{d:comparisons[*where=start] | len}} at the start"),
+            "1 at a checkpoint, 2 with x, 0 at the start");
+  EXPECT_THROW(render("{{d:comparisons[*where=final].diff | .2f}}"), RenderError);  // a list needs a reduction
+  EXPECT_THROW(render("{{d:comparisons[].diff}}"), RenderError);
   EXPECT_THROW(render("{{d:runs[*].wall_s | .1f}}"), RenderError);
   EXPECT_THROW(render("{{d:runs[*].wall_s}}"), RenderError);
 }
