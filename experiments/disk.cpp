@@ -81,6 +81,12 @@ std::int64_t estimate_run_bytes(const selfplay::Config& c) {
   return static_cast<std::int64_t>(lines * ratio + pairs + ckpt + kSmallFiles);
 }
 
+double max_run_env_steps(const selfplay::Config& c) {
+  const Episodes e = episodes_of(c);
+  const double steps = e.target * c.target_max_steps + e.selfplay * c.t_max;
+  return c.env_step_budget > 0 ? std::min(steps, static_cast<double>(c.env_step_budget)) : steps;
+}
+
 std::int64_t folder_bytes(const fs::path& dir) {
   std::int64_t n = 0;
   std::error_code ec;

@@ -19,6 +19,12 @@ namespace experiments {
 /// files. Within about 2x of what runs then write (tested).
 std::int64_t estimate_run_bytes(const selfplay::Config& config);
 
+/// The most environment steps a run of `config` can take: its target
+/// episodes at their cap plus the self-play episodes its schedule implies at
+/// t_max each (Alice and Bob share t_max), or its env_step_budget when that
+/// is smaller. `msp reproduce --plan` costs an experiment not yet run from it.
+double max_run_env_steps(const selfplay::Config& config);
+
 /// The bytes of every file under `dir` (0 if it does not exist).
 std::int64_t folder_bytes(const std::filesystem::path& dir);
 

@@ -4,13 +4,16 @@
 #include <chrono>
 #include <ctime>
 #include <fstream>
+#include <map>
 #include <set>
+#include <utility>
 
 #include <fmt/core.h>
 #include <fmt/ranges.h>
 #include <toml++/toml.h>
 #include <nlohmann/json.hpp>
 
+#include "experiments/disk.h"
 #include "experiments/experiment.h"
 #include "experiments/runner.h"
 #include "io/file.h"
@@ -215,10 +218,51 @@ std::vector<PageCheck> check_pages(const Manifest& m, const std::vector<const Re
   return out;
 }
 
+// Note [plan estimates]: an experiment whose report folder has no timed data
+// of record yet is costed from its configuration: the most environment steps
+// each run can take (experiments::max_run_env_steps: every target episode at
+// its cap, every self-play episode at t_max, or the step budget), times the
+// wall seconds per environment step of the measured runs of the same
+// environment and kind (self-play or not) anywhere in the manifest. It is an
+// upper bound in steps (episodes that end early cost less) at a rate measured
+// beside other jobs, so it says "at most about"; without a measured run of
+// that environment and kind it gives only the steps.
+
+/// Wall seconds and environment steps of the measured runs of one environment and kind.
+struct MeasuredRate {
+  double wall_s = 0.0, env_steps = 0.0;
+  std::set<std::string> experiments;
+};
+
+/// The measured rates of every data set of `m` with timed data of record, by (env, self-play).
+std::map<std::pair<std::string, bool>, MeasuredRate> measured_rates(const Manifest& m) {
+  std::map<std::pair<std::string, bool>, MeasuredRate> rates;
+  std::set<fs::path> seen;
+  for (const ResultsPage& p : m.pages) {
+    for (const PageDataSet& d : p.data) {
+      if (!d.file.empty() || !seen.insert(d.report).second) continue;
+      if (!fs::exists(m.root / d.report / "report-data.json")) continue;
+      const nlohmann::json j = read_report_data(m.root / d.report);
+      const std::string env = j.value("env", "");
+      for (const auto& r : j["runs"]) {
+        if (!r["wall_s"].is_number() || !r["env_steps"].is_number() || r["env_steps"].get<double>() <= 0) continue;
+        const std::string setting =
+            j["labels"].value(r.value("label", ""), nlohmann::json::object()).value("setting", "");
+        MeasuredRate& rate = rates[{env, setting != "no-selfplay"}];
+        rate.wall_s += r["wall_s"].get<double>();
+        rate.env_steps += r["env_steps"].get<double>();
+        rate.experiments.insert(j.value("experiment", d.report.filename().string()));
+      }
+    }
+  }
+  return rates;
+}
+
 std::string plan_pages(const Manifest& m, const std::vector<const ResultsPage*>& pages) {
   std::string out;
-  double total_s = 0.0;
-  std::size_t unmeasured = 0;
+  double total_s = 0.0, estimated_s = 0.0;
+  std::size_t unmeasured = 0, estimated = 0;
+  const auto rates = measured_rates(m);
   std::set<fs::path> counted;  // an experiment two pages rest on is costed once
   for (const ResultsPage* p : pages) {
     out += fmt::format("{} ({})\n", p->page.string(), p->rendered() ? "rendered from data" : "typed by hand");
@@ -249,16 +293,49 @@ std::string plan_pages(const Manifest& m, const std::vector<const ResultsPage*>&
           cost = "not measured (no wall times in its data)";
         }
       }
-      if (cost.rfind("not measured", 0) == 0 && counted.insert(d.config).second) ++unmeasured;
+      if (cost.rfind("not measured", 0) == 0) {
+        // Note [plan estimates].
+        double steps = 0.0, seconds = 0.0;
+        std::set<std::string> from, missing;
+        for (const auto& r : e.runs) {
+          if (!label_selected(d, r.setting)) continue;
+          const double s = experiments::max_run_env_steps(r.config);
+          steps += s;
+          const auto it = rates.find({r.config.env, r.config.selfplay_enabled()});
+          const std::string kind = r.config.env + (r.config.selfplay_enabled() ? " self-play" : " no-self-play");
+          if (it == rates.end()) {
+            missing.insert(kind);
+            continue;
+          }
+          seconds += s * it->second.wall_s / it->second.env_steps;
+          from.insert(fmt::format("{}: {}", kind, fmt::join(it->second.experiments, ", ")));
+        }
+        const bool first = counted.insert(d.config).second;
+        if (missing.empty()) {
+          cost += fmt::format(
+              "; estimated at most about {:.2f} CPU-hours ({:.0f} CPU-s): at most {:.1f}M env steps from the "
+              "configuration, at the seconds per step of the measured runs of {}",
+              seconds / 3600.0, seconds, steps / 1e6, fmt::join(from, "; "));
+          if (first) estimated_s += seconds, ++estimated;
+        } else {
+          cost += fmt::format("; at most {:.1f}M env steps from the configuration, not costed: no measured run of {}",
+                              steps / 1e6, fmt::join(missing, ", "));
+          if (first) ++unmeasured;
+        }
+      }
       out += fmt::format("  {}: {} ({} runs{}) -> {}: {}\n", d.id, d.config.string(), runs,
                          d.labels.empty() ? "" : ", labels " + fmt::format("{}", fmt::join(d.labels, ", ")),
                          d.report.string(), cost);
     }
   }
   out += fmt::format("In all (each experiment once): {:.2f} CPU-hours measured", total_s / 3600.0);
-  out += unmeasured > 0
-             ? fmt::format(", and {} experiment{} not yet measured.\n", unmeasured, unmeasured == 1 ? "" : "s")
-             : ".\n";
+  if (estimated > 0) {
+    out += fmt::format(", at most about {:.2f} estimated for {} experiment{} not yet measured", estimated_s / 3600.0,
+                       estimated, estimated == 1 ? "" : "s");
+  }
+  out += unmeasured > 0 ? fmt::format(", and {} experiment{} neither measured nor costed.\n", unmeasured,
+                                      unmeasured == 1 ? "" : "s")
+                        : ".\n";
   return out;
 }
 

@@ -5,9 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <fstream>
 #include <regex>
 #include <sstream>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "cli/cli_util.h"
 
@@ -115,6 +118,55 @@ TEST(ReproduceCli, PlanListsEveryPageWithItsCost) {
                     q(root / "docs/results/manifest.toml"))
                 .code,
             2);
+}
+
+// Note [plan estimates]: an experiment not yet run is costed from its
+// configuration's most env steps at the measured seconds per step of runs of
+// the same environment and kind; without such runs, only its steps are given.
+TEST(ReproduceCli, PlanEstimatesWhatHasNotRunFromWhatHas) {
+  ScratchDir dir("reproduce-plan-estimate");
+  const fs::path root = dir.path();
+  copy_smoke_page(root);
+  msp_cli_test::write(root / "configs/tiny-acrobot.toml",
+                      "env = \"acrobot\"\ntarget_episodes = 10000\ntarget_max_steps = 500\n"
+                      "[experiment]\nname = \"tiny-acrobot\"\nsettings = [\"no-selfplay\"]\nseeds = [1]\n");
+  // The smoke experiment under another name: not yet run (an experiment two data sets share is costed once).
+  std::string again = slurp(root / "configs/reproduce-smoke.toml");
+  again.replace(again.find("name = \"reproduce-smoke\""), 24, "name = \"smoke-again\"");
+  msp_cli_test::write(root / "configs/smoke-again.toml", again);
+  {
+    std::ofstream(root / "docs/results/manifest.toml", std::ios::app)
+        << "[[page]]\npage = \"docs/results/typed.md\"\n"
+           "[[page.data]]\nid = \"again\"\nconfig = \"configs/smoke-again.toml\"\nreport = \"docs/results/again\"\n"
+           "[[page.data]]\nid = \"acro\"\nconfig = \"configs/tiny-acrobot.toml\"\nreport = \"docs/results/acro\"\n";
+  }
+  const auto r =
+      run_msp("reproduce --plan --root " + q(root) + " --manifest " + q(root / "docs/results/manifest.toml"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  // The smoke configuration at most: 2 no-self-play runs of 4,000 episodes x 40 steps, 2 self-play runs with
+  // 1,000 self-play episodes (4 target batches per self-play batch) x t_max 80 besides: 0.8M steps.
+  const auto data = nlohmann::json::parse(slurp(root / "docs/results/reproduce-smoke/report-data.json"));
+  double wall[2] = {0, 0}, steps[2] = {0, 0};
+  for (const auto& run : data["runs"]) {
+    const int sp = data["labels"][run["label"].get<std::string>()]["setting"] == "no-selfplay" ? 0 : 1;
+    wall[sp] += run["wall_s"].get<double>();
+    steps[sp] += run["env_steps"].get<double>();
+  }
+  const double expected = 2 * 160000 * wall[0] / steps[0] + 2 * 240000 * wall[1] / steps[1];
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.out, m,
+                                std::regex(R"(again: .*estimated at most about [0-9.]+ CPU-hours \(([0-9]+) CPU-s\): )"
+                                           R"(at most 0\.8M env steps from the configuration)")))
+      << r.out;
+  EXPECT_NEAR(std::stod(m[1].str()), expected, 0.51) << r.out;
+  EXPECT_NE(r.out.find("acro: configs/tiny-acrobot.toml (1 runs) -> docs/results/acro: not measured (no "
+                       "report-data.json); at most 5.0M env steps from the configuration, not costed: no measured "
+                       "run of acrobot no-self-play"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("estimated for 1 experiment not yet measured, and 1 experiment neither measured nor costed."),
+            std::string::npos)
+      << r.out;
 }
 
 TEST(ReproduceCli, AFreshRunRendersTheCommittedPageAndAPerturbedLogChangesIt) {
