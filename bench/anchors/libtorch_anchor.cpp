@@ -6,6 +6,13 @@
 //
 //   libtorch_anchor --workload acrobot-target|maze-target|maze-memory
 //                   [--mode train|infer] [--seconds S] [--warmup S] [--threads N] [--seed N]
+//                   [--set KEY=VALUE ...]
+//
+// `--set` overrides one of the workload's sizes with msp's key, as
+// pytorch_anchor.py's --set does (Note [the anchors' --set] there): applied
+// after the workload's own values, in order; any other key, a malformed
+// pair, a bad value or a key the workload does not have exits 2 with one
+// line naming it. The JSON line records the overrides as "set".
 //
 // Note [what the anchors keep from the reference]
 // The paper's reference code (PyTorch 0.3.1) evaluates the agent once per
@@ -29,6 +36,7 @@
 #include <cstdlib>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <memory>
 #include <random>
 #include <sstream>
@@ -53,12 +61,13 @@ struct Args {
   double warmup = 1.0;
   int threads = 1;
   std::uint64_t seed = 1;
+  std::vector<std::string> sets;  // `--set` pairs, in order
 };
 
 [[noreturn]] void usage_error(const std::string& what) {
   std::cerr << "libtorch_anchor: " << what
             << "\nusage: libtorch_anchor --workload acrobot-target|maze-target|maze-memory [--mode train|infer]"
-               " [--seconds S] [--warmup S] [--threads N] [--seed N]\n";
+               " [--seconds S] [--warmup S] [--threads N] [--seed N] [--set KEY=VALUE ...]\n";
   std::exit(2);
 }
 
@@ -98,6 +107,8 @@ Args parse_args(int argc, char** argv) {
       a.threads = static_cast<int>(parse_number(flag, v, 0, 256));
     } else if (flag == "--seed") {
       a.seed = static_cast<std::uint64_t>(parse_number(flag, v, 0, 9e15));
+    } else if (flag == "--set") {
+      a.sets.push_back(v);
     } else {
       usage_error("unknown option " + flag);
     }
@@ -128,6 +139,80 @@ Spec workload_spec(const std::string& name) {
     s.selfplay = name == "maze-memory";
   }
   return s;
+}
+
+/// One line naming the pair and what is wrong with it; exit code 2, as msp bench.
+[[noreturn]] void set_error(const std::string& pair, const std::string& what) {
+  std::cerr << "libtorch_anchor: --set " << pair << ": " << what << "\n";
+  std::exit(2);
+}
+
+/// The keys of msp's configuration the workloads have (pytorch_anchor.py's
+/// SET_KEYS, Note [the anchors' --set] there), with the Spec field each sets
+/// and its largest value; the smallest is 1.
+struct SetKey {
+  const char* key;
+  int Spec::*field;
+  bool selfplay_only;
+  int max;
+};
+constexpr int kIntMax = std::numeric_limits<int>::max();
+const SetKey kSetKeys[] = {
+    {"batch_size", &Spec::batch, false, kIntMax},
+    {"network.features", &Spec::features, false, 100000},
+    {"target_max_steps", &Spec::target_cap, false, kIntMax},
+    {"selfplay.t_max", &Spec::t_max, true, kIntMax},
+    {"schedule.target_ratio", &Spec::target_ratio, true, kIntMax},
+};
+
+/// Applies `--set KEY=VALUE` pairs to `spec` in order (the last of a key
+/// wins); returns the overrides, sorted by key.
+std::map<std::string, int> apply_sets(const std::string& name, Spec& spec, const std::vector<std::string>& pairs) {
+  std::map<std::string, int> sets;
+  for (const std::string& pair : pairs) {
+    const std::size_t eq = pair.find('=');
+    if (eq == std::string::npos || eq == 0) set_error("'" + pair + "'", "expected KEY=VALUE");
+    const std::string key = pair.substr(0, eq);
+    std::string text = pair.substr(eq + 1);
+    const SetKey* k = nullptr;
+    for (const SetKey& c : kSetKeys) {
+      if (key == c.key) k = &c;
+    }
+    if (!k) {
+      set_error(pair, "the anchors do not model " + key +
+                          " (they take batch_size, network.features, target_max_steps, selfplay.t_max, "
+                          "schedule.target_ratio)");
+    }
+    if (k->selfplay_only && !spec.selfplay) {
+      set_error(pair, key + " does not apply to " + name + " (it has no self-play; only maze-memory does)");
+    }
+    if (text.size() >= 2 && text.front() == '"' && text.back() == '"') text = text.substr(1, text.size() - 2);
+    const std::size_t first = !text.empty() && text[0] == '-' ? 1 : 0;
+    if (first == text.size() || text.find_first_not_of("0123456789", first) != std::string::npos) {
+      set_error(pair, key + ": '" + text + "' is not an integer");
+    }
+    // Compare as a decimal string's value without overflow: more than 10
+    // significant digits (leading zeros do not count, as for from_chars in
+    // msp and int() in Python) is out of range whatever they are.
+    const std::size_t significant = text.find_first_not_of('0', first);
+    const std::size_t digits = significant == std::string::npos ? 0 : text.size() - significant;
+    const long long value = digits > 10 ? (first ? -1 : std::numeric_limits<long long>::max()) : std::stoll(text);
+    if (value < 1 || value > k->max) {
+      set_error(pair, key + ": " + text + " must lie in [1, " + std::to_string(k->max) + "]");
+    }
+    spec.*(k->field) = static_cast<int>(value);
+    sets[key] = static_cast<int>(value);
+  }
+  return sets;
+}
+
+/// The overrides as a JSON object, keys sorted (as pytorch_anchor.py prints them).
+std::string sets_json(const std::map<std::string, int>& sets) {
+  std::string out = "{";
+  for (const auto& [key, value] : sets) {
+    out += (out.size() > 1 ? ", \"" : "\"") + key + "\": " + std::to_string(value);
+  }
+  return out + "}";
 }
 
 // --- environments ------------------------------------------------------------
@@ -507,7 +592,8 @@ std::string json_string(const char* s) {
 
 int main(int argc, char** argv) {
   const Args args = parse_args(argc, argv);
-  const Spec spec = workload_spec(args.workload);
+  Spec spec = workload_spec(args.workload);
+  const std::map<std::string, int> sets = apply_sets(args.workload, spec, args.sets);
   if (args.threads > 0) at::set_num_threads(args.threads);
   torch::manual_seed(args.seed);
   Workload wl(spec, args);
@@ -543,6 +629,7 @@ int main(int argc, char** argv) {
                 static_cast<long long>(cycles), elapsed, at::get_num_threads(),
                 static_cast<unsigned long long>(args.seed), args.warmup, cpu,
                 cpu > 0 ? static_cast<double>(steps) / cpu : 0.0, static_cast<double>(ru.ru_maxrss) / 1024.0, load[0]);
-  std::cout << line << "\"ld_library_path\": " << json_string(std::getenv("LD_LIBRARY_PATH")) << "}" << std::endl;
+  std::cout << line << "\"ld_library_path\": " << json_string(std::getenv("LD_LIBRARY_PATH"))
+            << ", \"set\": " << sets_json(sets) << "}" << std::endl;
   return 0;
 }

@@ -15,6 +15,14 @@ steps_per_cpu_s, ...).
                              12 actions, Bob 11), both updates, then 4 x (256 target episodes +
                              Bob's update); t_max 80, target cap 50
 
+`--set KEY=VALUE` (repeatable) overrides one of the workload's sizes with
+msp's key and meaning, after the workload's own values and in order (a later
+pair of the same key wins), as `msp bench --set` does: batch_size,
+network.features, target_max_steps, and for maze-memory selfplay.t_max and
+schedule.target_ratio; each value a positive integer. Any other key, a
+malformed pair, a bad value or a key the workload does not have exits 2 with
+one line naming it. The JSON line records the overrides as "set".
+
 `--describe` prints the resolved workload as JSON without importing torch
 (scripts/check-anchors.sh uses it). bench/anchors/libtorch_anchor.cpp is the
 same program in C++.
@@ -48,6 +56,60 @@ def workload_spec(name):
             "target_cap": 50, "selfplay": True, "t_max": 80, "target_ratio": 4}
 
 
+# Note [the anchors' --set]
+# The keys of msp's configuration (selfplay/config.cpp, `msp train
+# --list-keys`) that the anchors' workloads have, mapped to the field of
+# workload_spec they set. Every one is an integer that must be at least 1
+# (msp's Config::validate; network.features also at most 100000, and the
+# alternate schedule of maze-memory wants a target_ratio of at least 1);
+# the anchors cap the others at 2^31 - 1, the C++ anchor's int. A key msp
+# has but the anchors do not model (memory.grad, env, ...) is refused rather
+# than ignored, so that a cell measured side by side is the same work on
+# both sides. libtorch_anchor.cpp's kSetKeys is the same table.
+SET_KEYS = {
+    "batch_size": "batch",
+    "network.features": "features",
+    "target_max_steps": "target_cap",
+    "selfplay.t_max": "t_max",
+    "schedule.target_ratio": "target_ratio",
+}
+SET_MAX = {"network.features": 100000}
+INT_MAX = 2 ** 31 - 1
+
+
+def set_error(pair, what):
+    """One line naming the pair and what is wrong with it; exit code 2, as msp bench."""
+    sys.stderr.write(f"pytorch_anchor: --set {pair}: {what}\n")
+    sys.exit(2)
+
+
+def apply_sets(name, spec, pairs):
+    """Applies `--set KEY=VALUE` pairs to `spec` in order (the last of a key
+    wins); returns the overrides as {key: value}, sorted by key."""
+    sets = {}
+    for pair in pairs:
+        key, eq, text = pair.partition("=")
+        if not eq or not key:
+            set_error(repr(pair), "expected KEY=VALUE")
+        if key not in SET_KEYS:
+            set_error(pair, f"the anchors do not model {key} (they take {', '.join(SET_KEYS)})")
+        field = SET_KEYS[key]
+        if field not in spec:
+            set_error(pair, f"{key} does not apply to {name} (it has no self-play; only maze-memory does)")
+        if len(text) >= 2 and text[0] == text[-1] == '"':
+            text = text[1:-1]  # quotes optional, as msp's --set
+        digits = text[1:] if text.startswith("-") else text
+        if not (digits.isascii() and digits.isdigit()):
+            set_error(pair, f"{key}: '{text}' is not an integer")
+        value = int(text)
+        top = SET_MAX.get(key, INT_MAX)
+        if not 1 <= value <= top:
+            set_error(pair, f"{key}: {text} must lie in [1, {top}]")
+        spec[field] = value
+        sets[key] = value
+    return dict(sorted(sets.items()))
+
+
 def parse_args(argv):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--workload", "-w", choices=WORKLOADS, required=True)
@@ -59,6 +121,9 @@ def parse_args(argv):
     ap.add_argument("--threads", type=int, default=1,
                     help="torch.set_num_threads(N) (intra-op threads; 0 = library default)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="sets",
+                    help="override one of the workload's sizes with msp's key (repeatable): batch_size, "
+                         "network.features, target_max_steps; selfplay.t_max, schedule.target_ratio (maze-memory)")
     ap.add_argument("--describe", action="store_true",
                     help="print the resolved workload as JSON and exit (no torch needed)")
     args = ap.parse_args(argv)
@@ -182,10 +247,11 @@ class GridMaze:
 def main(argv):
     args = parse_args(argv)
     spec = workload_spec(args.workload)
+    sets = apply_sets(args.workload, spec, args.sets)
     if args.describe:
         print(json.dumps({"impl": "pytorch", "workload": args.workload, "mode": args.mode,
                           "seconds": args.seconds, "warmup_s": args.warmup, "threads": args.threads,
-                          "seed": args.seed, **spec}))
+                          "seed": args.seed, **spec, "set": sets}))
         return 0
 
     import random
@@ -387,7 +453,7 @@ def main(argv):
         "steps_per_cpu_s": round(steps / cpu, 1) if cpu > 0 else 0.0,
         "max_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
         "loadavg_1m": round(os.getloadavg()[0], 2),
-        "ld_library_path": os.environ.get("LD_LIBRARY_PATH", ""),
+        "ld_library_path": os.environ.get("LD_LIBRARY_PATH", ""), "set": sets,
     }))
     sys.stdout.flush()
     return 0
