@@ -17,6 +17,13 @@
 #   WORKLOADS  space-separated workload:mode cells (default: all six, acrobot-target,
 #              maze-target, maze-memory x train, infer)
 #   WARMUP     warm-up seconds, msp and anchors alike (default 1)
+#   SET        space-separated KEY=VALUE overrides, passed as `--set KEY=VALUE` to msp bench and
+#              both anchors alike (default none), e.g. SET="batch_size=64 network.features=20";
+#              the keys the anchors model: batch_size, network.features, target_max_steps, and for
+#              maze-memory selfplay.t_max, schedule.target_ratio (a key a cell's workload does not
+#              have stops the script before anything runs). Every JSON line records them as "set"
+#              (the anchors print it; this script adds it to msp's line), and side_by_side.py puts
+#              only runs with equal overrides side by side.
 #   MSP        the msp binary (default: build/bin/msp, brought up to date here with CMake)
 #   ANCHOR_BUILD  build folder of the LibTorch anchor (default: build-anchors/ in the clone)
 #   ANCHOR_BLAS   openblas (default when libopenblas0-openmp is installed) or netlib
@@ -50,6 +57,21 @@ for c in $cells; do
     acrobot-target:train|acrobot-target:infer|maze-target:train|maze-target:infer|maze-memory:train|maze-memory:infer) ;;
     *) die "unknown cell '$c' in WORKLOADS (workload:mode, e.g. maze-target:train)" ;;
   esac
+done
+read -r -a set_pairs <<<"${SET:-}"
+set_args=()
+for p in "${set_pairs[@]}"; do set_args+=(--set "$p"); done
+# Each workload's overrides as the anchors resolve them (--describe needs no
+# torch, and exits 2 naming a bad pair), to check them before anything runs
+# and to record them in msp's line as the anchors record them in theirs.
+declare -A set_json
+for c in $cells; do
+  wl="${c%%:*}"
+  [ -n "${set_json[$wl]:-}" ] && continue
+  described="$("$py" "$root/bench/anchors/pytorch_anchor.py" --workload "$wl" "${set_args[@]}" --describe)" ||
+    die "SET='${SET:-}' does not apply to $wl (the line above says why)"
+  set_json[$wl]="$(printf '%s' "$described" |
+    "$py" -c 'import json, sys; print(json.dumps(json.load(sys.stdin)["set"], separators=(",", ":")))')"
 done
 
 "$py" -c "import torch, numpy" 2>/dev/null ||
@@ -92,8 +114,8 @@ anchor_env=(env -u OMP_NUM_THREADS -u OPENBLAS_NUM_THREADS
             LD_LIBRARY_PATH="$anchor_lib_path"
             GLIBC_TUNABLES=glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=68719476736)
 
-tag() {  # puts "round" (and for msp, whose line has none, "impl") first in a JSON line
-  if [ "$1" = msp ]; then sed -e "s/^{/{\"impl\":\"msp\",\"round\":$2,/"; else sed -e "s/^{/{\"round\":$2,/"; fi
+tag() {  # puts "round" (and for msp, whose line has neither, "impl" and "set" $3) first in a JSON line
+  if [ "$1" = msp ]; then sed -e "s/^{/{\"impl\":\"msp\",\"round\":$2,\"set\":$3,/"; else sed -e "s/^{/{\"round\":$2,/"; fi
 }
 last_json() {  # the last line of a process's output, which must be a JSON object
   local line
@@ -105,20 +127,20 @@ last_json() {  # the last line of a process's output, which must be a JSON objec
 commit="$(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)"
 start_utc="$(date -u +%Y-%m-%dT%H:%M:%SZ)"
 echo "bench-side-by-side: $rounds round(s), $seconds s measured, $warmup s warm-up, anchors' BLAS $blas," \
-     "commit $commit, start $start_utc, load $(cut -d' ' -f1-3 /proc/loadavg)" >&2
+     "overrides '${SET:-}', commit $commit, start $start_utc, load $(cut -d' ' -f1-3 /proc/loadavg)" >&2
 for ((r = 1; r <= rounds; r++)); do
   for c in $cells; do
     wl="${c%%:*}" mode="${c##*:}"
     echo "round $r/$rounds: $wl $mode" >&2
-    "$msp" bench --workload "$wl" --mode "$mode" --seconds "$seconds" --warmup "$warmup" --json |
-      last_json "msp bench" | tag msp "$r" >>"$out"
-    "${anchor_env[@]}" "$py" "$root/bench/anchors/pytorch_anchor.py" --workload "$wl" --mode "$mode" \
+    "$msp" bench --workload "$wl" --mode "$mode" "${set_args[@]}" --seconds "$seconds" --warmup "$warmup" --json |
+      last_json "msp bench" | tag msp "$r" "${set_json[$wl]}" >>"$out"
+    "${anchor_env[@]}" "$py" "$root/bench/anchors/pytorch_anchor.py" --workload "$wl" --mode "$mode" "${set_args[@]}" \
       --threads 1 --seconds "$seconds" --warmup "$warmup" | last_json pytorch_anchor.py | tag pytorch "$r" >>"$out"
-    "${anchor_env[@]}" "$ref" --workload "$wl" --mode "$mode" \
+    "${anchor_env[@]}" "$ref" --workload "$wl" --mode "$mode" "${set_args[@]}" \
       --threads 1 --seconds "$seconds" --warmup "$warmup" | last_json libtorch_anchor | tag libtorch "$r" >>"$out"
   done
 done
 
 echo "bench-side-by-side: done $(date -u +%Y-%m-%dT%H:%M:%SZ), raw runs in $out" >&2
-cmd="WORKLOADS='$cells' WARMUP=$warmup ANCHOR_BLAS=$blas bash scripts/bench-side-by-side.sh OUT $rounds $seconds"
+cmd="WORKLOADS='$cells' WARMUP=$warmup SET='${SET:-}' ANCHOR_BLAS=$blas bash scripts/bench-side-by-side.sh OUT $rounds $seconds"
 "$py" "$root/bench/anchors/side_by_side.py" "$out" --command "$cmd (commit $commit, $start_utc)"

@@ -9,6 +9,13 @@ Prints, per (workload, mode): the median wall rate (steps/s) and the median
 rate per CPU-second of each implementation over the rounds, and the ratios
 msp / anchor of those medians. Every value comes from the same file, i.e.
 from runs interleaved in one sitting. Standard library only (no torch).
+
+A line's "set" (the anchors print it; scripts/bench-side-by-side.sh adds it
+to msp's line) is the run's `--set` overrides, {key: value}; none means no
+override. Runs are put side by side only when their overrides are equal:
+every (workload, mode, overrides) is a row of its own, with a "set" column
+when any run has overrides, and a file in which the implementations of one
+(workload, mode) ran with different overrides is refused, naming them.
 """
 import argparse
 import json
@@ -35,8 +42,34 @@ def load(path):
                     raise SystemExit(f"side_by_side: {path}:{n}: no \"{key}\"")
             if r["impl"] not in IMPLS:
                 raise SystemExit(f"side_by_side: {path}:{n}: unknown impl \"{r['impl']}\"")
+            sets = r.get("set", {})
+            if not isinstance(sets, dict) or not all(
+                    isinstance(v, int) and not isinstance(v, bool) for v in sets.values()):
+                raise SystemExit(f"side_by_side: {path}:{n}: \"set\" is not an object of integers")
+            r["set"] = set_text(sets)
             rows.append(r)
+    check_sets(path, rows)
     return rows
+
+
+def set_text(sets):
+    """The overrides as one canonical text, keys sorted: "batch_size=64 network.features=20"."""
+    return " ".join(f"{k}={sets[k]}" for k in sorted(sets))
+
+
+def check_sets(path, rows):
+    """Refuses a file in which the implementations of one (workload, mode)
+    ran with different overrides: their ratios would compare different work."""
+    seen = {}
+    for r in rows:
+        seen.setdefault((r["workload"], r["mode"]), {}).setdefault(r["impl"], set()).add(r["set"])
+    for (wl, mode), by_impl in seen.items():
+        variants = {frozenset(v) for v in by_impl.values()}
+        if len(variants) > 1:
+            said = "; ".join(f"{NAMES[i]} with " + ", ".join(f"{{{t}}}" for t in sorted(by_impl[i]))
+                             for i in IMPLS if i in by_impl)
+            raise SystemExit(f"side_by_side: {path}: {wl} {mode}: the implementations ran with different "
+                             f"--set overrides ({said}); only equal overrides are put side by side")
 
 
 def fmt_rate(x):
@@ -58,16 +91,19 @@ def median_of(rows, key):
 def table(rows):
     cells = {}
     for r in rows:
-        cells.setdefault((r["workload"], r["mode"]), {}).setdefault(r["impl"], []).append(r)
-    out = ["| workload | mode | msp | PyTorch | LibTorch | msp / PyTorch | msp / LibTorch "
+        cells.setdefault((r["workload"], r["mode"], r["set"]), {}).setdefault(r["impl"], []).append(r)
+    with_sets = any(r["set"] for r in rows)
+    out = ["| workload | mode | " + ("set | " if with_sets else "") +
+           "msp | PyTorch | LibTorch | msp / PyTorch | msp / LibTorch "
            "| msp per CPU-s | PyTorch per CPU-s | LibTorch per CPU-s | msp / PyTorch, CPU | msp / LibTorch, CPU "
            "| rounds |",
-           "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for (wl, mode), c in cells.items():
+           "|---|---|" + ("---|" if with_sets else "") + "---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for (wl, mode, sets), c in cells.items():
         wall = {i: median_of(c.get(i, []), "steps_per_s") for i in IMPLS}
         cpu = {i: median_of(c.get(i, []), "steps_per_cpu_s") for i in IMPLS}
         rounds = "/".join(str(len(c.get(i, []))) for i in IMPLS)
-        out.append(f"| {wl} | {mode} | {fmt_rate(wall['msp'])} | {fmt_rate(wall['pytorch'])} | "
+        set_cell = (f"{sets or '—'} | " if with_sets else "")
+        out.append(f"| {wl} | {mode} | {set_cell}{fmt_rate(wall['msp'])} | {fmt_rate(wall['pytorch'])} | "
                    f"{fmt_rate(wall['libtorch'])} | {fmt_ratio(wall['msp'], wall['pytorch'])} | "
                    f"{fmt_ratio(wall['msp'], wall['libtorch'])} | {fmt_rate(cpu['msp'])} | "
                    f"{fmt_rate(cpu['pytorch'])} | {fmt_rate(cpu['libtorch'])} | "
@@ -80,10 +116,11 @@ def spread(rows):
     out = []
     cells = {}
     for r in rows:
-        cells.setdefault((r["workload"], r["mode"], r["impl"]), []).append(r)
-    for (wl, mode, impl), rs in cells.items():
+        cells.setdefault((r["workload"], r["mode"], r["set"], r["impl"]), []).append(r)
+    for (wl, mode, sets, impl), rs in cells.items():
         rs.sort(key=lambda r: r.get("round", 0))
-        out.append(f"{wl} {mode} {NAMES[impl]}: " + " / ".join(fmt_rate(r["steps_per_s"]) for r in rs))
+        label = f"{wl} {mode}" + (f" [{sets}]" if sets else "")
+        out.append(f"{label} {NAMES[impl]}: " + " / ".join(fmt_rate(r["steps_per_s"]) for r in rs))
     return out
 
 
