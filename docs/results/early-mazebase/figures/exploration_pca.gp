@@ -15,8 +15,5 @@ plot 'exploration_pca.dat' index 0 using 1:2:3:4 with vectors nohead lw 1.5 lc r
      '' index 1 using 1:2 with points pt 7 ps 0.4 lc rgb '#607570b3' notitle
 set terminal svg size 960,600 noenhanced font 'Sans,11' background rgb 'white'
 set output 'exploration_pca.svg'
-plot 'exploration_pca.dat' index 0 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60d95f02' title 'selfplay (1000 of 6000 pairs)', \
-     '' index 0 using 1:2 with points pt 7 ps 0.4 lc rgb '#60d95f02' notitle, \
-     'exploration_pca.dat' index 1 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#607570b3' title 'memory (1000 of 6000 pairs)', \
-     '' index 1 using 1:2 with points pt 7 ps 0.4 lc rgb '#607570b3' notitle
+replot
 unset output
