@@ -1031,6 +1031,16 @@ class Reporter {
   void section_threshold_steps(std::string& md);
   /// The fewest of `axis` (environment steps, updates) any started run has reached: S and U of sections 3b, 3c.
   std::int64_t common_horizon(const std::vector<std::int64_t>& (*axis)(const RunLog&)) const;
+  /// Sections 3, 3b and 3c's values of label `g` on one axis (Note [three axes]): per started run, where it
+  /// first reaches the threshold, censored at the axis's horizon; `reached` counts the runs that did.
+  struct AxisTimes {
+    std::vector<double> values;
+    std::size_t reached = 0;
+    std::int64_t horizon = 0;
+  };
+  AxisTimes threshold_times(const Group& g, const char* axis) const;
+  /// report-data.json's record of AxisTimes: reached, of, horizon, the restricted mean with its interval.
+  nlohmann::json threshold_times_json(const AxisTimes& t) const;
   /// One of them (ThresholdAxis), or nothing when no run counts on that axis.
   void threshold_on_axis(std::string& md, const ThresholdAxis& axis);
   void section_final(std::string& md);
@@ -2784,6 +2794,13 @@ nlohmann::json Reporter::label_data(const Group& g) const {
     }
     std::sort(at.begin(), at.end());
     j["threshold_reached"] = {{"count", at.size()}, {"of", g.started().size()}, {"episodes", at}};
+    if (horizon_ >= w) {
+      // Sections 3, 3b and 3c's restricted means on the three axes (Note [three axes]).
+      for (const char* axis : {"target_episodes", "env_steps", "updates"}) {
+        const AxisTimes t = threshold_times(g, axis);
+        if (t.horizon > 0) j["threshold_reached"]["by_" + std::string(axis)] = threshold_times_json(t);
+      }
+    }
   }
   if (g.setting != sp::Setting::NoSelfPlay) j["curriculum"] = curriculum_data({g.runs.begin(), g.runs.end()});
   if (exp_.report.has_solve_threshold && !g.started().empty()) {
@@ -2806,6 +2823,43 @@ nlohmann::json Reporter::label_data(const Group& g) const {
     j["solved"]["count_by_step_horizon"] = solved_within(env_steps_axis, common_horizon(env_steps_axis));
     j["solved"]["count_by_update_horizon"] = solved_within(updates_axis, common_horizon(updates_axis));
   }
+  return j;
+}
+
+Reporter::AxisTimes Reporter::threshold_times(const Group& g, const char* axis) const {
+  AxisTimes t;
+  const std::int64_t w = exp_.report.window;
+  const double thr = exp_.report.threshold;
+  const std::string name = axis;
+  if (name == "target_episodes") {
+    t.horizon = horizon_;
+    for (const RunData* r : g.started()) {
+      const Crossing c = first_crossing(r->log.reward, w, thr, horizon_);
+      t.values.push_back(static_cast<double>(c.episode));
+      t.reached += c.reached ? 1 : 0;
+    }
+    return t;
+  }
+  const auto ax = name == "env_steps" ? env_steps_axis : updates_axis;
+  t.horizon = common_horizon(ax);
+  if (t.horizon <= 0) return t;
+  for (const RunData* r : g.started()) {
+    const StepsToThreshold s = axis_to_threshold(r->log, ax(r->log), w, thr, t.horizon);
+    t.values.push_back(s.steps);
+    t.reached += s.reached ? 1 : 0;
+  }
+  return t;
+}
+
+nlohmann::json Reporter::threshold_times_json(const AxisTimes& t) const {
+  nlohmann::json j{{"reached", t.reached}, {"of", t.values.size()}, {"horizon", t.horizon}};
+  if (t.values.empty()) return j;
+  const MeanStd ms = mean_std(t.values);
+  const Interval ci = bootstrap_ci(t.values, Statistic::Mean, boot_);
+  j["restricted_mean"] = ms.mean;
+  j["std"] = ms.std;
+  j["ci_lo"] = ci.lo;
+  j["ci_hi"] = ci.hi;
   return j;
 }
 
@@ -2847,6 +2901,16 @@ nlohmann::json Reporter::comparisons_data() const {
     const std::vector<double> fb = final_values(*gb), fa = final_values(*ga);
     if (!fb.empty() && !fa.empty()) {
       out.push_back(comparison_json("final", std::nullopt, compare(b, fb, a, fa, boot_), b, a, fb.size(), fa.size()));
+    }
+    // The differences of sections 3, 3b and 3c: where = "threshold_target_episodes", "..._env_steps", "..._updates".
+    if (exp_.report.has_threshold && horizon_ >= w) {
+      for (const char* axis : {"target_episodes", "env_steps", "updates"}) {
+        const AxisTimes tb = threshold_times(*gb, axis), ta = threshold_times(*ga, axis);
+        if (tb.horizon <= 0 || tb.values.empty() || ta.values.empty()) continue;
+        out.push_back(comparison_json(std::string("threshold_") + axis, std::nullopt,
+                                      compare(b, tb.values, a, ta.values, boot_), b, a, tb.values.size(),
+                                      ta.values.size()));
+      }
     }
   }
   return out;

@@ -896,8 +896,28 @@ TEST(ReportCli, TheDataOfRecordHoldsWhatTheTablesSay) {
   EXPECT_EQ(d["labels"]["selfplay"]["solved"]["count_by_step_horizon"], 2);
   EXPECT_EQ(d["labels"]["selfplay"]["solved"]["count_by_update_horizon"], 2);
   // Section 3's crossings of -1.6 (window 2): no-selfplay {4, censored}, selfplay {3, 4}.
-  EXPECT_EQ(ns["threshold_reached"], nlohmann::json({{"count", 1}, {"of", 2}, {"episodes", {4}}}));
+  EXPECT_EQ(ns["threshold_reached"]["count"], 1);
+  EXPECT_EQ(ns["threshold_reached"]["of"], 2);
+  EXPECT_EQ(ns["threshold_reached"]["episodes"], nlohmann::json({4}));
   EXPECT_EQ(d["labels"]["selfplay"]["threshold_reached"]["episodes"], nlohmann::json({3, 4}));
+  // The same on the three axes (sections 3 and 3b): ns {4, censored 6} episodes, {40, censored 60} steps;
+  // sp {3, 4} episodes, {36, 48} steps; selfplay - no-selfplay in steps -8 [-24, 8].
+  const auto& by_steps = ns["threshold_reached"]["by_env_steps"];
+  EXPECT_EQ(by_steps["reached"], 1);
+  EXPECT_EQ(by_steps["horizon"], 60);
+  EXPECT_DOUBLE_EQ(by_steps["restricted_mean"].get<double>(), 50.0);
+  EXPECT_DOUBLE_EQ(ns["threshold_reached"]["by_target_episodes"]["restricted_mean"].get<double>(), 5.0);
+  EXPECT_DOUBLE_EQ(d["labels"]["selfplay"]["threshold_reached"]["by_env_steps"]["restricted_mean"].get<double>(), 42.0);
+  EXPECT_TRUE(ns["threshold_reached"].contains("by_updates"));
+  bool steps_cmp = false;
+  for (const auto& c : d["comparisons"]) {
+    if (c["where"] != "threshold_env_steps" || c["a"] != "selfplay") continue;
+    steps_cmp = true;
+    EXPECT_DOUBLE_EQ(c["diff"].get<double>(), -8.0);
+    EXPECT_DOUBLE_EQ(c["ci_lo"].get<double>(), -24.0);
+    EXPECT_DOUBLE_EQ(c["ci_hi"].get<double>(), 8.0);
+  }
+  EXPECT_TRUE(steps_cmp) << d["comparisons"].dump();
   // Section 5's table: per-run mean PCA distances 2 and 1, one axis explaining all.
   EXPECT_EQ(d["exploration"]["labels"]["selfplay"]["n"], 2);
   EXPECT_NEAR(d["exploration"]["labels"]["selfplay"]["mean"].get<double>(), 1.5, 1e-9);
