@@ -57,6 +57,9 @@ void run_reproduce(ReproduceArgs& a) {
   if (a.options.from_data && (a.check || a.plan)) {
     throw Exit{kBadInput, "reproduce: --from-data renders pages; --check and --plan only read them"};
   }
+  if (a.options.data_only && (a.check || a.plan || a.options.from_data)) {
+    throw Exit{kBadInput, "reproduce: --data-only runs and reports; --check, --plan and --from-data do not"};
+  }
   if (a.check && a.plan) throw Exit{kBadInput, "reproduce: --check and --plan are two questions: ask one"};
   reports::Manifest m;
   std::vector<const reports::ResultsPage*> pages;
@@ -115,6 +118,8 @@ void add_reproduce_command(CLI::App& app) {
   cmd->add_flag("--no-figures", args->no_figures, "Report without running gnuplot");
   cmd->add_flag("--from-data", args->options.from_data,
                 "Run nothing: render the pages from their committed report data (after editing a template)");
+  cmd->add_flag("--data-only", args->options.data_only,
+                "Run, report and copy the report folders, render nothing (also for a page typed by hand)");
   cmd->add_flag("--quiet,-q", args->options.start.quiet, "No progress display");
   cmd->footer(
       "Examples:\n"
@@ -123,6 +128,7 @@ void add_reproduce_command(CLI::App& app) {
       "  msp reproduce docs/results/reproduce-smoke.md  # run, report and render one page in place\n"
       "  msp reproduce PAGE --runs /scratch/r --page-out /tmp/pages   # leave the repository alone\n"
       "  msp reproduce docs/results/equal-experience.md --from-data    # re-render after editing its template\n"
+      "  msp reproduce docs/results/ablation.md --data-only   # a typed page's data of record, made again\n"
       "The manifest (docs/results/manifest.toml) lists every page with the experiments and labels it rests\n"
       "on; a page is rendered from the report-data.json that `msp report` writes (docs/reproduce.md).\n"
       "Exit codes: 0 done, 1 --check found a number that differs, 2 bad input (a malformed manifest or\n"

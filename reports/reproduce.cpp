@@ -356,9 +356,10 @@ std::map<std::string, std::string> page_names(const fs::path& root, const std::s
 
 int reproduce_pages(const Manifest& m, const std::vector<const ResultsPage*>& pages, const ReproduceOptions& o) {
   for (const ResultsPage* p : pages) {
-    if (!p->rendered()) {
+    if (!p->rendered() && !o.data_only) {
       throw RenderError(p->page.string() +
-                        " is typed by hand (no template in the manifest): it cannot be rendered yet");
+                        " is typed by hand (no template in the manifest): it cannot be rendered yet (--data-only "
+                        "makes its data of record)");
     }
   }
   bool pending = false;
@@ -402,6 +403,14 @@ int reproduce_pages(const Manifest& m, const std::vector<const ResultsPage*>& pa
     }
     if (page_pending) {
       pending = true;
+      continue;
+    }
+    if (o.data_only) {
+      if (o.page_out.empty()) {
+        for (std::size_t i = 0; i < p->data.size(); ++i) {
+          if (p->data[i].file.empty()) copy_report_folder(dirs[i], m.root / p->data[i].report);
+        }
+      }
       continue;
     }
     const std::string page = render_from(m, *p, dirs, o.page_names);

@@ -95,6 +95,10 @@ struct ReproduceOptions {
   /// Run nothing: render each page from its committed report data (after a
   /// template is edited).
   bool from_data = false;
+  /// Run, report and copy each page's report folders, but render nothing:
+  /// the data of record of a page still typed by hand, made again so that
+  /// its template can be written.
+  bool data_only = false;
   std::map<std::string, std::string> page_names;  ///< {{page.NAME}}: see page_names()
 };
 
@@ -105,7 +109,7 @@ std::map<std::string, std::string> page_names(const std::filesystem::path& root,
 /// Runs or resumes each selected page's experiments, reports them and
 /// renders the page. Returns experiments::kStatusInProgress when some runs
 /// are still pending (Slurm: submitted; run again to render), else 0.
-/// RenderError for a page typed by hand.
+/// RenderError for a page typed by hand, unless `data_only`.
 int reproduce_pages(const Manifest& m, const std::vector<const ResultsPage*>& pages, const ReproduceOptions& o);
 
 }  // namespace reports

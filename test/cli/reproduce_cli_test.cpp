@@ -183,6 +183,29 @@ TEST(ReproduceCli, AFreshRunRendersTheCommittedPageAndAPerturbedLogChangesIt) {
   EXPECT_EQ(outside_provenance(fresh), outside_provenance(slurp(root / kSmokePage)));
   EXPECT_NE(fresh.find("<!-- provenance -->"), std::string::npos);
 
+  // A page typed by hand cannot be rendered, but --data-only makes its data of record from the same runs
+  // (finished: reported again, not run again) and copies its report folder, writing no page.
+  ScratchDir typed("reproduce-data-only");
+  copy_smoke_page(typed.path());
+  {
+    std::ofstream(typed.path() / "docs/results/manifest.toml", std::ios::app)
+        << "[[page]]\npage = \"docs/results/typed.md\"\n[[page.data]]\nid = \"t\"\n"
+           "config = \"configs/reproduce-smoke.toml\"\nreport = \"docs/results/typed-data\"\n";
+  }
+  const std::string typed_args = " --root " + q(typed.path()) + " --manifest " +
+                                 q(typed.path() / "docs/results/manifest.toml") + " --runs " + q(runs) +
+                                 " --no-figures -q";
+  const auto refused = run_msp("reproduce docs/results/typed.md" + typed_args);
+  EXPECT_EQ(refused.code, 2) << refused.err;
+  EXPECT_NE(refused.err.find("--data-only"), std::string::npos) << refused.err;
+  const auto data_only = run_msp("reproduce docs/results/typed.md --data-only" + typed_args);
+  ASSERT_EQ(data_only.code, 0) << data_only.err;
+  EXPECT_FALSE(fs::exists(typed.path() / "docs/results/typed.md"));
+  const auto copied = nlohmann::json::parse(slurp(typed.path() / "docs/results/typed-data/report-data.json"));
+  const auto made = nlohmann::json::parse(slurp(runs / "reproduce-smoke/report-data.json"));
+  EXPECT_EQ(copied["runs"][0]["log_sha256"], made["runs"][0]["log_sha256"]);
+  EXPECT_TRUE(fs::exists(typed.path() / "docs/results/typed-data/report.md"));
+
   // One reward of the last window of one run, changed in its log: the report
   // data and so the rendered page change, and --check against it names it.
   const fs::path run = runs / "reproduce-smoke/runs/no-selfplay/seed-1";
