@@ -34,6 +34,25 @@ if(MSP_LIBRARIES_ONLY)
 endif()
 
 add_compile_options(-Wall -Wextra -ffp-contract=off)
+
+# Note [no fused multiply-add]: -ffp-contract=off stops the compiler from
+# fusing a * b + c, but not Eigen: with FMA in the target (-mfma,
+# -march=native, -march=x86-64-v3 and up) Eigen's packet math calls fused
+# multiply-add intrinsics, and every trained run drifts from the committed
+# ones within a few thousand episodes (found by issue 28's bisect: the
+# 10-seed MazeBase grid of 2026-12-17 was made by such a build, and the
+# project's build does not reproduce it). So a build whose flags enable FMA
+# stops here, unless MSP_ALLOW_FMA says its runs need not match.
+option(MSP_ALLOW_FMA "Allow compiler flags that enable FMA (runs then differ from the committed results)" OFF)
+include(CheckCXXSourceCompiles)
+unset(MSP_TARGET_WITHOUT_FMA CACHE)
+check_cxx_source_compiles("#ifdef __FMA__\n#error FMA\n#endif\nint main() { return 0; }" MSP_TARGET_WITHOUT_FMA)
+if(NOT MSP_TARGET_WITHOUT_FMA AND NOT MSP_ALLOW_FMA)
+  message(FATAL_ERROR
+    "The compiler flags (CMAKE_CXX_FLAGS='${CMAKE_CXX_FLAGS}') enable fused multiply-add: Eigen would use it, and "
+    "trained runs would no longer match the committed results or another machine's (Note [no fused multiply-add] "
+    "in CMakeLists.txt). Drop -march/-mfma, or configure with -DMSP_ALLOW_FMA=ON to accept that.")
+endif()
 # GCC 12 reports -Wrestrict false positives inside libstdc++ for ordinary
 # std::string concatenation at -O2 (GCC bug 105651, fixed in GCC 13).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)

@@ -47,7 +47,7 @@ namespace {
 
 // Note [run host]: each process of a run writes one "start" line to
 // timing.jsonl with the machine and the build it runs on (the CPU model and
-// its hardware threads, the compiler, libzstd), so that a report can state
+// its hardware threads, the compiler, libzstd, whether FMA is enabled), so that a report can state
 // the compute behind its runs (reports: the compute table) and a resumed
 // run's wall time is the sum over its processes. Like the rest of
 // timing.jsonl it is no part of the run's identity and never compared.
@@ -73,6 +73,13 @@ nlohmann::ordered_json run_host_line() {
   j["compiler"] = "unknown";
 #endif
   j["zstd"] = ZSTD_versionString();
+  // Whether this build lets Eigen fuse multiply-adds (Note [no fused multiply-add] in CMakeLists.txt): runs of
+  // a build with FMA differ from those of one without, so the report can say which kind made them.
+#if defined(__FMA__)
+  j["fma"] = true;
+#else
+  j["fma"] = false;
+#endif
   return j;
 }
 

@@ -182,6 +182,14 @@ TEST(ReproduceCli, AFreshRunRendersTheCommittedPageAndAPerturbedLogChangesIt) {
   ASSERT_FALSE(fresh.empty());
   EXPECT_EQ(outside_provenance(fresh), outside_provenance(slurp(root / kSmokePage)));
   EXPECT_NE(fresh.find("<!-- provenance -->"), std::string::npos);
+  // Each run process says what built it (Note [run host]); the page matched, so no FMA (Note [no fused
+  // multiply-add] in CMakeLists.txt).
+  std::ifstream timing(runs / "reproduce-smoke/runs/selfplay/seed-1/timing.jsonl");
+  std::string start;
+  std::getline(timing, start);
+  const auto host = nlohmann::json::parse(start);
+  EXPECT_EQ(host["kind"], "start");
+  EXPECT_EQ(host["fma"], false) << start;
 
   // A page typed by hand cannot be rendered, but --data-only makes its data of record from the same runs
   // (finished: reported again, not run again) and copies its report folder, writing no page.
