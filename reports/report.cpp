@@ -2686,6 +2686,9 @@ nlohmann::json comparison_json(const std::string& where, std::optional<std::int6
                    {"n_b", na}};
   if (checkpoint) j["checkpoint"] = *checkpoint;
   j["p_welch"] = c.welch ? nlohmann::json(c.welch->p) : nlohmann::json();
+  // Signs a page can count with a filter (`comparisons[*where=checkpoint,a=x,b=y,positive=true] | len`).
+  j["positive"] = c.diff.estimate > 0;
+  j["interval_excludes_zero"] = c.diff.lo > 0 || c.diff.hi < 0;
   return j;
 }
 

@@ -916,6 +916,8 @@ TEST(ReportCli, TheDataOfRecordHoldsWhatTheTablesSay) {
     EXPECT_DOUBLE_EQ(c["diff"].get<double>(), -8.0);
     EXPECT_DOUBLE_EQ(c["ci_lo"].get<double>(), -24.0);
     EXPECT_DOUBLE_EQ(c["ci_hi"].get<double>(), 8.0);
+    EXPECT_EQ(c["positive"], false);
+    EXPECT_EQ(c["interval_excludes_zero"], false);
   }
   EXPECT_TRUE(steps_cmp) << d["comparisons"].dump();
   // Section 5's table: per-run mean PCA distances 2 and 1, one axis explaining all.
