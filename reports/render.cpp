@@ -115,6 +115,7 @@ Found walk_path(const json& root, const std::string& path) {
 
 double number_of(const json& v, const std::string& what) {
   if (v.is_null()) throw RenderError(what + " is null in the data: the page cannot state it");
+  if (v.is_boolean()) return v.get<bool>() ? 1.0 : 0.0;  // a condition's `== 1`
   if (!v.is_number()) throw RenderError(what + " is not a number: " + v.dump());
   return v.get<double>();
 }

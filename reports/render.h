@@ -22,7 +22,8 @@
 ///
 ///     {{#if ID:PATH | STEPS OP NUMBER}}words{{else}}other words{{/if}}
 ///
-/// with OP one of `==`, `!=`, `<`, `<=`, `>`, `>=` (no nesting). The other
+/// with OP one of `==`, `!=`, `<`, `<=`, `>`, `>=` (no nesting); a boolean
+/// of the data is 1 or 0 there. The other
 /// names a page may use are `{{page.commit}}`, `{{page.date}}` and
 /// `{{page.version}}`; they belong in its provenance block, the lines from
 /// `<!-- provenance -->` to `<!-- /provenance -->`, which a check leaves out

@@ -19,7 +19,8 @@ RenderData sample_data() {
   d.sets["d"] = nlohmann::json::parse(R"({
     "horizon": 213264150,
     "labels": {"no-selfplay": {"final": {"mean": -3.98012, "std": 0.0178, "n": 10}, "solved": {"count": 0, "of": 10}}},
-    "runs": [{"name": "a/seed-1", "seed": 1, "wall_s": 45.25}, {"name": "a/seed-2", "seed": 2, "wall_s": 527.5}],
+    "runs": [{"name": "a/seed-1", "seed": 1, "wall_s": 45.25, "finished": true},
+             {"name": "a/seed-2", "seed": 2, "wall_s": 527.5, "finished": false}],
     "comparisons": [{"where": "final", "a": "x", "b": "y", "diff": 0.0772, "p": 0.0031},
                     {"where": "checkpoint", "checkpoint": 100000, "a": "x", "b": "y", "diff": -0.5}],
     "missing": null,
@@ -65,6 +66,11 @@ TEST(Render, ConditionsDecideTheVerdictWord) {
                    ".2f}}{{/if}}"),
             "an effect of 0.08");
   EXPECT_EQ(render("{{#if d:labels.no-selfplay.solved.count == 0}}none solves{{/if}}"), "none solves");
+  // A boolean is 1 or 0 (`interval_excludes_zero == 1`).
+  EXPECT_EQ(
+      render("{{#if d:runs[0].finished == 1}}done{{else}}running{{/if}}, {{#if d:runs[1].finished == 1}}done{{else}}"
+             "running{{/if}}"),
+      "done, running");
   EXPECT_EQ(render("{{#if d:runs[*].seed | len > 3}}many{{/if}}"), "");
   EXPECT_EQ(render("{{#if d:runs[*].wall_s | max > d:runs[*].wall_s | min}}spread{{/if}}"), "spread");
 }
