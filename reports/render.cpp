@@ -211,6 +211,11 @@ Evaluated evaluate(const std::string& expr, const RenderData& data) {
         throw RenderError("'" + expr + "': " + step + " of a value that is not whole: " + fmt::format("{}", v));
       out.text = step == "int" ? fmt::format("{}", static_cast<long long>(v)) : with_commas(static_cast<long long>(v));
       out.formatted = true;
+    } else if (step == "p") {
+      // A p-value as the report prints one: three decimals, "<0.001" below them.
+      need_number();
+      out.text = *out.number < 0.001 ? "<0.001" : fmt::format("{:.3f}", *out.number);
+      out.formatted = true;
     } else if (std::regex_match(step, m, format_spec())) {
       need_number();
       const int decimals = m[2].str()[0] - '0';

@@ -40,6 +40,8 @@ TEST(Render, FormatsNumbersAsTheirStepsSay) {
   EXPECT_EQ(render("{{d:comparisons[where=final].diff | +.3f}} and {{d:comparisons[checkpoint=100000].diff | +.2f}}"),
             "+0.077 and -0.50");
   EXPECT_EQ(render("{{d:comparisons[0].p | x100 | .1f}}%, {{d:comparisons[0].p | .1e}}"), "0.3%, 3.1e-03");
+  EXPECT_EQ(render("p {{d:comparisons[0].p | p}}, p {{d:labels.no-selfplay.final.std | p}}"), "p 0.003, p 0.018");
+  EXPECT_EQ(render("p {{d:comparisons[1].diff | abs | div1e3 | p}}"), "p <0.001");
   EXPECT_EQ(render("{{d:labels.no-selfplay.solved.count}} of {{d:labels.no-selfplay.solved.of}}"), "0 of 10");
   EXPECT_EQ(render("{{d:name}} at {{page.commit}}"), "control at abc123");
 }
