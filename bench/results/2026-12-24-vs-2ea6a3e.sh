@@ -1,0 +1,15 @@
+#!/bin/bash
+# Same run, idle machine: the 2ea6a3e binary and the current one, interleaved, pinned to core 1.
+old=${OLD:-/work/wt/old-2ea6a3e-build/bin/msp}  # the 2ea6a3e binary
+new=${NEW:-build/bin/msp}
+out=${OUT:-bench-vs-2ea6a3e.jsonl}
+: > "$out"
+for round in 1 2 3; do
+  for wl in "env-acrobot" "acrobot-target" "env-mazebase" "maze-target" "maze-memory" "maze-memory --set memory.grad=window"; do
+    for b in old new; do
+      bin=$old; [ $b = new ] && bin=$new
+      line=$(taskset -c 1 $bin bench --workload $wl --seconds 5 --warmup 1 --json 2>/dev/null | tail -1)
+      echo "{\"round\":$round,\"bin\":\"$b\",\"label\":\"$wl\",\"r\":$line}" >> "$out"
+    done
+  done
+done
