@@ -143,6 +143,27 @@ struct Evaluated {
   bool formatted = false;
 };
 
+/// The text of a format step (`int`, `count`, `p`, `.3f`, `+.2e`) applied to `v`, or nothing when
+/// `step` is not one.
+std::optional<std::string> formatted_step(const std::string& step, double v, const std::string& expr) {
+  if (step == "int" || step == "count") {
+    if (v != std::floor(v))
+      throw RenderError("'" + expr + "': " + step + " of a value that is not whole: " + fmt::format("{}", v));
+    return step == "int" ? fmt::format("{}", static_cast<long long>(v)) : with_commas(static_cast<long long>(v));
+  }
+  // A p-value as the report prints one: three decimals, "<0.001" below them.
+  if (step == "p") return v < 0.001 ? std::string("<0.001") : fmt::format("{:.3f}", v);
+  std::smatch m;
+  if (!std::regex_match(step, m, format_spec())) return std::nullopt;
+  const int decimals = m[2].str()[0] - '0';
+  const std::string body = m[3] == "f" ? fmt::format("{:.{}f}", v, decimals) : fmt::format("{:.{}e}", v, decimals);
+  return (m[1] == "+" && body.front() != '-') ? "+" + body : body;
+}
+
+bool is_format_step(const std::string& step) {
+  return step == "int" || step == "count" || step == "p" || std::regex_match(step, format_spec());
+}
+
 Evaluated evaluate(const std::string& expr, const RenderData& data) {
   const std::vector<std::string> parts = split_on(expr, '|');
   const std::string& ref = parts.front();
@@ -181,7 +202,6 @@ Evaluated evaluate(const std::string& expr, const RenderData& data) {
       if (f.list) throw RenderError("'" + expr + "': reduce the list (min, max, sum, mean, len) before " + step);
       if (!out.number || out.formatted) throw RenderError("'" + expr + "': " + step + " needs a number");
     };
-    std::smatch m;
     if (step == "min" || step == "max" || step == "sum" || step == "mean" || step == "len") {
       need_list();
       double v = 0.0;
@@ -204,24 +224,9 @@ Evaluated evaluate(const std::string& expr, const RenderData& data) {
           : step == "neg"    ? -v
           : step == "abs"    ? std::fabs(v)
                              : std::round(v);
-    } else if (step == "int" || step == "count") {
+    } else if (is_format_step(step)) {
       need_number();
-      const double v = *out.number;
-      if (v != std::floor(v))
-        throw RenderError("'" + expr + "': " + step + " of a value that is not whole: " + fmt::format("{}", v));
-      out.text = step == "int" ? fmt::format("{}", static_cast<long long>(v)) : with_commas(static_cast<long long>(v));
-      out.formatted = true;
-    } else if (step == "p") {
-      // A p-value as the report prints one: three decimals, "<0.001" below them.
-      need_number();
-      out.text = *out.number < 0.001 ? "<0.001" : fmt::format("{:.3f}", *out.number);
-      out.formatted = true;
-    } else if (std::regex_match(step, m, format_spec())) {
-      need_number();
-      const int decimals = m[2].str()[0] - '0';
-      const std::string body =
-          m[3] == "f" ? fmt::format("{:.{}f}", *out.number, decimals) : fmt::format("{:.{}e}", *out.number, decimals);
-      out.text = (m[1] == "+" && body.front() != '-') ? "+" + body : body;
+      out.text = *formatted_step(step, *out.number, expr);
       out.formatted = true;
     } else {
       throw RenderError("'" + expr + "': unknown step '" + step + "'");

@@ -1065,6 +1065,10 @@ class Reporter {
   nlohmann::json label_data(const Group& g) const;
   /// report-data.json's curriculum of `runs` (one run or a label's): section 7's stretches.
   nlohmann::json curriculum_data(const std::vector<const RunData*>& runs) const;
+  /// report-data.json's threshold crossings of label `g` (section 3, and 3b/3c's restricted means).
+  nlohmann::json threshold_data(const Group& g) const;
+  /// report-data.json's solved count of label `g` with its Wilson interval, on the three horizons.
+  nlohmann::json solved_data(const Group& g) const;
   /// report-data.json's comparisons of report.compare's pairs (checkpoints, final, solved).
   nlohmann::json comparisons_data() const;
   /// The method section's count of the comparisons made (Note [counting comparisons]).
@@ -2788,44 +2792,9 @@ nlohmann::json Reporter::label_data(const Group& g) const {
   }
   j["final"] = std::move(fj);
   j["env_steps"] = ms_json(steps);
-  if (exp_.report.has_threshold && !g.started().empty()) {
-    // Section 3's crossings of `threshold` within the horizon, on the target-episode axis.
-    std::vector<std::int64_t> at;
-    for (const RunData* r : g.started()) {
-      const Crossing c = first_crossing(r->log.reward, w, exp_.report.threshold, horizon_);
-      if (c.reached) at.push_back(c.episode);
-    }
-    std::sort(at.begin(), at.end());
-    j["threshold_reached"] = {{"count", at.size()}, {"of", g.started().size()}, {"episodes", at}};
-    if (horizon_ >= w) {
-      // Sections 3, 3b and 3c's restricted means on the three axes (Note [three axes]).
-      for (const char* axis : {"target_episodes", "env_steps", "updates"}) {
-        const AxisTimes t = threshold_times(g, axis);
-        if (t.horizon > 0) j["threshold_reached"]["by_" + std::string(axis)] = threshold_times_json(t);
-      }
-    }
-  }
+  if (exp_.report.has_threshold && !g.started().empty()) j["threshold_reached"] = threshold_data(g);
   if (g.setting != sp::Setting::NoSelfPlay) j["curriculum"] = curriculum_data({g.runs.begin(), g.runs.end()});
-  if (exp_.report.has_solve_threshold && !g.started().empty()) {
-    std::int64_t solved = 0;
-    for (const RunData* r : g.started()) {
-      solved += first_crossing(r->log.reward, exp_.report.solve_window, exp_.report.solve_threshold, horizon_).reached;
-    }
-    const auto n = static_cast<std::int64_t>(g.started().size());
-    const Interval ci = wilson_interval(solved, n);
-    j["solved"] = {{"count", solved}, {"of", n}, {"wilson_lo", ci.lo}, {"wilson_hi", ci.hi}};
-    // The same on the other two axes (Note [three axes]): solved within the common step and update horizons.
-    const auto solved_within = [&](const std::vector<std::int64_t>& (*axis)(const RunLog&), std::int64_t horizon) {
-      std::int64_t k = 0;
-      for (const RunData* r : g.started()) {
-        const Crossing c = first_crossing(r->log.reward, exp_.report.solve_window, exp_.report.solve_threshold);
-        k += c.reached && axis(r->log)[static_cast<std::size_t>(c.episode - 1)] <= horizon ? 1 : 0;
-      }
-      return k;
-    };
-    j["solved"]["count_by_step_horizon"] = solved_within(env_steps_axis, common_horizon(env_steps_axis));
-    j["solved"]["count_by_update_horizon"] = solved_within(updates_axis, common_horizon(updates_axis));
-  }
+  if (exp_.report.has_solve_threshold && !g.started().empty()) j["solved"] = solved_data(g);
   return j;
 }
 
@@ -2872,6 +2841,48 @@ nlohmann::json Reporter::curriculum_data(const std::vector<const RunData*>& runs
   for (std::size_t b = 1; b < edges.size(); ++b)
     out.push_back(curriculum_json(curriculum_stretch(runs, edges[b - 1], edges[b])));
   return out;
+}
+
+nlohmann::json Reporter::threshold_data(const Group& g) const {
+  const std::int64_t w = exp_.report.window;
+  // Section 3's crossings of `threshold` within the horizon, on the target-episode axis.
+  std::vector<std::int64_t> at;
+  for (const RunData* r : g.started()) {
+    const Crossing c = first_crossing(r->log.reward, w, exp_.report.threshold, horizon_);
+    if (c.reached) at.push_back(c.episode);
+  }
+  std::sort(at.begin(), at.end());
+  nlohmann::json j{{"count", at.size()}, {"of", g.started().size()}, {"episodes", at}};
+  if (horizon_ >= w) {
+    // Sections 3, 3b and 3c's restricted means on the three axes (Note [three axes]).
+    for (const char* axis : {"target_episodes", "env_steps", "updates"}) {
+      const AxisTimes t = threshold_times(g, axis);
+      if (t.horizon > 0) j["by_" + std::string(axis)] = threshold_times_json(t);
+    }
+  }
+  return j;
+}
+
+nlohmann::json Reporter::solved_data(const Group& g) const {
+  std::int64_t solved = 0;
+  for (const RunData* r : g.started()) {
+    solved += first_crossing(r->log.reward, exp_.report.solve_window, exp_.report.solve_threshold, horizon_).reached;
+  }
+  const auto n = static_cast<std::int64_t>(g.started().size());
+  const Interval ci = wilson_interval(solved, n);
+  nlohmann::json j{{"count", solved}, {"of", n}, {"wilson_lo", ci.lo}, {"wilson_hi", ci.hi}};
+  // The same on the other two axes (Note [three axes]): solved within the common step and update horizons.
+  const auto solved_within = [&](const std::vector<std::int64_t>& (*axis)(const RunLog&), std::int64_t horizon) {
+    std::int64_t k = 0;
+    for (const RunData* r : g.started()) {
+      const Crossing c = first_crossing(r->log.reward, exp_.report.solve_window, exp_.report.solve_threshold);
+      k += c.reached && axis(r->log)[static_cast<std::size_t>(c.episode - 1)] <= horizon ? 1 : 0;
+    }
+    return k;
+  };
+  j["count_by_step_horizon"] = solved_within(env_steps_axis, common_horizon(env_steps_axis));
+  j["count_by_update_horizon"] = solved_within(updates_axis, common_horizon(updates_axis));
+  return j;
 }
 
 nlohmann::json Reporter::comparisons_data() const {
