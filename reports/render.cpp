@@ -146,10 +146,15 @@ struct Evaluated {
 /// The text of a format step (`int`, `count`, `p`, `.3f`, `+.2e`) applied to `v`, or nothing when
 /// `step` is not one.
 std::optional<std::string> formatted_step(const std::string& step, double v, const std::string& expr) {
-  if (step == "int" || step == "count") {
+  // `+int`, `+count`: the same with the sign of a positive value (an interval's end: [-31,342, +5,343]).
+  const bool signed_step = step == "+int" || step == "+count";
+  const std::string whole = signed_step ? step.substr(1) : step;
+  if (whole == "int" || whole == "count") {
     if (v != std::floor(v))
       throw RenderError("'" + expr + "': " + step + " of a value that is not whole: " + fmt::format("{}", v));
-    return step == "int" ? fmt::format("{}", static_cast<long long>(v)) : with_commas(static_cast<long long>(v));
+    const auto n = static_cast<long long>(v);
+    const std::string body = whole == "int" ? fmt::format("{}", n) : with_commas(n);
+    return signed_step && n > 0 ? "+" + body : body;
   }
   // A p-value as the report prints one: three decimals, "<0.001" below them.
   if (step == "p") return v < 0.001 ? std::string("<0.001") : fmt::format("{:.3f}", v);
@@ -161,7 +166,8 @@ std::optional<std::string> formatted_step(const std::string& step, double v, con
 }
 
 bool is_format_step(const std::string& step) {
-  return step == "int" || step == "count" || step == "p" || std::regex_match(step, format_spec());
+  return step == "int" || step == "count" || step == "+int" || step == "+count" || step == "p" ||
+         std::regex_match(step, format_spec());
 }
 
 Evaluated evaluate(const std::string& expr, const RenderData& data) {

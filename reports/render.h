@@ -15,7 +15,7 @@
 /// empty list when none does; the rest of the path is taken in each). STEPs reduce a
 /// list (`min`, `max`, `sum`, `mean`, `len`), transform a number (`x100`,
 /// `div1e6`, `div1e3`, `neg`, `abs`, `round`: to the nearest whole number, halves away from zero), and the last formats
-/// it: `.3f` (fixed), `+.3f` (with its sign), `int`, `count` (thousands separators: 213,264,150), `.2e`,
+/// it: `.3f` (fixed), `+.3f` (with its sign), `int`, `count` (thousands separators: 213,264,150), `+int` and `+count` (with the sign of a positive value), `.2e`,
 /// `p` (a p-value: three decimals, "<0.001" below them)... A value that
 /// is null or missing is an error, not "n/a": a page must not state what its data does not have.
 ///

@@ -1034,11 +1034,16 @@ class Reporter {
   /// Sections 3, 3b and 3c's values of label `g` on one axis (Note [three axes]): per started run, where it
   /// first reaches the threshold, censored at the axis's horizon; `reached` counts the runs that did.
   struct AxisTimes {
-    std::vector<double> values;
+    std::vector<double> values;  ///< per started run, in g.started()'s order
+    std::vector<bool> hit;       ///< whether that run reached the threshold within the horizon
     std::size_t reached = 0;
     std::int64_t horizon = 0;
   };
+  /// On "target_episodes", "env_steps" or "updates": the one computation behind sections 3, 3b, 3c and the data.
   AxisTimes threshold_times(const Group& g, const char* axis) const;
+  /// The same on an axis of sections 3b and 3c, censored at `horizon`.
+  AxisTimes threshold_times(const Group& g, const std::vector<std::int64_t>& (*axis)(const RunLog&),
+                            std::int64_t horizon) const;
   /// report-data.json's record of AxisTimes: reached, of, horizon, the restricted mean with its interval.
   nlohmann::json threshold_times_json(const AxisTimes& t) const;
   /// One of them (ThresholdAxis), or nothing when no run counts on that axis.
@@ -2020,19 +2025,17 @@ void Reporter::section_threshold(std::string& md) {
   std::vector<std::vector<std::string>> rows;
   std::vector<std::pair<std::string, std::vector<double>>> values;
   for (const Group& g : groups_) {
-    std::vector<double> v;
+    const AxisTimes t = threshold_times(g, "target_episodes");
+    const std::vector<double>& v = t.values;
+    const std::size_t reached = t.reached;
     std::vector<std::string> per_seed;
-    int reached = 0;
     std::vector<double> steps_at;
-    for (const RunData* r : g.started()) {
-      const Crossing c = first_crossing(r->log.reward, w, thr, horizon_);
-      v.push_back(static_cast<double>(c.episode));
-      if (c.reached) {
-        ++reached;
-        per_seed.push_back(std::to_string(c.episode));
-        steps_at.push_back(static_cast<double>(r->log.env_steps[static_cast<std::size_t>(c.episode - 1)]));
-      } else {
-        per_seed.push_back(">" + std::to_string(c.episode));
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const auto episode = static_cast<std::int64_t>(v[i]);
+      per_seed.push_back(t.hit[i] ? std::to_string(episode) : ">" + std::to_string(episode));
+      if (t.hit[i]) {
+        const RunLog& log = g.started()[i]->log;
+        steps_at.push_back(static_cast<double>(log.env_steps[static_cast<std::size_t>(episode - 1)]));
       }
     }
     values.emplace_back(g.label, v);
@@ -2046,7 +2049,7 @@ void Reporter::section_threshold(std::string& md) {
     for (std::size_t i = 0; i < per_seed.size(); ++i) seeds += (i ? ", " : "") + per_seed[i];
     rows.push_back(
         {g.label, fmt::format("{} / {}", reached, v.size()),
-         std::to_string(v.size() - static_cast<std::size_t>(reached)),
+         std::to_string(v.size() - reached),
          ms.n > 1 ? fmt::format("{} ± {}", fmt_episodes(ms.mean), fmt_episodes(ms.std)) : fmt_episodes(ms.mean),
          fmt::format("[{}, {}]", fmt_episodes(ci.lo), fmt_episodes(ci.hi)), seeds,
          steps_at.empty() ? "n/a" : fmt::format("{:.0f}", mean_std(steps_at).mean)});
@@ -2174,21 +2177,16 @@ void Reporter::threshold_on_axis(std::string& md, const ThresholdAxis& ax) {
   std::vector<std::pair<std::string, std::vector<double>>> values;
   const auto fmt_steps = [](double v) { return fmt::format("{:.0f}", v); };
   for (const Group& g : groups_) {
-    std::vector<double> v;
+    const AxisTimes t = threshold_times(g, ax.axis, horizon);
+    const std::vector<double>& v = t.values;
     std::string seeds;
-    int reached = 0;
-    for (const RunData* r : g.started()) {
-      const StepsToThreshold t =
-          axis_to_threshold(r->log, ax.axis(r->log), exp_.report.window, exp_.report.threshold, horizon);
-      v.push_back(t.steps);
-      reached += t.reached ? 1 : 0;
-      seeds += (seeds.empty() ? "" : ", ") + (t.reached ? fmt_steps(t.steps) : ">" + fmt_steps(t.steps));
-    }
+    for (std::size_t i = 0; i < v.size(); ++i)
+      seeds += (seeds.empty() ? "" : ", ") + (t.hit[i] ? fmt_steps(v[i]) : ">" + fmt_steps(v[i]));
     values.emplace_back(g.label, v);
     if (v.empty()) continue;
     const MeanStd ms = mean_std(v);
     const Interval ci = bootstrap_ci(v, Statistic::Mean, boot_);
-    rows.push_back({g.label, fmt::format("{} / {}", reached, v.size()), std::to_string(v.size() - reached),
+    rows.push_back({g.label, fmt::format("{} / {}", t.reached, v.size()), std::to_string(v.size() - t.reached),
                     ms.n > 1 ? fmt_steps(ms.mean) + " ± " + fmt_steps(ms.std) : fmt_steps(ms.mean),
                     "[" + fmt_steps(ci.lo) + ", " + fmt_steps(ci.hi) + "]", seeds});
   }
@@ -2808,16 +2806,24 @@ Reporter::AxisTimes Reporter::threshold_times(const Group& g, const char* axis) 
     for (const RunData* r : g.started()) {
       const Crossing c = first_crossing(r->log.reward, w, thr, horizon_);
       t.values.push_back(static_cast<double>(c.episode));
+      t.hit.push_back(c.reached);
       t.reached += c.reached ? 1 : 0;
     }
     return t;
   }
   const auto ax = name == "env_steps" ? env_steps_axis : updates_axis;
-  t.horizon = common_horizon(ax);
-  if (t.horizon <= 0) return t;
+  return threshold_times(g, ax, common_horizon(ax));
+}
+
+Reporter::AxisTimes Reporter::threshold_times(const Group& g, const std::vector<std::int64_t>& (*axis)(const RunLog&),
+                                              std::int64_t horizon) const {
+  AxisTimes t;
+  t.horizon = horizon;
+  if (horizon <= 0) return t;
   for (const RunData* r : g.started()) {
-    const StepsToThreshold s = axis_to_threshold(r->log, ax(r->log), w, thr, t.horizon);
+    const StepsToThreshold s = axis_to_threshold(r->log, axis(r->log), exp_.report.window, exp_.report.threshold, horizon);
     t.values.push_back(s.steps);
+    t.hit.push_back(s.reached);
     t.reached += s.reached ? 1 : 0;
   }
   return t;
@@ -2846,11 +2852,10 @@ nlohmann::json Reporter::curriculum_data(const std::vector<const RunData*>& runs
 nlohmann::json Reporter::threshold_data(const Group& g) const {
   const std::int64_t w = exp_.report.window;
   // Section 3's crossings of `threshold` within the horizon, on the target-episode axis.
+  const AxisTimes episodes = threshold_times(g, "target_episodes");
   std::vector<std::int64_t> at;
-  for (const RunData* r : g.started()) {
-    const Crossing c = first_crossing(r->log.reward, w, exp_.report.threshold, horizon_);
-    if (c.reached) at.push_back(c.episode);
-  }
+  for (std::size_t i = 0; i < episodes.values.size(); ++i)
+    if (episodes.hit[i]) at.push_back(static_cast<std::int64_t>(episodes.values[i]));
   std::sort(at.begin(), at.end());
   nlohmann::json j{{"count", at.size()}, {"of", g.started().size()}, {"episodes", at}};
   if (horizon_ >= w) {

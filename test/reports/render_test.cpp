@@ -37,6 +37,10 @@ TEST(Render, FormatsNumbersAsTheirStepsSay) {
             "-3.980 ± 0.018");
   EXPECT_EQ(render("{{d:horizon | count}} steps, {{d:horizon | div1e6 | .1f}}M, {{d:horizon}}"),
             "213,264,150 steps, 213.3M, 213264150");
+  // An interval's ends with their signs: [-31,342, +5,343], and zero has none.
+  EXPECT_EQ(render("[{{d:horizon | neg | +count}}, {{d:horizon | +count}}], {{d:horizon | +int}}, "
+                   "{{d:labels.no-selfplay.solved.count | +count}}"),
+            "[-213,264,150, +213,264,150], +213264150, 0");
   EXPECT_EQ(render("{{d:comparisons[where=final].diff | +.3f}} and {{d:comparisons[checkpoint=100000].diff | +.2f}}"),
             "+0.077 and -0.50");
   EXPECT_EQ(render("{{d:comparisons[0].p | x100 | .1f}}%, {{d:comparisons[0].p | .1e}}"), "0.3%, 3.1e-03");
