@@ -82,6 +82,13 @@ Found walk_path(const json& root, const std::string& path) {
             if (eq == std::string::npos) throw fail("[" + sel + "]: expected key=value");
             conds.emplace_back(render_trim(c.substr(0, eq)), render_trim(c.substr(eq + 1)));
           }
+          // A key no element has is a misspelt filter, not an empty match.
+          for (const auto& kv : conds) {
+            const bool somewhere = std::any_of(item.begin(), item.end(), [&](const json& e) {
+              return e.is_object() && e.contains(kv.first);
+            });
+            if (!item.empty() && !somewhere) throw fail("no element of the list has '" + kv.first + "'");
+          }
           const auto matches = [&](const json& e) {
             return e.is_object() && std::all_of(conds.begin(), conds.end(), [&](const auto& kv) {
                      return e.contains(kv.first) && scalar_text(e[kv.first]) == kv.second;

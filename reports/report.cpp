@@ -1620,6 +1620,8 @@ nlohmann::json Reporter::paper_data() const {
       dj["diff"] = d.mean - d.paper;
       dj["ci_lo"] = d.ci_lo;
       dj["ci_hi"] = d.ci_hi;
+      dj["positive"] = d.mean > d.paper;  // ours above the paper's
+      dj["interval_excludes_zero"] = d.ci_lo > 0 || d.ci_hi < 0;
     }
     if (d.t) {
       dj["t"] = d.t->t;

@@ -437,6 +437,8 @@ TEST(ReportCli, PaperTablesDifferencesSolveRatesAndCurriculum) {
     EXPECT_NEAR(row["diff"].get<double>(), 78.74, 1e-9);
     EXPECT_NEAR(row["ci_lo"].get<double>(), -71.26, 1e-9);
     EXPECT_NEAR(row["ci_hi"].get<double>(), 178.74, 1e-9);
+    EXPECT_EQ(row["positive"], true);                 // ours above the paper's
+    EXPECT_EQ(row["interval_excludes_zero"], false);  // [-71.26, 178.74]
     EXPECT_NEAR(row["p"].get<double>(), 0.411, 5e-4);
     EXPECT_NEAR(row["mde"].get<double>(), 409.63, 5e-3);
     EXPECT_EQ(row["n"], 3);

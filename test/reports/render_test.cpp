@@ -61,6 +61,7 @@ TEST(Render, ListsAreReducedBeforeTheyAreFormatted) {
                    "with x, {{d:comparisons[*where=start] | len}} at the start"),
             "1 at a checkpoint, 2 with x, 0 at the start");
   EXPECT_THROW(render("{{d:comparisons[*where=final].diff | .2f}}"), RenderError);  // a list needs a reduction
+  EXPECT_THROW(render("{{d:comparisons[*wehre=final] | len}}"), RenderError);       // no element has the key
   EXPECT_THROW(render("{{d:comparisons[].diff}}"), RenderError);
   EXPECT_THROW(render("{{d:runs[*].wall_s | .1f}}"), RenderError);
   EXPECT_THROW(render("{{d:runs[*].wall_s}}"), RenderError);
