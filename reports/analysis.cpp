@@ -179,6 +179,28 @@ bool window_mean(std::span<const double> x, std::int64_t end, std::int64_t windo
   return true;
 }
 
+double best_window_mean(std::span<const double> x, std::int64_t end, std::int64_t window) {
+  require_window(window, "best_window_mean");
+  if (end < 1 || end > static_cast<std::int64_t>(x.size()))
+    throw AnalysisError("best_window_mean: end " + std::to_string(end) + " outside the " + std::to_string(x.size()) +
+                        " values");
+  if (end <= window) return plain_mean(x.first(static_cast<std::size_t>(end)));
+  // A sliding sum, recomputed exactly every 4096 steps as first_crossing's is, so it cannot drift.
+  long double sum = 0;
+  double best = -std::numeric_limits<double>::infinity();
+  for (std::int64_t i = 0; i < end; ++i) {
+    sum += x[static_cast<std::size_t>(i)];
+    if (i >= window) sum -= x[static_cast<std::size_t>(i - window)];
+    if (i % 4096 == 4095) {
+      sum = 0;
+      for (std::int64_t j = std::max<std::int64_t>(0, i - window + 1); j <= i; ++j)
+        sum += x[static_cast<std::size_t>(j)];
+    }
+    if (i + 1 >= window) best = std::max(best, static_cast<double>(sum / static_cast<long double>(window)));
+  }
+  return best;
+}
+
 Crossing first_crossing(std::span<const double> x, std::int64_t window, double threshold, std::int64_t horizon) {
   require_window(window, "first_crossing");
   const std::int64_t n = static_cast<std::int64_t>(x.size());

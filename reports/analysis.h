@@ -71,6 +71,11 @@ std::vector<double> running_mean(std::span<const double> x, std::int64_t window)
 /// checkpoint a run has not reached has no value. AnalysisError if window < 1.
 bool window_mean(std::span<const double> x, std::int64_t end, std::int64_t window, double& out);
 
+/// The largest mean of `window` consecutive values among the first `end`
+/// (every full window ending at or before `end`; the whole prefix when
+/// end < window). AnalysisError if window < 1 or end is not in [1, x.size()].
+double best_window_mean(std::span<const double> x, std::int64_t end, std::int64_t window);
+
 /// When a run first reaches a reward threshold.
 struct Crossing {
   bool reached = false;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <optional>
 #include <regex>
 
@@ -43,6 +44,39 @@ std::string scalar_text(const json& v) {
   return v.dump();
 }
 
+/// One condition of a `[key=value,...]` selector: `key=text` (the element's value as text), `key!=text`, or a
+/// number compared with `<`, `<=`, `>`, `>=` (an element whose value is not a number does not match).
+struct Filter {
+  std::string key, op, value;
+  [[nodiscard]] bool matches(const json& e) const {
+    if (!e.contains(key)) return false;
+    const json& v = e[key];
+    if (op == "=") return scalar_text(v) == value;
+    if (op == "!=") return scalar_text(v) != value;
+    if (!v.is_number()) return false;
+    const double x = v.get<double>(), y = std::stod(value);
+    if (op == "<") return x < y;
+    if (op == "<=") return x <= y;
+    if (op == ">") return x > y;
+    return x >= y;
+  }
+};
+
+/// `key OP value`, or nothing when `c` has no operator, no key, or a comparison's value is not a number.
+std::optional<Filter> parse_filter(const std::string& c) {
+  const std::size_t at = c.find_first_of("<>=!");
+  if (at == std::string::npos || at == 0) return std::nullopt;
+  const bool two = at + 1 < c.size() && c[at + 1] == '=' && c[at] != '=';
+  Filter f{render_trim(c.substr(0, at)), c.substr(at, two ? 2 : 1), render_trim(c.substr(at + (two ? 2 : 1)))};
+  if (f.op == "!" || f.key.empty()) return std::nullopt;
+  if (f.op != "=" && f.op != "!=") {
+    char* end = nullptr;
+    (void)std::strtod(f.value.c_str(), &end);
+    if (f.value.empty() || end != f.value.c_str() + f.value.size()) return std::nullopt;
+  }
+  return f;
+}
+
 /// What a placeholder's path has found so far: one value, or a list after `[*]`.
 struct Found {
   std::vector<json> items;
@@ -76,23 +110,22 @@ Found walk_path(const json& root, const std::string& path) {
         } else {
           // `[key=value,...]` takes the first element that matches, `[*key=value,...]` every one (a list).
           const bool every = !sel.empty() && sel.front() == '*';
-          std::vector<std::pair<std::string, std::string>> conds;
+          std::vector<Filter> conds;
           for (const std::string& c : split_on(every ? sel.substr(1) : sel, ',')) {
-            const auto eq = c.find('=');
-            if (eq == std::string::npos) throw fail("[" + sel + "]: expected key=value");
-            conds.emplace_back(render_trim(c.substr(0, eq)), render_trim(c.substr(eq + 1)));
+            const std::optional<Filter> f = parse_filter(c);
+            if (!f) throw fail("[" + sel + "]: expected key=value (or key<number, key>=number, ...)");
+            conds.push_back(*f);
           }
           // A key no element has is a misspelt filter, not an empty match.
-          for (const auto& kv : conds) {
+          for (const Filter& kv : conds) {
             const bool somewhere = std::any_of(item.begin(), item.end(), [&](const json& e) {
-              return e.is_object() && e.contains(kv.first);
+              return e.is_object() && e.contains(kv.key);
             });
-            if (!item.empty() && !somewhere) throw fail("no element of the list has '" + kv.first + "'");
+            if (!item.empty() && !somewhere) throw fail("no element of the list has '" + kv.key + "'");
           }
           const auto matches = [&](const json& e) {
-            return e.is_object() && std::all_of(conds.begin(), conds.end(), [&](const auto& kv) {
-                     return e.contains(kv.first) && scalar_text(e[kv.first]) == kv.second;
-                   });
+            return e.is_object() &&
+                   std::all_of(conds.begin(), conds.end(), [&](const Filter& kv) { return kv.matches(e); });
           };
           if (every) {
             std::copy_if(item.begin(), item.end(), std::back_inserter(next), matches);

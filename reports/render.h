@@ -12,7 +12,10 @@
 /// element of an array, `[key=value,key=value]` for the element whose
 /// fields have those values (`comparisons[where=final,a=x,b=y]`), `[*]`
 /// for all of them and `[*key=value,...]` for all of those that match (an
-/// empty list when none does; the rest of the path is taken in each). STEPs reduce a
+/// empty list when none does; the rest of the path is taken in each; a key
+/// no element has is an error). A condition is `key=text`, `key!=text`, or
+/// a number compared with `<`, `<=`, `>`, `>=`
+/// (`runs[*label=selfplay,last_window_mean>=-100] | len`). STEPs reduce a
 /// list (`min`, `max`, `sum`, `mean`, `len`), transform a number (`x100`,
 /// `div1e6`, `div1e3`, `neg`, `abs`, `round`: to the nearest whole number, halves away from zero), and the last formats
 /// it: `.3f` (fixed), `+.3f` (with its sign), `int`, `count` (thousands separators: 213,264,150), `+int` and `+count` (with the sign of a positive value), `.2e`,

@@ -1074,8 +1074,13 @@ class Reporter {
   nlohmann::json threshold_data(const Group& g) const;
   /// report-data.json's solved count of label `g` with its Wilson interval, on the three horizons.
   nlohmann::json solved_data(const Group& g) const;
-  /// report-data.json's comparisons of report.compare's pairs (checkpoints, final, solved).
+  /// report-data.json's comparisons of report.compare's pairs (checkpoints, final, the threshold's three axes,
+  /// the solved fraction, the PCA distance).
   nlohmann::json comparisons_data() const;
+  /// report.compare's pairs over `values` (as comparison_table picks them), each as report-data.json's record.
+  nlohmann::json labelled_comparisons(const std::string& where, const LabelledValues& values) const;
+  /// Section 6's crossings of the solve threshold, per started run of `g` (within the horizon).
+  std::vector<Crossing> solve_crossings(const Group& g) const;
   /// The method section's count of the comparisons made (Note [counting comparisons]).
   std::string comparisons_paragraph() const;
   /// The bootstrap of the curve bands: the report's seed, at most 1000 resamples per point.
@@ -1104,6 +1109,8 @@ class Reporter {
   std::vector<std::string> warnings_;
   /// Section 5's joint PCA and per-label distances for report-data.json (null when not computed).
   nlohmann::json exploration_data_;
+  /// Section 5's per-run mean PCA distances per label, for the data of record's comparisons.
+  LabelledValues exploration_values_;
 };
 
 void Reporter::load() {
@@ -1703,8 +1710,7 @@ void Reporter::section_solve(std::string& md) {
     std::vector<double> v;
     std::string per_seed;
     int solved = 0;
-    for (const RunData* r : g.started()) {
-      const Crossing c = first_crossing(r->log.reward, w, thr, horizon_);
+    for (const Crossing& c : solve_crossings(g)) {
       v.push_back(c.reached ? 1.0 : 0.0);
       solved += c.reached ? 1 : 0;
       per_seed += (per_seed.empty() ? "" : ", ") + (c.reached ? std::to_string(c.episode) : std::string("—"));
@@ -2289,6 +2295,18 @@ void Reporter::section_exploration(std::string& md) {
     const MeanStd m = mean_std(v);
     exploration_data_["labels"][label] = {{"n", v.size()}, {"mean", m.mean}, {"std", m.std}};
   }
+  exploration_values_ = t.values;
+  // paper_distance_ratios' ratios: a memory label's mean over the one self-play label's.
+  std::vector<double> sp_means;
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    if (!d.pca_d[gi].empty() && groups_[gi].setting == sp::Setting::SelfPlay)
+      sp_means.push_back(mean_std(d.pca_d[gi]).mean);
+  }
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    if (sp_means.size() != 1 || !(sp_means.front() > 0.0) || d.pca_d[gi].empty()) continue;
+    if (groups_[gi].setting != sp::Setting::Memory) continue;
+    exploration_data_["labels"][groups_[gi].label]["ratio_to_selfplay"] = mean_std(d.pca_d[gi]).mean / sp_means.front();
+  }
   const int dp = t.decimals;
   std::size_t made = 0;
   const std::string cmp = comparison_table(
@@ -2690,6 +2708,7 @@ nlohmann::json comparison_json(const std::string& where, std::optional<std::int6
                    {"n_b", na}};
   if (checkpoint) j["checkpoint"] = *checkpoint;
   j["p_welch"] = c.welch ? nlohmann::json(c.welch->p) : nlohmann::json();
+  j["mde"] = c.mde ? nlohmann::json(*c.mde) : nlohmann::json();
   // Signs a page can count with a filter (`comparisons[*where=checkpoint,a=x,b=y,positive=true] | len`).
   j["positive"] = c.diff.estimate > 0;
   j["interval_excludes_zero"] = c.diff.lo > 0 || c.diff.hi < 0;
@@ -2719,7 +2738,15 @@ nlohmann::json Reporter::run_data(const RunData& r) const {
   j["processes"] = timing.processes;
   j["host"] = timing.host ? *timing.host : nlohmann::json();
   double last = 0.0;
-  j["last_window_mean"] = window_mean(r.log.reward, r.n(), w, last) ? nlohmann::json(last) : nlohmann::json();
+  const bool has_last = window_mean(r.log.reward, r.n(), w, last);
+  j["last_window_mean"] = has_last ? nlohmann::json(last) : nlohmann::json();
+  if (has_last) {
+    // The best full window of the run and how far the last one is below it (Acrobot's collapse: a run that
+    // unlearns ends far below its best).
+    const double best = std::max(last, best_window_mean(r.log.reward, r.n(), w));
+    j["best_window_mean"] = best;
+    j["drop_from_best"] = best - last;
+  }
   nlohmann::json cps = nlohmann::json::array();
   for (std::int64_t c : checkpoints()) {
     double v = 0.0;
@@ -2872,9 +2899,7 @@ nlohmann::json Reporter::threshold_data(const Group& g) const {
 
 nlohmann::json Reporter::solved_data(const Group& g) const {
   std::int64_t solved = 0;
-  for (const RunData* r : g.started()) {
-    solved += first_crossing(r->log.reward, exp_.report.solve_window, exp_.report.solve_threshold, horizon_).reached;
-  }
+  for (const Crossing& c : solve_crossings(g)) solved += c.reached ? 1 : 0;
   const auto n = static_cast<std::int64_t>(g.started().size());
   const Interval ci = wilson_interval(solved, n);
   nlohmann::json j{{"count", solved}, {"of", n}, {"wilson_lo", ci.lo}, {"wilson_hi", ci.hi}};
@@ -2933,6 +2958,42 @@ nlohmann::json Reporter::comparisons_data() const {
                                       ta.values.size()));
       }
     }
+  }
+  // Sections 6 and 5: the solved fraction (0/1 per seed) and the per-run mean PCA distance.
+  if (exp_.report.has_solve_threshold) {
+    LabelledValues solved;
+    for (const Group& g : groups_) {
+      std::vector<double> v;
+      for (const Crossing& c : solve_crossings(g)) v.push_back(c.reached ? 1.0 : 0.0);
+      solved.emplace_back(g.label, std::move(v));
+    }
+    for (auto& c : labelled_comparisons("solved", solved)) out.push_back(std::move(c));
+  }
+  for (auto& c : labelled_comparisons("exploration", exploration_values_)) out.push_back(std::move(c));
+  return out;
+}
+
+nlohmann::json Reporter::labelled_comparisons(const std::string& where, const LabelledValues& values) const {
+  const auto find = [&](const std::string& label) -> const std::vector<double>* {
+    for (const auto& [l, v] : values) {
+      if (l == label && !v.empty()) return &v;
+    }
+    return nullptr;
+  };
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& [b, a] : pairs_) {
+    const auto* vb = find(b);
+    const auto* va = find(a);
+    if (vb == nullptr || va == nullptr) continue;
+    out.push_back(comparison_json(where, std::nullopt, compare(b, *vb, a, *va, boot_), b, a, vb->size(), va->size()));
+  }
+  return out;
+}
+
+std::vector<Crossing> Reporter::solve_crossings(const Group& g) const {
+  std::vector<Crossing> out;
+  for (const RunData* r : g.started()) {
+    out.push_back(first_crossing(r->log.reward, exp_.report.solve_window, exp_.report.solve_threshold, horizon_));
   }
   return out;
 }

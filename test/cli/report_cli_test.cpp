@@ -444,6 +444,24 @@ TEST(ReportCli, PaperTablesDifferencesSolveRatesAndCurriculum) {
     EXPECT_EQ(row["n"], 3);
   }
   EXPECT_TRUE(paper_row) << data["paper"].dump();
+  // Section 6's differences of the solved fraction (1/3, 2/3, 3/3) in the data of record, with the smallest
+  // detectable difference; section 5's only between labels that have exploration data (none is no-selfplay's).
+  int solved_rows = 0, exploration_rows = 0;
+  for (const auto& c : data["comparisons"]) {
+    if (c["where"] == "exploration") ++exploration_rows;
+    if (c["where"] != "solved") continue;
+    ++solved_rows;
+    EXPECT_EQ(c["b"], "no-selfplay");
+    EXPECT_NEAR(c["diff"].get<double>(), c["a"] == "selfplay" ? 1.0 / 3 : 2.0 / 3, 1e-12) << c.dump();
+    EXPECT_TRUE(c["mde"].is_number()) << c.dump();
+  }
+  EXPECT_EQ(solved_rows, 2);
+  EXPECT_EQ(exploration_rows, 0);  // no run of this experiment has exploration data
+  // Every seed's reward is constant: its best window is its last.
+  for (const auto& run : data["runs"]) {
+    EXPECT_DOUBLE_EQ(run["best_window_mean"].get<double>(), run["last_window_mean"].get<double>()) << run["name"];
+    EXPECT_DOUBLE_EQ(run["drop_from_best"].get<double>(), 0.0) << run["name"];
+  }
   int memory_runs_seen = 0;
   for (const auto& run : data["runs"]) {
     if (run["name"] != "memory/seed-2") continue;
@@ -834,6 +852,60 @@ namespace {
 // report-data.json (Note [report data]): the hand-made experiment's values as
 // the tables give them, wall time summed over a run's processes, the log's
 // digest; and the hyper-parameter table (Note [hyper-parameter table]).
+// Section 5's differences and the paper's ratio in the data of record: the hand-made experiment with a
+// memory label whose tasks are twice as far (moves 2 and 6, 4 and 0: per-run means 4 and 2, mean 3, against
+// selfplay's 1.5; the joint PCA's first axis is the first entry, so these are the PCA distances).
+TEST(ReportCli, TheDataOfRecordComparesTheExplorationOfTwoLabels) {
+  ScratchDir scratch("report-data-memory");
+  const fs::path exp = scratch.path() / "exp";
+  make_experiment(exp);
+  std::string toml = slurp(exp / "experiment.toml");
+  toml.replace(toml.find("\"selfplay\"]"), 11, "\"selfplay\", \"memory\"]");
+  write_file(exp / "experiment.toml", toml + "compare = [[\"memory\", \"selfplay\"], [\"selfplay\", \"no-selfplay\"]]\n");
+  std::string manifest = slurp(exp / "experiment.json");
+  const std::string last = "\"dir\": \"runs/selfplay/seed-2\"}";
+  manifest.replace(manifest.find(last), last.size(),
+                   last + ",\n    {\"name\": \"memory/seed-1\", \"setting\": \"memory\", \"seed\": 1, \"dir\": "
+                          "\"runs/memory/seed-1\"},\n    {\"name\": \"memory/seed-2\", \"setting\": \"memory\", "
+                          "\"seed\": 2, \"dir\": \"runs/memory/seed-2\"}");
+  write_file(exp / "experiment.json", manifest);
+  const std::vector<std::vector<std::pair<int, int>>> moves{{{0, 2}, {0, 6}}, {{0, 4}, {2, 2}}};
+  for (int seed = 1; seed <= 2; ++seed) {
+    const fs::path from = run_dir(exp, "selfplay", seed), to = run_dir(exp, "memory", seed);
+    fs::create_directories(to);
+    for (const char* f : {"log.jsonl", "timing.jsonl", "summary.json"}) fs::copy_file(from / f, to / f);
+    const auto cfg = run_msp("train --print-config --set env=acrobot --set setting=memory --set seed=" +
+                             std::to_string(seed) + " --set target_episodes=6 --set target_max_steps=20 --set batch_size=2");
+    ASSERT_EQ(cfg.code, 0) << cfg.err;
+    write_file(to / "config.toml", cfg.out);
+    std::string ex;
+    for (std::size_t k = 0; k < 2; ++k) {
+      const auto [a, b] = moves[static_cast<std::size_t>(seed - 1)][k];
+      ex += "{\"episode\":" + std::to_string(k + 1) + ",\"start\":[" + std::to_string(a) +
+            ",0.0,1.0,0.0,0.0,0.0],\"end\":[" + std::to_string(b) + ",0.0,1.0,0.0,0.0,0.0]}\n";
+    }
+    write_file(to / "exploration.jsonl", ex);
+  }
+  const auto r = run_msp("report --no-figures " + q(exp));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto d = nlohmann::json::parse(slurp(exp / "report-data.json"));
+  const auto& ex = d.at("exploration").at("labels");
+  EXPECT_NEAR(ex.at("selfplay").at("mean").get<double>(), 1.5, 1e-9);
+  EXPECT_NEAR(ex.at("memory").at("mean").get<double>(), 3.0, 1e-9);
+  EXPECT_NEAR(ex.at("memory").at("ratio_to_selfplay").get<double>(), 2.0, 1e-9);
+  EXPECT_FALSE(ex.at("selfplay").contains("ratio_to_selfplay"));
+  int rows = 0;
+  for (const auto& c : d.at("comparisons")) {
+    if (c.at("where") != "exploration") continue;
+    ++rows;  // only memory − selfplay: no-selfplay has no exploration data
+    EXPECT_EQ(c.at("a"), "memory");
+    EXPECT_EQ(c.at("b"), "selfplay");
+    EXPECT_NEAR(c.at("diff").get<double>(), 1.5, 1e-9);
+    EXPECT_EQ(c.at("positive"), true);
+  }
+  EXPECT_EQ(rows, 1);
+}
+
 TEST(ReportCli, TheDataOfRecordHoldsWhatTheTablesSay) {
   ScratchDir scratch("report-data");
   const fs::path exp = scratch.path() / "exp";

@@ -67,6 +67,20 @@ TEST(Analysis, WindowMeanAtACheckpoint) {
   EXPECT_EQ(v, -7);
 }
 
+TEST(Analysis, BestWindowMeanIsTheLargestFullWindowUpToEnd) {
+  const std::vector<double> x{-5, -1, -1, -5, -5, -3};
+  // Full windows of 2: -3, -1, -3, -5, -4: the best is -1 (episodes 2-3), whatever comes after.
+  EXPECT_DOUBLE_EQ(best_window_mean(x, 6, 2), -1.0);
+  EXPECT_DOUBLE_EQ(best_window_mean(x, 2, 2), -3.0);  // only the first window counts by episode 2
+  EXPECT_DOUBLE_EQ(best_window_mean(x, 1, 2), -5.0);  // shorter than a window: the prefix's mean
+  EXPECT_THROW((void)best_window_mean(x, 7, 2), AnalysisError);
+  EXPECT_THROW((void)best_window_mean(x, 3, 0), AnalysisError);
+  // Past the exact recomputation every 4096 steps: a step up at 5000 is found to the last digit.
+  std::vector<double> y(9000, -1000.0);
+  for (std::size_t i = 5000; i < 9000; ++i) y[i] = -85.0 - static_cast<double>(i % 3);
+  EXPECT_DOUBLE_EQ(best_window_mean(y, 9000, 3), -86.0);
+}
+
 TEST(Analysis, FirstCrossingUsesFullWindowsAndCensors) {
   const std::vector<double> x{-5, -5, -1, -1, -1, -5};
   // Full windows of 2: -5, -3, -1 (at episode 4) ...

@@ -62,6 +62,12 @@ TEST(Render, ListsAreReducedBeforeTheyAreFormatted) {
             "1 at a checkpoint, 2 with x, 0 at the start");
   EXPECT_THROW(render("{{d:comparisons[*where=final].diff | .2f}}"), RenderError);  // a list needs a reduction
   EXPECT_THROW(render("{{d:comparisons[*wehre=final] | len}}"), RenderError);       // no element has the key
+  // Numbers compared: above 100 s, at most 45.25 s, under 45.25 s, not seed 2, and a comparison beside a match.
+  EXPECT_EQ(render("{{d:runs[*wall_s>100] | len}} {{d:runs[*wall_s<=45.25] | len}} {{d:runs[*wall_s<45.25] | len}} "
+                   "{{d:runs[*seed!=2] | len}} {{d:runs[*wall_s>=-1e3,seed=2].seed | sum}}"),
+            "1 1 0 1 2");
+  EXPECT_THROW(render("{{d:runs[*wall_s>fast] | len}}"), RenderError);  // a comparison needs a number
+  EXPECT_THROW(render("{{d:runs[*=2] | len}}"), RenderError);           // no key
   EXPECT_THROW(render("{{d:comparisons[].diff}}"), RenderError);
   EXPECT_THROW(render("{{d:runs[*].wall_s | .1f}}"), RenderError);
   EXPECT_THROW(render("{{d:runs[*].wall_s}}"), RenderError);
