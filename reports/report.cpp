@@ -2296,6 +2296,10 @@ void Reporter::section_exploration(std::string& md) {
     exploration_data_["labels"][label] = {{"n", v.size()}, {"mean", m.mean}, {"std", m.std}};
   }
   exploration_values_ = t.values;
+  if (paper) {
+    exploration_data_["paper_ratio"] =
+        *paper_distance(sp::Setting::Memory) / *paper_distance(sp::Setting::SelfPlay);  // the paper's claim
+  }
   // paper_distance_ratios' ratios: a memory label's mean over the one self-play label's.
   std::vector<double> sp_means;
   for (std::size_t gi = 0; gi < groups_.size(); ++gi) {

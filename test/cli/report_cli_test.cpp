@@ -894,6 +894,7 @@ TEST(ReportCli, TheDataOfRecordComparesTheExplorationOfTwoLabels) {
   EXPECT_NEAR(ex.at("memory").at("mean").get<double>(), 3.0, 1e-9);
   EXPECT_NEAR(ex.at("memory").at("ratio_to_selfplay").get<double>(), 2.0, 1e-9);
   EXPECT_FALSE(ex.at("selfplay").contains("ratio_to_selfplay"));
+  EXPECT_NEAR(d.at("exploration").at("paper_ratio").get<double>(), 0.1079 / 0.0192, 1e-12);  // paper = "acrobot"
   int rows = 0;
   for (const auto& c : d.at("comparisons")) {
     if (c.at("where") != "exploration") continue;
