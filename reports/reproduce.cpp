@@ -1,6 +1,7 @@
 #include "reports/reproduce.h"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <ctime>
 #include <fstream>
@@ -127,6 +128,16 @@ Manifest load_manifest(const fs::path& file, const fs::path& root) {
     if (!seen.insert(p.page).second) throw RenderError(where + ": " + p.page.string() + " is listed twice");
     p.tmpl = manifest_path(*pt, "template", where, false);
     p.literals = manifest_strings(*pt, "literals", where);
+    if (const auto* r = (*pt)["region"].as_string()) {
+      p.region = r->get();
+      const bool name_ok = !p.region.empty() && std::all_of(p.region.begin(), p.region.end(), [](char c) {
+        return std::islower(static_cast<unsigned char>(c)) || std::isdigit(static_cast<unsigned char>(c)) || c == '-';
+      });
+      if (!name_ok) throw RenderError(where + ": region must be a name of a-z, 0-9 and '-'");
+      if (p.tmpl.empty()) throw RenderError(where + ": a region needs a template");
+    } else if ((*pt).contains("region")) {
+      throw RenderError(where + ": region must be a string");
+    }
     std::set<std::string> ids;
     if (const toml::array* data = (*pt)["data"].as_array()) {
       for (const toml::node& n : *data) {
@@ -161,6 +172,16 @@ std::vector<const ResultsPage*> select_pages(const Manifest& m, const std::vecto
   return out;
 }
 
+std::string splice_region(const std::string& page, const std::string& region, const std::string& body,
+                          const std::string& what) {
+  const std::string open = "<!-- msp:" + region + " -->\n", close = "<!-- /msp:" + region + " -->";
+  const std::size_t a = page.find(open);
+  if (a == std::string::npos) throw RenderError(what + " has no line '" + open.substr(0, open.size() - 1) + "'");
+  const std::size_t b = page.find(close, a + open.size());
+  if (b == std::string::npos) throw RenderError(what + " has no line '" + close + "' after its opening one");
+  return page.substr(0, a + open.size()) + body + page.substr(b);
+}
+
 std::string render_from(const Manifest& m, const ResultsPage& p, const std::vector<fs::path>& report_dirs,
                         const std::map<std::string, std::string>& names) {
   if (!p.rendered()) throw RenderError(p.page.string() + " is typed by hand: it has no template yet");
@@ -187,7 +208,11 @@ std::string render_from(const Manifest& m, const ResultsPage& p, const std::vect
                     "manifest's literals if it is a name, not a result)",
                     p.tmpl.string(), stray.front()));
   }
-  return render_page(text, data, p.tmpl.string());
+  const std::string body = render_page(text, data, p.tmpl.string());
+  if (p.region.empty()) return body;
+  const fs::path page = m.root / p.page;
+  if (!fs::exists(page)) throw RenderError(page.string() + ": the page whose region is rendered is missing");
+  return splice_region(io::read_file(page), p.region, body, p.page.string());
 }
 
 std::vector<PageCheck> check_pages(const Manifest& m, const std::vector<const ResultsPage*>& pages) {

@@ -8,6 +8,7 @@
 ///     page = "docs/results/equal-experience.md"
 ///     template = "docs/results/templates/equal-experience.md"   # absent: typed by hand
 ///     literals = ["6x6"]                   # numerals the template may hold outside placeholders
+///     region = "results"                   # only this part of the page is rendered (below)
 ///     [[page.data]]
 ///     id = "mc"                            # the placeholders' ID (Note [rendered pages])
 ///     config = "configs/control-mountaincar-steps.toml"
@@ -20,7 +21,10 @@
 /// Paths are relative to the repository's root. A page with a template is
 /// rendered from the report-data.json of each data set's report folder; a
 /// page without one is still typed by hand, and the manifest lists its
-/// experiments so that `--plan` can cost them.
+/// experiments so that `--plan` can cost them. A page with a `region` (the
+/// README, whose results paragraph sits among typed set-up text) has the
+/// template rendered between its lines `<!-- msp:REGION -->` and
+/// `<!-- /msp:REGION -->`, and the rest of it is left as it is.
 
 #include <filesystem>
 #include <map>
@@ -45,6 +49,7 @@ struct ResultsPage {
   std::filesystem::path page;
   std::filesystem::path tmpl;  ///< empty: typed by hand, not rendered from data yet
   std::vector<std::string> literals;
+  std::string region;  ///< non-empty: only the page's part between its region markers is rendered
   std::vector<PageDataSet> data;
   bool rendered() const { return !tmpl.empty(); }
 };
@@ -62,6 +67,11 @@ Manifest load_manifest(const std::filesystem::path& file, const std::filesystem:
 /// file names), all pages when `names` is empty; RenderError for a name
 /// that is not a page of the manifest.
 std::vector<const ResultsPage*> select_pages(const Manifest& m, const std::vector<std::string>& names);
+
+/// `page` with the text between its lines `<!-- msp:REGION -->` and `<!-- /msp:REGION -->` replaced by
+/// `body`; RenderError naming `what` when a marker is missing.
+std::string splice_region(const std::string& page, const std::string& region, const std::string& body,
+                          const std::string& what);
 
 /// A rendered page's text from the data sets found under `data_root(set)`:
 /// `report_dir(set)/report-data.json` for each of the page's sets.

@@ -272,4 +272,47 @@ TEST(ReproduceCli, APageReadsThePapersNumbersFromTheirOneFile) {
   EXPECT_EQ(run_msp("reproduce --check" + common).code, 2);
 }
 
+// A page whose results sit among typed text (the README): only its region is rendered and checked.
+TEST(ReproduceCli, ARegionOfATypedPageIsRenderedAndCheckedAlone) {
+  ScratchDir dir("reproduce-region");
+  const fs::path root = dir.path();
+  fs::create_directories(root / "reports");
+  fs::copy_file(source_dir() / "reports/paper-numbers.json", root / "reports/paper-numbers.json");
+  fs::create_directories(root / "docs/results/templates");
+  msp_cli_test::write(root / "docs/results/templates/readme.md",
+                      "Self-play at the first row: {{paper:mazebase.rows.selfplay[0] | .3f}}.\n");
+  const std::string before = "# msp\n\nInstall with 2 commands.\n\n", after = "\nTyped, 3 lines.\n";
+  msp_cli_test::write(root / "README.md", before + "<!-- msp:results -->\nold words, 1.0\n<!-- /msp:results -->" + after);
+  msp_cli_test::write(root / "docs/results/manifest.toml",
+                      "[[page]]\npage = \"README.md\"\ntemplate = \"docs/results/templates/readme.md\"\n"
+                      "region = \"results\"\n[[page.data]]\nid = \"paper\"\nfile = \"reports/paper-numbers.json\"\n");
+  const std::string common = " --root " + q(root) + " --manifest " + q(root / "docs/results/manifest.toml");
+  ASSERT_EQ(run_msp("reproduce README.md --from-data -q" + common).code, 0);
+  const std::string rendered =
+      before + "<!-- msp:results -->\nSelf-play at the first row: -4.650.\n<!-- /msp:results -->" + after;
+  EXPECT_EQ(slurp(root / "README.md"), rendered);
+  EXPECT_EQ(run_msp("reproduce --check -q" + common).code, 0);
+  // Typed text outside the region is the page's own: changing it is no difference.
+  msp_cli_test::write(root / "README.md", "# msp, edited\n" + rendered.substr(rendered.find('\n') + 1));
+  EXPECT_EQ(run_msp("reproduce --check -q" + common).code, 0);
+  // A number inside it is the data's.
+  std::string changed = slurp(root / "README.md");
+  changed.replace(changed.find("-4.650"), 6, "-4.651");
+  msp_cli_test::write(root / "README.md", changed);
+  const auto c = run_msp("reproduce --check" + common);
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("-4.651"), std::string::npos) << c.err;
+  // Without its closing marker the page cannot be rendered.
+  msp_cli_test::write(root / "README.md", before + "<!-- msp:results -->\nwords\n");
+  const auto m = run_msp("reproduce --check" + common);
+  EXPECT_EQ(m.code, 1);
+  EXPECT_NE(m.err.find("has no line '<!-- /msp:results -->'"), std::string::npos) << m.err;
+  // A region needs a template, and a name of a-z, 0-9 and '-'.
+  msp_cli_test::write(root / "docs/results/manifest.toml", "[[page]]\npage = \"README.md\"\nregion = \"results\"\n");
+  EXPECT_EQ(run_msp("reproduce --check" + common).code, 2);
+  msp_cli_test::write(root / "docs/results/manifest.toml",
+                      "[[page]]\npage = \"README.md\"\ntemplate = \"t.md\"\nregion = \"Results!\"\n");
+  EXPECT_EQ(run_msp("reproduce --check" + common).code, 2);
+}
+
 }  // namespace
