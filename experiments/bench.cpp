@@ -18,6 +18,7 @@
 #include <vector>
 
 #include <fmt/core.h>
+#include <nlohmann/json.hpp>
 
 #include "envs/acrobot.h"
 #include "envs/env.h"
@@ -443,6 +444,24 @@ BenchResult run_bench(const BenchOptions& options) {
   return out;
 }
 
+namespace {
+
+/// The `--set` overrides as the anchors record them: {key: value}, keys sorted, the last of a key winning, a
+/// value that reads as JSON (a number, true, false) as that, any other as a string.
+std::string sets_json(const std::vector<std::string>& sets) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const std::string& kv : sets) {
+    const std::size_t eq = kv.find('=');
+    if (eq == std::string::npos) continue;  // run_bench has refused it already
+    const std::string value = kv.substr(eq + 1);
+    nlohmann::json v = nlohmann::json::parse(value, nullptr, false);
+    out[kv.substr(0, eq)] = v.is_discarded() || !(v.is_number() || v.is_boolean()) ? nlohmann::json(value) : v;
+  }
+  return out.dump();  // nlohmann's objects keep their keys sorted
+}
+
+}  // namespace
+
 std::string bench_json(const BenchResult& r) {
   const BenchOptions& a = r.options;
   std::string workers = "[";
@@ -454,9 +473,9 @@ std::string bench_json(const BenchResult& r) {
       "{{\"workload\":\"{}\",\"mode\":\"{}\",\"steps_per_s\":{:.1f},\"ms_per_step\":{:.9g},\"steps\":{},"
       "\"cycles\":{},\"elapsed_s\":{:.4f},\"threads\":{},\"seed\":{},\"warmup_s\":{:g},"
       "\"worker_steps_per_s\":{},\"cpu_s\":{:.4f},\"steps_per_cpu_s\":{:.1f},\"max_rss_mb\":{:.1f},"
-      "\"loadavg_1m\":{:.2f}}}\n",
+      "\"loadavg_1m\":{:.2f},\"set\":{}}}\n",
       a.workload, a.mode, r.steps_per_s(), r.ms_per_step(), r.steps, r.cycles, r.wall_s, a.threads, a.seed, a.warmup,
-      workers, r.cpu_s, r.steps_per_cpu_s(), r.max_rss_mb, r.loadavg_1m);
+      workers, r.cpu_s, r.steps_per_cpu_s(), r.max_rss_mb, r.loadavg_1m, sets_json(a.sets));
 }
 
 std::string bench_text(const BenchResult& r) {

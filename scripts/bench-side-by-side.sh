@@ -114,8 +114,16 @@ anchor_env=(env -u OMP_NUM_THREADS -u OPENBLAS_NUM_THREADS
             LD_LIBRARY_PATH="$anchor_lib_path"
             GLIBC_TUNABLES=glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=68719476736)
 
-tag() {  # puts "round" (and for msp, whose line has neither, "impl" and "set" $3) first in a JSON line
-  if [ "$1" = msp ]; then sed -e "s/^{/{\"impl\":\"msp\",\"round\":$2,\"set\":$3,/"; else sed -e "s/^{/{\"round\":$2,/"; fi
+tag() {  # puts "round" (and for msp, whose line has none, "impl") first in a JSON line; msp's own "set" must be $3
+  if [ "$1" = msp ]; then
+    local line
+    line="$(cat)"
+    printf '%s' "$line" | "$py" -c 'import json, sys; sys.exit(json.load(sys.stdin).get("set") != json.loads(sys.argv[1]))' "$3" ||
+      die "msp bench recorded other overrides than the anchors resolve ($3): $line"
+    printf '%s\n' "$line" | sed -e "s/^{/{\"impl\":\"msp\",\"round\":$2,/"
+  else
+    sed -e "s/^{/{\"round\":$2,/"
+  fi
 }
 last_json() {  # the last line of a process's output, which must be a JSON object
   local line

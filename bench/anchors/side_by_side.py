@@ -10,8 +10,7 @@ rate per CPU-second of each implementation over the rounds, and the ratios
 msp / anchor of those medians. Every value comes from the same file, i.e.
 from runs interleaved in one sitting. Standard library only (no torch).
 
-A line's "set" (the anchors print it; scripts/bench-side-by-side.sh adds it
-to msp's line) is the run's `--set` overrides, {key: value}; none means no
+A line's "set" (the anchors and msp bench --json print it) is the run's `--set` overrides, {key: value}; none means no
 override. Runs are put side by side only when their overrides are equal:
 every (workload, mode, overrides) is a row of its own, with a "set" column
 when any run has overrides, and a file in which the implementations of one
