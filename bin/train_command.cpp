@@ -4,6 +4,7 @@
 #include <memory>
 
 #include <fmt/core.h>
+#include <fmt/ranges.h>
 
 #include "bin/commands.h"
 #include "envs/registry.h"
@@ -93,6 +94,11 @@ void run_train(const TrainArgs& a) {
       config.validate();
     } catch (const selfplay::ConfigError& e) {
       throw ConfigFileError(e.what());
+    }
+    // An environment no run could make is an error now, not after --print-config has shown it.
+    const std::vector<std::string> known = envs::names();
+    if (std::find(known.begin(), known.end(), config.env) == known.end()) {
+      throw ConfigFileError(fmt::format("env: unknown environment '{}' (known: {})", config.env, fmt::join(known, ", ")));
     }
     dir = a.out;
   }

@@ -52,6 +52,16 @@ TEST(EnvDefaultsCli, PrintConfigShowsEachEnvironmentsDefaultsAndTheirOrigin) {
   }
 }
 
+// An environment msp cannot make is refused before --print-config shows a configuration of it.
+TEST(EnvDefaultsCli, PrintConfigRefusesAnUnknownEnvironment) {
+  const auto p = run_msp("train --print-config --set env=chess");
+  EXPECT_EQ(p.code, 2);
+  EXPECT_NE(p.err.find("unknown environment 'chess' (known: acrobot, cartpole, mazebase-lightkey, mountaincar)"),
+            std::string::npos)
+      << p.err;
+  EXPECT_TRUE(p.out.empty()) << p.out;
+}
+
 TEST(EnvDefaultsCli, OriginsFollowTheOverrideOrder) {
   ScratchDir d("env-order");
   const auto f = write(d.path() / "c.toml",
