@@ -134,9 +134,14 @@ TEST(BenchPrint, JsonCarriesTheAnchorFields) {
             "{\"workload\":\"env-acrobot\",\"mode\":\"train\",\"steps_per_s\":16384.0,\"ms_per_step\":"
             "0.0610351562,\"steps\":8192,\"cycles\":2,\"elapsed_s\":0.5000,\"threads\":2,\"seed\":7,"
             "\"warmup_s\":0.5,\"worker_steps_per_s\":[8192.0,8192.2],\"cpu_s\":0.2500,\"steps_per_cpu_s\":32768.0,"
-            "\"max_rss_mb\":12.3,\"loadavg_1m\":1.50}\n");
+            "\"max_rss_mb\":12.3,\"loadavg_1m\":1.50,\"set\":{}}\n");
   const nlohmann::json j = nlohmann::json::parse(line);
   EXPECT_EQ(j.at("worker_steps_per_s").size(), 2u);
+  // Overrides as the anchors record them; a value that is not a number or a boolean stays text.
+  experiments::BenchResult r = made_up_result();
+  r.options.sets = {"memory.grad=window", "batch_size=16", "log.format=zstd", "batch_size=8", "x=true"};
+  EXPECT_EQ(nlohmann::json::parse(experiments::bench_json(r)).at("set"),
+            nlohmann::json::parse(R"({"batch_size": 8, "log.format": "zstd", "memory.grad": "window", "x": true})"));
 }
 
 TEST(BenchPrint, TextIsOneLine) {
