@@ -1132,7 +1132,7 @@ void Reporter::load() {
                                "; msp report counts no run under a label whose configuration it does not have");
       }
     }
-    r.finished = fs::exists(dir / "summary.json");
+    r.finished = experiments::run_finished(dir);
     r.log = read_run_log(experiments::run_log_path(dir), !r.finished);
     if (opt_.finished_only && !r.finished) {
       // Counted for the runs table only: none of its episodes enter a table or figure.
@@ -2300,15 +2300,17 @@ void Reporter::section_exploration(std::string& md) {
     exploration_data_["paper_ratio"] =
         *paper_distance(sp::Setting::Memory) / *paper_distance(sp::Setting::SelfPlay);  // the paper's claim
   }
-  // paper_distance_ratios' ratios: a memory label's mean over the one self-play label's.
-  std::vector<double> sp_means;
+  // The paper's claim as a ratio: a memory label's mean over the self-play label's of the same preset (the
+  // ablation has one per preset), when there is exactly one.
+  const auto preset_of = [this](std::size_t gi) { return groups_[gi].runs.front()->run->config.preset; };
   for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-    if (!d.pca_d[gi].empty() && groups_[gi].setting == sp::Setting::SelfPlay)
-      sp_means.push_back(mean_std(d.pca_d[gi]).mean);
-  }
-  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-    if (sp_means.size() != 1 || !(sp_means.front() > 0.0) || d.pca_d[gi].empty()) continue;
-    if (groups_[gi].setting != sp::Setting::Memory) continue;
+    if (groups_[gi].setting != sp::Setting::Memory || d.pca_d[gi].empty()) continue;
+    std::vector<double> sp_means;
+    for (std::size_t s = 0; s < groups_.size(); ++s) {
+      if (groups_[s].setting == sp::Setting::SelfPlay && !d.pca_d[s].empty() && preset_of(s) == preset_of(gi))
+        sp_means.push_back(mean_std(d.pca_d[s]).mean);
+    }
+    if (sp_means.size() != 1 || !(sp_means.front() > 0.0)) continue;
     exploration_data_["labels"][groups_[gi].label]["ratio_to_selfplay"] = mean_std(d.pca_d[gi]).mean / sp_means.front();
   }
   const int dp = t.decimals;

@@ -905,6 +905,21 @@ TEST(ReportCli, TheDataOfRecordComparesTheExplorationOfTwoLabels) {
     EXPECT_EQ(c.at("positive"), true);
   }
   EXPECT_EQ(rows, 1);
+  // The ratio is to the self-play label of the same preset: with the memory runs under `reference-code` and
+  // no self-play label of that preset, there is none.
+  write_file(exp / "experiment.toml", slurp(exp / "experiment.toml") +
+                                          "\n[experiment.set.memory]\nsetting = \"memory\"\npreset = \"reference-code\"\n");
+  for (int seed = 1; seed <= 2; ++seed) {
+    const auto cfg = run_msp("train --print-config --set env=acrobot --set setting=memory --set preset=reference-code "
+                             "--set seed=" + std::to_string(seed) +
+                             " --set target_episodes=6 --set target_max_steps=20 --set batch_size=2");
+    ASSERT_EQ(cfg.code, 0) << cfg.err;
+    write_file(run_dir(exp, "memory", seed) / "config.toml", cfg.out);
+  }
+  const auto r2 = run_msp("report --no-figures " + q(exp));
+  ASSERT_EQ(r2.code, 0) << r2.err;
+  const auto d2 = nlohmann::json::parse(slurp(exp / "report-data.json"));
+  EXPECT_FALSE(d2.at("exploration").at("labels").at("memory").contains("ratio_to_selfplay")) << d2["exploration"];
 }
 
 TEST(ReportCli, TheDataOfRecordHoldsWhatTheTablesSay) {
