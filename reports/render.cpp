@@ -83,6 +83,25 @@ struct Found {
   bool list = false;
 };
 
+/// The key of `path` at `i` (advanced past it): up to the next `.` or `[`, or between quotes for a key
+/// that holds one (`labels.'gamma-0.99'.final`).
+template <typename Fail>
+std::string read_key(const std::string& path, std::size_t& i, const Fail& fail) {
+  if (path[i] == '\'') {
+    const std::size_t close = path.find('\'', i + 1);
+    if (close == std::string::npos) throw fail("a quote without its closing one");
+    std::string key = path.substr(i + 1, close - i - 1);
+    i = close + 1;
+    if (i < path.size() && path[i] != '.' && path[i] != '[') throw fail("a quoted key must end at '.' or '['");
+    return key;
+  }
+  std::size_t end = i;
+  while (end < path.size() && path[end] != '.' && path[end] != '[') ++end;
+  std::string key = path.substr(i, end - i);
+  i = end;
+  return key;
+}
+
 /// Walks `path` (Note [rendered pages]) from `root`.
 Found walk_path(const json& root, const std::string& path) {
   Found f{{root}, false};
@@ -140,10 +159,7 @@ Found walk_path(const json& root, const std::string& path) {
       f.items = std::move(next);
       continue;
     }
-    std::size_t end = i;
-    while (end < path.size() && path[end] != '.' && path[end] != '[') ++end;
-    const std::string key = path.substr(i, end - i);
-    i = end;
+    const std::string key = read_key(path, i, fail);
     for (json& item : f.items) {
       if (!item.is_object() || !item.contains(key)) throw fail("no '" + key + "' here");
       json v = item[key];

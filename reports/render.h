@@ -8,7 +8,8 @@
 ///     {{ ID:PATH | STEP | STEP ... }}
 ///
 /// ID names one data set of the page (the manifest's `[[page.data]] id`);
-/// PATH walks it: `labels.no-selfplay.final.mean`, with `[N]` for the Nth
+/// PATH walks it: `labels.no-selfplay.final.mean` (a key with a dot in it
+/// between quotes: `labels.'gamma-0.99'.final.mean`), with `[N]` for the Nth
 /// element of an array, `[key=value,key=value]` for the element whose
 /// fields have those values (`comparisons[where=final,a=x,b=y]`), `[*]`
 /// for all of them and `[*key=value,...]` for all of those that match (an

@@ -24,6 +24,7 @@ RenderData sample_data() {
     "comparisons": [{"where": "final", "a": "x", "b": "y", "diff": 0.0772, "p": 0.0031},
                     {"where": "checkpoint", "checkpoint": 100000, "a": "x", "b": "y", "diff": -0.5}],
     "missing": null,
+    "gamma-0.99": {"final": 0.25},
     "name": "control"
   })");
   d.page["commit"] = "abc123";
@@ -48,6 +49,10 @@ TEST(Render, FormatsNumbersAsTheirStepsSay) {
   EXPECT_EQ(render("p {{d:comparisons[1].diff | abs | div1e3 | p}}"), "p <0.001");
   EXPECT_EQ(render("{{d:labels.no-selfplay.solved.count}} of {{d:labels.no-selfplay.solved.of}}"), "0 of 10");
   EXPECT_EQ(render("{{d:name}} at {{page.commit}}"), "control at abc123");
+  // A key with a dot in it, between quotes.
+  EXPECT_EQ(render("{{d:'gamma-0.99'.final | .2f}} {{d:labels.'no-selfplay'.solved.of}}"), "0.25 10");
+  EXPECT_THROW(render("{{d:'gamma-0.99.final}}"), RenderError);  // no closing quote
+  EXPECT_THROW(render("{{d:'gamma-0.99'x}}"), RenderError);      // the key must end there
 }
 
 TEST(Render, ListsAreReducedBeforeTheyAreFormatted) {
