@@ -208,7 +208,7 @@ std::string render_from(const Manifest& m, const ResultsPage& p, const std::vect
                     "manifest's literals if it is a name, not a result)",
                     p.tmpl.string(), stray.front()));
   }
-  const std::string body = render_page(text, data, p.tmpl.string());
+  std::string body = render_page(text, data, p.tmpl.string());
   if (p.region.empty()) return body;
   const fs::path page = m.root / p.page;
   if (!fs::exists(page)) throw RenderError(page.string() + ": the page whose region is rendered is missing");
