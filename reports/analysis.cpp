@@ -179,15 +179,14 @@ bool window_mean(std::span<const double> x, std::int64_t end, std::int64_t windo
   return true;
 }
 
-double best_window_mean(std::span<const double> x, std::int64_t end, std::int64_t window) {
-  require_window(window, "best_window_mean");
-  if (end < 1 || end > static_cast<std::int64_t>(x.size()))
-    throw AnalysisError("best_window_mean: end " + std::to_string(end) + " outside the " + std::to_string(x.size()) +
-                        " values");
-  if (end <= window) return plain_mean(x.first(static_cast<std::size_t>(end)));
-  // A sliding sum, recomputed exactly every 4096 steps as first_crossing's is, so it cannot drift.
+namespace {
+
+/// Calls `f(e, mean)` for every full window of `window` values ending at the e-th value, e = window..`end`
+/// (1-based), in order, until it returns false. The sliding sum is recomputed exactly every 4096 steps, so the
+/// update cannot drift.
+template <typename F>
+void for_each_full_window(std::span<const double> x, std::int64_t window, std::int64_t end, F&& f) {
   long double sum = 0;
-  double best = -std::numeric_limits<double>::infinity();
   for (std::int64_t i = 0; i < end; ++i) {
     sum += x[static_cast<std::size_t>(i)];
     if (i >= window) sum -= x[static_cast<std::size_t>(i - window)];
@@ -196,8 +195,23 @@ double best_window_mean(std::span<const double> x, std::int64_t end, std::int64_
       for (std::int64_t j = std::max<std::int64_t>(0, i - window + 1); j <= i; ++j)
         sum += x[static_cast<std::size_t>(j)];
     }
-    if (i + 1 >= window) best = std::max(best, static_cast<double>(sum / static_cast<long double>(window)));
+    if (i + 1 >= window && !f(i + 1, static_cast<double>(sum / static_cast<long double>(window)))) return;
   }
+}
+
+}  // namespace
+
+double best_window_mean(std::span<const double> x, std::int64_t end, std::int64_t window) {
+  require_window(window, "best_window_mean");
+  if (end < 1 || end > static_cast<std::int64_t>(x.size()))
+    throw AnalysisError("best_window_mean: end " + std::to_string(end) + " outside the " + std::to_string(x.size()) +
+                        " values");
+  if (end <= window) return plain_mean(x.first(static_cast<std::size_t>(end)));
+  double best = -std::numeric_limits<double>::infinity();
+  for_each_full_window(x, window, end, [&](std::int64_t, double mean) {
+    best = std::max(best, mean);
+    return true;
+  });
   return best;
 }
 
@@ -205,22 +219,13 @@ Crossing first_crossing(std::span<const double> x, std::int64_t window, double t
   require_window(window, "first_crossing");
   const std::int64_t n = static_cast<std::int64_t>(x.size());
   const std::int64_t h = horizon < 0 ? n : std::min(horizon, n);
-  long double sum = 0;
-  // Sums of the current window, recomputed exactly every 4096 steps so the
-  // sliding update cannot drift.
-  for (std::int64_t i = 0; i < h; ++i) {
-    sum += x[static_cast<std::size_t>(i)];
-    if (i >= window) sum -= x[static_cast<std::size_t>(i - window)];
-    if (i % 4096 == 4095) {
-      sum = 0;
-      for (std::int64_t j = std::max<std::int64_t>(0, i - window + 1); j <= i; ++j)
-        sum += x[static_cast<std::size_t>(j)];
-    }
-    if (i + 1 >= window && static_cast<double>(sum / static_cast<long double>(window)) >= threshold) {
-      return {true, i + 1};
-    }
-  }
-  return {false, h};
+  Crossing c{false, h};
+  for_each_full_window(x, window, h, [&](std::int64_t episode, double mean) {
+    if (!(mean >= threshold)) return true;  // as before: a NaN window never crosses
+    c = {true, episode};
+    return false;
+  });
+  return c;
 }
 
 std::vector<double> interpolate_linear(std::span<const double> xs, std::span<const double> ys,
