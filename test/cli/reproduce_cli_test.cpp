@@ -68,6 +68,7 @@ TEST(ReproduceCli, CheckPassesOnEveryCommittedPage) {
   EXPECT_NE(r.err.find("paper-mazebase.md: every number is its data's"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("paper-acrobot.md: every number is its data's"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("README.md: every number is its data's"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("ablation.md: every number is its data's"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("paper-claims.md: typed by hand"), std::string::npos) << r.err;
 }
 

@@ -1,32 +1,32 @@
 # ablation-mazebase: running mean (k = 10000) of the target reward against all environment steps (self-play included); each seed interpolated linearly onto a common 500-point grid.
 # Written by `msp report`; data in reward_env_steps.dat. Restyle, then run: gnuplot reward_env_steps.gp
 set encoding utf8
-set key bottom right
+set key below maxrows 3 font ',9'
 set grid
 set style fill transparent solid 0.2 noborder
 set ylabel 'target reward (running mean)'
 set xlabel 'environment steps (self-play included)'
 set format x '%.1s%c'
-set title 'ablation-mazebase: target reward against all environment steps (mean ± std over seeds)'
+set title 'ablation-mazebase: target reward against all environment steps (mean over seeds, 95% band)'
 set terminal pngcairo size 960,600 noenhanced font 'Sans,11'
 set output 'reward_env_steps.png'
-plot 'reward_env_steps.dat' index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#1b9e77' notitle, \
+plot 'reward_env_steps.dat' index 0 using 1:4:5 with filledcurves lc rgb '#1b9e77' notitle, \
      '' index 0 using 1:2 with lines lw 2 lc rgb '#1b9e77' title 'no-selfplay (5 seeds)', \
-     'reward_env_steps.dat' index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#d95f02' notitle, \
+     'reward_env_steps.dat' index 1 using 1:4:5 with filledcurves lc rgb '#d95f02' notitle, \
      '' index 1 using 1:2 with lines lw 2 lc rgb '#d95f02' title 'selfplay (5 seeds)', \
-     'reward_env_steps.dat' index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#7570b3' notitle, \
+     'reward_env_steps.dat' index 2 using 1:4:5 with filledcurves lc rgb '#7570b3' notitle, \
      '' index 2 using 1:2 with lines lw 2 lc rgb '#7570b3' title 'memory (5 seeds)', \
-     'reward_env_steps.dat' index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#e7298a' notitle, \
+     'reward_env_steps.dat' index 3 using 1:4:5 with filledcurves lc rgb '#e7298a' notitle, \
      '' index 3 using 1:2 with lines lw 2 lc rgb '#e7298a' title 'memory-last (5 seeds)', \
-     'reward_env_steps.dat' index 4 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#66a61e' notitle, \
+     'reward_env_steps.dat' index 4 using 1:4:5 with filledcurves lc rgb '#66a61e' notitle, \
      '' index 4 using 1:2 with lines lw 2 lc rgb '#66a61e' title 'memory-last-k (5 seeds)', \
-     'reward_env_steps.dat' index 5 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#e6ab02' notitle, \
+     'reward_env_steps.dat' index 5 using 1:4:5 with filledcurves lc rgb '#e6ab02' notitle, \
      '' index 5 using 1:2 with lines lw 2 lc rgb '#e6ab02' title 'memory-lstm-bptt (5 seeds)', \
-     'reward_env_steps.dat' index 6 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#a6761d' notitle, \
+     'reward_env_steps.dat' index 6 using 1:4:5 with filledcurves lc rgb '#a6761d' notitle, \
      '' index 6 using 1:2 with lines lw 2 lc rgb '#a6761d' title 'no-selfplay-ref (5 seeds)', \
-     'reward_env_steps.dat' index 7 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#666666' notitle, \
+     'reward_env_steps.dat' index 7 using 1:4:5 with filledcurves lc rgb '#666666' notitle, \
      '' index 7 using 1:2 with lines lw 2 lc rgb '#666666' title 'selfplay-ref (5 seeds)', \
-     'reward_env_steps.dat' index 8 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#1b9e77' notitle, \
+     'reward_env_steps.dat' index 8 using 1:4:5 with filledcurves lc rgb '#1b9e77' notitle, \
      '' index 8 using 1:2 with lines lw 2 lc rgb '#1b9e77' title 'memory-ref (5 seeds)'
 set terminal svg size 960,600 noenhanced font 'Sans,11' background rgb 'white'
 set output 'reward_env_steps.svg'
