@@ -98,7 +98,8 @@ void run_train(const TrainArgs& a) {
     // An environment no run could make is an error now, not after --print-config has shown it.
     const std::vector<std::string> known = envs::names();
     if (std::find(known.begin(), known.end(), config.env) == known.end()) {
-      throw ConfigFileError(fmt::format("env: unknown environment '{}' (known: {})", config.env, fmt::join(known, ", ")));
+      throw ConfigFileError(
+          fmt::format("env: unknown environment '{}' (known: {})", config.env, fmt::join(known, ", ")));
     }
     dir = a.out;
   }

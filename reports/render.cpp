@@ -137,9 +137,8 @@ Found walk_path(const json& root, const std::string& path) {
           }
           // A key no element has is a misspelt filter, not an empty match.
           for (const Filter& kv : conds) {
-            const bool somewhere = std::any_of(item.begin(), item.end(), [&](const json& e) {
-              return e.is_object() && e.contains(kv.key);
-            });
+            const bool somewhere = std::any_of(item.begin(), item.end(),
+                                               [&](const json& e) { return e.is_object() && e.contains(kv.key); });
             if (!item.empty() && !somewhere) throw fail("no element of the list has '" + kv.key + "'");
           }
           const auto matches = [&](const json& e) {

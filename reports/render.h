@@ -19,9 +19,9 @@
 /// (`runs[*label=selfplay,last_window_mean>=-100] | len`). STEPs reduce a
 /// list (`min`, `max`, `sum`, `mean`, `len`), transform a number (`x100`,
 /// `div1e6`, `div1e3`, `neg`, `abs`, `round`: to the nearest whole number, halves away from zero), and the last formats
-/// it: `.3f` (fixed), `+.3f` (with its sign), `int`, `count` (thousands separators: 213,264,150), `+int` and `+count` (with the sign of a positive value), `.2e`,
-/// `p` (a p-value: three decimals, "<0.001" below them)... A value that
-/// is null or missing is an error, not "n/a": a page must not state what its data does not have.
+/// it: `.3f` (fixed), `+.3f` (with its sign), `int`, `count` (thousands separators: 213,264,150), `+int` and `+count`
+/// (with the sign of a positive value), `.2e`, `p` (a p-value: three decimals, "<0.001" below them)... A value that is
+/// null or missing is an error, not "n/a": a page must not state what its data does not have.
 ///
 /// A verdict word rests on a condition the renderer evaluates:
 ///

@@ -2056,8 +2056,7 @@ void Reporter::section_threshold(std::string& md) {
     std::string seeds;
     for (std::size_t i = 0; i < per_seed.size(); ++i) seeds += (i ? ", " : "") + per_seed[i];
     rows.push_back(
-        {g.label, fmt::format("{} / {}", reached, v.size()),
-         std::to_string(v.size() - reached),
+        {g.label, fmt::format("{} / {}", reached, v.size()), std::to_string(v.size() - reached),
          ms.n > 1 ? fmt::format("{} ± {}", fmt_episodes(ms.mean), fmt_episodes(ms.std)) : fmt_episodes(ms.mean),
          fmt::format("[{}, {}]", fmt_episodes(ci.lo), fmt_episodes(ci.hi)), seeds,
          steps_at.empty() ? "n/a" : fmt::format("{:.0f}", mean_std(steps_at).mean)});
@@ -2856,7 +2855,8 @@ Reporter::AxisTimes Reporter::threshold_times(const Group& g, const std::vector<
   t.horizon = horizon;
   if (horizon <= 0) return t;
   for (const RunData* r : g.started()) {
-    const StepsToThreshold s = axis_to_threshold(r->log, axis(r->log), exp_.report.window, exp_.report.threshold, horizon);
+    const StepsToThreshold s =
+        axis_to_threshold(r->log, axis(r->log), exp_.report.window, exp_.report.threshold, horizon);
     t.values.push_back(s.steps);
     t.hit.push_back(s.reached);
     t.reached += s.reached ? 1 : 0;

@@ -78,8 +78,9 @@ TEST(BenchCli, SetOverridesTheWorkloadConfig) {
   expect_fields(bench_json("--workload maze-memory --set memory.grad=window --set memory.window=3"), "maze-memory",
                 "train", 1);
   // The JSON line records the overrides as the anchors do: sorted, the last of a key winning, numbers as numbers.
-  const auto set = bench_json("--workload maze-memory --set memory.window=4 --set memory.grad=window --set "
-                              "memory.window=3")["set"];
+  const auto set = bench_json(
+      "--workload maze-memory --set memory.window=4 --set memory.grad=window --set "
+      "memory.window=3")["set"];
   EXPECT_EQ(set, nlohmann::json::parse(R"({"memory.grad": "window", "memory.window": 3})")) << set.dump();
   EXPECT_EQ(bench_json("--workload env-acrobot")["set"], nlohmann::json::object());
   EXPECT_EQ(run_msp("bench --workload maze-memory --seconds 0.05 --set memory.grad=sideways").code, 2);

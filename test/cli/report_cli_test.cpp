@@ -861,21 +861,24 @@ TEST(ReportCli, TheDataOfRecordComparesTheExplorationOfTwoLabels) {
   make_experiment(exp);
   std::string toml = slurp(exp / "experiment.toml");
   toml.replace(toml.find("\"selfplay\"]"), 11, "\"selfplay\", \"memory\"]");
-  write_file(exp / "experiment.toml", toml + "compare = [[\"memory\", \"selfplay\"], [\"selfplay\", \"no-selfplay\"]]\n");
+  write_file(exp / "experiment.toml",
+             toml + "compare = [[\"memory\", \"selfplay\"], [\"selfplay\", \"no-selfplay\"]]\n");
   std::string manifest = slurp(exp / "experiment.json");
   const std::string last = "\"dir\": \"runs/selfplay/seed-2\"}";
   manifest.replace(manifest.find(last), last.size(),
-                   last + ",\n    {\"name\": \"memory/seed-1\", \"setting\": \"memory\", \"seed\": 1, \"dir\": "
-                          "\"runs/memory/seed-1\"},\n    {\"name\": \"memory/seed-2\", \"setting\": \"memory\", "
-                          "\"seed\": 2, \"dir\": \"runs/memory/seed-2\"}");
+                   last +
+                       ",\n    {\"name\": \"memory/seed-1\", \"setting\": \"memory\", \"seed\": 1, \"dir\": "
+                       "\"runs/memory/seed-1\"},\n    {\"name\": \"memory/seed-2\", \"setting\": \"memory\", "
+                       "\"seed\": 2, \"dir\": \"runs/memory/seed-2\"}");
   write_file(exp / "experiment.json", manifest);
   const std::vector<std::vector<std::pair<int, int>>> moves{{{0, 2}, {0, 6}}, {{0, 4}, {2, 2}}};
   for (int seed = 1; seed <= 2; ++seed) {
     const fs::path from = run_dir(exp, "selfplay", seed), to = run_dir(exp, "memory", seed);
     fs::create_directories(to);
     for (const char* f : {"log.jsonl", "timing.jsonl", "summary.json"}) fs::copy_file(from / f, to / f);
-    const auto cfg = run_msp("train --print-config --set env=acrobot --set setting=memory --set seed=" +
-                             std::to_string(seed) + " --set target_episodes=6 --set target_max_steps=20 --set batch_size=2");
+    const auto cfg =
+        run_msp("train --print-config --set env=acrobot --set setting=memory --set seed=" + std::to_string(seed) +
+                " --set target_episodes=6 --set target_max_steps=20 --set batch_size=2");
     ASSERT_EQ(cfg.code, 0) << cfg.err;
     write_file(to / "config.toml", cfg.out);
     std::string ex;
@@ -907,12 +910,14 @@ TEST(ReportCli, TheDataOfRecordComparesTheExplorationOfTwoLabels) {
   EXPECT_EQ(rows, 1);
   // The ratio is to the self-play label of the same preset: with the memory runs under `reference-code` and
   // no self-play label of that preset, there is none.
-  write_file(exp / "experiment.toml", slurp(exp / "experiment.toml") +
-                                          "\n[experiment.set.memory]\nsetting = \"memory\"\npreset = \"reference-code\"\n");
+  write_file(exp / "experiment.toml",
+             slurp(exp / "experiment.toml") +
+                 "\n[experiment.set.memory]\nsetting = \"memory\"\npreset = \"reference-code\"\n");
   for (int seed = 1; seed <= 2; ++seed) {
-    const auto cfg = run_msp("train --print-config --set env=acrobot --set setting=memory --set preset=reference-code "
-                             "--set seed=" + std::to_string(seed) +
-                             " --set target_episodes=6 --set target_max_steps=20 --set batch_size=2");
+    const auto cfg = run_msp(
+        "train --print-config --set env=acrobot --set setting=memory --set preset=reference-code "
+        "--set seed=" +
+        std::to_string(seed) + " --set target_episodes=6 --set target_max_steps=20 --set batch_size=2");
     ASSERT_EQ(cfg.code, 0) << cfg.err;
     write_file(run_dir(exp, "memory", seed) / "config.toml", cfg.out);
   }

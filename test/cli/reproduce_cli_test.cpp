@@ -285,7 +285,8 @@ TEST(ReproduceCli, ARegionOfATypedPageIsRenderedAndCheckedAlone) {
   msp_cli_test::write(root / "docs/results/templates/readme.md",
                       "Self-play at the first row: {{paper:mazebase.rows.selfplay[0] | .3f}}.\n");
   const std::string before = "# msp\n\nInstall with 2 commands.\n\n", after = "\nTyped, 3 lines.\n";
-  msp_cli_test::write(root / "README.md", before + "<!-- msp:results -->\nold words, 1.0\n<!-- /msp:results -->" + after);
+  msp_cli_test::write(root / "README.md",
+                      before + "<!-- msp:results -->\nold words, 1.0\n<!-- /msp:results -->" + after);
   msp_cli_test::write(root / "docs/results/manifest.toml",
                       "[[page]]\npage = \"README.md\"\ntemplate = \"docs/results/templates/readme.md\"\n"
                       "region = \"results\"\n[[page.data]]\nid = \"paper\"\nfile = \"reports/paper-numbers.json\"\n");
