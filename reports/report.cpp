@@ -304,21 +304,30 @@ using Pairs = std::vector<std::pair<std::string, std::string>>;
 
 /// The comparisons `pairs` selects among the labels of `values` that have
 /// values; `made` grows by the number of rows (comparisons) printed.
-std::string comparison_table(const LabelledValues& values, const Pairs& pairs, const BootstrapOptions& boot,
-                             const std::function<std::string(double)>& num, std::size_t& made) {
+/// Calls `f(b, b's values, a, a's values)` for each pair of `pairs` whose labels both have values in `values`.
+template <typename F>
+void for_each_pair(const LabelledValues& values, const Pairs& pairs, F&& f) {
   const auto find = [&](const std::string& label) -> const std::vector<double>* {
     for (const auto& [l, v] : values) {
       if (l == label && !v.empty()) return &v;
     }
     return nullptr;
   };
-  std::vector<std::vector<std::string>> rows;
   for (const auto& [b, a] : pairs) {
     const auto* vb = find(b);
     const auto* va = find(a);
-    if (vb == nullptr || va == nullptr) continue;
-    rows.push_back(comparison_row(compare(b, *vb, a, *va, boot), num));
+    if (vb != nullptr && va != nullptr) f(b, *vb, a, *va);
   }
+}
+
+std::string comparison_table(const LabelledValues& values, const Pairs& pairs, const BootstrapOptions& boot,
+                             const std::function<std::string(double)>& num, std::size_t& made) {
+  std::vector<std::vector<std::string>> rows;
+  for_each_pair(
+      values, pairs,
+      [&](const std::string& b, const std::vector<double>& vb, const std::string& a, const std::vector<double>& va) {
+        rows.push_back(comparison_row(compare(b, vb, a, va, boot), num));
+      });
   made += rows.size();
   if (rows.empty()) return "";
   return md_table(kComparisonHeader, "lrrrrrrr", rows);
@@ -2980,19 +2989,12 @@ nlohmann::json Reporter::comparisons_data() const {
 }
 
 nlohmann::json Reporter::labelled_comparisons(const std::string& where, const LabelledValues& values) const {
-  const auto find = [&](const std::string& label) -> const std::vector<double>* {
-    for (const auto& [l, v] : values) {
-      if (l == label && !v.empty()) return &v;
-    }
-    return nullptr;
-  };
   nlohmann::json out = nlohmann::json::array();
-  for (const auto& [b, a] : pairs_) {
-    const auto* vb = find(b);
-    const auto* va = find(a);
-    if (vb == nullptr || va == nullptr) continue;
-    out.push_back(comparison_json(where, std::nullopt, compare(b, *vb, a, *va, boot_), b, a, vb->size(), va->size()));
-  }
+  for_each_pair(
+      values, pairs_,
+      [&](const std::string& b, const std::vector<double>& vb, const std::string& a, const std::vector<double>& va) {
+        out.push_back(comparison_json(where, std::nullopt, compare(b, vb, a, va, boot_), b, a, vb.size(), va.size()));
+      });
   return out;
 }
 
