@@ -121,7 +121,8 @@ void add_experiment_command(CLI::App& app) {
   status->add_option("dir", sargs->dir, "Experiment folder")->required();
   status->add_flag("--quiet,-q", sargs->quiet, "Only the summary line and the exit code");
   status->footer(
-      "Per run: done / running / queued / failed / unstarted, target episodes logged, the exit code of its\n"
+      "Per run: done / running / queued / failed / unstarted, target episodes logged (a run stopped by its\n"
+      "environment-step budget says so), the exit code of its\n"
       "last process when known, its Slurm task, and the engine's state or the last line of its output.\n"
       "States come from the run folders and, for a Slurm experiment, from squeue where it is reachable.\n"
       "A local experiment's runs that its live `msp experiment` has yet to start are queued.\n"

@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <fmt/format.h>
+
 #include "experiments/disk.h"
 #include "experiments/error.h"
 #include "experiments/run_folder.h"
@@ -109,6 +111,11 @@ RunState folder_state(const Plan& plan, std::size_t i) {
   }
   if (finished) {
     s.kind = RunStateKind::Done;
+    // A run its environment-step budget stopped shows fewer target episodes than its total: say why.
+    const std::int64_t budget = plan.experiment.runs[i].config.env_step_budget;
+    if (const auto steps = summary_counter(dir, "env_steps"); budget > 0 && steps && *steps >= budget) {
+      s.detail = fmt::format("stopped by its environment-step budget: {} of {} env steps", *steps, budget);
+    }
   } else if (running) {
     s.kind = RunStateKind::Running;
   } else if (fs::exists(run_log_path(dir))) {

@@ -331,6 +331,10 @@ TEST(ExperimentCli, ARunStoppedByItsStepBudgetIsDone) {
   auto r = run_msp("experiment status " + q(exp));
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.err.find("budget (local): 2 runs: 2 done"), std::string::npos) << r.err;
+  // Its line says why it has fewer target episodes than its total.
+  EXPECT_NE(r.out.find("/100000"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("stopped by its environment-step budget: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" of 3000 env steps"), std::string::npos) << r.out;
   r = run_msp("experiment " + q(exp / "experiment.toml") + " --out " + q(exp));
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("(2 already done)"), std::string::npos) << r.err;
