@@ -9,7 +9,6 @@
 #include <cerrno>
 #include <cstdlib>
 #include <fstream>
-#include <random>
 #include <sstream>
 
 namespace msp_cli_test {
@@ -100,18 +99,6 @@ Result run_msp_argv(const std::vector<std::string>& args, const std::filesystem:
   r.out = slurp(out);
   r.err = slurp(err);
   return r;
-}
-
-ScratchDir::ScratchDir(const std::string& tag) {
-  std::random_device rd;
-  path_ = std::filesystem::temp_directory_path() /
-          ("msp_cli_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(rd()));
-  std::filesystem::create_directories(path_);
-}
-
-ScratchDir::~ScratchDir() {
-  std::error_code ec;
-  std::filesystem::remove_all(path_, ec);
 }
 
 std::filesystem::path source_dir() { return MSP_SOURCE_DIR; }

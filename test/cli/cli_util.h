@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "support/scratch_dir.h"
+
 namespace msp_cli_test {
 
 struct Result {
@@ -35,16 +37,8 @@ int spawn_msp(const std::vector<std::string>& args, const std::filesystem::path&
 /// Waits for the child `pid`: its exit code, or 128 + the signal that ended it.
 int wait_exit(int pid);
 
-/// A fresh scratch folder under the system temp directory, removed on destruction.
-class ScratchDir {
- public:
-  explicit ScratchDir(const std::string& tag);
-  ~ScratchDir();
-  const std::filesystem::path& path() const { return path_; }
-
- private:
-  std::filesystem::path path_;
-};
+/// A fresh scratch folder, removed on destruction (test/support/scratch_dir.h).
+using msp::test::ScratchDir;
 
 /// `p` in single quotes, for an argument string run_msp passes to the shell.
 inline std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }

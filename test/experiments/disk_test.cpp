@@ -2,34 +2,14 @@
 // of each environment and setting then write.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
-#include <random>
-
 #include "experiments/config_file.h"
 #include "experiments/disk.h"
 #include "experiments/run_folder.h"
+#include "support/scratch_dir.h"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-class Scratch {
- public:
-  Scratch() {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("msp_disk_" + std::to_string(::getpid()) + "_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
 
 selfplay::Config config_of(const std::vector<std::string>& sets) {
   selfplay::Config c;
@@ -49,7 +29,7 @@ TEST(Disk, TheEstimateIsWithinTwiceWhatRunsWrite) {
       {"env=mazebase-lightkey", "setting=memory", "target_episodes=3000", "batch_size=32"},
       {"env=mazebase-lightkey", "setting=memory", "target_episodes=3000", "batch_size=32", "log.format=jsonl"},
   };
-  Scratch d;
+  msp::test::ScratchDir d("disk");
   int n = 0;
   for (const auto& sets : cases) {
     const selfplay::Config c = config_of(sets);

@@ -7,7 +7,6 @@
 
 #include <cstdlib>
 #include <fstream>
-#include <random>
 #include <sstream>
 #include <string>
 
@@ -16,27 +15,11 @@
 #include "io/lock.h"
 #include "io/process.h"
 #include "io/zstd.h"
+#include "support/scratch_dir.h"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-class Scratch {
- public:
-  Scratch() {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("msp_io_" + std::to_string(::getpid()) + "_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -66,7 +49,7 @@ class FileSizeLimit {
 };
 
 TEST(IoFile, AtomicWriteReplacesWholeAndLeavesNoTemporary) {
-  Scratch d;
+  msp::test::ScratchDir d("io");
   const fs::path p = d.path() / "a.txt";
   io::write_text_atomically(p, "old\n");
   io::write_text_atomically(p, "new content\n");
@@ -77,7 +60,7 @@ TEST(IoFile, AtomicWriteReplacesWholeAndLeavesNoTemporary) {
 }
 
 TEST(IoFile, FailedAtomicWriteKeepsTheOldFileAndRemovesItsTemporary) {
-  Scratch d;
+  msp::test::ScratchDir d("io");
   const fs::path p = d.path() / "a.txt";
   io::write_text_atomically(p, "old\n");
   {
@@ -101,7 +84,7 @@ TEST(IoFile, FailedAtomicWriteKeepsTheOldFileAndRemovesItsTemporary) {
 }
 
 TEST(IoFile, AppendFileRollsBackAFailedAppendToTheLastRecord) {
-  Scratch d;
+  msp::test::ScratchDir d("io");
   const fs::path p = d.path() / "log";
   io::AppendFile f(p, 0);
   f.append(std::string("one\n"));
@@ -119,7 +102,7 @@ TEST(IoFile, AppendFileRollsBackAFailedAppendToTheLastRecord) {
 }
 
 TEST(IoFile, AppendFileNeverFollowsASymbolicLink) {
-  Scratch d;
+  msp::test::ScratchDir d("io");
   const fs::path target = d.path() / "target";
   std::ofstream(target) << "keep\n";
   fs::create_symlink(target, d.path() / "link");
@@ -128,7 +111,7 @@ TEST(IoFile, AppendFileNeverFollowsASymbolicLink) {
 }
 
 TEST(IoFile, TailsAndLastLines) {
-  Scratch d;
+  msp::test::ScratchDir d("io");
   const fs::path p = d.path() / "t";
   EXPECT_EQ(io::complete_lines_size(p), 0);
   EXPECT_EQ(io::last_line(p), "");
@@ -139,7 +122,7 @@ TEST(IoFile, TailsAndLastLines) {
 }
 
 TEST(IoLock, ASecondHolderIsRefusedUntilTheFirstLetsGo) {
-  Scratch d;
+  msp::test::ScratchDir d("io");
   const fs::path p = d.path() / ".lock";
   EXPECT_FALSE(io::is_locked(p));
   {
@@ -158,7 +141,7 @@ TEST(IoLock, ASecondHolderIsRefusedUntilTheFirstLetsGo) {
 TEST(IoProcess, RunsWithoutAShellCapturesOutputAndReportsHowItEnded) {
   const fs::path sh = io::find_on_path("sh");
   ASSERT_FALSE(sh.empty());
-  Scratch d;
+  msp::test::ScratchDir d("io");
   io::CommandOptions o;
   o.cwd = d.path();
   const auto r = io::run_command({sh.string(), "-c", "pwd; echo err >&2; exit 3"}, o);
@@ -205,7 +188,7 @@ TEST(IoZstd, ConcatenatedFramesDecodeToTheConcatenatedText) {
 }
 
 TEST(IoZstd, TheFileReaderHandsOutOnlyWholeVerifiedFrames) {
-  Scratch d;
+  msp::test::ScratchDir d("io");
   const std::string a = lines(1, 400), b = lines(400, 800);
   const std::string fa = io::zstd_frame(a, 3), fb = io::zstd_frame(b, 3);
   const fs::path p = d.path() / "log.jsonl.zst";
@@ -250,7 +233,7 @@ TEST(IoZstd, TheFileReaderHandsOutOnlyWholeVerifiedFrames) {
 }
 
 TEST(IoZstd, ASingleFrameMadeByTheZstdToolReads) {
-  Scratch d;
+  msp::test::ScratchDir d("io");
   const std::string text = lines(1, 3000);
   const fs::path plain = d.path() / "log.jsonl";
   std::ofstream(plain, std::ios::binary) << text;
