@@ -304,12 +304,13 @@ TEST(ControlConfigs, RunAtATinyBudgetWithTheirSettings) {
 }
 
 // The Light Key -small labels play the original README's map; the two
-// memory-question files run exactly control-mountaincar's and
-// control-lightkey's runs of their shared labels (those runs can be copied in).
+// memory-question files and the threshold sweep run exactly
+// control-mountaincar's and control-lightkey's runs of their shared labels
+// (those runs can be copied in).
 TEST(ControlConfigs, SmallLightKeyAndTheMemoryFilesResolveAsTheirCommentsSay) {
   ScratchDir d("control-extra");
-  for (const std::string name :
-       {"control-lightkey", "control-lightkey-small", "control-mountaincar", "control-mountaincar-memory"}) {
+  for (const std::string name : {"control-lightkey", "control-lightkey-small", "control-mountaincar",
+                                 "control-mountaincar-memory", "control-mountaincar-threshold"}) {
     std::string text = slurp(msp_cli_test::source_dir() / "configs" / (name + ".toml"));
     ASSERT_FALSE(text.empty()) << name;
     replace_line(text, "target_episodes", "2");
@@ -320,7 +321,11 @@ TEST(ControlConfigs, SmallLightKeyAndTheMemoryFilesResolveAsTheirCommentsSay) {
         : name == "control-lightkey-small"
             ? " --only no-selfplay-small --only selfplay-reverse-small --only memory-repeat-small"
               " --only memory-learned-repeat-small"
-            : " --only selfplay-repeat-tight --only memory-repeat-tight --only memory-learned-repeat-tight";
+        : name == "control-mountaincar-threshold" ? " --only no-selfplay --only selfplay-repeat-tight"
+        : name == "control-mountaincar-memory"
+            ? " --only selfplay-repeat-tight --only memory-repeat-tight --only memory-learned-repeat-tight"
+            : " --only no-selfplay --only selfplay-repeat-tight --only memory-repeat-tight"
+              " --only memory-learned-repeat-tight";
     const auto r = run_msp("experiment -q -j 2 " + q(f) + " --out " + q(d.path() / name) + only);
     ASSERT_EQ(r.code, 0) << name << ": " << r.err;
     const auto rep = run_msp("report -q --no-figures --resamples 200 " + q(d.path() / name));
@@ -364,6 +369,17 @@ TEST(ControlConfigs, SmallLightKeyAndTheMemoryFilesResolveAsTheirCommentsSay) {
     EXPECT_EQ(a, b) << label;
     EXPECT_EQ(msp_cli_test::log_text(d.path() / "control-mountaincar" / "runs" / label / "seed-1"),
               msp_cli_test::log_text(d.path() / "control-mountaincar-memory" / "runs" / label / "seed-1"))
+        << label;
+  }
+  // The sweep's 0.02 label is control-mountaincar's tight test, and both share the baseline.
+  for (const std::string label : {"no-selfplay", "selfplay-repeat-tight"}) {
+    const auto a = config_values(slurp(d.path() / "control-mountaincar" / "runs" / label / "seed-1" / "config.toml"));
+    const auto b =
+        config_values(slurp(d.path() / "control-mountaincar-threshold" / "runs" / label / "seed-1" / "config.toml"));
+    ASSERT_FALSE(a.empty()) << label;
+    EXPECT_EQ(a, b) << label;
+    EXPECT_EQ(msp_cli_test::log_text(d.path() / "control-mountaincar" / "runs" / label / "seed-1"),
+              msp_cli_test::log_text(d.path() / "control-mountaincar-threshold" / "runs" / label / "seed-1"))
         << label;
   }
 }
