@@ -275,6 +275,21 @@ Evaluated evaluate(const std::string& expr, const RenderData& data) {
       if (step == "len") v = static_cast<double>(f.items.size());
       out.number = v;
       f.list = false;
+    } else if (step == "holm") {
+      // Holm's step-down adjustment of a family of p-values, in the list's order: the k-th smallest
+      // becomes the largest of (n - j + 1) p_(j) over j <= k, capped at 1. A p survives Holm's
+      // correction at level alpha when its adjusted value is below alpha.
+      need_list();
+      std::vector<std::size_t> order(list.size());
+      for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return list[a] < list[b]; });
+      std::vector<double> adjusted(list.size());
+      double running = 0.0;
+      for (std::size_t k = 0; k < order.size(); ++k) {
+        running = std::max(running, static_cast<double>(order.size() - k) * list[order[k]]);
+        adjusted[order[k]] = std::min(1.0, running);
+      }
+      list = std::move(adjusted);
     } else if (step == "x100" || step == "div1e6" || step == "div1e3" || step == "neg" || step == "abs" ||
                step == "round") {
       need_number();

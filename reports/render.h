@@ -17,7 +17,10 @@
 /// no element has is an error). A condition is `key=text`, `key!=text`, or
 /// a number compared with `<`, `<=`, `>`, `>=`
 /// (`runs[*label=selfplay,last_window_mean>=-100] | len`). STEPs reduce a
-/// list (`min`, `max`, `sum`, `mean`, `len`), transform a number (`x100`,
+/// list (`min`, `max`, `sum`, `mean`, `len`), adjust a list of p-values for
+/// multiple comparisons (`holm`: Holm's step-down adjustment, in the list's
+/// order; `comparisons[*where=exploration].p_welch | holm | min < 0.05` says
+/// whether the family's smallest p survives), transform a number (`x100`,
 /// `div1e6`, `div1e3`, `neg`, `abs`, `round`: to the nearest whole number, halves away from zero), and the last formats
 /// it: `.3f` (fixed), `+.3f` (with its sign), `int`, `count` (thousands separators: 213,264,150), `+int` and `+count`
 /// (with the sign of a positive value), `.2e`, `p` (a p-value: three decimals, "<0.001" below them)... A value that is

@@ -23,6 +23,8 @@ RenderData sample_data() {
              {"name": "a/seed-2", "seed": 2, "wall_s": 527.5, "finished": false}],
     "comparisons": [{"where": "final", "a": "x", "b": "y", "diff": 0.0772, "p": 0.0031},
                     {"where": "checkpoint", "checkpoint": 100000, "a": "x", "b": "y", "diff": -0.5}],
+    "family": [{"p": 0.01}, {"p": 0.04}, {"p": 0.03}, {"p": 0.005}],
+    "pair": [{"p": 0.6}, {"p": 0.7}],
     "missing": null,
     "gamma-0.99": {"final": 0.25},
     "name": "control"
@@ -53,6 +55,20 @@ TEST(Render, FormatsNumbersAsTheirStepsSay) {
   EXPECT_EQ(render("{{d:'gamma-0.99'.final | .2f}} {{d:labels.'no-selfplay'.solved.of}}"), "0.25 10");
   EXPECT_THROW(render("{{d:'gamma-0.99.final}}"), RenderError);  // no closing quote
   EXPECT_THROW(render("{{d:'gamma-0.99'x}}"), RenderError);      // the key must end there
+}
+
+// Holm's step-down adjustment, as statsmodels' multipletests(method="holm") gives it:
+// [0.01, 0.04, 0.03, 0.005] -> [0.03, 0.06, 0.06, 0.02]; [0.6, 0.7] -> [1, 1].
+TEST(Render, HolmAdjustsAFamilyOfPValuesInItsOrder) {
+  EXPECT_EQ(render("{{d:family[*].p | holm | min | .3f}} {{d:family[*].p | holm | max | .3f}} "
+                   "{{d:family[*].p | holm | sum | .3f}} {{d:family[*].p | holm | len}}"),
+            "0.020 0.060 0.170 4");
+  EXPECT_EQ(render("{{d:pair[*].p | holm | min | .3f}} {{d:pair[*].p | holm | max | .3f}}"), "1.000 1.000");
+  // The smallest survives at 0.05 (0.005 x 4 = 0.02); not every one does.
+  EXPECT_EQ(render("{{#if d:family[*].p | holm | min < 0.05}}survives{{else}}not{{/if}}, "
+                   "{{#if d:family[*].p | holm | max < 0.05}}all{{else}}not all{{/if}}"),
+            "survives, not all");
+  EXPECT_THROW(render("{{d:comparisons[0].p | holm | .3f}}"), RenderError);  // one number is no family
 }
 
 TEST(Render, ListsAreReducedBeforeTheyAreFormatted) {
