@@ -69,7 +69,8 @@ TEST(ReproduceCli, CheckPassesOnEveryCommittedPage) {
   EXPECT_NE(r.err.find("paper-acrobot.md: every number is its data's"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("README.md: every number is its data's"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("ablation.md: every number is its data's"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("paper-claims.md: typed by hand"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("paper-claims.md: every number is its data's"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("positive-controls.md: typed by hand"), std::string::npos) << r.err;
 }
 
 TEST(ReproduceCli, CheckNamesTheFirstNumberThatDiffers) {
@@ -118,6 +119,11 @@ TEST(ReproduceCli, PlanListsEveryPageWithItsCost) {
                            "positive-controls.md", "README.md"}) {
     EXPECT_NE(r.out.find(page), std::string::npos) << page << "\n" << r.out;
   }
+  // A data set that names its labels is costed for those labels' runs only.
+  EXPECT_NE(
+      r.out.find("configs/control-lightkey.toml (30 runs, labels no-selfplay, selfplay-repeat, selfplay-reverse)"),
+      std::string::npos)
+      << r.out;
   EXPECT_NE(run_msp("reproduce --plan --check").code, 0);
   EXPECT_EQ(run_msp("reproduce no-such-page.md --plan --root " + q(root) + " --manifest " +
                     q(root / "docs/results/manifest.toml"))
