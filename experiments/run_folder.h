@@ -75,8 +75,6 @@ struct RunOptions {
   /// a duplicated Slurm task then finds the run finished, or resumes it if
   /// the holder died) or refuse at once with ConfigFileError (false).
   bool wait_for_lock = false;
-  /// Keep this many newest checkpoints (older ones are deleted).
-  int keep_checkpoints = 2;
   /// Checkpoint every this many Bob updates when the config says 0.
   int default_checkpoint_every = 50;
 };
@@ -91,7 +89,7 @@ enum class RunStatus { Finished, AlreadyFinished };
 /// byte-identical to an uninterrupted run's. A log shorter than that (or
 /// missing) is never extended: DamagedRunError (exit 2). Temporaries of
 /// interrupted writes are removed on start, and checkpoints beyond
-/// `keep_checkpoints` are pruned across sessions. A folder whose config.toml
+/// the config's `checkpoint.keep` are pruned across sessions. A folder whose config.toml
 /// differs from `config` is refused. Throws selfplay::NonFiniteError (exit
 /// 3; also when a checkpoint would hold a non-finite parameter, which is then
 /// not written), ConfigFileError / selfplay::ConfigError (exit 2), IoError
