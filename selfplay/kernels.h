@@ -343,6 +343,24 @@ int sample_softmax(const T* logits, int n, std::mt19937_64& rng) {
   return n - 1;
 }
 
+namespace detail {
+
+// The LSTM cell's gate nonlinearities (i, f, g, o) on the 4H gate sums, in place on h and c.
+template <typename T>
+void lstm_apply_gates(const T* gates, Eigen::Index H, T* h, T* c) {
+  auto sig = [](T v) { return T(1) / (T(1) + std::exp(-v)); };
+  for (Eigen::Index k = 0; k < H; ++k) {
+    const T i = sig(gates[k]);
+    const T f = sig(gates[H + k]);
+    const T g = std::tanh(gates[2 * H + k]);
+    const T o = sig(gates[3 * H + k]);
+    c[k] = f * c[k] + i * g;
+    h[k] = o * std::tanh(c[k]);
+  }
+}
+
+}  // namespace detail
+
 /// One LSTMCell step in PyTorch's layout (gates i, f, g, o), in place on h
 /// and c, from the weights transposed: `W_ih_t` [in x 4H] and `W_hh_t`
 /// [H x 4H] are W_ih [4H x in] and W_hh [4H x H] transposed (each input's
@@ -355,15 +373,30 @@ void lstm_step(const Matrix<T>& W_ih_t, const Matrix<T>& W_hh_t, const Matrix<T>
                const T* x, T* h, T* c, T* gates) {
   const Eigen::Index H = W_hh_t.rows(), in = W_ih_t.rows();
   detail::dense_transposed<T>(b_ih.data(), b_hh.data(), W_ih_t.data(), x, in, W_hh_t.data(), h, H, 4 * H, gates);
-  auto sig = [](T v) { return T(1) / (T(1) + std::exp(-v)); };
-  for (Eigen::Index k = 0; k < H; ++k) {
-    const T i = sig(gates[k]);
-    const T f = sig(gates[H + k]);
-    const T g = std::tanh(gates[2 * H + k]);
-    const T o = sig(gates[3 * H + k]);
-    c[k] = f * c[k] + i * g;
-    h[k] = o * std::tanh(c[k]);
-  }
+  detail::lstm_apply_gates(gates, H, h, c);
+}
+
+/// lstm_step in two parts, for inputs whose first part is reused: the gate
+/// rows' sums up to and including W_ih x, b_ih[r] + b_hh[r] + W_ih x in
+/// input order (`input_gates`, 4H entries), and the step that continues those
+/// sums with W_hh h and applies the gates. Each gate row adds the same terms
+/// in the same order as lstm_step's one sum, so the two parts give its h and
+/// c bit for bit (Note [the window's input gates], selfplay/memory.cpp).
+template <typename T>
+void lstm_input_gates(const Matrix<T>& W_ih_t, const Matrix<T>& b_ih, const Matrix<T>& b_hh, const T* x,
+                      T* input_gates) {
+  const Eigen::Index in = W_ih_t.rows(), G = W_ih_t.cols();
+  detail::dense_transposed<T>(b_ih.data(), b_hh.data(), W_ih_t.data(), x, in, nullptr, nullptr, 0, G, input_gates);
+}
+
+/// The rest of lstm_step from `input_gates` (lstm_input_gates' sums), in
+/// place on h and c. `gates` is scratch of 4H entries; `input_gates` must not
+/// overlap h, c or `gates`.
+template <typename T>
+void lstm_step_from_input_gates(const Matrix<T>& W_hh_t, const T* input_gates, T* h, T* c, T* gates) {
+  const Eigen::Index H = W_hh_t.rows();
+  detail::dense_transposed<T>(input_gates, nullptr, W_hh_t.data(), h, H, nullptr, nullptr, 0, 4 * H, gates);
+  detail::lstm_apply_gates(gates, H, h, c);
 }
 
 }  // namespace selfplay::kernels

@@ -180,6 +180,39 @@ void EpisodicMemory<T>::window_summary(const T* enc, int n, T* out) {
   for (std::size_t f = 0; f < F; ++f) out[f] /= static_cast<T>(n);
 }
 
+// Note [the window's input gates]
+// An LSTM step's gate row r is one running sum, b_ih[r] + b_hh[r], then
+// W_ih x in input order, then W_hh h (kernels::lstm_step). Its first part
+// depends on the encoding x and the weights only, so an encoding's "input
+// gates" can be kept for as long as the weights are: every window that holds
+// the episode reuses them, and each of the window's W LSTM steps adds only
+// W_hh h to its entry's sums. Kept as floats, continued with the same
+// additions in the same order, the sums are lstm_step's bit for bit
+// (kernels test; the trainer's logs with memory.grad = window are unchanged),
+// and the rollout's window summary costs one input product per episode
+// instead of W.
+
+template <typename T>
+void EpisodicMemory<T>::input_gates(const T* encoding, T* gates_in) const {
+  if (kind_ != MemoryKind::Lstm) throw Error("EpisodicMemory::input_gates: only the lstm memory has gates");
+  kernels::lstm_input_gates(w_ih_t_, *b_ih_, *b_hh_, encoding, gates_in);
+}
+
+template <typename T>
+void EpisodicMemory<T>::window_summary_from_input_gates(const T* const* gates_in, int n, T* out) {
+  if (kind_ != MemoryKind::Lstm) {
+    throw Error("EpisodicMemory::window_summary_from_input_gates: only the lstm memory has gates");
+  }
+  if (n < 0 || n > window_) {
+    throw Error("EpisodicMemory::window_summary_from_input_gates: n = " + std::to_string(n) + " is outside [0, " +
+                std::to_string(window_) + "]");
+  }
+  std::fill(out, out + features_, T(0));
+  std::fill(scratch_c_.begin(), scratch_c_.end(), T(0));
+  for (int j = 0; j < n; ++j)
+    kernels::lstm_step_from_input_gates(w_hh_t_, gates_in[j], out, scratch_c_.data(), gates_.data());
+}
+
 template <typename T>
 typename EpisodicMemory<T>::Tensor EpisodicMemory<T>::window_summaries(const Tensor& encodings, int preceding,
                                                                        int episodes) const {

@@ -90,6 +90,15 @@ class EpisodicMemory : public nn::BasicModule<T> {
   /// state after stepping a zero-state LSTM once per encoding; last / last-k,
   /// the mean of the encodings (zeros when n = 0). No allocation.
   void window_summary(const T* encodings, int n, T* out);
+  /// lstm only: the part of an LSTM step that depends on the encoding alone
+  /// (4F values into `input_gates`), which window_summary_from_input_gates
+  /// continues. An encoding's input gates hold while the weights do, so a
+  /// caller that keeps them per window slot computes each once instead of W
+  /// times (Note [the window's input gates] in memory.cpp). No allocation.
+  void input_gates(const T* encoding, T* input_gates) const;
+  /// lstm only: window_summary from the `n` encodings' input gates (pointers,
+  /// oldest first), bit for bit. No allocation.
+  void window_summary_from_input_gates(const T* const* input_gates, int n, T* out);
   /// The window summaries of E consecutive episodes [E x F], on the tape.
   /// `encodings` [(P + E - 1) x F] or more rows holds the P <= window()
   /// episodes before the first one, then the E - 1 episodes after it (any

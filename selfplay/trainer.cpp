@@ -307,6 +307,10 @@ void Trainer::allocate_rollout_state(const envs::EnvInfo& info) {
     window_enc_.assign(WF, 0.0f);
     window_linear_.assign(WF, 0.0f);
     window_summary_.assign(static_cast<std::size_t>(config_.features), 0.0f);
+    if (memory_->kind() == MemoryKind::Lstm) {
+      window_gates_.assign(WF * 4, 0.0f);
+      window_gate_rows_.assign(static_cast<std::size_t>(W), nullptr);
+    }
   }
   if (config_.memory_write_after_update) {
     pending_s0_ = target_env_->make_observation();
@@ -330,12 +334,24 @@ void Trainer::window_begin_batch() {
 void Trainer::window_before_episode() {
   const int W = memory_->window();
   const auto F = static_cast<std::size_t>(config_.features);
+  const bool gates = !window_gates_.empty();
   if (!window_enc_fresh_) {
     for (int slot = 0; slot < W; ++slot) {
       if (slot >= window_.count() && window_.count() < W) continue;  // never written
       alice_->encode(window_.at(slot, 0), window_.at(slot, 1), window_enc_.data() + slot * F);
+      if (gates)
+        memory_->input_gates(window_enc_.data() + slot * F,
+                             window_gates_.data() + static_cast<std::size_t>(slot) * 4 * F);
     }
     window_enc_fresh_ = true;
+  }
+  if (gates) {
+    for (int i = 0; i < window_.count(); ++i) {
+      window_gate_rows_[static_cast<std::size_t>(i)] =
+          window_gates_.data() + static_cast<std::size_t>(window_.slot_of(i)) * 4 * F;
+    }
+    memory_->window_summary_from_input_gates(window_gate_rows_.data(), window_.count(), window_summary_.data());
+    return;
   }
   for (int i = 0; i < window_.count(); ++i) {
     const int slot = window_.slot_of(i);
@@ -349,6 +365,7 @@ void Trainer::window_after_episode() {
   const auto F = static_cast<std::size_t>(config_.features);
   const auto slot = static_cast<std::size_t>(window_.push(s0_, sT_));
   alice_->encode(s0_, sT_, window_enc_.data() + slot * F);
+  if (!window_gates_.empty()) memory_->input_gates(window_enc_.data() + slot * F, window_gates_.data() + slot * 4 * F);
   encode_buf_.add_step(s0_, &sT_, 0);
 }
 

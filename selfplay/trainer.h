@@ -167,6 +167,11 @@ class Trainer {
   // self-play episode.
   TupleWindow window_;
   std::vector<float> window_enc_, window_linear_, window_summary_;
+  // lstm: each slot's input gates [W x 4F] under the current weights (valid
+  // with its encoding), and the window's rows of them, oldest first (Note
+  // [the window's input gates], memory.cpp).
+  std::vector<float> window_gates_;
+  std::vector<const float*> window_gate_rows_;
   bool window_enc_fresh_ = false;
   int window_preceding_ = 0;
   // memory.write_after_update: the last self-play episode's (s0, sT), not

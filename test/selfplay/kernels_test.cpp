@@ -220,15 +220,22 @@ void check_lstm_step_bits() {
       const KMat<T> b_ih = kernels_test_random<T>(rng, 1, 4 * H), b_hh = kernels_test_random<T>(rng, 1, 4 * H);
       const KMat<T> w_ih_t = w_ih.transpose(), w_hh_t = w_hh.transpose();
       KMat<T> h1 = kernels_test_random<T>(rng, 1, H), c1 = kernels_test_random<T>(rng, 1, H, 3.0);
-      KMat<T> h2 = h1, c2 = c1;
+      KMat<T> h2 = h1, c2 = c1, h3 = h1, c3 = c1;
       std::vector<T> g1(static_cast<std::size_t>(4 * H)), g2(static_cast<std::size_t>(4 * H));
+      std::vector<T> g3(static_cast<std::size_t>(4 * H)), input_gates(static_cast<std::size_t>(4 * H));
       for (int step = 0; step < 5; ++step) {
         const KMat<T> x = kernels_test_random<T>(rng, 1, in, 2.0);
         reference_lstm_step<T>(w_ih, w_hh, b_ih, b_hh, x.data(), h1.data(), c1.data(), g1.data());
         kernels::lstm_step<T>(w_ih_t, w_hh_t, b_ih, b_hh, x.data(), h2.data(), c2.data(), g2.data());
+        // The same step in two parts (Note [the window's input gates]).
+        kernels::lstm_input_gates<T>(w_ih_t, b_ih, b_hh, x.data(), input_gates.data());
+        kernels::lstm_step_from_input_gates<T>(w_hh_t, input_gates.data(), h3.data(), c3.data(), g3.data());
         ASSERT_TRUE(kernels_test_same_bits(g1.data(), g2.data(), 4 * H)) << "H = " << H << ", in = " << in;
         ASSERT_TRUE(kernels_test_same_bits(h1.data(), h2.data(), H)) << "H = " << H << ", in = " << in;
         ASSERT_TRUE(kernels_test_same_bits(c1.data(), c2.data(), H)) << "H = " << H << ", in = " << in;
+        ASSERT_TRUE(kernels_test_same_bits(g1.data(), g3.data(), 4 * H)) << "H = " << H << ", in = " << in;
+        ASSERT_TRUE(kernels_test_same_bits(h1.data(), h3.data(), H)) << "H = " << H << ", in = " << in;
+        ASSERT_TRUE(kernels_test_same_bits(c1.data(), c3.data(), H)) << "H = " << H << ", in = " << in;
       }
     }
   }
@@ -263,6 +270,33 @@ TEST(RolloutKernels, MemoryReadsItsTransposedWeightsAfterRefresh) {
                               gates.data());
   }
   EXPECT_EQ(after, h);
+}
+
+// The window summary from kept input gates is window_summary's, bit for bit,
+// for every window length, the gate rows passed in any memory order.
+TEST(RolloutKernels, WindowSummaryFromInputGatesIsWindowSummary) {
+  const int F = 50, W = 10;
+  std::mt19937_64 rng(59);
+  selfplay::EpisodicMemory<float> memory(selfplay::MemoryKind::Lstm, F, 1, rng, W);
+  const KMat<float> enc = kernels_test_random<float>(rng, W, F, 2.0);
+  // Kept in reverse slot order, read oldest first through the pointers.
+  std::vector<float> kept(static_cast<std::size_t>(W) * 4 * F);
+  std::vector<const float*> rows(W);
+  for (int j = 0; j < W; ++j) {
+    float* slot = kept.data() + static_cast<std::size_t>(W - 1 - j) * 4 * F;
+    memory.input_gates(enc.data() + j * F, slot);
+    rows[static_cast<std::size_t>(j)] = slot;
+  }
+  for (int n = 0; n <= W; ++n) {
+    std::vector<float> want(F), got(F, 1.0f);
+    memory.window_summary(enc.data(), n, want.data());
+    memory.window_summary_from_input_gates(rows.data(), n, got.data());
+    ASSERT_TRUE(kernels_test_same_bits(want.data(), got.data(), F)) << "n = " << n;
+  }
+  std::vector<float> out(F);
+  EXPECT_THROW(memory.window_summary_from_input_gates(rows.data(), W + 1, out.data()), selfplay::Error);
+  selfplay::EpisodicMemory<float> last(selfplay::MemoryKind::Last, F, 1, rng, 1);
+  EXPECT_THROW(last.input_gates(enc.data(), kept.data()), selfplay::Error);
 }
 
 // kernels::linear_transposed (cut 6) against kernels::linear, the row loop,
