@@ -1,5 +1,6 @@
 #include "reports/power.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -88,6 +89,30 @@ Interval wilson_interval(std::int64_t successes, std::int64_t n, double confiden
   r.lo = successes == 0 ? 0.0 : std::max(0.0, centre - half);
   r.hi = successes == n ? 1.0 : std::min(1.0, centre + half);
   return r;
+}
+
+double fisher_exact_two_sided(std::int64_t successes_a, std::int64_t n_a, std::int64_t successes_b, std::int64_t n_b) {
+  if (n_a < 1 || n_b < 1) throw AnalysisError("fisher_exact_two_sided: n_a and n_b must be >= 1");
+  if (successes_a < 0 || successes_a > n_a || successes_b < 0 || successes_b > n_b) {
+    throw AnalysisError("fisher_exact_two_sided: successes must be in [0, n], got " + std::to_string(successes_a) +
+                        " of " + std::to_string(n_a) + " and " + std::to_string(successes_b) + " of " +
+                        std::to_string(n_b));
+  }
+  const auto lchoose = [](std::int64_t n, std::int64_t k) {
+    return std::lgamma(static_cast<double>(n) + 1.0) - std::lgamma(static_cast<double>(k) + 1.0) -
+           std::lgamma(static_cast<double>(n - k) + 1.0);
+  };
+  // The tables with the observed margins: x successes in row a, K - x in row b.
+  const std::int64_t K = successes_a + successes_b, N = n_a + n_b;
+  const double denom = lchoose(N, K);
+  const auto log_p = [&](std::int64_t x) { return lchoose(n_a, x) + lchoose(n_b, K - x) - denom; };
+  const double observed = log_p(successes_a) + std::log1p(1e-7);
+  double p = 0.0;
+  for (std::int64_t x = std::max<std::int64_t>(0, K - n_b); x <= std::min(n_a, K); ++x) {
+    const double lp = log_p(x);
+    if (lp <= observed) p += std::exp(lp);
+  }
+  return std::min(1.0, p);
 }
 
 double minimum_detectable_difference(double sa, std::int64_t na, double sb, std::int64_t nb,

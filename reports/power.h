@@ -43,6 +43,15 @@ OneSampleTResult one_sample_t_test(std::span<const double> x, double mu);
 /// outside [0, n] or confidence not in (0, 1).
 Interval wilson_interval(std::int64_t successes, std::int64_t n, double confidence = 0.95);
 
+/// Fisher's exact test of two proportions, `successes_a` of `n_a` against
+/// `successes_b` of `n_b` (the 2x2 table's rows), two-sided as scipy's
+/// `fisher_exact` defines it: the summed probability, under the
+/// hypergeometric distribution of the table's margins, of every table no
+/// more likely than the one observed (with scipy's relative tolerance of
+/// 1e-7 for ties). 10 of 10 against 0 of 10 gives 2 / C(20, 10) =
+/// 1.0825e-05. AnalysisError if a count is outside [0, n] or n < 1.
+double fisher_exact_two_sided(std::int64_t successes_a, std::int64_t n_a, std::int64_t successes_b, std::int64_t n_b);
+
 /// Options of the minimum-detectable-effect formulas (chained setters).
 class PowerOptions {
  public:

@@ -2994,6 +2994,15 @@ nlohmann::json Reporter::labelled_comparisons(const std::string& where, const La
       values, pairs_,
       [&](const std::string& b, const std::vector<double>& vb, const std::string& a, const std::vector<double>& va) {
         out.push_back(comparison_json(where, std::nullopt, compare(b, vb, a, va, boot_), b, a, vb.size(), va.size()));
+        // The solved fraction's exact test: the permutation p cannot go below its resolution
+        // (p_permutation_min), where 10 of 10 against 0 of 10 has p = 2 / C(20, 10).
+        if (where == "solved" && !va.empty() && !vb.empty()) {
+          const auto ones = [](const std::vector<double>& v) {
+            return static_cast<std::int64_t>(std::count(v.begin(), v.end(), 1.0));
+          };
+          out.back()["p_fisher"] = fisher_exact_two_sided(ones(va), static_cast<std::int64_t>(va.size()), ones(vb),
+                                                          static_cast<std::int64_t>(vb.size()));
+        }
       });
   return out;
 }

@@ -454,6 +454,8 @@ TEST(ReportCli, PaperTablesDifferencesSolveRatesAndCurriculum) {
     EXPECT_EQ(c["b"], "no-selfplay");
     EXPECT_NEAR(c["diff"].get<double>(), c["a"] == "selfplay" ? 1.0 / 3 : 2.0 / 3, 1e-12) << c.dump();
     EXPECT_TRUE(c["mde"].is_number()) << c.dump();
+    // Fisher's exact test of the counts: 2 of 3 against 1 of 3 gives 1, 3 of 3 against 1 of 3 gives 0.4.
+    EXPECT_NEAR(c["p_fisher"].get<double>(), c["a"] == "selfplay" ? 1.0 : 0.4, 1e-12) << c.dump();
   }
   EXPECT_EQ(solved_rows, 2);
   EXPECT_EQ(exploration_rows, 0);  // no run of this experiment has exploration data

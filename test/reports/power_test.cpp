@@ -72,6 +72,26 @@ TEST(Power, WilsonIntervalByHand) {
   EXPECT_THROW(sp::wilson_interval(1, 2, 1.0), sp::AnalysisError);
 }
 
+// Against scipy.stats.fisher_exact's two-sided p (and 2 / C(20, 10) by hand),
+// computed with exact fractions under scipy's rule.
+TEST(Power, FisherExactTestMatchesScipy) {
+  struct Case {
+    std::int64_t a, na, b, nb;
+    double p;
+  };
+  for (const Case& c :
+       {Case{10, 10, 0, 10, 1.082508822446903e-05}, Case{0, 10, 10, 10, 1.082508822446903e-05},
+        Case{2, 10, 0, 10, 0.47368421052631576}, Case{13, 20, 13, 20, 1.0}, Case{15, 20, 13, 20, 0.7310941471119446},
+        Case{18, 20, 15, 20, 0.4074844074844075}, Case{1, 3, 0, 3, 1.0}, Case{3, 3, 0, 3, 0.1}, Case{0, 5, 0, 5, 1.0},
+        Case{7, 12, 2, 9, 0.1842343415098833}}) {
+    EXPECT_NEAR(reports::fisher_exact_two_sided(c.a, c.na, c.b, c.nb), c.p, 1e-12 * std::max(1.0, c.p) + 1e-15)
+        << c.a << "/" << c.na << " vs " << c.b << "/" << c.nb;
+  }
+  EXPECT_NEAR(reports::fisher_exact_two_sided(10, 10, 0, 10), 2.0 / 184756.0, 1e-15);
+  EXPECT_THROW(reports::fisher_exact_two_sided(11, 10, 0, 10), reports::AnalysisError);
+  EXPECT_THROW(reports::fisher_exact_two_sided(0, 0, 0, 10), reports::AnalysisError);
+}
+
 TEST(Power, MinimumDetectableEffectFormula) {
   // sa = 1, na = 20, sb = 2, nb = 10: Welch df = 11.3069387755102, and mpmath
   // (t_{.975,df} + t_{.8,df}) * sqrt(1/20 + 4/10) = 2.05827423789501576.
