@@ -361,27 +361,21 @@ TEST(ControlConfigs, SmallLightKeyAndTheMemoryFilesResolveAsTheirCommentsSay) {
     EXPECT_EQ(k.at("alice.optim.kind"), "rmsprop") << label;
     EXPECT_EQ(k.at("schedule.mixed_target_prob"), "0.2") << label;
   }
-  for (const std::string label : {"selfplay-repeat-tight", "memory-repeat-tight", "memory-learned-repeat-tight"}) {
-    const auto a = config_values(slurp(d.path() / "control-mountaincar" / "runs" / label / "seed-1" / "config.toml"));
-    const auto b =
-        config_values(slurp(d.path() / "control-mountaincar-memory" / "runs" / label / "seed-1" / "config.toml"));
+  // Run `label` of control-mountaincar and of the file `other`: the same configuration, the same log.
+  const auto same_run = [&](const std::string& other, const std::string& label) {
+    const fs::path mine = d.path() / "control-mountaincar" / "runs" / label / "seed-1";
+    const fs::path theirs = d.path() / other / "runs" / label / "seed-1";
+    const auto a = config_values(slurp(mine / "config.toml"));
     ASSERT_FALSE(a.empty()) << label;
-    EXPECT_EQ(a, b) << label;
-    EXPECT_EQ(msp_cli_test::log_text(d.path() / "control-mountaincar" / "runs" / label / "seed-1"),
-              msp_cli_test::log_text(d.path() / "control-mountaincar-memory" / "runs" / label / "seed-1"))
-        << label;
+    EXPECT_EQ(a, config_values(slurp(theirs / "config.toml"))) << other << " " << label;
+    EXPECT_EQ(msp_cli_test::log_text(mine), msp_cli_test::log_text(theirs)) << other << " " << label;
+  };
+  for (const std::string label : {"selfplay-repeat-tight", "memory-repeat-tight", "memory-learned-repeat-tight"}) {
+    same_run("control-mountaincar-memory", label);
   }
   // The sweep's 0.02 label is control-mountaincar's tight test, and both share the baseline.
-  for (const std::string label : {"no-selfplay", "selfplay-repeat-tight"}) {
-    const auto a = config_values(slurp(d.path() / "control-mountaincar" / "runs" / label / "seed-1" / "config.toml"));
-    const auto b =
-        config_values(slurp(d.path() / "control-mountaincar-threshold" / "runs" / label / "seed-1" / "config.toml"));
-    ASSERT_FALSE(a.empty()) << label;
-    EXPECT_EQ(a, b) << label;
-    EXPECT_EQ(msp_cli_test::log_text(d.path() / "control-mountaincar" / "runs" / label / "seed-1"),
-              msp_cli_test::log_text(d.path() / "control-mountaincar-threshold" / "runs" / label / "seed-1"))
-        << label;
-  }
+  for (const std::string label : {"no-selfplay", "selfplay-repeat-tight"})
+    same_run("control-mountaincar-threshold", label);
 }
 
 TEST(ControlConfigs, EnvListShowsTheNewOptions) {
