@@ -247,6 +247,10 @@ Evaluated evaluate(const std::string& expr, const RenderData& data) {
     if (parts.size() < 2 || parts[1] != "len") {
       for (const json& v : f.items) list.push_back(number_of(v, ref));
     }
+  } else if (f.items.front().is_object() && parts.size() == 2 && render_trim(parts[1]) == "len") {
+    // An object counted: its keys (`labels | len`, the labels of a report).
+    out.number = static_cast<double>(f.items.front().size());
+    return out;
   } else if (f.items.front().is_string()) {
     out.text = f.items.front().get<std::string>();
     out.formatted = true;

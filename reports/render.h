@@ -17,7 +17,8 @@
 /// no element has is an error). A condition is `key=text`, `key!=text`, or
 /// a number compared with `<`, `<=`, `>`, `>=`
 /// (`runs[*label=selfplay,last_window_mean>=-100] | len`). STEPs reduce a
-/// list (`min`, `max`, `sum`, `mean`, `len`), adjust a list of p-values for
+/// list (`min`, `max`, `sum`, `mean`, `len`; `len` also counts an object's keys,
+/// `labels | len`), adjust a list of p-values for
 /// multiple comparisons (`holm`: Holm's step-down adjustment, in the list's
 /// order; `comparisons[*where=exploration].p_welch | holm | min < 0.05` says
 /// whether the family's smallest p survives), transform a number (`x100`,

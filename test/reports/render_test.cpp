@@ -81,6 +81,10 @@ TEST(Render, ListsAreReducedBeforeTheyAreFormatted) {
   EXPECT_EQ(render("{{d:comparisons[*where=checkpoint].diff | len}} at a checkpoint, {{d:comparisons[*a=x] | len}} "
                    "with x, {{d:comparisons[*where=start] | len}} at the start"),
             "1 at a checkpoint, 2 with x, 0 at the start");
+  // An object counted is its keys: one label.
+  EXPECT_EQ(render("{{d:labels | len}} label"), "1 label");
+  EXPECT_THROW(render("{{d:labels | len | .1f}}"), RenderError);  // an object is counted, nothing more
+  EXPECT_THROW(render("{{d:labels | .1f}}"), RenderError);
   EXPECT_THROW(render("{{d:comparisons[*where=final].diff | .2f}}"), RenderError);  // a list needs a reduction
   EXPECT_THROW(render("{{d:comparisons[*wehre=final] | len}}"), RenderError);       // no element has the key
   // Numbers compared: above 100 s, at most 45.25 s, under 45.25 s, not seed 2, and a comparison beside a match.
