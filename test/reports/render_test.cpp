@@ -57,8 +57,8 @@ TEST(Render, FormatsNumbersAsTheirStepsSay) {
   EXPECT_THROW(render("{{d:'gamma-0.99'x}}"), RenderError);      // the key must end there
 }
 
-// Holm's step-down adjustment, as statsmodels' multipletests(method="holm") gives it:
-// [0.01, 0.04, 0.03, 0.005] -> [0.03, 0.06, 0.06, 0.02]; [0.6, 0.7] -> [1, 1].
+// Holm's step-down adjustment (Holm 1979), by its definition (what statsmodels' multipletests(method="holm") computes;
+// worked by hand): [0.01, 0.04, 0.03, 0.005] -> [0.03, 0.06, 0.06, 0.02]; [0.6, 0.7] -> [1, 1].
 TEST(Render, HolmAdjustsAFamilyOfPValuesInItsOrder) {
   EXPECT_EQ(render("{{d:family[*].p | holm | min | .3f}} {{d:family[*].p | holm | max | .3f}} "
                    "{{d:family[*].p | holm | sum | .3f}} {{d:family[*].p | holm | len}}"),
