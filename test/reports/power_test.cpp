@@ -72,8 +72,9 @@ TEST(Power, WilsonIntervalByHand) {
   EXPECT_THROW(sp::wilson_interval(1, 2, 1.0), sp::AnalysisError);
 }
 
-// Against scipy.stats.fisher_exact's two-sided p (and 2 / C(20, 10) by hand),
-// computed with exact fractions under scipy's rule.
+// The two-sided p as scipy.stats.fisher_exact defines it (tables no more likely
+// than the observed, relative tolerance 1e-7), the values computed with exact
+// fractions by that rule (scipy is not installed here), and 2 / C(20, 10) by hand.
 TEST(Power, FisherExactTestMatchesScipy) {
   struct Case {
     std::int64_t a, na, b, nb;
