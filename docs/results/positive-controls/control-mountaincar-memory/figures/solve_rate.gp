@@ -1,0 +1,18 @@
+# control-mountaincar-memory: fraction of each setting's seeds whose mean target reward over 100 consecutive target episodes has reached 0.500, against target episodes.
+# Written by `msp report`; data in solve_rate.dat. Restyle, then run: gnuplot solve_rate.gp
+set encoding utf8
+set key bottom right
+set grid
+set yrange [-0.02:1.02]
+set xlabel 'target episodes'
+set ylabel 'fraction of seeds solved'
+set title 'control-mountaincar-memory: solve rate'
+set terminal pngcairo size 960,600 noenhanced font 'Sans,11'
+set output 'solve_rate.png'
+plot 'solve_rate.dat' index 0 using 1:2 with steps lw 2 lc rgb '#1b9e77' title 'selfplay-repeat-tight (20 seeds)', \
+     'solve_rate.dat' index 1 using 1:2 with steps lw 2 lc rgb '#d95f02' title 'memory-repeat-tight (20 seeds)', \
+     'solve_rate.dat' index 2 using 1:2 with steps lw 2 lc rgb '#7570b3' title 'memory-learned-repeat-tight (20 seeds)'
+set terminal svg size 960,600 noenhanced font 'Sans,11' background rgb 'white'
+set output 'solve_rate.svg'
+replot
+unset output
