@@ -225,6 +225,22 @@ bool is_format_step(const std::string& step) {
          std::regex_match(step, format_spec());
 }
 
+// Holm's step-down adjustment of a family of p-values, in the list's order: the k-th smallest
+// becomes the largest of (n - j + 1) p_(j) over j <= k, capped at 1. A p survives Holm's
+// correction at level alpha when its adjusted value is below alpha.
+std::vector<double> holm_adjusted(const std::vector<double>& p) {
+  std::vector<std::size_t> order(p.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p[a] < p[b]; });
+  std::vector<double> adjusted(p.size());
+  double running = 0.0;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    running = std::max(running, static_cast<double>(order.size() - k) * p[order[k]]);
+    adjusted[order[k]] = std::min(1.0, running);
+  }
+  return adjusted;
+}
+
 Evaluated evaluate(const std::string& expr, const RenderData& data) {
   const std::vector<std::string> parts = split_on(expr, '|');
   const std::string& ref = parts.front();
@@ -280,20 +296,8 @@ Evaluated evaluate(const std::string& expr, const RenderData& data) {
       out.number = v;
       f.list = false;
     } else if (step == "holm") {
-      // Holm's step-down adjustment of a family of p-values, in the list's order: the k-th smallest
-      // becomes the largest of (n - j + 1) p_(j) over j <= k, capped at 1. A p survives Holm's
-      // correction at level alpha when its adjusted value is below alpha.
       need_list();
-      std::vector<std::size_t> order(list.size());
-      for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return list[a] < list[b]; });
-      std::vector<double> adjusted(list.size());
-      double running = 0.0;
-      for (std::size_t k = 0; k < order.size(); ++k) {
-        running = std::max(running, static_cast<double>(order.size() - k) * list[order[k]]);
-        adjusted[order[k]] = std::min(1.0, running);
-      }
-      list = std::move(adjusted);
+      list = holm_adjusted(list);
     } else if (step == "x100" || step == "div1e6" || step == "div1e3" || step == "neg" || step == "abs" ||
                step == "round") {
       need_number();
