@@ -7,18 +7,18 @@ set style fill transparent solid 0.2 noborder
 set ylabel 'target reward (running mean)'
 set xlabel 'environment steps (self-play included)'
 set format x '%.1s%c'
-set title 'control-lightkey-small: target reward against all environment steps (mean ± std over seeds)'
+set title 'control-lightkey-small: target reward against all environment steps (mean over seeds, 95% band)'
 set terminal pngcairo size 960,600 noenhanced font 'Sans,11'
 set output 'reward_env_steps.png'
-plot 'reward_env_steps.dat' index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#1b9e77' notitle, \
+plot 'reward_env_steps.dat' index 0 using 1:4:5 with filledcurves lc rgb '#1b9e77' notitle, \
      '' index 0 using 1:2 with lines lw 2 lc rgb '#1b9e77' title 'no-selfplay-small (10 seeds)', \
-     'reward_env_steps.dat' index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#d95f02' notitle, \
+     'reward_env_steps.dat' index 1 using 1:4:5 with filledcurves lc rgb '#d95f02' notitle, \
      '' index 1 using 1:2 with lines lw 2 lc rgb '#d95f02' title 'selfplay-repeat-small (10 seeds)', \
-     'reward_env_steps.dat' index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#7570b3' notitle, \
+     'reward_env_steps.dat' index 2 using 1:4:5 with filledcurves lc rgb '#7570b3' notitle, \
      '' index 2 using 1:2 with lines lw 2 lc rgb '#7570b3' title 'selfplay-reverse-small (10 seeds)', \
-     'reward_env_steps.dat' index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#e7298a' notitle, \
+     'reward_env_steps.dat' index 3 using 1:4:5 with filledcurves lc rgb '#e7298a' notitle, \
      '' index 3 using 1:2 with lines lw 2 lc rgb '#e7298a' title 'memory-repeat-small (10 seeds)', \
-     'reward_env_steps.dat' index 4 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#66a61e' notitle, \
+     'reward_env_steps.dat' index 4 using 1:4:5 with filledcurves lc rgb '#66a61e' notitle, \
      '' index 4 using 1:2 with lines lw 2 lc rgb '#66a61e' title 'memory-learned-repeat-small (10 seeds)'
 set terminal svg size 960,600 noenhanced font 'Sans,11' background rgb 'white'
 set output 'reward_env_steps.svg'
