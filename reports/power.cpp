@@ -2,12 +2,28 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
+#include <vector>
 
 namespace reports {
 
 namespace {
+
+// Up to this N, Fisher's test counts its tables in 64-bit integers (Note
+// [Fisher's test in integers]): C(67, 33) < 2^64 < C(68, 34).
+constexpr std::int64_t kExactFisherMaxN = 67;
+
+// Rows 0..n of Pascal's triangle, by additions only (exact below 2^64).
+std::vector<std::vector<std::uint64_t>> pascal_rows(std::int64_t n) {
+  std::vector<std::vector<std::uint64_t>> rows(static_cast<std::size_t>(n) + 1);
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    rows[r].assign(r + 1, 1);
+    for (std::size_t k = 1; k < r; ++k) rows[r][k] = rows[r - 1][k - 1] + rows[r - 1][k];
+  }
+  return rows;
+}
 
 void require_probability(double q, const char* fn, const char* arg) {
   if (!(q > 0.0 && q < 1.0)) {
@@ -98,17 +114,39 @@ double fisher_exact_two_sided(std::int64_t successes_a, std::int64_t n_a, std::i
                         " of " + std::to_string(n_a) + " and " + std::to_string(successes_b) + " of " +
                         std::to_string(n_b));
   }
+  const std::int64_t K = successes_a + successes_b, N = n_a + n_b;
+  const std::int64_t lo = std::max<std::int64_t>(0, K - n_b), hi = std::min(n_a, K);
+  if (N <= kExactFisherMaxN) {
+    // Note [Fisher's test in integers]: with N <= 67 every binomial coefficient
+    // C(n, k), n <= N, is below 2^64, and so is each table's count
+    // C(n_a, x) C(n_b, K - x) (at most C(N, K), Vandermonde's identity) and
+    // their sum; a long double (64-bit mantissa on x86-64) holds each exactly.
+    // The p-value is then one division, and a table as likely as every other
+    // gives exactly 1 (the lgamma sums below gave 0.999999999999991 for 19
+    // of 20 against 20 of 20).
+    const auto rows = pascal_rows(N);
+    const auto count = [&](std::int64_t x) {
+      return rows[static_cast<std::size_t>(n_a)][static_cast<std::size_t>(x)] *
+             rows[static_cast<std::size_t>(n_b)][static_cast<std::size_t>(K - x)];
+    };
+    const long double observed = static_cast<long double>(count(successes_a)) * (1.0L + 1e-7L);
+    std::uint64_t sum = 0;
+    for (std::int64_t x = lo; x <= hi; ++x) {
+      if (static_cast<long double>(count(x)) <= observed) sum += count(x);
+    }
+    const std::uint64_t total = rows[static_cast<std::size_t>(N)][static_cast<std::size_t>(K)];
+    return std::min(1.0, static_cast<double>(static_cast<long double>(sum) / static_cast<long double>(total)));
+  }
   const auto lchoose = [](std::int64_t n, std::int64_t k) {
     return std::lgamma(static_cast<double>(n) + 1.0) - std::lgamma(static_cast<double>(k) + 1.0) -
            std::lgamma(static_cast<double>(n - k) + 1.0);
   };
   // The tables with the observed margins: x successes in row a, K - x in row b.
-  const std::int64_t K = successes_a + successes_b, N = n_a + n_b;
   const double denom = lchoose(N, K);
   const auto log_p = [&](std::int64_t x) { return lchoose(n_a, x) + lchoose(n_b, K - x) - denom; };
   const double observed = log_p(successes_a) + std::log1p(1e-7);
   double p = 0.0;
-  for (std::int64_t x = std::max<std::int64_t>(0, K - n_b); x <= std::min(n_a, K); ++x) {
+  for (std::int64_t x = lo; x <= hi; ++x) {
     const double lp = log_p(x);
     if (lp <= observed) p += std::exp(lp);
   }

@@ -49,7 +49,9 @@ Interval wilson_interval(std::int64_t successes, std::int64_t n, double confiden
 /// hypergeometric distribution of the table's margins, of every table no
 /// more likely than the one observed (with scipy's relative tolerance of
 /// 1e-7 for ties). 10 of 10 against 0 of 10 gives 2 / C(20, 10) =
-/// 1.0825e-05. AnalysisError if a count is outside [0, n] or n < 1.
+/// 1.0825e-05. Counted in 64-bit integers when n_a + n_b <= 67, so exact to
+/// the final division there (a table as likely as every other gives 1), by
+/// lgamma above. AnalysisError if a count is outside [0, n] or n < 1.
 double fisher_exact_two_sided(std::int64_t successes_a, std::int64_t n_a, std::int64_t successes_b, std::int64_t n_b);
 
 /// Options of the minimum-detectable-effect formulas (chained setters).

@@ -88,7 +88,14 @@ TEST(Power, FisherExactTestMatchesScipy) {
     EXPECT_NEAR(reports::fisher_exact_two_sided(c.a, c.na, c.b, c.nb), c.p, 1e-12 * std::max(1.0, c.p) + 1e-15)
         << c.a << "/" << c.na << " vs " << c.b << "/" << c.nb;
   }
-  EXPECT_NEAR(reports::fisher_exact_two_sided(10, 10, 0, 10), 2.0 / 184756.0, 1e-15);
+  // Up to 67 runs in all the tables are counted in integers (Note [Fisher's test in integers]): every
+  // table as likely as the observed one gives exactly 1, and 2 / C(20, 10) is the division's double.
+  EXPECT_EQ(reports::fisher_exact_two_sided(19, 20, 20, 20), 1.0);
+  EXPECT_EQ(reports::fisher_exact_two_sided(10, 10, 0, 10), 2.0 / 184756.0);
+  // 33 of 34 against 20 of 33 (67 runs, the largest counted in integers) and 30 of 40 against 20 of 40
+  // (80 runs, by lgamma), both by the same exact fractions.
+  EXPECT_NEAR(reports::fisher_exact_two_sided(33, 34, 20, 33), 0.00022172374698071917, 1e-17);
+  EXPECT_NEAR(reports::fisher_exact_two_sided(30, 40, 20, 40), 0.036834833076223074, 1e-14);
   EXPECT_THROW(reports::fisher_exact_two_sided(11, 10, 0, 10), reports::AnalysisError);
   EXPECT_THROW(reports::fisher_exact_two_sided(0, 0, 0, 10), reports::AnalysisError);
 }
