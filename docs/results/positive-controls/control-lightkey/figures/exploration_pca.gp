@@ -12,11 +12,7 @@ set output 'exploration_pca.png'
 plot 'exploration_pca.dat' index 0 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60d95f02' title 'selfplay-repeat (1000 of 20000 pairs)', \
      '' index 0 using 1:2 with points pt 7 ps 0.4 lc rgb '#60d95f02' notitle, \
      'exploration_pca.dat' index 1 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#607570b3' title 'selfplay-reverse (1000 of 20000 pairs)', \
-     '' index 1 using 1:2 with points pt 7 ps 0.4 lc rgb '#607570b3' notitle, \
-     'exploration_pca.dat' index 2 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60a6761d' title 'selfplay-repeat-small (1000 of 20000 pairs)', \
-     '' index 2 using 1:2 with points pt 7 ps 0.4 lc rgb '#60a6761d' notitle, \
-     'exploration_pca.dat' index 3 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60666666' title 'selfplay-reverse-small (1000 of 20000 pairs)', \
-     '' index 3 using 1:2 with points pt 7 ps 0.4 lc rgb '#60666666' notitle
+     '' index 1 using 1:2 with points pt 7 ps 0.4 lc rgb '#607570b3' notitle
 set terminal svg size 960,600 noenhanced font 'Sans,11' background rgb 'white'
 set output 'exploration_pca.svg'
 replot

@@ -7,21 +7,15 @@ set style fill transparent solid 0.2 noborder
 set ylabel 'target reward (running mean)'
 set xlabel 'environment steps (self-play included)'
 set format x '%.1s%c'
-set title 'control-lightkey: target reward against all environment steps (mean ± std over seeds)'
+set title 'control-lightkey: target reward against all environment steps (mean over seeds, 95% band)'
 set terminal pngcairo size 960,600 noenhanced font 'Sans,11'
 set output 'reward_env_steps.png'
-plot 'reward_env_steps.dat' index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#1b9e77' notitle, \
+plot 'reward_env_steps.dat' index 0 using 1:4:5 with filledcurves lc rgb '#1b9e77' notitle, \
      '' index 0 using 1:2 with lines lw 2 lc rgb '#1b9e77' title 'no-selfplay (10 seeds)', \
-     'reward_env_steps.dat' index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#d95f02' notitle, \
+     'reward_env_steps.dat' index 1 using 1:4:5 with filledcurves lc rgb '#d95f02' notitle, \
      '' index 1 using 1:2 with lines lw 2 lc rgb '#d95f02' title 'selfplay-repeat (10 seeds)', \
-     'reward_env_steps.dat' index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#7570b3' notitle, \
-     '' index 2 using 1:2 with lines lw 2 lc rgb '#7570b3' title 'selfplay-reverse (10 seeds)', \
-     'reward_env_steps.dat' index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#e6ab02' notitle, \
-     '' index 3 using 1:2 with lines lw 2 lc rgb '#e6ab02' title 'no-selfplay-small (10 seeds)', \
-     'reward_env_steps.dat' index 4 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#a6761d' notitle, \
-     '' index 4 using 1:2 with lines lw 2 lc rgb '#a6761d' title 'selfplay-repeat-small (10 seeds)', \
-     'reward_env_steps.dat' index 5 using 1:($2-$3):($2+$3) with filledcurves lc rgb '#666666' notitle, \
-     '' index 5 using 1:2 with lines lw 2 lc rgb '#666666' title 'selfplay-reverse-small (10 seeds)'
+     'reward_env_steps.dat' index 2 using 1:4:5 with filledcurves lc rgb '#7570b3' notitle, \
+     '' index 2 using 1:2 with lines lw 2 lc rgb '#7570b3' title 'selfplay-reverse (10 seeds)'
 set terminal svg size 960,600 noenhanced font 'Sans,11' background rgb 'white'
 set output 'reward_env_steps.svg'
 replot
