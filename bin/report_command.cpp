@@ -23,6 +23,7 @@ struct ReportArgs {
   bool quiet = false;
   bool per_seed = false;
   bool finished_only = false;
+  int jobs = 0;
 };
 
 void run_report(const ReportArgs& a) {
@@ -34,6 +35,7 @@ void run_report(const ReportArgs& a) {
   o.seed = a.seed;
   o.per_seed = a.per_seed;
   o.finished_only = a.finished_only;
+  o.jobs = a.jobs;
   reports::ReportSummary s;
   try {
     s = reports::write_report(o);
@@ -69,6 +71,10 @@ void add_report_command(CLI::App& app) {
   cmd->add_flag("--finished-only", args->finished_only,
                 "Leave unfinished runs out of every table and figure (a partial run otherwise cuts every comparison "
                 "to its length)");
+  cmd->add_option("-j,--jobs", args->jobs,
+                  "Threads reading the runs' logs (0: one per hardware thread); the report is the same for any number")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 4096));
   cmd->add_flag("--quiet,-q", args->quiet, "Print nothing on success");
   cmd->footer(
       "Examples:\n"

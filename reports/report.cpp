@@ -1,6 +1,7 @@
 #include "reports/report.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -11,6 +12,7 @@
 #include <regex>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include <fmt/core.h>
 #include <fmt/ranges.h>
@@ -981,6 +983,8 @@ class Reporter {
 
  private:
   void load();
+  /// Reads run `i`'s folder into runs_[i] (Note [parallel load]); touches nothing else.
+  void load_run(std::size_t i);
   /// The report's title and its one-paragraph summary of the experiment.
   void section_title(std::string& md);
   void section_runs(std::string& md);
@@ -1122,35 +1126,65 @@ class Reporter {
   LabelledValues exploration_values_;
 };
 
+// Note [parallel load]: reading the runs' logs is most of a report's time (a
+// JSON parse per line; a MountainCar folder at batch 1 holds tens of GB). Each
+// run is read on its own into its own slot, by up to ReportOptions::jobs
+// threads; the first error by run order is the one thrown and the warnings
+// keep run order, so the report is the same whatever the number of threads
+// (ReportCli tests it).
+void Reporter::load_run(std::size_t i) {
+  RunData& r = runs_[i];
+  r.run = &exp_.runs[i];
+  const fs::path dir = opt_.dir / r.run->dir;
+  // A run folder counts under its label only if it is that label's run
+  // (a folder copied in from another setting is refused, not counted).
+  std::error_code ec;
+  if (fs::exists(fs::symlink_status(dir, ec))) {
+    const std::string why = run_config_mismatch(dir, r.run->config);
+    if (!why.empty() && (why != "it has no config.toml" || fs::exists(experiments::run_log_path(dir)))) {
+      throw ReportInputError("run " + r.run->name + " (" + dir.string() + ") is not a run of label " + r.run->setting +
+                             ": " + why +
+                             "; msp report counts no run under a label whose configuration it does not have");
+    }
+  }
+  r.finished = experiments::run_finished(dir);
+  r.log = read_run_log(experiments::run_log_path(dir), !r.finished);
+  if (opt_.finished_only && !r.finished) {
+    // Counted for the runs table only: none of its episodes enter a table or figure.
+    r.left_out = r.log.exists;
+    r.left_out_n = r.n();
+    r.log = RunLog{};
+    return;
+  }
+  if (r.run->config.selfplay_enabled()) r.exploration = read_exploration(experiments::run_exploration_path(dir));
+}
+
 void Reporter::load() {
   exp_ = load_experiment_dir(opt_.dir);
   check_runs_inside(exp_, opt_.dir);
   runs_.resize(exp_.runs.size());
-  for (std::size_t i = 0; i < exp_.runs.size(); ++i) {
-    RunData& r = runs_[i];
-    r.run = &exp_.runs[i];
-    const fs::path dir = opt_.dir / r.run->dir;
-    // A run folder counts under its label only if it is that label's run
-    // (a folder copied in from another setting is refused, not counted).
-    std::error_code ec;
-    if (fs::exists(fs::symlink_status(dir, ec))) {
-      const std::string why = run_config_mismatch(dir, r.run->config);
-      if (!why.empty() && (why != "it has no config.toml" || fs::exists(experiments::run_log_path(dir)))) {
-        throw ReportInputError("run " + r.run->name + " (" + dir.string() + ") is not a run of label " +
-                               r.run->setting + ": " + why +
-                               "; msp report counts no run under a label whose configuration it does not have");
+  const std::size_t n = exp_.runs.size();
+  const std::size_t jobs = std::min<std::size_t>(
+      n, opt_.jobs > 0 ? static_cast<std::size_t>(opt_.jobs) : std::max(1U, std::thread::hardware_concurrency()));
+  std::vector<std::exception_ptr> failed(n);
+  std::atomic<std::size_t> next{0};
+  const auto work = [&] {
+    for (std::size_t i = next++; i < n; i = next++) {
+      try {
+        load_run(i);
+      } catch (...) {
+        failed[i] = std::current_exception();
       }
     }
-    r.finished = experiments::run_finished(dir);
-    r.log = read_run_log(experiments::run_log_path(dir), !r.finished);
-    if (opt_.finished_only && !r.finished) {
-      // Counted for the runs table only: none of its episodes enter a table or figure.
-      r.left_out = r.log.exists;
-      r.left_out_n = r.n();
-      r.log = RunLog{};
-      continue;
-    }
-    if (r.run->config.selfplay_enabled()) r.exploration = read_exploration(experiments::run_exploration_path(dir));
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < jobs; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : failed) {
+    if (e) std::rethrow_exception(e);
+  }
+  for (const RunData& r : runs_) {
     if (r.finished && r.n() != r.run->config.target_episodes && !r.stopped_by_step_budget()) {
       warnings_.push_back(fmt::format("{} is marked finished (summary.json) but its log has {} of {} target episodes.",
                                       r.run->name, r.n(), r.run->config.target_episodes));

@@ -23,6 +23,8 @@ struct ReportOptions {
   /// left out in the runs table), so a stopped or running seed does not cut
   /// every comparison to its length.
   bool finished_only = false;
+  /// Threads that read the runs' logs (0: one per hardware thread); the report is the same for any number.
+  int jobs = 0;
 };
 
 struct ReportSummary {

@@ -806,6 +806,35 @@ TEST(ReportCli, MalformedLogLineNamesFileAndLine) {
   EXPECT_NE(o.err.find("target episode 9 where episode 7 was expected"), std::string::npos) << o.err;
 }
 
+// Note [parallel load] in reports/report.cpp: the logs are read by several threads, and the report and its
+// data of record are the same byte for byte whatever their number; of two broken logs the first in run
+// order is the one named, however the threads finish.
+TEST(ReportCli, TheReportIsTheSameForAnyNumberOfReadingThreads) {
+  ScratchDir scratch("report-jobs");
+  const fs::path exp = scratch.path() / "exp";
+  make_paper_experiment(exp);
+  ASSERT_EQ(run_msp("report --no-figures -j 1 " + q(exp)).code, 0);
+  const std::string md1 = slurp(exp / "report.md"), data1 = slurp(exp / "report-data.json");
+  for (const char* jobs : {"2", "5", "0"}) {
+    const auto r = run_msp(std::string("report --no-figures -j ") + jobs + " " + q(exp));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(slurp(exp / "report.md"), md1) << "-j " << jobs;
+    EXPECT_EQ(slurp(exp / "report-data.json"), data1) << "-j " << jobs;
+  }
+  make_experiment(exp);
+  for (const char* label : {"selfplay", "no-selfplay"}) {
+    const fs::path log = run_dir(exp, label, 1) / "log.jsonl";
+    write_file(log, slurp(log) + "{\"kind\":\"tar\n");
+  }
+  for (const char* jobs : {"1", "4"}) {
+    const auto r = run_msp(std::string("report -j ") + jobs + " " + q(exp));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find((fs::path("runs") / "no-selfplay" / "seed-1" / "log.jsonl").string()), std::string::npos)
+        << "-j " << jobs << ": " << r.err;
+  }
+  EXPECT_NE(run_msp("report -j -1 " + q(exp)).code, 0);
+}
+
 TEST(ReportCli, NoTargetEpisodesAtAll) {
   ScratchDir scratch("report");
   const fs::path exp = scratch.path() / "exp";
