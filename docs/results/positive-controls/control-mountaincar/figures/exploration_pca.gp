@@ -35,12 +35,8 @@ plot 'exploration_pca.dat' index 0 using 1:2:3:4 with vectors nohead lw 1.5 lc r
      '' index 11 using 1:2 with points pt 7 ps 0.4 lc rgb '#6066a61e' notitle, \
      'exploration_pca.dat' index 12 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60e6ab02' title 'selfplay-reverse-tight (1000 of 20000 pairs)', \
      '' index 12 using 1:2 with points pt 7 ps 0.4 lc rgb '#60e6ab02' notitle, \
-     'exploration_pca.dat' index 13 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60a6761d' title 'memory-repeat-tight (1000 of 20000 pairs)', \
-     '' index 13 using 1:2 with points pt 7 ps 0.4 lc rgb '#60a6761d' notitle, \
-     'exploration_pca.dat' index 14 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#60666666' title 'memory-learned-repeat-tight (1000 of 20000 pairs)', \
-     '' index 14 using 1:2 with points pt 7 ps 0.4 lc rgb '#60666666' notitle, \
-     'exploration_pca.dat' index 15 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#601b9e77' title 'memory-learned-reverse (1000 of 20000 pairs)', \
-     '' index 15 using 1:2 with points pt 7 ps 0.4 lc rgb '#601b9e77' notitle
+     'exploration_pca.dat' index 13 using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#601b9e77' title 'memory-learned-reverse (1000 of 20000 pairs)', \
+     '' index 13 using 1:2 with points pt 7 ps 0.4 lc rgb '#601b9e77' notitle
 set terminal svg size 960,600 noenhanced font 'Sans,11' background rgb 'white'
 set output 'exploration_pca.svg'
 replot
