@@ -79,7 +79,7 @@ std::optional<Filter> parse_filter(const std::string& c) {
 
 /// What a placeholder's path has found so far: one value, or a list after `[*]`.
 struct Found {
-  std::vector<json> items;
+  std::vector<const json*> items;  ///< into the data set walked, which outlives it (no copies: a page has hundreds)
   bool list = false;
 };
 
@@ -104,7 +104,7 @@ std::string read_key(const std::string& path, std::size_t& i, const Fail& fail) 
 
 /// Walks `path` (Note [rendered pages]) from `root`.
 Found walk_path(const json& root, const std::string& path) {
-  Found f{{root}, false};
+  Found f{{&root}, false};
   std::size_t i = 0;
   const auto fail = [&](const std::string& why) -> RenderError { return RenderError("'" + path + "': " + why); };
   while (i < path.size()) {
@@ -117,15 +117,16 @@ Found walk_path(const json& root, const std::string& path) {
       if (close == std::string::npos) throw fail("a '[' without its ']'");
       const std::string sel = path.substr(i + 1, close - i - 1);
       i = close + 1;
-      std::vector<json> next;
-      for (const json& item : f.items) {
+      std::vector<const json*> next;
+      for (const json* list : f.items) {
+        const json& item = *list;
         if (!item.is_array()) throw fail("[" + sel + "] applied to something that is not a list");
         if (sel == "*") {
-          next.insert(next.end(), item.begin(), item.end());
+          for (const json& e : item) next.push_back(&e);
         } else if (!sel.empty() && std::all_of(sel.begin(), sel.end(), [](char c) { return std::isdigit(c); })) {
           const std::size_t n = std::stoul(sel);
           if (n >= item.size()) throw fail("[" + sel + "] is past the list's " + std::to_string(item.size()));
-          next.push_back(item[n]);
+          next.push_back(&item[n]);
         } else {
           // `[key=value,...]` takes the first element that matches, `[*key=value,...]` every one (a list).
           const bool every = !sel.empty() && sel.front() == '*';
@@ -146,12 +147,14 @@ Found walk_path(const json& root, const std::string& path) {
                    std::all_of(conds.begin(), conds.end(), [&](const Filter& kv) { return kv.matches(e); });
           };
           if (every) {
-            std::copy_if(item.begin(), item.end(), std::back_inserter(next), matches);
+            for (const json& e : item) {
+              if (matches(e)) next.push_back(&e);
+            }
             continue;
           }
           const auto match = std::find_if(item.begin(), item.end(), matches);
           if (match == item.end()) throw fail("no element matches [" + sel + "]");
-          next.push_back(*match);
+          next.push_back(&*match);
         }
       }
       f.list = f.list || (!sel.empty() && sel.front() == '*');
@@ -159,10 +162,9 @@ Found walk_path(const json& root, const std::string& path) {
       continue;
     }
     const std::string key = read_key(path, i, fail);
-    for (json& item : f.items) {
-      if (!item.is_object() || !item.contains(key)) throw fail("no '" + key + "' here");
-      json v = item[key];
-      item = std::move(v);
+    for (const json*& item : f.items) {
+      if (!item->is_object() || !item->contains(key)) throw fail("no '" + key + "' here");
+      item = &item->at(key);
     }
   }
   return f;
@@ -261,17 +263,17 @@ Evaluated evaluate(const std::string& expr, const RenderData& data) {
   if (f.list) {
     // A list that is only counted may hold anything (`comparisons[*where=final] | len`).
     if (parts.size() < 2 || parts[1] != "len") {
-      for (const json& v : f.items) list.push_back(number_of(v, ref));
+      for (const json* v : f.items) list.push_back(number_of(*v, ref));
     }
-  } else if (f.items.front().is_object() && parts.size() == 2 && render_trim(parts[1]) == "len") {
+  } else if (f.items.front()->is_object() && parts.size() == 2 && render_trim(parts[1]) == "len") {
     // An object counted: its keys (`labels | len`, the labels of a report).
-    out.number = static_cast<double>(f.items.front().size());
+    out.number = static_cast<double>(f.items.front()->size());
     return out;
-  } else if (f.items.front().is_string()) {
-    out.text = f.items.front().get<std::string>();
+  } else if (f.items.front()->is_string()) {
+    out.text = f.items.front()->get<std::string>();
     out.formatted = true;
   } else {
-    out.number = number_of(f.items.front(), ref);
+    out.number = number_of(*f.items.front(), ref);
   }
   for (std::size_t s = 1; s < parts.size(); ++s) {
     const std::string& step = parts[s];
