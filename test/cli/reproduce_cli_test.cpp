@@ -70,7 +70,10 @@ TEST(ReproduceCli, CheckPassesOnEveryCommittedPage) {
   EXPECT_NE(r.err.find("README.md: every number is its data's"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("ablation.md: every number is its data's"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("paper-claims.md: every number is its data's"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("positive-controls.md: typed by hand"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("mountaincar-threshold.md: every number is its data's"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("positive-controls.md: every number is its data's"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("10 rendered pages agree with their committed data; 0 typed by hand"), std::string::npos)
+      << r.err;
 }
 
 TEST(ReproduceCli, CheckNamesTheFirstNumberThatDiffers) {
