@@ -315,13 +315,21 @@ int sample_softmax(const T* logits, int n, std::mt19937_64& rng);
 /// The unnormalised probabilities sample_softmax draws from, exp(logit -
 /// max) in double, into `probs` (n entries); returns their sum. Their ratios
 /// are softmax(logits); the rollout-equals-tape test compares them.
+///
+/// Note [the largest logit's weight]: exp(+-0) is exactly 1 (C11 F.10.3.1,
+/// and glibc's exp returns it), so an entry whose difference from the max is
+/// zero (the max itself, and any tie) gets 1.0 without calling exp: one call
+/// fewer per step, the same bits (RolloutKernels.SoftmaxWeightsBitIdentical...
+/// compares with the plain loop, infinities and NaN included). The test is on
+/// the difference, not on logit == max: inf - inf is NaN, whose exp is NaN.
 template <typename T>
 double softmax_weights(const T* logits, int n, double* probs) {
   double mx = static_cast<double>(logits[0]);
   for (int i = 1; i < n; ++i) mx = std::max(mx, static_cast<double>(logits[i]));
   double total = 0.0;
   for (int i = 0; i < n; ++i) {
-    probs[i] = std::exp(static_cast<double>(logits[i]) - mx);
+    const double d = static_cast<double>(logits[i]) - mx;
+    probs[i] = d == 0.0 ? 1.0 : std::exp(d);
     total += probs[i];
   }
   return total;

@@ -320,4 +320,53 @@ void check_linear_transposed_bits() {
 TEST(RolloutKernels, LinearTransposedBitIdenticalToTheRowLoopFloat) { check_linear_transposed_bits<float>(); }
 TEST(RolloutKernels, LinearTransposedBitIdenticalToTheRowLoopDouble) { check_linear_transposed_bits<double>(); }
 
+// softmax_weights (Note [the largest logit's weight]) against the plain loop
+// it replaced, exp(logit - max) for every entry: random logits, ties with the
+// max, signed zeros, infinities and NaN, 1 to 9 actions, float and double.
+template <typename T>
+void check_softmax_weights_bits() {
+  std::mt19937_64 rng(59);
+  const T specials[] = {T(0),
+                        -T(0),
+                        std::numeric_limits<T>::infinity(),
+                        -std::numeric_limits<T>::infinity(),
+                        std::numeric_limits<T>::quiet_NaN(),
+                        T(1e30),
+                        T(-1e30),
+                        T(3)};
+  std::uniform_int_distribution<int> pick(0, 11);
+  std::normal_distribution<double> normal(0.0, 4.0);
+  for (int trial = 0; trial < 4000; ++trial) {
+    const int n = 1 + trial % 9;
+    T logits[9];
+    for (int i = 0; i < n; ++i) {
+      const int p = pick(rng);
+      if (p < 8) {
+        logits[i] = specials[p];
+      } else if (p < 10) {
+        logits[i] = i > 0 ? logits[i - 1] : T(3);  // a tie with the entry before
+      } else {
+        logits[i] = static_cast<T>(normal(rng));
+      }
+    }
+    double mx = static_cast<double>(logits[0]);
+    for (int i = 1; i < n; ++i) mx = std::max(mx, static_cast<double>(logits[i]));
+    double want[9], got[9], want_total = 0.0;
+    for (int i = 0; i < n; ++i) {
+      want[i] = std::exp(static_cast<double>(logits[i]) - mx);
+      want_total += want[i];
+    }
+    const double got_total = kernels::softmax_weights(logits, n, got);
+    ASSERT_TRUE(kernels_test_same_bits(got, want, n)) << "trial " << trial;
+    // A NaN total's sign depends on which operand of an addition the compiler
+    // puts first (both are NaN), in either loop; sample_softmax only compares it.
+    const bool both_nan = std::isnan(got_total) && std::isnan(want_total);
+    ASSERT_TRUE(both_nan || kernels_test_same_bits(&got_total, &want_total, 1))
+        << "trial " << trial << ": " << got_total << " against " << want_total;
+  }
+}
+
+TEST(RolloutKernels, SoftmaxWeightsBitIdenticalToThePlainLoopFloat) { check_softmax_weights_bits<float>(); }
+TEST(RolloutKernels, SoftmaxWeightsBitIdenticalToThePlainLoopDouble) { check_softmax_weights_bits<double>(); }
+
 }  // namespace
