@@ -35,6 +35,20 @@ endif()
 
 add_compile_options(-Wall -Wextra -ffp-contract=off)
 
+# Note [no semantic interposition]: with the Python module the layers are
+# compiled position-independent (python/CMakeLists.txt), and GCC then assumes
+# that any function a library exports may be replaced when it is loaded (ELF
+# symbol interposition), so it stops inlining a layer's functions into each
+# other: Rng::next_u32 into Rng::random, and so on, also in the msp binary,
+# which links the same archives. Nothing here is meant to be interposed, so
+# the build says so. It changes no floating-point result: inlining reorders
+# no operation, and -ffp-contract=off still holds (the reference logs and the
+# golden traces are unchanged). docs/performance.md, "Position-independent
+# code", has the measurement.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options(-fno-semantic-interposition)
+endif()
+
 # Note [no fused multiply-add]: -ffp-contract=off stops the compiler from
 # fusing a * b + c, but not Eigen: with FMA in the target (-mfma,
 # -march=native, -march=x86-64-v3 and up) Eigen's packet math calls fused
