@@ -28,10 +28,13 @@ import sys
 
 # The row regexes match the function names as callgrind_annotate prints them,
 # without the file prefix and the object suffix.
-ENV_STEP = r"^envs::\w+::step\(int\)$"
-ENV_RESET = r"^envs::\w+::reset\(envs::Rng&\)$"
-ENV_OBSERVE = r"^envs::\w+::observe\(envs::Observation&\) const$"
-ENV_SNAPSHOT = r"^envs::\w+::(snapshot\(\) const|restore\(envs::Snapshot const&\))$"
+# An environment class, plain (envs::MazeBaseLightKey) or the classic-control
+# template (envs::ClassicControlEnv<envs::Acrobot, envs::AcrobotState>).
+ENV = r"^envs::(\w+|ClassicControlEnv<[\w:, ]+>)::"
+ENV_STEP = ENV + r"step\(int\)$"
+ENV_RESET = ENV + r"reset\(envs::Rng&\)$"
+ENV_OBSERVE = ENV + r"observe\(envs::Observation&\) const$"
+ENV_SNAPSHOT = ENV + r"(snapshot\(\) const|restore\(envs::Snapshot const&\))$"
 ACT = r"^selfplay::Agent<float>::act\("
 SAMPLE = r"^int selfplay::kernels::sample_softmax<float>\("
 BUFFER = r"^selfplay::StepBuffer::(add_step|add_reward|end_episode)\("

@@ -27,3 +27,8 @@ endforeach()
 add_test(NAME profile_step_costs COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/bench/profile/step_costs.py"
                                          --self-test)
 set_tests_properties(profile_step_costs PROPERTIES LABELS bench SKIP_RETURN_CODE 77)
+# The time profile's grouping (bench/profile/time_shares.py, docs/performance.md
+# "Where the time goes, by time") on a synthetic perf listing with known shares.
+add_test(NAME profile_time_shares COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/bench/profile/time_shares.py"
+                                          --self-test)
+set_tests_properties(profile_time_shares PROPERTIES LABELS bench)
