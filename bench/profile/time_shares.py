@@ -25,6 +25,8 @@ import sys
 PIECES = [
     ("environment (envs::, and libm's cos, sin, sincos, pow)",
      r"^(envs::|__(cos|sin|sincos)_fma$|__ieee754_pow|pow@@|__pow|cos@@|sin@@|sincos@@|__sin$|__cos$)"),
+    ("the bench worker's loop (env-* workloads: the environment's step inlined into it, the action draws)",
+     r"^experiments::\(anonymous namespace\)::Bench\w*Worker::"),
     ("rollout network (selfplay::kernels, Agent::act/logits/encode)",
      r"^(void |int |double )?selfplay::(kernels::|Agent<float>::(act|logits|encode)\b)"),
     ("sampling's exp (double) and RNG draws",
@@ -84,7 +86,7 @@ def self_test():
      5.00%  [.] autograd::log_softmax<float>
 """
     s = shares(parse(text))
-    want = [55.0, 10.0, 5.0, 0.0, 0.0, 20.0, 5.0, 5.0]
+    want = [55.0, 0.0, 10.0, 5.0, 0.0, 0.0, 20.0, 5.0, 5.0]
     got = [s[name] for name, _ in PIECES]
     if got != want:
         sys.exit(f"time_shares self-test: got {got}, want {want}")
